@@ -1,0 +1,89 @@
+// pinocchio_fk: writes a CasADi Function of one frame's forward kinematics, derived by Pinocchio.
+//
+// Usage: pinocchio_fk URDF FRAME NAME OUTPUT
+//
+// Loads URDF (fixed base), casts the model to casadi::SX, runs forwardKinematics and
+// updateFramePlacements on a symbolic configuration and saves the SX Function
+//   NAME(theta[nq]) -> (p[3], R[3x3])
+// (frame origin and rotation in the URDF root frame) with casadi::Function::save to OUTPUT.
+// It exists because the pip wheels of Pinocchio lack the Python module pinocchio.casadi but ship
+// the C++ headers of the same interface; pcvcc/model/arm_kinematics.py compiles and runs it.
+//
+// Exit status: 0 on success, 2 on bad arguments or an unusable model, 1 on any other error.
+
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include <casadi/casadi.hpp>
+
+#include "pinocchio/autodiff/casadi.hpp"
+
+#include "pinocchio/multibody.hpp"
+#include "pinocchio/algorithm/model.hpp"
+#include "pinocchio/algorithm/kinematics.hpp"
+#include "pinocchio/algorithm/frames.hpp"
+#include "pinocchio/parsers/urdf.hpp"
+
+namespace
+{
+  using ModelSX = pinocchio::ModelTpl<casadi::SX>;
+  using DataSX = pinocchio::DataTpl<casadi::SX>;
+  using VectorSX = Eigen::Matrix<casadi::SX, Eigen::Dynamic, 1>;
+
+  int fail(int status, const std::string & message)
+  {
+    std::cerr << "pinocchio_fk: " << message << std::endl;
+    return status;
+  }
+} // namespace
+
+int main(int argc, char ** argv)
+{
+  if (argc != 5)
+    return fail(2, "usage: pinocchio_fk URDF FRAME NAME OUTPUT");
+  const std::string urdf_path = argv[1], frame = argv[2], name = argv[3], output = argv[4];
+
+  try
+  {
+    pinocchio::Model model;
+    pinocchio::urdf::buildModel(urdf_path, model);
+
+    // The Python side validates the model; these checks only keep a direct caller from getting a
+    // silently wrong Function (e.g. a continuous joint would need (cos, sin) per angle).
+    if (!model.existFrame(frame))
+      return fail(2, "frame '" + frame + "' is not in " + urdf_path);
+    if (model.nq != model.nv)
+      return fail(2, "the model has joints whose configuration is not one angle (nq != nv)");
+
+    const ModelSX model_sx = model.cast<casadi::SX>();
+    DataSX data_sx(model_sx);
+
+    // One SX symbol per joint so that the saved Function's input is a plain dense nq x 1 vector.
+    const casadi::SX theta = casadi::SX::sym("theta", model.nq);
+    VectorSX q(model.nq);
+    for (Eigen::Index i = 0; i < model.nq; ++i)
+      q[i] = theta(static_cast<casadi_int>(i));
+
+    pinocchio::forwardKinematics(model_sx, data_sx, q);
+    pinocchio::updateFramePlacements(model_sx, data_sx);
+
+    const auto & placement = data_sx.oMf[model.getFrameId(frame)];
+    casadi::SX p = casadi::SX::zeros(3, 1);
+    casadi::SX R = casadi::SX::zeros(3, 3);
+    for (int r = 0; r < 3; ++r)
+    {
+      p(r) = placement.translation()[r];
+      for (int c = 0; c < 3; ++c)
+        R(r, c) = placement.rotation()(r, c);
+    }
+
+    casadi::Function f(name, {theta}, {p, R}, {"theta"}, {"p", "R"});
+    f.save(output);
+  }
+  catch (const std::exception & e)
+  {
+    return fail(1, e.what());
+  }
+  return 0;
+}
