@@ -1,0 +1,89 @@
+"""The double-arm mobile robot, symbolic: r (Eq. 10), K (Eq. 11), s_l and C (Eq. 8), N.
+
+Configuration q = (x_sp, y_sp, mu, phi_l, phi_r, theta_l, theta_r), 5 + 2m entries; controlled
+velocities omega = (phi_l', phi_r', theta_l', theta_r'), 2 + 2m entries. The platform is
+nonholonomic, so q' = N(q) omega, and K is built exactly as dr/dq N(q) rather than from the
+paper's closed form (whose D row has a typo, see the notes); tests compare the two.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..config import Config, Initial
+from . import platform as plat
+from .arm_kinematics import arm_fk_function
+
+
+@dataclass(frozen=True)
+class RobotModel:
+    """Symbolic kinematics of one configured robot; every member is a named casadi.Function."""
+
+    m: int
+    fk_left: ca.Function   # theta (m) -> p (3), R (3x3): arm base frame
+    fk_right: ca.Function
+    r: ca.Function         # q -> r (6): both end-effector points in the world, Eq. 10
+    K: ca.Function         # q -> K (6 x 2+2m), Eq. 11
+    s_l: ca.Function       # q -> s_l (3): the left mount point in the world
+    C: ca.Function         # q -> C (2 x 2): x, y rows of s_l' per wheel rate, Eq. 8
+    N: ca.Function         # q -> N (5+2m x 2+2m): q' = N omega
+    kinematics: ca.Function  # q -> r, K, s_l, C together (one graph, shared subexpressions)
+
+    @property
+    def nq(self) -> int:
+        return 5 + 2 * self.m
+
+    @property
+    def n_omega(self) -> int:
+        return 2 + 2 * self.m
+
+
+def symbolic_kinematics(q: ca.SX, config: Config, fk_left: ca.Function, fk_right: ca.Function):
+    """r, K, s_l, C and N as SX expressions of the configuration symbol q."""
+    m = config.m
+    pf = config.platform
+    mu = q[2]
+    theta_l, theta_r = q[5:5 + m], q[5 + m:5 + 2 * m]
+    B = plat.rotation(mu)
+    off_l, off_r = plat.mount_offsets(pf)
+    base = ca.vertcat(q[0], q[1], 0)
+    s_l = base + B @ off_l
+    s_r = base + B @ off_r
+    r = ca.vertcat(B @ fk_left(theta_l)[0] + s_l, B @ fk_right(theta_r)[0] + s_r)  # Eq. 10
+
+    D2 = plat.base_rates(pf)  # [v; mu'] per wheel rate
+    v_row, mu_row = D2[0, :], D2[1, :]
+    N = ca.SX.zeros(5 + 2 * m, 2 + 2 * m)
+    N[0, 0:2] = ca.cos(mu) * v_row
+    N[1, 0:2] = ca.sin(mu) * v_row
+    N[2, 0:2] = mu_row
+    N[3:, :] = ca.SX.eye(2 + 2 * m)
+    K = ca.jacobian(r, q) @ N                         # Eq. 11, exactly
+    C = (ca.jacobian(s_l, q) @ N)[0:2, 0:2]           # Eq. 8, rows x and y of s_l
+    return r, K, s_l, C, N
+
+
+def build_robot(config: Config) -> RobotModel:
+    """Build the symbolic model of `config`'s robot from its arms' URDFs (Pinocchio)."""
+    fk_left = arm_fk_function(config.left.urdf, config.left.frame, name=f"{config.name}_fk_left")
+    fk_right = arm_fk_function(config.right.urdf, config.right.frame, name=f"{config.name}_fk_right")
+    q = ca.SX.sym("q", 5 + 2 * config.m)
+    r, K, s_l, C, N = symbolic_kinematics(q, config, fk_left, fk_right)
+    fn = lambda name, outs, names: ca.Function(name, [q], outs, ["q"], names)  # noqa: E731
+    return RobotModel(
+        m=config.m, fk_left=fk_left, fk_right=fk_right,
+        r=fn("r", [r], ["r"]), K=fn("K", [K], ["K"]), s_l=fn("s_l", [s_l], ["s_l"]),
+        C=fn("C", [C], ["C"]), N=fn("N", [N], ["N"]),
+        kinematics=fn("kinematics", [r, K, s_l, C], ["r", "K", "s_l", "C"]))
+
+
+def initial_configuration(config: Config, initial: Initial) -> np.ndarray:
+    """q(0): wheels at 0, the platform placed so that s_l starts at (x_sl, y_sl) with heading mu."""
+    pf = config.platform
+    c, s = np.cos(initial.mu), np.sin(initial.mu)
+    x_sp = initial.x_sl - (c * pf.x_l - s * pf.y_l)
+    y_sp = initial.y_sl - (s * pf.x_l + c * pf.y_l)
+    return np.concatenate([[x_sp, y_sp, initial.mu, 0.0, 0.0], initial.theta_l, initial.theta_r])
