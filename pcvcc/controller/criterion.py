@@ -1,0 +1,74 @@
+"""The PCVCC optimisation criterion: Eq. 18's rows, W (Eq. 19), L = W^+ I (Eq. 20), kappa (Eq. 21).
+
+Sign convention: `criterion_vector` returns the right-hand side of Eq. 18, i.e. the desired
+velocities -lambda g (state - target), and W omega = I (Eq. 19) asks omega to produce them. The
+DNN adds +alpha (I - K^+ K) L to omega (Eq. 27), which is what drives the errors to zero.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from . import linalg
+
+
+def criterion_gains(t: ca.SX, P: dict[str, ca.SX], h: float) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """The rows' convergence rates lambda1 g(t), lambda2, lambda3 g(t) with g = exp(t - rho).
+
+    With a period h > 0 each rate k becomes k (1 - exp(-x)) / x, x = h alpha k: the exact
+    discretisation of e' = -alpha k e, the mode the null-space term realises, so that a hold of h
+    removes the fraction 1 - exp(-x) of the error instead of overshooting it. It equals k as
+    h -> 0 and keeps the sampled loop stable for any gain (state adjustment asks for
+    alpha lambda1 g(10) ~ 1.5e4 1/s, fifteen times what forward Euler tolerates at 1 kHz).
+    """
+    g = ca.exp(t - P["rho"])
+    rates = (P["lambda1"] * g, P["lambda2"], P["lambda3"] * g)
+    if h <= 0:
+        return rates
+    return tuple(k * _hold_factor(h * P["alpha"] * k) for k in rates)
+
+
+def _hold_factor(x: ca.SX) -> ca.SX:
+    """(1 - exp(-x)) / x, with its series near 0 (alpha = 0 is the min-norm baseline)."""
+    return ca.if_else(x > 1e-6, -ca.expm1(-x) / x, 1 - x / 2)
+
+
+def criterion_vector(t: ca.SX, q: ca.SX, s_l: ca.SX, P: dict[str, ca.SX], m: int, h: float = 0.0) -> ca.SX:
+    """I of Eq. 18 (3 + 2m): desired s_l plane velocity, wheel-mode rate and joint velocities."""
+    k1, k2, k3 = criterion_gains(t, P, h)
+    sb = ca.sign(P["b"])
+    phi_l, phi_r = q[3], q[4]
+    theta_l, theta_r = q[5:5 + m], q[5 + m:5 + 2 * m]
+    return -ca.vertcat(
+        k1 * (s_l[0] - P["x_p"]),                     # Eq. 14
+        k1 * (s_l[1] - P["y_p"]),
+        k2 * (sb * phi_l + phi_r),                    # Eq. 15
+        k3 * (theta_l - P["theta_lp"]),               # Eq. 16
+        k3 * (theta_r - P["theta_rp"]),               # Eq. 17
+    )
+
+
+def W_matrix(C2: ca.SX, b: ca.SX, m: int) -> ca.SX:
+    """W of Eq. 19, (3 + 2m) x (2 + 2m): C's x, y rows of s_l, [sign(b), 1], and I_2m."""
+    top = ca.vertcat(C2, ca.horzcat(ca.sign(b), 1))
+    return ca.vertcat(ca.horzcat(top, ca.SX.zeros(3, 2 * m)),
+                      ca.horzcat(ca.SX.zeros(2 * m, 2), ca.SX.eye(2 * m)))
+
+
+def least_squares_L(C2: ca.SX, b: ca.SX, I: ca.SX) -> ca.SX:
+    """L = (W'W)^-1 W' I (Eq. 20), in closed form.
+
+    W's identity block makes W'W block-diagonal, so the joint part of L is I's joint rows and
+    only the 2x2 wheel block needs a solve: (C2'C2 + s s') x = C2' I[0:2] + s I[2], s = [sign b, 1].
+    """
+    sv = ca.vertcat(ca.sign(b), 1)
+    M = C2.T @ C2 + sv @ sv.T
+    rhs = C2.T @ I[0:2] + sv * I[2]
+    det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+    wheels = ca.vertcat(M[1, 1] * rhs[0] - M[0, 1] * rhs[1], M[0, 0] * rhs[1] - M[1, 0] * rhs[0]) / det
+    return ca.vertcat(wheels, I[3:])
+
+
+def kappa(K: ca.SX, KKt_factor, L: ca.SX, alpha: ca.SX) -> ca.SX:
+    """kappa = alpha (I - K^+ K) L with K^+ = K'(KK')^-1 (Eq. 21), using a factor of KK'."""
+    return alpha * (L - K.T @ linalg.ldl_solve(KKt_factor, K @ L))

@@ -1,0 +1,59 @@
+"""Small dense linear algebra written out in SX, so that the generated C is straight-line code.
+
+CasADi's generic `solve` on SX builds a QR factorisation that does not know the matrix is
+symmetric positive definite; an LDL' factorisation of the 6x6 KK' is cheaper and needs no sqrt.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+
+def ldl(A: ca.SX) -> tuple[list[list[ca.SX]], list[ca.SX]]:
+    """LDL' factorisation of a symmetric positive definite matrix (lower triangle is read).
+
+    Returns:
+        (L, d): unit lower-triangular factor as nested lists (L[i][j], j < i) and the diagonal d.
+    """
+    n = A.shape[0]
+    L: list[list[ca.SX]] = [[ca.SX(0)] * n for _ in range(n)]
+    d: list[ca.SX] = [ca.SX(0)] * n
+    for j in range(n):
+        dj = A[j, j]
+        for k in range(j):
+            dj = dj - L[j][k] * L[j][k] * d[k]
+        d[j] = dj
+        for i in range(j + 1, n):
+            v = A[i, j]
+            for k in range(j):
+                v = v - L[i][k] * L[j][k] * d[k]
+            L[i][j] = v / dj
+    return L, d
+
+
+def ldl_solve(factor: tuple[list[list[ca.SX]], list[ca.SX]], b: ca.SX) -> ca.SX:
+    """Solve (L D L') x = b for every column of b, given `ldl`'s factor."""
+    L, d = factor
+    n = len(d)
+    cols = []
+    for c in range(b.shape[1]):
+        y = [b[i, c] for i in range(n)]
+        for i in range(n):
+            for k in range(i):
+                y[i] = y[i] - L[i][k] * y[k]
+        z = [y[i] / d[i] for i in range(n)]
+        for i in reversed(range(n)):
+            for k in range(i + 1, n):
+                z[i] = z[i] - L[k][i] * z[k]
+        cols.append(ca.vertcat(*z))
+    return ca.horzcat(*cols)
+
+
+def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+    """x = A^-1 b for symmetric positive definite A."""
+    return ldl_solve(ldl(A), b)
+
+
+def clamp(x: ca.SX, lo: ca.SX, hi: ca.SX) -> ca.SX:
+    """Projection onto the box [lo, hi] (the activation P of Eq. 27)."""
+    return ca.fmin(ca.fmax(x, lo), hi)
