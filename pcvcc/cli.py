@@ -1,0 +1,80 @@
+"""The `pcvcc` command: run tasks, check the model, generate, build, co-simulate, benchmark."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .config import DEFAULT_CONFIG, load_config
+from .errors import PcvccError
+
+BACKENDS = ("python",)
+
+
+def _add_config(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", default=DEFAULT_CONFIG,
+                   help="robot config TOML (default: %(default)s, the paper's simulation set; "
+                        "pcvcc:experiment.toml is its experiment set)")
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="pcvcc", description=__doc__)
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run a task closed-loop and print its Table 2 figures")
+    run.add_argument("task", nargs="?", help="task name (see --list)")
+    run.add_argument("--list", action="store_true", help="list the tasks and exit")
+    run.add_argument("--backend", default="python", choices=BACKENDS)
+    run.add_argument("--scheme", default="pcvcc", choices=("pcvcc", "min-norm"),
+                     help="pcvcc (default) or min-norm: the same step with kappa = 0")
+    run.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: the config's)")
+    run.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    run.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
+    run.add_argument("--no-plots", action="store_true", help="skip the figures")
+    _add_config(run)
+
+    chk = sub.add_parser("check-model", help="compare the symbolic model with Pinocchio's numeric one")
+    chk.add_argument("--samples", type=int, default=50)
+    _add_config(chk)
+    return ap
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    config = load_config(args.config)
+    if args.list:
+        for name, task in config.tasks.items():
+            print(f"{name:12s} {task.description}")
+        return 0
+    if not args.task:
+        raise PcvccError("run needs a task name", allowed=sorted(config.tasks))
+    config.task(args.task)  # an unknown name fails here, listing the valid ones
+    from .sim.session import run_task
+
+    result = run_task(config, args.task, backend=args.backend, scheme=args.scheme, rate_hz=args.rate,
+                      out_dir=args.out, plots=not args.no_plots)
+    if args.json:
+        print(json.dumps(result.summary, sort_keys=True))
+    else:
+        print(result.table())
+        print(f"log and figures: {result.folder}")
+    return 0
+
+
+def _cmd_check_model(args: argparse.Namespace) -> int:
+    from .model_check import check_model
+
+    config = load_config(args.config)
+    report = check_model(config, samples=args.samples)
+    print(report.text())
+    return 0 if report.ok else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return {"run": _cmd_run, "check-model": _cmd_check_model}[args.command](args)
+    except PcvccError as exc:
+        print(f"pcvcc: error: {exc}", file=sys.stderr)
+        return 2

@@ -1,0 +1,1 @@
+"""Simulation: the tasks' desired paths, the plant, the runs and their figures."""

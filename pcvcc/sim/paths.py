@@ -1,0 +1,117 @@
+"""The tasks' desired end-effector paths r_p(t), r_p'(t), symbolic in t.
+
+The paper gives neither the "OK" curve nor the curved hexagon as equations, so they are designed
+here: closed, smooth, rest-to-rest (a minimum-jerk time law gives zero velocity and acceleration
+at both ends), and small enough to stay inside the arms' reach. Shapes are expressed in a
+plane seen from behind the robot: horizontal axis e_h (the robot's right, -y) and an "up" axis
+e_v in the plane.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..config import PathSpec
+
+# "OK" as one closed stroke in a unit box (x right, y up): the O counter-clockwise from its
+# right-hand point, over to the K's stem, up, down, back to the junction, out along both legs
+# and home. A low-pass Fourier series of it is the smooth closed path.
+_O_CENTRE, _O_RADII = (0.25, 0.5), (0.2, 0.45)
+_K_STEM_X, _K_LEG_X = 0.62, 0.95
+OK_HARMONICS = 8
+_SAMPLES = 512
+_DECIMALS = 12  # coefficients are rounded so that regenerating gives byte-identical C
+
+
+def _ok_polyline() -> np.ndarray:
+    ang = np.linspace(0.0, 2 * np.pi, 97)
+    o = np.c_[_O_CENTRE[0] + _O_RADII[0] * np.cos(ang), _O_CENTRE[1] + _O_RADII[1] * np.sin(ang)]
+    j = (_K_STEM_X, 0.5)
+    k = np.array([j, (_K_STEM_X, 1.0), (_K_STEM_X, 0.0), j, (_K_LEG_X, 1.0), j, (_K_LEG_X, 0.0), j])
+    return np.vstack([o, k, o[:1]])
+
+
+def _resample(poly: np.ndarray, n: int) -> np.ndarray:
+    seg = np.linalg.norm(np.diff(poly, axis=0), axis=1)
+    arc = np.r_[0.0, np.cumsum(seg)]
+    u = np.linspace(0.0, arc[-1], n, endpoint=False)
+    return np.c_[np.interp(u, arc, poly[:, 0]), np.interp(u, arc, poly[:, 1])]
+
+
+def ok_coefficients() -> tuple[np.ndarray, np.ndarray]:
+    """Fourier coefficients (a_k, b_k), k = 1..OK_HARMONICS, of the unit "OK" stroke, each (K, 2)."""
+    pts = _resample(_ok_polyline(), _SAMPLES)
+    spec = np.fft.rfft(pts, axis=0) / _SAMPLES
+    k = np.arange(1, OK_HARMONICS + 1)
+    a = 2 * spec[k].real
+    b = -2 * spec[k].imag
+    return np.round(a, _DECIMALS), np.round(b, _DECIMALS)
+
+
+def min_jerk(t: ca.SX, duration: float) -> ca.SX:
+    """tau(t) in [0, 1]: 10u^3 - 15u^4 + 6u^5, u = t/T clipped; rest-to-rest to second order."""
+    u = ca.fmin(ca.fmax(t / duration, 0), 1)
+    return u ** 3 * (10 - 15 * u + 6 * u ** 2)
+
+
+def ok_offset(tau: ca.SX, spec: PathSpec) -> ca.SX:
+    """Offset (e_h, e_v) of the "OK" stroke from its start, scaled to width x height [m]."""
+    a, b = ok_coefficients()
+    off = ca.SX.zeros(2)
+    for k in range(1, OK_HARMONICS + 1):
+        w = 2 * np.pi * k * tau
+        off += ca.DM(a[k - 1]) * (ca.cos(w) - 1) + ca.DM(b[k - 1]) * ca.sin(w)
+    return off * ca.DM([spec.width, spec.height])
+
+
+def _plane_point(origin: np.ndarray, e_h: np.ndarray, e_v: np.ndarray, xy: ca.SX) -> ca.SX:
+    return ca.DM(origin) + ca.DM(e_h) * xy[0] + ca.DM(e_v) * xy[1]
+
+
+def hexagon_frame(r0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Centre, e_h, e_v and vertex radius of the hexagon through both hands' start points.
+
+    The paper's initial angles put the left hand 0.8 m above the right one, in one vertical plane:
+    they are the top and bottom vertices.
+    """
+    top, bottom = np.asarray(r0[0:3]), np.asarray(r0[3:6])
+    centre = (top + bottom) / 2
+    e_v = (top - bottom) / np.linalg.norm(top - bottom)
+    side = np.cross(e_v, [1.0, 0.0, 0.0])
+    e_h = -side / np.linalg.norm(side)  # the robot's right, seen from behind
+    return centre, e_h, e_v, float(np.linalg.norm(top - bottom) / 2)
+
+
+def hexagon_point(phi: ca.SX, spec: PathSpec, radius: float) -> ca.SX:
+    """Curved hexagon in polar form, vertices at phi = 90 deg (top) and 270 deg (bottom):
+    rho(phi) = R0 (1 - bulge cos 6 phi), R0 = R / (1 + bulge)."""
+    r0 = radius / (1 + spec.bulge)
+    rho = r0 * (1 - spec.bulge * ca.cos(6 * phi))
+    return ca.vertcat(rho * ca.cos(phi), rho * ca.sin(phi))
+
+
+def path_function(spec: PathSpec, duration: float, r0: np.ndarray, name: str = "path") -> ca.Function:
+    """Function t -> (r_p, dr_p), both 6 entries [m, m/s], starting at the hands' positions r0."""
+    t = ca.SX.sym("t")
+    tau = min_jerk(t, duration)
+    r0 = np.asarray(r0, dtype=float)
+    if spec.kind == "ok":
+        # both hands write the same "OK", each from where it starts, on a board in front of the
+        # robot tilted `tilt` from the horizontal: across is the robot's right, up is forward-up
+        tilt = np.radians(spec.tilt_deg)
+        e_h, e_v = np.array([0.0, -1.0, 0.0]), np.array([np.cos(tilt), 0.0, np.sin(tilt)])
+        off = ok_offset(tau, spec)
+        r_p = ca.vertcat(_plane_point(r0[0:3], e_h, e_v, off), _plane_point(r0[3:6], e_h, e_v, off))
+    elif spec.kind == "hexagon":
+        centre, e_h, e_v, radius = hexagon_frame(r0)
+        # left hand: top -> left side -> bottom; right hand: bottom -> right side -> top
+        left = hexagon_point(np.pi / 2 + np.pi * tau, spec, radius)
+        right = hexagon_point(3 * np.pi / 2 + np.pi * tau, spec, radius)
+        r_p = ca.vertcat(_plane_point(centre, e_h, e_v, left), _plane_point(centre, e_h, e_v, right))
+    elif spec.kind == "none":
+        r_p = ca.DM(r0) + 0 * t
+    else:
+        raise ValueError(f"unknown path kind {spec.kind!r}")
+    dr_p = ca.jacobian(r_p, t)
+    return ca.Function(name, [t], [r_p, dr_p], ["t"], ["r_p", "dr_p"])

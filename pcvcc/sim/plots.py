@@ -1,0 +1,153 @@
+"""The figures a reader of the paper expects (Figs. 6, 7, 9, 11, 13), as PNG."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .log import RunLog  # noqa: E402
+from .plant import Plant  # noqa: E402
+
+_ROBOT_SNAPSHOTS = 4
+
+
+def _save(fig, path: Path) -> None:
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def _paths3d(log: RunLog, setup, folder: Path) -> None:
+    plant = Plant(setup.config)
+    r, r_p = log.block("r"), log.block("r_p")
+    q_all = log.data[:, 1:1 + 5 + 2 * log.m]
+    fig = plt.figure(figsize=(9, 7))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(*r_p[:, 0:3].T, "k--", lw=1.0, label="desired (left, right)")
+    ax.plot(*r_p[:, 3:6].T, "k--", lw=1.0)
+    ax.plot(*r[:, 0:3].T, color="tab:blue", lw=1.8, label="left hand")
+    ax.plot(*r[:, 3:6].T, color="tab:red", lw=1.8, label="right hand")
+    sl = np.c_[log.col("x_sl"), log.col("y_sl"), np.full(len(log.data), setup.config.platform.z_m)]
+    ax.plot(*sl.T, color="tab:green", lw=1.2, label="mount point s_l")
+    idx = np.linspace(0, len(log.data) - 1, _ROBOT_SNAPSHOTS).astype(int)
+    for j, k in enumerate(idx):
+        shade = 0.25 + 0.75 * j / max(1, len(idx) - 1)
+        q = q_all[k]
+        fp = plant.footprint(q)
+        ax.plot(*fp.T, color=(0.3, 0.3, 0.3), alpha=shade, lw=1.2)
+        for chain in plant.arm_points(q):
+            ax.plot(*np.vstack([[chain[0][0], chain[0][1], 0.0], chain]).T, "o-", ms=2,
+                    color=(0.55, 0.35, 0.1), alpha=shade, lw=1.4)
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Y [m]")
+    ax.set_zlabel("Z [m]")
+    pts = np.vstack([r, r_p[:, :3], r_p[:, 3:], sl])
+    lo, hi = pts.min(axis=0) - 0.6, pts.max(axis=0) + 0.3
+    span = (hi - lo).max()
+    mid = (hi + lo) / 2
+    ax.set_xlim(mid[0] - span / 2, mid[0] + span / 2)
+    ax.set_ylim(mid[1] - span / 2, mid[1] + span / 2)
+    ax.set_zlim(0, span)
+    ax.set_title(f"{setup.task.name}: paths, robot at t = " + ", ".join(f"{log.col('t')[k]:.1f}" for k in idx) + " s")
+    ax.legend(loc="upper left", fontsize=8)
+    _save(fig, folder / "paths3d.png")
+
+
+def _errors(log: RunLog, setup, folder: Path) -> None:
+    t = log.col("t")
+    err = log.block("r") - log.block("r_p")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.2))
+    names = ["eps_lX", "eps_lY", "eps_lZ", "eps_rX", "eps_rY", "eps_rZ"]
+    for i, name in enumerate(names):
+        a1.plot(t, err[:, i], lw=1.0, label=name, ls="-" if i < 3 else "--")
+    a1.set_xlabel("t [s]")
+    a1.set_ylabel("r - r_p [m]")
+    a1.set_title("end-effector error components (Fig. 6c-d)")
+    a1.legend(ncol=2, fontsize=8)
+    a1.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+    a2.semilogy(t, np.maximum(log.col("track_err"), 1e-16), lw=1.0)
+    a2.set_xlabel("t [s]")
+    a2.set_ylabel("||r_p - r|| [m]")
+    a2.set_title("tracking error norm (Fig. 11a)")
+    a2.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    _save(fig, folder / "errors.png")
+
+
+def _platform(log: RunLog, setup, folder: Path) -> None:
+    t = log.col("t")
+    om = log.block("omega")
+    tg = setup.task.target
+    fig, ax = plt.subplots(2, 2, figsize=(12, 7))
+    ax[0, 0].plot(t, om[:, 0], label="phi_l'")
+    ax[0, 0].plot(t, om[:, 1], "--", label="phi_r'")
+    ax[0, 0].set_ylabel("wheel velocity [rad/s]")
+    ax[0, 0].set_title("drive wheels (Fig. 6e)")
+    ax[0, 0].legend()
+    ax[0, 1].plot(t, log.col("mu"))
+    ax[0, 1].set_ylabel("mu [rad]")
+    ax[0, 1].set_title("heading (Fig. 11b)")
+    ax[0, 1].ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+    ax[1, 0].plot(t, log.col("x_sl"), label="x_sl")
+    ax[1, 0].plot(t, log.col("y_sl"), label="y_sl")
+    ax[1, 0].axhline(tg.x_p, color="tab:blue", ls=":", lw=1, label="x_p")
+    ax[1, 0].axhline(tg.y_p, color="tab:orange", ls=":", lw=1, label="y_p")
+    ax[1, 0].set_ylabel("s_l [m]")
+    ax[1, 0].set_title("left mount point (Figs. 6f, 11c)")
+    ax[1, 0].legend()
+    ax[1, 1].plot(log.col("x_sp"), log.col("y_sp"), label="s_p (axle midpoint)")
+    ax[1, 1].plot(log.col("x_sl"), log.col("y_sl"), label="s_l")
+    ax[1, 1].plot(log.col("x_sp")[:1], log.col("y_sp")[:1], "ko", ms=4, label="start")
+    ax[1, 1].set_xlabel("x [m]")
+    ax[1, 1].set_ylabel("y [m]")
+    ax[1, 1].set_title("platform, top view")
+    ax[1, 1].axis("equal")
+    ax[1, 1].legend(fontsize=8)
+    for a in (ax[0, 0], ax[0, 1], ax[1, 0]):
+        a.set_xlabel("t [s]")
+    fig.tight_layout()
+    _save(fig, folder / "platform.png")
+
+
+def _joints(log: RunLog, setup, folder: Path) -> None:
+    t = log.col("t")
+    m = log.m
+    om = log.block("omega")
+    cfg = setup.config
+    tg = setup.task.target
+    fig, ax = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
+    for side, col in ((0, "left"), (1, "right")):
+        vel = om[:, 2 + side * m:2 + (side + 1) * m]
+        ang = log.block("theta_l" if side == 0 else "theta_r")
+        target = tg.theta_lp if side == 0 else tg.theta_rp
+        for j in range(m):
+            ax[0, side].plot(t, vel[:, j], lw=1.0, label=f"theta_{j + 1}'")
+            line, = ax[1, side].plot(t, ang[:, j], lw=1.0, label=f"theta_{j + 1}")
+            ax[1, side].axhline(target[j], color=line.get_color(), ls=":", lw=0.8)
+        lo = min(cfg.omega_min[2 + side * m:2 + (side + 1) * m])
+        hi = max(cfg.omega_max[2 + side * m:2 + (side + 1) * m])
+        ax[0, side].axhline(lo, color="k", ls="--", lw=0.8)
+        ax[0, side].axhline(hi, color="k", ls="--", lw=0.8, label="bounds")
+        ax[0, side].set_title(f"{col} arm joint velocities (Fig. 6g)")
+        ax[0, side].set_ylabel("[rad/s]")
+        ax[1, side].set_title(f"{col} arm joint angles, targets dotted (Fig. 6h)")
+        ax[1, side].set_ylabel("[rad]")
+        ax[1, side].set_xlabel("t [s]")
+        ax[0, side].legend(ncol=4, fontsize=7)
+        ax[1, side].legend(ncol=3, fontsize=7)
+    fig.tight_layout()
+    _save(fig, folder / "joints.png")
+
+
+def write_figures(log: RunLog, setup, folder: Path) -> list[Path]:
+    """Write paths3d.png, errors.png, platform.png and joints.png into `folder`."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for fn in (_paths3d, _errors, _platform, _joints):
+        fn(log, setup, folder)
+    return [folder / n for n in ("paths3d.png", "errors.png", "platform.png", "joints.png")]

@@ -1,0 +1,66 @@
+"""One task run end to end: set up, run on a backend, write the log, JSON and figures."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..config import Config
+from ..errors import ConfigError
+from ..progress import ProgressBar
+from .log import RunLog
+from .metrics import PAPER_PCVCC, PAPER_VOA, format_table, run_metrics
+from .runner import run_python, setup_task, steps_of
+
+
+@dataclass
+class RunResult:
+    summary: dict
+    log: RunLog
+    folder: Path
+
+    def table(self) -> str:
+        label = f"{self.summary['task']} {self.summary['scheme']} ({self.summary['backend']}, " \
+                f"{self.summary['rate_hz']:g} Hz)"
+        return format_table([(label, self.summary), ("paper PCVCC (Table 2)", PAPER_PCVCC),
+                             ("paper VOA [5] (Table 2)", PAPER_VOA)])
+
+
+def write_json(path: Path, obj: dict) -> None:
+    """Atomic JSON write (temp file, then rename)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(obj, fh, indent=2, sort_keys=True)
+            fh.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def run_task(config: Config, task_name: str, *, backend: str = "python", scheme: str = "pcvcc",
+             rate_hz: float | None = None, out_dir: Path = Path("results"), plots: bool = True,
+             progress: bool = True) -> RunResult:
+    """Run `task_name` on `backend` and write log.csv, results.json and the figures."""
+    setup = setup_task(config, task_name, scheme=scheme, rate_hz=rate_hz)
+    bar = ProgressBar(f"{task_name} ({backend})") if progress else None
+    if backend == "python":
+        log = run_python(setup, progress=bar)
+    else:
+        raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python",))
+    summary = run_metrics(log, setup.task)
+    summary.update(steps=steps_of(setup), rate_hz=1.0 / setup.h, backend=backend, scheme=scheme,
+                   task=task_name, config=config.name)
+    folder = Path(out_dir) / f"{task_name}-{scheme}-{backend}"
+    log.write_csv(folder / "log.csv")
+    write_json(folder / "results.json", summary)
+    if plots:
+        from .plots import write_figures
+
+        write_figures(log, setup, folder)
+    return RunResult(summary=summary, log=log, folder=folder)
