@@ -89,7 +89,8 @@ class PathSpec:
     width: float = 0.3        # "OK": letter box across [m]
     height: float = 0.2       # "OK": letter box up the board [m]
     tilt_deg: float = 45.0    # "OK": board tilt from the horizontal [deg]
-    bulge: float = 0.1        # hexagon: how far the vertices stand out of the circle [-]
+    bulge: float = 0.025      # hexagon: how far the vertices stand out of the circle [-]
+    yaw_deg: float = 0.0      # hexagon: plane turned about the vertical; 0 faces forward [deg]
 
 
 @dataclass(frozen=True)
@@ -381,7 +382,7 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
             rd.fail(where, "must be a table")
             continue
         rd.unknown(tt, where, {"description", "solver", "duration", "path", "gains", "target", "initial"})
-        pth = rd.table(tt, "path", where, {"kind", "width", "height", "tilt_deg", "bulge"})
+        pth = rd.table(tt, "path", where, {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg"})
         kind = rd.string(pth, "kind", f"{where}.path", choices=PATH_KINDS)
         defaults = PathSpec(kind="none")
         path_spec = PathSpec(
@@ -389,7 +390,8 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
             width=rd.number(pth, "width", f"{where}.path", default=defaults.width, positive=True),
             height=rd.number(pth, "height", f"{where}.path", default=defaults.height, positive=True),
             tilt_deg=rd.number(pth, "tilt_deg", f"{where}.path", default=defaults.tilt_deg),
-            bulge=rd.number(pth, "bulge", f"{where}.path", default=defaults.bulge, nonneg=True))
+            bulge=rd.number(pth, "bulge", f"{where}.path", default=defaults.bulge, nonneg=True),
+            yaw_deg=rd.number(pth, "yaw_deg", f"{where}.path", default=defaults.yaw_deg))
         gt = rd.table(tt, "gains", where,
                       {"zeta", "sigma", "alpha", "rho", "lambda1", "lambda2", "lambda3", "b"})
         gw = f"{where}.gains"

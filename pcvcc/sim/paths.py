@@ -69,23 +69,26 @@ def _plane_point(origin: np.ndarray, e_h: np.ndarray, e_v: np.ndarray, xy: ca.SX
     return ca.DM(origin) + ca.DM(e_h) * xy[0] + ca.DM(e_v) * xy[1]
 
 
-def hexagon_frame(r0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+def hexagon_frame(r0: np.ndarray, yaw_deg: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Centre, e_h, e_v and vertex radius of the hexagon through both hands' start points.
 
-    The paper's initial angles put the left hand 0.8 m above the right one, in one vertical plane:
-    they are the top and bottom vertices.
+    The paper's initial angles put the left hand 0.83 m straight above the right one: they are the
+    top and bottom vertices. At yaw 0 the hexagon's plane faces forward (e_h = the robot's right);
+    yaw turns it about the vertical through both vertices (negative: its left half swings forward).
     """
     top, bottom = np.asarray(r0[0:3]), np.asarray(r0[3:6])
     centre = (top + bottom) / 2
     e_v = (top - bottom) / np.linalg.norm(top - bottom)
     side = np.cross(e_v, [1.0, 0.0, 0.0])
-    e_h = -side / np.linalg.norm(side)  # the robot's right, seen from behind
+    e_right = -side / np.linalg.norm(side)
+    yaw = np.radians(yaw_deg)
+    e_h = np.cos(yaw) * e_right + np.sin(yaw) * np.cross(e_v, e_right)
     return centre, e_h, e_v, float(np.linalg.norm(top - bottom) / 2)
 
 
 def hexagon_point(phi: ca.SX, spec: PathSpec, radius: float) -> ca.SX:
     """Curved hexagon in polar form, vertices at phi = 90 deg (top) and 270 deg (bottom):
-    rho(phi) = R0 (1 - bulge cos 6 phi), R0 = R / (1 + bulge)."""
+    rho(phi) = R0 (1 - bulge cos 6 phi), R0 = R / (1 + bulge); convex for bulge < 1/35."""
     r0 = radius / (1 + spec.bulge)
     rho = r0 * (1 - spec.bulge * ca.cos(6 * phi))
     return ca.vertcat(rho * ca.cos(phi), rho * ca.sin(phi))
@@ -104,7 +107,7 @@ def path_function(spec: PathSpec, duration: float, r0: np.ndarray, name: str = "
         off = ok_offset(tau, spec)
         r_p = ca.vertcat(_plane_point(r0[0:3], e_h, e_v, off), _plane_point(r0[3:6], e_h, e_v, off))
     elif spec.kind == "hexagon":
-        centre, e_h, e_v, radius = hexagon_frame(r0)
+        centre, e_h, e_v, radius = hexagon_frame(r0, spec.yaw_deg)
         # left hand: top -> left side -> bottom; right hand: bottom -> right side -> top
         left = hexagon_point(np.pi / 2 + np.pi * tau, spec, radius)
         right = hexagon_point(3 * np.pi / 2 + np.pi * tau, spec, radius)

@@ -23,39 +23,66 @@ def _save(fig, path: Path) -> None:
     tmp.replace(path)
 
 
+def _face_the_path(ax, pts: np.ndarray) -> None:
+    """Equal axes and a camera on the normal of the path's best-fit plane, so a planar path is
+    seen face on rather than edge on."""
+    mid = (pts.max(axis=0) + pts.min(axis=0)) / 2
+    half = (pts.max(axis=0) - pts.min(axis=0)).max() / 2 * 1.1 + 1e-9
+    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), mid):
+        setter(c - half, c + half)
+    ax.set_box_aspect((1, 1, 1))
+    normal = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)[2][-1]
+    if normal @ np.array([-1.0, 0.0, 1.0]) < 0:
+        normal = -normal   # the same side for every path: from behind and above the robot
+    ax.view_init(elev=np.degrees(np.arcsin(np.clip(normal[2], -1, 1))),
+                 azim=np.degrees(np.arctan2(normal[1], normal[0])))
+
+
 def _paths3d(log: RunLog, setup, folder: Path) -> None:
+    """Fig. 6a/6b, 13a-b: the scene with the robot at a few instants, and each hand's path close up."""
     plant = Plant(setup.config)
     r, r_p = log.block("r"), log.block("r_p")
     q_all = log.data[:, 1:1 + 5 + 2 * log.m]
-    fig = plt.figure(figsize=(9, 7))
-    ax = fig.add_subplot(projection="3d")
-    ax.plot(*r_p[:, 0:3].T, "k--", lw=1.0, label="desired (left, right)")
-    ax.plot(*r_p[:, 3:6].T, "k--", lw=1.0)
-    ax.plot(*r[:, 0:3].T, color="tab:blue", lw=1.8, label="left hand")
-    ax.plot(*r[:, 3:6].T, color="tab:red", lw=1.8, label="right hand")
-    sl = np.c_[log.col("x_sl"), log.col("y_sl"), np.full(len(log.data), setup.config.platform.z_m)]
-    ax.plot(*sl.T, color="tab:green", lw=1.2, label="mount point s_l")
+    fig = plt.figure(figsize=(15, 5.6))
+    ax = fig.add_subplot(1, 3, 1, projection="3d")
     idx = np.linspace(0, len(log.data) - 1, _ROBOT_SNAPSHOTS).astype(int)
     for j, k in enumerate(idx):
-        shade = 0.25 + 0.75 * j / max(1, len(idx) - 1)
+        shade = min(1.0, 0.2 + 0.8 * j / max(1, len(idx) - 1))
         q = q_all[k]
-        fp = plant.footprint(q)
-        ax.plot(*fp.T, color=(0.3, 0.3, 0.3), alpha=shade, lw=1.2)
+        ax.plot(*plant.footprint(q).T, color=(0.2, 0.2, 0.2), alpha=shade, lw=1.2)
         for chain in plant.arm_points(q):
             ax.plot(*np.vstack([[chain[0][0], chain[0][1], 0.0], chain]).T, "o-", ms=2,
-                    color=(0.55, 0.35, 0.1), alpha=shade, lw=1.4)
-    ax.set_xlabel("X [m]")
-    ax.set_ylabel("Y [m]")
-    ax.set_zlabel("Z [m]")
-    pts = np.vstack([r, r_p[:, :3], r_p[:, 3:], sl])
-    lo, hi = pts.min(axis=0) - 0.6, pts.max(axis=0) + 0.3
-    span = (hi - lo).max()
+                    color=(0.6, 0.4, 0.1), alpha=shade, lw=1.2)
+    ax.plot(*r[:, 0:3].T, color="tab:blue", lw=2.0, label="left hand")
+    ax.plot(*r[:, 3:6].T, color="tab:red", lw=2.0, label="right hand")
+    sl = np.c_[log.col("x_sl"), log.col("y_sl"), np.full(len(log.data), setup.config.platform.z_m)]
+    ax.plot(*sl.T, color="tab:green", lw=1.5, label="mount point s_l")
+    pts = np.vstack([r[:, :3], r[:, 3:], sl, plant.footprint(q_all[0]), plant.footprint(q_all[-1])])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    span = (hi - lo).max() * 1.05
     mid = (hi + lo) / 2
     ax.set_xlim(mid[0] - span / 2, mid[0] + span / 2)
     ax.set_ylim(mid[1] - span / 2, mid[1] + span / 2)
     ax.set_zlim(0, span)
-    ax.set_title(f"{setup.task.name}: paths, robot at t = " + ", ".join(f"{log.col('t')[k]:.1f}" for k in idx) + " s")
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Y [m]")
+    ax.set_zlabel("Z [m]")
+    ax.set_title("robot at t = " + ", ".join(f"{log.col('t')[k]:.1f}" for k in idx) + " s (darker = later)",
+                 fontsize=10)
     ax.legend(loc="upper left", fontsize=8)
+    for col, (side, color, sl_) in enumerate((("left", "tab:blue", slice(0, 3)), ("right", "tab:red", slice(3, 6)))):
+        a = fig.add_subplot(1, 3, 2 + col, projection="3d")
+        a.plot(*r_p[:, sl_].T, "k--", lw=1.0, label="desired r_p")
+        a.plot(*r[:, sl_].T, color=color, lw=1.5, alpha=0.8, label=f"{side} hand r")
+        a.plot(*r[:1, sl_].T, "ko", ms=4, label="start")
+        _face_the_path(a, np.vstack([r_p[:, sl_], r[:, sl_]]))
+        a.set_xlabel("X [m]")
+        a.set_ylabel("Y [m]")
+        a.set_zlabel("Z [m]")
+        a.set_title(f"{side} hand path", fontsize=10)
+        a.legend(fontsize=8)
+    fig.suptitle(f"{setup.task.name}: {setup.task.description}", fontsize=11)
+    fig.tight_layout()
     _save(fig, folder / "paths3d.png")
 
 
@@ -101,12 +128,13 @@ def _platform(log: RunLog, setup, folder: Path) -> None:
     ax[1, 0].set_ylabel("s_l [m]")
     ax[1, 0].set_title("left mount point (Figs. 6f, 11c)")
     ax[1, 0].legend()
-    ax[1, 1].plot(log.col("x_sp"), log.col("y_sp"), label="s_p (axle midpoint)")
-    ax[1, 1].plot(log.col("x_sl"), log.col("y_sl"), label="s_l")
-    ax[1, 1].plot(log.col("x_sp")[:1], log.col("y_sp")[:1], "ko", ms=4, label="start")
-    ax[1, 1].set_xlabel("x [m]")
-    ax[1, 1].set_ylabel("y [m]")
-    ax[1, 1].set_title("platform, top view")
+    for name, label in (("sp", "s_p (axle midpoint)"), ("sl", "s_l (left mount)")):
+        x, y = log.col(f"x_{name}"), log.col(f"y_{name}")
+        ax[1, 1].plot(1e3 * (x - x[0]), 1e3 * (y - y[0]), label=label)
+    ax[1, 1].plot([0], [0], "ko", ms=4, label="start")
+    ax[1, 1].set_xlabel("x - x(0) [mm]")
+    ax[1, 1].set_ylabel("y - y(0) [mm]")
+    ax[1, 1].set_title("platform displacement, top view")
     ax[1, 1].axis("equal")
     ax[1, 1].legend(fontsize=8)
     for a in (ax[0, 0], ax[0, 1], ax[1, 0]):
