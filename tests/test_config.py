@@ -112,7 +112,7 @@ def test_bad_solver_name_lists_the_allowed_ones(tmp_path):
 
 
 def test_unknown_task_lists_the_valid_ones(config):
-    with pytest.raises(ConfigError, match=r"unknown task 'ok'.*adjust, hexagon, ok-spin, ok-straight"):
+    with pytest.raises(ConfigError, match=r"unknown task 'ok' \(allowed: adjust, .*hexagon, ok-spin, ok-straight\)"):
         config.task("ok")
 
 
