@@ -319,7 +319,9 @@ def _saved_function(urdf: Path, frame: str, name: str) -> Path:
 def _helper_binary() -> Path:
     """The compiled helper, built under a lock on first use."""
     tc = _toolchain()
-    flags = _compile_command(tc, Path("OUT"))
+    # the source's bytes are in the key; its path is not, so that an installed copy and a source
+    # checkout of the same version share one build
+    flags = [f for f in _compile_command(tc, Path("OUT")) if f != str(_CPP_SOURCE)]
     key = _sha256(
         _CPP_SOURCE.read_bytes(),
         casadi.__version__.encode(),

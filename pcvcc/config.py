@@ -14,11 +14,13 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from . import model as _model_package
 from .errors import ConfigError
 
 PACKAGE_PREFIX = "pcvcc:"
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
-URDF_DIR = Path(__file__).resolve().parent.parent / "model" / "urdf"
+# model/ is installed as pcvcc.model; ask the package where it is (editable or not)
+URDF_DIR = Path(_model_package.__file__).resolve().parent / "urdf"
 DEFAULT_CONFIG = "pcvcc:sim.toml"
 
 SOLVERS = ("tracking", "adjust")
