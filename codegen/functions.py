@@ -1,0 +1,199 @@
+"""The CasADi Functions that become C: what is generated for one config, named and checked.
+
+Every Function is grouped by its *role* (the controller step, the plant step, the measurement,
+the desired path). Functions of one role share one interface (input and output names and sizes),
+so that the hand-written harness can call any of them through one set of indices; the generated
+header exports those indices and sizes, read here from the Functions themselves.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..config import SOLVERS, Config
+from ..controller.params import ParamLayout
+from ..controller.step import controller_step
+from ..errors import ConfigError
+from ..model.robot import initial_configuration
+from ..sim.paths import path_function
+from ..sim.plant import Plant
+from ..sim.runner import robot_for
+
+# The C file each role is emitted into (<name>_<unit>.c/.h). The controller is what a firmware
+# links; the plant, the measurement and the paths are the simulated world around it.
+UNITS = {"step": "controller", "plant": "plant", "measure": "plant", "path": "paths"}
+_TASK_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
+
+
+@dataclass(frozen=True)
+class Port:
+    """One input or output of a role: its name, index and length."""
+
+    name: str
+    index: int
+    size: int
+
+
+@dataclass(frozen=True)
+class Role:
+    """Functions sharing one interface.
+
+    Attributes:
+        key: the role's name in C macros ("step" -> PCVCC_<NAME>_STEP_IN_Q).
+        functions: label -> Function, in the order they are emitted (labels: the solver for
+            "step", the task name for "path", the role's key otherwise).
+        inputs: the shared inputs.
+        outputs: the shared outputs.
+    """
+
+    key: str
+    functions: dict[str, ca.Function]
+    inputs: tuple[Port, ...]
+    outputs: tuple[Port, ...]
+
+
+def c_identifier(task_name: str) -> str:
+    """The C identifier fragment of a task name ("ok-straight" -> "ok_straight")."""
+    return task_name.replace("-", "_")
+
+
+def plant_step_function(config: Config, h: float, name: str, substeps: int) -> ca.Function:
+    """The plant over one hold period: RK4 of q' = N(q) omega, `substeps` steps of h/substeps.
+
+    The derivative is written with exactly the operations, in the order, of the Python plant
+    (`pcvcc.sim.plant.Plant.derivative`), so that the two agree to rounding of libm's cos/sin,
+    not merely to the integration error.
+
+    Args:
+        config: the robot.
+        h: hold period [s].
+        name: the Function's name.
+        substeps: RK4 steps per period.
+
+    Returns:
+        Function name(q[5+2m], omega[2+2m]) -> (q_next[5+2m]).
+    """
+    pf = config.platform
+    nq, n = 5 + 2 * config.m, 2 + 2 * config.m
+    v_per_rate = pf.r_w / 2.0
+    turn_per_rate = pf.r_w / (2.0 * pf.a)
+    q = ca.SX.sym("q", nq)
+    omega = ca.SX.sym("omega", n)
+
+    def derivative(x: ca.SX) -> ca.SX:
+        v = v_per_rate * (omega[0] + omega[1])
+        return ca.vertcat(v * ca.cos(x[2]), v * ca.sin(x[2]), turn_per_rate * (omega[1] - omega[0]), omega)
+
+    dt = h / substeps
+    x = q
+    for _ in range(substeps):
+        k1 = derivative(x)
+        k2 = derivative(x + dt / 2 * k1)
+        k3 = derivative(x + dt / 2 * k2)
+        k4 = derivative(x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function(name, [q, omega], [x], ["q", "omega"], ["q_next"])
+
+
+def measure_function(config: Config, name: str) -> ca.Function:
+    """The measurement from the symbolic model: q -> (r[6], s_l[3]) [m]."""
+    model = robot_for(config)
+    q = ca.SX.sym("q", model.nq)
+    return ca.Function(name, [q], [model.r(q), model.s_l(q)], ["q"], ["r", "s_l"])
+
+
+def renamed(f: ca.Function, name: str) -> ca.Function:
+    """`f` as an SX Function called `name`, every output dense.
+
+    Dense outputs matter: a structurally zero output (r_p' of a path that stands still) would
+    otherwise be left unwritten by the C, and the caller would read whatever was there before.
+    """
+    if not f.is_a("SXFunction"):
+        f = f.expand()
+    ins = f.sx_in()
+    outs = [ca.densify(o) for o in f.call(ins)]
+    return ca.Function(name, ins, outs, f.name_in(), f.name_out())
+
+
+def _ports(f: ca.Function, kind: str) -> tuple[Port, ...]:
+    names = f.name_in() if kind == "in" else f.name_out()
+    out = []
+    for i, port in enumerate(names):
+        sp = f.sparsity_in(i) if kind == "in" else f.sparsity_out(i)
+        if sp.size2() != 1 or not sp.is_dense():
+            raise ConfigError(f"{f.name()}: {kind}put {port!r} is {sp.size1()}x{sp.size2()} "
+                              f"({sp.nnz()} nonzeros); generated interfaces take dense column vectors",
+                              value=port)
+        if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", port):
+            raise ConfigError(f"{f.name()}: {kind}put name {port!r} is not a C identifier", value=port)
+        out.append(Port(port, i, sp.size1()))
+    return tuple(out)
+
+
+def make_role(key: str, functions: dict[str, ca.Function]) -> Role:
+    """Group `functions` under `key`, checking that they share one interface."""
+    first = next(iter(functions.values()))
+    inputs, outputs = _ports(first, "in"), _ports(first, "out")
+    for f in functions.values():
+        if (_ports(f, "in"), _ports(f, "out")) != (inputs, outputs):
+            raise ConfigError(f"role {key!r}: {f.name()} has interface {f} but {first.name()} has {first}; "
+                              "functions of one role must share their inputs and outputs", value=f.name())
+    return Role(key=key, functions=functions, inputs=inputs, outputs=outputs)
+
+
+def task_identifiers(config: Config) -> dict[str, str]:
+    """Task name -> its C identifier fragment; names that cannot be told apart in C are refused."""
+    idents: dict[str, str] = {}
+    for task in config.tasks:
+        if not _TASK_NAME.fullmatch(task):
+            raise ConfigError(f"task name {task!r} cannot name C symbols: use letters, digits, '_' and '-'",
+                              value=task)
+        ident = c_identifier(task)
+        clash = [t for t, i in idents.items() if i == ident]
+        if clash:
+            raise ConfigError(f"tasks {clash[0]!r} and {task!r} both become C identifier {ident!r}", value=task)
+        idents[task] = ident
+    return idents
+
+
+def plant_substeps(config: Config) -> int:
+    """RK4 steps per period of the Python plant, which the generated plant reproduces."""
+    return Plant(config).substeps
+
+
+def model_roles(config: Config) -> dict[str, Role]:
+    """Every Function generated for `config`, at its period, by role.
+
+    Returns:
+        {"step": tracking and adjust steps, "plant": the plant step, "measure": r and s_l of q,
+        "path": one r_p(t), r_p'(t) per task}, every Function named "<config.name>_<role>...".
+    """
+    name = config.name
+    model = robot_for(config)
+    layout = ParamLayout.for_arms(config.m)
+    h = config.period
+    steps = {solver: renamed(controller_step(model, layout, h, solver), f"{name}_step_{solver}")
+             for solver in SOLVERS}
+    paths = {}
+    for task, ident in task_identifiers(config).items():
+        spec = config.tasks[task]
+        r0 = np.asarray(model.r(initial_configuration(config, spec.initial))).ravel()
+        paths[task] = renamed(path_function(spec.path, spec.duration, r0), f"{name}_path_{ident}")
+    plant = plant_step_function(config, h, f"{name}_plant_step", plant_substeps(config))
+    return {
+        "step": make_role("step", steps),
+        "plant": make_role("plant", {"plant": plant}),
+        "measure": make_role("measure", {"measure": measure_function(config, f"{name}_measure")}),
+        "path": make_role("path", paths),
+    }
+
+
+def operation_count(f: ca.Function) -> int:
+    """Arithmetic operations of an SX Function: its instructions less input reads, output
+    writes and constant loads."""
+    skip = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}
+    return sum(1 for k in range(f.n_instructions()) if f.instruction_id(k) not in skip)

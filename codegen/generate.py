@@ -1,0 +1,309 @@
+"""Generate the C of one config: the fixed file set in <out>/<name>/, byte-identical on rerun.
+
+Files, all named after the config (here "sim"):
+
+* ``sim_controller.c/.h``: the controller steps, ``sim_step_tracking`` and ``sim_step_adjust``.
+* ``sim_plant.c/.h``: the plant over one period, ``sim_plant_step``, and the measurement
+  ``sim_measure`` (r and s_l of q).
+* ``sim_paths.c/.h``: each task's desired path, ``sim_path_<task>``.
+* ``sim_config.h``: dimensions, period, parameter layout, interfaces, work sizes, task table.
+* ``sim_resolved.json``: the resolved config and everything the header is rendered from.
+
+Everything is rendered in memory and checked before the first file is written; a file is
+rewritten only when its bytes change, so that an up-to-date tree keeps its timestamps.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import filecmp
+import hashlib
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import pinocchio as pin
+
+from .. import __version__
+from ..config import DEFAULT_CONFIG, SOLVERS, URDF_DIR, Config, load_config
+from ..controller.params import ParamLayout, task_parameters
+from ..errors import ConfigError
+from ..model.arm_kinematics import route
+from ..model.robot import initial_configuration
+from ..sim.log import log_columns
+from ..sim.runner import SCHEMES
+from . import emit, functions
+from .header import render_config_header
+
+UNIT_ORDER = ("controller", "plant", "paths")
+# Pointer and integer sizes of the LP64 hosts the work figures are quoted for [bytes].
+LP64 = dict(pointer=8, casadi_int=4, casadi_real=8)
+
+
+@dataclass(frozen=True)
+class GenerateReport:
+    """What a generation wrote and measured.
+
+    Attributes:
+        out_dir: the model's folder, <out>/<name>.
+        files: every file of the set, by name.
+        written: the files whose content changed (empty when the tree was up to date).
+        functions: per generated function: role, file, n_instructions, n_nodes, n_operations,
+            sz_arg, sz_res, sz_iw, sz_w and work_bytes (LP64).
+        step: the tracking step's name.
+    """
+
+    out_dir: Path
+    files: tuple[str, ...]
+    written: tuple[str, ...]
+    functions: dict[str, dict[str, Any]]
+    step: str
+
+    @property
+    def step_operations(self) -> int:
+        """The tracking step's arithmetic SX operations (instructions less inputs, outputs, constants)."""
+        return self.functions[self.step]["n_operations"]
+
+    @property
+    def step_work_bytes(self) -> int:
+        """The tracking step's work memory per call on LP64 [bytes]: w, iw and the arg/res pointers."""
+        return self.functions[self.step]["work_bytes"]
+
+    def text(self) -> str:
+        head = f"{'function':28s} {'ops':>6s} {'instr':>6s} {'nodes':>6s} {'arg':>4s} {'res':>4s} {'iw':>4s} {'w':>5s} {'bytes':>6s}"
+        lines = [head]
+        for name, fn in self.functions.items():
+            lines.append(f"{name:28s} {fn['n_operations']:6d} {fn['n_instructions']:6d} {fn['n_nodes']:6d} "
+                         f"{fn['sz_arg']:4d} {fn['sz_res']:4d} {fn['sz_iw']:4d} {fn['sz_w']:5d} {fn['work_bytes']:6d}")
+        fn = self.functions[self.step]
+        lines.append(
+            f"{self.step}: {fn['n_operations']} SX operations (n_instructions() = {fn['n_instructions']}, "
+            f"less {fn['n_input_reads']} input reads, {fn['n_output_writes']} output writes and "
+            f"{fn['n_constants']} constants; n_nodes() = {fn['n_nodes']}); work {fn['work_bytes']} bytes per call "
+            f"(w: {fn['sz_w']} doubles = {8 * fn['sz_w']} B, iw: {fn['sz_iw']} ints, arg/res: "
+            f"{fn['sz_arg']}+{fn['sz_res']} pointers; LP64)")
+        state = f"wrote {len(self.written)} of {len(self.files)} files" if self.written else \
+            f"all {len(self.files)} files up to date"
+        lines.append(f"{self.out_dir}: {state}")
+        return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------------------------
+# Where things go
+
+
+def source_root() -> Path | None:
+    """The repository root when running from a source checkout (firmware_sim/ beside codegen/)."""
+    root = Path(__file__).resolve().parent.parent
+    return root if (root / "firmware_sim" / "Makefile").is_file() else None
+
+
+def _portable_path(path: Path) -> str:
+    """A shipped URDF as "pcvcc:NAME" (machine-independent), any other as its absolute path."""
+    path = Path(path).resolve()
+    return f"pcvcc:{path.name}" if path.parent == URDF_DIR.resolve() else str(path)
+
+
+def portable_config(config: Config) -> dict[str, Any]:
+    """config.to_dict() without what depends on the machine or the spelling of the source:
+    no `source`, shipped URDFs as "pcvcc:NAME", and each URDF's SHA-256 (its content is what
+    the model is built from)."""
+    data = config.to_dict()
+    data.pop("source", None)
+    for side in ("left", "right"):
+        urdf = Path(getattr(config, side).urdf)
+        data[side]["urdf"] = _portable_path(urdf)
+        data[side]["urdf_sha256"] = hashlib.sha256(urdf.read_bytes()).hexdigest()
+    return data
+
+
+def is_default_config(config: Config) -> bool:
+    """Whether `config` is, in content, the shipped default whose C is committed in generated/."""
+    return portable_config(config) == portable_config(load_config(DEFAULT_CONFIG))
+
+
+def default_generated_root(config: Config) -> Path:
+    """Where `pcvcc generate`, `build` and `run --backend c` keep a config's C by default.
+
+    The shipped default config: generated/ in the checkout (committed). Any other config, or the
+    default at another rate: build/generated/ (not committed). Both under the current directory
+    when pcvcc is not run from a source checkout.
+    """
+    root = source_root() or Path.cwd()
+    return root / "generated" if is_default_config(config) else root / "build" / "generated"
+
+
+def config_at_rate(config: Config, rate_hz: float | None) -> Config:
+    """`config` with its rate replaced; the C of a step is generated for one period, so another
+    rate is another model, named "<name>_<rate>hz" ("sim_500hz", "sim_2500p5hz")."""
+    if rate_hz is None or float(rate_hz) == config.rate_hz:
+        return config
+    if not (rate_hz > 0 and rate_hz < float("inf")):
+        raise ConfigError(f"rate must be a positive number of Hz, got {rate_hz!r}", value=rate_hz)
+    tag = repr(float(rate_hz)).removesuffix(".0").replace(".", "p").replace("+", "").replace("-", "m")
+    return dataclasses.replace(config, name=f"{config.name}_{tag}hz", rate_hz=float(rate_hz))
+
+
+# --------------------------------------------------------------------------------------------
+# Rendering
+
+
+def _function_record(f: ca.Function, role: str, unit_file: str) -> dict[str, Any]:
+    ids = [f.instruction_id(k) for k in range(f.n_instructions())]
+    rec = dict(role=role, file=unit_file, n_instructions=f.n_instructions(), n_nodes=f.n_nodes(),
+               n_operations=functions.operation_count(f), n_input_reads=ids.count(ca.OP_INPUT),
+               n_output_writes=ids.count(ca.OP_OUTPUT), n_constants=ids.count(ca.OP_CONST),
+               sz_arg=f.sz_arg(), sz_res=f.sz_res(), sz_iw=f.sz_iw(), sz_w=f.sz_w())
+    rec["work_bytes"] = ((rec["sz_arg"] + rec["sz_res"]) * LP64["pointer"] + rec["sz_iw"] * LP64["casadi_int"]
+                         + rec["sz_w"] * LP64["casadi_real"])
+    return rec
+
+
+def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
+    """The fully resolved model as plain data: what the JSON holds and the header is rendered from."""
+    name = config.name
+    layout = ParamLayout.for_arms(config.m)
+    idents = functions.task_identifiers(config)
+    units = {u: [k for k in roles if functions.UNITS[k] == u] for u in UNIT_ORDER}
+    fn_records = {}
+    for unit, keys in units.items():
+        for key in keys:
+            for f in roles[key].functions.values():
+                fn_records[f.name()] = _function_record(f, key, f"{name}_{unit}.c")
+    tasks = []
+    for task_name, task in config.tasks.items():
+        tasks.append(dict(
+            name=task_name, description=task.description, solver=task.solver, duration=task.duration,
+            steps=int(round(task.duration / config.period)),
+            q0=[float(v) for v in initial_configuration(config, task.initial)],
+            params={s: [float(v) for v in task_parameters(config, task, scheme=s)] for s in SCHEMES},
+            path_function=roles["path"].functions[task_name].name(), ident=idents[task_name]))
+    step = roles["step"]
+    ports = lambda ps: [dict(name=p.name, size=p.size) for p in ps]  # noqa: E731
+    resolved = dict(
+        generator=dict(pcvcc=__version__, casadi=ca.__version__, pinocchio=pin.__version__, fk_route=route(),
+                       casadi_options=emit.CASADI_OPTIONS),
+        config=portable_config(config),
+        model=dict(name=name, m=config.m, nq=step.inputs[[p.name for p in step.inputs].index("q")].size,
+                   n_omega=config.n_omega, np=layout.size, rate_hz=config.rate_hz, period_s=config.period,
+                   plant_substeps=functions.plant_substeps(config)),
+        parameters=[dataclasses.asdict(f) for f in layout.fields],
+        roles={key: dict(functions={label: f.name() for label, f in role.functions.items()},
+                         inputs=ports(role.inputs), outputs=ports(role.outputs))
+               for key, role in roles.items()},
+        functions=fn_records,
+        log=dict(columns=log_columns(config.m)),
+        schemes=list(SCHEMES), solvers=list(SOLVERS), tasks=tasks,
+        headers=[f"{name}_{unit}.h" for unit in UNIT_ORDER],
+        files=file_names(name))
+    return resolved
+
+
+def file_names(name: str) -> list[str]:
+    """The fixed file set of model `name`."""
+    files = [f"{name}_{unit}.{ext}" for unit in UNIT_ORDER for ext in ("c", "h")]
+    return sorted(files + [f"{name}_config.h", f"{name}_resolved.json"])
+
+
+def _check_log_layout(resolved: dict[str, Any]) -> None:
+    """The harness writes [t, q, s, omega, r, r_p, |r_p - r|, x_sl, y_sl, active]; that must be
+    the Python log's column count, or the C backend's log would be misread."""
+    size = lambda role, kind, port: next(p["size"] for p in resolved["roles"][role][kind] if p["name"] == port)  # noqa: E731
+    n = (1 + size("step", "inputs", "q") + size("step", "inputs", "s") + size("step", "outputs", "omega")
+         + size("measure", "outputs", "r") + size("path", "outputs", "r_p") + 1 + 2
+         + size("step", "outputs", "active"))
+    if n != len(resolved["log"]["columns"]):
+        raise ConfigError(f"the harness's log row has {n} entries but log_columns(m) has "
+                          f"{len(resolved['log']['columns'])}", value=n)
+
+
+def render(config: Config) -> tuple[dict[str, str], dict[str, Any]]:
+    """Every file of `config`'s set as text, checked, and the resolved data.
+
+    Raises:
+        ConfigError: a task or port name cannot be used in C, or the interfaces do not fit the harness.
+        BuildError: CasADi's C breaks the firmware rules (see emit.check_c).
+    """
+    name = config.name
+    roles = functions.model_roles(config)
+    resolved = resolve(config, roles)
+    _check_log_layout(resolved)
+    first = emit.banner(name, __version__)
+    files: dict[str, str] = {}
+    for unit in UNIT_ORDER:
+        fns = [f for key, role in roles.items() if functions.UNITS[key] == unit for f in role.functions.values()]
+        stem = f"{name}_{unit}"
+        c_text, h_text = emit.casadi_c(fns, stem, prefix=stem)
+        files[f"{stem}.c"] = emit.normalise(c_text, first)
+        files[f"{stem}.h"] = emit.normalise(h_text, first, guard=f"PCVCC_{stem.upper()}_H")
+    files[f"{name}_config.h"] = render_config_header(resolved, first)
+    files[f"{name}_resolved.json"] = json.dumps(resolved, indent=2, sort_keys=True) + "\n"
+    for fname, text in files.items():
+        if fname.endswith((".c", ".h")):
+            emit.check_c(text, fname)
+    assert sorted(files) == resolved["files"]
+    return files, resolved
+
+
+# --------------------------------------------------------------------------------------------
+# Writing and checking
+
+
+def _write_if_changed(path: Path, text: str) -> bool:
+    data = text.encode()
+    if path.is_file() and path.read_bytes() == data:
+        return False
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.chmod(tmp, 0o644)  # mkstemp's 0600 would make a checkout's files private
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return True
+
+
+def generate(config: Config, out_dir: Path | str) -> GenerateReport:
+    """Write `config`'s C and resolved JSON into `out_dir`/<config.name>/.
+
+    Args:
+        config: the resolved config; its rate is the period the steps and plant are built for.
+        out_dir: the folder holding one sub-folder per model (e.g. the checkout's generated/).
+
+    Returns:
+        The report: files, which changed, and each function's operation count and work size.
+    """
+    files, resolved = render(config)
+    folder = Path(out_dir).resolve() / config.name
+    folder.mkdir(parents=True, exist_ok=True)
+    written = tuple(fname for fname, text in files.items() if _write_if_changed(folder / fname, text))
+    return GenerateReport(out_dir=folder, files=tuple(files), written=written, functions=resolved["functions"],
+                          step=resolved["roles"]["step"]["functions"]["tracking"])
+
+
+def stale_files(config: Config, out_dir: Path | str) -> list[str]:
+    """The files of `out_dir`/<name>/ that a fresh generation would change, add or remove.
+
+    Generates into a temporary folder and compares byte by byte. Files in the model's folder that
+    are not part of the set are reported too (a stale copy would still be compiled).
+    """
+    folder = Path(out_dir).resolve() / config.name
+    with tempfile.TemporaryDirectory(prefix="pcvcc-check-") as tmp:
+        fresh = generate(config, tmp)
+        stale = []
+        for fname in fresh.files:
+            target = folder / fname
+            if not target.is_file():
+                stale.append(f"{fname} (missing)")
+            elif not filecmp.cmp(target, fresh.out_dir / fname, shallow=False):
+                stale.append(f"{fname} (differs)")
+        if folder.is_dir():
+            stale += [f"{p.name} (not generated)" for p in sorted(folder.iterdir())
+                      if p.is_file() and p.name not in fresh.files]
+    return stale
