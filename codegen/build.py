@@ -1,0 +1,133 @@
+"""Build a generated model: the harness and a shared library, by firmware_sim/Makefile.
+
+make decides what to recompile from timestamps, which is not enough here: the same build folder
+can be fed from another generated folder (the committed generated/sim, then build/generated/sim
+of an edited config), whose files may be older than the objects. So the build also keeps a
+digest of every input and forces a full rebuild (make -B) when it changes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator
+
+from ..errors import BuildError
+from .generate import source_root
+
+STAMP = ".inputs.sha256"
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    """What a build produced.
+
+    Attributes:
+        name: the model.
+        build_dir: where the objects and outputs are.
+        harness: the harness executable.
+        library: the shared library of the generated functions.
+        rebuilt: whether the inputs had changed since the last build (a full rebuild ran).
+    """
+
+    name: str
+    build_dir: Path
+    harness: Path
+    library: Path
+    rebuilt: bool
+
+
+def firmware_dir() -> Path:
+    """firmware_sim/ of the source checkout.
+
+    Raises:
+        BuildError: pcvcc is not running from a source checkout (a wheel install has no harness).
+    """
+    root = source_root()
+    if root is None:
+        raise BuildError("firmware_sim/ not found beside the pcvcc package: building the harness needs a "
+                         "source checkout installed with `pip install -e .`")
+    return root / "firmware_sim"
+
+
+def default_build_dir(name: str) -> Path:
+    """build/<name>/ in the checkout (or under the current directory outside one)."""
+    return (source_root() or Path.cwd()) / "build" / name
+
+
+def _digest(gen_dir: Path, name: str, fw: Path) -> str:
+    h = hashlib.sha256()
+    inputs = sorted(gen_dir.glob(f"{name}_*")) + sorted(p for p in fw.iterdir() if p.is_file())
+    for path in inputs:
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    for var in ("CC", "OPT"):  # the Makefile's inputs from the environment
+        h.update(f"{var}={os.environ.get(var, '')}\0".encode())
+    return h.hexdigest()
+
+
+@contextlib.contextmanager
+def _locked(folder: Path) -> Iterator[None]:
+    """One build at a time per folder (tests and a user may build the same model)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / ".lock", "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def build(gen_dir: Path | str, build_dir: Path | str | None = None, *, name: str | None = None) -> BuildResult:
+    """Compile the generated C in `gen_dir` and the harness into `build_dir`.
+
+    Args:
+        gen_dir: the model's generated folder (e.g. generated/sim).
+        build_dir: where to build (default: build/<name>/).
+        name: the model (default: the folder's name).
+
+    Raises:
+        BuildError: no generated code there, make or the compiler is missing, or a compile failed
+            (with the compiler's messages).
+    """
+    gen_dir = Path(gen_dir).resolve()
+    name = name or gen_dir.name
+    build_dir = Path(build_dir).resolve() if build_dir is not None else default_build_dir(name)
+    fw = firmware_dir()
+    if not (gen_dir / f"{name}_config.h").is_file():
+        raise BuildError(f"no generated code for model {name!r} in {gen_dir}: run `pcvcc generate` first",
+                         value=str(gen_dir))
+    for path in (gen_dir, build_dir, fw):
+        if any(ch.isspace() for ch in str(path)):
+            raise BuildError(f"make cannot handle white space in paths: {path}", value=str(path))
+    make = shutil.which("make")
+    if make is None:
+        raise BuildError("`make` not found on PATH; it drives the firmware build (firmware_sim/Makefile)")
+    with _locked(build_dir):
+        digest = _digest(gen_dir, name, fw)
+        stamp = build_dir / STAMP
+        rebuilt = not stamp.is_file() or stamp.read_text().strip() != digest
+        cmd = [make, "--no-print-directory", "-f", str(fw / "Makefile"), f"MODEL={name}",
+               f"GEN_DIR={gen_dir}", f"BUILD_DIR={build_dir}"] + (["-B"] if rebuilt else [])
+        # a parent make's -j must not leak in: the build stays one compile at a time
+        env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
+        try:
+            done = subprocess.run(cmd, capture_output=True, text=True, check=False, env=env)
+        except OSError as exc:
+            raise BuildError(f"cannot run {make}: {exc}") from exc
+        if done.returncode != 0:
+            stamp.unlink(missing_ok=True)
+            raise BuildError(f"building model {name!r} failed (make exit status {done.returncode}):\n"
+                             f"{done.stderr.strip() or done.stdout.strip()}", value=" ".join(cmd))
+        fd, tmp = tempfile.mkstemp(dir=build_dir, prefix=f"{STAMP}.", suffix=".tmp")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(digest + "\n")
+        os.replace(tmp, stamp)
+    return BuildResult(name=name, build_dir=build_dir, harness=build_dir / f"{name}_harness",
+                       library=build_dir / f"lib{name}.so", rebuilt=rebuilt)
