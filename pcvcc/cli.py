@@ -10,7 +10,7 @@ from pathlib import Path
 from .config import DEFAULT_CONFIG, load_config
 from .errors import PcvccError
 
-BACKENDS = ("python",)
+BACKENDS = ("python", "c")
 
 
 def _add_config(p: argparse.ArgumentParser) -> None:
@@ -38,6 +38,18 @@ def _parser() -> argparse.ArgumentParser:
     chk = sub.add_parser("check-model", help="compare the symbolic model with Pinocchio's numeric one")
     chk.add_argument("--samples", type=int, default=50)
     _add_config(chk)
+
+    gen = sub.add_parser("generate", help="generate a config's C: controller, plant, paths, config header")
+    gen.add_argument("--out", type=Path, default=None,
+                     help="folder of model folders (default: generated/ for the shipped default config, "
+                          "build/generated/ for any other)")
+    gen.add_argument("--check", action="store_true",
+                     help="regenerate into a temporary folder; exit 1 naming the files that differ")
+    _add_config(gen)
+
+    bld = sub.add_parser("build", help="build a generated config's firmware harness and shared library "
+                                       "into build/<name>/")
+    _add_config(bld)
     return ap
 
 
@@ -71,10 +83,23 @@ def _cmd_check_model(args: argparse.Namespace) -> int:
     return 0 if report.ok else 1
 
 
+def _cmd_generate(args: argparse.Namespace) -> int:
+    from .codegen.commands import generate_command
+
+    return generate_command(args.config, args.out, args.check)
+
+
+def _cmd_build(args: argparse.Namespace) -> int:
+    from .codegen.commands import build_command
+
+    return build_command(args.config)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"run": _cmd_run, "check-model": _cmd_check_model}[args.command](args)
+        return {"run": _cmd_run, "check-model": _cmd_check_model, "generate": _cmd_generate,
+                "build": _cmd_build}[args.command](args)
     except PcvccError as exc:
         print(f"pcvcc: error: {exc}", file=sys.stderr)
         return 2

@@ -51,11 +51,17 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     bar = ProgressBar(f"{task_name} ({backend})") if progress else None
     if backend == "python":
         log = run_python(setup, progress=bar)
+    elif backend == "c":
+        from .c_backend import run_c
+
+        log = run_c(setup, progress=bar)
     else:
-        raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python",))
+        raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python", "c"))
     summary = run_metrics(log, setup.task)
     summary.update(steps=steps_of(setup), rate_hz=1.0 / setup.h, backend=backend, scheme=scheme,
                    task=task_name, config=config.name)
+    if "c_timing" in log.meta:
+        summary["c_timing"] = log.meta["c_timing"]
     folder = Path(out_dir) / f"{task_name}-{scheme}-{backend}"
     log.write_csv(folder / "log.csv")
     write_json(folder / "results.json", summary)

@@ -1,0 +1,114 @@
+"""The C backend: a task run by the generated controller in the firmware harness.
+
+generate (only files whose bytes change are rewritten) -> build (make, incremental) -> run the
+harness -> read its CSV into a RunLog with the Python backend's columns and row semantics.
+
+Where the C lives: the shipped default config at its own rate is the committed generated/sim/;
+any other config, or another --rate (a new model "<name>_<rate>hz", since the steps are generated
+for one period), is generated into build/generated/<name>/. The build goes to build/<name>/.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..codegen.build import BuildResult, build
+from ..codegen.generate import config_at_rate, default_generated_root, generate, source_root
+from ..errors import PcvccError
+from .log import RunLog
+from .runner import Progress, TaskSetup, steps_of
+
+
+def _rate_of(setup: TaskSetup) -> float:
+    """The rate whose period 1 / rate is exactly setup.h (1 / (1 / x) can be off by an ulp)."""
+    rate = 1.0 / setup.h
+    for candidate in (rate, math.nextafter(rate, math.inf), math.nextafter(rate, 0.0)):
+        if 1.0 / candidate == setup.h:
+            return candidate
+    return rate
+
+
+def prepare(setup: TaskSetup, *, generated_root: Path | None = None,
+            build_root: Path | None = None) -> tuple[Path, BuildResult]:
+    """Generate (if anything changed) and build the model that runs `setup`.
+
+    Args:
+        setup: the resolved task; its config and period pick the model.
+        generated_root: folder of the model folders (default: see the module docstring).
+        build_root: folder of the build folders (default: build/ in the checkout).
+
+    Returns:
+        The model's generated folder and the build.
+    """
+    rate = _rate_of(setup)
+    config = setup.config if 1.0 / setup.config.rate_hz == setup.h else config_at_rate(setup.config, rate)
+    root = Path(generated_root) if generated_root is not None else default_generated_root(config)
+    report = generate(config, root)
+    checkout = source_root()
+    if report.written and checkout is not None and root.resolve() == checkout / "generated":
+        print(f"pcvcc: regenerated {', '.join(report.written)} in {report.out_dir} (commit them)",
+              file=sys.stderr)
+    build_dir = Path(build_root) / config.name if build_root is not None else None
+    result = build(report.out_dir, build_dir, name=config.name)
+    _check_task_data(report.out_dir / f"{config.name}_resolved.json", setup)
+    return report.out_dir, result
+
+
+def _check_task_data(resolved_json: Path, setup: TaskSetup) -> None:
+    """The harness takes q0 and p from the generated task table; they must be the setup's."""
+    resolved = json.loads(resolved_json.read_text())
+    task = next((t for t in resolved["tasks"] if t["name"] == setup.task.name), None)
+    if task is None:
+        raise PcvccError(f"task {setup.task.name!r} is not in {resolved_json}")
+    if not (np.array_equal(task["q0"], setup.q0) and np.array_equal(task["params"][setup.scheme], setup.params)
+            and task["steps"] == steps_of(setup)):
+        raise PcvccError(f"the generated task table in {resolved_json} does not match task "
+                         f"{setup.task.name!r} ({setup.scheme}): regenerate")
+
+
+def run_c(setup: TaskSetup, *, progress: Progress | None = None, steps: int | None = None,
+          generated_root: Path | None = None, build_root: Path | None = None) -> RunLog:
+    """Run the task closed-loop in the C harness; same log as run_python.
+
+    Args:
+        setup: the resolved task.
+        progress: called as progress(k, total) before and after the run.
+        steps: run only the first `steps` periods (default: the whole task).
+        generated_root: see `prepare`.
+        build_root: see `prepare`.
+
+    Returns:
+        The log; meta["c_timing"] holds the harness's controller call times [ns] and missed
+        deadlines.
+    """
+    n_steps = steps_of(setup) if steps is None else steps
+    if progress is not None:
+        progress(0, n_steps)
+    _, result = prepare(setup, generated_root=generated_root, build_root=build_root)
+    with tempfile.TemporaryDirectory(prefix="pcvcc-c-run-") as tmp:
+        log_path, timing_path = Path(tmp) / "log.csv", Path(tmp) / "timing.json"
+        cmd = [str(result.harness), "--task", setup.task.name, "--scheme", setup.scheme,
+               "--out", str(log_path), "--timing", str(timing_path)]
+        if steps is not None:
+            cmd += ["--steps", str(steps)]
+        try:
+            done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        except OSError as exc:
+            raise PcvccError(f"cannot run the harness {result.harness}: {exc}") from exc
+        if done.returncode != 0:
+            raise PcvccError(f"the C harness failed (exit status {done.returncode}): {' '.join(cmd)}\n"
+                             f"{done.stderr.strip()}")
+        log = RunLog.read_csv(log_path, setup.config.m)
+        timing = json.loads(timing_path.read_text())
+    if progress is not None:
+        progress(n_steps, n_steps)
+    log.meta = dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / setup.h, backend="c",
+                    model=result.name, harness=str(result.harness), c_timing=timing)
+    return log
