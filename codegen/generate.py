@@ -185,6 +185,8 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
     step = roles["step"]
     ports = lambda ps: [dict(name=p.name, size=p.size) for p in ps]  # noqa: E731
     resolved = dict(
+        # JSON has no comments: the banner is the first key instead ("_" sorts before letters)
+        _generated=emit.banner(name, __version__),
         generator=dict(pcvcc=__version__, casadi=ca.__version__, pinocchio=pin.__version__, fk_route=route(),
                        casadi_options=emit.CASADI_OPTIONS),
         config=portable_config(config),
