@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/pcvcc run ok-straight --backend python
+	$(VENV)/bin/pcvcc run ok-straight --backend c
 
 test: $(STAMP)
 	$(PY) -m pytest -q

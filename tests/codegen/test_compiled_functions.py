@@ -1,0 +1,138 @@
+"""Each generated function, compiled, against the CasADi Function it came from (1e-12, relative
+where values exceed 1) at 1000 seeded inputs in realistic ranges; the plant and the measurement
+also against the Python plant's numpy RK4 and Pinocchio's numeric kinematics."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from pcvcc.codegen import functions
+from pcvcc.codegen.load import CompiledFunction, load_library
+from pcvcc.controller.params import ParamLayout, task_parameters
+from pcvcc.model.arm_kinematics import inspect_arm
+from pcvcc.sim.plant import Plant
+from pcvcc.sim.runner import SCHEMES
+
+N_SAMPLES = 1000
+TOL = 1e-12
+SEED = 20240604
+
+NAMES = ["sim_step_tracking", "sim_step_adjust", "sim_plant_step", "sim_measure", "sim_path_ok_straight",
+         "sim_path_ok_spin", "sim_path_adjust", "sim_path_adjust_rho0", "sim_path_hexagon"]
+
+
+@pytest.fixture(scope="module")
+def roles(config):
+    return functions.model_roles(config)
+
+
+@pytest.fixture(scope="module")
+def library(c_model):
+    return load_library(c_model.build.library)
+
+
+class Sampler:
+    """Inputs by port name, in the ranges the controller meets: q inside the joint limits, r_p
+    near r(q), parameters of the shipped tasks with gains and targets perturbed."""
+
+    def __init__(self, config, robot, rng: np.random.Generator):
+        self.config, self.robot, self.rng = config, robot, rng
+        infos = [inspect_arm(arm.urdf, arm.frame) for arm in (config.left, config.right)]
+        self.lower = np.concatenate([i.lower for i in infos])
+        self.upper = np.concatenate([i.upper for i in infos])
+        self.layout = ParamLayout.for_arms(config.m)
+
+    def q(self, n: int) -> np.ndarray:
+        rng = self.rng
+        base = np.c_[rng.uniform(-3, 3, (n, 2)), rng.uniform(-np.pi, np.pi, n), rng.uniform(-100, 100, (n, 2))]
+        return np.c_[base, rng.uniform(self.lower, self.upper, (n, self.lower.size))]
+
+    def p(self, n: int) -> np.ndarray:
+        rng, L = self.rng, self.layout
+        tasks = list(self.config.tasks.values())
+        out = np.empty((n, L.size))
+        for k in range(n):
+            p = task_parameters(self.config, tasks[rng.integers(len(tasks))], scheme=SCHEMES[rng.integers(2)])
+            for name in ("zeta", "sigma", "alpha", "lambda1", "lambda2", "lambda3", "b"):
+                p[L.field(name).offset] *= np.exp(rng.uniform(-0.7, 0.7))
+            for name, spread in (("rho", 2.0), ("x_p", 0.5), ("y_p", 0.5), ("theta_lp", 0.3), ("theta_rp", 0.3)):
+                f = L.field(name)
+                p[f.offset:f.offset + f.size] += rng.uniform(-spread, spread, f.size)
+            out[k] = p
+        return out
+
+    def inputs(self, f, n: int) -> list[np.ndarray]:
+        """One (n, size) array per input of f."""
+        rng = self.rng
+        drawn: dict[str, np.ndarray] = {}
+        for i, name in enumerate(f.name_in()):
+            size = f.size1_in(i)
+            if name == "t":
+                drawn[name] = rng.uniform(-0.5, 10.5, (n, 1))       # paths clip outside [0, T]
+            elif name == "q":
+                drawn[name] = self.q(n)
+            elif name == "s":
+                drawn[name] = rng.uniform(-0.5, 0.5, (n, size))
+            elif name == "r_p":
+                r = np.asarray(self.robot.r.map(n)(drawn["q"].T)).T
+                drawn[name] = r + rng.normal(0, 0.01, (n, size))
+            elif name == "dr_p":
+                drawn[name] = rng.uniform(-0.5, 0.5, (n, size))
+            elif name == "p":
+                drawn[name] = self.p(n)
+            elif name == "omega":
+                drawn[name] = rng.uniform(self.config.omega_min, self.config.omega_max, (n, size))
+            else:
+                raise AssertionError(f"{f.name()}: no sampler for input {name!r}; add one")
+        return [drawn[name] for name in f.name_in()]
+
+
+def _function(roles, name):
+    return next(f for role in roles.values() for f in role.functions.values() if f.name() == name)
+
+
+def test_every_generated_function_is_covered(roles):
+    assert sorted(f.name() for role in roles.values() for f in role.functions.values()) == sorted(NAMES)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_compiled_function_equals_its_casadi_function(name, config, robot, roles, library):
+    f = _function(roles, name)
+    compiled = CompiledFunction(library, name)
+    assert compiled.sizes_in == [f.numel_in(i) for i in range(f.n_in())]
+    assert compiled.sizes_out == [f.numel_out(i) for i in range(f.n_out())]
+    rng = np.random.default_rng([SEED, NAMES.index(name)])
+    ins = Sampler(config, robot, rng).inputs(f, N_SAMPLES)
+    ref = [np.asarray(v) for v in f.map(N_SAMPLES).call([ca.DM(a.T) for a in ins])]
+    got = [np.empty((N_SAMPLES, n)) for n in compiled.sizes_out]
+    for k in range(N_SAMPLES):
+        for j, v in enumerate(compiled(*[a[k] for a in ins])):
+            got[j][k] = v
+    for j, out_name in enumerate(f.name_out()):
+        want = ref[j].T.reshape(N_SAMPLES, -1)
+        err = np.abs(got[j] - want) / np.maximum(1.0, np.abs(want))
+        worst = np.unravel_index(np.argmax(err), err.shape)
+        assert err.max() <= TOL, (f"{name}.{out_name}: relative error {err.max():.2e} at sample {worst[0]}, "
+                                  f"entry {worst[1]}: C {got[j][worst]!r} vs CasADi {want[worst]!r}")
+
+
+def test_compiled_plant_step_equals_the_python_plant(config, robot, library):
+    plant, compiled = Plant(config), CompiledFunction(library, "sim_plant_step")
+    sampler = Sampler(config, robot, np.random.default_rng(SEED))
+    qs, omegas = sampler.q(N_SAMPLES), np.random.default_rng(SEED + 1).uniform(
+        config.omega_min, config.omega_max, (N_SAMPLES, config.n_omega))
+    worst = 0.0
+    for q, omega in zip(qs, omegas):
+        want = plant.advance(q, omega, config.period)
+        worst = max(worst, float(np.max(np.abs(compiled(q, omega)[0] - want) / np.maximum(1.0, np.abs(want)))))
+    assert worst <= 1e-15, f"C plant vs numpy plant: relative {worst:.2e}"
+
+
+def test_compiled_measurement_equals_pinocchio_numeric_kinematics(config, robot, library):
+    plant, compiled = Plant(config), CompiledFunction(library, "sim_measure")
+    for q in Sampler(config, robot, np.random.default_rng(SEED)).q(N_SAMPLES):
+        r, s_l = compiled(q)
+        np.testing.assert_allclose(r, plant.measure(q), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(s_l, plant.mount_points(q)[0], rtol=0, atol=1e-12)
