@@ -109,6 +109,7 @@ def run_c(setup: TaskSetup, *, progress: Progress | None = None, steps: int | No
         timing = json.loads(timing_path.read_text())
     if progress is not None:
         progress(n_steps, n_steps)
+        sys.stderr.write(done.stderr)  # the harness's timing line, for whoever watches the run
     log.meta = dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / setup.h, backend="c",
                     model=result.name, harness=str(result.harness), c_timing=timing)
     return log
