@@ -134,8 +134,9 @@ def arm_fk_function(urdf: Path, frame: str, name: str = "arm_fk") -> casadi.Func
 
     Returns:
         An SX Function with input ``theta`` (nq x 1, [rad]) and outputs ``p`` (3 x 1, [m], frame
-        origin in the URDF root frame) and ``R`` (3 x 3, frame orientation in the root frame).
-        Calling it with SX arguments inlines the expressions.
+        origin in the URDF root frame), ``R`` (3 x 3, frame orientation in the root frame) and
+        ``J`` (3 x nq, dp/dtheta from Pinocchio's geometric frame Jacobian, far fewer operations
+        than differentiating ``p``). Calling it with SX arguments inlines the expressions.
 
     Raises:
         ModelError: the URDF or frame is unusable (see :func:`inspect_arm`).
@@ -150,7 +151,7 @@ def arm_fk_function(urdf: Path, frame: str, name: str = "arm_fk") -> casadi.Func
     if cpin is not None:
         return _fk_with_pinocchio_casadi(cpin, model, frame_id, name)
     f = casadi.Function.load(str(_saved_function(urdf, frame, name)))
-    if not f.is_a("SXFunction") or f.size1_in(0) != info.nq:
+    if not f.is_a("SXFunction") or f.size1_in(0) != info.nq or f.name_out() != ["p", "R", "J"]:
         raise BuildError(f"the helper's Function for {urdf} is not an SX Function of {info.nq} angles")
     return f
 
@@ -276,15 +277,36 @@ def _cpin():
     return cpin
 
 
+def _snapped_placement(M: pin.SE3) -> pin.SE3:
+    """The C++ helper's snap: entries within 1e-15 of 0 or +-1 become exact (cos(pi/2) = 6e-17
+    would otherwise be a live operand in every product of the symbolic kinematics)."""
+    def snap(a: np.ndarray) -> np.ndarray:
+        out = a.copy()
+        for v in (0.0, 1.0, -1.0):
+            out[np.abs(out - v) < 1e-15] = v
+        return out
+
+    return pin.SE3(snap(M.rotation), snap(M.translation))
+
+
 def _fk_with_pinocchio_casadi(cpin, model: pin.Model, frame_id: int, name: str) -> casadi.Function:
+    model = model.copy()
+    for i in range(len(model.jointPlacements)):
+        model.jointPlacements[i] = _snapped_placement(model.jointPlacements[i])
+    for i in range(len(model.frames)):
+        frame = model.frames[i]
+        frame.placement = _snapped_placement(frame.placement)
+        model.frames[i] = frame
     cmodel = cpin.Model(model)
     cdata = cmodel.createData()
     theta = casadi.SX.sym("theta", model.nq)
-    cpin.framesForwardKinematics(cmodel, cdata, theta)
+    cpin.computeJointJacobians(cmodel, cdata, theta)
+    cpin.updateFramePlacements(cmodel, cdata)
     placement = cdata.oMf[frame_id]
     p = casadi.SX(placement.translation)
     R = casadi.SX(placement.rotation)
-    return casadi.Function(name, [theta], [p, R], ["theta"], ["p", "R"])
+    J = casadi.SX(cpin.getFrameJacobian(cmodel, cdata, frame_id, cpin.LOCAL_WORLD_ALIGNED))[0:3, :]
+    return casadi.Function(name, [theta], [p, R, J], ["theta"], ["p", "R", "J"])
 
 
 # --- route 2: the C++ helper ------------------------------------------------------------------

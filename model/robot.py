@@ -52,7 +52,9 @@ def symbolic_kinematics(q: ca.SX, config: Config, fk_left: ca.Function, fk_right
     base = ca.vertcat(q[0], q[1], 0)
     s_l = base + B @ off_l
     s_r = base + B @ off_r
-    r = ca.vertcat(B @ fk_left(theta_l)[0] + s_l, B @ fk_right(theta_r)[0] + s_r)  # Eq. 10
+    p_l, _, J_l = fk_left(theta_l)
+    p_r, _, J_r = fk_right(theta_r)
+    r = ca.vertcat(B @ p_l + s_l, B @ p_r + s_r)  # Eq. 10
 
     D2 = plat.base_rates(pf)  # [v; mu'] per wheel rate
     v_row, mu_row = D2[0, :], D2[1, :]
@@ -61,8 +63,13 @@ def symbolic_kinematics(q: ca.SX, config: Config, fk_left: ca.Function, fk_right
     N[1, 0:2] = ca.sin(mu) * v_row
     N[2, 0:2] = mu_row
     N[3:, :] = ca.SX.eye(2 + 2 * m)
-    K = ca.jacobian(r, q) @ N                         # Eq. 11, exactly
-    C = (ca.jacobian(s_l, q) @ N)[0:2, 0:2]           # Eq. 8, rows x and y of s_l
+    # Eq. 11, exactly: the platform block differentiates r in (x_sp, y_sp, mu) only (cheap: the
+    # arm positions do not depend on them); the joint block is the arms' geometric Jacobians
+    # rotated into the world, which costs far less than differentiating the forward kinematics.
+    K_platform = ca.jacobian(r, q[0:3]) @ N[0:3, 0:2]
+    zeros = ca.SX.zeros(3, m)
+    K = ca.horzcat(K_platform, ca.vertcat(ca.horzcat(B @ J_l, zeros), ca.horzcat(zeros, B @ J_r)))
+    C = (ca.jacobian(s_l, q[0:3]) @ N[0:3, 0:2])[0:2, :]   # Eq. 8, rows x and y of s_l
     return r, K, s_l, C, N
 
 

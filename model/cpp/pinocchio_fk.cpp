@@ -4,13 +4,15 @@
 //
 // Loads URDF (fixed base), casts the model to casadi::SX, runs forwardKinematics and
 // updateFramePlacements on a symbolic configuration and saves the SX Function
-//   NAME(theta[nq]) -> (p[3], R[3x3])
-// (frame origin and rotation in the URDF root frame) with casadi::Function::save to OUTPUT.
+//   NAME(theta[nq]) -> (p[3], R[3x3], J[3 x nq])
+// (frame origin and rotation in the URDF root frame, and the origin's Jacobian dp/dtheta from
+// Pinocchio's geometric frame Jacobian) with casadi::Function::save to OUTPUT.
 // It exists because the pip wheels of Pinocchio lack the Python module pinocchio.casadi but ship
 // the C++ headers of the same interface; pcvcc/model/arm_kinematics.py compiles and runs it.
 //
 // Exit status: 0 on success, 2 on bad arguments or an unusable model, 1 on any other error.
 
+#include <cmath>
 #include <exception>
 #include <iostream>
 #include <string>
@@ -23,6 +25,7 @@
 #include "pinocchio/algorithm/model.hpp"
 #include "pinocchio/algorithm/kinematics.hpp"
 #include "pinocchio/algorithm/frames.hpp"
+#include "pinocchio/algorithm/jacobian.hpp"
 #include "pinocchio/parsers/urdf.hpp"
 
 namespace
@@ -30,6 +33,35 @@ namespace
   using ModelSX = pinocchio::ModelTpl<casadi::SX>;
   using DataSX = pinocchio::DataTpl<casadi::SX>;
   using VectorSX = Eigen::Matrix<casadi::SX, Eigen::Dynamic, 1>;
+
+  // Quarter turns in a URDF parse to cos(pi/2) = 6e-17 rather than 0. Cast to SX, such
+  // entries are live operands: snapping them to exact 0 and +-1 lets CasADi drop whole terms.
+  // The change to the kinematics is below 1e-15 m.
+  double snapped(double x)
+  {
+    constexpr double tol = 1e-15;
+    if (std::abs(x) < tol)
+      return 0.0;
+    if (std::abs(x - 1.0) < tol)
+      return 1.0;
+    if (std::abs(x + 1.0) < tol)
+      return -1.0;
+    return x;
+  }
+
+  void snap(pinocchio::SE3 & placement)
+  {
+    Eigen::Matrix3d R = placement.rotation();
+    Eigen::Vector3d p = placement.translation();
+    for (int r = 0; r < 3; ++r)
+    {
+      p[r] = snapped(p[r]);
+      for (int c = 0; c < 3; ++c)
+        R(r, c) = snapped(R(r, c));
+    }
+    placement.rotation(R);
+    placement.translation(p);
+  }
 
   int fail(int status, const std::string & message)
   {
@@ -56,6 +88,11 @@ int main(int argc, char ** argv)
     if (model.nq != model.nv)
       return fail(2, "the model has joints whose configuration is not one angle (nq != nv)");
 
+    for (auto & placement : model.jointPlacements)
+      snap(placement);
+    for (auto & f : model.frames)
+      snap(f.placement);
+
     const ModelSX model_sx = model.cast<casadi::SX>();
     DataSX data_sx(model_sx);
 
@@ -65,20 +102,28 @@ int main(int argc, char ** argv)
     for (Eigen::Index i = 0; i < model.nq; ++i)
       q[i] = theta(static_cast<casadi_int>(i));
 
-    pinocchio::forwardKinematics(model_sx, data_sx, q);
+    // computeJointJacobians runs the forward kinematics too: one pass gives placements and axes
+    pinocchio::computeJointJacobians(model_sx, data_sx, q);
     pinocchio::updateFramePlacements(model_sx, data_sx);
 
-    const auto & placement = data_sx.oMf[model.getFrameId(frame)];
+    const auto frame_id = model.getFrameId(frame);
+    const auto & placement = data_sx.oMf[frame_id];
+    Eigen::Matrix<casadi::SX, 6, Eigen::Dynamic> J6(6, model.nv);
+    J6.setZero();
+    pinocchio::getFrameJacobian(model_sx, data_sx, frame_id, pinocchio::LOCAL_WORLD_ALIGNED, J6);
     casadi::SX p = casadi::SX::zeros(3, 1);
     casadi::SX R = casadi::SX::zeros(3, 3);
+    casadi::SX J = casadi::SX::zeros(3, model.nv);
     for (int r = 0; r < 3; ++r)
     {
       p(r) = placement.translation()[r];
       for (int c = 0; c < 3; ++c)
         R(r, c) = placement.rotation()(r, c);
+      for (Eigen::Index c = 0; c < model.nv; ++c)
+        J(r, static_cast<casadi_int>(c)) = J6(r, c);
     }
 
-    casadi::Function f(name, {theta}, {p, R}, {"theta"}, {"p", "R"});
+    casadi::Function f(name, {theta}, {p, R, J}, {"theta"}, {"p", "R", "J"});
     f.save(output);
   }
   catch (const std::exception & e)

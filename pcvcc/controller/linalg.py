@@ -54,6 +54,18 @@ def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
     return ldl_solve(ldl(A), b)
 
 
+def gram(K: ca.SX) -> ca.SX:
+    """K K' computed once per pair: the product is symmetric, which SX multiplication does not
+    know, so it would compute both triangles."""
+    n = K.shape[0]
+    A = ca.SX.zeros(n, n)
+    for i in range(n):
+        for j in range(i + 1):
+            A[i, j] = ca.dot(K[i, :], K[j, :])
+            A[j, i] = A[i, j]
+    return A
+
+
 def clamp(x: ca.SX, lo: ca.SX, hi: ca.SX) -> ca.SX:
     """Projection onto the box [lo, hi] (the activation P of Eq. 27)."""
     return ca.fmin(ca.fmax(x, lo), hi)

@@ -48,7 +48,7 @@ def controller_step(model, layout: ParamLayout, h: float, solver: str = "trackin
     P = layout.unpack(p)
 
     r, K, s_l, C2 = model.kinematics(q)
-    A = K @ K.T
+    A = linalg.gram(K)
     eye = ca.SX.eye(6)
     I = criterion.criterion_vector(t, q, s_l, P, model.m, h)
     L = criterion.least_squares_L(C2, P["b"], I)

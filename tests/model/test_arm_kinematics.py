@@ -73,18 +73,18 @@ def test_route_is_cpp_helper_on_pip_install_without_pinocchio_casadi():
 
 
 @pytest.mark.parametrize("arm", ARMS)
-def test_fk_function_is_sx_with_named_theta_p_R(fk_functions, arm):
+def test_fk_function_is_sx_with_named_theta_p_R_J(fk_functions, arm):
     f = fk_functions[arm]
     nq = ak.inspect_arm(*ARMS[arm]).nq
     assert f.is_a("SXFunction")
     assert f.name() == "arm_fk"
-    assert f.name_in() == ["theta"] and f.name_out() == ["p", "R"]
+    assert f.name_in() == ["theta"] and f.name_out() == ["p", "R", "J"]
     assert f.size_in("theta") == (nq, 1)
-    assert f.size_out("p") == (3, 1) and f.size_out("R") == (3, 3)
+    assert f.size_out("p") == (3, 1) and f.size_out("R") == (3, 3) and f.size_out("J") == (3, nq)
     assert all(f.sparsity_out(i).is_dense() for i in range(2))
     # Calling with SX symbols inlines the expressions instead of embedding a call node.
     q = casadi.SX.sym("q", nq)
-    p, R = f(q)
+    p, R, _ = f(q)
     assert isinstance(p, casadi.SX) and isinstance(R, casadi.SX)
     assert casadi.depends_on(p, q) and casadi.depends_on(R, q)
 
@@ -94,19 +94,20 @@ def test_p_R_and_jacobian_match_numeric_pinocchio_at_random_configs(fk_functions
     urdf, frame = ARMS[arm]
     info = ak.inspect_arm(urdf, frame)
     theta = casadi.SX.sym("theta", info.nq)
-    p_sym, R_sym = fk_functions[arm](theta)
-    check = casadi.Function("check", [theta], [p_sym, R_sym, casadi.jacobian(p_sym, theta)])
+    p_sym, R_sym, J_sym = fk_functions[arm](theta)
+    check = casadi.Function("check", [theta], [p_sym, R_sym, J_sym, casadi.jacobian(p_sym, theta)])
 
     model = pin.buildModelFromUrdf(str(urdf))
     data = model.createData()
     fid = model.getFrameId(frame)
     for q in _random_configs(info, seed=sum(map(ord, arm))):
-        p, R, J = (np.array(v) for v in check(q))
+        p, R, J, J_ad = (np.array(v) for v in check(q))
         pin.framesForwardKinematics(model, data, q)
         J_ref = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
         np.testing.assert_allclose(p.ravel(), data.oMf[fid].translation, rtol=0, atol=1e-12)
         np.testing.assert_allclose(R, data.oMf[fid].rotation, rtol=0, atol=1e-12)
         np.testing.assert_allclose(J, J_ref, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(J_ad, J_ref, rtol=0, atol=1e-12)   # J is dp/dtheta
 
 
 def test_sawyer_check_point_position(fk_functions):
