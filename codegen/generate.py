@@ -289,6 +289,26 @@ def generate(config: Config, out_dir: Path | str) -> GenerateReport:
                           step=resolved["roles"]["step"]["functions"]["tracking"])
 
 
+def _json_keys_differing(old: Path, new: Path) -> str:
+    """For the resolved JSON: which top-level sections differ (a "generator" difference alone
+    means another casadi or pinocchio version, not another model)."""
+    if old.suffix != ".json":
+        return ""
+    try:
+        a, b = json.loads(old.read_text()), json.loads(new.read_text())
+    except ValueError:
+        return ""
+    keys = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+    detail = ", ".join(keys)
+    if "generator" in keys:
+        ga, gb = a.get("generator", {}), b.get("generator", {})
+        versions = [f"{k} {ga.get(k)} -> {gb.get(k)}" for k in ("casadi", "pinocchio", "fk_route", "pcvcc")
+                    if ga.get(k) != gb.get(k)]
+        if versions:
+            detail += f"; {', '.join(versions)}"
+    return f" in {detail}" if detail else ""
+
+
 def stale_files(config: Config, out_dir: Path | str) -> list[str]:
     """The files of `out_dir`/<name>/ that a fresh generation would change, add or remove.
 
@@ -304,7 +324,7 @@ def stale_files(config: Config, out_dir: Path | str) -> list[str]:
             if not target.is_file():
                 stale.append(f"{fname} (missing)")
             elif not filecmp.cmp(target, fresh.out_dir / fname, shallow=False):
-                stale.append(f"{fname} (differs)")
+                stale.append(f"{fname} (differs{_json_keys_differing(target, fresh.out_dir / fname)})")
         if folder.is_dir():
             stale += [f"{p.name} (not generated)" for p in sorted(folder.iterdir())
                       if p.is_file() and p.name not in fresh.files]
