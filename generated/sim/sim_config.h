@@ -112,12 +112,12 @@
 #define PCVCC_SIM_STEP_OUT_S_L_SIZE 3
 
 /* Work per call (CasADi sz_arg, sz_res, sz_iw, sz_w): callers pass arrays this large */
-/* sim_measure: 570 operations (616 SX instructions) */
+/* sim_measure: 354 operations (395 SX instructions) */
 #define PCVCC_SIM_MEASURE_SZ_ARG 1
 #define PCVCC_SIM_MEASURE_SZ_RES 2
 #define PCVCC_SIM_MEASURE_SZ_IW 0
-#define PCVCC_SIM_MEASURE_SZ_W 56
-#define PCVCC_SIM_MEASURE_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 56 * sizeof(casadi_real))
+#define PCVCC_SIM_MEASURE_SZ_W 39
+#define PCVCC_SIM_MEASURE_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 39 * sizeof(casadi_real))
 /* sim_path_adjust: 0 operations (17 SX instructions) */
 #define PCVCC_SIM_PATH_ADJUST_SZ_ARG 1
 #define PCVCC_SIM_PATH_ADJUST_SZ_RES 2
@@ -154,23 +154,23 @@
 #define PCVCC_SIM_PLANT_STEP_SZ_IW 0
 #define PCVCC_SIM_PLANT_STEP_SZ_W 43
 #define PCVCC_SIM_PLANT_STEP_WORK_BYTES (2 * sizeof(const casadi_real *) + 1 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 43 * sizeof(casadi_real))
-/* sim_step_adjust: 2904 operations (3056 SX instructions) */
+/* sim_step_adjust: 1356 operations (1503 SX instructions) */
 #define PCVCC_SIM_STEP_ADJUST_SZ_ARG 6
 #define PCVCC_SIM_STEP_ADJUST_SZ_RES 6
 #define PCVCC_SIM_STEP_ADJUST_SZ_IW 0
-#define PCVCC_SIM_STEP_ADJUST_SZ_W 163
-#define PCVCC_SIM_STEP_ADJUST_WORK_BYTES (6 * sizeof(const casadi_real *) + 6 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 163 * sizeof(casadi_real))
-/* sim_step_tracking: 3635 operations (3794 SX instructions) */
+#define PCVCC_SIM_STEP_ADJUST_SZ_W 125
+#define PCVCC_SIM_STEP_ADJUST_WORK_BYTES (6 * sizeof(const casadi_real *) + 6 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 125 * sizeof(casadi_real))
+/* sim_step_tracking: 2009 operations (2163 SX instructions) */
 #define PCVCC_SIM_STEP_TRACKING_SZ_ARG 6
 #define PCVCC_SIM_STEP_TRACKING_SZ_RES 6
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0
-#define PCVCC_SIM_STEP_TRACKING_SZ_W 183
-#define PCVCC_SIM_STEP_TRACKING_WORK_BYTES (6 * sizeof(const casadi_real *) + 6 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 183 * sizeof(casadi_real))
+#define PCVCC_SIM_STEP_TRACKING_SZ_W 147
+#define PCVCC_SIM_STEP_TRACKING_WORK_BYTES (6 * sizeof(const casadi_real *) + 6 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 147 * sizeof(casadi_real))
 /* The largest over all functions, and at least 1 so that each can size a C array */
 #define PCVCC_SIM_MAX_SZ_ARG 6
 #define PCVCC_SIM_MAX_SZ_RES 6
 #define PCVCC_SIM_MAX_SZ_IW 1
-#define PCVCC_SIM_MAX_SZ_W 183
+#define PCVCC_SIM_MAX_SZ_W 147
 
 /* Log: one CSV row per control instant, these columns */
 #define PCVCC_SIM_LOG_N_COLUMNS 67

@@ -90,7 +90,7 @@ static const casadi_int casadi_s1[3] = {6, 1, 1};
 
 /* sim_path_ok_straight:(t)->(r_p[6],dr_p[6]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=7.7512525106213559e-01;
+  w[0]=7.7512525106104257e-01;
   w[1]=1.4142135623730953e-01;
   w[2]=-1.7661236310000002e-02;
   w[3]=6.2831853071795862e+00;
@@ -199,7 +199,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[59]=(w[1]*w[17]);
   w[59]=(w[0]+w[59]);
   if (res[0]!=0) res[0][0]=w[59];
-  w[59]=1.6029999999933897e-01;
+  w[59]=1.6030000000000000e-01;
   w[62]=2.9999999999999999e-01;
   w[63]=-8.9101837325000002e-02;
   w[16]=(w[63]*w[16]);
@@ -251,7 +251,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[16]=(w[62]*w[16]);
   w[59]=(w[59]-w[16]);
   if (res[0]!=0) res[0][1]=w[59];
-  w[59]=6.0809297537722884e-01;
+  w[59]=6.0809297537362172e-01;
   w[58]=1.4142135623730950e-01;
   w[61]=(w[58]*w[17]);
   w[61]=(w[59]+w[61]);
@@ -259,7 +259,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[61]=(w[1]*w[17]);
   w[0]=(w[0]+w[61]);
   if (res[0]!=0) res[0][3]=w[0];
-  w[0]=-8.3970000000066103e-01;
+  w[0]=-8.3970000000000000e-01;
   w[0]=(w[0]-w[16]);
   if (res[0]!=0) res[0][4]=w[0];
   w[17]=(w[58]*w[17]);
@@ -482,7 +482,7 @@ CASADI_SYMBOL_EXPORT int sim_path_ok_straight_work_bytes(casadi_int *sz_arg, cas
 
 /* sim_path_ok_spin:(t)->(r_p[6],dr_p[6]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=7.7512525106213559e-01;
+  w[0]=7.7512525106104257e-01;
   w[1]=1.4142135623730953e-01;
   w[2]=-1.7661236310000002e-02;
   w[3]=6.2831853071795862e+00;
@@ -591,7 +591,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[59]=(w[1]*w[17]);
   w[59]=(w[0]+w[59]);
   if (res[0]!=0) res[0][0]=w[59];
-  w[59]=1.6029999999933897e-01;
+  w[59]=1.6030000000000000e-01;
   w[62]=2.9999999999999999e-01;
   w[63]=-8.9101837325000002e-02;
   w[16]=(w[63]*w[16]);
@@ -643,7 +643,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[16]=(w[62]*w[16]);
   w[59]=(w[59]-w[16]);
   if (res[0]!=0) res[0][1]=w[59];
-  w[59]=6.0809297537722884e-01;
+  w[59]=6.0809297537362172e-01;
   w[58]=1.4142135623730950e-01;
   w[61]=(w[58]*w[17]);
   w[61]=(w[59]+w[61]);
@@ -651,7 +651,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[61]=(w[1]*w[17]);
   w[0]=(w[0]+w[61]);
   if (res[0]!=0) res[0][3]=w[0];
-  w[0]=-8.3970000000066103e-01;
+  w[0]=-8.3970000000000000e-01;
   w[0]=(w[0]-w[16]);
   if (res[0]!=0) res[0][4]=w[0];
   w[17]=(w[58]*w[17]);
@@ -874,14 +874,14 @@ CASADI_SYMBOL_EXPORT int sim_path_ok_spin_work_bytes(casadi_int *sz_arg, casadi_
 
 /* sim_path_adjust:(t)->(r_p[6],dr_p[6]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=7.7512525106213559e-01;
+  w[0]=7.7512525106104257e-01;
   if (res[0]!=0) res[0][0]=w[0];
-  w[1]=1.6029999999933897e-01;
+  w[1]=1.6030000000000000e-01;
   if (res[0]!=0) res[0][1]=w[1];
-  w[1]=6.0809297537722884e-01;
+  w[1]=6.0809297537362172e-01;
   if (res[0]!=0) res[0][2]=w[1];
   if (res[0]!=0) res[0][3]=w[0];
-  w[0]=-8.3970000000066103e-01;
+  w[0]=-8.3970000000000000e-01;
   if (res[0]!=0) res[0][4]=w[0];
   if (res[0]!=0) res[0][5]=w[1];
   w[1]=0.;
@@ -969,14 +969,14 @@ CASADI_SYMBOL_EXPORT int sim_path_adjust_work_bytes(casadi_int *sz_arg, casadi_i
 
 /* sim_path_adjust_rho0:(t)->(r_p[6],dr_p[6]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=7.7512525106213559e-01;
+  w[0]=7.7512525106104257e-01;
   if (res[0]!=0) res[0][0]=w[0];
-  w[1]=1.6029999999933897e-01;
+  w[1]=1.6030000000000000e-01;
   if (res[0]!=0) res[0][1]=w[1];
-  w[1]=6.0809297537722884e-01;
+  w[1]=6.0809297537362172e-01;
   if (res[0]!=0) res[0][2]=w[1];
   if (res[0]!=0) res[0][3]=w[0];
-  w[0]=-8.3970000000066103e-01;
+  w[0]=-8.3970000000000000e-01;
   if (res[0]!=0) res[0][4]=w[0];
   if (res[0]!=0) res[0][5]=w[1];
   w[1]=0.;
@@ -1064,9 +1064,9 @@ CASADI_SYMBOL_EXPORT int sim_path_adjust_rho0_work_bytes(casadi_int *sz_arg, cas
 
 /* sim_path_hexagon:(t)->(r_p[6],dr_p[6]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=2.0200916001350838e-01;
-  w[1]=-9.6592480153123395e-01;
-  w[2]=4.0729758020601048e-01;
+  w[0]=2.0200916001380834e-01;
+  w[1]=-9.6592480153123195e-01;
+  w[2]=4.0729758020556395e-01;
   w[3]=1.;
   w[4]=2.5000000000000001e-02;
   w[5]=6.;
@@ -1098,25 +1098,25 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[20]=(w[18]*w[19]);
   w[21]=(w[1]*w[20]);
   w[21]=(w[0]+w[21]);
-  w[22]=1.4566446470231573e-03;
+  w[22]=1.4566446485332338e-03;
   w[23]=sin(w[6]);
   w[24]=(w[18]*w[23]);
   w[25]=(w[22]*w[24]);
   w[21]=(w[21]+w[25]);
   if (res[0]!=0) res[0][0]=w[21];
-  w[21]=-5.0347230165192336e-01;
-  w[25]=-2.5882212330329085e-01;
+  w[21]=-5.0347230165454193e-01;
+  w[25]=-2.5882212330329618e-01;
   w[26]=(w[25]*w[20]);
   w[26]=(w[21]+w[26]);
-  w[27]=-3.0349104051133752e-03;
+  w[27]=-3.0349104066079297e-03;
   w[28]=(w[27]*w[24]);
   w[26]=(w[26]+w[28]);
   if (res[0]!=0) res[0][1]=w[26];
-  w[26]=9.1841831024449050e-01;
-  w[28]=6.2151075813437616e-04;
+  w[26]=9.1841831024169429e-01;
+  w[28]=6.2151075920616379e-04;
   w[20]=(w[28]*w[20]);
   w[20]=(w[26]+w[20]);
-  w[29]=9.9999433373654933e-01;
+  w[29]=9.9999433373654267e-01;
   w[24]=(w[29]*w[24]);
   w[20]=(w[20]+w[24]);
   if (res[0]!=0) res[0][2]=w[20];
@@ -1147,7 +1147,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[31]=(w[29]*w[31]);
   w[26]=(w[26]+w[31]);
   if (res[0]!=0) res[0][5]=w[26];
-  w[26]=1.0182439505150263e-02;
+  w[26]=1.0182439505139099e-02;
   w[17]=sin(w[17]);
   w[31]=1.8849555921538759e+01;
   w[24]=(w[11]<=w[3]);

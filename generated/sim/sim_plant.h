@@ -56,7 +56,7 @@ int sim_measure_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
 #define sim_measure_SZ_ARG 1
 #define sim_measure_SZ_RES 2
 #define sim_measure_SZ_IW 0
-#define sim_measure_SZ_W 56
+#define sim_measure_SZ_W 39
 void sim_plant_casadi_version(int* major, int* minor, int* patch);
 int sim_plant_casadi_int_size(void);
 int sim_plant_casadi_real_size(void);
