@@ -31,6 +31,7 @@ import pinocchio as pin
 from .. import __version__
 from ..config import DEFAULT_CONFIG, SOLVERS, URDF_DIR, Config, load_config
 from ..controller.params import ParamLayout, task_parameters
+from ..controller.step import FAULT_BITS, STOPPING_FAULTS
 from ..errors import ConfigError
 from ..model.arm_kinematics import route
 from ..model.robot import initial_configuration
@@ -199,6 +200,7 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
                for key, role in roles.items()},
         functions=fn_records,
         log=dict(columns=log_columns(config.m)),
+        faults=dict(bits=dict(FAULT_BITS), stopping=STOPPING_FAULTS),
         schemes=list(SCHEMES), solvers=list(SOLVERS), tasks=tasks,
         headers=[f"{name}_{unit}.h" for unit in UNIT_ORDER],
         files=file_names(name))
@@ -212,12 +214,12 @@ def file_names(name: str) -> list[str]:
 
 
 def _check_log_layout(resolved: dict[str, Any]) -> None:
-    """The harness writes [t, q, s, omega, r, r_p, |r_p - r|, x_sl, y_sl, active]; that must be
+    """The harness writes [t, q, s, omega, r, r_p, |r_p - r|, x_sl, y_sl, active, fault]; that must be
     the Python log's column count, or the C backend's log would be misread."""
     size = lambda role, kind, port: next(p["size"] for p in resolved["roles"][role][kind] if p["name"] == port)  # noqa: E731
     n = (1 + size("step", "inputs", "q") + size("step", "inputs", "s") + size("step", "outputs", "omega")
          + size("measure", "outputs", "r") + size("path", "outputs", "r_p") + 1 + 2
-         + size("step", "outputs", "active"))
+         + size("step", "outputs", "active") + size("step", "outputs", "fault"))
     if n != len(resolved["log"]["columns"]):
         raise ConfigError(f"the harness's log row has {n} entries but log_columns(m) has "
                           f"{len(resolved['log']['columns'])}", value=n)

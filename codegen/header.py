@@ -112,6 +112,11 @@ def render_config_header(resolved: dict[str, Any], first_line: str) -> str:
     for sz in ("sz_arg", "sz_res", "sz_iw", "sz_w"):
         out.append(_define(f"{P}MAX_{sz.upper()}", str(max([1] + [fn[sz] for fn in functions.values()]))))
 
+    faults = resolved["faults"]
+    out += ["", "/* Fault bits of the step's `fault` output (pcvcc/controller/step.py) */"]
+    out += [_define(f"{P}FAULT_{k.upper()}", str(v)) for k, v in sorted(faults["bits"].items(), key=lambda kv: kv[1])]
+    out.append(_define(f"{P}FAULT_STOPPING", str(faults["stopping"]), "bits that stop the robot (omega = 0)"))
+
     columns = resolved["log"]["columns"]
     out += ["", "/* Log: one CSV row per control instant, these columns */",
             _define(f"{P}LOG_N_COLUMNS", str(len(columns))),
@@ -176,6 +181,8 @@ def render_config_header(resolved: dict[str, Any], first_line: str) -> str:
              ("PCVCC_N_SCHEMES", f"{P}N_SCHEMES"), ("PCVCC_MAX_STEPS", f"{P}MAX_STEPS"),
              ("PCVCC_LOG_N_COLUMNS", f"{P}LOG_N_COLUMNS"), ("PCVCC_LOG_HEADER", f"{P}LOG_HEADER")]
     alias += [(f"PCVCC_MAX_{sz}", f"{P}MAX_{sz}") for sz in ("SZ_ARG", "SZ_RES", "SZ_IW", "SZ_W")]
+    alias += [(f"PCVCC_FAULT_{k.upper()}", f"{P}FAULT_{k.upper()}") for k in sorted(faults["bits"])]
+    alias.append(("PCVCC_FAULT_STOPPING", f"{P}FAULT_STOPPING"))
     for key in sorted(roles):
         role = roles[key]
         R = f"{key.upper()}_"

@@ -122,6 +122,10 @@ class Config:
     omega_min: tuple[float, ...]
     omega_max: tuple[float, ...]
     rate_hz: float
+    theta_min: tuple[float, ...] = ()   # joint position limits from the URDFs, left then right [rad]
+    theta_max: tuple[float, ...] = ()
+    kkt_floor: float = 1e-3             # KK' eigenvalue below which K counts as near singular [m^2]
+    stale_periods: int = 10             # periods without a fresh measurement before the robot stops
     tasks: dict[str, Task] = field(default_factory=dict)
 
     @property
@@ -299,7 +303,8 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     path = resolve_path(text, Path.cwd())
     data, arm_dirs = _read_toml(path)
     rd = _Reader(text)
-    rd.unknown(data, "", {"name", "platform", "arms", "bounds", "controller", "gains", "initial", "tasks"})
+    rd.unknown(data, "", {"name", "platform", "arms", "bounds", "controller", "faults", "gains", "initial",
+                          "tasks"})
 
     name = rd.string(data, "name", "")
     if name and not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name):
@@ -327,6 +332,11 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
 
     ct = rd.table(data, "controller", "", {"rate_hz"}, required=False)
     rate_hz = rd.number(ct, "rate_hz", "controller", default=1000.0, positive=True)
+    ft = rd.table(data, "faults", "", {"kkt_floor", "stale_periods"}, required=False)
+    kkt_floor = rd.number(ft, "kkt_floor", "faults", default=1e-3, positive=True)
+    stale_periods = rd.number(ft, "stale_periods", "faults", default=10, positive=True)
+    if stale_periods == stale_periods and stale_periods != int(stale_periods):
+        rd.fail("faults.stale_periods", f"must be a whole number of periods, got {stale_periods!r}")
 
     gains_t = rd.table(data, "gains", "", {"zeta", "sigma", "alpha", "rho"}, required=False)
     init_t = rd.table(data, "initial", "", {"theta_l", "theta_r", "mu", "x_sl", "y_sl"})
@@ -434,4 +444,7 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
             rd.fail(where, "solver 'tracking' needs a path (path.kind 'ok' or 'hexagon')")
     rd.finish()
     return Config(name=name, source=text, platform=platform, left=arms["left"], right=arms["right"],
-                  m=m, omega_min=omega_min, omega_max=omega_max, rate_hz=rate_hz, tasks=tasks)
+                  m=m, omega_min=omega_min, omega_max=omega_max, rate_hz=rate_hz,
+                  theta_min=tuple(float(v) for side in ("left", "right") for v in infos[side].lower),
+                  theta_max=tuple(float(v) for side in ("left", "right") for v in infos[side].upper),
+                  kkt_floor=kkt_floor, stale_periods=int(stale_periods), tasks=tasks)

@@ -18,7 +18,7 @@
 #define PCVCC_SIM_M 6                                    /* joints per arm */
 #define PCVCC_SIM_NQ 17                                  /* configuration q = (x_sp, y_sp, mu, phi_l, phi_r, theta_l, theta_r) */
 #define PCVCC_SIM_N_OMEGA 14                             /* controlled velocities (phi_l', phi_r', theta_l', theta_r') */
-#define PCVCC_SIM_NP 50                                  /* controller parameter vector p */
+#define PCVCC_SIM_NP 76                                  /* controller parameter vector p */
 
 /* Timing: the steps and the plant are generated for this period */
 #define PCVCC_SIM_RATE_HZ 1000.0                         /* control rate [Hz] */
@@ -54,6 +54,14 @@
 #define PCVCC_SIM_P_OMEGA_MIN_SIZE 14
 #define PCVCC_SIM_P_OMEGA_MAX 36                         /* [rad/s] upper velocity bounds, wheels then joints (Eq. 12) */
 #define PCVCC_SIM_P_OMEGA_MAX_SIZE 14
+#define PCVCC_SIM_P_THETA_MIN 50                         /* [rad] joint position limits (URDF), left arm then right arm */
+#define PCVCC_SIM_P_THETA_MIN_SIZE 12
+#define PCVCC_SIM_P_THETA_MAX 62                         /* [rad] joint position limits (URDF), left arm then right arm */
+#define PCVCC_SIM_P_THETA_MAX_SIZE 12
+#define PCVCC_SIM_P_KKT_FLOOR 74                         /* [m2] KK' eigenvalue below which K counts as near singular (damped solve) */
+#define PCVCC_SIM_P_KKT_FLOOR_SIZE 1
+#define PCVCC_SIM_P_STALE_PERIODS 75                     /* [1] periods without a fresh measurement before the robot stops */
+#define PCVCC_SIM_P_STALE_PERIODS_SIZE 1
 
 /* Interfaces: each role's functions share these input/output indices and sizes */
 /* measure: sim_measure */
@@ -84,8 +92,8 @@
 #define PCVCC_SIM_PLANT_OUT_Q_NEXT 0
 #define PCVCC_SIM_PLANT_OUT_Q_NEXT_SIZE 17
 /* step: sim_step_tracking, sim_step_adjust */
-#define PCVCC_SIM_STEP_N_IN 6
-#define PCVCC_SIM_STEP_N_OUT 6
+#define PCVCC_SIM_STEP_N_IN 8
+#define PCVCC_SIM_STEP_N_OUT 8
 #define PCVCC_SIM_STEP_IN_T 0
 #define PCVCC_SIM_STEP_IN_T_SIZE 1
 #define PCVCC_SIM_STEP_IN_Q 1
@@ -97,18 +105,26 @@
 #define PCVCC_SIM_STEP_IN_DR_P 4
 #define PCVCC_SIM_STEP_IN_DR_P_SIZE 6
 #define PCVCC_SIM_STEP_IN_P 5
-#define PCVCC_SIM_STEP_IN_P_SIZE 50
+#define PCVCC_SIM_STEP_IN_P_SIZE 76
+#define PCVCC_SIM_STEP_IN_SEQ 6
+#define PCVCC_SIM_STEP_IN_SEQ_SIZE 1
+#define PCVCC_SIM_STEP_IN_MON 7
+#define PCVCC_SIM_STEP_IN_MON_SIZE 2
 #define PCVCC_SIM_STEP_OUT_OMEGA 0
 #define PCVCC_SIM_STEP_OUT_OMEGA_SIZE 14
 #define PCVCC_SIM_STEP_OUT_S_NEXT 1
 #define PCVCC_SIM_STEP_OUT_S_NEXT_SIZE 6
-#define PCVCC_SIM_STEP_OUT_TRACK_ERR 2
+#define PCVCC_SIM_STEP_OUT_MON_NEXT 2
+#define PCVCC_SIM_STEP_OUT_MON_NEXT_SIZE 2
+#define PCVCC_SIM_STEP_OUT_FAULT 3
+#define PCVCC_SIM_STEP_OUT_FAULT_SIZE 1
+#define PCVCC_SIM_STEP_OUT_TRACK_ERR 4
 #define PCVCC_SIM_STEP_OUT_TRACK_ERR_SIZE 1
-#define PCVCC_SIM_STEP_OUT_ACTIVE 3
+#define PCVCC_SIM_STEP_OUT_ACTIVE 5
 #define PCVCC_SIM_STEP_OUT_ACTIVE_SIZE 14
-#define PCVCC_SIM_STEP_OUT_R 4
+#define PCVCC_SIM_STEP_OUT_R 6
 #define PCVCC_SIM_STEP_OUT_R_SIZE 6
-#define PCVCC_SIM_STEP_OUT_S_L 5
+#define PCVCC_SIM_STEP_OUT_S_L 7
 #define PCVCC_SIM_STEP_OUT_S_L_SIZE 3
 
 /* Work per call (CasADi sz_arg, sz_res, sz_iw, sz_w): callers pass arrays this large */
@@ -154,26 +170,34 @@
 #define PCVCC_SIM_PLANT_STEP_SZ_IW 0
 #define PCVCC_SIM_PLANT_STEP_SZ_W 43
 #define PCVCC_SIM_PLANT_STEP_WORK_BYTES (2 * sizeof(const casadi_real *) + 1 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 43 * sizeof(casadi_real))
-/* sim_step_adjust: 1356 operations (1503 SX instructions) */
-#define PCVCC_SIM_STEP_ADJUST_SZ_ARG 6
-#define PCVCC_SIM_STEP_ADJUST_SZ_RES 6
+/* sim_step_adjust: 1907 operations (2099 SX instructions) */
+#define PCVCC_SIM_STEP_ADJUST_SZ_ARG 8
+#define PCVCC_SIM_STEP_ADJUST_SZ_RES 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_IW 0
-#define PCVCC_SIM_STEP_ADJUST_SZ_W 125
-#define PCVCC_SIM_STEP_ADJUST_WORK_BYTES (6 * sizeof(const casadi_real *) + 6 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 125 * sizeof(casadi_real))
-/* sim_step_tracking: 2009 operations (2163 SX instructions) */
-#define PCVCC_SIM_STEP_TRACKING_SZ_ARG 6
-#define PCVCC_SIM_STEP_TRACKING_SZ_RES 6
+#define PCVCC_SIM_STEP_ADJUST_SZ_W 236
+#define PCVCC_SIM_STEP_ADJUST_WORK_BYTES (8 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 236 * sizeof(casadi_real))
+/* sim_step_tracking: 2340 operations (2532 SX instructions) */
+#define PCVCC_SIM_STEP_TRACKING_SZ_ARG 8
+#define PCVCC_SIM_STEP_TRACKING_SZ_RES 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0
-#define PCVCC_SIM_STEP_TRACKING_SZ_W 147
-#define PCVCC_SIM_STEP_TRACKING_WORK_BYTES (6 * sizeof(const casadi_real *) + 6 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 147 * sizeof(casadi_real))
+#define PCVCC_SIM_STEP_TRACKING_SZ_W 242
+#define PCVCC_SIM_STEP_TRACKING_WORK_BYTES (8 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 242 * sizeof(casadi_real))
 /* The largest over all functions, and at least 1 so that each can size a C array */
-#define PCVCC_SIM_MAX_SZ_ARG 6
-#define PCVCC_SIM_MAX_SZ_RES 6
+#define PCVCC_SIM_MAX_SZ_ARG 8
+#define PCVCC_SIM_MAX_SZ_RES 8
 #define PCVCC_SIM_MAX_SZ_IW 1
-#define PCVCC_SIM_MAX_SZ_W 147
+#define PCVCC_SIM_MAX_SZ_W 242
+
+/* Fault bits of the step's `fault` output (pcvcc/controller/step.py) */
+#define PCVCC_SIM_FAULT_INPUT 1
+#define PCVCC_SIM_FAULT_SINGULAR 2
+#define PCVCC_SIM_FAULT_STALE 4
+#define PCVCC_SIM_FAULT_PARAM 8
+#define PCVCC_SIM_FAULT_OVERFLOW 16
+#define PCVCC_SIM_FAULT_STOPPING 29                      /* bits that stop the robot (omega = 0) */
 
 /* Log: one CSV row per control instant, these columns */
-#define PCVCC_SIM_LOG_N_COLUMNS 67
+#define PCVCC_SIM_LOG_N_COLUMNS 68
 #define PCVCC_SIM_LOG_HEADER \
   "t,x_sp,y_sp,mu,phi_l,phi_r,theta_l[1],theta_l[2]," \
   "theta_l[3],theta_l[4],theta_l[5],theta_l[6],theta_r[1],theta_r[2],theta_r[3],theta_r[4]," \
@@ -183,7 +207,7 @@
   "r[3],r[4],r[5],r[6],r_p[1],r_p[2],r_p[3],r_p[4]," \
   "r_p[5],r_p[6],track_err,x_sl,y_sl,active[1],active[2],active[3]," \
   "active[4],active[5],active[6],active[7],active[8],active[9],active[10],active[11]," \
-  "active[12],active[13],active[14]"
+  "active[12],active[13],active[14],fault"
 
 /* Tasks */
 #define PCVCC_SIM_N_TASKS 5
@@ -224,13 +248,17 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         100000.0, 1000.0, 10.0, 8.0, 2.0, 100.0, 2.0, -1.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0,
         0.5, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5,
         -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
-        1.5, 1.5,
+        1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095, -3.0426,
+        -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503, 2.2736,
+        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
       },
       { /* p, min-norm */
         100000.0, 1000.0, 0.0, 8.0, 2.0, 100.0, 2.0, -1.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
         0.0, -0.67, 0.0, 1.3, 0.0, 0.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5,
         -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
-        1.5,
+        1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095, -3.0426,
+        -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503, 2.2736,
+        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
       },
     },
     sim_path_ok_straight, "sim_path_ok_straight",
@@ -245,13 +273,17 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         100000.0, 1000.0, 10.0, 8.0, 2.0, 100.0, 2.0, 1.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
         0.0, -0.67, 0.0, 1.3, 0.0, 0.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5,
         -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
-        1.5,
+        1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095, -3.0426,
+        -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503, 2.2736,
+        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
       },
       { /* p, min-norm */
         100000.0, 1000.0, 0.0, 8.0, 2.0, 100.0, 2.0, 1.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
         0.0, -0.67, 0.0, 1.3, 0.0, 0.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5,
         -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
-        1.5,
+        1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095, -3.0426,
+        -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503, 2.2736,
+        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
       },
     },
     sim_path_ok_spin, "sim_path_ok_spin",
@@ -266,13 +298,17 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         100000.0, 1000.0, 10.0, 8.0, 200.0, 0.01, 1.0, -1.0, 1.0, 0.5, -0.5, -0.5, -0.5, -0.5, -0.5,
         -0.5, -0.5, -0.5, -0.5, -0.5, -0.5, -0.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5,
         -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
-        1.5, 1.5, 1.5,
+        1.5, 1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095,
+        -3.0426, -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503,
+        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
       },
       { /* p, min-norm */
         100000.0, 1000.0, 0.0, 8.0, 200.0, 0.01, 1.0, -1.0, 1.0, 0.5, -0.5, -0.5, -0.5, -0.5, -0.5,
         -0.5, -0.5, -0.5, -0.5, -0.5, -0.5, -0.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5,
         -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
-        1.5, 1.5, 1.5,
+        1.5, 1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095,
+        -3.0426, -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503,
+        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
       },
     },
     sim_path_adjust, "sim_path_adjust",
@@ -287,13 +323,17 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         100000.0, 1000.0, 10.0, 0.0, 200.0, 0.01, 1.0, -1.0, 1.0, 0.5, -0.5, -0.5, -0.5, -0.5, -0.5,
         -0.5, -0.5, -0.5, -0.5, -0.5, -0.5, -0.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5,
         -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
-        1.5, 1.5, 1.5,
+        1.5, 1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095,
+        -3.0426, -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503,
+        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
       },
       { /* p, min-norm */
         100000.0, 1000.0, 0.0, 0.0, 200.0, 0.01, 1.0, -1.0, 1.0, 0.5, -0.5, -0.5, -0.5, -0.5, -0.5,
         -0.5, -0.5, -0.5, -0.5, -0.5, -0.5, -0.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5,
         -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
-        1.5, 1.5, 1.5,
+        1.5, 1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095,
+        -3.0426, -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503,
+        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
       },
     },
     sim_path_adjust_rho0, "sim_path_adjust_rho0",
@@ -309,13 +349,17 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         100000.0, 1000.0, 10.0, 8.0, 1.0, 10.0, 0.0, -1.0, 0.0, 0.0, -1.14, -1.47, -0.44, 0.95,
         0.06, 0.45, 1.2, -0.65, -0.33, 1.71, -0.13, 0.65, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5,
         -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
-        1.5, 1.5, 1.5, 1.5,
+        1.5, 1.5, 1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095,
+        -3.0426, -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503,
+        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
       },
       { /* p, min-norm */
         100000.0, 1000.0, 0.0, 8.0, 1.0, 10.0, 0.0, -1.0, 0.0, 0.0, -1.14, -1.47, -0.44, 0.95, 0.06,
         0.45, 1.2, -0.65, -0.33, 1.71, -0.13, 0.65, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5,
         -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
-        1.5, 1.5, 1.5,
+        1.5, 1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095,
+        -3.0426, -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503,
+        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
       },
     },
     sim_path_hexagon, "sim_path_hexagon",
@@ -336,6 +380,12 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
 #define PCVCC_MAX_SZ_RES PCVCC_SIM_MAX_SZ_RES
 #define PCVCC_MAX_SZ_IW PCVCC_SIM_MAX_SZ_IW
 #define PCVCC_MAX_SZ_W PCVCC_SIM_MAX_SZ_W
+#define PCVCC_FAULT_INPUT PCVCC_SIM_FAULT_INPUT
+#define PCVCC_FAULT_OVERFLOW PCVCC_SIM_FAULT_OVERFLOW
+#define PCVCC_FAULT_PARAM PCVCC_SIM_FAULT_PARAM
+#define PCVCC_FAULT_SINGULAR PCVCC_SIM_FAULT_SINGULAR
+#define PCVCC_FAULT_STALE PCVCC_SIM_FAULT_STALE
+#define PCVCC_FAULT_STOPPING PCVCC_SIM_FAULT_STOPPING
 #define PCVCC_MEASURE_N_IN PCVCC_SIM_MEASURE_N_IN
 #define PCVCC_MEASURE_N_OUT PCVCC_SIM_MEASURE_N_OUT
 #define PCVCC_MEASURE_IN_Q PCVCC_SIM_MEASURE_IN_Q
@@ -374,10 +424,18 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
 #define PCVCC_STEP_IN_DR_P_SIZE PCVCC_SIM_STEP_IN_DR_P_SIZE
 #define PCVCC_STEP_IN_P PCVCC_SIM_STEP_IN_P
 #define PCVCC_STEP_IN_P_SIZE PCVCC_SIM_STEP_IN_P_SIZE
+#define PCVCC_STEP_IN_SEQ PCVCC_SIM_STEP_IN_SEQ
+#define PCVCC_STEP_IN_SEQ_SIZE PCVCC_SIM_STEP_IN_SEQ_SIZE
+#define PCVCC_STEP_IN_MON PCVCC_SIM_STEP_IN_MON
+#define PCVCC_STEP_IN_MON_SIZE PCVCC_SIM_STEP_IN_MON_SIZE
 #define PCVCC_STEP_OUT_OMEGA PCVCC_SIM_STEP_OUT_OMEGA
 #define PCVCC_STEP_OUT_OMEGA_SIZE PCVCC_SIM_STEP_OUT_OMEGA_SIZE
 #define PCVCC_STEP_OUT_S_NEXT PCVCC_SIM_STEP_OUT_S_NEXT
 #define PCVCC_STEP_OUT_S_NEXT_SIZE PCVCC_SIM_STEP_OUT_S_NEXT_SIZE
+#define PCVCC_STEP_OUT_MON_NEXT PCVCC_SIM_STEP_OUT_MON_NEXT
+#define PCVCC_STEP_OUT_MON_NEXT_SIZE PCVCC_SIM_STEP_OUT_MON_NEXT_SIZE
+#define PCVCC_STEP_OUT_FAULT PCVCC_SIM_STEP_OUT_FAULT
+#define PCVCC_STEP_OUT_FAULT_SIZE PCVCC_SIM_STEP_OUT_FAULT_SIZE
 #define PCVCC_STEP_OUT_TRACK_ERR PCVCC_SIM_STEP_OUT_TRACK_ERR
 #define PCVCC_STEP_OUT_TRACK_ERR_SIZE PCVCC_SIM_STEP_OUT_TRACK_ERR_SIZE
 #define PCVCC_STEP_OUT_ACTIVE PCVCC_SIM_STEP_OUT_ACTIVE

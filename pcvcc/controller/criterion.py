@@ -21,7 +21,10 @@ def criterion_gains(t: ca.SX, P: dict[str, ca.SX], h: float) -> tuple[ca.SX, ca.
     h -> 0 and keeps the sampled loop stable for any gain (state adjustment asks for
     alpha lambda1 g(10) ~ 1.5e4 1/s, fifteen times what forward Euler tolerates at 1 kHz).
     """
-    g = ca.exp(t - P["rho"])
+    # exp(50) = 5e21 is far past where the hold factor saturates every rate at 1/(h alpha); the
+    # cap keeps g finite on long runs (a one-hour soak would reach exp(3592) = inf, and inf * 0
+    # errors make NaN)
+    g = ca.exp(ca.fmin(t - P["rho"], G_EXPONENT_CAP))
     rates = (P["lambda1"] * g, P["lambda2"], P["lambda3"] * g)
     if h <= 0:
         return rates
@@ -31,6 +34,9 @@ def criterion_gains(t: ca.SX, P: dict[str, ca.SX], h: float) -> tuple[ca.SX, ca.
 def _hold_factor(x: ca.SX) -> ca.SX:
     """(1 - exp(-x)) / x, with its series near 0 (alpha = 0 is the min-norm baseline)."""
     return ca.if_else(x > 1e-6, -ca.expm1(-x) / x, 1 - x / 2)
+
+
+G_EXPONENT_CAP = 50.0
 
 
 def criterion_vector(t: ca.SX, q: ca.SX, s_l: ca.SX, P: dict[str, ca.SX], m: int, h: float = 0.0) -> ca.SX:

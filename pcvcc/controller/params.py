@@ -29,6 +29,10 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     ("theta_rp", "m", "rad", "target joint angles of the right arm (Eq. 17)"),
     ("omega_min", "n", "rad/s", "lower velocity bounds, wheels then joints (Eq. 12)"),
     ("omega_max", "n", "rad/s", "upper velocity bounds, wheels then joints (Eq. 12)"),
+    ("theta_min", "2m", "rad", "joint position limits (URDF), left arm then right arm"),
+    ("theta_max", "2m", "rad", "joint position limits (URDF), left arm then right arm"),
+    ("kkt_floor", "1", "m2", "KK' eigenvalue below which K counts as near singular (damped solve)"),
+    ("stale_periods", "1", "1", "periods without a fresh measurement before the robot stops"),
 )
 
 
@@ -49,7 +53,7 @@ class ParamLayout:
 
     @classmethod
     def for_arms(cls, m: int) -> "ParamLayout":
-        sizes = {"1": 1, "m": m, "n": 2 + 2 * m}
+        sizes = {"1": 1, "m": m, "2m": 2 * m, "n": 2 + 2 * m}
         out, offset = [], 0
         for name, size, unit, desc in _FIELDS:
             out.append(ParamField(name, offset, sizes[size], unit, desc))
@@ -88,5 +92,7 @@ def task_parameters(config: Config, task: Task, *, scheme: str = "pcvcc") -> np.
         zeta=g.zeta, sigma=g.sigma, alpha=0.0 if scheme == "min-norm" else g.alpha, rho=g.rho,
         lambda1=g.lambda1, lambda2=g.lambda2, lambda3=g.lambda3, b=g.b, x_p=tg.x_p, y_p=tg.y_p,
         theta_lp=tg.theta_lp, theta_rp=tg.theta_rp,
-        omega_min=config.omega_min, omega_max=config.omega_max)
+        omega_min=config.omega_min, omega_max=config.omega_max,
+        theta_min=config.theta_min, theta_max=config.theta_max,
+        kkt_floor=config.kkt_floor, stale_periods=float(config.stale_periods))
     return ParamLayout.for_arms(config.m).pack(values)

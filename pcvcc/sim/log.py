@@ -16,13 +16,14 @@ def log_columns(m: int) -> list[str]:
     vec = lambda name, k: [f"{name}[{i + 1}]" for i in range(k)]  # noqa: E731
     return (["t", "x_sp", "y_sp", "mu", "phi_l", "phi_r"] + vec("theta_l", m) + vec("theta_r", m)
             + vec("s", 6) + vec("omega", n) + vec("r", 6) + vec("r_p", 6) + ["track_err"]
-            + ["x_sl", "y_sl"] + vec("active", n))
+            + ["x_sl", "y_sl"] + vec("active", n) + ["fault"])
 
 
 @dataclass
 class RunLog:
-    """Row k holds the state at t_k = k h, the measurement, r_p(t_k) and the omega computed there
-    (applied over [t_k, t_k + h]; the last row's omega is computed but not applied)."""
+    """Row k holds the state at t_k = k h, the measurement, r_p(t_k), the omega computed there
+    (applied over [t_k, t_k + h]; the last row's omega is computed but not applied) and the
+    step's fault code (FAULT_* bits of pcvcc.controller.step; 0 when healthy)."""
 
     m: int
     data: np.ndarray

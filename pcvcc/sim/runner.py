@@ -86,15 +86,17 @@ def run_python(setup: TaskSetup, *, progress: Progress | None = None) -> RunLog:
     q = setup.q0.copy()
     s = np.zeros(6)
     rows = []
+    mon = np.zeros(2)
     for k in range(n_steps + 1):
         t = k * h
         r = plant.measure(q)
         r_p, dr_p = (np.asarray(v).ravel() for v in setup.path(t))
-        omega, s_next, _, active, _, _ = (np.asarray(v).ravel()
-                                          for v in setup.step(t, q, s, r_p, dr_p, setup.params))
+        # seq = k + 1: every period brings a fresh measurement (mon starts at zeros)
+        omega, s_next, mon, fault, _, active, _, _ = (
+            np.asarray(v).ravel() for v in setup.step(t, q, s, r_p, dr_p, setup.params, k + 1, mon))
         s_l = plant.mount_points(q)[0]
         rows.append(np.concatenate([[t], q, s, omega, r, r_p, [np.linalg.norm(r_p - r)],
-                                    s_l[:2], active]))
+                                    s_l[:2], active, fault]))
         if k < n_steps:
             q = plant.advance(q, omega, h)
             s = s_next

@@ -84,6 +84,11 @@ class Sampler:
                 drawn[name] = self.p(n)
             elif name == "omega":
                 drawn[name] = rng.uniform(self.config.omega_min, self.config.omega_max, (n, size))
+            elif name == "seq":
+                # fresh about half the time, repeated (stale counting) the other half
+                drawn[name] = rng.integers(0, 3, (n, 1)).astype(float)
+            elif name == "mon":
+                drawn[name] = np.c_[rng.integers(0, 3, n), rng.integers(0, 15, n)].astype(float)
             else:
                 raise AssertionError(f"{f.name()}: no sampler for input {name!r}; add one")
         return [drawn[name] for name in f.name_in()]

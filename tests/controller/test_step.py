@@ -23,6 +23,11 @@ def _arr(x):
     return np.asarray(x).ravel()
 
 
+def _healthy(step, t, q, s, r_p, dr_p, p):
+    """One call with a fresh measurement (seq 1 after the zero monitor state)."""
+    return step(t, q, s, r_p, dr_p, p, 1.0, np.zeros(2))
+
+
 def _inside_bounds_state(config, robot, rng):
     """A random q and small inputs that keep the unclamped command well inside the bounds."""
     task = config.task("ok-straight")
@@ -36,8 +41,8 @@ def _inside_bounds_state(config, robot, rng):
 
 def test_step_has_named_inputs_and_outputs(config, robot, layout):
     step = controller_step(robot, layout, 1e-3)
-    assert step.name_in() == ["t", "q", "s", "r_p", "dr_p", "p"]
-    assert step.name_out() == ["omega", "s_next", "track_err", "active", "r", "s_l"]
+    assert step.name_in() == ["t", "q", "s", "r_p", "dr_p", "p", "seq", "mon"]
+    assert step.name_out() == ["omega", "s_next", "mon_next", "fault", "track_err", "active", "r", "s_l"]
     assert step.size_in(5) == (layout.size, 1)
 
 
@@ -54,16 +59,16 @@ def test_equilibrium_of_eq_27_is_kept_exactly(config, robot, layout):
         dr_p = rng.uniform(-0.05, 0.05, 6)
         s = np.linalg.solve(K @ K.T, dr_p)
         r = _arr(robot.r(q))
-        out = step(5.0, q, s, r, dr_p, p)
+        out = _healthy(step, 5.0, q, s, r, dr_p, p)
         np.testing.assert_allclose(_arr(out[1]), s, rtol=1e-12, atol=1e-14 * np.abs(s).max())
-        assert float(out[2]) == 0.0
+        assert float(out[4]) == 0.0 and float(out[3]) == 0.0   # no error, no fault
     # with the criterion at rest too, omega is Eq. 27's omega to rounding
     q = initial_configuration(config, task.initial)
     K = np.asarray(robot.K(q))
     dr_p = np.array([0.01, -0.02, 0.005, 0.0, 0.01, -0.01])
     s = np.linalg.solve(K @ K.T, dr_p)
     r = _arr(robot.r(q))
-    omega_h = _arr(step(0.0, q, s, r, dr_p, p)[0])
+    omega_h = _arr(_healthy(step, 0.0, q, s, r, dr_p, p)[0])
     omega_c, ds = (_arr(v) for v in rhs(0.0, q, s, r, dr_p, p))
     np.testing.assert_allclose(omega_h, omega_c, rtol=1e-12, atol=1e-15)
     assert np.max(np.abs(ds)) < 1e-12
@@ -83,7 +88,7 @@ def test_step_tends_to_the_continuous_dnn_as_h_goes_to_zero(config, robot, layou
     errs = []
     # the feedback's implicit factor (I + h zeta KK')^-1 is near I only once h zeta eig << 1
     for h in (1e-6, 1e-7, 1e-8, 1e-9):
-        out = controller_step(robot, layout, h, solver)(t, q, s, r_p, dr_p, p)
+        out = _healthy(controller_step(robot, layout, h, solver), t, q, s, r_p, dr_p, p)
         e_w = np.max(np.abs(_arr(out[0]) - omega_c)) / np.max(np.abs(omega_c))
         e_s = np.max(np.abs((_arr(out[1]) - s) / h - ds_c)) / np.max(np.abs(ds_c))
         errs.append(max(e_w, e_s))
@@ -104,8 +109,10 @@ def test_sampled_loop_at_1khz_with_paper_gains_is_stable_from_a_1cm_error(config
     r_p = plant.measure(q) + np.array([0.01, 0.0, -0.005, 0.0, 0.006, 0.0])  # hold a fixed target
     s = np.zeros(6)
     errs = []
+    mon = np.zeros(2)
     for k in range(400):
-        omega, s, err = (_arr(v) for v in step(k * h, q, s, r_p, np.zeros(6), p)[:3])
+        omega, s, mon, fault, err = (_arr(v) for v in step(k * h, q, s, r_p, np.zeros(6), p, k + 1, mon)[:5])
+        assert fault[0] == 0
         errs.append(float(err[0]))
         assert np.all(np.abs(omega) <= 1.5 + 1e-12) and np.all(np.isfinite(s))
         q = plant.advance(q, omega, h)
@@ -136,7 +143,7 @@ def test_min_norm_scheme_is_the_same_step_with_kappa_zero(config, robot, layout)
     K = np.asarray(robot.K(q))
     dr_p = np.array([0.02, 0.01, -0.01, 0.0, 0.02, 0.01])
     s = np.linalg.solve(K @ K.T, dr_p)
-    omega = _arr(step(9.0, q, s, _arr(robot.r(q)), dr_p, p)[0])
+    omega = _arr(_healthy(step, 9.0, q, s, _arr(robot.r(q)), dr_p, p)[0])
     np.testing.assert_allclose(omega, np.linalg.pinv(K) @ dr_p, rtol=1e-10, atol=1e-14)
 
 
@@ -146,8 +153,8 @@ def test_active_output_flags_the_clamped_entries(config, robot, layout):
     p = task_parameters(config, task)
     q = initial_configuration(config, task.initial)
     r = _arr(robot.r(q))
-    out = step(0.0, q, np.zeros(6), r + np.array([0.5, 0, 0, 0, 0, 0]), np.zeros(6), p)
-    omega, active = _arr(out[0]), _arr(out[3])
+    out = _healthy(step, 0.0, q, np.zeros(6), r + np.array([0.5, 0, 0, 0, 0, 0]), np.zeros(6), p)
+    omega, active = _arr(out[0]), _arr(out[5])
     assert np.any(active != 0)
     np.testing.assert_array_equal(np.abs(omega[active != 0]), 1.5)
     assert np.all(np.abs(omega[active == 0]) < 1.5)
