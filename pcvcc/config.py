@@ -93,6 +93,7 @@ class PathSpec:
     tilt_deg: float = 45.0    # "OK": board tilt from the horizontal [deg]
     bulge: float = 0.025      # hexagon: how far the vertices stand out of the circle [-]
     yaw_deg: float = 0.0      # hexagon: plane turned about the vertical; 0 faces forward [deg]
+    period: float = 0.0       # > 0: the path repeats with this period (soak runs) [s]
 
 
 @dataclass(frozen=True)
@@ -394,7 +395,7 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
             rd.fail(where, "must be a table")
             continue
         rd.unknown(tt, where, {"description", "solver", "duration", "path", "gains", "target", "initial"})
-        pth = rd.table(tt, "path", where, {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg"})
+        pth = rd.table(tt, "path", where, {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period"})
         kind = rd.string(pth, "kind", f"{where}.path", choices=PATH_KINDS)
         defaults = PathSpec(kind="none")
         path_spec = PathSpec(
@@ -403,7 +404,8 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
             height=rd.number(pth, "height", f"{where}.path", default=defaults.height, positive=True),
             tilt_deg=rd.number(pth, "tilt_deg", f"{where}.path", default=defaults.tilt_deg),
             bulge=rd.number(pth, "bulge", f"{where}.path", default=defaults.bulge, nonneg=True),
-            yaw_deg=rd.number(pth, "yaw_deg", f"{where}.path", default=defaults.yaw_deg))
+            yaw_deg=rd.number(pth, "yaw_deg", f"{where}.path", default=defaults.yaw_deg),
+            period=rd.number(pth, "period", f"{where}.path", default=defaults.period, nonneg=True))
         gt = rd.table(tt, "gains", where,
                       {"zeta", "sigma", "alpha", "rho", "lambda1", "lambda2", "lambda3", "b"})
         gw = f"{where}.gains"

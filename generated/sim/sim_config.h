@@ -73,7 +73,7 @@
 #define PCVCC_SIM_MEASURE_OUT_R_SIZE 6
 #define PCVCC_SIM_MEASURE_OUT_S_L 1
 #define PCVCC_SIM_MEASURE_OUT_S_L_SIZE 3
-/* path: sim_path_ok_straight, sim_path_ok_spin, sim_path_adjust, sim_path_adjust_rho0, sim_path_hexagon */
+/* path: sim_path_ok_straight, sim_path_ok_spin, sim_path_adjust, sim_path_adjust_rho0, sim_path_hexagon, sim_path_soak */
 #define PCVCC_SIM_PATH_N_IN 1
 #define PCVCC_SIM_PATH_N_OUT 2
 #define PCVCC_SIM_PATH_IN_T 0
@@ -164,6 +164,12 @@
 #define PCVCC_SIM_PATH_OK_STRAIGHT_SZ_IW 0
 #define PCVCC_SIM_PATH_OK_STRAIGHT_SZ_W 66
 #define PCVCC_SIM_PATH_OK_STRAIGHT_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 66 * sizeof(casadi_real))
+/* sim_path_soak: 255 operations (321 SX instructions) */
+#define PCVCC_SIM_PATH_SOAK_SZ_ARG 1
+#define PCVCC_SIM_PATH_SOAK_SZ_RES 2
+#define PCVCC_SIM_PATH_SOAK_SZ_IW 0
+#define PCVCC_SIM_PATH_SOAK_SZ_W 67
+#define PCVCC_SIM_PATH_SOAK_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 67 * sizeof(casadi_real))
 /* sim_plant_step: 564 operations (619 SX instructions) */
 #define PCVCC_SIM_PLANT_STEP_SZ_ARG 2
 #define PCVCC_SIM_PLANT_STEP_SZ_RES 1
@@ -210,9 +216,9 @@
   "active[12],active[13],active[14],fault"
 
 /* Tasks */
-#define PCVCC_SIM_N_TASKS 5
+#define PCVCC_SIM_N_TASKS 6
 #define PCVCC_SIM_N_SCHEMES 2
-#define PCVCC_SIM_MAX_STEPS 10000                        /* longest task, in periods */
+#define PCVCC_SIM_MAX_STEPS 3600000                      /* longest task, in periods */
 #define PCVCC_SIM_SCHEME_PCVCC 0
 #define PCVCC_SIM_SCHEME_MIN_NORM 1
 #define PCVCC_SIM_SOLVER_TRACKING 0
@@ -363,6 +369,31 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
       },
     },
     sim_path_hexagon, "sim_path_hexagon",
+  },
+  { /* Soak: the "OK" of ok-straight written over and over for an hour (C harness; 3.6 million periods) */
+    "soak", PCVCC_SIM_SOLVER_TRACKING, 3600.0, 3600000,
+    { /* q0 */
+      -0.5, -0.5, 0.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
+    },
+    {
+      { /* p, pcvcc */
+        100000.0, 1000.0, 10.0, 8.0, 2.0, 100.0, 2.0, -1.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0,
+        0.5, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5,
+        -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
+        1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095, -3.0426,
+        -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503, 2.2736,
+        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+      },
+      { /* p, min-norm */
+        100000.0, 1000.0, 0.0, 8.0, 2.0, 100.0, 2.0, -1.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
+        0.0, -0.67, 0.0, 1.3, 0.0, 0.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5,
+        -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
+        1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095, -3.0426,
+        -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503, 2.2736,
+        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+      },
+    },
+    sim_path_soak, "sim_path_soak",
   },
 };
 

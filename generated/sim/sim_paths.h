@@ -111,6 +111,24 @@ int sim_path_hexagon_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
 #define sim_path_hexagon_SZ_RES 2
 #define sim_path_hexagon_SZ_IW 0
 #define sim_path_hexagon_SZ_W 33
+int sim_path_soak(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int sim_path_soak_checkout(void);
+void sim_path_soak_release(int mem);
+void sim_path_soak_incref(void);
+void sim_path_soak_decref(void);
+casadi_int sim_path_soak_n_in(void);
+casadi_int sim_path_soak_n_out(void);
+casadi_real sim_path_soak_default_in(casadi_int i);
+const char* sim_path_soak_name_in(casadi_int i);
+const char* sim_path_soak_name_out(casadi_int i);
+const casadi_int* sim_path_soak_sparsity_in(casadi_int i);
+const casadi_int* sim_path_soak_sparsity_out(casadi_int i);
+int sim_path_soak_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int sim_path_soak_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define sim_path_soak_SZ_ARG 1
+#define sim_path_soak_SZ_RES 2
+#define sim_path_soak_SZ_IW 0
+#define sim_path_soak_SZ_W 67
 void sim_paths_casadi_version(int* major, int* minor, int* patch);
 int sim_paths_casadi_int_size(void);
 int sim_paths_casadi_real_size(void);

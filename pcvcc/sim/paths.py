@@ -97,7 +97,11 @@ def hexagon_point(phi: ca.SX, spec: PathSpec, radius: float) -> ca.SX:
 def path_function(spec: PathSpec, duration: float, r0: np.ndarray, name: str = "path") -> ca.Function:
     """Function t -> (r_p, dr_p), both 6 entries [m, m/s], starting at the hands' positions r0."""
     t = ca.SX.sym("t")
-    tau = min_jerk(t, duration)
+    if spec.period > 0:
+        # a closed, rest-to-rest stroke repeated: smooth across the seams (min-jerk ends at rest)
+        tau = min_jerk(ca.fmod(ca.fmax(t, 0), spec.period), spec.period)
+    else:
+        tau = min_jerk(t, duration)
     r0 = np.asarray(r0, dtype=float)
     if spec.kind == "ok":
         # both hands write the same "OK", each from where it starts, on a board in front of the

@@ -1,0 +1,127 @@
+"""Property tests of the compiled controller step's fault handling (hypothesis): whatever the
+inputs, the outputs are finite and omega stays in its bounds, and the fault code says exactly
+when an input was not finite or K was near singular."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import strategies as st
+
+from pcvcc.codegen.load import CompiledFunction, load_library
+from pcvcc.controller.params import ParamLayout, task_parameters
+from pcvcc.controller.step import FAULT_INPUT, FAULT_SINGULAR, FAULT_STALE
+from pcvcc.model.robot import initial_configuration
+
+NONFINITE = (np.nan, np.inf, -np.inf)
+# physically arbitrary: up to a million in SI units (inputs near 1e300 overflow inside the maths
+# and raise FAULT_OVERFLOW instead, tested separately)
+FINITE = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False)
+
+
+@pytest.fixture(scope="module")
+def step(c_model):
+    return CompiledFunction(load_library(c_model.build.library), "sim_step_tracking")
+
+
+@pytest.fixture(scope="module")
+def layout(config):
+    return ParamLayout.for_arms(config.m)
+
+
+def _case(data, config, layout, *, near_task: bool):
+    """Inputs of one call: realistic around a task's start, or wild but finite."""
+    task = config.task("ok-straight")
+    p = task_parameters(config, task)
+    q0 = initial_configuration(config, task.initial)
+    if near_task:
+        q = q0 + np.array(data.draw(st.lists(st.floats(-0.5, 0.5), min_size=q0.size, max_size=q0.size)))
+        vec = lambda n, lim: np.array(data.draw(st.lists(st.floats(-lim, lim), min_size=n, max_size=n)))  # noqa: E731
+        s, r_p, dr_p = vec(6, 1.0), vec(6, 2.0), vec(6, 1.0)
+        t = data.draw(st.floats(0.0, 20.0))
+    else:
+        vec = lambda n: np.array(data.draw(st.lists(FINITE, min_size=n, max_size=n)))  # noqa: E731
+        q, s, r_p, dr_p = vec(q0.size), vec(6), vec(6), vec(6)
+        t = data.draw(FINITE)
+    # the floor spans the configurations' eigenvalues so that both verdicts occur
+    p[layout.field("kkt_floor").offset] = data.draw(st.floats(1e-6, 2.0))
+    return dict(t=np.array([t]), q=q, s=s, r_p=r_p, dr_p=dr_p, p=p)
+
+
+def _poison(data, inputs):
+    """Maybe put NaN/inf into some entries of some inputs; returns whether it did."""
+    if not data.draw(st.booleans()):
+        return False
+    for _ in range(data.draw(st.integers(1, 3))):
+        name = data.draw(st.sampled_from(sorted(inputs)))
+        i = data.draw(st.integers(0, inputs[name].size - 1))
+        inputs[name][i] = data.draw(st.sampled_from(NONFINITE))
+    return True
+
+
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_outputs_are_finite_bounded_and_the_fault_code_is_exact(data, step, config, robot, layout):
+    inputs = _case(data, config, layout, near_task=data.draw(st.booleans()))
+    poisoned = _poison(data, inputs)
+    p = inputs["p"]
+    lo = p[layout.field("omega_min").offset:][:config.n_omega]
+    hi = p[layout.field("omega_max").offset:][:config.n_omega]
+    seq, mon = 7.0, np.array([6.0, 0.0])   # a fresh measurement
+    omega, s_next, mon_next, fault, track_err, active, r, s_l = step(
+        inputs["t"], inputs["q"], inputs["s"], inputs["r_p"], inputs["dr_p"], p, seq, mon)
+    for name, v in dict(omega=omega, s_next=s_next, mon_next=mon_next, track_err=track_err, active=active,
+                        r=r, s_l=s_l).items():
+        assert np.all(np.isfinite(v)), f"{name} not finite: {v}"
+    if poisoned and not np.all(np.isfinite(p[layout.field("omega_min").offset:][:2 * config.n_omega])):
+        assert np.all(omega == 0.0)
+    else:
+        assert np.all(omega >= lo) and np.all(omega <= hi)
+    code = int(fault[0])
+    if poisoned:
+        event("non-finite input")
+        assert code == FAULT_INPUT, code
+        assert np.all(omega == 0.0)
+        s_in = inputs["s"]
+        if np.all(np.isfinite(s_in)):
+            np.testing.assert_array_equal(s_next, s_in)   # s kept while stopped
+        return
+    K = np.asarray(robot.K(inputs["q"]))
+    lam = np.linalg.eigvalsh(K @ K.T).min()
+    floor = p[layout.field("kkt_floor").offset]
+    assume(abs(lam - floor) > 1e-9 * max(1.0, floor))   # no verdict to the last bit
+    event("near singular" if lam < floor else "regular")
+    assert code == (FAULT_SINGULAR if lam < floor else 0), (code, lam, floor)
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data(), exponent=st.integers(150, 307))
+def test_inputs_near_overflow_still_give_finite_bounded_outputs(data, exponent, step, config, layout):
+    inputs = _case(data, config, layout, near_task=True)
+    name = data.draw(st.sampled_from(["q", "s", "r_p", "dr_p"]))
+    inputs[name][data.draw(st.integers(0, inputs[name].size - 1))] = data.draw(st.sampled_from([-1, 1])) * 10.0 ** exponent
+    out = step(inputs["t"], inputs["q"], inputs["s"], inputs["r_p"], inputs["dr_p"], inputs["p"], 7.0, np.array([6.0, 0.0]))
+    assert all(np.all(np.isfinite(v)) for v in out)
+    assert np.all(np.abs(out[0]) <= 1.5)
+
+
+def test_a_sensor_that_stops_advancing_stops_the_robot_after_stale_periods(step, config):
+    task = config.task("ok-straight")
+    p = task_parameters(config, task)
+    q = initial_configuration(config, task.initial)
+    r_p = np.asarray(step(0.0, q, np.zeros(6), np.zeros(6), np.zeros(6), p, 1.0, np.zeros(2))[6])
+    dr_p = np.full(6, 0.05)
+    mon, s = np.zeros(2), np.zeros(6)
+    faults = []
+    for k in range(30):
+        seq = float(min(k, 4) + 1)              # 1..5 fresh, then frozen at 5
+        omega, s, mon, fault = step(k * 1e-3, q, s, r_p, dr_p, p, seq, mon)[:4]
+        faults.append(int(fault[0]))
+        if fault[0]:
+            assert np.all(omega == 0.0)
+    # seq stops at period 4: periods 5.. repeat it; the 10th repeat (period 14) trips the fault
+    assert faults[:14] == [0] * 14 and all(f == FAULT_STALE for f in faults[14:])
+    # a fresh measurement clears it at once
+    omega, s, mon, fault = step(0.03, q, s, r_p, dr_p, p, 99.0, mon)[:4]
+    assert fault[0] == 0 and np.any(omega != 0.0)

@@ -1,0 +1,65 @@
+"""The `pcvcc` command: --list, one JSON object with --json, and clear errors that leave nothing
+written."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from pcvcc.cli import main
+
+
+def _run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "pcvcc", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_run_list_names_every_task(config, capsys):
+    assert main(["run", "--list"]) == 0
+    out = capsys.readouterr().out
+    for name in config.tasks:
+        assert name in out
+
+
+def test_json_prints_exactly_one_object_with_the_required_keys_and_progress_on_stderr(tmp_path):
+    done = _run("run", "adjust", "--json", "--no-plots", "--out", str(tmp_path), "--rate", "250")
+    assert done.returncode == 0, done.stderr
+    obj = json.loads(done.stdout)          # the whole of stdout is one JSON object
+    for key in ("x_sl_err", "y_sl_err", "max_abs_mu", "theta_l_err", "theta_r_err", "max_track_err",
+                "final_track_err", "max_abs_omega", "steps", "rate_hz", "backend", "scheme", "task"):
+        assert key in obj, key
+    assert obj["steps"] == 2500 and obj["rate_hz"] == 250.0 and obj["task"] == "adjust"
+    assert "100%" in done.stderr
+    assert (tmp_path / "adjust-pcvcc-python" / "log.csv").is_file()
+
+
+def test_unknown_task_is_an_error_listing_the_valid_ones_and_writes_nothing(tmp_path):
+    done = _run("run", "figure-eight", "--out", str(tmp_path / "res"))
+    assert done.returncode == 2
+    assert "unknown task 'figure-eight'" in done.stderr and "ok-straight" in done.stderr
+    assert not (tmp_path / "res").exists()
+
+
+def test_bad_config_value_is_one_error_naming_field_value_and_allowed(tmp_path):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text('name = "bad"\nextends = "pcvcc:sim.toml"\n[platform]\nr_w = -0.1\n')
+    done = _run("run", "ok-straight", "--config", str(cfg), "--out", str(tmp_path / "res"))
+    assert done.returncode == 2
+    assert "platform.r_w: must be > 0, got -0.1" in done.stderr
+    assert "Traceback" not in done.stderr
+    assert not (tmp_path / "res").exists()
+
+
+@pytest.mark.parametrize("rate", ["0", "-100", "nan"])
+def test_non_positive_rate_is_an_error(tmp_path, rate):
+    done = _run("run", "ok-straight", "--rate", rate, "--out", str(tmp_path / "res"))
+    assert done.returncode == 2 and "rate" in done.stderr and "Traceback" not in done.stderr
+    assert not (tmp_path / "res").exists()
+
+
+def test_check_model_reports_the_route_and_passes():
+    done = _run("check-model", "--samples", "10")
+    assert done.returncode == 0, done.stderr
+    assert "symbolic kinematics via" in done.stdout and "FAIL" not in done.stdout
