@@ -50,6 +50,11 @@ def _parser() -> argparse.ArgumentParser:
     bld = sub.add_parser("build", help="build a generated config's firmware harness and shared library "
                                        "into build/<name>/")
     _add_config(bld)
+
+    res = sub.add_parser("results", help="run every task and the baseline; print the README's markdown table")
+    res.add_argument("--backend", default="python", choices=BACKENDS)
+    res.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
+    _add_config(res)
     return ap
 
 
@@ -89,6 +94,13 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     return generate_command(args.config, args.out, args.check)
 
 
+def _cmd_results(args: argparse.Namespace) -> int:
+    from .sim.summary import results_markdown
+
+    print(results_markdown(load_config(args.config), backend=args.backend, out_dir=args.out))
+    return 0
+
+
 def _cmd_build(args: argparse.Namespace) -> int:
     from .codegen.commands import build_command
 
@@ -99,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"run": _cmd_run, "check-model": _cmd_check_model, "generate": _cmd_generate,
-                "build": _cmd_build}[args.command](args)
+                "build": _cmd_build, "results": _cmd_results}[args.command](args)
     except PcvccError as exc:
         print(f"pcvcc: error: {exc}", file=sys.stderr)
         return 2
