@@ -31,7 +31,10 @@ def _face_the_path(ax, pts: np.ndarray) -> None:
     for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), mid):
         setter(c - half, c + half)
     ax.set_box_aspect((1, 1, 1))
-    normal = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)[2][-1]
+    _, sing, vt = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)
+    if sing[-1] > 1e-3 * sing[0]:
+        return   # not planar: the default oblique view says more
+    normal = vt[-1]
     if normal @ np.array([-1.0, 0.0, 1.0]) < 0:
         normal = -normal   # the same side for every path: from behind and above the robot
     ax.view_init(elev=np.degrees(np.arcsin(np.clip(normal[2], -1, 1))),
@@ -72,10 +75,11 @@ def _paths3d(log: RunLog, setup, folder: Path) -> None:
     ax.legend(loc="upper left", fontsize=8)
     for col, (side, color, sl_) in enumerate((("left", "tab:blue", slice(0, 3)), ("right", "tab:red", slice(3, 6)))):
         a = fig.add_subplot(1, 3, 2 + col, projection="3d")
-        a.plot(*r_p[:, sl_].T, "k--", lw=1.0, label="desired r_p")
+        if setup.task.path.kind != "none":
+            a.plot(*r_p[:, sl_].T, "k--", lw=1.0, label="desired r_p")
         a.plot(*r[:, sl_].T, color=color, lw=1.5, alpha=0.8, label=f"{side} hand r")
         a.plot(*r[:1, sl_].T, "ko", ms=4, label="start")
-        _face_the_path(a, np.vstack([r_p[:, sl_], r[:, sl_]]))
+        _face_the_path(a, np.vstack([r_p[:, sl_], r[:, sl_]]) if setup.task.path.kind != "none" else r[:, sl_])
         a.set_xlabel("X [m]")
         a.set_ylabel("Y [m]")
         a.set_zlabel("Z [m]")
