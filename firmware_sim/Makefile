@@ -51,3 +51,28 @@ $(LIBRARY): $(GEN_OBJ)
 
 clean:
 	rm -rf $(BUILD_DIR)
+
+# Benchmark programs of `pcvcc bench` (not part of all): the step timed per call, and
+# CasADi's qrqp code-generated for Eq. 12 (QP_DIR holds bench_qrqp.c/.h, written by pcvcc bench).
+BENCH_STEP := $(BUILD_DIR)/$(MODEL)_bench_step
+QP_DIR ?= $(BUILD_DIR)/qrqp
+BENCH_QP := $(BUILD_DIR)/$(MODEL)_bench_qp
+
+.PHONY: bench bench-qp
+bench: $(BENCH_STEP)
+bench-qp: $(BENCH_QP)
+
+$(BUILD_DIR)/bench_step.o: $(FIRMWARE_DIR)/bench_step.c $(GEN_HDR) | $(BUILD_DIR)
+	$(CC) $(HARNESS_CFLAGS) -I$(GEN_DIR) -DPCVCC_CONFIG_H='"$(MODEL)_config.h"' -c $< -o $@
+
+$(BENCH_STEP): $(BUILD_DIR)/bench_step.o $(GEN_OBJ)
+	$(CC) $(HARNESS_CFLAGS) -o $@ $^ -lm
+
+$(BUILD_DIR)/bench_qrqp.o: $(QP_DIR)/bench_qrqp.c $(QP_DIR)/bench_qrqp.h | $(BUILD_DIR)
+	$(CC) $(GENERATED_CFLAGS) -Wno-unused-variable -Wno-unused-function -c $< -o $@
+
+$(BUILD_DIR)/bench_qp.o: $(FIRMWARE_DIR)/bench_qp.c $(QP_DIR)/bench_qrqp.h | $(BUILD_DIR)
+	$(CC) $(HARNESS_CFLAGS) -I$(QP_DIR) -c $< -o $@
+
+$(BENCH_QP): $(BUILD_DIR)/bench_qp.o $(BUILD_DIR)/bench_qrqp.o
+	$(CC) $(HARNESS_CFLAGS) -o $@ $^ -lm
