@@ -1,0 +1,145 @@
+"""Whole closed-loop tasks, timed, and the closed loops run by the alternatives.
+
+Whole tasks (the 10 s ok-straight at the config's rate): the C harness built by the bench (the
+same build as the timed step), run as `pcvcc run --backend c` runs it (full log written), and the
+Python backend (`run_python`, the run the bench states come from). `TASK_BACKENDS` is the hook
+for more: the FMU co-simulation joins it as one entry once it exists.
+
+Closed loops of an alternative: from the first bench state, over the states' time span, the
+alternative's omega held over each period by the Python plant, the tracking error |r_p - r|
+measured as the task logs it. A QP solver drives the loop with its solution of Eq. 12 (rhs
+r_p' + k_e (r_p - r)); its answer is checked against the reference at every period there too.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..errors import PcvccError
+from ..sim.log import RunLog
+from ..sim.plant import Plant
+from .c_step import CModel
+from .qp import ANSWER_TOL, QPSet, qp_at, qp_terms, solve_reference
+from .solvers import make_solver
+from .states import TASK, BenchStates
+
+
+@dataclass(frozen=True)
+class TaskRun:
+    """One whole task on one backend.
+
+    Attributes:
+        backend: "c", "python", "fmu".
+        wall_s: wall time of the run [s] (None: not run).
+        max_track_err: largest |r_p - r| over the task [m].
+        note: how it was run, or why not.
+        step_ns: the harness's own per-call statistics of the step [ns], where it has them.
+    """
+
+    backend: str
+    wall_s: float | None
+    max_track_err: float | None
+    note: str
+    step_ns: dict | None = None
+    log: RunLog | None = None
+
+
+def c_harness_task(states: BenchStates, model: CModel) -> TaskRun:
+    """The whole task in the C harness, as `pcvcc run --backend c` runs it (log CSV written)."""
+    setup = states.setup
+    with tempfile.TemporaryDirectory(prefix="pcvcc-bench-task-") as tmp:
+        log_path, timing_path = Path(tmp) / "log.csv", Path(tmp) / "timing.json"
+        cmd = [str(model.build.harness), "--task", TASK, "--scheme", setup.scheme, "--out", str(log_path),
+               "--timing", str(timing_path)]
+        t0 = time.perf_counter()
+        done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        wall = time.perf_counter() - t0
+        if done.returncode != 0:
+            raise PcvccError(f"the C harness failed (exit status {done.returncode}): {' '.join(cmd)}\n"
+                             f"{done.stderr.strip()}")
+        log = RunLog.read_csv(log_path, setup.config.m)
+        timing = json.loads(timing_path.read_text())
+    return TaskRun("c", wall, float(log.col("track_err").max()),
+                   f"{model.build.harness.name}: {log.data.shape[0]} periods, full CSV log written",
+                   step_ns=timing.get("step_ns"), log=log)
+
+
+def python_task(states: BenchStates) -> TaskRun:
+    """The Python backend's whole run: the one the states were taken from."""
+    log = states.log
+    return TaskRun("python", states.python_wall_s, float(log.col("track_err").max()),
+                   f"run_python: {log.data.shape[0]} periods (CasADi step from Python, Python plant)", log=log)
+
+
+def fmu_task(states: BenchStates) -> TaskRun:
+    """The FMU co-simulation: the hook. Once pcvcc.sim.fmu_backend exists with
+    run_fmu(setup) -> RunLog, it is timed here like the others."""
+    if importlib.util.find_spec("pcvcc.sim.fmu_backend") is None:
+        return TaskRun("fmu", None, None, "no FMU backend yet (pcvcc.sim.fmu_backend.run_fmu)")
+    from ..sim import fmu_backend  # type: ignore[attr-defined]
+
+    t0 = time.perf_counter()
+    log = fmu_backend.run_fmu(states.setup)
+    return TaskRun("fmu", time.perf_counter() - t0, float(log.col("track_err").max()), "run_fmu")
+
+
+TASK_BACKENDS: dict[str, Callable[..., TaskRun]] = {"c": c_harness_task, "python": python_task, "fmu": fmu_task}
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """An alternative driving the robot over the states' time span.
+
+    Attributes:
+        track_err: |r_p - r| per period [m].
+        wrong: periods where the solver's answer was off the reference by more than ANSWER_TOL.
+        failed: periods where the solver reported failure.
+    """
+
+    track_err: np.ndarray
+    wrong: int = 0
+    failed: int = 0
+
+    @property
+    def max_track_err(self) -> float:
+        return float(self.track_err.max())
+
+
+def qp_closed_loop(states: BenchStates, qps: QPSet, solver_name: str | None) -> ClosedLoop:
+    """Eq. 12 solved every period by `solver_name` (None: the reference) drives the plant."""
+    setup = states.setup
+    terms = qp_terms(setup.config, setup.h)
+    plant = Plant(setup.config)
+    solver = make_solver(solver_name, qps) if solver_name is not None else None
+    q = states.q[0].copy()
+    err = np.zeros(states.n)
+    wrong = failed = 0
+    for i in range(states.n):
+        t = states.t[0] + i * states.h
+        r_p, dr_p = (np.asarray(v).ravel() for v in setup.path(t))
+        err[i] = np.linalg.norm(r_p - plant.measure(q))
+        if i + 1 == states.n:
+            break
+        K, v, c = qp_at(terms, t, q, r_p, dr_p, setup.params, qps.k_e, qps.kappa_from != "zero")
+        ref, _ = solve_reference(K, v, c, qps.lo, qps.hi)
+        if solver is None:
+            x = ref
+        else:
+            one = QPSet(K=K[None], K_sparsity=qps.K_sparsity, v=v[None], c=c[None], lo=qps.lo, hi=qps.hi,
+                        k_e=qps.k_e, kappa_from=qps.kappa_from)
+            x, ok, _ = solver.solve(*solver.data(one)[0])
+            failed += not ok
+            wrong += ref is None or not np.abs(x - ref).max() <= ANSWER_TOL
+        if x is None or not np.all(np.isfinite(x)):
+            raise PcvccError(f"no QP answer to drive the loop at t = {t:g} s")
+        q = plant.advance(q, x, states.h)
+    return ClosedLoop(track_err=err, wrong=wrong, failed=failed)
