@@ -55,6 +55,19 @@ def _parser() -> argparse.ArgumentParser:
     res.add_argument("--backend", default="python", choices=BACKENDS)
     res.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
     _add_config(res)
+
+    bench = sub.add_parser("bench", help="time the generated step against QP solvers, pink and the backends, "
+                                         "on the same ok-straight states; print a table (or --json)")
+    bench.add_argument("--quick", action="store_true", help="a shorter run of the same measurements")
+    bench.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
+    bench.add_argument("--out", type=Path, default=None, help="also write the JSON to this file")
+    bench.add_argument("--build-dir", type=Path, default=None,
+                       help="the bench's generated/ and build/ folder (default: build/bench in the checkout)")
+    bench.add_argument("--seed", type=int, default=6, help="seed of the --quick window of states")
+    bench.add_argument("--k-e", type=float, default=None,
+                       help="[1/s] position-error gain in Eq. 12's right-hand side (default: 500)")
+    bench.add_argument("--no-kappa", action="store_true", help="Eq. 12 with kappa = 0 (min-norm)")
+    _add_config(bench)
     return ap
 
 
@@ -107,11 +120,25 @@ def _cmd_build(args: argparse.Namespace) -> int:
     return build_command(args.config)
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .bench.run import BenchOptions, run_bench
+    from .codegen.build import default_build_dir
+    from .sim.session import write_json
+
+    options = BenchOptions(quick=args.quick, root=args.build_dir or default_build_dir("bench"), seed=args.seed,
+                           kappa=not args.no_kappa, **({} if args.k_e is None else {"k_e": args.k_e}))
+    report = run_bench(load_config(args.config), options)
+    if args.out is not None:
+        write_json(args.out, report.to_json())
+    print(json.dumps(report.to_json(), sort_keys=True) if args.json else report.table())
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"run": _cmd_run, "check-model": _cmd_check_model, "generate": _cmd_generate,
-                "build": _cmd_build, "results": _cmd_results}[args.command](args)
+                "build": _cmd_build, "results": _cmd_results, "bench": _cmd_bench}[args.command](args)
     except PcvccError as exc:
         print(f"pcvcc: error: {exc}", file=sys.stderr)
         return 2
