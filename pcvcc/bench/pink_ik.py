@@ -96,12 +96,14 @@ class PinkRun:
         ns: per-call time of configuration update + targets + solve_ik [ns].
         v: pink's joint velocities (N x 2m) [rad/s].
         errors: max |v - v_ref| per state (NaN where a limit is active and there is no closed form).
+        relative: errors / max |v_ref| per state.
         limit_active: states where some |v| reached the velocity limit.
     """
 
     ns: np.ndarray
     v: np.ndarray
     errors: np.ndarray
+    relative: np.ndarray
     limit_active: np.ndarray
 
 
@@ -142,6 +144,7 @@ def run_open_loop(states: BenchStates, omega_max: np.ndarray) -> PinkRun:
     ns = np.zeros(n, dtype=np.int64)
     v = np.zeros((n, 2 * arms.m))
     err = np.full(n, np.nan)
+    rel = np.full(n, np.nan)
     limit = np.zeros(n, dtype=bool)
     clock = time.perf_counter_ns
     for i in range(n):
@@ -154,8 +157,10 @@ def run_open_loop(states: BenchStates, omega_max: np.ndarray) -> PinkRun:
         ns[i], v[i] = t1 - t0, vi
         limit[i] = bool(np.any(np.abs(vi) >= arms.model.velocityLimit - 1e-9))
         if not limit[i]:
-            err[i] = np.abs(vi - _min_norm(configuration, tasks, states.h)).max()
-    return PinkRun(ns=ns, v=v, errors=err, limit_active=limit)
+            v_ref = _min_norm(configuration, tasks, states.h)
+            err[i] = np.abs(vi - v_ref).max()
+            rel[i] = err[i] / max(np.abs(v_ref).max(), 1e-300)
+    return PinkRun(ns=ns, v=v, errors=err, relative=rel, limit_active=limit)
 
 
 def run_closed_loop(states: BenchStates, omega_max: np.ndarray) -> np.ndarray:

@@ -231,6 +231,11 @@ def run_bench(config: Config, options: BenchOptions, log: Callable[[str], None] 
                         f"{pink_ik.version()}; 12 joint rates, platform frozen (pink has no nonholonomic base), "
                         f"position tasks for both hands to r_p(t + h), checked against pink's own QP in closed "
                         f"form; model check {pink_ik.check_model(states):.1e} m"))
+        if wrong:
+            notes.append(f"pink's answers are off the exact solution of its own QP by up to "
+                         f"{np.nanmax(pk.errors):.1e} rad/s ({np.nanmax(pk.relative):.1e} relative), {wrong} of "
+                         f"{checked} states past {qp.ANSWER_TOL:g}: daqp regularises pink's nearly singular Hessian "
+                         f"(J'J + {pink_ik.DAMPING:g} I); with eps_prox = 0 daqp finds no solution at all")
 
     rows.append(Row(f"{TASK} 10 s, C harness", "task", "wall", c_task.wall_s * 1e9, track_err=c_task.max_track_err,
                     n=1, note=c_task.note))
