@@ -27,6 +27,7 @@ class Row:
         max_err: largest difference from the reference [rad/s].
         track_err: largest |r_p - r| of the closed loop this alternative drove [m].
         note: settings, what was modelled, why something is missing.
+        instructions: instructions per call counted by callgrind, where it ran.
     """
 
     name: str
@@ -40,6 +41,7 @@ class Row:
     max_err: float | None = None
     track_err: float | None = None
     note: str = ""
+    instructions: float | None = None
 
     @property
     def correct(self) -> bool:
@@ -72,6 +74,7 @@ class Report:
     machine: dict
     settings: dict
     notes: list[str] = field(default_factory=list)
+    instructions: dict = field(default_factory=dict)
 
     @property
     def step_row(self) -> Row:
@@ -92,7 +95,8 @@ class Report:
     def to_json(self) -> dict:
         step_ns = self.step_row.median_ns
         return dict(self.summary(), step=self.step, machine=self.machine, settings=self.settings,
-                    rows=[r.to_dict(step_ns) for r in self.rows], notes=self.notes)
+                    rows=[r.to_dict(step_ns) for r in self.rows], notes=self.notes,
+                    instructions_per_call=self.instructions)
 
     def table(self) -> str:
         step_ns = self.step_row.median_ns
@@ -126,6 +130,10 @@ class Report:
                      f"arg/res pointers; LP64); "
                      + (f"{size['file']}: text {size['text']} B, data {size['data']} B (both steps)"
                         if size else "no `size`"))
+        counted = {k: v for k, v in self.instructions.items() if v}
+        if counted:
+            lines.append("instructions per call (callgrind, repeatable): "
+                         + "; ".join(f"{k} {v:.0f}" for k, v in counted.items()))
         lines.append(f"machine: {self.machine.get('cpu', '?')}, {self.machine.get('cpus', '?')} CPUs, "
                      f"load average {self.machine.get('load_before')} before, {self.machine.get('load_after')} after")
         lines.append("max err: largest |w - w_ref| over the checked states [rad/s]; track err: largest |r_p - r| "

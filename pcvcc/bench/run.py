@@ -198,8 +198,18 @@ def run_bench(config: Config, options: BenchOptions, log: Callable[[str], None] 
                 + ("; x0 and multipliers from the previous solve" if warm else "; x0 = 0"))
         row = Row(name, "qp", "C clock", q_ns["median"], q_ns["p99"], q_ns["n"], len(errors), wrong,
                   float(np.nanmax(errors)), None, note)
+        row.instructions = cg
         rows.append(row)
         by_solver.setdefault("qrqp (Python)", []).append(row)
+
+    instructions = {"generated step (C)": step.get("callgrind_instructions_per_call")}
+    for r in rows:
+        if r.name.startswith("qrqp generated C") and r.timed_by == "C clock":
+            instructions[r.name] = r.instructions
+    if "daqp" in by_solver and not options.quick:
+        say("daqp's C under callgrind")
+        instructions["daqp (daqp_quadprog, called from Python)"] = solvers.daqp_callgrind(
+            qps, work, options.callgrind_calls // 10, c_step.callgrind_per_call)
 
     best = fastest_qp(rows)
     loop_solvers = [name for name, rs in by_solver.items() if all(r.correct for r in rs)]
@@ -256,4 +266,5 @@ def run_bench(config: Config, options: BenchOptions, log: Callable[[str], None] 
     if step_info["n_instructions"] != states.setup.step.n_instructions():
         notes.append(f"the generated step has {step_info['n_instructions']} SX instructions, setup.step "
                      f"{states.setup.step.n_instructions()}")
-    return Report(rows=rows, step=step_info, machine=machine, settings=settings, notes=notes)
+    return Report(rows=rows, step=step_info, machine=machine, settings=settings, notes=notes,
+                  instructions=instructions)

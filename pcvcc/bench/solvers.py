@@ -298,3 +298,37 @@ def run_solvers(qps: QPSet, log: Callable[[str], None] = lambda s: None) -> list
         except Exception as exc:  # a broken optional solver is a finding, not a crash
             out.append(Missing(spec.name, f"{spec.dist} {_version(spec.dist)}", f"failed: {type(exc).__name__}: {exc}"))
     return out
+
+
+_DAQP_SCRIPT = """\
+import sys
+import numpy as np
+import daqp
+d = np.load(sys.argv[1])
+n = int(sys.argv[2])
+H, sense = d["H"], d["sense"]
+K, c, bu, bl = (np.ascontiguousarray(d[k]) for k in ("K", "c", "bu", "bl"))
+for i in range(n):
+    j = i % len(c)
+    daqp.solve(H, c[j], K[j], bu[j], bl[j], sense)
+"""
+
+
+def daqp_callgrind(qps: QPSet, work, calls: int, count: Callable) -> float | None:
+    """Instructions per solve inside daqp's C entry point (daqp_quadprog: setup, solve, free),
+    by running the same solves from a Python subprocess under callgrind; None without valgrind.
+
+    Args:
+        count: c_step.callgrind_per_call (passed in to keep this module free of the C side).
+    """
+    import sys
+    from pathlib import Path
+
+    work = Path(work)
+    solver = Daqp(qps)
+    bu, bl = _rows(qps.hi, qps.v), _rows(qps.lo, qps.v)
+    data = work / "daqp_qps.npz"
+    np.savez(data, H=solver.H, sense=solver.sense, K=qps.K, c=qps.c, bu=bu, bl=bl)
+    script = work / "daqp_solves.py"
+    script.write_text(_DAQP_SCRIPT)
+    return count([sys.executable, str(script), str(data), str(calls)], "daqp_quadprog", calls)
