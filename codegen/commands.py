@@ -1,4 +1,4 @@
-"""The bodies of `pcvcc generate` and `pcvcc build` (the CLI parses, these do the work)."""
+"""The bodies of `pcvcc generate`, `pcvcc build` and `pcvcc fmu` (the CLI parses, these do the work)."""
 
 from __future__ import annotations
 
@@ -44,4 +44,23 @@ def build_command(config_source: str) -> int:
     result = build(gen_dir, default_build_dir(config.name), name=config.name)
     state = "rebuilt" if result.rebuilt else "up to date"
     print(f"{result.harness}\n{result.library}\n({state}, from {gen_dir})")
+    return 0
+
+
+def fmu_command(config_source: str, out: Path | None) -> int:
+    """Generate a config's C (if it changed) and export it as an FMU.
+
+    Args:
+        config_source: the config, as for load_config.
+        out: the .fmu to write (default: build/fmu/<name>.fmu).
+    """
+    from .fmu import export_fmu
+
+    config = load_config(config_source)
+    report = generate(config, default_generated_root(config))
+    if report.written:
+        print(f"regenerated {', '.join(report.written)} in {report.out_dir}", file=sys.stderr)
+    result = export_fmu(report.out_dir, out, name=config.name)
+    state = "written" if result.rebuilt else "up to date"
+    print(f"{result.path}\n{result.model_identifier} {result.guid} ({state}, from {report.out_dir})")
     return 0

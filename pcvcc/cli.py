@@ -10,7 +10,7 @@ from pathlib import Path
 from .config import DEFAULT_CONFIG, load_config
 from .errors import PcvccError
 
-BACKENDS = ("python", "c")
+BACKENDS = ("python", "c", "fmu")
 
 
 def _add_config(p: argparse.ArgumentParser) -> None:
@@ -30,6 +30,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--scheme", default="pcvcc", choices=("pcvcc", "min-norm"),
                      help="pcvcc (default) or min-norm: the same step with kappa = 0")
     run.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: the config's)")
+    run.add_argument("--comm-step", type=float, default=None, metavar="SECONDS",
+                     help="communication step [s], a whole number of periods (default: one period): the fmu "
+                          "backend's doStep, held the same way by the python backend")
     run.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     run.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
@@ -55,6 +58,10 @@ def _parser() -> argparse.ArgumentParser:
     res.add_argument("--backend", default="python", choices=BACKENDS)
     res.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
     _add_config(res)
+
+    fmu = sub.add_parser("fmu", help="export a config's controller as an FMI 2.0 Co-Simulation FMU")
+    fmu.add_argument("--out", type=Path, default=None, help="the .fmu to write (default: build/fmu/<name>.fmu)")
+    _add_config(fmu)
 
     bench = sub.add_parser("bench", help="time the generated step against QP solvers, pink and the backends, "
                                          "on the same ok-straight states; print a table (or --json)")
@@ -83,7 +90,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .sim.session import run_task
 
     result = run_task(config, args.task, backend=args.backend, scheme=args.scheme, rate_hz=args.rate,
-                      out_dir=args.out, plots=not args.no_plots)
+                      out_dir=args.out, plots=not args.no_plots, comm_step=args.comm_step)
+    if "stopped" in result.summary:
+        print(f"pcvcc: the FMU stopped the run: {result.summary['stopped']}", file=sys.stderr)
     if args.json:
         print(json.dumps(result.summary, sort_keys=True))
     else:
@@ -120,6 +129,12 @@ def _cmd_build(args: argparse.Namespace) -> int:
     return build_command(args.config)
 
 
+def _cmd_fmu(args: argparse.Namespace) -> int:
+    from .codegen.commands import fmu_command
+
+    return fmu_command(args.config, args.out)
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench.run import BenchOptions, run_bench
     from .codegen.build import default_build_dir
@@ -138,7 +153,8 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"run": _cmd_run, "check-model": _cmd_check_model, "generate": _cmd_generate,
-                "build": _cmd_build, "results": _cmd_results, "bench": _cmd_bench}[args.command](args)
+                "build": _cmd_build, "results": _cmd_results, "bench": _cmd_bench,
+                "fmu": _cmd_fmu}[args.command](args)
     except PcvccError as exc:
         print(f"pcvcc: error: {exc}", file=sys.stderr)
         return 2

@@ -13,7 +13,7 @@ from ..errors import ConfigError
 from ..progress import ProgressBar
 from .log import RunLog
 from .metrics import PAPER_PCVCC, PAPER_VOA, format_table, run_metrics
-from .runner import run_python, setup_task, steps_of
+from .runner import hold_periods, run_python, setup_task, steps_of
 
 
 @dataclass
@@ -45,24 +45,42 @@ def write_json(path: Path, obj: dict) -> None:
 
 def run_task(config: Config, task_name: str, *, backend: str = "python", scheme: str = "pcvcc",
              rate_hz: float | None = None, out_dir: Path = Path("results"), plots: bool = True,
-             progress: bool = True) -> RunResult:
-    """Run `task_name` on `backend` and write log.csv, results.json and the figures."""
+             progress: bool = True, comm_step: float | None = None) -> RunResult:
+    """Run `task_name` on `backend` and write log.csv, results.json and the figures.
+
+    `comm_step` [s] (a whole number k of periods; default one period) is the communication step
+    of the "fmu" backend; the "python" backend holds the same way (run_python(hold=k)); the "c"
+    harness steps every period only. With k > 1 the folder name ends in "-hold<k>".
+    """
     setup = setup_task(config, task_name, scheme=scheme, rate_hz=rate_hz)
+    hold = hold_periods(setup, comm_step)
     bar = ProgressBar(f"{task_name} ({backend})") if progress else None
     if backend == "python":
-        log = run_python(setup, progress=bar)
+        log = run_python(setup, progress=bar, hold=hold)
     elif backend == "c":
         from .c_backend import run_c
 
+        if hold != 1:
+            raise ConfigError(f"the C harness steps every period: --comm-step {comm_step} needs the python or "
+                              f"fmu backend", value=comm_step, allowed=(setup.h,))
         log = run_c(setup, progress=bar)
+    elif backend == "fmu":
+        from .fmu_backend import run_fmu
+
+        log = run_fmu(setup, hold=hold, progress=bar)
     else:
-        raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python", "c"))
+        raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python", "c", "fmu"))
     summary = run_metrics(log, setup.task)
     summary.update(steps=steps_of(setup), rate_hz=1.0 / setup.h, backend=backend, scheme=scheme,
                    task=task_name, config=config.name)
     if "c_timing" in log.meta:
         summary["c_timing"] = log.meta["c_timing"]
-    folder = Path(out_dir) / f"{task_name}-{scheme}-{backend}"
+    if backend == "fmu" or hold != 1:
+        summary.update(hold_periods=hold, comm_step_s=hold * setup.h)
+    for key in ("fmu", "stopped"):
+        if key in log.meta:
+            summary[key] = log.meta[key]
+    folder = Path(out_dir) / (f"{task_name}-{scheme}-{backend}" + (f"-hold{hold}" if hold != 1 else ""))
     log.write_csv(folder / "log.csv")
     write_json(folder / "results.json", summary)
     if plots:

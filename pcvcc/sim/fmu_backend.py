@@ -1,0 +1,171 @@
+"""The FMU backend: the controller exported as an FMI 2.0 Co-Simulation FMU, co-simulated by
+fmpy's FMU2Slave against the Python plant.
+
+generate (only changed files are rewritten) -> export the FMU (codegen/fmu.py, rebuilt only
+when an input changed) -> the master loop below. Each communication point t_n (every k
+periods) the master measures the plant, sets q(t_n) and a fresh seq, and calls doStep(t_n, k h);
+the plant (the Python backend's: Pinocchio's numeric kinematics) then holds the FMU's omega
+over [t_n, t_n + k h], period by period. The task's path is the FMU's built-in one (parameter
+`task`), so the FMU runs the same generated path as the C harness. The semantics of a doStep
+are firmware_sim/fmu2.c's, which run_python(..., hold=k) repeats in Python; one log row per
+communication point, the same columns as the other backends.
+
+A doStep that returns fmi2Discard (a stopping fault: omega = 0) ends the run there, its row
+logged: FMI leaves the instance in "step failed", from which only a rollback continues.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..codegen.fmu import FmuResult, export_fmu
+from ..codegen.generate import config_at_rate, default_generated_root, generate, source_root
+from ..errors import PcvccError
+from .c_backend import _check_task_data, _rate_of
+from .log import RunLog
+from .plant import Plant
+from .runner import Progress, TaskSetup, advance_held, steps_of
+
+
+def prepare_fmu(setup: TaskSetup, *, generated_root: Path | None = None,
+                fmu_path: Path | None = None) -> tuple[Path, FmuResult]:
+    """Generate (if anything changed) and export the FMU of the model that runs `setup`.
+
+    Args:
+        setup: the resolved task; its config and period pick the model (another --rate is
+            another model, as for the C backend).
+        generated_root: folder of the model folders (default: generated/ for the default config).
+        fmu_path: the .fmu (default: build/fmu/<name>.fmu).
+
+    Returns:
+        The model's generated folder and the export.
+    """
+    rate = _rate_of(setup)
+    config = setup.config if 1.0 / setup.config.rate_hz == setup.h else config_at_rate(setup.config, rate)
+    root = Path(generated_root) if generated_root is not None else default_generated_root(config)
+    report = generate(config, root)
+    checkout = source_root()
+    if report.written and checkout is not None and root.resolve() == checkout / "generated":
+        import sys
+
+        print(f"pcvcc: regenerated {', '.join(report.written)} in {report.out_dir} (commit them)",
+              file=sys.stderr)
+    _check_task_data(report.out_dir / f"{config.name}_resolved.json", setup)
+    return report.out_dir, export_fmu(report.out_dir, fmu_path, name=config.name)
+
+
+class _Messages:
+    """The FMU's log messages, kept (fmpy's logger callback type)."""
+
+    def __init__(self) -> None:
+        self.lines: list[tuple[int, str, str]] = []
+
+    def __call__(self, env, instance, status, category, message) -> None:
+        self.lines.append((int(status), category.decode(errors="replace") if category else "",
+                           message.decode(errors="replace") if message else ""))
+
+    def text(self) -> str:
+        return "\n".join(f"  [{cat}] {msg}" for _, cat, msg in self.lines[-5:])
+
+
+def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None,
+            generated_root: Path | None = None, fmu_path: Path | None = None) -> RunLog:
+    """Co-simulate the task: fmpy's FMU2Slave runs the FMU, the Python plant closes the loop.
+
+    Args:
+        setup: the resolved task.
+        hold: periods per communication step (>= 1).
+        progress: called as progress(n, total) now and then.
+        generated_root: see `prepare_fmu`.
+        fmu_path: see `prepare_fmu`.
+
+    Returns:
+        The log, one row per communication point; meta["fmu"] holds the FMU's path and GUID,
+        meta["stopped"] the fault message when a doStep returned fmi2Discard.
+    """
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+    from fmpy.fmi2 import defaultCallbacks
+    from fmpy.fmi1 import FMICallException
+
+    if not (isinstance(hold, (int, np.integer)) and hold >= 1):
+        raise PcvccError(f"hold must be a whole number of periods >= 1, got {hold!r}", value=hold)
+    hold = int(hold)
+    gen_dir, fmu = prepare_fmu(setup, generated_root=generated_root, fmu_path=fmu_path)
+    resolved = json.loads((gen_dir / f"{gen_dir.name}_resolved.json").read_text())
+    task_index = 1 + [t["name"] for t in resolved["tasks"]].index(setup.task.name)
+    md = read_model_description(str(fmu.path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    block = lambda name, n: [vr[f"{name}[{i + 1}]"] for i in range(n)]  # noqa: E731
+    m, nq, n_omega = setup.config.m, len(setup.q0), setup.config.n_omega
+    vr_q, vr_s, vr_omega, vr_active = block("q", nq), block("s", 6), block("omega", n_omega), block("active", n_omega)
+    vr_p = [vr[name] for name in _param_names(resolved)]
+    messages = _Messages()
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(messages)
+    callbacks.allocateMemory = defaultCallbacks.allocateMemory
+    callbacks.freeMemory = defaultCallbacks.freeMemory
+    plant = Plant(setup.config)
+    h = setup.h
+    n_comm = steps_of(setup) // hold
+    unzipdir = extract(str(fmu.path), unzipdir=tempfile.mkdtemp(prefix="pcvcc-fmu-"))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName="pcvcc")
+    rows, stopped = [], None
+    try:
+        slave.instantiate(callbacks=callbacks)
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.setInteger([vr["task"], vr["solver"]], [task_index, 0])
+        slave.setReal(vr_p, [float(v) for v in setup.params])
+        slave.exitInitializationMode()
+        q = setup.q0.copy()
+        for n in range(n_comm + 1):
+            t_n = n * hold * h
+            r = plant.measure(q)
+            r_p = np.asarray(setup.path(t_n)[0]).ravel()
+            s = np.array(slave.getReal(vr_s))  # the state the step at t_n starts from
+            slave.setReal(vr_q, [float(v) for v in q])
+            slave.setInteger([vr["seq"]], [n + 1])  # fresh at every communication point
+            try:
+                slave.doStep(currentCommunicationPoint=t_n, communicationStepSize=hold * h)
+            except FMICallException as exc:
+                if exc.status != 2:  # fmi2Discard: a stopping fault, the outputs are valid
+                    raise
+                stopped = messages.lines[-1][2] if messages.lines else "fmi2Discard"
+            omega = np.array(slave.getReal(vr_omega))
+            active = np.array(slave.getInteger(vr_active), dtype=float)
+            fault = float(slave.getInteger([vr["fault"]])[0])
+            s_l = plant.mount_points(q)[0]
+            rows.append(np.concatenate([[t_n], q, s, omega, r, r_p, [np.linalg.norm(r_p - r)], s_l[:2],
+                                        active, [fault]]))
+            if stopped is not None:
+                break
+            if n < n_comm:
+                q = advance_held(plant, q, omega, h, hold)
+            if progress is not None and (n % 100 == 0 or n == n_comm):
+                progress(n, n_comm)
+        if stopped is None:
+            slave.terminate()
+    except FMICallException as exc:
+        raise PcvccError(f"the FMU {fmu.path} failed: {exc}\n{messages.text()}") from exc
+    finally:
+        try:
+            slave.freeInstance()
+        finally:
+            shutil.rmtree(unzipdir, ignore_errors=True)
+    meta = dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / h, backend="fmu", hold=hold,
+                comm_step_s=hold * h, fmu=dict(path=str(fmu.path), guid=fmu.guid, rebuilt=fmu.rebuilt))
+    if stopped is not None:
+        meta["stopped"] = stopped
+    return RunLog(m=m, data=np.array(rows), meta=meta)
+
+
+def _param_names(resolved: dict) -> list[str]:
+    return [f["name"] if f["size"] == 1 else f"{f['name']}[{i + 1}]"
+            for f in resolved["parameters"] for i in range(f["size"])]
