@@ -251,7 +251,11 @@ def run_bench(config: Config, options: BenchOptions, log: Callable[[str], None] 
                     n=1, note=c_task.note))
     rows.append(Row(f"{TASK} 10 s, Python backend", "task", "wall", py_task.wall_s * 1e9,
                     track_err=py_task.max_track_err, n=1, note=py_task.note))
-    fmu = tasks.fmu_task(states)
+    if options.quick:
+        fmu = tasks.TaskRun("fmu", None, None, "not run with --quick")
+    else:
+        say("whole task as an FMU")
+        fmu = tasks.fmu_task(states, root)
     rows.append(Row(f"{TASK} 10 s, FMU", "task", "wall" if fmu.wall_s is not None else "-",
                     None if fmu.wall_s is None else fmu.wall_s * 1e9, track_err=fmu.max_track_err, n=int(fmu.wall_s is not None),
                     note=fmu.note))

@@ -80,16 +80,30 @@ def python_task(states: BenchStates) -> TaskRun:
                    f"run_python: {log.data.shape[0]} periods (CasADi step from Python, Python plant)", log=log)
 
 
-def fmu_task(states: BenchStates) -> TaskRun:
-    """The FMU co-simulation: the hook. Once pcvcc.sim.fmu_backend exists with
-    run_fmu(setup) -> RunLog, it is timed here like the others."""
+def fmu_task(states: BenchStates, root: Path) -> TaskRun:
+    """The FMU co-simulation, where pcvcc.sim.fmu_backend offers run_fmu(setup, generated_root=,
+    fmu_path=) -> RunLog: the FMU is exported first (prepare_fmu, not timed) from the bench's own
+    generated folder, then the run is timed. Anything missing or failing is reported, not raised."""
     if importlib.util.find_spec("pcvcc.sim.fmu_backend") is None:
         return TaskRun("fmu", None, None, "no FMU backend yet (pcvcc.sim.fmu_backend.run_fmu)")
-    from ..sim import fmu_backend  # type: ignore[attr-defined]
+    try:
+        from ..sim import fmu_backend
 
-    t0 = time.perf_counter()
-    log = fmu_backend.run_fmu(states.setup)
-    return TaskRun("fmu", time.perf_counter() - t0, float(log.col("track_err").max()), "run_fmu")
+        run = getattr(fmu_backend, "run_fmu", None)
+        if run is None:
+            return TaskRun("fmu", None, None, "pcvcc.sim.fmu_backend has no run_fmu(setup, ...)")
+        config = states.setup.config
+        where = dict(generated_root=root / "generated", fmu_path=root / "build" / "fmu" / f"{config.name}.fmu")
+        prepare = getattr(fmu_backend, "prepare_fmu", None)
+        if prepare is not None:
+            prepare(states.setup, **where)
+        t0 = time.perf_counter()
+        log = run(states.setup, **where)
+        wall = time.perf_counter() - t0
+    except Exception as exc:  # the hook reports a broken backend instead of ending the bench
+        return TaskRun("fmu", None, None, f"failed: {type(exc).__name__}: {exc}")
+    return TaskRun("fmu", wall, float(log.col("track_err").max()),
+                   f"run_fmu: {log.data.shape[0]} communication points (fmpy FMU2Slave, Python plant)", log=log)
 
 
 TASK_BACKENDS: dict[str, Callable[..., TaskRun]] = {"c": c_harness_task, "python": python_task, "fmu": fmu_task}
