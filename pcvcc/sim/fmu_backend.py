@@ -18,18 +18,34 @@ from __future__ import annotations
 
 import json
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from ..codegen.fmu import FmuResult, export_fmu
+from ..codegen.fmu_xml import fmu_guid
 from ..codegen.generate import config_at_rate, default_generated_root, generate, source_root
 from ..errors import PcvccError
 from .c_backend import _check_task_data, _rate_of
 from .log import RunLog
 from .plant import Plant
 from .runner import Progress, TaskSetup, advance_held, steps_of
+
+
+def _generated(setup: TaskSetup, generated_root: Path | None) -> Path:
+    """Generate (if anything changed) the model that runs `setup`; its folder."""
+    rate = _rate_of(setup)
+    config = setup.config if 1.0 / setup.config.rate_hz == setup.h else config_at_rate(setup.config, rate)
+    root = Path(generated_root) if generated_root is not None else default_generated_root(config)
+    report = generate(config, root)
+    checkout = source_root()
+    if report.written and checkout is not None and root.resolve() == checkout / "generated":
+        print(f"pcvcc: regenerated {', '.join(report.written)} in {report.out_dir} (commit them)",
+              file=sys.stderr)
+    _check_task_data(report.out_dir / f"{config.name}_resolved.json", setup)
+    return report.out_dir
 
 
 def prepare_fmu(setup: TaskSetup, *, generated_root: Path | None = None,
@@ -45,18 +61,8 @@ def prepare_fmu(setup: TaskSetup, *, generated_root: Path | None = None,
     Returns:
         The model's generated folder and the export.
     """
-    rate = _rate_of(setup)
-    config = setup.config if 1.0 / setup.config.rate_hz == setup.h else config_at_rate(setup.config, rate)
-    root = Path(generated_root) if generated_root is not None else default_generated_root(config)
-    report = generate(config, root)
-    checkout = source_root()
-    if report.written and checkout is not None and root.resolve() == checkout / "generated":
-        import sys
-
-        print(f"pcvcc: regenerated {', '.join(report.written)} in {report.out_dir} (commit them)",
-              file=sys.stderr)
-    _check_task_data(report.out_dir / f"{config.name}_resolved.json", setup)
-    return report.out_dir, export_fmu(report.out_dir, fmu_path, name=config.name)
+    gen_dir = _generated(setup, generated_root)
+    return gen_dir, export_fmu(gen_dir, fmu_path, name=gen_dir.name)
 
 
 class _Messages:
@@ -74,7 +80,8 @@ class _Messages:
 
 
 def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None,
-            generated_root: Path | None = None, fmu_path: Path | None = None) -> RunLog:
+            generated_root: Path | None = None, fmu_path: Path | None = None,
+            fmu: Path | None = None) -> RunLog:
     """Co-simulate the task: fmpy's FMU2Slave runs the FMU, the Python plant closes the loop.
 
     Args:
@@ -83,6 +90,8 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
         progress: called as progress(n, total) now and then.
         generated_root: see `prepare_fmu`.
         fmu_path: see `prepare_fmu`.
+        fmu: an FMU to run as it is, not exported here (e.g. one rebuilt by `fmpy compile`); its
+            GUID must be the generated model's.
 
     Returns:
         The log, one row per communication point; meta["fmu"] holds the FMU's path and GUID,
@@ -96,10 +105,19 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
     if not (isinstance(hold, (int, np.integer)) and hold >= 1):
         raise PcvccError(f"hold must be a whole number of periods >= 1, got {hold!r}", value=hold)
     hold = int(hold)
-    gen_dir, fmu = prepare_fmu(setup, generated_root=generated_root, fmu_path=fmu_path)
+    if fmu is None:
+        gen_dir, exported = prepare_fmu(setup, generated_root=generated_root, fmu_path=fmu_path)
+    else:
+        gen_dir = _generated(setup, generated_root)
     resolved = json.loads((gen_dir / f"{gen_dir.name}_resolved.json").read_text())
     task_index = 1 + [t["name"] for t in resolved["tasks"]].index(setup.task.name)
-    md = read_model_description(str(fmu.path))
+    md = read_model_description(str(exported.path if fmu is None else fmu))
+    if fmu is not None:
+        if md.guid != fmu_guid(resolved):
+            raise PcvccError(f"{fmu} is not an FMU of model {gen_dir.name!r} as generated now (GUID {md.guid}, "
+                             f"expected {fmu_guid(resolved)})", value=str(fmu))
+        exported = FmuResult(path=Path(fmu).resolve(), model_identifier=md.coSimulation.modelIdentifier,
+                             guid=md.guid, rebuilt=False)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     block = lambda name, n: [vr[f"{name}[{i + 1}]"] for i in range(n)]  # noqa: E731
     m, nq, n_omega = setup.config.m, len(setup.q0), setup.config.n_omega
@@ -113,12 +131,15 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
     plant = Plant(setup.config)
     h = setup.h
     n_comm = steps_of(setup) // hold
-    unzipdir = extract(str(fmu.path), unzipdir=tempfile.mkdtemp(prefix="pcvcc-fmu-"))
+    unzipdir = extract(str(exported.path), unzipdir=tempfile.mkdtemp(prefix="pcvcc-fmu-"))
     slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
                       instanceName="pcvcc")
     rows, stopped = [], None
     try:
-        slave.instantiate(callbacks=callbacks)
+        try:
+            slave.instantiate(callbacks=callbacks)
+        except Exception as exc:  # fmpy raises a plain Exception when fmi2Instantiate returns NULL
+            raise PcvccError(f"cannot instantiate the FMU {exported.path}: {exc}\n{messages.text()}") from exc
         slave.setupExperiment(startTime=0.0)
         slave.enterInitializationMode()
         slave.setInteger([vr["task"], vr["solver"]], [task_index, 0])
@@ -153,14 +174,15 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
         if stopped is None:
             slave.terminate()
     except FMICallException as exc:
-        raise PcvccError(f"the FMU {fmu.path} failed: {exc}\n{messages.text()}") from exc
+        raise PcvccError(f"the FMU {exported.path} failed: {exc}\n{messages.text()}") from exc
     finally:
         try:
             slave.freeInstance()
         finally:
             shutil.rmtree(unzipdir, ignore_errors=True)
     meta = dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / h, backend="fmu", hold=hold,
-                comm_step_s=hold * h, fmu=dict(path=str(fmu.path), guid=fmu.guid, rebuilt=fmu.rebuilt))
+                comm_step_s=hold * h,
+                fmu=dict(path=str(exported.path), guid=exported.guid, rebuilt=exported.rebuilt))
     if stopped is not None:
         meta["stopped"] = stopped
     return RunLog(m=m, data=np.array(rows), meta=meta)

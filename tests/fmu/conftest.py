@@ -10,5 +10,5 @@ from pcvcc.codegen.fmu import FmuResult, export_fmu
 @pytest.fixture(scope="session")
 def fmu_model(c_model, config, tmp_path_factory) -> FmuResult:
     folder = tmp_path_factory.mktemp("fmu")
-    return export_fmu(c_model.generated_root / config.name, folder / f"{config.name}.fmu", name=config.name,
-                      build_dir=folder / "stage")
+    # staged beside the .fmu (export_fmu's default), where run_fmu's export finds it up to date
+    return export_fmu(c_model.generated_root / config.name, folder / f"{config.name}.fmu", name=config.name)
