@@ -89,16 +89,19 @@ def test_rolling_back_after_a_discard_continues_healthy(calls):
     assert case["values"]["fault"] == 0 and any(v != 0.0 for v in case["values"]["omega"])
 
 
-def test_a_master_that_stops_advancing_seq_trips_stale_after_stale_periods(calls):
+def test_a_master_that_stops_advancing_seq_trips_stale_after_stale_periods(calls, config):
     case = calls["frozen_seq_trips_stale_after_stale_periods"]
-    assert case["values"] == {"discard_at_do_step": 10, "fault": 4}  # stale_periods = 10 in sim.toml
-    assert "fault code 4 (stale sensor) from t = 0.010000 s" in case["messages"][-1]
+    n = config.stale_periods
+    assert case["values"] == {"discard_at_do_step": n, "fault": 4}
+    assert f"fault code 4 (stale sensor) from t = {n * 1e-3:.6f} s" in case["messages"][-1]
 
 
-def test_a_frozen_seq_trips_stale_inside_one_long_communication_step(calls):
+def test_a_frozen_seq_trips_stale_inside_one_long_communication_step(calls, config):
     case = calls["frozen_seq_within_a_20_period_step"]
+    assert config.stale_periods < 20
     assert case["status"] == [OK, DISCARD]
-    assert case["values"]["last_successful_time"] == pytest.approx(0.029)  # the 10th stale period
+    # the first doStep's 20 periods were fresh; the second goes stale at its stale_periods-th period
+    assert case["values"]["last_successful_time"] == pytest.approx((20 + config.stale_periods - 1) * 1e-3)
     assert case["values"]["fault"] == 4 and case["values"]["omega"] == [0.0] * 14
 
 
@@ -139,10 +142,10 @@ def test_unknown_value_references_outputs_and_fixed_parameters_are_refused_whole
     assert case["values"]["q1"] == -0.5  # the call that also named an output stored nothing
 
 
-def test_out_of_range_task_and_solver_are_refused_with_the_allowed_values(calls):
+def test_out_of_range_task_and_solver_are_refused_with_the_allowed_values(calls, config):
     case = calls["out_of_range_parameters"]
     assert case["status"] == ["instance", ERROR, ERROR, ERROR, OK]
-    assert "allowed: 0 for the r_p, dr_p inputs, 1..6" in _errors_with_messages(case, 3)[0]
+    assert f"allowed: 0 for the r_p, dr_p inputs, 1..{len(config.tasks)}" in _errors_with_messages(case, 3)[0]
 
 
 def test_an_unknown_log_category_is_refused_and_known_ones_log_calls(calls):
