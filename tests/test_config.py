@@ -112,8 +112,10 @@ def test_bad_solver_name_lists_the_allowed_ones(tmp_path):
 
 
 def test_unknown_task_lists_the_valid_ones(config):
-    with pytest.raises(ConfigError, match=r"unknown task 'ok' \(allowed: adjust, .*hexagon, ok-spin, ok-straight\)"):
+    with pytest.raises(ConfigError) as err:
         config.task("ok")
+    assert str(err.value) == f"unknown task 'ok' (allowed: {', '.join(sorted(config.tasks))})"
+    assert "ok-straight" in str(err.value)
 
 
 def test_missing_config_file_is_an_error_naming_it(tmp_path):

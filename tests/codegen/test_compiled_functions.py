@@ -20,7 +20,7 @@ TOL = 1e-12
 SEED = 20240604
 
 NAMES = ["sim_step_tracking", "sim_step_adjust", "sim_plant_step", "sim_measure", "sim_path_ok_straight",
-         "sim_path_ok_spin", "sim_path_adjust", "sim_path_adjust_rho0", "sim_path_hexagon"]
+         "sim_path_ok_spin", "sim_path_adjust", "sim_path_adjust_rho0", "sim_path_hexagon", "sim_path_soak"]
 
 
 @pytest.fixture(scope="module")

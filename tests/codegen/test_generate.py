@@ -76,7 +76,8 @@ def test_symbols_carry_the_config_name(c_model):
     assert "int sim_step_tracking(" in header and "int sim_step_adjust(" in header
     assert set(c_model.report.functions) == {
         "sim_step_tracking", "sim_step_adjust", "sim_plant_step", "sim_measure",
-        *(f"sim_path_{t.replace('-', '_')}" for t in ("ok-straight", "ok-spin", "adjust", "adjust-rho0", "hexagon"))}
+        *(f"sim_path_{t.replace('-', '_')}"
+          for t in ("ok-straight", "ok-spin", "adjust", "adjust-rho0", "hexagon", "soak"))}
 
 
 def test_resolved_json_is_sorted_indented_versioned_and_machine_independent(c_model, tmp_path):
