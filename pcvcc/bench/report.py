@@ -84,7 +84,10 @@ class Report:
         step_ns = self.step_row.median_ns
         best = fastest_qp(self.rows)
         return dict(
-            step_ops=self.step["n_instructions"],
+            # arithmetic operations, as `pcvcc generate` counts them; instructions add input
+            # reads, output writes and constant loads
+            step_ops=self.step["n_operations"],
+            step_sx_instructions=self.step["n_instructions"],
             step_ns_median=step_ns,
             step_ns_p99=self.step_row.p99_ns,
             fastest_qp=None if best is None else f"{best.name} ({best.timed_by})",
@@ -119,7 +122,7 @@ class Report:
         if s["fastest_qp"] is None:
             lines.append("fastest correct QP solve: none measured")
         else:
-            lines.append(f"generated step: {s['step_ops']} SX operations, median {s['step_ns_median']:.0f} ns; "
+            lines.append(f"generated step: {s['step_ops']} SX operations ({s['step_sx_instructions']} instructions), median {s['step_ns_median']:.0f} ns; "
                          f"fastest correct QP solve: {s['fastest_qp']}, median {s['fastest_qp_ns_median']:.0f} ns: "
                          f"the step is {s['speedup_vs_fastest_qp']:.2f} times faster")
         st = self.step
