@@ -31,6 +31,7 @@ def test_json_prints_exactly_one_object_with_the_required_keys_and_progress_on_s
                 "final_track_err", "max_abs_omega", "steps", "rate_hz", "backend", "scheme", "task"):
         assert key in obj, key
     assert obj["steps"] == 2500 and obj["rate_hz"] == 250.0 and obj["task"] == "adjust"
+    assert obj["fault_periods"] == 0
     assert "100%" in done.stderr
     assert (tmp_path / "adjust-pcvcc-python" / "log.csv").is_file()
 

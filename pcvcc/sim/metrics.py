@@ -33,6 +33,7 @@ def run_metrics(log: RunLog, task: Task) -> dict[str, float]:
         max_sp_travel=float(np.max(np.hypot(x_sp - x_sp[0], y_sp - y_sp[0]))),
         final_sp_offset=float(np.hypot(x_sp[-1] - x_sp[0], y_sp[-1] - y_sp[0])),
         final_mu=float(log.col("mu")[-1]),
+        fault_periods=int(np.count_nonzero(log.col("fault"))),
     )
 
 
