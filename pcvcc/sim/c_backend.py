@@ -35,6 +35,28 @@ def _rate_of(setup: TaskSetup) -> float:
     return rate
 
 
+def generate_for(setup: TaskSetup, generated_root: Path | None = None) -> tuple[Path, str]:
+    """Generate (if anything changed) the model that runs `setup`, and check its task table.
+
+    Args:
+        setup: the resolved task; its config and period pick the model.
+        generated_root: folder of the model folders (default: see the module docstring).
+
+    Returns:
+        The model's generated folder and the model's name.
+    """
+    rate = _rate_of(setup)
+    config = setup.config if 1.0 / setup.config.rate_hz == setup.h else config_at_rate(setup.config, rate)
+    root = Path(generated_root) if generated_root is not None else default_generated_root(config)
+    report = generate(config, root)
+    checkout = source_root()
+    if report.written and checkout is not None and root.resolve() == checkout / "generated":
+        print(f"pcvcc: regenerated {', '.join(report.written)} in {report.out_dir} (commit them)",
+              file=sys.stderr)
+    _check_task_data(report.out_dir / f"{config.name}_resolved.json", setup)
+    return report.out_dir, config.name
+
+
 def prepare(setup: TaskSetup, *, generated_root: Path | None = None,
             build_root: Path | None = None) -> tuple[Path, BuildResult]:
     """Generate (if anything changed) and build the model that runs `setup`.
@@ -47,18 +69,9 @@ def prepare(setup: TaskSetup, *, generated_root: Path | None = None,
     Returns:
         The model's generated folder and the build.
     """
-    rate = _rate_of(setup)
-    config = setup.config if 1.0 / setup.config.rate_hz == setup.h else config_at_rate(setup.config, rate)
-    root = Path(generated_root) if generated_root is not None else default_generated_root(config)
-    report = generate(config, root)
-    checkout = source_root()
-    if report.written and checkout is not None and root.resolve() == checkout / "generated":
-        print(f"pcvcc: regenerated {', '.join(report.written)} in {report.out_dir} (commit them)",
-              file=sys.stderr)
-    build_dir = Path(build_root) / config.name if build_root is not None else None
-    result = build(report.out_dir, build_dir, name=config.name)
-    _check_task_data(report.out_dir / f"{config.name}_resolved.json", setup)
-    return report.out_dir, result
+    gen_dir, name = generate_for(setup, generated_root)
+    build_dir = Path(build_root) / name if build_root is not None else None
+    return gen_dir, build(gen_dir, build_dir, name=name)
 
 
 def _check_task_data(resolved_json: Path, setup: TaskSetup) -> None:

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
@@ -26,26 +25,11 @@ import numpy as np
 
 from ..codegen.fmu import FmuResult, export_fmu
 from ..codegen.fmu_xml import fmu_guid
-from ..codegen.generate import config_at_rate, default_generated_root, generate, source_root
 from ..errors import PcvccError
-from .c_backend import _check_task_data, _rate_of
+from .c_backend import generate_for
 from .log import RunLog
 from .plant import Plant
 from .runner import Progress, TaskSetup, advance_held, steps_of
-
-
-def _generated(setup: TaskSetup, generated_root: Path | None) -> Path:
-    """Generate (if anything changed) the model that runs `setup`; its folder."""
-    rate = _rate_of(setup)
-    config = setup.config if 1.0 / setup.config.rate_hz == setup.h else config_at_rate(setup.config, rate)
-    root = Path(generated_root) if generated_root is not None else default_generated_root(config)
-    report = generate(config, root)
-    checkout = source_root()
-    if report.written and checkout is not None and root.resolve() == checkout / "generated":
-        print(f"pcvcc: regenerated {', '.join(report.written)} in {report.out_dir} (commit them)",
-              file=sys.stderr)
-    _check_task_data(report.out_dir / f"{config.name}_resolved.json", setup)
-    return report.out_dir
 
 
 def prepare_fmu(setup: TaskSetup, *, generated_root: Path | None = None,
@@ -61,7 +45,7 @@ def prepare_fmu(setup: TaskSetup, *, generated_root: Path | None = None,
     Returns:
         The model's generated folder and the export.
     """
-    gen_dir = _generated(setup, generated_root)
+    gen_dir, _ = generate_for(setup, generated_root)
     return gen_dir, export_fmu(gen_dir, fmu_path, name=gen_dir.name)
 
 
@@ -108,7 +92,7 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
     if fmu is None:
         gen_dir, exported = prepare_fmu(setup, generated_root=generated_root, fmu_path=fmu_path)
     else:
-        gen_dir = _generated(setup, generated_root)
+        gen_dir, _ = generate_for(setup, generated_root)
     resolved = json.loads((gen_dir / f"{gen_dir.name}_resolved.json").read_text())
     task_index = 1 + [t["name"] for t in resolved["tasks"]].index(setup.task.name)
     md = read_model_description(str(exported.path if fmu is None else fmu))

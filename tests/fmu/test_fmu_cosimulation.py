@@ -20,7 +20,7 @@ from pcvcc.cli import main
 from pcvcc.codegen import fmu as fmu_module
 from pcvcc.codegen.load import CompiledFunction, load_library
 from pcvcc.errors import ConfigError
-from pcvcc.sim import fmu_backend
+from pcvcc.sim import c_backend
 from pcvcc.sim.c_backend import run_c
 from pcvcc.sim.fmu_backend import run_fmu
 from pcvcc.sim.log import RunLog, log_columns
@@ -83,7 +83,7 @@ def test_a_communication_step_that_is_not_a_whole_number_of_periods_is_refused(s
 
 def test_run_backend_fmu_with_a_comm_step_writes_the_usual_summary(config, c_model, fmu_model, tmp_path, capsys,
                                                                     monkeypatch):
-    monkeypatch.setattr(fmu_backend, "default_generated_root", lambda cfg: c_model.generated_root)
+    monkeypatch.setattr(c_backend, "default_generated_root", lambda cfg: c_model.generated_root)
     monkeypatch.setattr(fmu_module, "default_fmu_path", lambda name: fmu_model.path)
     assert main(["run", "ok-straight", "--backend", "fmu", "--comm-step", "0.01", "--json", "--no-plots",
                  "--out", str(tmp_path)]) == 0
