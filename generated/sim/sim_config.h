@@ -176,13 +176,13 @@
 #define PCVCC_SIM_PLANT_STEP_SZ_IW 0
 #define PCVCC_SIM_PLANT_STEP_SZ_W 43
 #define PCVCC_SIM_PLANT_STEP_WORK_BYTES (2 * sizeof(const casadi_real *) + 1 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 43 * sizeof(casadi_real))
-/* sim_step_adjust: 1907 operations (2099 SX instructions) */
+/* sim_step_adjust: 1895 operations (2087 SX instructions) */
 #define PCVCC_SIM_STEP_ADJUST_SZ_ARG 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_RES 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_IW 0
 #define PCVCC_SIM_STEP_ADJUST_SZ_W 236
 #define PCVCC_SIM_STEP_ADJUST_WORK_BYTES (8 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 236 * sizeof(casadi_real))
-/* sim_step_tracking: 2340 operations (2532 SX instructions) */
+/* sim_step_tracking: 2328 operations (2520 SX instructions) */
 #define PCVCC_SIM_STEP_TRACKING_SZ_ARG 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_RES 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0

@@ -12,7 +12,8 @@ from . import criterion, linalg
 from .params import ParamLayout
 
 
-def _symbols(model, layout: ParamLayout):
+def law_symbols(model, layout: ParamLayout) -> tuple[ca.SX, ...]:
+    """The inputs shared by the DNN and the sampled step: t, q, s, r_p, dr_p, p."""
     t = ca.SX.sym("t")
     q = ca.SX.sym("q", model.nq)
     s = ca.SX.sym("s", 6)
@@ -24,7 +25,7 @@ def _symbols(model, layout: ParamLayout):
 
 def dnn_rhs(model, layout: ParamLayout, solver: str = "tracking") -> ca.Function:
     """Function (t, q, s, r_p, dr_p, p) -> (omega, ds) of Eq. 27 ("tracking") or Eq. 37 ("adjust")."""
-    t, q, s, r_p, dr_p, p = _symbols(model, layout)
+    t, q, s, r_p, dr_p, p = law_symbols(model, layout)
     P = layout.unpack(p)
     r, K, s_l, C2 = model.kinematics(q)
     A = K @ K.T

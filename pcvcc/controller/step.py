@@ -30,6 +30,7 @@ from __future__ import annotations
 import casadi as ca
 
 from . import criterion, linalg
+from .dnn import law_symbols
 from .params import ParamLayout
 
 STEP_INPUTS = ["t", "q", "s", "r_p", "dr_p", "p", "seq", "mon"]
@@ -118,12 +119,7 @@ def controller_step(model, layout: ParamLayout, h: float, solver: str = "trackin
         raise ValueError(f"control period must be > 0, got {h}")
     if solver not in ("tracking", "adjust"):
         raise ValueError(f"unknown solver {solver!r} (allowed: tracking, adjust)")
-    t = ca.SX.sym("t")
-    q = ca.SX.sym("q", model.nq)
-    s = ca.SX.sym("s", 6)
-    r_p = ca.SX.sym("r_p", 6)
-    dr_p = ca.SX.sym("dr_p", 6)
-    p = ca.SX.sym("p", layout.size)
+    t, q, s, r_p, dr_p, p = law_symbols(model, layout)
     seq = ca.SX.sym("seq")
     mon = ca.SX.sym("mon", 2)
     P = layout.unpack(p)
@@ -172,12 +168,13 @@ def controller_step(model, layout: ParamLayout, h: float, solver: str = "trackin
     run = ca.logic_and(ca.logic_and(ca.logic_not(in_bad), ca.logic_not(is_stale)),
                        ca.logic_and(params_ok, computed_ok))
     s_kept = ca.if_else(_all_finite(s), s, 0)   # a stopped step keeps s, unless s is the fault
+    err = ca.norm_2(e)
     outputs = [
         ca.if_else(run, omega_new, 0),
         ca.if_else(run, s_new, s_kept),
         mon_next,
         fault,
-        ca.if_else(_finite(ca.norm_2(e)), ca.norm_2(e), 0),
+        ca.if_else(_finite(err), err, 0),
         ca.if_else(run, ca.if_else(u >= hi, 1, 0) - ca.if_else(u <= lo, 1, 0), 0),
         ca.if_else(inputs_ok, r, 0),
         ca.if_else(inputs_ok, s_l, 0),
