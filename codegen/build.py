@@ -13,14 +13,14 @@ import fcntl
 import hashlib
 import os
 import shutil
-import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
-from ..errors import BuildError
-from .generate import source_root
+from pcvcc.errors import BuildError
+from pcvcc.files import write_text
+from pcvcc.locations import firmware_dir, work_root
+from pcvcc.tools import run_tool
 
 STAMP = ".inputs.sha256"
 
@@ -31,6 +31,7 @@ class BuildResult:
 
     Attributes:
         name: the model.
+        gen_dir: the generated folder it was built from.
         build_dir: where the objects and outputs are.
         harness: the harness executable.
         library: the shared library of the generated functions.
@@ -38,33 +39,25 @@ class BuildResult:
     """
 
     name: str
+    gen_dir: Path
     build_dir: Path
     harness: Path
     library: Path
     rebuilt: bool
 
-
-def firmware_dir() -> Path:
-    """firmware_sim/ of the source checkout.
-
-    Raises:
-        BuildError: pcvcc is not running from a source checkout (a wheel install has no harness).
-    """
-    root = source_root()
-    if root is None:
-        raise BuildError("firmware_sim/ not found beside the pcvcc package: building the harness needs a "
-                         "source checkout installed with `pip install -e .`")
-    return root / "firmware_sim"
+    def program(self, stem: str) -> Path:
+        """Another program of the Makefile built into this folder ("bench_step" -> <name>_bench_step)."""
+        return self.build_dir / f"{self.name}_{stem}"
 
 
 def default_build_dir(name: str) -> Path:
     """build/<name>/ in the checkout (or under the current directory outside one)."""
-    return (source_root() or Path.cwd()) / "build" / name
+    return work_root() / "build" / name
 
 
 def _digest(gen_dir: Path, name: str, fw: Path) -> str:
     h = hashlib.sha256()
-    inputs = sorted(gen_dir.glob(f"{name}_*")) + sorted(p for p in fw.iterdir() if p.is_file())
+    inputs = sorted(p for p in gen_dir.iterdir() if p.is_file()) + sorted(p for p in fw.iterdir() if p.is_file())
     for path in inputs:
         h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
     for var in ("CC", "OPT"):  # the Makefile's inputs from the environment
@@ -73,7 +66,7 @@ def _digest(gen_dir: Path, name: str, fw: Path) -> str:
 
 
 @contextlib.contextmanager
-def _locked(folder: Path) -> Iterator[None]:
+def locked(folder: Path) -> Iterator[None]:
     """One build at a time per folder (tests and a user may build the same model)."""
     folder.mkdir(parents=True, exist_ok=True)
     with open(folder / ".lock", "w") as fh:
@@ -84,13 +77,28 @@ def _locked(folder: Path) -> Iterator[None]:
             fcntl.flock(fh, fcntl.LOCK_UN)
 
 
-def build(gen_dir: Path | str, build_dir: Path | str | None = None, *, name: str | None = None) -> BuildResult:
+def _make(fw: Path, name: str, gen_dir: Path, build_dir: Path, args: list[str]) -> None:
+    make = shutil.which("make")
+    if make is None:
+        raise BuildError("`make` not found on PATH; it drives the firmware build (firmware_sim/Makefile)")
+    cmd = [make, "--no-print-directory", "-f", str(fw / "Makefile"), f"MODEL={name}", f"GEN_DIR={gen_dir}",
+           f"BUILD_DIR={build_dir}"] + args
+    # a parent make's -j must not leak in: the build stays one compile at a time
+    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
+    run_tool(cmd, f"building model {name!r} failed: make", error=BuildError, env=env)
+
+
+def build(gen_dir: Path | str, build_dir: Path | str | None = None, *, name: str | None = None,
+          targets: tuple[str, ...] = (), variables: dict[str, str] | None = None) -> BuildResult:
     """Compile the generated C in `gen_dir` and the harness into `build_dir`.
 
     Args:
         gen_dir: the model's generated folder (e.g. generated/sim).
         build_dir: where to build (default: build/<name>/).
         name: the model (default: the folder's name).
+        targets: further Makefile targets to make after the default ones (e.g. "bench").
+        variables: Makefile variables for those targets (e.g. QP_DIR); a change of them, like
+            any input, rebuilds.
 
     Raises:
         BuildError: no generated code there, make or the compiler is missing, or a compile failed
@@ -106,28 +114,17 @@ def build(gen_dir: Path | str, build_dir: Path | str | None = None, *, name: str
     for path in (gen_dir, build_dir, fw):
         if any(ch.isspace() for ch in str(path)):
             raise BuildError(f"make cannot handle white space in paths: {path}", value=str(path))
-    make = shutil.which("make")
-    if make is None:
-        raise BuildError("`make` not found on PATH; it drives the firmware build (firmware_sim/Makefile)")
-    with _locked(build_dir):
+    extra = [f"{k}={v}" for k, v in sorted((variables or {}).items())]
+    with locked(build_dir):
         digest = _digest(gen_dir, name, fw)
         stamp = build_dir / STAMP
         rebuilt = not stamp.is_file() or stamp.read_text().strip() != digest
-        cmd = [make, "--no-print-directory", "-f", str(fw / "Makefile"), f"MODEL={name}",
-               f"GEN_DIR={gen_dir}", f"BUILD_DIR={build_dir}"] + (["-B"] if rebuilt else [])
-        # a parent make's -j must not leak in: the build stays one compile at a time
-        env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
         try:
-            done = subprocess.run(cmd, capture_output=True, text=True, check=False, env=env)
-        except OSError as exc:
-            raise BuildError(f"cannot run {make}: {exc}") from exc
-        if done.returncode != 0:
+            # make's timestamps decide for the inputs outside the digest (e.g. QP_DIR's files)
+            _make(fw, name, gen_dir, build_dir, (["-B"] if rebuilt else []) + ["all", *targets, *extra])
+        except BuildError:
             stamp.unlink(missing_ok=True)
-            raise BuildError(f"building model {name!r} failed (make exit status {done.returncode}):\n"
-                             f"{done.stderr.strip() or done.stdout.strip()}", value=" ".join(cmd))
-        fd, tmp = tempfile.mkstemp(dir=build_dir, prefix=f"{STAMP}.", suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(digest + "\n")
-        os.replace(tmp, stamp)
-    return BuildResult(name=name, build_dir=build_dir, harness=build_dir / f"{name}_harness",
+            raise
+        write_text(stamp, digest + "\n")
+    return BuildResult(name=name, gen_dir=gen_dir, build_dir=build_dir, harness=build_dir / f"{name}_harness",
                        library=build_dir / f"lib{name}.so", rebuilt=rebuilt)

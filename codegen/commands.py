@@ -5,9 +5,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..config import load_config
-from .build import build, default_build_dir
-from .generate import default_generated_root, generate, stale_files
+from pcvcc.codegen.build import build, default_build_dir
+from pcvcc.codegen.generate import default_generated_root, generate, stale_files
+from pcvcc.config import load_config
 
 
 def generate_command(config_source: str, out: Path | None, check: bool) -> int:
@@ -37,10 +37,18 @@ def generate_command(config_source: str, out: Path | None, check: bool) -> int:
     return 0
 
 
+def _generated(config) -> Path:
+    """Generate `config`'s C at its default place if anything changed; its folder."""
+    report = generate(config, default_generated_root(config))
+    if report.written:
+        print(f"regenerated {', '.join(report.written)} in {report.out_dir}", file=sys.stderr)
+    return report.out_dir
+
+
 def build_command(config_source: str) -> int:
-    """Build the harness and shared library of a config generated at its default place."""
+    """Generate (if anything changed) and build the harness and shared library of a config."""
     config = load_config(config_source)
-    gen_dir = default_generated_root(config) / config.name
+    gen_dir = _generated(config)
     result = build(gen_dir, default_build_dir(config.name), name=config.name)
     state = "rebuilt" if result.rebuilt else "up to date"
     print(f"{result.harness}\n{result.library}\n({state}, from {gen_dir})")
@@ -54,13 +62,11 @@ def fmu_command(config_source: str, out: Path | None) -> int:
         config_source: the config, as for load_config.
         out: the .fmu to write (default: build/fmu/<name>.fmu).
     """
-    from .fmu import export_fmu
+    from pcvcc.codegen.fmu import export_fmu
 
     config = load_config(config_source)
-    report = generate(config, default_generated_root(config))
-    if report.written:
-        print(f"regenerated {', '.join(report.written)} in {report.out_dir}", file=sys.stderr)
-    result = export_fmu(report.out_dir, out, name=config.name)
+    gen_dir = _generated(config)
+    result = export_fmu(gen_dir, out, name=config.name)
     state = "written" if result.rebuilt else "up to date"
-    print(f"{result.path}\n{result.model_identifier} {result.guid} ({state}, from {report.out_dir})")
+    print(f"{result.path}\n{result.model_identifier} {result.guid} ({state}, from {gen_dir})")
     return 0

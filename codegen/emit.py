@@ -15,7 +15,7 @@ from typing import Sequence
 
 import casadi as ca
 
-from ..errors import BuildError
+from pcvcc.errors import BuildError
 
 # CasADi options: plain C with `double` and `int`, a header beside the source, no MEX/main
 # wrappers, no memory-object API (checkout/release stay no-ops). avoid_stack puts every temporary

@@ -4,7 +4,8 @@ The FMU holds:
 
 * ``modelDescription.xml``, rendered from the model's resolved JSON (codegen/fmu_xml.py);
 * ``sources/``: the generated controller and paths, their headers, the rendered
-  ``pcvcc_fmu_config.h`` and the hand-written wrapper firmware_sim/fmu2.c, all listed in
+  ``pcvcc_fmu_config.h``, the hand-written runtime firmware_sim/pcvcc_runtime.{h,c} and
+  wrapper firmware_sim/fmu2.c, all listed in
   <SourceFiles> so that `fmpy compile` (or any importer) rebuilds the binary from them; the FMI
   headers are not shipped: they belong to the importer's tool (fmpy's, at build time here);
 * ``binaries/<platform>/<modelIdentifier>.so``, compiled from sources/ with the firmware flags.
@@ -19,16 +20,16 @@ import hashlib
 import json
 import os
 import shutil
-import subprocess
-import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import BuildError
-from . import fmu_xml
-from .build import _locked, firmware_dir
-from .generate import source_root
+from pcvcc.codegen import fmu_xml
+from pcvcc.codegen.build import locked
+from pcvcc.errors import BuildError
+from pcvcc.files import atomic_path
+from pcvcc.locations import firmware_dir, work_root
+from pcvcc.tools import run_tool
 
 STAMP = ".fmu-inputs.sha256"
 # The firmware's warnings (firmware_sim/Makefile); CasADi's code leaves parameters unused by design.
@@ -82,15 +83,15 @@ def binary_platform() -> str:
 
 def default_fmu_path(name: str) -> Path:
     """build/fmu/<name>.fmu in the checkout (or under the current directory outside one)."""
-    return (source_root() or Path.cwd()) / "build" / "fmu" / f"{name}.fmu"
+    return work_root() / "build" / "fmu" / f"{name}.fmu"
 
 
 def _sources(gen_dir: Path, name: str, resolved: dict) -> dict[str, bytes]:
     """sources/ of the FMU, by file name."""
     files: dict[str, bytes] = {}
     for fname in fmu_xml.source_files(resolved) + fmu_xml.header_files(resolved):
-        if fname == fmu_xml.WRAPPER:
-            files[fname] = (firmware_dir() / fmu_xml.WRAPPER).read_bytes()
+        if fname in fmu_xml.hand_written_files():
+            files[fname] = (firmware_dir() / fname).read_bytes()
         elif fname == fmu_xml.CONFIG_HEADER:
             files[fname] = fmu_xml.render_fmu_header(resolved).encode()
         else:
@@ -118,32 +119,18 @@ def compile_binary(sources_dir: Path, source_names: list[str], target: Path) -> 
     target.parent.mkdir(parents=True, exist_ok=True)
     cmd = (_compiler() + list(CFLAGS) + [f"-I{sources_dir}", f"-I{fmi_headers_dir()}"]
            + [str(sources_dir / s) for s in source_names] + ["-o", str(target), "-lm"])
-    try:
-        done = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    except OSError as exc:
-        raise BuildError(f"cannot run {cmd[0]}: {exc}") from exc
-    if done.returncode != 0:
-        raise BuildError(f"compiling the FMU's binary failed (exit status {done.returncode}):\n"
-                         f"{done.stderr.strip() or done.stdout.strip()}", value=" ".join(cmd))
+    run_tool(cmd, "compiling the FMU's binary failed", error=BuildError)
 
 
 def _write_zip(members: dict[str, bytes], out: Path) -> None:
     """A zip with sorted entries and fixed timestamps, written to a temporary file and renamed."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with atomic_path(out) as tmp:
         with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
             for arcname in sorted(members):
                 info = zipfile.ZipInfo(arcname, date_time=ZIP_TIME)
                 info.compress_type = zipfile.ZIP_DEFLATED
                 info.external_attr = (0o755 if arcname.endswith(".so") else 0o644) << 16
                 zf.writestr(info, members[arcname])
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def export_fmu(gen_dir: Path | str, out: Path | str | None = None, *, name: str | None = None,
@@ -183,7 +170,7 @@ def export_fmu(gen_dir: Path | str, out: Path | str | None = None, *, name: str 
     h.update(f"CC={os.environ.get('CC', '')}\0".encode())
     h.update(f"out={out}\0".encode())
     digest = h.hexdigest()
-    with _locked(stage):
+    with locked(stage):
         stamp = stage / STAMP
         if out.is_file() and stamp.is_file() and stamp.read_text().strip() == digest:
             return FmuResult(path=out, model_identifier=ident, guid=guid, rebuilt=False)

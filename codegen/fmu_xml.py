@@ -22,14 +22,17 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 from xml.sax.saxutils import quoteattr
 
-from .. import __version__
-from ..errors import ConfigError
-from .header import c_comment, c_double, c_string
+from pcvcc import __version__
+from pcvcc.codegen.header import MODEL_HEADER, c_comment, c_double, c_string
+from pcvcc.controller.params import scalar_names
+from pcvcc.errors import ConfigError
 
 # Bump when the variable layout or the wrapper's contract changes: it is part of the GUID.
 LAYOUT_VERSION = 1
 CONFIG_HEADER = "pcvcc_fmu_config.h"
 WRAPPER = "fmu2.c"
+RUNTIME_SOURCES = ("pcvcc_runtime.c",)   # firmware_sim/'s runtime, shared with the harness
+RUNTIME_HEADERS = ("pcvcc_runtime.h",)
 DEFAULT_TASK = "ok-straight"
 # Communication points and step sizes are matched to whole periods within these fractions of h.
 STEP_TOLERANCE = 1e-6   # |H / h - k| for a communication step of k periods
@@ -44,7 +47,7 @@ LOG_CATEGORIES = (
 SOLVER_CHOICES = ("the task's", "tracking", "adjust")
 
 # Unit name -> SI base-unit exponents (FMI 2.0 <BaseUnit>); "1" is dimensionless.
-UNITS: dict[str, dict[str, int]] = {
+SI_UNITS: dict[str, dict[str, int]] = {
     "1": {}, "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m2": {"m": 2}, "rad": {"rad": 1},
     "rad/s": {"rad": 1, "s": -1}, "s": {"s": 1}, "1/s": {"s": -1},
 }
@@ -139,15 +142,15 @@ def fmu_variables(resolved: dict[str, Any]) -> list[Block]:
     fault_text = ", ".join(f"{v} {k}" for k, v in sorted(faults["bits"].items(), key=lambda kv: kv[1]))
     q_entries = _q_entries(m)
     points = _point_entries()
-    params, p_units, p_desc = [], [], []
+    params = scalar_names((f["name"], f["size"]) for f in resolved["parameters"])
+    p_units, p_desc = [], []
     for f in resolved["parameters"]:
-        if f["unit"] not in UNITS:
+        if f["unit"] not in SI_UNITS:
             raise ConfigError(f"parameter {f['name']} has unit {f['unit']!r}, which the FMU does not define",
-                              value=f["unit"], allowed=sorted(UNITS))
-        for i in range(f["size"]):
-            params.append(f["name"] if f["size"] == 1 else f"{f['name']}[{i + 1}]")
-            p_units.append(f["unit"])
-            p_desc.append(f["description"] if f["size"] == 1 else f"{f['description']}, entry {i + 1}")
+                              value=f["unit"], allowed=sorted(SI_UNITS))
+        p_units += [f["unit"]] * f["size"]
+        p_desc += [f["description"] if f["size"] == 1 else f"{f['description']}, entry {i + 1}"
+                   for i in range(f["size"])]
     if len(params) != model["np"]:
         raise ConfigError(f"the parameter layout has {len(params)} entries, np = {model['np']}", value=len(params))
     n_tasks = len(resolved["tasks"])
@@ -219,15 +222,21 @@ def fmu_guid(resolved: dict[str, Any]) -> str:
 
 def source_files(resolved: dict[str, Any]) -> list[str]:
     """The C files compiled into the FMU's binary, as listed in <SourceFiles>: the generated
-    controller and paths (the plant is the master's business) and the wrapper."""
+    controller and paths (the plant is the master's business), the runtime and the wrapper."""
     name = resolved["model"]["name"]
-    return [f"{name}_controller.c", f"{name}_paths.c", WRAPPER]
+    return [f"{name}_controller.c", f"{name}_paths.c", *RUNTIME_SOURCES, WRAPPER]
 
 
 def header_files(resolved: dict[str, Any]) -> list[str]:
-    """The headers that sources/ also holds: the model's generated ones and CONFIG_HEADER."""
+    """The headers that sources/ also holds: the model's generated ones, the runtime's and
+    CONFIG_HEADER."""
     name = resolved["model"]["name"]
-    return sorted(list(resolved["headers"]) + [f"{name}_config.h", CONFIG_HEADER])
+    return sorted(list(resolved["headers"]) + [f"{name}_config.h", MODEL_HEADER, *RUNTIME_HEADERS, CONFIG_HEADER])
+
+
+def hand_written_files() -> tuple[str, ...]:
+    """The files of sources/ that come from firmware_sim/ as they are."""
+    return (WRAPPER, *RUNTIME_SOURCES, *RUNTIME_HEADERS)
 
 
 # --------------------------------------------------------------------------------------------
@@ -282,7 +291,7 @@ def render_model_description(resolved: dict[str, Any]) -> str:
     out += ["    </SourceFiles>", "  </CoSimulation>", "  <UnitDefinitions>"]
     used = sorted({u for b in blocks for u in b.units if u})
     for unit in used:
-        exps = " ".join(f"{k}={a(str(v))}" for k, v in sorted(UNITS[unit].items()))
+        exps = " ".join(f"{k}={a(str(v))}" for k, v in sorted(SI_UNITS[unit].items()))
         out.append(f"    <Unit name={a(unit)}><BaseUnit{' ' + exps if exps else ''}/></Unit>")
     out += ["  </UnitDefinitions>", "  <LogCategories>"]
     out += [f"    <Category name={a(n)} description={a(d)}/>" for n, d in LOG_CATEGORIES]
@@ -372,7 +381,7 @@ def render_fmu_header(resolved: dict[str, Any]) -> str:
                 f"static const char *const pcvcc_fmu_{kind}_names[{len(names)}] = {{"]
         out += [f"  {n}," for n in names]
         out.append("};")
-    out += ["", f"/* Log categories of modelDescription.xml, in its order */",
+    out += ["", "/* Log categories of modelDescription.xml, in its order */",
             f"#define PCVCC_FMU_N_CATEGORIES {len(LOG_CATEGORIES)}",
             "static const char *const pcvcc_fmu_categories[PCVCC_FMU_N_CATEGORIES] = {"]
     out += [f"  {c_string(n)}," for n, _ in LOG_CATEGORIES]

@@ -14,18 +14,17 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..config import SOLVERS, Config
-from ..controller.params import ParamLayout
-from ..controller.step import controller_step
-from ..errors import ConfigError
-from ..model.robot import initial_configuration
-from ..sim.paths import path_function
-from ..sim.plant import Plant
-from ..sim.runner import robot_for
+from pcvcc.config.schema import SOLVERS, Config
+from pcvcc.controller.params import ParamLayout
+from pcvcc.controller.step import controller_step
+from pcvcc.errors import ConfigError
+from pcvcc.tasks import plant
+from pcvcc.tasks.paths import path_function
+from pcvcc.tasks.robots import initial_configuration, robot_for
 
-# The C file each role is emitted into (<name>_<unit>.c/.h). The controller is what a firmware
+# The C file each role is emitted into (<name>_<file>.c/.h). The controller is what a firmware
 # links; the plant, the measurement and the paths are the simulated world around it.
-UNITS = {"step": "controller", "plant": "plant", "measure": "plant", "path": "paths"}
+ROLE_FILES = {"step": "controller", "plant": "plant", "measure": "plant", "path": "paths"}
 _TASK_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 
 
@@ -61,42 +60,21 @@ def c_identifier(task_name: str) -> str:
     return task_name.replace("-", "_")
 
 
-def plant_step_function(config: Config, h: float, name: str, substeps: int) -> ca.Function:
-    """The plant over one hold period: RK4 of q' = N(q) omega, `substeps` steps of h/substeps.
-
-    The derivative is written with exactly the operations, in the order, of the Python plant
-    (`pcvcc.sim.plant.Plant.derivative`), so that the two agree to rounding of libm's cos/sin,
-    not merely to the integration error.
+def plant_step_function(config: Config, h: float, name: str) -> ca.Function:
+    """The plant over one hold period, from the Python plant's own formula (tasks.plant.hold_step).
 
     Args:
         config: the robot.
         h: hold period [s].
         name: the Function's name.
-        substeps: RK4 steps per period.
 
     Returns:
         Function name(q[5+2m], omega[2+2m]) -> (q_next[5+2m]).
     """
-    pf = config.platform
-    nq, n = 5 + 2 * config.m, 2 + 2 * config.m
-    v_per_rate = pf.r_w / 2.0
-    turn_per_rate = pf.r_w / (2.0 * pf.a)
-    q = ca.SX.sym("q", nq)
-    omega = ca.SX.sym("omega", n)
-
-    def derivative(x: ca.SX) -> ca.SX:
-        v = v_per_rate * (omega[0] + omega[1])
-        return ca.vertcat(v * ca.cos(x[2]), v * ca.sin(x[2]), turn_per_rate * (omega[1] - omega[0]), omega)
-
-    dt = h / substeps
-    x = q
-    for _ in range(substeps):
-        k1 = derivative(x)
-        k2 = derivative(x + dt / 2 * k1)
-        k3 = derivative(x + dt / 2 * k2)
-        k4 = derivative(x + dt * k3)
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function(name, [q, omega], [x], ["q", "omega"], ["q_next"])
+    q = ca.SX.sym("q", config.nq)
+    omega = ca.SX.sym("omega", config.n_omega)
+    q_next = plant.hold_step(q, omega, h, config.platform, plant.CASADI)
+    return ca.Function(name, [q, omega], [q_next], ["q", "omega"], ["q_next"])
 
 
 def measure_function(config: Config, name: str) -> ca.Function:
@@ -160,11 +138,6 @@ def task_identifiers(config: Config) -> dict[str, str]:
     return idents
 
 
-def plant_substeps(config: Config) -> int:
-    """RK4 steps per period of the Python plant, which the generated plant reproduces."""
-    return Plant(config).substeps
-
-
 def model_roles(config: Config) -> dict[str, Role]:
     """Every Function generated for `config`, at its period, by role.
 
@@ -183,10 +156,9 @@ def model_roles(config: Config) -> dict[str, Role]:
         spec = config.tasks[task]
         r0 = np.asarray(model.r(initial_configuration(config, spec.initial))).ravel()
         paths[task] = renamed(path_function(spec.path, spec.duration, r0), f"{name}_path_{ident}")
-    plant = plant_step_function(config, h, f"{name}_plant_step", plant_substeps(config))
     return {
         "step": make_role("step", steps),
-        "plant": make_role("plant", {"plant": plant}),
+        "plant": make_role("plant", {"plant": plant_step_function(config, h, f"{name}_plant_step")}),
         "measure": make_role("measure", {"measure": measure_function(config, f"{name}_measure")}),
         "path": make_role("path", paths),
     }

@@ -6,7 +6,9 @@ Files, all named after the config (here "sim"):
 * ``sim_plant.c/.h``: the plant over one period, ``sim_plant_step``, and the measurement
   ``sim_measure`` (r and s_l of q).
 * ``sim_paths.c/.h``: each task's desired path, ``sim_path_<task>``.
-* ``sim_config.h``: dimensions, period, parameter layout, interfaces, work sizes, task table.
+* ``sim_config.h``: dimensions, period, parameter layout, interfaces, work sizes, fault names,
+  task table.
+* ``pcvcc_model.h``: includes sim_config.h; the one name the hand-written runtime includes.
 * ``sim_resolved.json``: the resolved config and everything the header is rendered from.
 
 Everything is rendered in memory and checked before the first file is written; a file is
@@ -19,7 +21,6 @@ import dataclasses
 import filecmp
 import hashlib
 import json
-import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,19 +29,24 @@ from typing import Any
 import casadi as ca
 import pinocchio as pin
 
-from .. import __version__
-from ..config import DEFAULT_CONFIG, SOLVERS, URDF_DIR, Config, load_config
-from ..controller.params import ParamLayout, task_parameters
-from ..controller.step import FAULT_BITS, STOPPING_FAULTS
-from ..errors import ConfigError
-from ..model.arm_kinematics import route
-from ..model.robot import initial_configuration
-from ..sim.log import log_columns
-from ..sim.runner import SCHEMES
-from . import emit, functions
-from .header import render_config_header
+from pcvcc import __version__
+from pcvcc.codegen import emit, functions
+from pcvcc.codegen.header import MODEL_HEADER, render_config_header, render_model_header
+from pcvcc.config import DEFAULT_CONFIG, load_config
+from pcvcc.config.schema import SOLVERS, Config
+from pcvcc.controller.params import ParamLayout, task_parameters
+from pcvcc.controller.step import FAULT_BITS, FAULT_WORDS, STOPPING_FAULTS
+from pcvcc.errors import ConfigError
+from pcvcc.files import write_if_changed
+from pcvcc.locations import work_root
+from pcvcc.model import URDF_DIR
+from pcvcc.model.arm_kinematics import route
+from pcvcc.tasks.log import log_columns
+from pcvcc.tasks.plant import PLANT_SUBSTEPS
+from pcvcc.tasks.robots import initial_configuration
+from pcvcc.tasks.schemes import SCHEMES
 
-UNIT_ORDER = ("controller", "plant", "paths")
+FILE_ORDER = ("controller", "plant", "paths")
 # Pointer and integer sizes of the LP64 hosts the work figures are quoted for [bytes].
 LP64 = dict(pointer=8, casadi_int=4, casadi_real=8)
 
@@ -97,12 +103,6 @@ class GenerateReport:
 # Where things go
 
 
-def source_root() -> Path | None:
-    """The repository root when running from a source checkout (firmware_sim/ beside codegen/)."""
-    root = Path(__file__).resolve().parent.parent
-    return root if (root / "firmware_sim" / "Makefile").is_file() else None
-
-
 def _portable_path(path: Path) -> str:
     """A shipped URDF as "pcvcc:NAME" (machine-independent), any other as its absolute path."""
     path = Path(path).resolve()
@@ -132,21 +132,10 @@ def default_generated_root(config: Config) -> Path:
 
     The shipped default config: generated/ in the checkout (committed). Any other config, or the
     default at another rate: build/generated/ (not committed). Both under the current directory
-    when pcvcc is not run from a source checkout.
+    when pcvcc is not run from a source checkout (pcvcc.locations.work_root).
     """
-    root = source_root() or Path.cwd()
+    root = work_root()
     return root / "generated" if is_default_config(config) else root / "build" / "generated"
-
-
-def config_at_rate(config: Config, rate_hz: float | None) -> Config:
-    """`config` with its rate replaced; the C of a step is generated for one period, so another
-    rate is another model, named "<name>_<rate>hz" ("sim_500hz", "sim_2500p5hz")."""
-    if rate_hz is None or float(rate_hz) == config.rate_hz:
-        return config
-    if not (rate_hz > 0 and rate_hz < float("inf")):
-        raise ConfigError(f"rate must be a positive number of Hz, got {rate_hz!r}", value=rate_hz)
-    tag = repr(float(rate_hz)).removesuffix(".0").replace(".", "p").replace("+", "").replace("-", "m")
-    return dataclasses.replace(config, name=f"{config.name}_{tag}hz", rate_hz=float(rate_hz))
 
 
 # --------------------------------------------------------------------------------------------
@@ -169,17 +158,16 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
     name = config.name
     layout = ParamLayout.for_arms(config.m)
     idents = functions.task_identifiers(config)
-    units = {u: [k for k in roles if functions.UNITS[k] == u] for u in UNIT_ORDER}
     fn_records = {}
-    for unit, keys in units.items():
-        for key in keys:
+    for file in FILE_ORDER:
+        for key in (k for k in roles if functions.ROLE_FILES[k] == file):
             for f in roles[key].functions.values():
-                fn_records[f.name()] = _function_record(f, key, f"{name}_{unit}.c")
+                fn_records[f.name()] = _function_record(f, key, f"{name}_{file}.c")
     tasks = []
     for task_name, task in config.tasks.items():
         tasks.append(dict(
             name=task_name, description=task.description, solver=task.solver, duration=task.duration,
-            steps=int(round(task.duration / config.period)),
+            steps=config.periods(task),
             q0=[float(v) for v in initial_configuration(config, task.initial)],
             params={s: [float(v) for v in task_parameters(config, task, scheme=s)] for s in SCHEMES},
             path_function=roles["path"].functions[task_name].name(), ident=idents[task_name]))
@@ -193,24 +181,24 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
         config=portable_config(config),
         model=dict(name=name, m=config.m, nq=step.inputs[[p.name for p in step.inputs].index("q")].size,
                    n_omega=config.n_omega, np=layout.size, rate_hz=config.rate_hz, period_s=config.period,
-                   plant_substeps=functions.plant_substeps(config)),
+                   plant_substeps=PLANT_SUBSTEPS),
         parameters=[dataclasses.asdict(f) for f in layout.fields],
         roles={key: dict(functions={label: f.name() for label, f in role.functions.items()},
                          inputs=ports(role.inputs), outputs=ports(role.outputs))
                for key, role in roles.items()},
         functions=fn_records,
         log=dict(columns=log_columns(config.m)),
-        faults=dict(bits=dict(FAULT_BITS), stopping=STOPPING_FAULTS),
+        faults=dict(bits=dict(FAULT_BITS), stopping=STOPPING_FAULTS, words=dict(FAULT_WORDS)),
         schemes=list(SCHEMES), solvers=list(SOLVERS), tasks=tasks,
-        headers=[f"{name}_{unit}.h" for unit in UNIT_ORDER],
+        headers=[f"{name}_{file}.h" for file in FILE_ORDER],
         files=file_names(name))
     return resolved
 
 
 def file_names(name: str) -> list[str]:
     """The fixed file set of model `name`."""
-    files = [f"{name}_{unit}.{ext}" for unit in UNIT_ORDER for ext in ("c", "h")]
-    return sorted(files + [f"{name}_config.h", f"{name}_resolved.json"])
+    files = [f"{name}_{file}.{ext}" for file in FILE_ORDER for ext in ("c", "h")]
+    return sorted(files + [f"{name}_config.h", MODEL_HEADER, f"{name}_resolved.json"])
 
 
 def _check_log_layout(resolved: dict[str, Any]) -> None:
@@ -238,13 +226,14 @@ def render(config: Config) -> tuple[dict[str, str], dict[str, Any]]:
     _check_log_layout(resolved)
     first = emit.banner(name, __version__)
     files: dict[str, str] = {}
-    for unit in UNIT_ORDER:
-        fns = [f for key, role in roles.items() if functions.UNITS[key] == unit for f in role.functions.values()]
-        stem = f"{name}_{unit}"
+    for file in FILE_ORDER:
+        fns = [f for key, role in roles.items() if functions.ROLE_FILES[key] == file for f in role.functions.values()]
+        stem = f"{name}_{file}"
         c_text, h_text = emit.casadi_c(fns, stem, prefix=stem)
         files[f"{stem}.c"] = emit.normalise(c_text, first)
         files[f"{stem}.h"] = emit.normalise(h_text, first, guard=f"PCVCC_{stem.upper()}_H")
     files[f"{name}_config.h"] = render_config_header(resolved, first)
+    files[MODEL_HEADER] = render_model_header(resolved, first)
     files[f"{name}_resolved.json"] = json.dumps(resolved, indent=2, sort_keys=True) + "\n"
     for fname, text in files.items():
         if fname.endswith((".c", ".h")):
@@ -255,22 +244,6 @@ def render(config: Config) -> tuple[dict[str, str], dict[str, Any]]:
 
 # --------------------------------------------------------------------------------------------
 # Writing and checking
-
-
-def _write_if_changed(path: Path, text: str) -> bool:
-    data = text.encode()
-    if path.is_file() and path.read_bytes() == data:
-        return False
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(tmp, 0o644)  # mkstemp's 0600 would make a checkout's files private
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return True
 
 
 def generate(config: Config, out_dir: Path | str) -> GenerateReport:
@@ -286,7 +259,7 @@ def generate(config: Config, out_dir: Path | str) -> GenerateReport:
     files, resolved = render(config)
     folder = Path(out_dir).resolve() / config.name
     folder.mkdir(parents=True, exist_ok=True)
-    written = tuple(fname for fname, text in files.items() if _write_if_changed(folder / fname, text))
+    written = tuple(fname for fname, text in files.items() if write_if_changed(folder / fname, text.encode()))
     return GenerateReport(out_dir=folder, files=tuple(files), written=written, functions=resolved["functions"],
                           step=resolved["roles"]["step"]["functions"]["tracking"])
 

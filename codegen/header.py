@@ -12,6 +12,7 @@ import math
 from typing import Any
 
 WORD = 100  # wrap long initialisers near this column
+MODEL_HEADER = "pcvcc_model.h"  # every generated folder's entry header, under one fixed name
 
 
 def c_double(x: float) -> str:
@@ -113,9 +114,16 @@ def render_config_header(resolved: dict[str, Any], first_line: str) -> str:
         out.append(_define(f"{P}MAX_{sz.upper()}", str(max([1] + [fn[sz] for fn in functions.values()]))))
 
     faults = resolved["faults"]
+    by_bit = sorted(faults["bits"].items(), key=lambda kv: kv[1])
     out += ["", "/* Fault bits of the step's `fault` output (pcvcc/controller/step.py) */"]
-    out += [_define(f"{P}FAULT_{k.upper()}", str(v)) for k, v in sorted(faults["bits"].items(), key=lambda kv: kv[1])]
+    out += [_define(f"{P}FAULT_{k.upper()}", str(v)) for k, v in by_bit]
     out.append(_define(f"{P}FAULT_STOPPING", str(faults["stopping"]), "bits that stop the robot (omega = 0)"))
+    out.append(_define(f"{P}N_FAULTS", str(len(by_bit))))
+    out += ["/* Each fault bit in words, for messages, in bit order */",
+            f"typedef struct {{ int bit; const char *words; }} {name}_fault_name;",
+            f"static const {name}_fault_name {name}_fault_names[{P}N_FAULTS] = {{"]
+    out += [f"  {{{P}FAULT_{k.upper()}, {c_string(faults['words'][k])}}}," for k, _ in by_bit]
+    out.append("};")
 
     columns = resolved["log"]["columns"]
     out += ["", "/* Log: one CSV row per control instant, these columns */",
@@ -182,7 +190,7 @@ def render_config_header(resolved: dict[str, Any], first_line: str) -> str:
              ("PCVCC_LOG_N_COLUMNS", f"{P}LOG_N_COLUMNS"), ("PCVCC_LOG_HEADER", f"{P}LOG_HEADER")]
     alias += [(f"PCVCC_MAX_{sz}", f"{P}MAX_{sz}") for sz in ("SZ_ARG", "SZ_RES", "SZ_IW", "SZ_W")]
     alias += [(f"PCVCC_FAULT_{k.upper()}", f"{P}FAULT_{k.upper()}") for k in sorted(faults["bits"])]
-    alias.append(("PCVCC_FAULT_STOPPING", f"{P}FAULT_STOPPING"))
+    alias += [("PCVCC_FAULT_STOPPING", f"{P}FAULT_STOPPING"), ("PCVCC_N_FAULTS", f"{P}N_FAULTS")]
     for key in sorted(roles):
         role = roles[key]
         R = f"{key.upper()}_"
@@ -193,10 +201,22 @@ def render_config_header(resolved: dict[str, Any], first_line: str) -> str:
                 alias += [(f"PCVCC_{m}", f"{P}{m}"), (f"PCVCC_{m}_SIZE", f"{P}{m}_SIZE")]
     alias += [("pcvcc_function", f"{name}_function"), ("pcvcc_task", f"{name}_task"),
               ("pcvcc_tasks", f"{name}_tasks"), ("pcvcc_scheme_names", f"{name}_scheme_names"),
-              ("pcvcc_solver_names", f"{name}_solver_names"),
+              ("pcvcc_solver_names", f"{name}_solver_names"), ("pcvcc_fault_name", f"{name}_fault_name"),
+              ("pcvcc_fault_names", f"{name}_fault_names"),
               ("pcvcc_step_functions", f"{name}_step_functions")]
     for key in ("plant", "measure"):
         alias.append((f"pcvcc_{key}", next(iter(roles[key]["functions"].values()))))
     out += [_define(a, b) for a, b in alias]
     out += ["", f"#endif /* {P}CONFIG_H */", ""]
     return "\n".join(out)
+
+
+def render_model_header(resolved: dict[str, Any], first_line: str) -> str:
+    """The text of pcvcc_model.h: the folder's model under the one name that the hand-written
+    runtime includes, so that it compiles against any model without a -D flag (an FMU's
+    sources/ are rebuilt by tools that pass none)."""
+    name = resolved["model"]["name"]
+    return "\n".join([f"/* {first_line} */",
+                      f"/* {MODEL_HEADER}: model '{name}' for the hand-written C of firmware_sim/. */",
+                      "#ifndef PCVCC_MODEL_H", "#define PCVCC_MODEL_H", "", f'#include "{name}_config.h"', "",
+                      "#endif /* PCVCC_MODEL_H */", ""])

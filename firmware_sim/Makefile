@@ -1,9 +1,10 @@
-# Builds the harness of one generated model, and a shared library of its generated functions
-# (for loading from Python). `pcvcc build` calls it with absolute paths:
+# Installed as part of pcvcc.firmware_sim. Builds the harness of one generated model, and a
+# shared library of its generated functions (for loading from Python). `pcvcc build` calls it
+# with absolute paths:
 #
 #   make -f firmware_sim/Makefile MODEL=sim GEN_DIR=/abs/generated/sim BUILD_DIR=/abs/build/sim
 #
-# Run by hand from anywhere, the defaults build this checkout's generated/sim into build/sim.
+# Run by hand from a checkout, the defaults build its generated/sim into build/sim.
 # Outputs: $(BUILD_DIR)/$(MODEL)_harness and $(BUILD_DIR)/lib$(MODEL).so.
 
 MODEL ?= sim
@@ -16,11 +17,15 @@ WARNINGS := -std=c99 -Wall -Wextra -Werror -pedantic
 OPT ?= -O2
 # CasADi's generated functions leave some parameters (iw, w, mem) unused by design.
 GENERATED_CFLAGS := $(WARNINGS) $(OPT) -Wno-unused-parameter -fPIC
-HARNESS_CFLAGS := $(WARNINGS) $(OPT)
+# The hand-written C sees the generated headers (pcvcc_model.h) and its own, nothing else.
+HAND_CFLAGS := $(WARNINGS) $(OPT) -I$(GEN_DIR) -I$(FIRMWARE_DIR)
 
 GEN_SRC := $(sort $(wildcard $(GEN_DIR)/$(MODEL)_*.c))
-GEN_HDR := $(sort $(wildcard $(GEN_DIR)/$(MODEL)_*.h))
+GEN_HDR := $(sort $(wildcard $(GEN_DIR)/$(MODEL)_*.h)) $(GEN_DIR)/pcvcc_model.h
 GEN_OBJ := $(patsubst $(GEN_DIR)/%.c,$(BUILD_DIR)/%.o,$(GEN_SRC))
+RUNTIME_HDR := $(FIRMWARE_DIR)/pcvcc_runtime.h $(FIRMWARE_DIR)/pcvcc_world.h $(FIRMWARE_DIR)/pcvcc_host.h
+RUNTIME_OBJ := $(BUILD_DIR)/pcvcc_runtime.o $(BUILD_DIR)/pcvcc_world.o
+HOST_OBJ := $(BUILD_DIR)/pcvcc_host.o
 HARNESS := $(BUILD_DIR)/$(MODEL)_harness
 LIBRARY := $(BUILD_DIR)/lib$(MODEL).so
 
@@ -40,11 +45,12 @@ $(BUILD_DIR):
 $(BUILD_DIR)/%.o: $(GEN_DIR)/%.c $(GEN_HDR) | $(BUILD_DIR)
 	$(CC) $(GENERATED_CFLAGS) -c $< -o $@
 
-$(BUILD_DIR)/harness.o: $(FIRMWARE_DIR)/harness.c $(GEN_HDR) | $(BUILD_DIR)
-	$(CC) $(HARNESS_CFLAGS) -I$(GEN_DIR) -DPCVCC_CONFIG_H='"$(MODEL)_config.h"' -c $< -o $@
+# The hand-written runtime, host tools and programs.
+$(BUILD_DIR)/%.o: $(FIRMWARE_DIR)/%.c $(GEN_HDR) $(RUNTIME_HDR) | $(BUILD_DIR)
+	$(CC) $(HAND_CFLAGS) -c $< -o $@
 
-$(HARNESS): $(BUILD_DIR)/harness.o $(GEN_OBJ)
-	$(CC) $(HARNESS_CFLAGS) -o $@ $^ -lm
+$(HARNESS): $(BUILD_DIR)/harness.o $(RUNTIME_OBJ) $(HOST_OBJ) $(GEN_OBJ)
+	$(CC) $(OPT) -o $@ $^ -lm
 
 $(LIBRARY): $(GEN_OBJ)
 	$(CC) -shared -o $@ $^ -lm
@@ -62,17 +68,14 @@ BENCH_QP := $(BUILD_DIR)/$(MODEL)_bench_qp
 bench: $(BENCH_STEP)
 bench-qp: $(BENCH_QP)
 
-$(BUILD_DIR)/bench_step.o: $(FIRMWARE_DIR)/bench_step.c $(GEN_HDR) | $(BUILD_DIR)
-	$(CC) $(HARNESS_CFLAGS) -I$(GEN_DIR) -DPCVCC_CONFIG_H='"$(MODEL)_config.h"' -c $< -o $@
-
-$(BENCH_STEP): $(BUILD_DIR)/bench_step.o $(GEN_OBJ)
-	$(CC) $(HARNESS_CFLAGS) -o $@ $^ -lm
+$(BENCH_STEP): $(BUILD_DIR)/bench_step.o $(RUNTIME_OBJ) $(HOST_OBJ) $(GEN_OBJ)
+	$(CC) $(OPT) -o $@ $^ -lm
 
 $(BUILD_DIR)/bench_qrqp.o: $(QP_DIR)/bench_qrqp.c $(QP_DIR)/bench_qrqp.h | $(BUILD_DIR)
 	$(CC) $(GENERATED_CFLAGS) -Wno-unused-variable -Wno-unused-function -c $< -o $@
 
-$(BUILD_DIR)/bench_qp.o: $(FIRMWARE_DIR)/bench_qp.c $(QP_DIR)/bench_qrqp.h | $(BUILD_DIR)
-	$(CC) $(HARNESS_CFLAGS) -I$(QP_DIR) -c $< -o $@
+$(BUILD_DIR)/bench_qp.o: $(FIRMWARE_DIR)/bench_qp.c $(QP_DIR)/bench_qrqp.h $(FIRMWARE_DIR)/pcvcc_host.h | $(BUILD_DIR)
+	$(CC) $(WARNINGS) $(OPT) -I$(QP_DIR) -I$(FIRMWARE_DIR) -c $< -o $@
 
-$(BENCH_QP): $(BUILD_DIR)/bench_qp.o $(BUILD_DIR)/bench_qrqp.o
-	$(CC) $(HARNESS_CFLAGS) -o $@ $^ -lm
+$(BENCH_QP): $(BUILD_DIR)/bench_qp.o $(HOST_OBJ) $(BUILD_DIR)/bench_qrqp.o
+	$(CC) $(OPT) -o $@ $^ -lm

@@ -8,20 +8,17 @@
  * zero) unless --warm, which starts each solve from the previous one's x and multipliers.
  * Prints one JSON object on stdout; --x FILE writes each QP's solution once (raw doubles).
  *
+ * The clock, statistics and record reading are the host tools' (pcvcc_host.h), shared with
+ * bench_step.c and the harness.
+ *
  * Build: firmware_sim/Makefile, target bench-qp.
  */
-#define _POSIX_C_SOURCE 200112L /* clock_gettime */
-
-#include <errno.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "bench_qrqp.h"
+#include "pcvcc_host.h"
 
-#define EXIT_USAGE 2
-#define NS_PER_S 1000000000LL
 #define MAX_QPS 10001L
 #define MAX_CALLS 2000000L
 #define MAX_RECORD 256
@@ -65,10 +62,6 @@ typedef struct {
   long failed;              /* solves that returned nonzero */
 } Outputs;
 
-static Settings settings;
-static Workspace work;
-static Outputs outputs;
-
 static void usage(FILE *fp, const char *prog) {
   fprintf(fp,
           "usage: %s --qps FILE [--calls N] [--warmup N] [--warm] [--x FILE]\n"
@@ -78,12 +71,6 @@ static void usage(FILE *fp, const char *prog) {
           "  --warm       start each solve from the previous solution (default: cold)\n"
           "  --x FILE     write each QP's solution once, as raw doubles\n",
           prog, MAX_CALLS);
-}
-
-static long long now_ns(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (long long)ts.tv_sec * NS_PER_S + ts.tv_nsec;
 }
 
 /* Nonzeros of a generated sparsity: nrow, ncol, then colind and rows; colind[0] is always 0, so
@@ -133,25 +120,6 @@ static int layout(Workspace *ws) {
   return 0;
 }
 
-static int read_qps(const char *path, Workspace *ws) {
-  FILE *fp = fopen(path, "rb");
-  long k;
-  if (!fp) {
-    fprintf(stderr, "error: cannot open %s: %s\n", path, strerror(errno));
-    return 1;
-  }
-  for (k = 0; k < MAX_QPS; ++k)
-    if (fread(ws->qps[k], sizeof(double) * (size_t)ws->record, 1, fp) != 1) break;
-  if (ferror(fp) || k == 0 || fgetc(fp) != EOF) {
-    fprintf(stderr, "error: %s: expected 1 to %ld records of %d doubles\n", path, MAX_QPS, ws->record);
-    fclose(fp);
-    return 1;
-  }
-  fclose(fp);
-  ws->n_qps = k;
-  return 0;
-}
-
 static void point_at(Workspace *ws, Outputs *out, long k, int warm) {
   int i;
   for (i = 0; i < bench_qrqp_SZ_ARG; ++i) ws->arg[i] = NULL;
@@ -166,26 +134,6 @@ static void point_at(Workspace *ws, Outputs *out, long k, int warm) {
   ws->res[ws->out_lam_x] = out->lam_x;
   ws->res[ws->out_lam_a] = out->lam_a;
   ws->res[find_out("cost")] = &out->cost;
-}
-
-static int compare_ll(const void *a, const void *b) {
-  const long long x = *(const long long *)a, y = *(const long long *)b;
-  return (x > y) - (x < y);
-}
-
-static long long rank(const long long *sorted, long n, int pct) {
-  long k = (pct * n + 99) / 100;
-  return sorted[(k < 1 ? 1 : k) - 1];
-}
-
-static int parse_long(const char *text, long *out) {
-  char *end = NULL;
-  long n;
-  errno = 0;
-  n = strtol(text, &end, 10);
-  if (errno || end == text || *end != '\0' || n < 0 || n > MAX_CALLS) return -1;
-  *out = n;
-  return 0;
 }
 
 static int parse_args(int argc, char **argv, Settings *st) {
@@ -207,25 +155,27 @@ static int parse_args(int argc, char **argv, Settings *st) {
     } else if (i + 1 < argc && strcmp(a, "--x") == 0) {
       st->x = argv[++i];
     } else if (i + 1 < argc && (strcmp(a, "--calls") == 0 || strcmp(a, "--warmup") == 0)) {
-      if (parse_long(argv[++i], strcmp(a, "--calls") == 0 ? &st->calls : &st->warmup)) {
+      if (!pcvcc_parse_long(argv[++i], 0, MAX_CALLS, strcmp(a, "--calls") == 0 ? &st->calls : &st->warmup)) {
         fprintf(stderr, "%s: error: %s needs a whole number from 0 to %ld\n", argv[0], a, MAX_CALLS);
-        return EXIT_USAGE;
+        return PCVCC_EXIT_USAGE;
       }
     } else {
       fprintf(stderr, "%s: error: unknown argument or missing value: %s\n", argv[0], a);
       usage(stderr, argv[0]);
-      return EXIT_USAGE;
+      return PCVCC_EXIT_USAGE;
     }
   }
   if (!st->qps) {
     fprintf(stderr, "%s: error: --qps is required\n", argv[0]);
-    return EXIT_USAGE;
+    return PCVCC_EXIT_USAGE;
   }
   return -1;
 }
 
+/* Each QP's solution once, in order (warm: each from the previous one), to `path` (written whole). */
 static int write_x(const char *path, Workspace *ws, Outputs *out, int warm) {
-  FILE *fp = fopen(path, "wb");
+  char tmp[4096];
+  FILE *fp = pcvcc_open_file(path, tmp, sizeof tmp);
   long k;
   int ok = fp != NULL;
   memset(out->x, 0, sizeof out->x);
@@ -236,17 +186,21 @@ static int write_x(const char *path, Workspace *ws, Outputs *out, int warm) {
     bench_qrqp(ws->arg, ws->res, ws->iw, ws->w, 0);
     ok = fwrite(out->x, sizeof(double) * (size_t)ws->n, 1, fp) == 1;
   }
-  if (fp && fclose(fp) != 0) ok = 0;
-  if (!ok) fprintf(stderr, "error: cannot write %s\n", path);
-  return ok ? 0 : 1;
+  return pcvcc_finish_file(fp, path, tmp, ok);
 }
 
+/* The QPs, the solver's memory and the timings: static, the arrays are too large for a stack. */
+static Settings settings;
+static Workspace work;
+static Outputs outputs;
+
 int main(int argc, char **argv) {
-  long k, n;
-  double sum = 0.0;
+  long k;
   int rc = parse_args(argc, argv, &settings);
   if (rc >= 0) return rc;
-  if (layout(&work) || read_qps(settings.qps, &work)) return 1;
+  if (layout(&work)) return 1;
+  work.n_qps = pcvcc_read_records(settings.qps, &work.qps[0][0], MAX_QPS, work.record, MAX_RECORD);
+  if (work.n_qps < 0) return 1;
   if (settings.x && write_x(settings.x, &work, &outputs, settings.warm)) return 1;
   for (k = 0; k < settings.warmup; ++k) {
     point_at(&work, &outputs, k % work.n_qps, settings.warm);
@@ -256,25 +210,17 @@ int main(int argc, char **argv) {
   for (k = 0; k < settings.calls; ++k) {
     long long t0, t1;
     point_at(&work, &outputs, k % work.n_qps, settings.warm);
-    t0 = now_ns();
+    t0 = pcvcc_now_ns();
     rc = bench_qrqp(work.arg, work.res, work.iw, work.w, 0);
-    t1 = now_ns();
+    t1 = pcvcc_now_ns();
     outputs.call_ns[k] = t1 - t0;
     if (rc) outputs.failed++;
   }
-  n = settings.calls;
-  for (k = 0; k < n; ++k) sum += (double)outputs.call_ns[k];
-  qsort(outputs.call_ns, (size_t)n, sizeof outputs.call_ns[0], compare_ll);
   printf("{\n  \"qps\": %ld,\n  \"record_doubles\": %d,\n  \"n\": %d,\n  \"na\": %d,\n  \"warm\": %s,\n"
          "  \"warmup\": %ld,\n  \"failed\": %ld,\n",
          work.n_qps, work.record, work.n, work.na, settings.warm ? "true" : "false", settings.warmup,
          outputs.failed);
-  if (n > 0)
-    printf("  \"qp_ns\": {\"n\": %ld, \"min\": %lld, \"median\": %lld, \"p99\": %lld, \"max\": %lld, \"mean\": %.1f}\n",
-           n, outputs.call_ns[0], rank(outputs.call_ns, n, 50), rank(outputs.call_ns, n, 99), outputs.call_ns[n - 1],
-           sum / (double)n);
-  else
-    printf("  \"qp_ns\": null\n");
+  pcvcc_print_stats_json(stdout, "qp_ns", pcvcc_stats_of(outputs.call_ns, settings.calls), "");
   printf("}\n");
   return fflush(stdout) == 0 ? 0 : 1;
 }

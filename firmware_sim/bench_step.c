@@ -10,25 +10,19 @@
  * With --omega FILE it also writes the step's omega at each state once (raw doubles), so that
  * the caller can check the compiled answers against CasADi's.
  *
- * Only the generated headers are included; memory is static, sized from them.
+ * The generated model comes in through the runtime (pcvcc_runtime.h); the clock, statistics and
+ * record reading are the host tools' (pcvcc_host.h), shared with bench_qp.c and the harness.
+ * Memory is static, sized from the generated headers.
  *
  * Build: firmware_sim/Makefile, target bench (`pcvcc bench` builds and runs it).
  */
-#define _POSIX_C_SOURCE 200112L /* clock_gettime */
-
-#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
-#ifndef PCVCC_CONFIG_H
-#error "define PCVCC_CONFIG_H as the generated config header, e.g. -DPCVCC_CONFIG_H='\"sim_config.h\"'"
-#endif
-#include PCVCC_CONFIG_H
+#include "pcvcc_host.h"
+#include "pcvcc_runtime.h"
 
-#define EXIT_USAGE 2
-#define NS_PER_S 1000000000LL
 #define MAX_STATES 20001L  /* states in the file, at most (ok-straight at 1 kHz has 10001) */
 #define MAX_CALLS 2000000L
 #define MAX_RECORD 256  /* doubles of all inputs together */
@@ -51,10 +45,7 @@ typedef struct {
   int record;                                  /* doubles per state */
   int offset[PCVCC_STEP_N_IN];                 /* n_in: where each input starts in a record */
   int out_offset[PCVCC_STEP_N_OUT];            /* n_out: where each output starts in Outputs.out */
-  const casadi_real *arg[PCVCC_MAX_SZ_ARG];    /* max sz_arg */
-  casadi_real *res[PCVCC_MAX_SZ_RES];          /* max sz_res */
-  casadi_int iw[PCVCC_MAX_SZ_IW];              /* max sz_iw */
-  casadi_real w[PCVCC_MAX_SZ_W];               /* max sz_w */
+  pcvcc_work work;                             /* the step's ports and work memory */
 } Workspace;
 
 /* Outputs: the step's outputs of the latest call and every timed call's duration. */
@@ -64,10 +55,6 @@ typedef struct {
   long long clock_ns[MAX_CALLS];                   /* calls: two back-to-back clock reads [ns] */
   double checksum;                                 /* sum of omega over the timed calls */
 } Outputs;
-
-static Settings settings;
-static Workspace work;
-static Outputs outputs;
 
 static void usage(FILE *fp, const char *prog) {
   fprintf(fp,
@@ -81,16 +68,6 @@ static void usage(FILE *fp, const char *prog) {
           "  --omega FILE   write omega at each state, once, as raw doubles\n"
           "Exit status: 0 on success, 2 on bad arguments, 1 on any other error.\n",
           prog, (int)strlen(prog), "", PCVCC_MODEL_NAME, PCVCC_STEP_N_IN, MAX_CALLS);
-}
-
-static int parse_long(const char *text, long lo, long hi, long *out) {
-  char *end = NULL;
-  long n;
-  errno = 0;
-  n = strtol(text, &end, 10);
-  if (errno || end == text || *end != '\0' || n < lo || n > hi) return -1;
-  *out = n;
-  return 0;
 }
 
 /* Parses "N,N,..." into exactly n sizes. */
@@ -146,7 +123,7 @@ static int parse_args(int argc, char **argv, Settings *st) {
     if (i + 1 >= argc) {
       fprintf(stderr, "%s: error: unknown argument or missing value: %s\n", argv[0], a);
       usage(stderr, argv[0]);
-      return EXIT_USAGE;
+      return PCVCC_EXIT_USAGE;
     }
     if (strcmp(a, "--states") == 0) {
       st->states = argv[++i];
@@ -158,48 +135,29 @@ static int parse_args(int argc, char **argv, Settings *st) {
       outputs = argv[++i];
     } else if (strcmp(a, "--calls") == 0 || strcmp(a, "--warmup") == 0) {
       long *dst = strcmp(a, "--calls") == 0 ? &st->calls : &st->warmup;
-      if (parse_long(argv[++i], 0, MAX_CALLS, dst)) {
+      if (!pcvcc_parse_long(argv[++i], 0, MAX_CALLS, dst)) {
         fprintf(stderr, "%s: error: %s needs a whole number from 0 to %ld, got '%s'\n", argv[0], a, MAX_CALLS,
                 argv[i]);
-        return EXIT_USAGE;
+        return PCVCC_EXIT_USAGE;
       }
     } else {
       fprintf(stderr, "%s: error: unknown argument: %s\n", argv[0], a);
       usage(stderr, argv[0]);
-      return EXIT_USAGE;
+      return PCVCC_EXIT_USAGE;
     }
   }
   if (!st->states || !inputs || !outputs) {
     fprintf(stderr, "%s: error: --states, --inputs and --outputs are required\n", argv[0]);
     usage(stderr, argv[0]);
-    return EXIT_USAGE;
+    return PCVCC_EXIT_USAGE;
   }
   if (parse_sizes(inputs, st->in_size, PCVCC_STEP_N_IN) || parse_sizes(outputs, st->out_size, PCVCC_STEP_N_OUT)) {
     fprintf(stderr, "%s: error: --inputs needs %d sizes and --outputs %d, comma-separated\n", argv[0],
             PCVCC_STEP_N_IN, PCVCC_STEP_N_OUT);
-    return EXIT_USAGE;
+    return PCVCC_EXIT_USAGE;
   }
-  if (check_layout(st)) return EXIT_USAGE;
+  if (check_layout(st)) return PCVCC_EXIT_USAGE;
   return -1;
-}
-
-static int read_states(const char *path, Workspace *ws) {
-  FILE *fp = fopen(path, "rb");
-  long k;
-  if (!fp) {
-    fprintf(stderr, "error: cannot open %s: %s\n", path, strerror(errno));
-    return 1;
-  }
-  for (k = 0; k < MAX_STATES; ++k)
-    if (fread(ws->states[k], sizeof(double) * (size_t)ws->record, 1, fp) != 1) break;
-  if (ferror(fp) || k == 0 || fgetc(fp) != EOF) {
-    fprintf(stderr, "error: %s: expected 1 to %ld records of %d doubles\n", path, MAX_STATES, ws->record);
-    fclose(fp);
-    return 1;
-  }
-  fclose(fp);
-  ws->n_states = k;
-  return 0;
 }
 
 static void set_offsets(const Settings *st, Workspace *ws) {
@@ -215,42 +173,12 @@ static void set_offsets(const Settings *st, Workspace *ws) {
   }
 }
 
+/* Every input at state k's record, every output into Outputs.out. */
 static void point_at(Workspace *ws, Outputs *out, long k) {
   int i;
-  for (i = 0; i < PCVCC_MAX_SZ_ARG; ++i) ws->arg[i] = NULL;
-  for (i = 0; i < PCVCC_MAX_SZ_RES; ++i) ws->res[i] = NULL;
-  for (i = 0; i < PCVCC_STEP_N_IN; ++i) ws->arg[i] = ws->states[k] + ws->offset[i];
-  for (i = 0; i < PCVCC_STEP_N_OUT; ++i) ws->res[i] = out->out + ws->out_offset[i];
-}
-
-static long long now_ns(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (long long)ts.tv_sec * NS_PER_S + ts.tv_nsec;
-}
-
-static int compare_ll(const void *a, const void *b) {
-  const long long x = *(const long long *)a, y = *(const long long *)b;
-  return (x > y) - (x < y);
-}
-
-/* Nearest rank, as pcvcc.bench.timing: the smallest sample with pct percent at or below it. */
-static long long rank(const long long *sorted, long n, int pct) {
-  long k = (pct * n + 99) / 100;
-  return sorted[(k < 1 ? 1 : k) - 1];
-}
-
-static void print_stats(const char *name, long long *ns, long n, const char *tail) {
-  double sum = 0.0;
-  long i;
-  if (n == 0) {
-    printf("  \"%s\": null%s\n", name, tail);
-    return;
-  }
-  for (i = 0; i < n; ++i) sum += (double)ns[i];
-  qsort(ns, (size_t)n, sizeof *ns, compare_ll);
-  printf("  \"%s\": {\"n\": %ld, \"min\": %lld, \"median\": %lld, \"p99\": %lld, \"max\": %lld, \"mean\": %.1f}%s\n",
-         name, n, ns[0], rank(ns, n, 50), rank(ns, n, 99), ns[n - 1], sum / (double)n, tail);
+  pcvcc_clear_ports(&ws->work);
+  for (i = 0; i < PCVCC_STEP_N_IN; ++i) ws->work.arg[i] = ws->states[k] + ws->offset[i];
+  for (i = 0; i < PCVCC_STEP_N_OUT; ++i) ws->work.res[i] = out->out + ws->out_offset[i];
 }
 
 /* The tracking step (Eq. 27), found by its solver name: the header maps no model-independent index. */
@@ -262,20 +190,25 @@ static pcvcc_function tracking_step(void) {
   return NULL;
 }
 
+/* The step's omega at each state, once, to `path` (written whole). */
 static int write_omega(const char *path, pcvcc_function step, Workspace *ws, Outputs *out) {
-  FILE *fp = fopen(path, "wb");
+  char tmp[4096];
+  FILE *fp = pcvcc_open_file(path, tmp, sizeof tmp);
   long k;
   int ok = fp != NULL;
   for (k = 0; ok && k < ws->n_states; ++k) {
     point_at(ws, out, k);
-    ok = step(ws->arg, ws->res, ws->iw, ws->w, 0) == 0 &&
+    ok = step(ws->work.arg, ws->work.res, ws->work.iw, ws->work.w, 0) == 0 &&
          fwrite(out->out + ws->out_offset[PCVCC_STEP_OUT_OMEGA], sizeof(double) * PCVCC_STEP_OUT_OMEGA_SIZE, 1,
                 fp) == 1;
   }
-  if (fp && fclose(fp) != 0) ok = 0;
-  if (!ok) fprintf(stderr, "error: cannot write %s\n", path);
-  return ok ? 0 : 1;
+  return pcvcc_finish_file(fp, path, tmp, ok);
 }
+
+/* The states, the step's memory and the timings: static, the arrays are too large for a stack. */
+static Settings settings;
+static Workspace work;
+static Outputs outputs;
 
 int main(int argc, char **argv) {
   const pcvcc_function step = tracking_step();
@@ -287,10 +220,11 @@ int main(int argc, char **argv) {
     return 1;
   }
   set_offsets(&settings, &work);
-  if (read_states(settings.states, &work)) return 1;
+  work.n_states = pcvcc_read_records(settings.states, &work.states[0][0], MAX_STATES, work.record, MAX_RECORD);
+  if (work.n_states < 0) return 1;
   for (k = 0; k < settings.warmup; ++k) {
     point_at(&work, &outputs, k % work.n_states);
-    if (step(work.arg, work.res, work.iw, work.w, 0)) {
+    if (step(work.work.arg, work.work.res, work.work.iw, work.work.w, 0)) {
       fprintf(stderr, "error: the step failed on state %ld\n", k % work.n_states);
       return 1;
     }
@@ -299,9 +233,9 @@ int main(int argc, char **argv) {
   for (k = 0; k < settings.calls; ++k) {
     long long t0, t1;
     point_at(&work, &outputs, k % work.n_states);
-    t0 = now_ns();
-    rc = step(work.arg, work.res, work.iw, work.w, 0);
-    t1 = now_ns();
+    t0 = pcvcc_now_ns();
+    rc = step(work.work.arg, work.work.res, work.work.iw, work.work.w, 0);
+    t1 = pcvcc_now_ns();
     if (rc) {
       fprintf(stderr, "error: the step failed on state %ld\n", k % work.n_states);
       return 1;
@@ -311,15 +245,15 @@ int main(int argc, char **argv) {
       outputs.checksum += outputs.out[work.out_offset[PCVCC_STEP_OUT_OMEGA] + i];
   }
   for (k = 0; k < settings.calls; ++k) {
-    const long long t0 = now_ns();
-    outputs.clock_ns[k] = now_ns() - t0;
+    const long long t0 = pcvcc_now_ns();
+    outputs.clock_ns[k] = pcvcc_now_ns() - t0;
   }
   if (settings.omega && write_omega(settings.omega, step, &work, &outputs)) return 1;
   printf("{\n  \"model\": \"%s\",\n  \"solver\": \"tracking\",\n  \"record_doubles\": %d,\n"
          "  \"states\": %ld,\n  \"warmup\": %ld,\n  \"checksum\": %.17g,\n",
          PCVCC_MODEL_NAME, work.record, work.n_states, settings.warmup, outputs.checksum);
-  print_stats("clock_ns", outputs.clock_ns, settings.calls, ",");
-  print_stats("step_ns", outputs.call_ns, settings.calls, "");
+  pcvcc_print_stats_json(stdout, "clock_ns", pcvcc_stats_of(outputs.clock_ns, settings.calls), ",");
+  pcvcc_print_stats_json(stdout, "step_ns", pcvcc_stats_of(outputs.call_ns, settings.calls), "");
   printf("}\n");
   return fflush(stdout) == 0 ? 0 : 1;
 }

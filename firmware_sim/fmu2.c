@@ -2,11 +2,12 @@
  *
  * Hand-written, model-independent: everything about the model comes from pcvcc_fmu_config.h
  * (value references, sizes, GUID; rendered by codegen/fmu_xml.py with modelDescription.xml)
- * and the <name>_config.h it includes (dimensions, period, task table, step functions). The FMI
+ * and the <name>_config.h it includes (dimensions, period, task table, step functions). The
+ * step's and path's wiring is the runtime's (pcvcc_runtime.h), shared with the harness. The FMI
  * headers come from the importer's tool (fmpy ships them; `pcvcc fmu` takes them from there).
  *
  * Semantics of a communication step (kept identical in run_python(..., hold=k), the Python
- * "hold" backend, pcvcc/sim/runner.py):
+ * "hold" backend, pcvcc/backends/python.py):
  *
  *   At a communication point t_n the master has set q(t_n) (and seq). doStep(t_n, H = k h)
  *   runs the controller step at t_n + j h, j = 0..k-1, all with the held inputs: the path, when
@@ -41,19 +42,16 @@
 
 #include "fmi2Functions.h"
 #include "pcvcc_fmu_config.h"
+#include "pcvcc_runtime.h"
 
 #define FMU_STATIC_ASSERT(name, cond) typedef char fmu_assert_##name[(cond) ? 1 : -1]
 FMU_STATIC_ASSERT(q_is_the_step_input, PCVCC_FMU_N_Q == PCVCC_STEP_IN_Q_SIZE);
-FMU_STATIC_ASSERT(path_feeds_step, PCVCC_FMU_N_R_P == PCVCC_STEP_IN_R_P_SIZE &&
-                  PCVCC_FMU_N_DR_P == PCVCC_STEP_IN_DR_P_SIZE && PCVCC_PATH_OUT_R_P_SIZE == PCVCC_FMU_N_R_P &&
-                  PCVCC_PATH_OUT_DR_P_SIZE == PCVCC_FMU_N_DR_P && PCVCC_PATH_IN_T_SIZE == 1);
+FMU_STATIC_ASSERT(path_inputs_feed_step, PCVCC_FMU_N_R_P == PCVCC_STEP_IN_R_P_SIZE &&
+                  PCVCC_FMU_N_DR_P == PCVCC_STEP_IN_DR_P_SIZE);
 FMU_STATIC_ASSERT(p_is_the_step_input, PCVCC_FMU_N_P == PCVCC_STEP_IN_P_SIZE);
-FMU_STATIC_ASSERT(s_loops, PCVCC_FMU_N_S == PCVCC_STEP_IN_S_SIZE && PCVCC_STEP_OUT_S_NEXT_SIZE == PCVCC_FMU_N_S);
+FMU_STATIC_ASSERT(s_is_the_steps, PCVCC_FMU_N_S == PCVCC_STEP_IN_S_SIZE);
 FMU_STATIC_ASSERT(outputs_are_the_steps, PCVCC_FMU_N_OMEGA == PCVCC_STEP_OUT_OMEGA_SIZE &&
-                  PCVCC_FMU_N_ACTIVE == PCVCC_STEP_OUT_ACTIVE_SIZE && PCVCC_STEP_OUT_TRACK_ERR_SIZE == 1 &&
-                  PCVCC_STEP_OUT_FAULT_SIZE == 1);
-FMU_STATIC_ASSERT(monitor_loops, PCVCC_STEP_IN_MON_SIZE == PCVCC_STEP_OUT_MON_NEXT_SIZE &&
-                  PCVCC_STEP_IN_SEQ_SIZE == 1 && PCVCC_STEP_IN_T_SIZE == 1);
+                  PCVCC_FMU_N_ACTIVE == PCVCC_STEP_OUT_ACTIVE_SIZE);
 FMU_STATIC_ASSERT(default_task_exists, PCVCC_FMU_DEFAULT_TASK >= 1 && PCVCC_FMU_DEFAULT_TASK <= PCVCC_N_TASKS);
 
 #define INSTANCE_MAGIC 0x50435643u /* "PCVC": a live instance */
@@ -88,8 +86,7 @@ typedef struct {
 /* Dynamics: the controller's memory between steps. */
 typedef struct {
   long k;                        /* 1: the FMU's time in periods: t = k h */
-  double s[PCVCC_FMU_N_S];       /* 6: solver state of the next step */
-  double mon[PCVCC_STEP_IN_MON_SIZE]; /* 2: monitor state (last seq, stale periods) */
+  pcvcc_memory mem;              /* the step's memory: s (the FMU's local s), mon */
   double seq_step;               /* 1: the seq the steps were last given */
   int seq_seen;                  /* 1: the master's seq at the previous doStep */
   double last_successful_time;   /* 1: for fmi2GetRealStatus [s] */
@@ -123,22 +120,12 @@ typedef struct {
   State state;
 } Serialized;
 
-/* Workspace of one step call: ports, work memory, the step's outputs not kept. */
+/* Workspace of one step call: the path, the step's outputs and the work memory. */
 typedef struct {
-  double t;                                      /* 1: time of the internal step [s] */
-  double seq;                                    /* 1 */
   double r_p[PCVCC_FMU_N_R_P];                   /* 6: path of this step */
   double dr_p[PCVCC_FMU_N_DR_P];                 /* 6 */
-  double s_next[PCVCC_FMU_N_S];                  /* 6 */
-  double mon_next[PCVCC_STEP_IN_MON_SIZE];       /* 2 */
-  double fault;                                  /* 1 */
-  double active[PCVCC_FMU_N_ACTIVE];             /* n_omega */
-  double r[PCVCC_STEP_OUT_R_SIZE];               /* 6: not an output */
-  double s_l[PCVCC_STEP_OUT_S_L_SIZE];           /* 3: not an output */
-  const casadi_real *arg[PCVCC_MAX_SZ_ARG];      /* max sz_arg */
-  casadi_real *res[PCVCC_MAX_SZ_RES];            /* max sz_res */
-  casadi_int iw[PCVCC_MAX_SZ_IW];                /* max sz_iw */
-  casadi_real w[PCVCC_MAX_SZ_W];                 /* max sz_w */
+  pcvcc_step_out out;                            /* the step's outputs */
+  pcvcc_work work;                               /* ports and work memory */
 } Workspace;
 
 typedef struct {
@@ -440,7 +427,7 @@ static double real_value(const State *st, fmi2ValueReference vr) {
   if (IN_BLOCK(vr, P)) return st->set.p[vr - PCVCC_FMU_VR_P];
   if (IN_BLOCK(vr, OMEGA)) return st->out.omega[vr - PCVCC_FMU_VR_OMEGA];
   if (IN_BLOCK(vr, TRACK_ERR)) return st->out.track_err;
-  return st->dyn.s[vr - PCVCC_FMU_VR_S];
+  return st->dyn.mem.s[vr - PCVCC_FMU_VR_S];
 }
 
 static int integer_value(const State *st, fmi2ValueReference vr) {
@@ -759,30 +746,6 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
 /* ------------------------------------------------------------------------------------------
  * Stepping */
 
-static void clear_ports(Workspace *ws) {
-  int i;
-  for (i = 0; i < PCVCC_MAX_SZ_ARG; ++i) ws->arg[i] = NULL;
-  for (i = 0; i < PCVCC_MAX_SZ_RES; ++i) ws->res[i] = NULL;
-}
-
-/* The fault bits as words, for messages. */
-static void fault_words(int code, char *buf, size_t size) {
-  static const struct { int bit; const char *name; } names[] = {
-      {PCVCC_FAULT_INPUT, "non-finite input"}, {PCVCC_FAULT_SINGULAR, "K near singular"},
-      {PCVCC_FAULT_STALE, "stale sensor"}, {PCVCC_FAULT_PARAM, "bad parameters"},
-      {PCVCC_FAULT_OVERFLOW, "overflow"}};
-  size_t i, used = 0;
-  buf[0] = '\0';
-  for (i = 0; i < sizeof names / sizeof names[0]; ++i) {
-    if (code & names[i].bit) {
-      int n = snprintf(buf + used, size - used, "%s%s", used ? ", " : "", names[i].name);
-      if (n < 0 || (size_t)n >= size - used) return;
-      used += (size_t)n;
-    }
-  }
-  if (!used) snprintf(buf, size, "healthy");
-}
-
 /* One controller step at period k_step with the held settings; 0 or the generated code's status. */
 static int control(Instance *in, long k_step, int fresh) {
   State *st = &in->st;
@@ -791,44 +754,28 @@ static int control(Instance *in, long k_step, int fresh) {
                      : st->set.solver == 2 ? PCVCC_FMU_SOLVER_ADJUST
                      : st->set.task > 0 ? pcvcc_tasks[st->set.task - 1].solver
                                         : PCVCC_FMU_SOLVER_TRACKING;
+  pcvcc_step_in step;
   int rc, i;
-  ws->t = (double)k_step * PCVCC_PERIOD; /* the harness's t */
+  step.t = (double)k_step * PCVCC_PERIOD; /* the harness's t */
   if (st->set.task > 0) {
-    clear_ports(ws);
-    ws->arg[PCVCC_PATH_IN_T] = &ws->t;
-    ws->res[PCVCC_PATH_OUT_R_P] = ws->r_p;
-    ws->res[PCVCC_PATH_OUT_DR_P] = ws->dr_p;
-    rc = pcvcc_tasks[st->set.task - 1].path(ws->arg, ws->res, ws->iw, ws->w, 0);
+    rc = pcvcc_path_at(pcvcc_tasks[st->set.task - 1].path, step.t, ws->r_p, ws->dr_p, &ws->work);
     if (rc) return rc;
   } else {
     memcpy(ws->r_p, st->set.r_p, sizeof ws->r_p);
     memcpy(ws->dr_p, st->set.dr_p, sizeof ws->dr_p);
   }
   if (fresh) st->dyn.seq_step += 1.0;
-  ws->seq = st->dyn.seq_step;
-  clear_ports(ws);
-  ws->arg[PCVCC_STEP_IN_T] = &ws->t;
-  ws->arg[PCVCC_STEP_IN_Q] = st->set.q;
-  ws->arg[PCVCC_STEP_IN_S] = st->dyn.s;
-  ws->arg[PCVCC_STEP_IN_R_P] = ws->r_p;
-  ws->arg[PCVCC_STEP_IN_DR_P] = ws->dr_p;
-  ws->arg[PCVCC_STEP_IN_P] = st->set.p;
-  ws->arg[PCVCC_STEP_IN_SEQ] = &ws->seq;
-  ws->arg[PCVCC_STEP_IN_MON] = st->dyn.mon;
-  ws->res[PCVCC_STEP_OUT_OMEGA] = st->out.omega;
-  ws->res[PCVCC_STEP_OUT_S_NEXT] = ws->s_next;
-  ws->res[PCVCC_STEP_OUT_MON_NEXT] = ws->mon_next;
-  ws->res[PCVCC_STEP_OUT_FAULT] = &ws->fault;
-  ws->res[PCVCC_STEP_OUT_TRACK_ERR] = &st->out.track_err;
-  ws->res[PCVCC_STEP_OUT_ACTIVE] = ws->active;
-  ws->res[PCVCC_STEP_OUT_R] = ws->r;
-  ws->res[PCVCC_STEP_OUT_S_L] = ws->s_l;
-  rc = pcvcc_step_functions[solver](ws->arg, ws->res, ws->iw, ws->w, 0);
+  step.q = st->set.q;
+  step.r_p = ws->r_p;
+  step.dr_p = ws->dr_p;
+  step.p = st->set.p;
+  step.seq = st->dyn.seq_step;
+  rc = pcvcc_step(pcvcc_step_functions[solver], &step, &st->dyn.mem, &st->dyn.mem, &ws->out, &ws->work);
   if (rc) return rc;
-  memcpy(st->dyn.s, ws->s_next, sizeof st->dyn.s);
-  memcpy(st->dyn.mon, ws->mon_next, sizeof st->dyn.mon);
-  st->out.fault = (int)ws->fault;
-  for (i = 0; i < PCVCC_FMU_N_ACTIVE; ++i) st->out.active[i] = (int)ws->active[i];
+  memcpy(st->out.omega, ws->out.omega, sizeof st->out.omega);
+  st->out.track_err = ws->out.track_err;
+  st->out.fault = (int)ws->out.fault;
+  for (i = 0; i < PCVCC_FMU_N_ACTIVE; ++i) st->out.active[i] = (int)ws->out.active[i];
   return 0;
 }
 
@@ -877,7 +824,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     if ((st->out.fault & PCVCC_FAULT_STOPPING) && first_stop < 0) first_stop = j;
   }
   if (st->out.fault != previous) {
-    fault_words(st->out.fault, words, sizeof words);
+    pcvcc_fault_words(st->out.fault, words, sizeof words);
     logf_(in, fmi2OK, CAT_EVENTS, "t = %.6f s: fault code %d (was %d): %s", (double)(st->dyn.k + n - 1) * PCVCC_PERIOD,
           st->out.fault, previous, words);
   }
@@ -886,7 +833,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     st->dyn.last_successful_time = t_stop;
     st->dyn.k += n;
     st->phase = STEP_FAILED;
-    fault_words(st->out.fault, words, sizeof words);
+    pcvcc_fault_words(st->out.fault, words, sizeof words);
     logf_(in, fmi2Discard, CAT_DISCARD, "fmi2DoStep: fault code %d (%s) from t = %.6f s: the robot is stopped "
           "(omega = 0; the outputs are valid). Roll back with fmi2SetFMUstate, or terminate", st->out.fault, words,
           t_stop);

@@ -6,9 +6,30 @@ The platform frame has its origin at the axle midpoint s_p, X_s forward and the 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 
-from ..config import Platform
+
+@dataclass(frozen=True)
+class Platform:
+    """Differential-drive platform geometry (Table 1, Fig. 2) [m].
+
+    Attributes:
+        a: half axle length, s_p to each drive wheel.
+        r_w: drive-wheel radius.
+        x_l, y_l: left arm mount s_l = (x_l, +y_l, z_m) in the platform frame.
+        x_r, y_r: right arm mount s_r = (x_r, -y_r, z_m).
+        z_m: mount height above the axle plane (not given by the paper).
+    """
+
+    a: float
+    r_w: float
+    x_l: float
+    y_l: float
+    x_r: float
+    y_r: float
+    z_m: float
 
 
 def rotation(mu: ca.SX) -> ca.SX:

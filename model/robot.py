@@ -11,11 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
-import numpy as np
 
-from ..config import Config, Initial
-from . import platform as plat
-from .arm_kinematics import arm_fk_function
+from pcvcc.errors import ModelError
+from pcvcc.model import platform as plat
+from pcvcc.model.arm_kinematics import arm_fk_function
+from pcvcc.model.platform import Platform
+from pcvcc.model.urdf import Arm
 
 
 @dataclass(frozen=True)
@@ -41,10 +42,9 @@ class RobotModel:
         return 2 + 2 * self.m
 
 
-def symbolic_kinematics(q: ca.SX, config: Config, fk_left: ca.Function, fk_right: ca.Function):
+def symbolic_kinematics(q: ca.SX, pf: Platform, fk_left: ca.Function, fk_right: ca.Function):
     """r, K, s_l, C and N as SX expressions of the configuration symbol q."""
-    m = config.m
-    pf = config.platform
+    m = fk_left.size1_in(0)
     mu = q[2]
     theta_l, theta_r = q[5:5 + m], q[5 + m:5 + 2 * m]
     B = plat.rotation(mu)
@@ -73,24 +73,24 @@ def symbolic_kinematics(q: ca.SX, config: Config, fk_left: ca.Function, fk_right
     return r, K, s_l, C, N
 
 
-def build_robot(config: Config) -> RobotModel:
-    """Build the symbolic model of `config`'s robot from its arms' URDFs (Pinocchio)."""
-    fk_left = arm_fk_function(config.left.urdf, config.left.frame, name=f"{config.name}_fk_left")
-    fk_right = arm_fk_function(config.right.urdf, config.right.frame, name=f"{config.name}_fk_right")
-    q = ca.SX.sym("q", 5 + 2 * config.m)
-    r, K, s_l, C, N = symbolic_kinematics(q, config, fk_left, fk_right)
+def build_robot(name: str, platform: Platform, left: Arm, right: Arm) -> RobotModel:
+    """Build the symbolic model of a robot from its arms' URDFs (Pinocchio).
+
+    Args:
+        name: the robot's (config's) name, the prefix of its arms' Function names.
+        platform: the platform's geometry.
+        left, right: the arms.
+    """
+    fk_left = arm_fk_function(left.urdf, left.frame, name=f"{name}_fk_left")
+    fk_right = arm_fk_function(right.urdf, right.frame, name=f"{name}_fk_right")
+    m = fk_left.size1_in(0)
+    if fk_right.size1_in(0) != m:
+        raise ModelError(f"the arms have {m} and {fk_right.size1_in(0)} joints; they must have the same number")
+    q = ca.SX.sym("q", 5 + 2 * m)
+    r, K, s_l, C, N = symbolic_kinematics(q, platform, fk_left, fk_right)
     fn = lambda name, outs, names: ca.Function(name, [q], outs, ["q"], names)  # noqa: E731
     return RobotModel(
-        m=config.m, fk_left=fk_left, fk_right=fk_right,
+        m=m, fk_left=fk_left, fk_right=fk_right,
         r=fn("r", [r], ["r"]), K=fn("K", [K], ["K"]), s_l=fn("s_l", [s_l], ["s_l"]),
         C=fn("C", [C], ["C"]), N=fn("N", [N], ["N"]),
         kinematics=fn("kinematics", [r, K, s_l, C], ["r", "K", "s_l", "C"]))
-
-
-def initial_configuration(config: Config, initial: Initial) -> np.ndarray:
-    """q(0): wheels at 0, the platform placed so that s_l starts at (x_sl, y_sl) with heading mu."""
-    pf = config.platform
-    c, s = np.cos(initial.mu), np.sin(initial.mu)
-    x_sp = initial.x_sl - (c * pf.x_l - s * pf.y_l)
-    y_sp = initial.y_sl - (s * pf.x_l + c * pf.y_l)
-    return np.concatenate([[x_sp, y_sp, initial.mu, 0.0, 0.0], initial.theta_l, initial.theta_r])

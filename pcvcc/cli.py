@@ -7,8 +7,8 @@ import json
 import sys
 from pathlib import Path
 
-from .config import DEFAULT_CONFIG, load_config
-from .errors import PcvccError
+from pcvcc.config import DEFAULT_CONFIG, load_config
+from pcvcc.errors import PcvccError
 
 BACKENDS = ("python", "c", "fmu")
 
@@ -87,7 +87,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.task:
         raise PcvccError("run needs a task name", allowed=sorted(config.tasks))
     config.task(args.task)  # an unknown name fails here, listing the valid ones
-    from .sim.session import run_task
+    from pcvcc.runs.session import run_task
 
     result = run_task(config, args.task, backend=args.backend, scheme=args.scheme, rate_hz=args.rate,
                       out_dir=args.out, plots=not args.no_plots, comm_step=args.comm_step)
@@ -102,7 +102,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_check_model(args: argparse.Namespace) -> int:
-    from .model_check import check_model
+    from pcvcc.runs.model_check import check_model
 
     config = load_config(args.config)
     report = check_model(config, samples=args.samples)
@@ -111,34 +111,34 @@ def _cmd_check_model(args: argparse.Namespace) -> int:
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
-    from .codegen.commands import generate_command
+    from pcvcc.codegen.commands import generate_command
 
     return generate_command(args.config, args.out, args.check)
 
 
 def _cmd_results(args: argparse.Namespace) -> int:
-    from .sim.summary import results_markdown
+    from pcvcc.runs.results import results_markdown
 
     print(results_markdown(load_config(args.config), backend=args.backend, out_dir=args.out))
     return 0
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
-    from .codegen.commands import build_command
+    from pcvcc.codegen.commands import build_command
 
     return build_command(args.config)
 
 
 def _cmd_fmu(args: argparse.Namespace) -> int:
-    from .codegen.commands import fmu_command
+    from pcvcc.codegen.commands import fmu_command
 
     return fmu_command(args.config, args.out)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .bench.run import BenchOptions, run_bench
-    from .codegen.build import default_build_dir
-    from .sim.session import write_json
+    from pcvcc.bench.run import BenchOptions, run_bench
+    from pcvcc.codegen.build import default_build_dir
+    from pcvcc.files import write_json
 
     options = BenchOptions(quick=args.quick, root=args.build_dir or default_build_dir("bench"), seed=args.seed,
                            kappa=not args.no_kappa, **({} if args.k_e is None else {"k_e": args.k_e}))

@@ -10,7 +10,7 @@ import pytest
 from pcvcc.codegen.build import BuildResult, build
 from pcvcc.codegen.generate import GenerateReport, generate
 from pcvcc.config import load_config
-from pcvcc.sim.runner import robot_for
+from pcvcc.tasks.robots import robot_for
 
 
 @pytest.fixture(scope="session")

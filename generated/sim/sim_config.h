@@ -201,6 +201,16 @@
 #define PCVCC_SIM_FAULT_PARAM 8
 #define PCVCC_SIM_FAULT_OVERFLOW 16
 #define PCVCC_SIM_FAULT_STOPPING 29                      /* bits that stop the robot (omega = 0) */
+#define PCVCC_SIM_N_FAULTS 5
+/* Each fault bit in words, for messages, in bit order */
+typedef struct { int bit; const char *words; } sim_fault_name;
+static const sim_fault_name sim_fault_names[PCVCC_SIM_N_FAULTS] = {
+  {PCVCC_SIM_FAULT_INPUT, "non-finite input"},
+  {PCVCC_SIM_FAULT_SINGULAR, "K near singular"},
+  {PCVCC_SIM_FAULT_STALE, "stale sensor"},
+  {PCVCC_SIM_FAULT_PARAM, "bad parameters"},
+  {PCVCC_SIM_FAULT_OVERFLOW, "overflow"},
+};
 
 /* Log: one CSV row per control instant, these columns */
 #define PCVCC_SIM_LOG_N_COLUMNS 68
@@ -417,6 +427,7 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
 #define PCVCC_FAULT_SINGULAR PCVCC_SIM_FAULT_SINGULAR
 #define PCVCC_FAULT_STALE PCVCC_SIM_FAULT_STALE
 #define PCVCC_FAULT_STOPPING PCVCC_SIM_FAULT_STOPPING
+#define PCVCC_N_FAULTS PCVCC_SIM_N_FAULTS
 #define PCVCC_MEASURE_N_IN PCVCC_SIM_MEASURE_N_IN
 #define PCVCC_MEASURE_N_OUT PCVCC_SIM_MEASURE_N_OUT
 #define PCVCC_MEASURE_IN_Q PCVCC_SIM_MEASURE_IN_Q
@@ -480,6 +491,8 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
 #define pcvcc_tasks sim_tasks
 #define pcvcc_scheme_names sim_scheme_names
 #define pcvcc_solver_names sim_solver_names
+#define pcvcc_fault_name sim_fault_name
+#define pcvcc_fault_names sim_fault_names
 #define pcvcc_step_functions sim_step_functions
 #define pcvcc_plant sim_plant_step
 #define pcvcc_measure sim_measure

@@ -1,8 +1,8 @@
 """The generated step in C, and CasADi's qrqp code-generated to C, timed by small C programs.
 
 The config's C is generated into a private folder of the bench (the checkout's generated/ is
-left alone) and built by firmware_sim/Makefile like the harness: the same objects, the same
-flags. firmware_sim/bench_step.c times the tracking step per call over the states,
+left alone) and built by the product's own build (pcvcc.codegen.build, firmware_sim/Makefile's
+bench targets) like the harness: the same objects, the same flags. firmware_sim/bench_step.c times the tracking step per call over the states,
 firmware_sim/bench_qp.c the generated qrqp per solve over Eq. 12 at the same states. Where
 valgrind is installed, callgrind counts the instructions inside the timed function per call:
 unlike a time, that count is repeatable.
@@ -11,7 +11,6 @@ unlike a time, that count is repeatable.
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 import subprocess
@@ -22,68 +21,50 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..codegen.build import BuildResult, build, firmware_dir
-from ..codegen.emit import CASADI_OPTIONS
-from ..codegen.generate import GenerateReport, generate
-from ..errors import BuildError, PcvccError
-from .qp import QPSet
-from .solvers import qrqp_solver
-from .states import BenchStates
+from pcvcc.bench.qp import QPSet
+from pcvcc.bench.qp_solvers import qrqp_solver
+from pcvcc.bench.states import BenchStates
+from pcvcc.codegen.build import BuildResult, build
+from pcvcc.codegen.emit import CASADI_OPTIONS
+from pcvcc.codegen.generate import GenerateReport, generate
+from pcvcc.errors import PcvccError
+from pcvcc.tools import run_tool
 
 QRQP_NAME = "bench_qrqp"
 
 
 @dataclass(frozen=True)
-class CModel:
+class BenchModel:
     """The bench's generated and built model.
 
     Attributes:
         report: what generation wrote (operation counts, work sizes).
-        build: the harness and library build.
-        bench_step: the step timing program.
+        build: the harness, library and step timing program.
+        generated_root: the folder of the bench's generated model folders.
+        build_root: the folder of its build folders.
     """
 
     report: GenerateReport
     build: BuildResult
-    bench_step: Path
+    generated_root: Path
+    build_root: Path
+
+    @property
+    def bench_step(self) -> Path:
+        """The step timing program (firmware_sim/bench_step.c)."""
+        return self.build.program("bench_step")
 
 
-def _make(build: BuildResult, gen_dir: Path, target: str, fresh: tuple[str, ...], **variables: str) -> None:
-    """make `target` of firmware_sim/Makefile; the files in `fresh` (in the build folder) are
-    removed first, so that they are rebuilt from the current sources whatever their timestamps
-    (build() keeps the generated objects right by a digest; these are not in it)."""
-    for name in fresh:
-        (build.build_dir / name).unlink(missing_ok=True)
-    make = shutil.which("make")
-    if make is None:
-        raise BuildError("`make` not found on PATH; it drives the firmware build (firmware_sim/Makefile)")
-    cmd = [make, "--no-print-directory", "-f", str(firmware_dir() / "Makefile"), f"MODEL={build.name}",
-           f"GEN_DIR={gen_dir}", f"BUILD_DIR={build.build_dir}", target] + [f"{k}={v}" for k, v in variables.items()]
-    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
-    done = subprocess.run(cmd, capture_output=True, text=True, check=False, env=env)
-    if done.returncode != 0:
-        raise BuildError(f"building {target} failed (make exit status {done.returncode}):\n"
-                         f"{done.stderr.strip() or done.stdout.strip()}", value=" ".join(cmd))
-
-
-def prepare(states: BenchStates, root: Path) -> CModel:
+def prepare(states: BenchStates, root: Path) -> BenchModel:
     """Generate the config's C into root/generated, build it and the step timing program into root/build."""
     config = states.setup.config
     report = generate(config, root / "generated")
-    result = build(report.out_dir, root / "build" / config.name, name=config.name)
-    _make(result, report.out_dir, "bench", ("bench_step.o", f"{config.name}_bench_step"))
-    return CModel(report=report, build=result, bench_step=result.build_dir / f"{config.name}_bench_step")
+    result = build(report.out_dir, root / "build" / config.name, name=config.name, targets=("bench",))
+    return BenchModel(report=report, build=result, generated_root=root / "generated", build_root=root / "build")
 
 
 def _run_json(cmd: list[str]) -> dict:
-    try:
-        done = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    except OSError as exc:
-        raise PcvccError(f"cannot run {cmd[0]}: {exc}") from exc
-    if done.returncode != 0:
-        raise PcvccError(f"{Path(cmd[0]).name} failed (exit status {done.returncode}): {' '.join(cmd)}\n"
-                         f"{done.stderr.strip()}")
-    return json.loads(done.stdout)
+    return json.loads(run_tool(cmd, f"{Path(cmd[0]).name} failed: {' '.join(cmd)}").stdout)
 
 
 def callgrind_per_call(cmd: list[str], function: str, calls: int) -> float | None:
@@ -120,7 +101,7 @@ def object_size(path: Path) -> dict | None:
     return dict(text=text, data=data, bss=bss, file=path.name)
 
 
-def time_step(states: BenchStates, model: CModel, *, calls: int, warmup: int, callgrind_calls: int,
+def time_step(states: BenchStates, model: BenchModel, *, calls: int, warmup: int, callgrind_calls: int,
               work: Path) -> dict:
     """Time the compiled step on the states; check its omega against CasADi's on every state."""
     records = states.write_step_records(work / "states.f64")
@@ -165,7 +146,7 @@ def generate_qrqp(qps: QPSet, folder: Path) -> None:
     gen.generate(str(folder) + "/")
 
 
-def time_qrqp_c(qps: QPSet, model: CModel, *, calls: int, warmup: int, callgrind_calls: int, work: Path,
+def time_qrqp_c(qps: QPSet, model: BenchModel, *, calls: int, warmup: int, callgrind_calls: int, work: Path,
                 warm: bool = False) -> dict:
     """Generate qrqp to C, build bench_qp, time it on every QP and return its answers too.
 
@@ -174,9 +155,8 @@ def time_qrqp_c(qps: QPSet, model: CModel, *, calls: int, warmup: int, callgrind
     """
     qp_dir = model.build.build_dir / "qrqp"
     generate_qrqp(qps, qp_dir)
-    _make(model.build, model.report.out_dir, "bench-qp",
-          ("bench_qp.o", f"{QRQP_NAME}.o", f"{model.build.name}_bench_qp"), QP_DIR=str(qp_dir))
-    program = model.build.build_dir / f"{model.build.name}_bench_qp"
+    program = build(model.build.gen_dir, model.build.build_dir, name=model.build.name, targets=("bench-qp",),
+                    variables=dict(QP_DIR=str(qp_dir))).program("bench_qp")
     path = work / "qps.f64"
     qp_records(qps).tofile(path)
     x_path = work / "x_qrqp.f64"

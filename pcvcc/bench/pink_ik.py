@@ -26,9 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..config import Config
-from ..sim.plant import Plant
-from .states import BenchStates
+from pcvcc.bench.states import BenchStates
+from pcvcc.config.schema import Config
+from pcvcc.tasks.plant import Plant
 
 PINK_SOLVER = "daqp"
 DAMPING = 1e-12

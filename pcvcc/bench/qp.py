@@ -22,10 +22,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..controller import criterion
-from ..controller.params import ParamLayout
-from ..sim.runner import robot_for
-from .states import BenchStates
+from pcvcc.bench.states import BenchStates
+from pcvcc.controller import criterion, linalg
+from pcvcc.controller.params import ParamLayout
+from pcvcc.tasks.robots import robot_for
 
 KKT_TOL = 1e-9       # reference acceptance: residuals and multiplier signs, scaled to the data
 ANSWER_TOL = 1e-6    # a solver's answer is wrong when max |w - w_ref| exceeds this [rad/s]
@@ -88,8 +88,7 @@ def qp_terms(config, h: float) -> ca.Function:
     r, K, s_l, C2 = model.kinematics(q)
     I = criterion.criterion_vector(t, q, s_l, P, model.m, h)
     L = criterion.least_squares_L(C2, P["b"], I)
-    A = K @ K.T
-    kappa = P["alpha"] * (L - K.T @ ca.solve(A, K @ L))
+    kappa = criterion.kappa(K, linalg.ldl(linalg.gram(K)), L, P["alpha"])  # Eq. 21, as the step has it
     return ca.Function("bench_qp_terms", [t, q, p], [K, kappa, r], ["t", "q", "p"], ["K", "kappa", "r"])
 
 

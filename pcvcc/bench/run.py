@@ -13,12 +13,12 @@ from typing import Callable
 
 import numpy as np
 
-from ..config import Config
-from ..errors import PcvccError
-from . import c_step, pink_ik, qp, solvers, tasks
-from .report import Report, Row, fastest_qp
-from .states import TASK, sample_states
-from .timing import stats
+from pcvcc.bench import c_step, pink_ik, qp, qp_solvers, tasks
+from pcvcc.bench.report import Report, Row, fastest_qp
+from pcvcc.bench.states import TASK, sample_states
+from pcvcc.bench.timing import stats
+from pcvcc.config.schema import Config
+from pcvcc.errors import PcvccError
 
 STEP_TOL = 1e-12  # the compiled step against CasADi's on the same inputs [rad/s]
 
@@ -101,7 +101,7 @@ def _casadi_step_row(states, track_err: float) -> Row:
                "setup.step(...) with numpy inputs; checked against the run's logged omega")
 
 
-def _solver_rows(run: solvers.SolverRun, errors: np.ndarray) -> list[Row]:
+def _solver_rows(run: qp_solvers.SolverRun, errors: np.ndarray) -> list[Row]:
     wrong = int(np.count_nonzero(~(errors <= qp.ANSWER_TOL) | ~run.reported_ok))
     failed = int(np.count_nonzero(~run.reported_ok))
     note = f"{run.package}; {run.how}"
@@ -168,10 +168,10 @@ def run_bench(config: Config, options: BenchOptions, log: Callable[[str], None] 
                  f"kappa from {qps.kappa_from}, |w| <= bounds; a bound is active at the reference on {active} of "
                  f"{qps.n_states} states; reference: exact dual semismooth Newton, KKT to {qp.KKT_TOL:g}")
 
-    runs = solvers.run_solvers(qps, say)
+    runs = qp_solvers.run_solvers(qps, say)
     by_solver: dict[str, list[Row]] = {}
     for run in runs:
-        if isinstance(run, solvers.Missing):
+        if isinstance(run, qp_solvers.Missing):
             rows.append(Row(run.name, "qp", "-", note=f"{run.package}: {run.reason}"))
             continue
         solver_rows = _solver_rows(run, qp.answer_errors(run.x, ref))
@@ -208,7 +208,7 @@ def run_bench(config: Config, options: BenchOptions, log: Callable[[str], None] 
             instructions[r.name] = r.instructions
     if "daqp" in by_solver and not options.quick:
         say("daqp's C under callgrind")
-        instructions["daqp (daqp_quadprog, called from Python)"] = solvers.daqp_callgrind(
+        instructions["daqp (daqp_quadprog, called from Python)"] = qp_solvers.daqp_callgrind(
             qps, work, options.callgrind_calls // 10, c_step.callgrind_per_call)
 
     best = fastest_qp(rows)
@@ -255,7 +255,10 @@ def run_bench(config: Config, options: BenchOptions, log: Callable[[str], None] 
         fmu = tasks.TaskRun("fmu", None, None, "not run with --quick")
     else:
         say("whole task as an FMU")
-        fmu = tasks.fmu_task(states, root)
+        try:
+            fmu = tasks.fmu_task(states, model)
+        except PcvccError as exc:  # reported in the table: the rest of the bench still stands
+            fmu = tasks.TaskRun("fmu", None, None, f"failed: {exc}")
     rows.append(Row(f"{TASK} 10 s, FMU", "task", "wall" if fmu.wall_s is not None else "-",
                     None if fmu.wall_s is None else fmu.wall_s * 1e9, track_err=fmu.max_track_err, n=int(fmu.wall_s is not None),
                     note=fmu.note))
@@ -265,7 +268,7 @@ def run_bench(config: Config, options: BenchOptions, log: Callable[[str], None] 
     settings = dict(quick=options.quick, task=TASK, states=states.n, rows=[int(states.rows[0]), int(states.rows[-1])],
                     seed=options.seed, c_calls=options.c_calls, qp_c_calls=options.qp_c_calls,
                     callgrind_calls=options.callgrind_calls, k_e=qps.k_e, kappa=qps.kappa_from,
-                    answer_tol=qp.ANSWER_TOL, solver_tol=solvers.TOL, root=str(root),
+                    answer_tol=qp.ANSWER_TOL, solver_tol=qp_solvers.TOL, root=str(root),
                     python_step_ops=states.setup.step.n_instructions())
     if step_info["n_instructions"] != states.setup.step.n_instructions():
         notes.append(f"the generated step has {step_info['n_instructions']} SX instructions, setup.step "

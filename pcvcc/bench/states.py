@@ -20,10 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import Config
-from ..errors import PcvccError
-from ..sim.log import RunLog
-from ..sim.runner import TaskSetup, run_python, setup_task
+from pcvcc.backends.python import run_python
+from pcvcc.backends.setup import TaskSetup, setup_task
+from pcvcc.config.schema import Config
+from pcvcc.errors import PcvccError
+from pcvcc.tasks.log import RunLog
 
 TASK = "ok-straight"
 

@@ -1,9 +1,10 @@
 """Whole closed-loop tasks, timed, and the closed loops run by the alternatives.
 
-Whole tasks (the 10 s ok-straight at the config's rate): the C harness built by the bench (the
-same build as the timed step), run as `pcvcc run --backend c` runs it (full log written), and the
-Python backend (`run_python`, the run the bench states come from). `TASK_BACKENDS` is the hook
-for more: the FMU co-simulation joins it as one entry once it exists.
+Whole tasks (the 10 s ok-straight at the config's rate), each by the product's own backend:
+the C harness built by the bench (pcvcc.backends.c.run_c on the bench's generated and build
+folders: the same build as the timed step, full log written), the Python backend (run_python,
+the run the bench states come from) and the FMU (pcvcc.backends.fmu.run_fmu; the export is not
+timed, the run is).
 
 Closed loops of an alternative: from the first bench state, over the states' time span, the
 alternative's omega held over each period by the Python plant, the tracking error |r_p - r|
@@ -13,24 +14,20 @@ r_p' + k_e (r_p - r)); its answer is checked against the reference at every peri
 
 from __future__ import annotations
 
-import importlib.util
-import json
-import subprocess
-import tempfile
 import time
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
-from ..errors import PcvccError
-from ..sim.log import RunLog
-from ..sim.plant import Plant
-from .c_step import CModel
-from .qp import ANSWER_TOL, QPSet, qp_at, qp_terms, solve_reference
-from .solvers import make_solver
-from .states import TASK, BenchStates
+from pcvcc.backends.c import run_c
+from pcvcc.backends.fmu import prepare_fmu, run_fmu
+from pcvcc.bench.c_step import BenchModel
+from pcvcc.bench.qp import ANSWER_TOL, QPSet, qp_at, qp_terms, solve_reference
+from pcvcc.bench.qp_solvers import make_solver
+from pcvcc.bench.states import BenchStates
+from pcvcc.errors import PcvccError
+from pcvcc.tasks.log import RunLog
+from pcvcc.tasks.plant import Plant
 
 
 @dataclass(frozen=True)
@@ -53,24 +50,14 @@ class TaskRun:
     log: RunLog | None = None
 
 
-def c_harness_task(states: BenchStates, model: CModel) -> TaskRun:
+def c_harness_task(states: BenchStates, model: BenchModel) -> TaskRun:
     """The whole task in the C harness, as `pcvcc run --backend c` runs it (log CSV written)."""
-    setup = states.setup
-    with tempfile.TemporaryDirectory(prefix="pcvcc-bench-task-") as tmp:
-        log_path, timing_path = Path(tmp) / "log.csv", Path(tmp) / "timing.json"
-        cmd = [str(model.build.harness), "--task", TASK, "--scheme", setup.scheme, "--out", str(log_path),
-               "--timing", str(timing_path)]
-        t0 = time.perf_counter()
-        done = subprocess.run(cmd, capture_output=True, text=True, check=False)
-        wall = time.perf_counter() - t0
-        if done.returncode != 0:
-            raise PcvccError(f"the C harness failed (exit status {done.returncode}): {' '.join(cmd)}\n"
-                             f"{done.stderr.strip()}")
-        log = RunLog.read_csv(log_path, setup.config.m)
-        timing = json.loads(timing_path.read_text())
+    t0 = time.perf_counter()
+    log = run_c(states.setup, generated_root=model.generated_root, build_root=model.build_root)
+    wall = time.perf_counter() - t0
     return TaskRun("c", wall, float(log.col("track_err").max()),
-                   f"{model.build.harness.name}: {log.data.shape[0]} periods, full CSV log written",
-                   step_ns=timing.get("step_ns"), log=log)
+                   f"run_c ({model.build.harness.name}): {log.data.shape[0]} periods, full CSV log written",
+                   step_ns=log.meta["c_timing"].get("step_ns"), log=log)
 
 
 def python_task(states: BenchStates) -> TaskRun:
@@ -80,33 +67,16 @@ def python_task(states: BenchStates) -> TaskRun:
                    f"run_python: {log.data.shape[0]} periods (CasADi step from Python, Python plant)", log=log)
 
 
-def fmu_task(states: BenchStates, root: Path) -> TaskRun:
-    """The FMU co-simulation, where pcvcc.sim.fmu_backend offers run_fmu(setup, generated_root=,
-    fmu_path=) -> RunLog: the FMU is exported first (prepare_fmu, not timed) from the bench's own
-    generated folder, then the run is timed. Anything missing or failing is reported, not raised."""
-    if importlib.util.find_spec("pcvcc.sim.fmu_backend") is None:
-        return TaskRun("fmu", None, None, "no FMU backend yet (pcvcc.sim.fmu_backend.run_fmu)")
-    try:
-        from ..sim import fmu_backend
-
-        run = getattr(fmu_backend, "run_fmu", None)
-        if run is None:
-            return TaskRun("fmu", None, None, "pcvcc.sim.fmu_backend has no run_fmu(setup, ...)")
-        config = states.setup.config
-        where = dict(generated_root=root / "generated", fmu_path=root / "build" / "fmu" / f"{config.name}.fmu")
-        prepare = getattr(fmu_backend, "prepare_fmu", None)
-        if prepare is not None:
-            prepare(states.setup, **where)
-        t0 = time.perf_counter()
-        log = run(states.setup, **where)
-        wall = time.perf_counter() - t0
-    except Exception as exc:  # the hook reports a broken backend instead of ending the bench
-        return TaskRun("fmu", None, None, f"failed: {type(exc).__name__}: {exc}")
+def fmu_task(states: BenchStates, model: BenchModel) -> TaskRun:
+    """The FMU co-simulation: exported from the bench's generated folder (not timed), then run."""
+    config = states.setup.config
+    where = dict(generated_root=model.generated_root, fmu_path=model.build_root / "fmu" / f"{config.name}.fmu")
+    prepare_fmu(states.setup, **where)
+    t0 = time.perf_counter()
+    log = run_fmu(states.setup, **where)
+    wall = time.perf_counter() - t0
     return TaskRun("fmu", wall, float(log.col("track_err").max()),
                    f"run_fmu: {log.data.shape[0]} communication points (fmpy FMU2Slave, Python plant)", log=log)
-
-
-TASK_BACKENDS: dict[str, Callable[..., TaskRun]] = {"c": c_harness_task, "python": python_task, "fmu": fmu_task}
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import linalg
+from pcvcc.controller import linalg
 
 
 def criterion_gains(t: ca.SX, P: dict[str, ca.SX], h: float) -> tuple[ca.SX, ca.SX, ca.SX]:

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import criterion, linalg
-from .params import ParamLayout
+from pcvcc.controller import criterion, linalg
+from pcvcc.controller.params import ParamLayout
 
 
 def law_symbols(model, layout: ParamLayout) -> tuple[ca.SX, ...]:

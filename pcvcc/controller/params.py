@@ -11,7 +11,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..config import Config, Task
+from pcvcc.config.schema import Config, Task
+from pcvcc.tasks.schemes import SCHEMES
 
 # name, size ("m" = joints of one arm, "n" = 2 + 2m controlled velocities), unit, description
 _FIELDS: tuple[tuple[str, str, str, str], ...] = (
@@ -34,6 +35,12 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     ("kkt_floor", "1", "m2", "KK' eigenvalue below which K counts as near singular (damped solve)"),
     ("stale_periods", "1", "1", "periods without a fresh measurement before the robot stops"),
 )
+
+
+def scalar_names(fields) -> list[str]:
+    """One name per entry of a vector laid out as (name, size) fields, FMI structured style:
+    `zeta`, `theta_lp[1]` (1-based). The FMU's variables and the Python backends use it."""
+    return [name if size == 1 else f"{name}[{i + 1}]" for name, size in fields for i in range(size)]
 
 
 @dataclass(frozen=True)
@@ -69,7 +76,7 @@ class ParamLayout:
 
     def scalar_names(self) -> list[str]:
         """One name per entry of p, FMI structured style: `theta_lp[1]` (1-based)."""
-        return [f.name if f.size == 1 else f"{f.name}[{i + 1}]" for f in self.fields for i in range(f.size)]
+        return scalar_names((f.name, f.size) for f in self.fields)
 
     def unpack(self, p: ca.SX) -> dict[str, ca.SX]:
         """The named slices of the symbolic parameter vector."""
@@ -87,6 +94,8 @@ class ParamLayout:
 
 def task_parameters(config: Config, task: Task, *, scheme: str = "pcvcc") -> np.ndarray:
     """The parameter vector of `task`; scheme "min-norm" sets alpha = 0 (kappa = 0)."""
+    if scheme not in SCHEMES:
+        raise ValueError(f"unknown scheme {scheme!r} (allowed: {', '.join(SCHEMES)})")
     g, tg = task.gains, task.target
     values = dict(
         zeta=g.zeta, sigma=g.sigma, alpha=0.0 if scheme == "min-norm" else g.alpha, rho=g.rho,

@@ -29,9 +29,9 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import criterion, linalg
-from .dnn import law_symbols
-from .params import ParamLayout
+from pcvcc.controller import criterion, linalg
+from pcvcc.controller.dnn import law_symbols
+from pcvcc.controller.params import ParamLayout
 
 STEP_INPUTS = ["t", "q", "s", "r_p", "dr_p", "p", "seq", "mon"]
 STEP_OUTPUTS = ["omega", "s_next", "mon_next", "fault", "track_err", "active", "r", "s_l"]
@@ -44,6 +44,9 @@ FAULT_PARAM = 8      # the parameter vector is inconsistent: stopped
 FAULT_OVERFLOW = 16  # finite inputs so large that the step overflowed: stopped
 FAULT_BITS = {"input": FAULT_INPUT, "singular": FAULT_SINGULAR, "stale": FAULT_STALE,
               "param": FAULT_PARAM, "overflow": FAULT_OVERFLOW}
+# each fault in words, for messages (generated into the config header for the C runtime)
+FAULT_WORDS = {"input": "non-finite input", "singular": "K near singular", "stale": "stale sensor",
+               "param": "bad parameters", "overflow": "overflow"}
 STOPPING_FAULTS = FAULT_INPUT | FAULT_STALE | FAULT_PARAM | FAULT_OVERFLOW
 
 _DBL_MAX = 1.7976931348623157e308

@@ -26,5 +26,5 @@ def test_a_compile_error_raises_build_error_with_the_compilers_message(c_model, 
     shutil.copytree(c_model.report.out_dir, broken)
     with open(broken / "sim_config.h", "a") as fh:
         fh.write("#error deliberately broken\n")
-    with pytest.raises(BuildError, match=r"(?s)make exit status \d+.*deliberately broken"):
+    with pytest.raises(BuildError, match=r"(?s)failed: make \(exit status \d+\).*deliberately broken"):
         build(broken, tmp_path / "build", name="sim")

@@ -11,9 +11,9 @@ import pytest
 from pcvcc.codegen import functions
 from pcvcc.codegen.load import CompiledFunction, load_library
 from pcvcc.controller.params import ParamLayout, task_parameters
-from pcvcc.model.arm_kinematics import inspect_arm
-from pcvcc.sim.plant import Plant
-from pcvcc.sim.runner import SCHEMES
+from pcvcc.model.urdf import inspect_arm
+from pcvcc.tasks.plant import Plant
+from pcvcc.tasks.schemes import SCHEMES
 
 N_SAMPLES = 1000
 TOL = 1e-12

@@ -16,10 +16,11 @@ import pytest
 from pcvcc import __version__
 from pcvcc.cli import main
 from pcvcc.codegen import emit, functions
-from pcvcc.codegen.generate import config_at_rate, file_names, generate
+from pcvcc.codegen.generate import file_names, generate
+from pcvcc.codegen.header import MODEL_HEADER
 from pcvcc.controller.params import ParamLayout, task_parameters
 from pcvcc.errors import BuildError
-from pcvcc.model.robot import initial_configuration
+from pcvcc.tasks.robots import initial_configuration
 
 # libm functions the generated objects may call (gcc fuses sin/cos of one angle into sincos).
 LIBM = {"sin", "cos", "sincos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "exp",
@@ -58,7 +59,10 @@ def test_check_names_the_stale_missing_and_extra_files(c_model, tmp_path, capsys
 def test_file_set_is_fixed_and_named_after_the_config(c_model):
     assert sorted(c_model.report.files) == file_names("sim") == sorted(
         p.name for p in c_model.report.out_dir.iterdir())
-    assert all(name.startswith("sim_") for name in c_model.report.files)
+    # every file is named after the config but the entry header, whose one fixed name lets the
+    # hand-written runtime compile against any model; it includes the model's config header
+    assert all(name.startswith("sim_") for name in c_model.report.files if name != MODEL_HEADER)
+    assert '#include "sim_config.h"' in (c_model.report.out_dir / MODEL_HEADER).read_text().splitlines()
 
 
 def test_every_generated_file_opens_with_the_do_not_edit_banner(c_model):
@@ -161,7 +165,7 @@ def test_checker_refuses_allocation_io_mutable_statics_and_other_includes():
 
 
 def test_another_rate_is_another_model_with_its_own_name(config):
-    other = config_at_rate(config, 500.0)
+    other = config.at_rate(500.0)
     assert (other.name, other.period) == ("sim_500hz", 0.002)
-    assert config_at_rate(config, config.rate_hz) is config
-    assert config_at_rate(config, 2500.5).name == "sim_2500p5hz"
+    assert config.at_rate(config.rate_hz) is config
+    assert config.at_rate(2500.5).name == "sim_2500p5hz"

@@ -8,7 +8,7 @@ import pytest
 
 from pcvcc.controller import criterion, linalg
 from pcvcc.controller.params import ParamLayout, task_parameters
-from pcvcc.model_check import random_state
+from pcvcc.runs.model_check import random_state
 
 
 @pytest.fixture(scope="module")

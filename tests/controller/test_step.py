@@ -9,9 +9,9 @@ import pytest
 from pcvcc.controller.dnn import dnn_rhs
 from pcvcc.controller.params import ParamLayout, task_parameters
 from pcvcc.controller.step import controller_step
-from pcvcc.model.robot import initial_configuration
-from pcvcc.model_check import random_state
-from pcvcc.sim.plant import Plant
+from pcvcc.tasks.robots import initial_configuration
+from pcvcc.runs.model_check import random_state
+from pcvcc.tasks.plant import Plant
 
 
 @pytest.fixture(scope="module")

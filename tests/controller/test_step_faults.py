@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from pcvcc.codegen.load import CompiledFunction, load_library
 from pcvcc.controller.params import ParamLayout, task_parameters
 from pcvcc.controller.step import FAULT_INPUT, FAULT_SINGULAR, FAULT_STALE
-from pcvcc.model.robot import initial_configuration
+from pcvcc.tasks.robots import initial_configuration
 
 NONFINITE = (np.nan, np.inf, -np.inf)
 # physically arbitrary: up to a million in SI units (inputs near 1e300 overflow inside the maths

@@ -11,9 +11,10 @@ import time
 import numpy as np
 import pytest
 
-from pcvcc.sim.c_backend import run_c
-from pcvcc.sim.log import RunLog, log_columns
-from pcvcc.sim.runner import run_python, setup_task
+from pcvcc.backends.c import run_c
+from pcvcc.tasks.log import RunLog, log_columns
+from pcvcc.backends.python import run_python
+from pcvcc.backends.setup import setup_task
 
 TOL = 1e-9
 

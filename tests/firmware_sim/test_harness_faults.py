@@ -12,8 +12,9 @@ import pytest
 
 from pcvcc.config import load_config
 from pcvcc.controller.step import FAULT_INPUT, FAULT_STALE
-from pcvcc.sim.log import RunLog
-from pcvcc.sim.runner import run_python, setup_task
+from pcvcc.tasks.log import RunLog
+from pcvcc.backends.python import run_python
+from pcvcc.backends.setup import setup_task
 
 NAN_AT, FREEZE_AT, FREEZE_N = 3.0, 6.0, 50
 

@@ -20,11 +20,12 @@ from pcvcc.cli import main
 from pcvcc.codegen import fmu as fmu_module
 from pcvcc.codegen.load import CompiledFunction, load_library
 from pcvcc.errors import ConfigError
-from pcvcc.sim import c_backend
-from pcvcc.sim.c_backend import run_c
-from pcvcc.sim.fmu_backend import run_fmu
-from pcvcc.sim.log import RunLog, log_columns
-from pcvcc.sim.runner import hold_periods, run_python, setup_task
+from pcvcc.backends import c as c_backend
+from pcvcc.backends.c import run_c
+from pcvcc.backends.fmu import run_fmu
+from pcvcc.tasks.log import RunLog, log_columns
+from pcvcc.backends.python import run_python
+from pcvcc.backends.setup import hold_periods, setup_task
 
 TOL = 1e-9
 H = 1e-3

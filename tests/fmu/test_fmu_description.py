@@ -14,7 +14,7 @@ from fmpy.validation import validate_fmu
 from pcvcc.codegen import fmu_xml
 from pcvcc.codegen.fmu import export_fmu
 from pcvcc.controller.params import ParamLayout, task_parameters
-from pcvcc.model.robot import initial_configuration
+from pcvcc.tasks.robots import initial_configuration
 
 
 def _resolved(c_model, config) -> dict:
@@ -84,10 +84,11 @@ def test_sources_hold_every_listed_file_and_the_headers_but_no_fmi_headers(fmu_m
     listed = md.buildConfigurations[0].sourceFileSets[0].sourceFiles
     with zipfile.ZipFile(fmu_model.path) as zf:
         names = set(zf.namelist())
-    assert listed == ["sim_controller.c", "sim_paths.c", "fmu2.c"]
+    # the generated controller and paths, the runtime the harness uses too, and the wrapper
+    assert listed == ["sim_controller.c", "sim_paths.c", "pcvcc_runtime.c", "fmu2.c"]
     assert {f"sources/{f}" for f in listed} <= names
-    assert {"sources/sim_config.h", "sources/sim_controller.h", "sources/sim_paths.h",
-            "sources/pcvcc_fmu_config.h"} <= names
+    assert {"sources/sim_config.h", "sources/sim_controller.h", "sources/sim_paths.h", "sources/pcvcc_model.h",
+            "sources/pcvcc_runtime.h", "sources/pcvcc_fmu_config.h"} <= names
     assert not any("fmi2Functions" in n for n in names)
     assert f"binaries/linux64/{fmu_model.model_identifier}.so" in names
 

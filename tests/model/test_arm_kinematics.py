@@ -14,10 +14,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pcvcc.errors import BuildError, ModelError
+from pcvcc.errors import BuildError
+from pcvcc.model import URDF_DIR, cpp_helper
+from pcvcc.model.urdf import ArmInfo, inspect_arm
 from pcvcc.model import arm_kinematics as ak
+from pcvcc import locations
 
-URDF_DIR = Path(ak.__file__).resolve().parent / "urdf"
 SAWYER = URDF_DIR / "sawyer6.urdf"
 UR5 = URDF_DIR / "ur5.urdf"
 ARMS = {"sawyer6": (SAWYER, "hand"), "ur5": (UR5, "tool0")}
@@ -28,29 +30,12 @@ UR5_D = np.array([0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823])
 UR5_A = np.array([0.0, -0.425, -0.39225, 0.0, 0.0, 0.0])
 UR5_ALPHA = np.array([np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0])
 
-_INERT = '<inertial><mass value="1e-3"/><inertia ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"/></inertial>'
-
-
-def _urdf(joints: list[tuple[str, str, str, str]]) -> str:
-    """A tiny URDF text from (name, type, parent, child) joints, each offset 0.1 m along z."""
-    links = {"base"} | {c for *_, c in joints} | {p for _, _, p, _ in joints}
-    text = ['<?xml version="1.0"?>', '<robot name="t">']
-    text += [f'<link name="{l}">{_INERT}</link>' for l in sorted(links)]
-    for name, kind, parent, child in joints:
-        limit = '<limit lower="-1" upper="1" velocity="1" effort="1"/>' if kind in ("revolute", "prismatic") else ""
-        text.append(
-            f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
-            f'<origin xyz="0 0 0.1" rpy="0 0 0"/><axis xyz="0 0 1"/>{limit}</joint>'
-        )
-    return "\n".join(text + ["</robot>"])
-
-
 @pytest.fixture(scope="session")
 def fk_functions() -> dict[str, casadi.Function]:
     return {arm: ak.arm_fk_function(urdf, frame) for arm, (urdf, frame) in ARMS.items()}
 
 
-def _random_configs(info: ak.ArmInfo, seed: int) -> np.ndarray:
+def _random_configs(info: ArmInfo, seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
     return rng.uniform(info.lower, info.upper, size=(N_SAMPLES, info.nq))
 
@@ -75,7 +60,7 @@ def test_route_is_cpp_helper_on_pip_install_without_pinocchio_casadi():
 @pytest.mark.parametrize("arm", ARMS)
 def test_fk_function_is_sx_with_named_theta_p_R_J(fk_functions, arm):
     f = fk_functions[arm]
-    nq = ak.inspect_arm(*ARMS[arm]).nq
+    nq = inspect_arm(*ARMS[arm]).nq
     assert f.is_a("SXFunction")
     assert f.name() == "arm_fk"
     assert f.name_in() == ["theta"] and f.name_out() == ["p", "R", "J"]
@@ -92,7 +77,7 @@ def test_fk_function_is_sx_with_named_theta_p_R_J(fk_functions, arm):
 @pytest.mark.parametrize("arm", ARMS)
 def test_p_R_and_jacobian_match_numeric_pinocchio_at_random_configs(fk_functions, arm):
     urdf, frame = ARMS[arm]
-    info = ak.inspect_arm(urdf, frame)
+    info = inspect_arm(urdf, frame)
     theta = casadi.SX.sym("theta", info.nq)
     p_sym, R_sym, J_sym = fk_functions[arm](theta)
     check = casadi.Function("check", [theta], [p_sym, R_sym, J_sym, casadi.jacobian(p_sym, theta)])
@@ -116,106 +101,35 @@ def test_sawyer_check_point_position(fk_functions):
 
 
 def test_ur5_urdf_equals_standard_dh_forward_kinematics_at_random_angles(fk_functions):
-    info = ak.inspect_arm(UR5, "tool0")
+    info = inspect_arm(UR5, "tool0")
     assert info.nq == 6
     for q in _random_configs(info, seed=5):
         p = np.array(fk_functions["ur5"](theta=q)["p"]).ravel()
         np.testing.assert_allclose(p, _dh_position(q), rtol=0, atol=1e-9)
 
 
-def test_inspect_arm_reads_joint_names_and_limits_from_urdf():
-    info = ak.inspect_arm(SAWYER, "hand")
-    model = pin.buildModelFromUrdf(str(SAWYER))
-    assert info.nq == 6
-    assert info.joint_names == tuple(model.names[1:])
-    np.testing.assert_array_equal(info.lower, model.lowerPositionLimit)
-    np.testing.assert_array_equal(info.upper, model.upperPositionLimit)
-    np.testing.assert_array_equal(info.velocity, model.velocityLimit)
-    assert np.all(info.lower < info.upper) and np.all(info.velocity > 0)
-
-
-def test_missing_urdf_raises_model_error_naming_the_path(tmp_path):
-    missing = tmp_path / "no_such_arm.urdf"
-    with pytest.raises(ModelError, match="no_such_arm.urdf"):
-        ak.inspect_arm(missing, "hand")
-    with pytest.raises(ModelError, match="not found"):
-        ak.arm_fk_function(missing, "hand")
-
-
-def test_unknown_frame_raises_model_error_naming_it_and_listing_frames():
-    with pytest.raises(ModelError, match="'gripper'") as err:
-        ak.arm_fk_function(SAWYER, "gripper")
-    assert "hand" in str(err.value) and "l3" in str(err.value)
-
-
-def test_unparsable_urdf_raises_model_error(tmp_path):
-    bad = tmp_path / "broken.urdf"
-    bad.write_text("<robot name='x'><link name='a'>")
-    with pytest.raises(ModelError, match="cannot parse"):
-        ak.inspect_arm(bad, "a")
-
-
-def test_prismatic_joint_raises_model_error_naming_joint_and_type(tmp_path):
-    urdf = tmp_path / "slider.urdf"
-    urdf.write_text(_urdf([("j1", "revolute", "base", "a"), ("slide", "prismatic", "a", "tip")]))
-    with pytest.raises(ModelError, match="'slide'.*prismatic"):
-        ak.inspect_arm(urdf, "tip")
-
-
-def test_continuous_joint_raises_model_error_saying_it_is_unsupported(tmp_path):
-    urdf = tmp_path / "wheel.urdf"
-    urdf.write_text(_urdf([("spin", "continuous", "base", "tip")]))
-    with pytest.raises(ModelError, match="'spin'.*continuous"):
-        ak.inspect_arm(urdf, "tip")
-
-
-def test_branching_model_raises_model_error_naming_the_branch(tmp_path):
-    urdf = tmp_path / "two_fingers.urdf"
-    urdf.write_text(
-        _urdf([("j1", "revolute", "base", "a"), ("left", "revolute", "a", "l"), ("right", "revolute", "a", "r")])
-    )
-    with pytest.raises(ModelError, match="not a serial chain.*left, right.*'j1'"):
-        ak.inspect_arm(urdf, "l")
-
-
-def test_frame_before_the_last_joint_raises_model_error(tmp_path):
-    urdf = tmp_path / "short.urdf"
-    urdf.write_text(_urdf([("j1", "revolute", "base", "a"), ("j2", "revolute", "a", "tip")]))
-    with pytest.raises(ModelError, match="'a' does not end the chain.*j2"):
-        ak.inspect_arm(urdf, "a")
-
-
-def test_fixed_side_branch_is_accepted(tmp_path):
-    urdf = tmp_path / "with_sensor.urdf"
-    urdf.write_text(
-        _urdf([("j1", "revolute", "base", "a"), ("cam", "fixed", "a", "camera"), ("j2", "revolute", "a", "tip")])
-    )
-    info = ak.inspect_arm(urdf, "tip")
-    assert info.joint_names == ("j1", "j2")
-
-
 @pytest.mark.skipif(ak.route() != "cpp-helper", reason="cache exists only on the cpp-helper route")
 def test_second_call_reuses_cached_binary_and_function(fk_functions):
-    binary = ak._helper_binary()
-    saved = ak._saved_function(SAWYER.resolve(), "hand", "arm_fk")
+    binary = cpp_helper._helper_binary()
+    saved = cpp_helper.saved_function(SAWYER.resolve(), "hand", "arm_fk")
     stamps = (binary.stat().st_mtime_ns, saved.stat().st_mtime_ns)
     f = ak.arm_fk_function(SAWYER, "hand")
-    assert ak._helper_binary() == binary
+    assert cpp_helper._helper_binary() == binary
     assert (binary.stat().st_mtime_ns, saved.stat().st_mtime_ns) == stamps
     assert f.is_a("SXFunction")
 
 
 @pytest.mark.skipif(ak.route() != "cpp-helper", reason="cache exists only on the cpp-helper route")
 def test_changed_urdf_bytes_give_a_new_saved_function(fk_functions, tmp_path):
-    binary_stamp = ak._helper_binary().stat().st_mtime_ns
-    original = ak._saved_function(SAWYER.resolve(), "hand", "arm_fk")
+    binary_stamp = cpp_helper._helper_binary().stat().st_mtime_ns
+    original = cpp_helper.saved_function(SAWYER.resolve(), "hand", "arm_fk")
     # Lengthen the hand by 0.1 m: a new model must give a new Function, not the cached one.
     changed = tmp_path / "sawyer_long.urdf"
     changed.write_text(SAWYER.read_text().replace('xyz="0 0 0.0245"', 'xyz="0 0 0.1245"'))
     assert changed.read_text() != SAWYER.read_text()
-    new = ak._saved_function(changed.resolve(), "hand", "arm_fk")
+    new = cpp_helper.saved_function(changed.resolve(), "hand", "arm_fk")
     assert new != original and new.is_file() and original.is_file()
-    assert ak._helper_binary().stat().st_mtime_ns == binary_stamp
+    assert cpp_helper._helper_binary().stat().st_mtime_ns == binary_stamp
     q = [0, -0.67, 0, 1.3, 0, 0.5]
     p_old = np.array(ak.arm_fk_function(SAWYER, "hand")(theta=q)["p"]).ravel()
     p_new = np.array(ak.arm_fk_function(changed, "hand")(theta=q)["p"]).ravel()
@@ -232,21 +146,21 @@ def test_missing_compiler_raises_build_error_saying_install_gxx(tmp_path, monkey
 
 @pytest.mark.skipif(ak.route() != "cpp-helper", reason="headers are used only on the cpp-helper route")
 def test_missing_pinocchio_casadi_header_raises_build_error_naming_package(tmp_path, monkeypatch):
-    real = ak._toolchain()
+    real = cpp_helper._toolchain()
     # Keep only casadi's include dirs, as if libpinocchio's headers were not installed.
     kept = tuple(d for d in real.include_dirs if "casadi" in d.parts)
-    fake = ak._Toolchain(real.cxx, kept, real.lib_dirs, real.defines)
+    fake = cpp_helper._Toolchain(real.cxx, kept, real.lib_dirs, real.defines)
     monkeypatch.setenv("PCVCC_CACHE_DIR", str(tmp_path / "cache"))
-    monkeypatch.setattr(ak, "_toolchain", lambda: fake)
+    monkeypatch.setattr(cpp_helper, "_toolchain", lambda: fake)
     with pytest.raises(BuildError, match="pinocchio/autodiff/casadi.hpp.*pip install pin"):
         ak.arm_fk_function(SAWYER, "hand")
 
 
 def test_cache_dir_follows_environment(monkeypatch, tmp_path):
     monkeypatch.setenv("PCVCC_CACHE_DIR", str(tmp_path / "a"))
-    assert ak.cache_dir() == (tmp_path / "a").resolve()
+    assert locations.cache_dir() == (tmp_path / "a").resolve()
     monkeypatch.delenv("PCVCC_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    assert ak.cache_dir() == (tmp_path / "xdg" / "pcvcc").resolve()
+    assert locations.cache_dir() == (tmp_path / "xdg" / "pcvcc").resolve()
     monkeypatch.delenv("XDG_CACHE_HOME")
-    assert ak.cache_dir() == (Path(os.path.expanduser("~")) / ".cache" / "pcvcc").resolve()
+    assert locations.cache_dir() == (Path(os.path.expanduser("~")) / ".cache" / "pcvcc").resolve()

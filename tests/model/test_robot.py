@@ -8,9 +8,10 @@ import pytest
 
 from pcvcc.config import load_config
 from pcvcc.model import platform as plat
-from pcvcc.model.robot import build_robot, initial_configuration
-from pcvcc.model_check import k_fd_error, random_state
-from pcvcc.sim.plant import Plant
+from pcvcc.model.robot import build_robot
+from pcvcc.tasks.robots import initial_configuration
+from pcvcc.runs.model_check import k_fd_error, random_state
+from pcvcc.tasks.plant import Plant
 
 N_STATES = 100
 
@@ -109,7 +110,7 @@ def test_second_arm_ur5_gives_a_consistent_model_with_m_from_the_urdf(tmp_path):
         '[arms.left]\nurdf = "pcvcc:ur5.urdf"\nframe = "tool0"\n'
         '[arms.right]\nurdf = "pcvcc:ur5.urdf"\nframe = "tool0"\n')
     config = load_config(cfg_file)
-    model = build_robot(config)
+    model = build_robot(config.name, config.platform, config.left, config.right)
     assert model.m == 6 and model.K.size_out(0) == (6, 14)
     plant = Plant(config, substeps=8)
     rng = np.random.default_rng(7)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..config import PathSpec
+from pcvcc.config.schema import PathSpec
 
 # "OK" as one closed stroke in a unit box (x right, y up): the O counter-clockwise from its
 # right-hand point, over to the K's stem, up, down, back to the junction, out along both legs

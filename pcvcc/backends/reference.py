@@ -9,9 +9,10 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..controller.dnn import dnn_rhs
-from ..controller.params import ParamLayout
-from .runner import TaskSetup, robot_for
+from pcvcc.backends.setup import TaskSetup
+from pcvcc.controller.dnn import dnn_rhs
+from pcvcc.controller.params import ParamLayout
+from pcvcc.tasks.robots import robot_for
 
 
 def continuous_reference(setup: TaskSetup, times: np.ndarray, *, rtol: float = 1e-10,

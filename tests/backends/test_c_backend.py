@@ -1,4 +1,4 @@
-"""Tests of pcvcc.sim.c_backend and `pcvcc run --backend c`: the C run goes through the same
+"""Tests of pcvcc.backends.c and `pcvcc run --backend c`: the C run goes through the same
 session (metrics, JSON, log) as the Python one, and each model's C lives where it should."""
 
 from __future__ import annotations
@@ -7,11 +7,12 @@ import json
 
 from pcvcc.cli import main
 from pcvcc.codegen import build as build_module
-from pcvcc.codegen.generate import config_at_rate, default_generated_root, source_root
+from pcvcc.codegen.generate import default_generated_root
+from pcvcc.locations import checkout_root
 from pcvcc.config import load_config
-from pcvcc.sim import c_backend
-from pcvcc.sim.log import RunLog
-from pcvcc.sim.metrics import run_metrics
+from pcvcc.backends import c as c_backend
+from pcvcc.tasks.log import RunLog
+from pcvcc.runs.metrics import run_metrics
 
 
 def test_run_backend_c_prints_and_writes_the_python_backends_summary(config, c_model, tmp_path, capsys,
@@ -31,7 +32,7 @@ def test_run_backend_c_prints_and_writes_the_python_backends_summary(config, c_m
 
 
 def test_default_config_uses_the_committed_tree_and_any_other_model_the_build_folder(config):
-    root = source_root()
+    root = checkout_root()
     assert default_generated_root(config) == root / "generated"
-    assert default_generated_root(config_at_rate(config, 500.0)) == root / "build" / "generated"
+    assert default_generated_root(config.at_rate(500.0)) == root / "build" / "generated"
     assert default_generated_root(load_config("pcvcc:experiment.toml")) == root / "build" / "generated"

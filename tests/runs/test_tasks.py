@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pcvcc.sim.metrics import PAPER_PCVCC, TABLE2_KEYS, run_metrics
-from pcvcc.sim.runner import run_python, setup_task
+from pcvcc.runs.metrics import PAPER_PCVCC, TABLE2_KEYS, run_metrics
+from pcvcc.backends.python import run_python
+from pcvcc.backends.setup import setup_task
 
 
 @pytest.fixture(scope="module")

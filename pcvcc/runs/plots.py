@@ -10,17 +10,17 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .log import RunLog  # noqa: E402
-from .plant import Plant  # noqa: E402
+from pcvcc.files import atomic_path  # noqa: E402
+from pcvcc.tasks.log import RunLog  # noqa: E402
+from pcvcc.tasks.plant import Plant  # noqa: E402
 
 _ROBOT_SNAPSHOTS = 4
 
 
 def _save(fig, path: Path) -> None:
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
-    tmp.replace(path)
 
 
 def _face_the_path(ax, pts: np.ndarray) -> None:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..config import Task
-from .log import RunLog
+from pcvcc.config.schema import Task
+from pcvcc.tasks.log import RunLog
 
 # Table 2 of the paper, PCVCC row and VOA [5] row: the figures to beat.
 TABLE2_KEYS = ("x_sl_err", "y_sl_err", "max_abs_mu", "theta_l_err", "theta_r_err", "max_track_err")

@@ -2,18 +2,17 @@
 
 from __future__ import annotations
 
-import json
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..config import Config
-from ..errors import ConfigError
-from ..progress import ProgressBar
-from .log import RunLog
-from .metrics import PAPER_PCVCC, PAPER_VOA, format_table, run_metrics
-from .runner import hold_periods, run_python, setup_task, steps_of
+from pcvcc.backends.python import run_python
+from pcvcc.backends.setup import hold_periods, setup_task
+from pcvcc.config.schema import Config
+from pcvcc.errors import ConfigError
+from pcvcc.files import write_json
+from pcvcc.progress import ProgressBar
+from pcvcc.runs.metrics import PAPER_PCVCC, PAPER_VOA, format_table, run_metrics
+from pcvcc.tasks.log import RunLog
 
 
 @dataclass
@@ -27,20 +26,6 @@ class RunResult:
                 f"{self.summary['rate_hz']:g} Hz)"
         return format_table([(label, self.summary), ("paper PCVCC (Table 2)", PAPER_PCVCC),
                              ("paper VOA [5] (Table 2)", PAPER_VOA)])
-
-
-def write_json(path: Path, obj: dict) -> None:
-    """Atomic JSON write (temp file, then rename)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(obj, fh, indent=2, sort_keys=True)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def run_task(config: Config, task_name: str, *, backend: str = "python", scheme: str = "pcvcc",
@@ -58,20 +43,20 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     if backend == "python":
         log = run_python(setup, progress=bar, hold=hold)
     elif backend == "c":
-        from .c_backend import run_c
+        from pcvcc.backends.c import run_c
 
         if hold != 1:
             raise ConfigError(f"the C harness steps every period: --comm-step {comm_step} needs the python or "
                               f"fmu backend", value=comm_step, allowed=(setup.h,))
         log = run_c(setup, progress=bar)
     elif backend == "fmu":
-        from .fmu_backend import run_fmu
+        from pcvcc.backends.fmu import run_fmu
 
         log = run_fmu(setup, hold=hold, progress=bar)
     else:
         raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python", "c", "fmu"))
     summary = run_metrics(log, setup.task)
-    summary.update(steps=steps_of(setup), rate_hz=1.0 / setup.h, backend=backend, scheme=scheme,
+    summary.update(steps=setup.steps, rate_hz=1.0 / setup.h, backend=backend, scheme=scheme,
                    task=task_name, config=config.name)
     if "c_timing" in log.meta:
         summary["c_timing"] = log.meta["c_timing"]
@@ -84,7 +69,7 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     log.write_csv(folder / "log.csv")
     write_json(folder / "results.json", summary)
     if plots:
-        from .plots import write_figures
+        from pcvcc.runs.plots import write_figures
 
         write_figures(log, setup, folder)
     return RunResult(summary=summary, log=log, folder=folder)

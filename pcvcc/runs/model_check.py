@@ -7,10 +7,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import Config
-from .model.arm_kinematics import inspect_arm, route
-from .sim.plant import Plant
-from .sim.runner import robot_for
+from pcvcc.config.schema import Config
+from pcvcc.model.arm_kinematics import route
+from pcvcc.model.urdf import inspect_arm
+from pcvcc.tasks.plant import Plant
+from pcvcc.tasks.robots import robot_for
 
 FK_TOL = 1e-12
 K_TOL = 1e-7

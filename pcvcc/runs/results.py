@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..config import Config
-from .metrics import PAPER_PCVCC, PAPER_VOA, TABLE2_HEADERS, TABLE2_KEYS
-from .session import run_task
+from pcvcc.config.schema import Config
+from pcvcc.runs.metrics import PAPER_PCVCC, PAPER_VOA, TABLE2_HEADERS, TABLE2_KEYS
+from pcvcc.runs.session import run_task
 
 # (task, scheme) rows of the table, in the paper's order
 ROWS = (("ok-straight", "pcvcc"), ("ok-straight", "min-norm"), ("ok-spin", "pcvcc"),

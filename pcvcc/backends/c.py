@@ -11,28 +11,20 @@ for one period), is generated into build/generated/<name>/. The build goes to bu
 from __future__ import annotations
 
 import json
-import math
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from ..codegen.build import BuildResult, build
-from ..codegen.generate import config_at_rate, default_generated_root, generate, source_root
-from ..errors import PcvccError
-from .log import RunLog
-from .runner import Progress, TaskSetup, steps_of
-
-
-def _rate_of(setup: TaskSetup) -> float:
-    """The rate whose period 1 / rate is exactly setup.h (1 / (1 / x) can be off by an ulp)."""
-    rate = 1.0 / setup.h
-    for candidate in (rate, math.nextafter(rate, math.inf), math.nextafter(rate, 0.0)):
-        if 1.0 / candidate == setup.h:
-            return candidate
-    return rate
+from pcvcc.backends.python import Progress
+from pcvcc.backends.setup import TaskSetup
+from pcvcc.codegen.build import BuildResult, build
+from pcvcc.codegen.generate import default_generated_root, generate
+from pcvcc.errors import PcvccError
+from pcvcc.locations import checkout_root
+from pcvcc.tools import run_tool
+from pcvcc.tasks.log import RunLog
 
 
 def generate_for(setup: TaskSetup, generated_root: Path | None = None) -> tuple[Path, str]:
@@ -45,11 +37,10 @@ def generate_for(setup: TaskSetup, generated_root: Path | None = None) -> tuple[
     Returns:
         The model's generated folder and the model's name.
     """
-    rate = _rate_of(setup)
-    config = setup.config if 1.0 / setup.config.rate_hz == setup.h else config_at_rate(setup.config, rate)
+    config = setup.config
     root = Path(generated_root) if generated_root is not None else default_generated_root(config)
     report = generate(config, root)
-    checkout = source_root()
+    checkout = checkout_root()
     if report.written and checkout is not None and root.resolve() == checkout / "generated":
         print(f"pcvcc: regenerated {', '.join(report.written)} in {report.out_dir} (commit them)",
               file=sys.stderr)
@@ -81,7 +72,7 @@ def _check_task_data(resolved_json: Path, setup: TaskSetup) -> None:
     if task is None:
         raise PcvccError(f"task {setup.task.name!r} is not in {resolved_json}")
     if not (np.array_equal(task["q0"], setup.q0) and np.array_equal(task["params"][setup.scheme], setup.params)
-            and task["steps"] == steps_of(setup)):
+            and task["steps"] == setup.steps):
         raise PcvccError(f"the generated task table in {resolved_json} does not match task "
                          f"{setup.task.name!r} ({setup.scheme}): regenerate")
 
@@ -101,7 +92,7 @@ def run_c(setup: TaskSetup, *, progress: Progress | None = None, steps: int | No
         The log; meta["c_timing"] holds the harness's controller call times [ns] and missed
         deadlines.
     """
-    n_steps = steps_of(setup) if steps is None else steps
+    n_steps = setup.steps if steps is None else steps
     if progress is not None:
         progress(0, n_steps)
     _, result = prepare(setup, generated_root=generated_root, build_root=build_root)
@@ -111,13 +102,7 @@ def run_c(setup: TaskSetup, *, progress: Progress | None = None, steps: int | No
                "--out", str(log_path), "--timing", str(timing_path)]
         if steps is not None:
             cmd += ["--steps", str(steps)]
-        try:
-            done = subprocess.run(cmd, capture_output=True, text=True, check=False)
-        except OSError as exc:
-            raise PcvccError(f"cannot run the harness {result.harness}: {exc}") from exc
-        if done.returncode != 0:
-            raise PcvccError(f"the C harness failed (exit status {done.returncode}): {' '.join(cmd)}\n"
-                             f"{done.stderr.strip()}")
+        done = run_tool(cmd, f"the C harness failed: {' '.join(cmd)}")
         log = RunLog.read_csv(log_path, setup.config.m)
         timing = json.loads(timing_path.read_text())
     if progress is not None:

@@ -22,7 +22,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sps
 
-from .qp import QPSet
+from pcvcc.bench.qp import QPSet
 
 TOL = 1e-9  # absolute tolerance asked of iterative solvers
 

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from pcvcc.sim.reference import continuous_reference
-from pcvcc.sim.runner import run_python, setup_task
+from pcvcc.backends.reference import continuous_reference
+from pcvcc.backends.python import run_python
+from pcvcc.backends.setup import setup_task
 
 
 def test_sampled_law_approaches_the_continuous_reference_as_the_rate_rises(config):

@@ -2,21 +2,30 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
+import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from pcvcc.files import write_text
+
 
 def log_columns(m: int) -> list[str]:
-    """Column names, 1-based indices in the FMI structured style."""
+    """Column names, 1-based indices in the FMI structured style. The C harness writes the same
+    row (firmware_sim/harness.c, log_row; its header comes from the generated config header)."""
     n = 2 + 2 * m
     vec = lambda name, k: [f"{name}[{i + 1}]" for i in range(k)]  # noqa: E731
     return (["t", "x_sp", "y_sp", "mu", "phi_l", "phi_r"] + vec("theta_l", m) + vec("theta_r", m)
             + vec("s", 6) + vec("omega", n) + vec("r", 6) + vec("r_p", 6) + ["track_err"]
             + ["x_sl", "y_sl"] + vec("active", n) + ["fault"])
+
+
+def log_row(t: float, q: np.ndarray, s: np.ndarray, omega: np.ndarray, r: np.ndarray, r_p: np.ndarray,
+            s_l: np.ndarray, active: np.ndarray, fault: float) -> np.ndarray:
+    """One row in log_columns order; the tracking error is |r_p - r| of the given r [m]."""
+    return np.concatenate([[t], q, s, omega, r, r_p, [np.linalg.norm(r_p - r)], s_l[:2], active,
+                           np.atleast_1d(fault)])
 
 
 @dataclass
@@ -43,17 +52,10 @@ class RunLog:
 
     def write_csv(self, path: Path) -> None:
         """Write atomically: a reader never sees half a log."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w") as fh:
-                fh.write(",".join(self.columns) + "\n")
-                np.savetxt(fh, self.data, delimiter=",", fmt="%.17g")
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        text = io.StringIO()
+        text.write(",".join(self.columns) + "\n")
+        np.savetxt(text, self.data, delimiter=",", fmt="%.17g")
+        write_text(path, text.getvalue())
 
     @classmethod
     def read_csv(cls, path: Path, m: int) -> "RunLog":

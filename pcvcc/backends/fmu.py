@@ -7,8 +7,8 @@ periods) the master measures the plant, sets q(t_n) and a fresh seq, and calls d
 the plant (the Python backend's: Pinocchio's numeric kinematics) then holds the FMU's omega
 over [t_n, t_n + k h], period by period. The task's path is the FMU's built-in one (parameter
 `task`), so the FMU runs the same generated path as the C harness. The semantics of a doStep
-are firmware_sim/fmu2.c's, which run_python(..., hold=k) repeats in Python; one log row per
-communication point, the same columns as the other backends.
+are firmware_sim/fmu2.c's, which pcvcc.backends.python.run_python(..., hold=k) repeats in
+Python; one log row per communication point, the same columns as the other backends.
 
 A doStep that returns fmi2Discard (a stopping fault: omega = 0) ends the run there, its row
 logged: FMI leaves the instance in "step failed", from which only a rollback continues.
@@ -23,13 +23,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..codegen.fmu import FmuResult, export_fmu
-from ..codegen.fmu_xml import fmu_guid
-from ..errors import PcvccError
-from .c_backend import generate_for
-from .log import RunLog
-from .plant import Plant
-from .runner import Progress, TaskSetup, advance_held, steps_of
+from pcvcc.backends.c import generate_for
+from pcvcc.backends.python import Progress
+from pcvcc.backends.setup import TaskSetup
+from pcvcc.codegen.fmu import FmuResult, export_fmu
+from pcvcc.codegen.fmu_xml import fmu_guid
+from pcvcc.controller.params import ParamLayout
+from pcvcc.errors import PcvccError
+from pcvcc.tasks.log import RunLog, log_row
+from pcvcc.tasks.plant import Plant
 
 
 def prepare_fmu(setup: TaskSetup, *, generated_root: Path | None = None,
@@ -106,7 +108,7 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
     block = lambda name, n: [vr[f"{name}[{i + 1}]"] for i in range(n)]  # noqa: E731
     m, nq, n_omega = setup.config.m, len(setup.q0), setup.config.n_omega
     vr_q, vr_s, vr_omega, vr_active = block("q", nq), block("s", 6), block("omega", n_omega), block("active", n_omega)
-    vr_p = [vr[name] for name in _param_names(resolved)]
+    vr_p = [vr[name] for name in ParamLayout.for_arms(m).scalar_names()]
     messages = _Messages()
     callbacks = fmi2CallbackFunctions()
     callbacks.logger = fmi2CallbackLoggerTYPE(messages)
@@ -114,7 +116,7 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
     callbacks.freeMemory = defaultCallbacks.freeMemory
     plant = Plant(setup.config)
     h = setup.h
-    n_comm = steps_of(setup) // hold
+    n_comm = setup.steps // hold
     unzipdir = extract(str(exported.path), unzipdir=tempfile.mkdtemp(prefix="pcvcc-fmu-"))
     slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
                       instanceName="pcvcc")
@@ -146,13 +148,11 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
             omega = np.array(slave.getReal(vr_omega))
             active = np.array(slave.getInteger(vr_active), dtype=float)
             fault = float(slave.getInteger([vr["fault"]])[0])
-            s_l = plant.mount_points(q)[0]
-            rows.append(np.concatenate([[t_n], q, s, omega, r, r_p, [np.linalg.norm(r_p - r)], s_l[:2],
-                                        active, [fault]]))
+            rows.append(log_row(t_n, q, s, omega, r, r_p, plant.mount_points(q)[0], active, fault))
             if stopped is not None:
                 break
             if n < n_comm:
-                q = advance_held(plant, q, omega, h, hold)
+                q = plant.advance_held(q, omega, h, hold)
             if progress is not None and (n % 100 == 0 or n == n_comm):
                 progress(n, n_comm)
         if stopped is None:
@@ -171,7 +171,3 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
         meta["stopped"] = stopped
     return RunLog(m=m, data=np.array(rows), meta=meta)
 
-
-def _param_names(resolved: dict) -> list[str]:
-    return [f["name"] if f["size"] == 1 else f"{f['name']}[{i + 1}]"
-            for f in resolved["parameters"] for i in range(f["size"])]

@@ -1,0 +1,93 @@
+"""A task resolved for a run: what every backend starts from (initial state, parameters, the
+desired path and the controller step at the run's rate)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from pcvcc.config.schema import Config, Task
+from pcvcc.controller.params import ParamLayout, task_parameters
+from pcvcc.controller.step import controller_step
+from pcvcc.errors import ConfigError
+from pcvcc.tasks.paths import path_function
+from pcvcc.tasks.robots import initial_configuration, robot_for
+from pcvcc.tasks.schemes import SCHEMES
+
+
+@dataclass(frozen=True)
+class TaskSetup:
+    """Everything a run of one task needs, built once.
+
+    Attributes:
+        config: the robot's config at the run's rate (its period is the run's h).
+        task: the task.
+        scheme: "pcvcc" or "min-norm".
+        q0: initial configuration (5 + 2m).
+        r0: both hands' start points (6) [m].
+        params: the step's parameter vector.
+        path: t -> (r_p, dr_p).
+        step: the controller step at period h.
+    """
+
+    config: Config
+    task: Task
+    scheme: str
+    q0: np.ndarray
+    r0: np.ndarray
+    params: np.ndarray
+    path: ca.Function
+    step: ca.Function
+
+    @property
+    def h(self) -> float:
+        """Control period [s]."""
+        return self.config.period
+
+    @property
+    def steps(self) -> int:
+        """Control periods in the task."""
+        return self.config.periods(self.task)
+
+
+def setup_task(config: Config, task_name: str, *, scheme: str = "pcvcc",
+               rate_hz: float | None = None) -> TaskSetup:
+    """Resolve a task: initial state, parameters, desired path and the step at the rate.
+
+    Args:
+        config: the robot.
+        task_name: the task.
+        scheme: "pcvcc" or "min-norm".
+        rate_hz: control rate (default: the config's); another rate is another model
+            (Config.at_rate).
+    """
+    if scheme not in SCHEMES:
+        raise ConfigError(f"unknown scheme {scheme!r}", value=scheme, allowed=SCHEMES)
+    if rate_hz is not None and not (rate_hz > 0 and np.isfinite(rate_hz)):
+        raise ConfigError(f"rate must be a positive number of Hz, got {rate_hz!r}", value=rate_hz)
+    config = config.at_rate(rate_hz)
+    task = config.task(task_name)
+    model = robot_for(config)
+    q0 = initial_configuration(config, task.initial)
+    r0 = np.asarray(model.r(q0)).ravel()
+    return TaskSetup(config=config, task=task, scheme=scheme, q0=q0, r0=r0,
+                     params=task_parameters(config, task, scheme=scheme),
+                     path=path_function(task.path, task.duration, r0),
+                     step=controller_step(model, ParamLayout.for_arms(config.m), config.period, task.solver))
+
+
+def hold_periods(setup: TaskSetup, comm_step: float | None) -> int:
+    """The communication step `comm_step` [s] as a whole number of periods (None: one period).
+
+    Raises:
+        ConfigError: it is not a positive whole number of periods (within 1e-6 of one).
+    """
+    if comm_step is None:
+        return 1
+    k = round(comm_step / setup.h) if np.isfinite(comm_step) and comm_step > 0 else 0
+    if k < 1 or abs(comm_step / setup.h - k) > 1e-6:
+        raise ConfigError(f"communication step {comm_step!r} s is not a whole number of control periods "
+                          f"h = {setup.h:g} s", value=comm_step, allowed=f"k * {setup.h:g} s, k = 1, 2, ...")
+    return k

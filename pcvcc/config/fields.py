@@ -1,0 +1,111 @@
+"""Reading a config's fields: every problem of a file is collected in one pass, then reported
+together, each naming the field, its value and what is allowed."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from pcvcc.errors import ConfigError
+
+MISSING = object()
+
+
+class FieldReader:
+    """Collects every problem of a config in one pass, then raises them together.
+
+    Args:
+        source: the config as the user named it, for the message.
+    """
+
+    def __init__(self, source: str):
+        self.source = source
+        self.problems: list[str] = []
+
+    def fail(self, where: str, message: str) -> None:
+        self.problems.append(f"{where}: {message}")
+
+    def table(self, data: dict, key: str, where: str, allowed: set[str], required: bool = True) -> dict:
+        value = data.get(key, MISSING)
+        path = f"{where}.{key}" if where else key
+        if value is MISSING:
+            if required:
+                self.fail(path, "missing table")
+            return {}
+        if not isinstance(value, dict):
+            self.fail(path, f"must be a table, got {value!r}")
+            return {}
+        self.unknown(value, path, allowed)
+        return value
+
+    def unknown(self, data: dict, where: str, allowed: set[str]) -> None:
+        for key in data:
+            if key not in allowed:
+                self.fail(f"{where}.{key}" if where else key,
+                          f"unknown key (allowed: {', '.join(sorted(allowed))})")
+
+    def number(self, data: dict, key: str, where: str, *, default: Any = MISSING,
+               positive: bool = False, nonneg: bool = False, nonzero: bool = False) -> float:
+        path = f"{where}.{key}"
+        value = data.get(key, default)
+        if value is MISSING:
+            self.fail(path, "missing value")
+            return math.nan
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            self.fail(path, f"must be a finite number, got {value!r}")
+            return math.nan
+        if positive and value <= 0:
+            self.fail(path, f"must be > 0, got {value!r}")
+        if nonneg and value < 0:
+            self.fail(path, f"must be >= 0, got {value!r}")
+        if nonzero and value == 0:
+            self.fail(path, f"must be non-zero (its sign is used), got {value!r}")
+        return float(value)
+
+    def count(self, data: dict, key: str, where: str, *, default: Any = MISSING, minimum: int = 1) -> int:
+        """A whole number >= minimum (periods, counts)."""
+        path = f"{where}.{key}"
+        value = data.get(key, default)
+        if value is MISSING:
+            self.fail(path, "missing value")
+            return minimum
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(path, f"must be a whole number, got {value!r}")
+            return minimum
+        if value < minimum:
+            self.fail(path, f"must be >= {minimum}, got {value!r}")
+        return value
+
+    def vector(self, data: dict, key: str, where: str, *, default: Any = MISSING) -> tuple[float, ...]:
+        path = f"{where}.{key}"
+        value = data.get(key, default)
+        if value is MISSING:
+            self.fail(path, "missing value")
+            return ()
+        if not isinstance(value, (list, tuple)) or not value or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
+            self.fail(path, f"must be a non-empty list of finite numbers, got {value!r}")
+            return ()
+        return tuple(float(v) for v in value)
+
+    def string(self, data: dict, key: str, where: str, *, default: Any = MISSING,
+               choices: tuple[str, ...] | None = None) -> str:
+        path = f"{where}.{key}"
+        value = data.get(key, default)
+        if value is MISSING:
+            self.fail(path, "missing value")
+            return ""
+        if not isinstance(value, str) or not value:
+            self.fail(path, f"must be a non-empty string, got {value!r}")
+            return ""
+        if choices is not None and value not in choices:
+            self.fail(path, f"got {value!r} (allowed: {', '.join(choices)})")
+        return value
+
+    def finish(self) -> None:
+        """Raise every problem collected so far as one ConfigError."""
+        if self.problems:
+            lines = "\n  ".join(self.problems)
+            raise ConfigError(f"invalid config {self.source}:\n  {lines}", value=self.problems)

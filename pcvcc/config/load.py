@@ -1,0 +1,213 @@
+"""load_config: a TOML file (and its `extends` chain) to one resolved, checked Config.
+
+Three jobs, in order, each collecting every problem it finds before anything runs:
+1. structure: the tables and scalar fields (`_read_structure`);
+2. the arms: each URDF inspected for its joints and limits, which fixes m (`_inspect_arms`);
+3. what depends on m: the velocity bounds (`_read_bounds`) and the tasks (`_read_tasks`).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pcvcc.config.fields import MISSING, FieldReader
+from pcvcc.config.schema import (PATH_KINDS, SOLVERS, Arm, Config, Gains, Initial, PathSpec, Platform, Target,
+                                 Task, default_of)
+from pcvcc.config.source import DEFAULT_CONFIG, read_toml, resolve_path
+from pcvcc.model.urdf import ArmInfo, inspect_arm
+
+_TOP_LEVEL = {"name", "platform", "arms", "bounds", "controller", "faults", "gains", "initial", "tasks"}
+_PLATFORM = {"a", "r_w", "x_l", "y_l", "x_r", "y_r", "z_m"}
+_INITIAL = {"theta_l", "theta_r", "mu", "x_sl", "y_sl"}
+_PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period"}
+_SHARED_GAINS = ("zeta", "sigma", "alpha", "rho")
+
+
+@dataclass
+class _Structure:
+    """What the first pass read: scalars resolved, tables kept for the passes that need m."""
+
+    name: str
+    platform: Platform
+    arms: dict[str, Arm]
+    rate_hz: float
+    kkt_floor: float
+    stale_periods: int
+    gains: dict[str, float]     # the shared gains, defaults resolved
+    initial: dict               # the [initial] table
+    bounds: dict                # the [bounds] table
+    tasks: dict                 # the [tasks] table
+
+
+def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
+    """Load, resolve and validate a config.
+
+    Args:
+        source: a TOML path, or "pcvcc:NAME.toml" for a shipped one (default: the paper's
+            simulation set).
+
+    Raises:
+        ConfigError: naming every invalid field, its value and what is allowed.
+        ModelError: if an arm's URDF or frame cannot be used.
+    """
+    text = str(source)
+    path = resolve_path(text, Path.cwd())
+    data, arm_dirs = read_toml(path)
+    rd = FieldReader(text)
+    st = _read_structure(rd, data, arm_dirs, path.parent)
+    rd.finish()  # the structure must be sound before the arms are inspected
+    infos = _inspect_arms(rd, st.arms)
+    m = infos["left"].nq
+    omega_min, omega_max = _read_bounds(rd, st.bounds, 2 + 2 * m)
+    tasks = _read_tasks(rd, st, m)
+    rd.finish()
+    return Config(name=st.name, source=text, platform=st.platform, left=st.arms["left"], right=st.arms["right"],
+                  m=m, omega_min=omega_min, omega_max=omega_max, rate_hz=st.rate_hz,
+                  theta_min=tuple(float(v) for side in ("left", "right") for v in infos[side].lower),
+                  theta_max=tuple(float(v) for side in ("left", "right") for v in infos[side].upper),
+                  kkt_floor=st.kkt_floor, stale_periods=st.stale_periods, tasks=tasks)
+
+
+def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], config_dir: Path) -> _Structure:
+    rd.unknown(data, "", _TOP_LEVEL)
+    name = rd.string(data, "name", "")
+    if name and not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name):
+        rd.fail("name", f"must be a C identifier fragment (letters, digits, _), got {name!r}")
+
+    pt = rd.table(data, "platform", "", _PLATFORM)
+    platform = Platform(
+        a=rd.number(pt, "a", "platform", positive=True),
+        r_w=rd.number(pt, "r_w", "platform", positive=True),
+        **{k: rd.number(pt, k, "platform") for k in ("x_l", "y_l", "x_r", "y_r", "z_m")})
+
+    arms_t = rd.table(data, "arms", "", {"left", "right"})
+    arms: dict[str, Arm] = {}
+    for side in ("left", "right"):
+        at = rd.table(arms_t, side, "arms", {"urdf", "frame"})
+        urdf = rd.string(at, "urdf", f"arms.{side}")
+        frame = rd.string(at, "frame", f"arms.{side}")
+        arms[side] = Arm(urdf=resolve_path(urdf, arm_dirs.get(side, config_dir)) if urdf else Path(), frame=frame)
+
+    ct = rd.table(data, "controller", "", {"rate_hz"}, required=False)
+    ft = rd.table(data, "faults", "", {"kkt_floor", "stale_periods"}, required=False)
+    gt = rd.table(data, "gains", "", set(_SHARED_GAINS), required=False)
+    return _Structure(
+        name=name, platform=platform, arms=arms,
+        rate_hz=rd.number(ct, "rate_hz", "controller", default=default_of(Config, "rate_hz"), positive=True),
+        kkt_floor=rd.number(ft, "kkt_floor", "faults", default=default_of(Config, "kkt_floor"), positive=True),
+        stale_periods=rd.count(ft, "stale_periods", "faults", default=default_of(Config, "stale_periods")),
+        gains={k: rd.number(gt, k, "gains", default=default_of(Gains, k), **_gain_sign(k)) for k in _SHARED_GAINS},
+        initial=rd.table(data, "initial", "", _INITIAL),
+        bounds=rd.table(data, "bounds", "", {"omega_max", "omega_min"}),
+        tasks=data.get("tasks", {}))
+
+
+def _gain_sign(key: str) -> dict[str, bool]:
+    """What each gain must be: zeta and sigma > 0, alpha and the lambdas >= 0, b != 0, rho free."""
+    if key in ("zeta", "sigma"):
+        return dict(positive=True)
+    if key in ("alpha", "lambda1", "lambda2", "lambda3"):
+        return dict(nonneg=True)
+    if key == "b":
+        return dict(nonzero=True)
+    return {}
+
+
+def _inspect_arms(rd: FieldReader, arms: dict[str, Arm]) -> dict[str, ArmInfo]:
+    """Each arm's URDF read and checked; both arms must have the same number of joints."""
+    infos = {side: inspect_arm(arm.urdf, arm.frame) for side, arm in arms.items()}
+    m = infos["left"].nq
+    if infos["right"].nq != m:
+        rd.fail("arms.right", f"has {infos['right'].nq} joints but the left arm has {m}; "
+                              "the two arms must have the same number of joints")
+    return infos
+
+
+def _read_bounds(rd: FieldReader, bt: dict, n_omega: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """omega_min and omega_max, each a scalar (for all entries) or 2 + 2m entries; omega_min
+    defaults to -omega_max."""
+
+    def bound_vector(key: str, default: Any) -> tuple[float, ...]:
+        value = bt.get(key, default)
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            value = [value] * n_omega
+        vec = rd.vector({key: value}, key, "bounds")
+        if vec and len(vec) != n_omega:
+            rd.fail(f"bounds.{key}", f"has {len(vec)} entries, needs 1 or 2 + 2m = {n_omega}")
+        return vec
+
+    omega_max = bound_vector("omega_max", MISSING)
+    omega_min = bound_vector("omega_min", [-v for v in omega_max] if omega_max else MISSING)
+    if omega_max and omega_min and len(omega_max) == len(omega_min):
+        for i, (lo, hi) in enumerate(zip(omega_min, omega_max)):
+            if not lo < 0 < hi:
+                rd.fail("bounds", f"entry {i}: needs omega_min < 0 < omega_max, got [{lo}, {hi}]")
+    return omega_min, omega_max
+
+
+def _joints(rd: FieldReader, table: dict, key: str, where: str, m: int, default: Any = MISSING) -> tuple[float, ...]:
+    vec = rd.vector(table, key, where, default=default)
+    if vec and len(vec) != m:
+        rd.fail(f"{where}.{key}", f"has {len(vec)} entries, the arms have m = {m} joints")
+    return vec
+
+
+def _read_initial(rd: FieldReader, table: dict, where: str, m: int, base: Initial | None = None) -> Initial:
+    """An [initial] table; a task's own falls back, key by key, on the top-level one (`base`)."""
+    dflt = (lambda k: MISSING) if base is None else (lambda k: getattr(base, k))  # noqa: E731
+    return Initial(theta_l=_joints(rd, table, "theta_l", where, m, dflt("theta_l")),
+                   theta_r=_joints(rd, table, "theta_r", where, m, dflt("theta_r")),
+                   **{k: rd.number(table, k, where, default=dflt(k)) for k in ("mu", "x_sl", "y_sl")})
+
+
+def _read_tasks(rd: FieldReader, st: _Structure, m: int) -> dict[str, Task]:
+    base_initial = _read_initial(rd, st.initial, "initial", m)
+    tasks_t = st.tasks
+    if not isinstance(tasks_t, dict) or not tasks_t:
+        rd.fail("tasks", "needs at least one [tasks.NAME] table")
+        tasks_t = {}
+    tasks: dict[str, Task] = {}
+    for tname, tt in tasks_t.items():
+        where = f"tasks.{tname}"
+        if not isinstance(tt, dict):
+            rd.fail(where, "must be a table")
+            continue
+        rd.unknown(tt, where, {"description", "solver", "duration", "path", "gains", "target", "initial"})
+        pth = rd.table(tt, "path", where, _PATH)
+        pw = f"{where}.path"
+        path_spec = PathSpec(
+            kind=rd.string(pth, "kind", pw, choices=PATH_KINDS),
+            width=rd.number(pth, "width", pw, default=default_of(PathSpec, "width"), positive=True),
+            height=rd.number(pth, "height", pw, default=default_of(PathSpec, "height"), positive=True),
+            tilt_deg=rd.number(pth, "tilt_deg", pw, default=default_of(PathSpec, "tilt_deg")),
+            bulge=rd.number(pth, "bulge", pw, default=default_of(PathSpec, "bulge"), nonneg=True),
+            yaw_deg=rd.number(pth, "yaw_deg", pw, default=default_of(PathSpec, "yaw_deg")),
+            period=rd.number(pth, "period", pw, default=default_of(PathSpec, "period"), nonneg=True))
+        gt = rd.table(tt, "gains", where, set(_SHARED_GAINS) | {"lambda1", "lambda2", "lambda3", "b"})
+        gw = f"{where}.gains"
+        gains = Gains(**{k: rd.number(gt, k, gw, default=st.gains.get(k, MISSING), **_gain_sign(k))
+                         for k in ("lambda1", "lambda2", "lambda3", "b", *_SHARED_GAINS)})
+        it = rd.table(tt, "initial", where, _INITIAL, required=False)
+        initial = _read_initial(rd, it, f"{where}.initial", m, base_initial)
+        tg = rd.table(tt, "target", where, {"x_p", "y_p", "theta_lp", "theta_rp"})
+        tw = f"{where}.target"
+
+        def target_joints(key: str, start: tuple[float, ...]) -> tuple[float, ...]:
+            if tg.get(key) == "initial":
+                return start
+            return _joints(rd, tg, key, tw, m)
+
+        target = Target(x_p=rd.number(tg, "x_p", tw), y_p=rd.number(tg, "y_p", tw),
+                        theta_lp=target_joints("theta_lp", initial.theta_l),
+                        theta_rp=target_joints("theta_rp", initial.theta_r))
+        tasks[tname] = Task(
+            name=tname, description=rd.string(tt, "description", where, default=tname),
+            solver=rd.string(tt, "solver", where, choices=SOLVERS),
+            duration=rd.number(tt, "duration", where, positive=True),
+            path=path_spec, gains=gains, target=target, initial=initial)
+        if path_spec.kind == "none" and tasks[tname].solver == "tracking":
+            rd.fail(where, "solver 'tracking' needs a path (path.kind 'ok' or 'hexagon')")
+    return tasks

@@ -1,1 +1,0 @@
-"""Simulation: the tasks' desired paths, the plant, the runs and their figures."""
