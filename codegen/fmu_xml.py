@@ -24,7 +24,7 @@ from xml.sax.saxutils import quoteattr
 
 from pcvcc import __version__
 from pcvcc.codegen.header import MODEL_HEADER, c_comment, c_double, c_string
-from pcvcc.controller.params import scalar_names
+from pcvcc.layout import scalar_names
 from pcvcc.errors import ConfigError
 
 # Bump when the variable layout or the wrapper's contract changes: it is part of the GUID.

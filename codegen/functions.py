@@ -15,16 +15,16 @@ import casadi as ca
 import numpy as np
 
 from pcvcc.config.schema import SOLVERS, Config
-from pcvcc.controller.params import ParamLayout
-from pcvcc.controller.step import controller_step
+from pcvcc.controller.step import config_step
 from pcvcc.errors import ConfigError
-from pcvcc.tasks import plant
 from pcvcc.tasks.paths import path_function
 from pcvcc.tasks.robots import initial_configuration, robot_for
+from pcvcc.tasks.world import sense_function, servo_function
 
 # The C file each role is emitted into (<name>_<file>.c/.h). The controller is what a firmware
-# links; the plant, the measurement and the paths are the simulated world around it.
-ROLE_FILES = {"step": "controller", "plant": "plant", "measure": "plant", "path": "paths"}
+# links; the plant (servos), the sensor, the measurement and the paths are the simulated world
+# around it.
+ROLE_FILES = {"step": "controller", "plant": "plant", "sense": "plant", "measure": "plant", "path": "paths"}
 _TASK_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 
 
@@ -58,23 +58,6 @@ class Role:
 def c_identifier(task_name: str) -> str:
     """The C identifier fragment of a task name ("ok-straight" -> "ok_straight")."""
     return task_name.replace("-", "_")
-
-
-def plant_step_function(config: Config, h: float, name: str) -> ca.Function:
-    """The plant over one hold period, from the Python plant's own formula (tasks.plant.hold_step).
-
-    Args:
-        config: the robot.
-        h: hold period [s].
-        name: the Function's name.
-
-    Returns:
-        Function name(q[5+2m], omega[2+2m]) -> (q_next[5+2m]).
-    """
-    q = ca.SX.sym("q", config.nq)
-    omega = ca.SX.sym("omega", config.n_omega)
-    q_next = plant.hold_step(q, omega, h, config.platform, plant.CASADI)
-    return ca.Function(name, [q, omega], [q_next], ["q", "omega"], ["q_next"])
 
 
 def measure_function(config: Config, name: str) -> ca.Function:
@@ -142,14 +125,13 @@ def model_roles(config: Config) -> dict[str, Role]:
     """Every Function generated for `config`, at its period, by role.
 
     Returns:
-        {"step": tracking and adjust steps, "plant": the plant step, "measure": r and s_l of q,
-        "path": one r_p(t), r_p'(t) per task}, every Function named "<config.name>_<role>...".
+        {"step": tracking and adjust steps, "plant": the servos and platform over one period,
+        "sense": a reading of q, "measure": r and s_l of q, "path": one r_p(t), r_p'(t) per task},
+        every Function named "<config.name>_<role>...".
     """
     name = config.name
     model = robot_for(config)
-    layout = ParamLayout.for_arms(config.m)
-    h = config.period
-    steps = {solver: renamed(controller_step(model, layout, h, solver), f"{name}_step_{solver}")
+    steps = {solver: renamed(config_step(config, model, solver), f"{name}_step_{solver}")
              for solver in SOLVERS}
     paths = {}
     for task, ident in task_identifiers(config).items():
@@ -158,7 +140,8 @@ def model_roles(config: Config) -> dict[str, Role]:
         paths[task] = renamed(path_function(spec.path, spec.duration, r0), f"{name}_path_{ident}")
     return {
         "step": make_role("step", steps),
-        "plant": make_role("plant", {"plant": plant_step_function(config, h, f"{name}_plant_step")}),
+        "plant": make_role("plant", {"plant": servo_function(config, f"{name}_plant_step")}),
+        "sense": make_role("sense", {"sense": sense_function(config, f"{name}_sense")}),
         "measure": make_role("measure", {"measure": measure_function(config, f"{name}_measure")}),
         "path": make_role("path", paths),
     }

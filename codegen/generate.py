@@ -34,6 +34,7 @@ from pcvcc.codegen import emit, functions
 from pcvcc.codegen.header import MODEL_HEADER, render_config_header, render_model_header
 from pcvcc.config import DEFAULT_CONFIG, load_config
 from pcvcc.config.schema import SOLVERS, Config
+from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout, task_parameters
 from pcvcc.controller.step import FAULT_BITS, FAULT_WORDS, STOPPING_FAULTS
 from pcvcc.errors import ConfigError
@@ -42,7 +43,7 @@ from pcvcc.locations import work_root
 from pcvcc.model import URDF_DIR
 from pcvcc.model.arm_kinematics import route
 from pcvcc.tasks.log import log_columns
-from pcvcc.tasks.plant import PLANT_SUBSTEPS
+from pcvcc.tasks.world import PLANT_SUBSTEPS, world_layout, world_parameters
 from pcvcc.tasks.robots import initial_configuration
 from pcvcc.tasks.schemes import SCHEMES
 
@@ -171,6 +172,13 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
             q0=[float(v) for v in initial_configuration(config, task.initial)],
             params={s: [float(v) for v in task_parameters(config, task, scheme=s)] for s in SCHEMES},
             path_function=roles["path"].functions[task_name].name(), ident=idents[task_name]))
+    ctl_offset, ctl_size = layout.controller_settings
+    first = next(iter(config.tasks.values()))
+    plants = [dict(name=pname, description=spec.description, delay=spec.delay_periods, seed=spec.seed,
+                   world=[float(v) for v in world_parameters(config, spec)],
+                   controller=[float(v) for v in task_parameters(config, first, settings=spec.controller)
+                               [ctl_offset:ctl_offset + ctl_size]])
+              for pname, spec in config.plants.items()]
     step = roles["step"]
     ports = lambda ps: [dict(name=p.name, size=p.size) for p in ps]  # noqa: E731
     resolved = dict(
@@ -183,6 +191,10 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
                    n_omega=config.n_omega, np=layout.size, rate_hz=config.rate_hz, period_s=config.period,
                    plant_substeps=PLANT_SUBSTEPS),
         parameters=[dataclasses.asdict(f) for f in layout.fields],
+        controller_block=dict(offset=ctl_offset, size=ctl_size),
+        memory=[dataclasses.asdict(f) for f in memory_layout(config.m, config.max_delay_periods).fields],
+        world=[dataclasses.asdict(f) for f in world_layout(config.m).fields],
+        plants=plants,
         roles={key: dict(functions={label: f.name() for label, f in role.functions.items()},
                          inputs=ports(role.inputs), outputs=ports(role.outputs))
                for key, role in roles.items()},

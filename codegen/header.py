@@ -182,12 +182,55 @@ def render_config_header(resolved: dict[str, Any], first_line: str) -> str:
         out.append("  },")
     out.append("};")
 
+    plants, world = resolved["plants"], resolved["world"]
+    block = resolved["controller_block"]
+    n_w = sum(f["size"] for f in world)
+    out += ["", "/* Plants: the config's plant table, for the harness's simulated world (firmware_sim/pcvcc_world.c).",
+            " * w is each plant's data vector (pcvcc/tasks/world.py), ctl what the law is told: it replaces the",
+            f" * block of p at {P}P_CTL. */",
+            _define(f"{P}N_PLANTS", str(len(plants))),
+            _define(f"{P}MAX_PLANT_DELAY", str(max(pl["delay"] for pl in plants)), "longest measurement delay [periods]"),
+            _define(f"{P}P_CTL", str(block["offset"]), "the controller settings' offset in p"),
+            _define(f"{P}P_CTL_SIZE", str(block["size"])),
+            _define(f"{P}N_W", str(n_w), "a plant's data vector w")]
+    for f in world:
+        out.append(_define(f"{P}W_{f['name'].upper()}", str(f["offset"]), f"[{f['unit']}] {f['description']}"))
+        out.append(_define(f"{P}W_{f['name'].upper()}_SIZE", str(f["size"])))
+    out += [_define(f"{P}MEM_SIZE", str(sum(f["size"] for f in resolved["memory"])),
+                    "the step's memory (pcvcc/controller/memory.py), zeros at the start"),
+            "",
+            "typedef struct {",
+            "  const char *name;",
+            "  const char *description;",
+            "  int delay;                     /* the reading is this many periods old */",
+            "  unsigned long long seed;       /* of the noise generator */",
+            f"  double w[{P}N_W];              /* the plant's data */",
+            f"  double ctl[{P}P_CTL_SIZE];     /* what the law is told: p's block at {P}P_CTL */",
+            f"}} {name}_plant;",
+            "",
+            f"static const {name}_plant {name}_plants[{P}N_PLANTS] = {{"]
+    for pl in plants:
+        out.append(f"  {{ {c_string(pl['name'])}, {c_string(pl['description'])}, {pl['delay']}, {pl['seed']}ULL,")
+        out.append("    { /* w */")
+        out += _wrap([c_double(v) for v in pl["world"]], "      ")
+        out.append("    },")
+        out.append("    { /* ctl */")
+        out += _wrap([c_double(v) for v in pl["controller"]], "      ")
+        out.append("    },")
+        out.append("  },")
+    out.append("};")
+
     out += ["", "/* Model-independent names for the hand-written harness (firmware_sim/), which is",
             " * compiled against one model at a time. */"]
     alias = [("PCVCC_MODEL_NAME", f"{P}NAME"), ("PCVCC_PERIOD", f"{P}PERIOD"),
              ("PCVCC_RATE_HZ", f"{P}RATE_HZ"), ("PCVCC_N_TASKS", f"{P}N_TASKS"),
              ("PCVCC_N_SCHEMES", f"{P}N_SCHEMES"), ("PCVCC_MAX_STEPS", f"{P}MAX_STEPS"),
-             ("PCVCC_LOG_N_COLUMNS", f"{P}LOG_N_COLUMNS"), ("PCVCC_LOG_HEADER", f"{P}LOG_HEADER")]
+             ("PCVCC_LOG_N_COLUMNS", f"{P}LOG_N_COLUMNS"), ("PCVCC_LOG_HEADER", f"{P}LOG_HEADER"),
+             ("PCVCC_N_PLANTS", f"{P}N_PLANTS"), ("PCVCC_MAX_PLANT_DELAY", f"{P}MAX_PLANT_DELAY"),
+             ("PCVCC_P_CTL", f"{P}P_CTL"), ("PCVCC_P_CTL_SIZE", f"{P}P_CTL_SIZE"), ("PCVCC_N_W", f"{P}N_W"),
+             ("PCVCC_MEM_SIZE", f"{P}MEM_SIZE")]
+    alias += [(f"PCVCC_W_{f['name'].upper()}{s}", f"{P}W_{f['name'].upper()}{s}") for f in resolved["world"]
+              for s in ("", "_SIZE")]
     alias += [(f"PCVCC_MAX_{sz}", f"{P}MAX_{sz}") for sz in ("SZ_ARG", "SZ_RES", "SZ_IW", "SZ_W")]
     alias += [(f"PCVCC_FAULT_{k.upper()}", f"{P}FAULT_{k.upper()}") for k in sorted(faults["bits"])]
     alias += [("PCVCC_FAULT_STOPPING", f"{P}FAULT_STOPPING"), ("PCVCC_N_FAULTS", f"{P}N_FAULTS")]
@@ -202,9 +245,10 @@ def render_config_header(resolved: dict[str, Any], first_line: str) -> str:
     alias += [("pcvcc_function", f"{name}_function"), ("pcvcc_task", f"{name}_task"),
               ("pcvcc_tasks", f"{name}_tasks"), ("pcvcc_scheme_names", f"{name}_scheme_names"),
               ("pcvcc_solver_names", f"{name}_solver_names"), ("pcvcc_fault_name", f"{name}_fault_name"),
-              ("pcvcc_fault_names", f"{name}_fault_names"),
+              ("pcvcc_fault_names", f"{name}_fault_names"), ("pcvcc_plant_spec", f"{name}_plant"),
+              ("pcvcc_plants", f"{name}_plants"),
               ("pcvcc_step_functions", f"{name}_step_functions")]
-    for key in ("plant", "measure"):
+    for key in ("plant", "sense", "measure"):
         alias.append((f"pcvcc_{key}", next(iter(roles[key]["functions"].values()))))
     out += [_define(a, b) for a, b in alias]
     out += ["", f"#endif /* {P}CONFIG_H */", ""]

@@ -9,20 +9,20 @@
  * Semantics of a communication step (kept identical in run_python(..., hold=k), the Python
  * "hold" backend, pcvcc/backends/python.py):
  *
- *   At a communication point t_n the master has set q(t_n) (and seq). doStep(t_n, H = k h)
- *   runs the controller step at t_n + j h, j = 0..k-1, all with the held inputs: the path, when
- *   built in (task > 0), is evaluated at each internal time; s and mon evolve from step to
- *   step; the seq passed to the step advances by one every internal period when the master's
- *   seq changed since the previous doStep, else it stays (so a master that stops advancing seq
- *   trips the STALE fault after stale_periods periods). The outputs after doStep are the last
- *   internal step's. The master's plant then holds that omega over [t_n, t_n + H]. With k = 1
- *   this is exactly the harness's loop (firmware_sim/harness.c).
+ *   At a communication point t_n the master has set q(t_n) (and seq). The master's plant holds
+ *   the outputs of doStep(t_n, H = k h) over [t_n, t_n + H], so doStep runs one controller step
+ *   at t_n, told that its command is held for k periods (the step's `hold`: the law is designed
+ *   for k h, and its model advances by k h); the path, when built in (task > 0), is evaluated
+ *   at t_n. The step gets the master's seq as it is: a seq unchanged since the previous doStep
+ *   is a held measurement, which the step predicts over its age, and one unchanged for
+ *   stale_periods periods trips the STALE fault. With k = 1 this is exactly the harness's loop
+ *   (firmware_sim/harness.c).
  *
  * The FMU's time is a whole number of periods k_int (t = k_int h, the harness's expression), so
  * it never drifts; a communication point or step size off a whole number of periods (beyond
  * PCVCC_FMU_TIME_TOLERANCE / PCVCC_FMU_STEP_TOLERANCE periods) is refused with fmi2Error.
  *
- * Faults: a doStep whose last internal step reports a stopping fault (PCVCC_FAULT_STOPPING:
+ * Faults: a doStep whose controller step reports a stopping fault (PCVCC_FAULT_STOPPING:
  * omega = 0) returns fmi2Discard with a message naming the fault; its outputs are valid. The
  * instance is then in the FMI state "step failed": the master rolls back with fmi2SetFMUstate,
  * or terminates / resets. A non-finite value set with fmi2SetReal is accepted (fmi2Warning with
@@ -86,9 +86,7 @@ typedef struct {
 /* Dynamics: the controller's memory between steps. */
 typedef struct {
   long k;                        /* 1: the FMU's time in periods: t = k h */
-  pcvcc_memory mem;              /* the step's memory: s (the FMU's local s), mon */
-  double seq_step;               /* 1: the seq the steps were last given */
-  int seq_seen;                  /* 1: the master's seq at the previous doStep */
+  pcvcc_memory mem;              /* the step's memory: s (the FMU's local s), the rest */
   double last_successful_time;   /* 1: for fmi2GetRealStatus [s] */
 } Dynamics;
 
@@ -746,8 +744,9 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
 /* ------------------------------------------------------------------------------------------
  * Stepping */
 
-/* One controller step at period k_step with the held settings; 0 or the generated code's status. */
-static int control(Instance *in, long k_step, int fresh) {
+/* One controller step at period k_step, its command held for `hold` periods, with the held
+ * settings; 0 or the generated code's status. */
+static int control(Instance *in, long k_step, long hold) {
   State *st = &in->st;
   Workspace *ws = &in->ws;
   const int solver = st->set.solver == 1 ? PCVCC_FMU_SOLVER_TRACKING
@@ -764,12 +763,12 @@ static int control(Instance *in, long k_step, int fresh) {
     memcpy(ws->r_p, st->set.r_p, sizeof ws->r_p);
     memcpy(ws->dr_p, st->set.dr_p, sizeof ws->dr_p);
   }
-  if (fresh) st->dyn.seq_step += 1.0;
   step.q = st->set.q;
   step.r_p = ws->r_p;
   step.dr_p = ws->dr_p;
   step.p = st->set.p;
-  step.seq = st->dyn.seq_step;
+  step.seq = (double)st->set.seq; /* the step tells a fresh measurement by its changed seq */
+  step.hold = (double)hold;
   rc = pcvcc_step(pcvcc_step_functions[solver], &step, &st->dyn.mem, &st->dyn.mem, &ws->out, &ws->work);
   if (rc) return rc;
   memcpy(st->out.omega, ws->out.omega, sizeof st->out.omega);
@@ -783,8 +782,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
   Instance *in = checked(c, "fmi2DoStep", STEP_COMPLETE);
   State *st;
-  long n, k_now, j, first_stop = -1;
-  int fresh, previous, rc;
+  long n, k_now;
+  int previous, rc;
   char words[160];
   (void)noSetFMUStatePriorToCurrentPoint; /* states are full copies: nothing to release */
   if (!in) return fmi2Error;
@@ -810,26 +809,21 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
               "previous step)", currentCommunicationPoint, (double)st->dyn.k * PCVCC_PERIOD);
     return fmi2Error;
   }
-  fresh = st->set.seq != st->dyn.seq_seen;
-  st->dyn.seq_seen = st->set.seq;
   previous = st->out.fault;
-  for (j = 0; j < n; ++j) {
-    rc = control(in, st->dyn.k + j, fresh);
-    if (rc) {
-      st->phase = ERROR_STATE;
-      LOG_ERROR(in, "fmi2DoStep: the generated step returned %d at t = %.17g s", rc,
-                (double)(st->dyn.k + j) * PCVCC_PERIOD);
-      return fmi2Error;
-    }
-    if ((st->out.fault & PCVCC_FAULT_STOPPING) && first_stop < 0) first_stop = j;
+  /* the master holds this doStep's outputs over its n periods: one controller step, told so */
+  rc = control(in, st->dyn.k, n);
+  if (rc) {
+    st->phase = ERROR_STATE;
+    LOG_ERROR(in, "fmi2DoStep: the generated step returned %d at t = %.17g s", rc, (double)st->dyn.k * PCVCC_PERIOD);
+    return fmi2Error;
   }
   if (st->out.fault != previous) {
     pcvcc_fault_words(st->out.fault, words, sizeof words);
-    logf_(in, fmi2OK, CAT_EVENTS, "t = %.6f s: fault code %d (was %d): %s", (double)(st->dyn.k + n - 1) * PCVCC_PERIOD,
+    logf_(in, fmi2OK, CAT_EVENTS, "t = %.6f s: fault code %d (was %d): %s", (double)st->dyn.k * PCVCC_PERIOD,
           st->out.fault, previous, words);
   }
   if (st->out.fault & PCVCC_FAULT_STOPPING) {
-    const double t_stop = (double)(st->dyn.k + first_stop) * PCVCC_PERIOD;
+    const double t_stop = (double)st->dyn.k * PCVCC_PERIOD;
     st->dyn.last_successful_time = t_stop;
     st->dyn.k += n;
     st->phase = STEP_FAILED;
@@ -841,11 +835,6 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
   }
   st->dyn.k += n;
   st->dyn.last_successful_time = (double)st->dyn.k * PCVCC_PERIOD;
-  if (first_stop >= 0) {
-    logf_(in, fmi2Warning, CAT_WARNING, "fmi2DoStep: a stopping fault from t = %.6f s cleared before t = %.6f s",
-          (double)(st->dyn.k - n + first_stop) * PCVCC_PERIOD, (double)st->dyn.k * PCVCC_PERIOD);
-    return fmi2Warning;
-  }
   return fmi2OK;
 }
 

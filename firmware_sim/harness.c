@@ -1,7 +1,8 @@
 /* Firmware-in-the-loop harness: one task of a generated model, closed loop, at its fixed period.
  *
- * Every period k = 0..N (t = k h) it measures r(q), evaluates the task's desired path, calls the
- * controller step and logs one row; between periods the plant holds omega over h. This is
+ * Every period k = 0..N (t = k h) it reads the world (the plant of --plant: its sensors and delay
+ * line), evaluates the task's desired path, calls the controller step and logs one row of the
+ * true state; between periods the world's servos hold omega over h. This is
  * run_python (pcvcc/backends/python.py) statement for statement, so that the two logs compare entry
  * by entry. All the maths is generated; the wiring of the generated functions is the runtime's
  * (pcvcc_runtime.h, pcvcc_world.h), which includes the model's generated pcvcc_model.h. This
@@ -31,6 +32,7 @@ PCVCC_STATIC_ASSERT(log_row, 1 + PCVCC_STEP_IN_Q_SIZE + PCVCC_STEP_IN_S_SIZE + P
 typedef struct {
   const pcvcc_task *task;
   int scheme;          /* index into pcvcc_scheme_names and the task's parameter vectors */
+  const pcvcc_plant_spec *plant; /* the world the task runs in (default: the first, ideal) */
   long steps;          /* periods to run: rows k = 0..steps */
   int realtime;        /* pace every period on CLOCK_MONOTONIC */
   const char *out;     /* log CSV; "-" is stdout */
@@ -47,14 +49,14 @@ typedef struct {
 /* Workspace: the loop's state, the inputs it gathers, and the generated functions' work memory. */
 typedef struct {
   double t;                                   /* 1: time of the period [s] */
-  double q[PCVCC_STEP_IN_Q_SIZE];             /* nq: configuration (the plant's, true) */
+  pcvcc_world world;                          /* the plant: the true state, servos, sensors */
+  double p[PCVCC_STEP_IN_P_SIZE];             /* np: the task's parameters, told the plant's settings */
   double q_meas[PCVCC_STEP_IN_Q_SIZE];        /* nq: configuration as the sensor reports it */
   double seq;                                 /* 1: the measurement's sequence counter */
   pcvcc_memory mem;                           /* the controller's memory (s, mon) */
   pcvcc_memory mem_in;                        /* ... as passed to the step (fault injection) */
   double r_p_in[PCVCC_PATH_OUT_R_P_SIZE];     /* 6: r_p as passed to the step */
   double dr_p_in[PCVCC_PATH_OUT_DR_P_SIZE];   /* 6: r_p' as passed to the step */
-  double q_next[PCVCC_PLANT_OUT_Q_NEXT_SIZE]; /* nq: configuration one period later */
   double r[PCVCC_MEASURE_OUT_R_SIZE];         /* 6: measured end-effector points [m] */
   double s_l[PCVCC_MEASURE_OUT_S_L_SIZE];     /* 3: left mount point [m] */
   double r_p[PCVCC_PATH_OUT_R_P_SIZE];        /* 6: desired end-effector points [m] */
@@ -76,13 +78,15 @@ typedef struct {
 
 static void usage(FILE *fp, const char *prog) {
   fprintf(fp,
-          "usage: %s --task NAME [--scheme pcvcc|min-norm] [--out FILE] [--timing FILE]\n"
+          "usage: %s --task NAME [--scheme pcvcc|min-norm] [--plant NAME] [--out FILE] [--timing FILE]\n"
           "       %*s [--steps N] [--realtime] [--log-every N] [--stop-on-fault]\n"
           "       %*s [--inject-nan T:INPUT:I] [--freeze T:N]\n"
           "       %s --list | --help\n"
           "Runs a task of model '%s' closed loop at %g Hz and writes its log as CSV.\n"
           "  --task NAME      the task (see --list)\n"
           "  --scheme S       pcvcc (default) or min-norm\n"
+          "  --plant NAME     the plant of the config's plant table to run against (default: ideal;\n"
+          "                   see --list); the law is told that plant's controller settings\n"
           "  --out FILE       the log CSV (default: - for stdout), written atomically\n"
           "  --timing FILE    controller call times and missed deadlines as JSON\n"
           "  --steps N        run only the first N periods (default: the task's duration)\n"
@@ -92,7 +96,7 @@ static void usage(FILE *fp, const char *prog) {
           "  --inject-nan T:INPUT:I  the step's INPUT (q, s, r_p or dr_p) gets a NaN at entry I\n"
           "                   for the one period at time T [s]\n"
           "  --freeze T:N     the sensor freezes for N periods from time T [s]: same q, same seq\n"
-          "  --list           list the tasks and exit\n"
+          "  --list           list the tasks and the plants and exit\n"
           "Exit status: 0 on success, 2 on bad arguments, 3 when --stop-on-fault ended the run,\n"
           "1 on any other error.\n",
           prog, (int)strlen(prog), "", (int)strlen(prog), "", prog, PCVCC_MODEL_NAME, PCVCC_RATE_HZ);
@@ -118,11 +122,19 @@ static int find_scheme(const char *name) {
   return -1;
 }
 
+static const pcvcc_plant_spec *find_plant(const char *name) {
+  int i;
+  for (i = 0; i < PCVCC_N_PLANTS; ++i)
+    if (strcmp(pcvcc_plants[i].name, name) == 0) return &pcvcc_plants[i];
+  return NULL;
+}
+
 static void list_tasks(void) {
   int i;
   for (i = 0; i < PCVCC_N_TASKS; ++i)
     printf("%-14s %-9s %g s, %ld periods\n", pcvcc_tasks[i].name, pcvcc_solver_names[pcvcc_tasks[i].solver],
            pcvcc_tasks[i].duration, pcvcc_tasks[i].steps);
+  for (i = 0; i < PCVCC_N_PLANTS; ++i) printf("plant %-22s %s\n", pcvcc_plants[i].name, pcvcc_plants[i].description);
 }
 
 static long period_of(double t) { return lround(t / PCVCC_PERIOD); }
@@ -167,6 +179,7 @@ static int parse_args(int argc, char **argv, Settings *st) {
   int i;
   st->task = NULL;
   st->scheme = 0;
+  st->plant = &pcvcc_plants[0];
   st->steps = -1;
   st->realtime = 0;
   st->out = "-";
@@ -205,7 +218,7 @@ static int parse_args(int argc, char **argv, Settings *st) {
         return usage_error(prog, "--freeze needs T:N, a time [s] and a number of periods >= 1", v);
       }
     } else if (strcmp(a, "--task") == 0 || strcmp(a, "--scheme") == 0 || strcmp(a, "--out") == 0 ||
-               strcmp(a, "--timing") == 0 || strcmp(a, "--steps") == 0) {
+               strcmp(a, "--timing") == 0 || strcmp(a, "--steps") == 0 || strcmp(a, "--plant") == 0) {
       const char *v;
       if (!has_value) return usage_error(prog, "missing value after", a);
       v = argv[++i];
@@ -215,6 +228,9 @@ static int parse_args(int argc, char **argv, Settings *st) {
       } else if (strcmp(a, "--scheme") == 0) {
         st->scheme = find_scheme(v);
         if (st->scheme < 0) return usage_error(prog, "unknown scheme", v);
+      } else if (strcmp(a, "--plant") == 0) {
+        st->plant = find_plant(v);
+        if (!st->plant) return usage_error(prog, "unknown plant (see --list)", v);
       } else if (strcmp(a, "--out") == 0) {
         st->out = v;
       } else if (strcmp(a, "--timing") == 0) {
@@ -245,12 +261,15 @@ static int desired_path(const Settings *st, Workspace *ws) {
   return pcvcc_path_at(st->task->path, ws->t, ws->r_p, ws->dr_p, &ws->work);
 }
 
-/* What the sensor delivers in period k: fresh (q, seq) unless frozen, and the injected NaN. */
-static void sense(const Settings *st, Workspace *ws, long k) {
+/* What the sensor delivers in period k: the world's reading unless frozen (same q, same seq), and
+ * the injected NaN. */
+static int sense(const Settings *st, Workspace *ws, long k) {
   const int frozen = st->freeze_k >= 0 && k >= st->freeze_k && k < st->freeze_k + st->freeze_n;
+  double q_meas[PCVCC_STEP_IN_Q_SIZE], seq;
+  if (pcvcc_world_read(&ws->world, q_meas, &seq, &ws->work)) return 1;
   if (!frozen) {
-    memcpy(ws->q_meas, ws->q, sizeof ws->q_meas);
-    ws->seq = (double)(k + 1); /* the monitor starts at zeros: the first fresh seq is 1 */
+    memcpy(ws->q_meas, q_meas, sizeof ws->q_meas);
+    ws->seq = seq; /* the memory starts at zeros: the first fresh seq is 1 */
   }
   ws->mem_in = ws->mem;
   memcpy(ws->r_p_in, ws->r_p, sizeof ws->r_p_in);
@@ -261,6 +280,7 @@ static void sense(const Settings *st, Workspace *ws, long k) {
                      : st->nan_input == PCVCC_STEP_IN_R_P ? ws->r_p_in : ws->dr_p_in;
     target[st->nan_index] = NAN;
   }
+  return 0;
 }
 
 /* The controller call, timed on its own: nothing else runs between the two clock reads. */
@@ -272,8 +292,9 @@ static int control(const Settings *st, Workspace *ws, Outputs *out) {
   in.q = ws->q_meas;
   in.r_p = ws->r_p_in;
   in.dr_p = ws->dr_p_in;
-  in.p = st->task->p[st->scheme];
+  in.p = ws->p;
   in.seq = ws->seq;
+  in.hold = 1.0;
   t0 = pcvcc_now_ns();
   rc = pcvcc_step(pcvcc_step_functions[st->task->solver], &in, &ws->mem_in, &out->mem_next, &out->step, &ws->work);
   t1 = pcvcc_now_ns();
@@ -282,8 +303,7 @@ static int control(const Settings *st, Workspace *ws, Outputs *out) {
 }
 
 static int advance_plant(Workspace *ws, const Outputs *out) {
-  const int rc = pcvcc_world_advance(ws->q, out->step.omega, ws->q_next, &ws->work);
-  memcpy(ws->q, ws->q_next, sizeof ws->q);
+  const int rc = pcvcc_world_advance(&ws->world, out->step.omega, &ws->work);
   ws->mem = out->mem_next;
   return rc;
 }
@@ -303,7 +323,7 @@ static void put(FILE *fp, const double *v, int n) {
 /* One log row, in log_columns(m) order: t, q, s, omega, r, r_p, |r_p - r|, x_sl, y_sl, active, fault. */
 static void log_row(FILE *fp, const Workspace *ws, const Outputs *out) {
   fprintf(fp, "%.17g", ws->t);
-  put(fp, ws->q, PCVCC_STEP_IN_Q_SIZE);
+  put(fp, ws->world.q, PCVCC_STEP_IN_Q_SIZE);
   put(fp, ws->mem.s, PCVCC_STEP_IN_S_SIZE);
   put(fp, out->step.omega, PCVCC_STEP_OUT_OMEGA_SIZE);
   put(fp, ws->r, PCVCC_MEASURE_OUT_R_SIZE);
@@ -323,11 +343,11 @@ static int write_timing(const Settings *st, const Outputs *out, pcvcc_stats s) {
     return 1;
   }
   fprintf(fp,
-          "{\n  \"model\": \"%s\",\n  \"task\": \"%s\",\n  \"scheme\": \"%s\",\n  \"period_s\": %.17g,\n"
+          "{\n  \"model\": \"%s\",\n  \"task\": \"%s\",\n  \"scheme\": \"%s\",\n  \"plant\": \"%s\",\n  \"period_s\": %.17g,\n"
           "  \"steps\": %ld,\n  \"calls\": %ld,\n  \"realtime\": %s,\n  \"missed_deadlines\": %ld,\n"
           "  \"fault_periods\": %ld,\n  \"fault_events\": %ld,\n"
           "  \"step_ns\": {\"min\": %lld, \"median\": %lld, \"p99\": %lld, \"max\": %lld}\n}\n",
-          PCVCC_MODEL_NAME, st->task->name, pcvcc_scheme_names[st->scheme], PCVCC_PERIOD, st->steps,
+          PCVCC_MODEL_NAME, st->task->name, pcvcc_scheme_names[st->scheme], st->plant->name, PCVCC_PERIOD, st->steps,
           out->calls, st->realtime ? "true" : "false", out->missed, out->fault_periods, out->fault_events,
           s.min, s.median, s.p99, s.max);
   return pcvcc_finish_file(fp, st->timing, tmp, 1);
@@ -348,9 +368,14 @@ static int run(const Settings *st, Workspace *ws, Outputs *out, FILE *log) {
   const long long start = pcvcc_now_ns();
   int last_fault = 0;
   long k;
-  memcpy(ws->q, st->task->q0, sizeof ws->q);
+  memcpy(ws->p, st->task->p[st->scheme], sizeof ws->p);
+  memcpy(ws->p + PCVCC_P_CTL, st->plant->ctl, sizeof st->plant->ctl); /* what the law is told */
   pcvcc_memory_reset(&ws->mem);
   ws->seq = 0.0;
+  if (pcvcc_world_reset(&ws->world, st->plant, st->task->q0, &ws->work)) {
+    fprintf(stderr, "error: the generated sensor failed at the start\n");
+    return 1;
+  }
   out->calls = 0;
   out->missed = 0;
   out->fault_periods = 0;
@@ -359,11 +384,10 @@ static int run(const Settings *st, Workspace *ws, Outputs *out, FILE *log) {
   for (k = 0; k <= st->steps; ++k) {
     int code;
     ws->t = (double)k * PCVCC_PERIOD;
-    if (pcvcc_world_measure(ws->q, ws->r, ws->s_l, &ws->work) || desired_path(st, ws)) {
+    if (pcvcc_world_measure(ws->world.q, ws->r, ws->s_l, &ws->work) || desired_path(st, ws) || sense(st, ws, k)) {
       fprintf(stderr, "error: a generated function failed at k = %ld (t = %g s)\n", k, ws->t);
       return 1;
     }
-    sense(st, ws, k);
     if (control(st, ws, out)) {
       fprintf(stderr, "error: the controller step failed at k = %ld (t = %g s)\n", k, ws->t);
       return 1;

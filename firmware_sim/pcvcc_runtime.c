@@ -23,10 +23,11 @@ int pcvcc_step(pcvcc_function step, const pcvcc_step_in *in, const pcvcc_memory 
   work->arg[PCVCC_STEP_IN_DR_P] = in->dr_p;
   work->arg[PCVCC_STEP_IN_P] = in->p;
   work->arg[PCVCC_STEP_IN_SEQ] = &in->seq;
-  work->arg[PCVCC_STEP_IN_MON] = mem->mon;
+  work->arg[PCVCC_STEP_IN_HOLD] = &in->hold;
+  work->arg[PCVCC_STEP_IN_MEM] = mem->mem;
   work->res[PCVCC_STEP_OUT_OMEGA] = out->omega;
   work->res[PCVCC_STEP_OUT_S_NEXT] = after.s;
-  work->res[PCVCC_STEP_OUT_MON_NEXT] = after.mon;
+  work->res[PCVCC_STEP_OUT_MEM_NEXT] = after.mem;
   work->res[PCVCC_STEP_OUT_FAULT] = &out->fault;
   work->res[PCVCC_STEP_OUT_TRACK_ERR] = &out->track_err;
   work->res[PCVCC_STEP_OUT_ACTIVE] = out->active;

@@ -18,8 +18,9 @@
 #define PCVCC_STATIC_ASSERT(name, cond) typedef char pcvcc_assert_##name[(cond) ? 1 : -1]
 PCVCC_STATIC_ASSERT(one_time_input, PCVCC_STEP_IN_T_SIZE == 1 && PCVCC_PATH_IN_T_SIZE == 1);
 PCVCC_STATIC_ASSERT(s_loops, PCVCC_STEP_OUT_S_NEXT_SIZE == PCVCC_STEP_IN_S_SIZE);
-PCVCC_STATIC_ASSERT(monitor_loops, PCVCC_STEP_IN_MON_SIZE == PCVCC_STEP_OUT_MON_NEXT_SIZE &&
-                    PCVCC_STEP_IN_SEQ_SIZE == 1 && PCVCC_STEP_OUT_FAULT_SIZE == 1);
+PCVCC_STATIC_ASSERT(memory_loops, PCVCC_STEP_IN_MEM_SIZE == PCVCC_STEP_OUT_MEM_NEXT_SIZE &&
+                    PCVCC_STEP_IN_MEM_SIZE == PCVCC_MEM_SIZE && PCVCC_STEP_IN_SEQ_SIZE == 1 &&
+                    PCVCC_STEP_IN_HOLD_SIZE == 1 && PCVCC_STEP_OUT_FAULT_SIZE == 1);
 PCVCC_STATIC_ASSERT(path_feeds_step, PCVCC_PATH_OUT_R_P_SIZE == PCVCC_STEP_IN_R_P_SIZE &&
                     PCVCC_PATH_OUT_DR_P_SIZE == PCVCC_STEP_IN_DR_P_SIZE);
 PCVCC_STATIC_ASSERT(one_error, PCVCC_STEP_OUT_TRACK_ERR_SIZE == 1);
@@ -35,7 +36,8 @@ typedef struct {
 /* The controller's memory from one period to the next: zeros at the start (pcvcc_memory_reset). */
 typedef struct {
   double s[PCVCC_STEP_IN_S_SIZE];     /* 6: auxiliary state s of the DNN (Eq. 26) */
-  double mon[PCVCC_STEP_IN_MON_SIZE]; /* 2: monitor state: last seq, periods without a fresh one */
+  double mem[PCVCC_STEP_IN_MEM_SIZE]; /* the estimator's, lag model's and monitors' memory
+                                         (pcvcc/controller/memory.py) */
 } pcvcc_memory;
 
 /* What one controller step is given besides its memory. */
@@ -46,6 +48,7 @@ typedef struct {
   const double *dr_p; /* 6: their rates [m/s] */
   const double *p;    /* np: parameter vector (pcvcc/controller/params.py) */
   double seq;         /* 1: the measurement's sequence counter; it changes with every fresh q */
+  double hold;        /* 1: the periods this command will be held (1 but for a long FMU step) */
 } pcvcc_step_in;
 
 /* What one controller step returns. */

@@ -1,23 +1,54 @@
 /* pcvcc_world.h: the simulated world around the controller, for the hand-written programs that
- * close the loop without a robot (the harness): the generated plant step and measurement, wired
- * to named buffers. Hand-written; includes only the runtime (and so the generated model). */
+ * close the loop without a robot (the harness): one plant of the generated plant table, its servos,
+ * sensors, noise and delay line (pcvcc/tasks/world.py is the same world in Python; the formulas
+ * are the generated plant step and sensor, the noise generator and the delay line are written
+ * here and there the same way, so that a seed gives the same run). Hand-written; includes only
+ * the runtime (and so the generated model). */
 #ifndef PCVCC_WORLD_H
 #define PCVCC_WORLD_H
+
+#include <stdint.h>
 
 #include "pcvcc_runtime.h"
 
 PCVCC_STATIC_ASSERT(q_everywhere, PCVCC_PLANT_IN_Q_SIZE == PCVCC_STEP_IN_Q_SIZE &&
                     PCVCC_PLANT_OUT_Q_NEXT_SIZE == PCVCC_STEP_IN_Q_SIZE &&
-                    PCVCC_MEASURE_IN_Q_SIZE == PCVCC_STEP_IN_Q_SIZE);
-PCVCC_STATIC_ASSERT(omega_drives_plant, PCVCC_PLANT_IN_OMEGA_SIZE == PCVCC_STEP_OUT_OMEGA_SIZE);
+                    PCVCC_MEASURE_IN_Q_SIZE == PCVCC_STEP_IN_Q_SIZE && PCVCC_SENSE_IN_Q_SIZE == PCVCC_STEP_IN_Q_SIZE &&
+                    PCVCC_SENSE_OUT_Q_MEAS_SIZE == PCVCC_STEP_IN_Q_SIZE && PCVCC_SENSE_IN_Z_SIZE == PCVCC_STEP_IN_Q_SIZE);
+PCVCC_STATIC_ASSERT(commands_drive_servos, PCVCC_PLANT_IN_U_SIZE == PCVCC_STEP_OUT_OMEGA_SIZE &&
+                    PCVCC_PLANT_IN_V_SIZE == PCVCC_STEP_OUT_OMEGA_SIZE &&
+                    PCVCC_PLANT_OUT_V_NEXT_SIZE == PCVCC_STEP_OUT_OMEGA_SIZE);
+PCVCC_STATIC_ASSERT(plant_data, PCVCC_PLANT_IN_W_SIZE == PCVCC_N_W && PCVCC_SENSE_IN_W_SIZE == PCVCC_N_W &&
+                    PCVCC_W_NOISE_SIZE == PCVCC_STEP_IN_Q_SIZE);
+PCVCC_STATIC_ASSERT(odometry, PCVCC_SENSE_IN_ODO_SIZE == 3 && PCVCC_SENSE_OUT_ODO_NEXT_SIZE == 3 &&
+                    PCVCC_SENSE_IN_PHI_PREV_SIZE == 2);
 PCVCC_STATIC_ASSERT(measure_is_a_point_pair, PCVCC_MEASURE_OUT_R_SIZE == PCVCC_PATH_OUT_R_P_SIZE &&
                     PCVCC_MEASURE_OUT_S_L_SIZE >= 2);
+
+/* One run's world. */
+typedef struct {
+  const pcvcc_plant_spec *plant;                             /* the plant (generated table) */
+  double q[PCVCC_STEP_IN_Q_SIZE];                            /* nq: the true configuration */
+  double v[PCVCC_STEP_OUT_OMEGA_SIZE];                       /* n_omega: the servos' velocities [rad/s] */
+  double odo[3];                                             /* 3: the dead-reckoned pose */
+  double phi_prev[2];                                        /* 2: the previous wheel reading [rad] */
+  double readings[PCVCC_MAX_PLANT_DELAY + 1][PCVCC_STEP_IN_Q_SIZE]; /* (delay + 1) x nq: the delay line */
+  long taken;                                                /* readings taken so far */
+  uint64_t rng[4];                                           /* the noise generator's state */
+} pcvcc_world;
+
+/* The world of `plant` with the robot at q0. Returns 0 or the generated sensor's status. */
+int pcvcc_world_reset(pcvcc_world *world, const pcvcc_plant_spec *plant, const double *q0, pcvcc_work *work);
+
+/* A reading of the true state now; delivers into q_meas (nq) the reading `delay` readings old
+ * (the first until then) and into *seq its number (from 1). Returns 0 or the sensor's status. */
+int pcvcc_world_read(pcvcc_world *world, double *q_meas, double *seq, pcvcc_work *work);
+
+/* The servos hold the command u (n_omega) [rad/s] for one period. Returns 0 or the plant's status. */
+int pcvcc_world_advance(pcvcc_world *world, const double *u, pcvcc_work *work);
 
 /* The true end-effector points r (6) [m] and left mount point s_l (3) [m] at configuration q.
  * Returns 0 or the generated function's status. */
 int pcvcc_world_measure(const double *q, double *r, double *s_l, pcvcc_work *work);
-
-/* q_next (nq): the configuration after omega (n_omega) [rad/s] is held for one period from q. */
-int pcvcc_world_advance(const double *q, const double *omega, double *q_next, pcvcc_work *work);
 
 #endif /* PCVCC_WORLD_H */

@@ -24,6 +24,7 @@ class RobotModel:
     """Symbolic kinematics of one configured robot; every member is a named casadi.Function."""
 
     m: int
+    platform: Platform     # the platform's geometry the kinematics are built for
     fk_left: ca.Function   # theta (m) -> p (3), R (3x3): arm base frame
     fk_right: ca.Function
     r: ca.Function         # q -> r (6): both end-effector points in the world, Eq. 10
@@ -90,7 +91,7 @@ def build_robot(name: str, platform: Platform, left: Arm, right: Arm) -> RobotMo
     r, K, s_l, C, N = symbolic_kinematics(q, platform, fk_left, fk_right)
     fn = lambda name, outs, names: ca.Function(name, [q], outs, ["q"], names)  # noqa: E731
     return RobotModel(
-        m=m, fk_left=fk_left, fk_right=fk_right,
+        m=m, platform=platform, fk_left=fk_left, fk_right=fk_right,
         r=fn("r", [r], ["r"]), K=fn("K", [K], ["K"]), s_l=fn("s_l", [s_l], ["s_l"]),
         C=fn("C", [C], ["C"]), N=fn("N", [N], ["N"]),
         kinematics=fn("kinematics", [r, K, s_l, C], ["r", "K", "s_l", "C"]))

@@ -18,7 +18,7 @@
 #define PCVCC_SIM_M 6                                    /* joints per arm */
 #define PCVCC_SIM_NQ 17                                  /* configuration q = (x_sp, y_sp, mu, phi_l, phi_r, theta_l, theta_r) */
 #define PCVCC_SIM_N_OMEGA 14                             /* controlled velocities (phi_l', phi_r', theta_l', theta_r') */
-#define PCVCC_SIM_NP 76                                  /* controller parameter vector p */
+#define PCVCC_SIM_NP 127                                 /* controller parameter vector p */
 
 /* Timing: the steps and the plant are generated for this period */
 #define PCVCC_SIM_RATE_HZ 1000.0                         /* control rate [Hz] */
@@ -62,6 +62,30 @@
 #define PCVCC_SIM_P_KKT_FLOOR_SIZE 1
 #define PCVCC_SIM_P_STALE_PERIODS 75                     /* [1] periods without a fresh measurement before the robot stops */
 #define PCVCC_SIM_P_STALE_PERIODS_SIZE 1
+#define PCVCC_SIM_P_CTL_DELAY 76                         /* [1] a measurement's age on arrival, predicted over [periods] (0 .. max_delay_periods) */
+#define PCVCC_SIM_P_CTL_DELAY_SIZE 1
+#define PCVCC_SIM_P_GAIN_POSE 77                         /* [1] estimator gain of the platform pose x_sp, y_sp, mu (1: trust the sensor fully) */
+#define PCVCC_SIM_P_GAIN_POSE_SIZE 1
+#define PCVCC_SIM_P_GAIN_WHEELS 78                       /* [1] estimator gain of the wheel angles (1: trust the encoders fully) */
+#define PCVCC_SIM_P_GAIN_WHEELS_SIZE 1
+#define PCVCC_SIM_P_GAIN_JOINTS 79                       /* [1] estimator gain of the joint angles (1: trust the encoders fully) */
+#define PCVCC_SIM_P_GAIN_JOINTS_SIZE 1
+#define PCVCC_SIM_P_LAG_DECAY 80                         /* [1] exp(-h/tau) of each servo's expected first-order lag tau (0: no lag) */
+#define PCVCC_SIM_P_LAG_DECAY_SIZE 14
+#define PCVCC_SIM_P_LAG_AVG 94                           /* [1] (tau/h)(1 - exp(-h/tau)): the start velocity's share in a period's average */
+#define PCVCC_SIM_P_LAG_AVG_SIZE 14
+#define PCVCC_SIM_P_LAG_WEIGHT 108                       /* [1] the start velocity's weight in the command, u = (omega - w v)/(1 - w) */
+#define PCVCC_SIM_P_LAG_WEIGHT_SIZE 14
+#define PCVCC_SIM_P_TRACK_LOST_M 122                     /* [m] tracking error above which tracking counts as lost ... */
+#define PCVCC_SIM_P_TRACK_LOST_M_SIZE 1
+#define PCVCC_SIM_P_TRACK_LOST_PERIODS 123               /* [1] ... for this many periods: the robot stops */
+#define PCVCC_SIM_P_TRACK_LOST_PERIODS_SIZE 1
+#define PCVCC_SIM_P_OSC_STEP 124                         /* [rad/s] a command change this large counts for the oscillation monitor */
+#define PCVCC_SIM_P_OSC_STEP_SIZE 1
+#define PCVCC_SIM_P_OSC_RATE 125                         /* [1] smoothing of the oscillation score: h / window */
+#define PCVCC_SIM_P_OSC_RATE_SIZE 1
+#define PCVCC_SIM_P_OSC_THRESHOLD 126                    /* [1] oscillation score (reversals per period) above which the robot stops */
+#define PCVCC_SIM_P_OSC_THRESHOLD_SIZE 1
 
 /* Interfaces: each role's functions share these input/output indices and sizes */
 /* measure: sim_measure */
@@ -83,16 +107,39 @@
 #define PCVCC_SIM_PATH_OUT_DR_P 1
 #define PCVCC_SIM_PATH_OUT_DR_P_SIZE 6
 /* plant: sim_plant_step */
-#define PCVCC_SIM_PLANT_N_IN 2
-#define PCVCC_SIM_PLANT_N_OUT 1
+#define PCVCC_SIM_PLANT_N_IN 4
+#define PCVCC_SIM_PLANT_N_OUT 2
 #define PCVCC_SIM_PLANT_IN_Q 0
 #define PCVCC_SIM_PLANT_IN_Q_SIZE 17
-#define PCVCC_SIM_PLANT_IN_OMEGA 1
-#define PCVCC_SIM_PLANT_IN_OMEGA_SIZE 14
+#define PCVCC_SIM_PLANT_IN_V 1
+#define PCVCC_SIM_PLANT_IN_V_SIZE 14
+#define PCVCC_SIM_PLANT_IN_U 2
+#define PCVCC_SIM_PLANT_IN_U_SIZE 14
+#define PCVCC_SIM_PLANT_IN_W 3
+#define PCVCC_SIM_PLANT_IN_W_SIZE 64
 #define PCVCC_SIM_PLANT_OUT_Q_NEXT 0
 #define PCVCC_SIM_PLANT_OUT_Q_NEXT_SIZE 17
+#define PCVCC_SIM_PLANT_OUT_V_NEXT 1
+#define PCVCC_SIM_PLANT_OUT_V_NEXT_SIZE 14
+/* sense: sim_sense */
+#define PCVCC_SIM_SENSE_N_IN 5
+#define PCVCC_SIM_SENSE_N_OUT 2
+#define PCVCC_SIM_SENSE_IN_Q 0
+#define PCVCC_SIM_SENSE_IN_Q_SIZE 17
+#define PCVCC_SIM_SENSE_IN_Z 1
+#define PCVCC_SIM_SENSE_IN_Z_SIZE 17
+#define PCVCC_SIM_SENSE_IN_ODO 2
+#define PCVCC_SIM_SENSE_IN_ODO_SIZE 3
+#define PCVCC_SIM_SENSE_IN_PHI_PREV 3
+#define PCVCC_SIM_SENSE_IN_PHI_PREV_SIZE 2
+#define PCVCC_SIM_SENSE_IN_W 4
+#define PCVCC_SIM_SENSE_IN_W_SIZE 64
+#define PCVCC_SIM_SENSE_OUT_Q_MEAS 0
+#define PCVCC_SIM_SENSE_OUT_Q_MEAS_SIZE 17
+#define PCVCC_SIM_SENSE_OUT_ODO_NEXT 1
+#define PCVCC_SIM_SENSE_OUT_ODO_NEXT_SIZE 3
 /* step: sim_step_tracking, sim_step_adjust */
-#define PCVCC_SIM_STEP_N_IN 8
+#define PCVCC_SIM_STEP_N_IN 9
 #define PCVCC_SIM_STEP_N_OUT 8
 #define PCVCC_SIM_STEP_IN_T 0
 #define PCVCC_SIM_STEP_IN_T_SIZE 1
@@ -105,17 +152,19 @@
 #define PCVCC_SIM_STEP_IN_DR_P 4
 #define PCVCC_SIM_STEP_IN_DR_P_SIZE 6
 #define PCVCC_SIM_STEP_IN_P 5
-#define PCVCC_SIM_STEP_IN_P_SIZE 76
+#define PCVCC_SIM_STEP_IN_P_SIZE 127
 #define PCVCC_SIM_STEP_IN_SEQ 6
 #define PCVCC_SIM_STEP_IN_SEQ_SIZE 1
-#define PCVCC_SIM_STEP_IN_MON 7
-#define PCVCC_SIM_STEP_IN_MON_SIZE 2
+#define PCVCC_SIM_STEP_IN_HOLD 7
+#define PCVCC_SIM_STEP_IN_HOLD_SIZE 1
+#define PCVCC_SIM_STEP_IN_MEM 8
+#define PCVCC_SIM_STEP_IN_MEM_SIZE 100
 #define PCVCC_SIM_STEP_OUT_OMEGA 0
 #define PCVCC_SIM_STEP_OUT_OMEGA_SIZE 14
 #define PCVCC_SIM_STEP_OUT_S_NEXT 1
 #define PCVCC_SIM_STEP_OUT_S_NEXT_SIZE 6
-#define PCVCC_SIM_STEP_OUT_MON_NEXT 2
-#define PCVCC_SIM_STEP_OUT_MON_NEXT_SIZE 2
+#define PCVCC_SIM_STEP_OUT_MEM_NEXT 2
+#define PCVCC_SIM_STEP_OUT_MEM_NEXT_SIZE 100
 #define PCVCC_SIM_STEP_OUT_FAULT 3
 #define PCVCC_SIM_STEP_OUT_FAULT_SIZE 1
 #define PCVCC_SIM_STEP_OUT_TRACK_ERR 4
@@ -170,29 +219,35 @@
 #define PCVCC_SIM_PATH_SOAK_SZ_IW 0
 #define PCVCC_SIM_PATH_SOAK_SZ_W 67
 #define PCVCC_SIM_PATH_SOAK_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 67 * sizeof(casadi_real))
-/* sim_plant_step: 564 operations (619 SX instructions) */
-#define PCVCC_SIM_PLANT_STEP_SZ_ARG 2
-#define PCVCC_SIM_PLANT_STEP_SZ_RES 1
+/* sim_plant_step: 1376 operations (1488 SX instructions) */
+#define PCVCC_SIM_PLANT_STEP_SZ_ARG 4
+#define PCVCC_SIM_PLANT_STEP_SZ_RES 2
 #define PCVCC_SIM_PLANT_STEP_SZ_IW 0
-#define PCVCC_SIM_PLANT_STEP_SZ_W 43
-#define PCVCC_SIM_PLANT_STEP_WORK_BYTES (2 * sizeof(const casadi_real *) + 1 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 43 * sizeof(casadi_real))
-/* sim_step_adjust: 1895 operations (2087 SX instructions) */
-#define PCVCC_SIM_STEP_ADJUST_SZ_ARG 8
+#define PCVCC_SIM_PLANT_STEP_SZ_W 75
+#define PCVCC_SIM_PLANT_STEP_WORK_BYTES (4 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 75 * sizeof(casadi_real))
+/* sim_sense: 298 operations (398 SX instructions) */
+#define PCVCC_SIM_SENSE_SZ_ARG 5
+#define PCVCC_SIM_SENSE_SZ_RES 2
+#define PCVCC_SIM_SENSE_SZ_IW 0
+#define PCVCC_SIM_SENSE_SZ_W 17
+#define PCVCC_SIM_SENSE_WORK_BYTES (5 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 17 * sizeof(casadi_real))
+/* sim_step_adjust: 2990 operations (3433 SX instructions) */
+#define PCVCC_SIM_STEP_ADJUST_SZ_ARG 9
 #define PCVCC_SIM_STEP_ADJUST_SZ_RES 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_IW 0
-#define PCVCC_SIM_STEP_ADJUST_SZ_W 236
-#define PCVCC_SIM_STEP_ADJUST_WORK_BYTES (8 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 236 * sizeof(casadi_real))
-/* sim_step_tracking: 2328 operations (2520 SX instructions) */
-#define PCVCC_SIM_STEP_TRACKING_SZ_ARG 8
+#define PCVCC_SIM_STEP_ADJUST_SZ_W 380
+#define PCVCC_SIM_STEP_ADJUST_WORK_BYTES (9 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 380 * sizeof(casadi_real))
+/* sim_step_tracking: 3431 operations (3874 SX instructions) */
+#define PCVCC_SIM_STEP_TRACKING_SZ_ARG 9
 #define PCVCC_SIM_STEP_TRACKING_SZ_RES 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0
-#define PCVCC_SIM_STEP_TRACKING_SZ_W 242
-#define PCVCC_SIM_STEP_TRACKING_WORK_BYTES (8 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 242 * sizeof(casadi_real))
+#define PCVCC_SIM_STEP_TRACKING_SZ_W 387
+#define PCVCC_SIM_STEP_TRACKING_WORK_BYTES (9 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 387 * sizeof(casadi_real))
 /* The largest over all functions, and at least 1 so that each can size a C array */
-#define PCVCC_SIM_MAX_SZ_ARG 8
+#define PCVCC_SIM_MAX_SZ_ARG 9
 #define PCVCC_SIM_MAX_SZ_RES 8
 #define PCVCC_SIM_MAX_SZ_IW 1
-#define PCVCC_SIM_MAX_SZ_W 242
+#define PCVCC_SIM_MAX_SZ_W 387
 
 /* Fault bits of the step's `fault` output (pcvcc/controller/step.py) */
 #define PCVCC_SIM_FAULT_INPUT 1
@@ -200,8 +255,10 @@
 #define PCVCC_SIM_FAULT_STALE 4
 #define PCVCC_SIM_FAULT_PARAM 8
 #define PCVCC_SIM_FAULT_OVERFLOW 16
-#define PCVCC_SIM_FAULT_STOPPING 29                      /* bits that stop the robot (omega = 0) */
-#define PCVCC_SIM_N_FAULTS 5
+#define PCVCC_SIM_FAULT_TRACKING 32
+#define PCVCC_SIM_FAULT_OSCILLATION 64
+#define PCVCC_SIM_FAULT_STOPPING 125                     /* bits that stop the robot (omega = 0) */
+#define PCVCC_SIM_N_FAULTS 7
 /* Each fault bit in words, for messages, in bit order */
 typedef struct { int bit; const char *words; } sim_fault_name;
 static const sim_fault_name sim_fault_names[PCVCC_SIM_N_FAULTS] = {
@@ -210,6 +267,8 @@ static const sim_fault_name sim_fault_names[PCVCC_SIM_N_FAULTS] = {
   {PCVCC_SIM_FAULT_STALE, "stale sensor"},
   {PCVCC_SIM_FAULT_PARAM, "bad parameters"},
   {PCVCC_SIM_FAULT_OVERFLOW, "overflow"},
+  {PCVCC_SIM_FAULT_TRACKING, "tracking lost"},
+  {PCVCC_SIM_FAULT_OSCILLATION, "oscillation"},
 };
 
 /* Log: one CSV row per control instant, these columns */
@@ -266,7 +325,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
         1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095, -3.0426,
         -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503, 2.2736,
-        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.01, 200.0, 0.3, 0.02, 0.04,
       },
       { /* p, min-norm */
         100000.0, 1000.0, 0.0, 8.0, 2.0, 100.0, 2.0, -1.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
@@ -274,7 +336,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
         1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095, -3.0426,
         -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503, 2.2736,
-        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.01, 200.0, 0.3, 0.02, 0.04,
       },
     },
     sim_path_ok_straight, "sim_path_ok_straight",
@@ -291,7 +356,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
         1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095, -3.0426,
         -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503, 2.2736,
-        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.01, 200.0, 0.3, 0.02, 0.04,
       },
       { /* p, min-norm */
         100000.0, 1000.0, 0.0, 8.0, 2.0, 100.0, 2.0, 1.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
@@ -299,7 +367,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
         1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095, -3.0426,
         -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503, 2.2736,
-        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.01, 200.0, 0.3, 0.02, 0.04,
       },
     },
     sim_path_ok_spin, "sim_path_ok_spin",
@@ -316,7 +387,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
         1.5, 1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095,
         -3.0426, -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503,
-        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.01, 200.0, 0.3, 0.02, 0.04,
       },
       { /* p, min-norm */
         100000.0, 1000.0, 0.0, 8.0, 200.0, 0.01, 1.0, -1.0, 1.0, 0.5, -0.5, -0.5, -0.5, -0.5, -0.5,
@@ -324,7 +398,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
         1.5, 1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095,
         -3.0426, -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503,
-        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.01, 200.0, 0.3, 0.02, 0.04,
       },
     },
     sim_path_adjust, "sim_path_adjust",
@@ -341,7 +418,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
         1.5, 1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095,
         -3.0426, -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503,
-        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.01, 200.0, 0.3, 0.02, 0.04,
       },
       { /* p, min-norm */
         100000.0, 1000.0, 0.0, 0.0, 200.0, 0.01, 1.0, -1.0, 1.0, 0.5, -0.5, -0.5, -0.5, -0.5, -0.5,
@@ -349,7 +429,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
         1.5, 1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095,
         -3.0426, -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503,
-        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.01, 200.0, 0.3, 0.02, 0.04,
       },
     },
     sim_path_adjust_rho0, "sim_path_adjust_rho0",
@@ -367,7 +450,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
         1.5, 1.5, 1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095,
         -3.0426, -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503,
-        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.01, 200.0, 0.3, 0.02, 0.04,
       },
       { /* p, min-norm */
         100000.0, 1000.0, 0.0, 8.0, 1.0, 10.0, 0.0, -1.0, 0.0, 0.0, -1.14, -1.47, -0.44, 0.95, 0.06,
@@ -375,7 +461,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         -1.5, -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
         1.5, 1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095,
         -3.0426, -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503,
-        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+        2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.01, 200.0, 0.3, 0.02, 0.04,
       },
     },
     sim_path_hexagon, "sim_path_hexagon",
@@ -392,7 +481,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         -1.5, -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
         1.5, 1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095, -3.0426,
         -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503, 2.2736,
-        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.01, 200.0, 0.3, 0.02, 0.04,
       },
       { /* p, min-norm */
         100000.0, 1000.0, 0.0, 8.0, 2.0, 100.0, 2.0, -1.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
@@ -400,10 +492,231 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
         -1.5, -1.5, -1.5, -1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5,
         1.5, -3.0503, -3.8095, -3.0426, -3.0439, -2.9761, -2.9761, -3.0503, -3.8095, -3.0426,
         -3.0439, -2.9761, -2.9761, 3.0503, 2.2736, 3.0426, 3.0439, 2.9761, 2.9761, 3.0503, 2.2736,
-        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0,
+        3.0426, 3.0439, 2.9761, 2.9761, 0.001, 10.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.01, 200.0, 0.3, 0.02, 0.04,
       },
     },
     sim_path_soak, "sim_path_soak",
+  },
+};
+
+/* Plants: the config's plant table, for the harness's simulated world (firmware_sim/pcvcc_world.c).
+ * w is each plant's data vector (pcvcc/tasks/world.py), ctl what the law is told: it replaces the
+ * block of p at PCVCC_SIM_P_CTL. */
+#define PCVCC_SIM_N_PLANTS 11
+#define PCVCC_SIM_MAX_PLANT_DELAY 2                      /* longest measurement delay [periods] */
+#define PCVCC_SIM_P_CTL 76                               /* the controller settings' offset in p */
+#define PCVCC_SIM_P_CTL_SIZE 46
+#define PCVCC_SIM_N_W 64                                 /* a plant's data vector w */
+#define PCVCC_SIM_W_LAG_HALF 0                           /* [1] each servo's lag decay over half an RK4 substep, exp(-h / (2 substeps tau)); 0: none */
+#define PCVCC_SIM_W_LAG_HALF_SIZE 14
+#define PCVCC_SIM_W_VEL_LIMIT 14                         /* [rad/s] each servo's velocity saturation (1e300: none) */
+#define PCVCC_SIM_W_VEL_LIMIT_SIZE 14
+#define PCVCC_SIM_W_SLIP 28                              /* [1] the platform moves with (1 - slip) of its wheel rates */
+#define PCVCC_SIM_W_SLIP_SIZE 1
+#define PCVCC_SIM_W_ENC_RES 29                           /* [rad] encoder resolution of each entry of q (0: exact) */
+#define PCVCC_SIM_W_ENC_RES_SIZE 17
+#define PCVCC_SIM_W_NOISE 46                             /* [] standard deviation of the Gaussian noise on each entry of q [m or rad] */
+#define PCVCC_SIM_W_NOISE_SIZE 17
+#define PCVCC_SIM_W_ODOMETRY 63                          /* [1] 1: the pose reading is dead-reckoned from the wheel encoders */
+#define PCVCC_SIM_W_ODOMETRY_SIZE 1
+#define PCVCC_SIM_MEM_SIZE 100                           /* the step's memory (pcvcc/controller/memory.py), zeros at the start */
+
+typedef struct {
+  const char *name;
+  const char *description;
+  int delay;                     /* the reading is this many periods old */
+  unsigned long long seed;       /* of the noise generator */
+  double w[PCVCC_SIM_N_W];              /* the plant's data */
+  double ctl[PCVCC_SIM_P_CTL_SIZE];     /* what the law is told: p's block at PCVCC_SIM_P_CTL */
+} sim_plant;
+
+static const sim_plant sim_plants[PCVCC_SIM_N_PLANTS] = {
+  { "ideal", "the exact kinematic plant: fresh, exact measurements; servos that follow at once", 0, 1ULL,
+    { /* w */
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1e+300, 1e+300, 1e+300,
+      1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+    { /* ctl */
+      0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+  },
+  { "delay1", "the measurement is 1 period old; the law is told", 1, 1ULL,
+    { /* w */
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1e+300, 1e+300, 1e+300,
+      1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+    { /* ctl */
+      1.0, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+  },
+  { "delay2", "the measurement is 2 periods old; the law is told", 2, 1ULL,
+    { /* w */
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1e+300, 1e+300, 1e+300,
+      1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+    { /* ctl */
+      2.0, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+  },
+  { "lag5", "5 ms first-order servo lag on every channel; the law is told", 0, 1ULL,
+    { /* w */
+      0.9753099120283326, 0.9753099120283326, 0.9753099120283326, 0.9753099120283326,
+      0.9753099120283326, 0.9753099120283326, 0.9753099120283326, 0.9753099120283326,
+      0.9753099120283326, 0.9753099120283326, 0.9753099120283326, 0.9753099120283326,
+      0.9753099120283326, 0.9753099120283326, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300,
+      1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+    { /* ctl */
+      0.0, 0.7, 0.7, 0.7, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
+      0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
+      0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
+      0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.9063462346100908,
+      0.9063462346100908, 0.9063462346100908, 0.9063462346100908, 0.9063462346100908,
+      0.9063462346100908, 0.9063462346100908, 0.9063462346100908, 0.9063462346100908,
+      0.9063462346100908, 0.9063462346100908, 0.9063462346100908, 0.9063462346100908,
+      0.9063462346100908, 0.8625384938440364, 0.8625384938440364, 0.8625384938440364,
+      0.8625384938440364, 0.8625384938440364, 0.8625384938440364, 0.8625384938440364,
+      0.8625384938440364, 0.8625384938440364, 0.8625384938440364, 0.8625384938440364,
+      0.8625384938440364, 0.8625384938440364, 0.8625384938440364,
+    },
+  },
+  { "delay1-lag5", "1 period of delay and 5 ms servo lag; the law is told both", 1, 1ULL,
+    { /* w */
+      0.9753099120283326, 0.9753099120283326, 0.9753099120283326, 0.9753099120283326,
+      0.9753099120283326, 0.9753099120283326, 0.9753099120283326, 0.9753099120283326,
+      0.9753099120283326, 0.9753099120283326, 0.9753099120283326, 0.9753099120283326,
+      0.9753099120283326, 0.9753099120283326, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300,
+      1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+    { /* ctl */
+      1.0, 0.5, 0.5, 0.5, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
+      0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
+      0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
+      0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.9063462346100908,
+      0.9063462346100908, 0.9063462346100908, 0.9063462346100908, 0.9063462346100908,
+      0.9063462346100908, 0.9063462346100908, 0.9063462346100908, 0.9063462346100908,
+      0.9063462346100908, 0.9063462346100908, 0.9063462346100908, 0.9063462346100908,
+      0.9063462346100908, 0.8625384938440364, 0.8625384938440364, 0.8625384938440364,
+      0.8625384938440364, 0.8625384938440364, 0.8625384938440364, 0.8625384938440364,
+      0.8625384938440364, 0.8625384938440364, 0.8625384938440364, 0.8625384938440364,
+      0.8625384938440364, 0.8625384938440364, 0.8625384938440364,
+    },
+  },
+  { "encoders", "wheels and joints on 17-bit encoders (2^-17 rev), joints with 1e-5 rad Gaussian noise", 0, 1ULL,
+    { /* w */
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1e+300, 1e+300, 1e+300,
+      1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 0.0,
+      0.0, 0.0, 0.0, 4.7936899621426287e-05, 4.7936899621426287e-05, 4.7936899621426287e-05,
+      4.7936899621426287e-05, 4.7936899621426287e-05, 4.7936899621426287e-05,
+      4.7936899621426287e-05, 4.7936899621426287e-05, 4.7936899621426287e-05,
+      4.7936899621426287e-05, 4.7936899621426287e-05, 4.7936899621426287e-05,
+      4.7936899621426287e-05, 4.7936899621426287e-05, 0.0, 0.0, 0.0, 0.0, 0.0, 1e-05, 1e-05, 1e-05,
+      1e-05, 1e-05, 1e-05, 1e-05, 1e-05, 1e-05, 1e-05, 1e-05, 1e-05, 0.0,
+    },
+    { /* ctl */
+      0.0, 1.0, 0.05, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+  },
+  { "base-noise", "the base pose from a localiser with 1e-4 m / 1e-4 rad Gaussian noise", 0, 1ULL,
+    { /* w */
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1e+300, 1e+300, 1e+300,
+      1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0001,
+      0.0001, 0.0001, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+    { /* ctl */
+      0.0, 0.02, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+  },
+  { "delay1-lag5-noise", "delay1-lag5 with the encoders' and the localiser's noise", 1, 1ULL,
+    { /* w */
+      0.9753099120283326, 0.9753099120283326, 0.9753099120283326, 0.9753099120283326,
+      0.9753099120283326, 0.9753099120283326, 0.9753099120283326, 0.9753099120283326,
+      0.9753099120283326, 0.9753099120283326, 0.9753099120283326, 0.9753099120283326,
+      0.9753099120283326, 0.9753099120283326, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300,
+      1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 0.0, 0.0, 0.0, 0.0,
+      4.7936899621426287e-05, 4.7936899621426287e-05, 4.7936899621426287e-05,
+      4.7936899621426287e-05, 4.7936899621426287e-05, 4.7936899621426287e-05,
+      4.7936899621426287e-05, 4.7936899621426287e-05, 4.7936899621426287e-05,
+      4.7936899621426287e-05, 4.7936899621426287e-05, 4.7936899621426287e-05,
+      4.7936899621426287e-05, 4.7936899621426287e-05, 0.0001, 0.0001, 0.0001, 0.0, 0.0, 1e-05,
+      1e-05, 1e-05, 1e-05, 1e-05, 1e-05, 1e-05, 1e-05, 1e-05, 1e-05, 1e-05, 1e-05, 0.0,
+    },
+    { /* ctl */
+      1.0, 0.005, 0.02, 0.02, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
+      0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
+      0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
+      0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.9063462346100908,
+      0.9063462346100908, 0.9063462346100908, 0.9063462346100908, 0.9063462346100908,
+      0.9063462346100908, 0.9063462346100908, 0.9063462346100908, 0.9063462346100908,
+      0.9063462346100908, 0.9063462346100908, 0.9063462346100908, 0.9063462346100908,
+      0.9063462346100908, 0.8625384938440364, 0.8625384938440364, 0.8625384938440364,
+      0.8625384938440364, 0.8625384938440364, 0.8625384938440364, 0.8625384938440364,
+      0.8625384938440364, 0.8625384938440364, 0.8625384938440364, 0.8625384938440364,
+      0.8625384938440364, 0.8625384938440364, 0.8625384938440364,
+    },
+  },
+  { "delay2-as-1", "the measurement is 2 periods old; the law is told 1 (the README's rule picks its gain)", 2, 1ULL,
+    { /* w */
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1e+300, 1e+300, 1e+300,
+      1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+    { /* ctl */
+      1.0, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+  },
+  { "delay2-uncompensated", "the measurement is 2 periods old; the law is told nothing (the paper's law): a limit cycle, flagged", 2, 1ULL,
+    { /* w */
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1e+300, 1e+300, 1e+300,
+      1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+    { /* ctl */
+      0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
+  },
+  { "slip-odometry", "the platform slips 5 % and its pose comes from wheel odometry: no controller can see it", 0, 1ULL,
+    { /* w */
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1e+300, 1e+300, 1e+300,
+      1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 0.05,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+    },
+    { /* ctl */
+      0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    },
   },
 };
 
@@ -417,15 +730,35 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
 #define PCVCC_MAX_STEPS PCVCC_SIM_MAX_STEPS
 #define PCVCC_LOG_N_COLUMNS PCVCC_SIM_LOG_N_COLUMNS
 #define PCVCC_LOG_HEADER PCVCC_SIM_LOG_HEADER
+#define PCVCC_N_PLANTS PCVCC_SIM_N_PLANTS
+#define PCVCC_MAX_PLANT_DELAY PCVCC_SIM_MAX_PLANT_DELAY
+#define PCVCC_P_CTL PCVCC_SIM_P_CTL
+#define PCVCC_P_CTL_SIZE PCVCC_SIM_P_CTL_SIZE
+#define PCVCC_N_W PCVCC_SIM_N_W
+#define PCVCC_MEM_SIZE PCVCC_SIM_MEM_SIZE
+#define PCVCC_W_LAG_HALF PCVCC_SIM_W_LAG_HALF
+#define PCVCC_W_LAG_HALF_SIZE PCVCC_SIM_W_LAG_HALF_SIZE
+#define PCVCC_W_VEL_LIMIT PCVCC_SIM_W_VEL_LIMIT
+#define PCVCC_W_VEL_LIMIT_SIZE PCVCC_SIM_W_VEL_LIMIT_SIZE
+#define PCVCC_W_SLIP PCVCC_SIM_W_SLIP
+#define PCVCC_W_SLIP_SIZE PCVCC_SIM_W_SLIP_SIZE
+#define PCVCC_W_ENC_RES PCVCC_SIM_W_ENC_RES
+#define PCVCC_W_ENC_RES_SIZE PCVCC_SIM_W_ENC_RES_SIZE
+#define PCVCC_W_NOISE PCVCC_SIM_W_NOISE
+#define PCVCC_W_NOISE_SIZE PCVCC_SIM_W_NOISE_SIZE
+#define PCVCC_W_ODOMETRY PCVCC_SIM_W_ODOMETRY
+#define PCVCC_W_ODOMETRY_SIZE PCVCC_SIM_W_ODOMETRY_SIZE
 #define PCVCC_MAX_SZ_ARG PCVCC_SIM_MAX_SZ_ARG
 #define PCVCC_MAX_SZ_RES PCVCC_SIM_MAX_SZ_RES
 #define PCVCC_MAX_SZ_IW PCVCC_SIM_MAX_SZ_IW
 #define PCVCC_MAX_SZ_W PCVCC_SIM_MAX_SZ_W
 #define PCVCC_FAULT_INPUT PCVCC_SIM_FAULT_INPUT
+#define PCVCC_FAULT_OSCILLATION PCVCC_SIM_FAULT_OSCILLATION
 #define PCVCC_FAULT_OVERFLOW PCVCC_SIM_FAULT_OVERFLOW
 #define PCVCC_FAULT_PARAM PCVCC_SIM_FAULT_PARAM
 #define PCVCC_FAULT_SINGULAR PCVCC_SIM_FAULT_SINGULAR
 #define PCVCC_FAULT_STALE PCVCC_SIM_FAULT_STALE
+#define PCVCC_FAULT_TRACKING PCVCC_SIM_FAULT_TRACKING
 #define PCVCC_FAULT_STOPPING PCVCC_SIM_FAULT_STOPPING
 #define PCVCC_N_FAULTS PCVCC_SIM_N_FAULTS
 #define PCVCC_MEASURE_N_IN PCVCC_SIM_MEASURE_N_IN
@@ -448,10 +781,32 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
 #define PCVCC_PLANT_N_OUT PCVCC_SIM_PLANT_N_OUT
 #define PCVCC_PLANT_IN_Q PCVCC_SIM_PLANT_IN_Q
 #define PCVCC_PLANT_IN_Q_SIZE PCVCC_SIM_PLANT_IN_Q_SIZE
-#define PCVCC_PLANT_IN_OMEGA PCVCC_SIM_PLANT_IN_OMEGA
-#define PCVCC_PLANT_IN_OMEGA_SIZE PCVCC_SIM_PLANT_IN_OMEGA_SIZE
+#define PCVCC_PLANT_IN_V PCVCC_SIM_PLANT_IN_V
+#define PCVCC_PLANT_IN_V_SIZE PCVCC_SIM_PLANT_IN_V_SIZE
+#define PCVCC_PLANT_IN_U PCVCC_SIM_PLANT_IN_U
+#define PCVCC_PLANT_IN_U_SIZE PCVCC_SIM_PLANT_IN_U_SIZE
+#define PCVCC_PLANT_IN_W PCVCC_SIM_PLANT_IN_W
+#define PCVCC_PLANT_IN_W_SIZE PCVCC_SIM_PLANT_IN_W_SIZE
 #define PCVCC_PLANT_OUT_Q_NEXT PCVCC_SIM_PLANT_OUT_Q_NEXT
 #define PCVCC_PLANT_OUT_Q_NEXT_SIZE PCVCC_SIM_PLANT_OUT_Q_NEXT_SIZE
+#define PCVCC_PLANT_OUT_V_NEXT PCVCC_SIM_PLANT_OUT_V_NEXT
+#define PCVCC_PLANT_OUT_V_NEXT_SIZE PCVCC_SIM_PLANT_OUT_V_NEXT_SIZE
+#define PCVCC_SENSE_N_IN PCVCC_SIM_SENSE_N_IN
+#define PCVCC_SENSE_N_OUT PCVCC_SIM_SENSE_N_OUT
+#define PCVCC_SENSE_IN_Q PCVCC_SIM_SENSE_IN_Q
+#define PCVCC_SENSE_IN_Q_SIZE PCVCC_SIM_SENSE_IN_Q_SIZE
+#define PCVCC_SENSE_IN_Z PCVCC_SIM_SENSE_IN_Z
+#define PCVCC_SENSE_IN_Z_SIZE PCVCC_SIM_SENSE_IN_Z_SIZE
+#define PCVCC_SENSE_IN_ODO PCVCC_SIM_SENSE_IN_ODO
+#define PCVCC_SENSE_IN_ODO_SIZE PCVCC_SIM_SENSE_IN_ODO_SIZE
+#define PCVCC_SENSE_IN_PHI_PREV PCVCC_SIM_SENSE_IN_PHI_PREV
+#define PCVCC_SENSE_IN_PHI_PREV_SIZE PCVCC_SIM_SENSE_IN_PHI_PREV_SIZE
+#define PCVCC_SENSE_IN_W PCVCC_SIM_SENSE_IN_W
+#define PCVCC_SENSE_IN_W_SIZE PCVCC_SIM_SENSE_IN_W_SIZE
+#define PCVCC_SENSE_OUT_Q_MEAS PCVCC_SIM_SENSE_OUT_Q_MEAS
+#define PCVCC_SENSE_OUT_Q_MEAS_SIZE PCVCC_SIM_SENSE_OUT_Q_MEAS_SIZE
+#define PCVCC_SENSE_OUT_ODO_NEXT PCVCC_SIM_SENSE_OUT_ODO_NEXT
+#define PCVCC_SENSE_OUT_ODO_NEXT_SIZE PCVCC_SIM_SENSE_OUT_ODO_NEXT_SIZE
 #define PCVCC_STEP_N_IN PCVCC_SIM_STEP_N_IN
 #define PCVCC_STEP_N_OUT PCVCC_SIM_STEP_N_OUT
 #define PCVCC_STEP_IN_T PCVCC_SIM_STEP_IN_T
@@ -468,14 +823,16 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
 #define PCVCC_STEP_IN_P_SIZE PCVCC_SIM_STEP_IN_P_SIZE
 #define PCVCC_STEP_IN_SEQ PCVCC_SIM_STEP_IN_SEQ
 #define PCVCC_STEP_IN_SEQ_SIZE PCVCC_SIM_STEP_IN_SEQ_SIZE
-#define PCVCC_STEP_IN_MON PCVCC_SIM_STEP_IN_MON
-#define PCVCC_STEP_IN_MON_SIZE PCVCC_SIM_STEP_IN_MON_SIZE
+#define PCVCC_STEP_IN_HOLD PCVCC_SIM_STEP_IN_HOLD
+#define PCVCC_STEP_IN_HOLD_SIZE PCVCC_SIM_STEP_IN_HOLD_SIZE
+#define PCVCC_STEP_IN_MEM PCVCC_SIM_STEP_IN_MEM
+#define PCVCC_STEP_IN_MEM_SIZE PCVCC_SIM_STEP_IN_MEM_SIZE
 #define PCVCC_STEP_OUT_OMEGA PCVCC_SIM_STEP_OUT_OMEGA
 #define PCVCC_STEP_OUT_OMEGA_SIZE PCVCC_SIM_STEP_OUT_OMEGA_SIZE
 #define PCVCC_STEP_OUT_S_NEXT PCVCC_SIM_STEP_OUT_S_NEXT
 #define PCVCC_STEP_OUT_S_NEXT_SIZE PCVCC_SIM_STEP_OUT_S_NEXT_SIZE
-#define PCVCC_STEP_OUT_MON_NEXT PCVCC_SIM_STEP_OUT_MON_NEXT
-#define PCVCC_STEP_OUT_MON_NEXT_SIZE PCVCC_SIM_STEP_OUT_MON_NEXT_SIZE
+#define PCVCC_STEP_OUT_MEM_NEXT PCVCC_SIM_STEP_OUT_MEM_NEXT
+#define PCVCC_STEP_OUT_MEM_NEXT_SIZE PCVCC_SIM_STEP_OUT_MEM_NEXT_SIZE
 #define PCVCC_STEP_OUT_FAULT PCVCC_SIM_STEP_OUT_FAULT
 #define PCVCC_STEP_OUT_FAULT_SIZE PCVCC_SIM_STEP_OUT_FAULT_SIZE
 #define PCVCC_STEP_OUT_TRACK_ERR PCVCC_SIM_STEP_OUT_TRACK_ERR
@@ -493,8 +850,11 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
 #define pcvcc_solver_names sim_solver_names
 #define pcvcc_fault_name sim_fault_name
 #define pcvcc_fault_names sim_fault_names
+#define pcvcc_plant_spec sim_plant
+#define pcvcc_plants sim_plants
 #define pcvcc_step_functions sim_step_functions
 #define pcvcc_plant sim_plant_step
+#define pcvcc_sense sim_sense
 #define pcvcc_measure sim_measure
 
 #endif /* PCVCC_SIM_CONFIG_H */

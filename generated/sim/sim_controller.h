@@ -35,10 +35,10 @@ const casadi_int* sim_step_tracking_sparsity_in(casadi_int i);
 const casadi_int* sim_step_tracking_sparsity_out(casadi_int i);
 int sim_step_tracking_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int sim_step_tracking_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define sim_step_tracking_SZ_ARG 8
+#define sim_step_tracking_SZ_ARG 9
 #define sim_step_tracking_SZ_RES 8
 #define sim_step_tracking_SZ_IW 0
-#define sim_step_tracking_SZ_W 242
+#define sim_step_tracking_SZ_W 387
 int sim_step_adjust(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int sim_step_adjust_checkout(void);
 void sim_step_adjust_release(int mem);
@@ -53,10 +53,10 @@ const casadi_int* sim_step_adjust_sparsity_in(casadi_int i);
 const casadi_int* sim_step_adjust_sparsity_out(casadi_int i);
 int sim_step_adjust_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int sim_step_adjust_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define sim_step_adjust_SZ_ARG 8
+#define sim_step_adjust_SZ_ARG 9
 #define sim_step_adjust_SZ_RES 8
 #define sim_step_adjust_SZ_IW 0
-#define sim_step_adjust_SZ_W 236
+#define sim_step_adjust_SZ_W 380
 void sim_controller_casadi_version(int* major, int* minor, int* patch);
 int sim_controller_casadi_int_size(void);
 int sim_controller_casadi_real_size(void);

@@ -35,10 +35,28 @@ const casadi_int* sim_plant_step_sparsity_in(casadi_int i);
 const casadi_int* sim_plant_step_sparsity_out(casadi_int i);
 int sim_plant_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int sim_plant_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define sim_plant_step_SZ_ARG 2
-#define sim_plant_step_SZ_RES 1
+#define sim_plant_step_SZ_ARG 4
+#define sim_plant_step_SZ_RES 2
 #define sim_plant_step_SZ_IW 0
-#define sim_plant_step_SZ_W 43
+#define sim_plant_step_SZ_W 75
+int sim_sense(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int sim_sense_checkout(void);
+void sim_sense_release(int mem);
+void sim_sense_incref(void);
+void sim_sense_decref(void);
+casadi_int sim_sense_n_in(void);
+casadi_int sim_sense_n_out(void);
+casadi_real sim_sense_default_in(casadi_int i);
+const char* sim_sense_name_in(casadi_int i);
+const char* sim_sense_name_out(casadi_int i);
+const casadi_int* sim_sense_sparsity_in(casadi_int i);
+const casadi_int* sim_sense_sparsity_out(casadi_int i);
+int sim_sense_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int sim_sense_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define sim_sense_SZ_ARG 5
+#define sim_sense_SZ_RES 2
+#define sim_sense_SZ_IW 0
+#define sim_sense_SZ_W 17
 int sim_measure(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int sim_measure_checkout(void);
 void sim_measure_release(int mem);

@@ -66,12 +66,17 @@ def prepare(setup: TaskSetup, *, generated_root: Path | None = None,
 
 
 def _check_task_data(resolved_json: Path, setup: TaskSetup) -> None:
-    """The harness takes q0 and p from the generated task table; they must be the setup's."""
+    """The harness takes q0 and p from the generated task table (p's controller settings from
+    the plant table); they must be the setup's."""
     resolved = json.loads(resolved_json.read_text())
     task = next((t for t in resolved["tasks"] if t["name"] == setup.task.name), None)
-    if task is None:
-        raise PcvccError(f"task {setup.task.name!r} is not in {resolved_json}")
-    if not (np.array_equal(task["q0"], setup.q0) and np.array_equal(task["params"][setup.scheme], setup.params)
+    plant = next((pl for pl in resolved["plants"] if pl["name"] == setup.plant.name), None)
+    if task is None or plant is None:
+        raise PcvccError(f"task {setup.task.name!r} or plant {setup.plant.name!r} is not in {resolved_json}")
+    params = np.array(task["params"][setup.scheme])
+    block = resolved["controller_block"]
+    params[block["offset"]:block["offset"] + block["size"]] = plant["controller"]
+    if not (np.array_equal(task["q0"], setup.q0) and np.array_equal(params, setup.params)
             and task["steps"] == setup.steps):
         raise PcvccError(f"the generated task table in {resolved_json} does not match task "
                          f"{setup.task.name!r} ({setup.scheme}): regenerate")
@@ -98,7 +103,7 @@ def run_c(setup: TaskSetup, *, progress: Progress | None = None, steps: int | No
     _, result = prepare(setup, generated_root=generated_root, build_root=build_root)
     with tempfile.TemporaryDirectory(prefix="pcvcc-c-run-") as tmp:
         log_path, timing_path = Path(tmp) / "log.csv", Path(tmp) / "timing.json"
-        cmd = [str(result.harness), "--task", setup.task.name, "--scheme", setup.scheme,
+        cmd = [str(result.harness), "--task", setup.task.name, "--scheme", setup.scheme, "--plant", setup.plant.name,
                "--out", str(log_path), "--timing", str(timing_path)]
         if steps is not None:
             cmd += ["--steps", str(steps)]
@@ -109,5 +114,5 @@ def run_c(setup: TaskSetup, *, progress: Progress | None = None, steps: int | No
         progress(n_steps, n_steps)
         sys.stderr.write(done.stderr)  # the harness's timing line, for whoever watches the run
     log.meta = dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / setup.h, backend="c",
-                    model=result.name, harness=str(result.harness), c_timing=timing)
+                    plant=setup.plant.name, model=result.name, harness=str(result.harness), c_timing=timing)
     return log

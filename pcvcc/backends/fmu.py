@@ -3,10 +3,10 @@ fmpy's FMU2Slave against the Python plant.
 
 generate (only changed files are rewritten) -> export the FMU (codegen/fmu.py, rebuilt only
 when an input changed) -> the master loop below. Each communication point t_n (every k
-periods) the master measures the plant, sets q(t_n) and a fresh seq, and calls doStep(t_n, k h);
-the plant (the Python backend's: Pinocchio's numeric kinematics) then holds the FMU's omega
-over [t_n, t_n + k h], period by period. The task's path is the FMU's built-in one (parameter
-`task`), so the FMU runs the same generated path as the C harness. The semantics of a doStep
+periods) the master reads the world (pcvcc.tasks.world: the run's plant, sensors and delay
+line), sets the reading and its seq, and calls doStep(t_n, k h); the world then holds the FMU's
+omega over [t_n, t_n + k h], period by period; the log holds the true state. The task's path is
+the FMU's built-in one (parameter `task`), so the FMU runs the same generated path as the C harness. The semantics of a doStep
 are firmware_sim/fmu2.c's, which pcvcc.backends.python.run_python(..., hold=k) repeats in
 Python; one log row per communication point, the same columns as the other backends.
 
@@ -32,6 +32,7 @@ from pcvcc.controller.params import ParamLayout
 from pcvcc.errors import PcvccError
 from pcvcc.tasks.log import RunLog, log_row
 from pcvcc.tasks.plant import Plant
+from pcvcc.tasks.world import World
 
 
 def prepare_fmu(setup: TaskSetup, *, generated_root: Path | None = None,
@@ -131,14 +132,16 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
         slave.setInteger([vr["task"], vr["solver"]], [task_index, 0])
         slave.setReal(vr_p, [float(v) for v in setup.params])
         slave.exitInitializationMode()
-        q = setup.q0.copy()
+        world = World(setup.config, setup.plant, setup.q0)
         for n in range(n_comm + 1):
             t_n = n * hold * h
+            q_meas, seq = world.read()
+            q = world.q
             r = plant.measure(q)
             r_p = np.asarray(setup.path(t_n)[0]).ravel()
             s = np.array(slave.getReal(vr_s))  # the state the step at t_n starts from
-            slave.setReal(vr_q, [float(v) for v in q])
-            slave.setInteger([vr["seq"]], [n + 1])  # fresh at every communication point
+            slave.setReal(vr_q, [float(v) for v in q_meas])
+            slave.setInteger([vr["seq"]], [seq])
             try:
                 slave.doStep(currentCommunicationPoint=t_n, communicationStepSize=hold * h)
             except FMICallException as exc:
@@ -152,7 +155,7 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
             if stopped is not None:
                 break
             if n < n_comm:
-                q = plant.advance_held(q, omega, h, hold)
+                world.advance(omega, h, hold)
             if progress is not None and (n % 100 == 0 or n == n_comm):
                 progress(n, n_comm)
         if stopped is None:
@@ -164,7 +167,8 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
             slave.freeInstance()
         finally:
             shutil.rmtree(unzipdir, ignore_errors=True)
-    meta = dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / h, backend="fmu", hold=hold,
+    meta = dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / h, backend="fmu", plant=setup.plant.name,
+                hold=hold,
                 comm_step_s=hold * h,
                 fmu=dict(path=str(exported.path), guid=exported.guid, rebuilt=exported.rebuilt))
     if stopped is not None:

@@ -8,9 +8,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from pcvcc.config.schema import Config, Task
-from pcvcc.controller.params import ParamLayout, task_parameters
-from pcvcc.controller.step import controller_step
+from pcvcc.config.schema import IDEAL, Config, PlantSpec, Task
+from pcvcc.controller.memory import memory_layout
+from pcvcc.controller.params import task_parameters
+from pcvcc.controller.step import config_step
 from pcvcc.errors import ConfigError
 from pcvcc.tasks.paths import path_function
 from pcvcc.tasks.robots import initial_configuration, robot_for
@@ -25,6 +26,7 @@ class TaskSetup:
         config: the robot's config at the run's rate (its period is the run's h).
         task: the task.
         scheme: "pcvcc" or "min-norm".
+        plant: the plant the run is against (the law is told its `controller` settings).
         q0: initial configuration (5 + 2m).
         r0: both hands' start points (6) [m].
         params: the step's parameter vector.
@@ -35,6 +37,7 @@ class TaskSetup:
     config: Config
     task: Task
     scheme: str
+    plant: PlantSpec
     q0: np.ndarray
     r0: np.ndarray
     params: np.ndarray
@@ -51,9 +54,13 @@ class TaskSetup:
         """Control periods in the task."""
         return self.config.periods(self.task)
 
+    def initial_memory(self) -> np.ndarray:
+        """The step's memory at the start: zeros (pcvcc.controller.memory)."""
+        return np.zeros(memory_layout(self.config.m, self.config.max_delay_periods).size)
 
-def setup_task(config: Config, task_name: str, *, scheme: str = "pcvcc",
-               rate_hz: float | None = None) -> TaskSetup:
+
+def setup_task(config: Config, task_name: str, *, scheme: str = "pcvcc", rate_hz: float | None = None,
+               plant: str = IDEAL) -> TaskSetup:
     """Resolve a task: initial state, parameters, desired path and the step at the rate.
 
     Args:
@@ -62,6 +69,7 @@ def setup_task(config: Config, task_name: str, *, scheme: str = "pcvcc",
         scheme: "pcvcc" or "min-norm".
         rate_hz: control rate (default: the config's); another rate is another model
             (Config.at_rate).
+        plant: the plant of the config's plant table to run against.
     """
     if scheme not in SCHEMES:
         raise ConfigError(f"unknown scheme {scheme!r}", value=scheme, allowed=SCHEMES)
@@ -69,13 +77,14 @@ def setup_task(config: Config, task_name: str, *, scheme: str = "pcvcc",
         raise ConfigError(f"rate must be a positive number of Hz, got {rate_hz!r}", value=rate_hz)
     config = config.at_rate(rate_hz)
     task = config.task(task_name)
+    spec = config.plant(plant)
     model = robot_for(config)
     q0 = initial_configuration(config, task.initial)
     r0 = np.asarray(model.r(q0)).ravel()
-    return TaskSetup(config=config, task=task, scheme=scheme, q0=q0, r0=r0,
-                     params=task_parameters(config, task, scheme=scheme),
+    return TaskSetup(config=config, task=task, scheme=scheme, plant=spec, q0=q0, r0=r0,
+                     params=task_parameters(config, task, scheme=scheme, settings=spec.controller),
                      path=path_function(task.path, task.duration, r0),
-                     step=controller_step(model, ParamLayout.for_arms(config.m), config.period, task.solver))
+                     step=config_step(config, model, task.solver))
 
 
 def hold_periods(setup: TaskSetup, comm_step: float | None) -> int:

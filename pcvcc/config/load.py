@@ -1,9 +1,10 @@
 """load_config: a TOML file (and its `extends` chain) to one resolved, checked Config.
 
 Three jobs, in order, each collecting every problem it finds before anything runs:
-1. structure: the tables and scalar fields (`_read_structure`);
+1. structure: the tables and scalar fields (`_read_structure`, `_read_monitors`);
 2. the arms: each URDF inspected for its joints and limits, which fixes m (`_inspect_arms`);
-3. what depends on m: the velocity bounds (`_read_bounds`) and the tasks (`_read_tasks`).
+3. what depends on m: the velocity bounds (`_read_bounds`), what the law is told
+   (`_read_controller`), the plants (`_read_plants`) and the tasks (`_read_tasks`).
 """
 
 from __future__ import annotations
@@ -14,12 +15,16 @@ from pathlib import Path
 from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader
-from pcvcc.config.schema import (PATH_KINDS, SOLVERS, Arm, Config, Gains, Initial, PathSpec, Platform, Target,
-                                 Task, default_of)
+from pcvcc.config.schema import (BASE_POSE_SOURCES, IDEAL, PATH_KINDS, SOLVERS, Arm, Config, ControllerSettings,
+                                 Gains, Initial, Monitors, PathSpec, PlantSpec, Platform, Target, Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, read_toml, resolve_path
 from pcvcc.model.urdf import ArmInfo, inspect_arm
 
-_TOP_LEVEL = {"name", "platform", "arms", "bounds", "controller", "faults", "gains", "initial", "tasks"}
+_TOP_LEVEL = {"name", "platform", "arms", "bounds", "controller", "faults", "gains", "initial", "monitors", "plants",
+              "tasks"}
+_CONTROLLER_SETTINGS = {"delay_periods", "lag_s", "gain_pose", "gain_wheels", "gain_joints"}
+_PLANT = {"description", "delay_periods", "lag_s", "velocity_limit", "encoder_rad", "joint_noise_rad", "pose_noise",
+          "slip", "base_pose", "seed", "controller"}
 _PLATFORM = {"a", "r_w", "x_l", "y_l", "x_r", "y_r", "z_m"}
 _INITIAL = {"theta_l", "theta_r", "mu", "x_sl", "y_sl"}
 _PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period"}
@@ -36,6 +41,10 @@ class _Structure:
     rate_hz: float
     kkt_floor: float
     stale_periods: int
+    max_delay_periods: int
+    monitors: Monitors
+    controller: dict            # the [controller] table (what the law is told needs m)
+    plants: dict                # the [plants] table
     gains: dict[str, float]     # the shared gains, defaults resolved
     initial: dict               # the [initial] table
     bounds: dict                # the [bounds] table
@@ -62,13 +71,16 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     infos = _inspect_arms(rd, st.arms)
     m = infos["left"].nq
     omega_min, omega_max = _read_bounds(rd, st.bounds, 2 + 2 * m)
+    controller = _read_controller(rd, st.controller, "controller", 2 + 2 * m, st.max_delay_periods)
+    plants = _read_plants(rd, st.plants, 2 + 2 * m, controller, st.max_delay_periods)
     tasks = _read_tasks(rd, st, m)
     rd.finish()
     return Config(name=st.name, source=text, platform=st.platform, left=st.arms["left"], right=st.arms["right"],
                   m=m, omega_min=omega_min, omega_max=omega_max, rate_hz=st.rate_hz,
                   theta_min=tuple(float(v) for side in ("left", "right") for v in infos[side].lower),
                   theta_max=tuple(float(v) for side in ("left", "right") for v in infos[side].upper),
-                  kkt_floor=st.kkt_floor, stale_periods=st.stale_periods, tasks=tasks)
+                  kkt_floor=st.kkt_floor, stale_periods=st.stale_periods, max_delay_periods=st.max_delay_periods,
+                  controller=controller, monitors=st.monitors, tasks=tasks, plants=plants)
 
 
 def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], config_dir: Path) -> _Structure:
@@ -91,7 +103,7 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
         frame = rd.string(at, "frame", f"arms.{side}")
         arms[side] = Arm(urdf=resolve_path(urdf, arm_dirs.get(side, config_dir)) if urdf else Path(), frame=frame)
 
-    ct = rd.table(data, "controller", "", {"rate_hz"}, required=False)
+    ct = rd.table(data, "controller", "", {"rate_hz", "max_delay_periods"} | _CONTROLLER_SETTINGS, required=False)
     ft = rd.table(data, "faults", "", {"kkt_floor", "stale_periods"}, required=False)
     gt = rd.table(data, "gains", "", set(_SHARED_GAINS), required=False)
     return _Structure(
@@ -99,6 +111,11 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
         rate_hz=rd.number(ct, "rate_hz", "controller", default=default_of(Config, "rate_hz"), positive=True),
         kkt_floor=rd.number(ft, "kkt_floor", "faults", default=default_of(Config, "kkt_floor"), positive=True),
         stale_periods=rd.count(ft, "stale_periods", "faults", default=default_of(Config, "stale_periods")),
+        max_delay_periods=rd.count(ct, "max_delay_periods", "controller",
+                                   default=default_of(Config, "max_delay_periods"), minimum=0),
+        monitors=_read_monitors(rd, rd.table(data, "monitors", "", set(Monitors.__dataclass_fields__), required=False)),
+        controller={k: v for k, v in ct.items() if k in _CONTROLLER_SETTINGS},
+        plants=data.get("plants", {}),
         gains={k: rd.number(gt, k, "gains", default=default_of(Gains, k), **_gain_sign(k)) for k in _SHARED_GAINS},
         initial=rd.table(data, "initial", "", _INITIAL),
         bounds=rd.table(data, "bounds", "", {"omega_max", "omega_min"}),
@@ -126,26 +143,101 @@ def _inspect_arms(rd: FieldReader, arms: dict[str, Arm]) -> dict[str, ArmInfo]:
     return infos
 
 
+def _per_channel(rd: FieldReader, table: dict, key: str, where: str, n_omega: int, default: Any = MISSING,
+                 *, nonneg: bool = False) -> tuple[float, ...]:
+    """A value per controlled velocity (wheels then joints): a scalar for all, or 2 + 2m entries."""
+    value = table.get(key, default)
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = [value] * n_omega
+    vec = rd.vector({key: value}, key, where)
+    if vec and len(vec) != n_omega:
+        rd.fail(f"{where}.{key}", f"has {len(vec)} entries, needs 1 or 2 + 2m = {n_omega}")
+    if nonneg and any(v < 0 for v in vec):
+        rd.fail(f"{where}.{key}", f"must be >= 0, got {list(vec)}")
+    return vec
+
+
 def _read_bounds(rd: FieldReader, bt: dict, n_omega: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """omega_min and omega_max, each a scalar (for all entries) or 2 + 2m entries; omega_min
     defaults to -omega_max."""
-
-    def bound_vector(key: str, default: Any) -> tuple[float, ...]:
-        value = bt.get(key, default)
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            value = [value] * n_omega
-        vec = rd.vector({key: value}, key, "bounds")
-        if vec and len(vec) != n_omega:
-            rd.fail(f"bounds.{key}", f"has {len(vec)} entries, needs 1 or 2 + 2m = {n_omega}")
-        return vec
-
-    omega_max = bound_vector("omega_max", MISSING)
-    omega_min = bound_vector("omega_min", [-v for v in omega_max] if omega_max else MISSING)
+    omega_max = _per_channel(rd, bt, "omega_max", "bounds", n_omega)
+    omega_min = _per_channel(rd, bt, "omega_min", "bounds", n_omega,
+                             [-v for v in omega_max] if omega_max else MISSING)
     if omega_max and omega_min and len(omega_max) == len(omega_min):
         for i, (lo, hi) in enumerate(zip(omega_min, omega_max)):
             if not lo < 0 < hi:
                 rd.fail("bounds", f"entry {i}: needs omega_min < 0 < omega_max, got [{lo}, {hi}]")
     return omega_min, omega_max
+
+
+def _read_monitors(rd: FieldReader, mt: dict) -> Monitors:
+    """The [monitors] table: thresholds of the tracking-lost and oscillation faults."""
+    kw = {k: rd.number(mt, k, "monitors", default=default_of(Monitors, k), positive=True)
+          for k in Monitors.__dataclass_fields__}
+    return Monitors(**kw)
+
+
+def _read_gain(rd: FieldReader, table: dict, key: str, where: str, default: float | None) -> float | None:
+    """An estimator gain in (0, 1], or "auto" (None) for the README's robustness rule."""
+    value = table.get(key, "auto" if default is None else default)
+    if value == "auto":
+        return None
+    gain = rd.number({key: value}, key, where)
+    if gain == gain and not 0 < gain <= 1:
+        rd.fail(f"{where}.{key}", f"must be in (0, 1] or \"auto\", got {value!r}")
+    return gain
+
+
+def _read_controller(rd: FieldReader, table: dict, where: str, n_omega: int, max_delay: int,
+                     base: ControllerSettings | None = None) -> ControllerSettings:
+    """What the law is told ([controller], or a plant's `controller` table over `base`)."""
+    base = base or ControllerSettings(lag_s=(0.0,) * n_omega)
+    delay = rd.count(table, "delay_periods", where, default=base.delay_periods, minimum=0)
+    if delay > max_delay:
+        rd.fail(f"{where}.delay_periods", f"is {delay}, but the step is generated for at most "
+                                          f"controller.max_delay_periods = {max_delay}")
+    return ControllerSettings(
+        delay_periods=delay,
+        lag_s=_per_channel(rd, table, "lag_s", where, n_omega, base.lag_s, nonneg=True),
+        **{k: _read_gain(rd, table, k, where, getattr(base, k)) for k in ("gain_pose", "gain_wheels", "gain_joints")})
+
+
+def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: ControllerSettings,
+                 max_delay: int) -> dict[str, PlantSpec]:
+    """The [plants.NAME] tables; `ideal` (today's exact plant) is always there."""
+    if not isinstance(plants_t, dict):
+        rd.fail("plants", f"must be a table of [plants.NAME] tables, got {plants_t!r}")
+        plants_t = {}
+    plants = {IDEAL: PlantSpec(name=IDEAL, description="the exact kinematic plant: fresh, exact measurements; "
+                                                       "servos that follow at once", controller=controller)}
+    for pname, pt in plants_t.items():
+        where = f"plants.{pname}"
+        if not isinstance(pt, dict):
+            rd.fail(where, "must be a table")
+            continue
+        rd.unknown(pt, where, _PLANT)
+        ctl_t = rd.table(pt, "controller", where, _CONTROLLER_SETTINGS, required=False)
+        noise = rd.vector(pt, "pose_noise", where, default=default_of(PlantSpec, "pose_noise"))
+        if noise and (len(noise) != 3 or min(noise) < 0):
+            rd.fail(f"{where}.pose_noise", f"needs 3 entries >= 0 (x_sp, y_sp [m], mu [rad]), got {list(noise)}")
+        slip = rd.number(pt, "slip", where, default=default_of(PlantSpec, "slip"), nonneg=True)
+        if slip >= 1:
+            rd.fail(f"{where}.slip", f"must be < 1 (a share of the wheel rates), got {slip!r}")
+        per_channel = lambda key: (_per_channel(rd, pt, key, where, n_omega, nonneg=True)  # noqa: E731
+                                   if key in pt else ())  # () = none: no lag, no saturation
+        plants[pname] = PlantSpec(
+            name=pname, description=rd.string(pt, "description", where, default=pname),
+            delay_periods=rd.count(pt, "delay_periods", where, default=0, minimum=0),
+            lag_s=per_channel("lag_s"), velocity_limit=per_channel("velocity_limit"),
+            encoder_rad=rd.number(pt, "encoder_rad", where, default=default_of(PlantSpec, "encoder_rad"), nonneg=True),
+            joint_noise_rad=rd.number(pt, "joint_noise_rad", where, default=default_of(PlantSpec, "joint_noise_rad"),
+                                      nonneg=True),
+            pose_noise=noise, slip=slip,
+            base_pose=rd.string(pt, "base_pose", where, default=default_of(PlantSpec, "base_pose"),
+                                choices=BASE_POSE_SOURCES),
+            seed=rd.count(pt, "seed", where, default=default_of(PlantSpec, "seed"), minimum=0),
+            controller=_read_controller(rd, ctl_t, f"{where}.controller", n_omega, max_delay, controller))
+    return plants
 
 
 def _joints(rd: FieldReader, table: dict, key: str, where: str, m: int, default: Any = MISSING) -> tuple[float, ...]:

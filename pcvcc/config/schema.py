@@ -15,8 +15,8 @@ from pcvcc.errors import ConfigError
 from pcvcc.model.platform import Platform
 from pcvcc.model.urdf import Arm
 
-__all__ = ["Arm", "Config", "Gains", "Initial", "PATH_KINDS", "PathSpec", "Platform", "SOLVERS", "Target", "Task",
-           "default_of"]
+__all__ = ["Arm", "BASE_POSE_SOURCES", "Config", "ControllerSettings", "Gains", "IDEAL", "Initial", "Monitors",
+           "PATH_KINDS", "PathSpec", "PlantSpec", "Platform", "SOLVERS", "Target", "Task", "default_of"]
 
 SOLVERS = ("tracking", "adjust")      # Eq. 27 and Eq. 37
 PATH_KINDS = ("ok", "hexagon", "none")
@@ -96,6 +96,60 @@ class Task:
 
 
 @dataclass(frozen=True)
+class ControllerSettings:
+    """What the law is told about the robot it drives: how old a measurement is when it arrives,
+    how its servos lag, and how far to trust each measurement (the step's estimator gains).
+
+    The defaults are the paper's law: a fresh, exact measurement every period and servos that
+    follow their command at once.
+    """
+
+    delay_periods: int = 0                 # a measurement's age on arrival [periods]
+    lag_s: tuple[float, ...] = ()          # each servo's first-order time constant [s] (2 + 2m; () = none)
+    gain_pose: float | None = None         # estimator gain of x_sp, y_sp, mu (1: trust fully; None: the rule)
+    gain_wheels: float | None = None       # ... of the wheel angles
+    gain_joints: float | None = None       # ... of the joint angles
+
+
+@dataclass(frozen=True)
+class Monitors:
+    """The step's monitors (each stops the robot and latches its fault bit)."""
+
+    track_lost_m: float = 0.01             # tracking counts as lost above this |r_p - r| [m] ...
+    track_lost_s: float = 0.2              # ... held this long [s]
+    oscillation_step: float = 0.3          # a change of a command this large counts [rad/s] ...
+    oscillation_window_s: float = 0.05     # ... and this many reversals of such changes ...
+    oscillation_reversals: float = 2.0     # ... within this window flag an oscillation [s]
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """A plant the controller can be run against: the robot as the sensors and motors make it.
+
+    Attributes besides the defaults' comments:
+        controller: what the law is told in this scenario (the config's [controller] settings
+            with the plant's own `controller` table on top).
+    """
+
+    name: str
+    description: str = ""
+    delay_periods: int = 0                 # the measurement is this many periods old [periods]
+    lag_s: tuple[float, ...] = ()          # first-order servo lag per channel, v' = (u - v)/tau [s]
+    velocity_limit: tuple[float, ...] = () # servo velocity saturation per channel [rad/s] (() = none)
+    encoder_rad: float = 0.0               # wheel and joint encoder resolution [rad] (0 = exact)
+    joint_noise_rad: float = 0.0           # Gaussian noise on each joint angle [rad]
+    pose_noise: tuple[float, ...] = (0.0, 0.0, 0.0)  # Gaussian noise on x_sp, y_sp [m] and mu [rad]
+    slip: float = 0.0                      # the platform moves with (1 - slip) of its wheel rates [-]
+    base_pose: str = "true"                # "true" (a localiser) or "odometry" (from the wheel encoders)
+    seed: int = 1                          # of the noise generator
+    controller: ControllerSettings = ControllerSettings()
+
+
+BASE_POSE_SOURCES = ("true", "odometry")
+IDEAL = "ideal"  # the plant every config has: today's exact kinematic plant
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole, resolved configuration of one robot."""
 
@@ -112,7 +166,11 @@ class Config:
     theta_max: tuple[float, ...] = ()
     kkt_floor: float = 1e-3             # KK' eigenvalue below which K counts as near singular [m^2]
     stale_periods: int = 10             # periods without a fresh measurement before the robot stops
+    max_delay_periods: int = 2          # the longest delay the generated step can be told [periods]
+    controller: ControllerSettings = ControllerSettings()
+    monitors: Monitors = Monitors()
     tasks: dict[str, Task] = field(default_factory=dict)
+    plants: dict[str, PlantSpec] = field(default_factory=dict)
 
     @property
     def n_omega(self) -> int:
@@ -134,6 +192,12 @@ class Config:
         if name not in self.tasks:
             raise ConfigError(f"unknown task {name!r}", value=name, allowed=sorted(self.tasks))
         return self.tasks[name]
+
+    def plant(self, name: str) -> PlantSpec:
+        """The plant called `name`; an unknown name lists the valid ones."""
+        if name not in self.plants:
+            raise ConfigError(f"unknown plant {name!r}", value=name, allowed=sorted(self.plants))
+        return self.plants[name]
 
     def periods(self, task: Task | str) -> int:
         """Control periods in a task's duration: round(duration / h)."""

@@ -12,7 +12,7 @@ import casadi as ca
 from pcvcc.controller import linalg
 
 
-def criterion_gains(t: ca.SX, P: dict[str, ca.SX], h: float) -> tuple[ca.SX, ca.SX, ca.SX]:
+def criterion_gains(t: ca.SX, P: dict[str, ca.SX], h: float | ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
     """The rows' convergence rates lambda1 g(t), lambda2, lambda3 g(t) with g = exp(t - rho).
 
     With a period h > 0 each rate k becomes k (1 - exp(-x)) / x, x = h alpha k: the exact
@@ -26,7 +26,7 @@ def criterion_gains(t: ca.SX, P: dict[str, ca.SX], h: float) -> tuple[ca.SX, ca.
     # errors make NaN)
     g = ca.exp(ca.fmin(t - P["rho"], G_EXPONENT_CAP))
     rates = (P["lambda1"] * g, P["lambda2"], P["lambda3"] * g)
-    if h <= 0:
+    if isinstance(h, (int, float)) and h <= 0:   # the continuous law (a symbolic h is a sampled one)
         return rates
     return tuple(k * _hold_factor(h * P["alpha"] * k) for k in rates)
 

@@ -1,49 +1,17 @@
-"""The kinematic plant: its formula (written once, for numpy and for CasADi), and the Python plant.
+"""The Python plant's geometry: the kinematic plant advanced and measured in Python.
 
-The plant integrates q' = N(q) omega under a zero-order hold (classic RK4, PLANT_SUBSTEPS steps
-per period). `hold_step` is the formula; the Python plant evaluates it on numpy arrays and
-codegen on SX symbols (the generated plant step), so the two agree to rounding of libm's cos and
-sin. The Python plant measures r with Pinocchio's numeric kinematics, not the symbolic model, so
-that each checks the other.
+Its motion is the world's formula (pcvcc.tasks.world.servo_step) for the ideal plant: the
+command applied at once, no slip, no saturation. It measures r with Pinocchio's numeric
+kinematics, not the symbolic model, so that each checks the other, and draws the robot.
 """
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
-import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from pcvcc.config.schema import Config
-from pcvcc.model.platform import Platform
-
-PLANT_SUBSTEPS = 4  # RK4 steps per control period
-
-# The array operations `hold_step` needs, for each kind of array it runs on.
-NUMPY = SimpleNamespace(cos=np.cos, sin=np.sin,
-                        stack=lambda x, y, mu, rest: np.concatenate([[x, y, mu], rest]))
-CASADI = SimpleNamespace(cos=ca.cos, sin=ca.sin, stack=ca.vertcat)
-
-
-def derivative(q, omega, pf: Platform, ops=NUMPY):
-    """q' = N(q) omega: nonholonomic platform (Eqs. 1-3, the notes' r_w / (2a)), wheels and joints
-    integrate their rates."""
-    v = pf.r_w / 2.0 * (omega[0] + omega[1])
-    return ops.stack(v * ops.cos(q[2]), v * ops.sin(q[2]), pf.r_w / (2.0 * pf.a) * (omega[1] - omega[0]),
-                     omega)
-
-
-def hold_step(q, omega, h: float, pf: Platform, ops=NUMPY, substeps: int = PLANT_SUBSTEPS):
-    """q after holding omega for h seconds (classic RK4, `substeps` steps of h / substeps)."""
-    dt = h / substeps
-    for _ in range(substeps):
-        k1 = derivative(q, omega, pf, ops)
-        k2 = derivative(q + dt / 2 * k1, omega, pf, ops)
-        k3 = derivative(q + dt / 2 * k2, omega, pf, ops)
-        k4 = derivative(q + dt * k3, omega, pf, ops)
-        q = q + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return q
+from pcvcc.config.schema import IDEAL, Config, PlantSpec
+from pcvcc.tasks.world import PLANT_SUBSTEPS, servo_step, world_layout, world_parameters
 
 
 def rotation(mu: float) -> np.ndarray:
@@ -64,6 +32,7 @@ class Plant:
         self.config = config
         self.m = config.m
         self.substeps = substeps
+        self._ideal = world_layout(config.m).unpack(world_parameters(config, PlantSpec(name=IDEAL)))
         pf = config.platform
         self._mounts = (np.array([pf.x_l, pf.y_l, pf.z_m]), np.array([pf.x_r, -pf.y_r, pf.z_m]))
         self._arms = []
@@ -73,7 +42,7 @@ class Plant:
 
     def advance(self, q: np.ndarray, omega: np.ndarray, h: float) -> np.ndarray:
         """q after holding omega for h seconds."""
-        return hold_step(q, omega, h, self.config.platform, NUMPY, self.substeps)
+        return servo_step(q, omega, omega, self._ideal, h, self.config.platform, substeps=self.substeps)[0]
 
     def advance_held(self, q: np.ndarray, omega: np.ndarray, h: float, periods: int) -> np.ndarray:
         """q after holding omega for `periods` control periods, integrated period by period (the

@@ -1,0 +1,192 @@
+"""The robot as its sensors and motors make it: a plant of the config's plant table (issue 11).
+
+The formulas are written once (`servo_step`, `sense`), for numpy and for CasADi: the Python world
+evaluates them on numpy arrays, codegen emits their SX twins as the generated plant step and
+sensor (the C world of firmware_sim/pcvcc_world.c calls those), so that Python and C agree to
+the bit. What only orchestrates (the delay line, the noise generator) is written in both.
+
+- Servos: each channel's command is saturated at `velocity_limit`, and its velocity follows it
+  with a first-order lag, v' = (u - v)/tau, integrated exactly: v(t) = u + (v0 - u) e^(-t/tau).
+  The platform moves with (1 - slip) of its wheels' rates; the wheel angles turn with the wheels.
+  The configuration integrates N(q) v(t) (RK4, PLANT_SUBSTEPS steps per period).
+- Sensors: wheel and joint angles are quantised to `encoder_rad` (round to nearest) plus Gaussian
+  noise; the pose (x_sp, y_sp, mu) is the true one plus Gaussian noise (a localiser) or is
+  dead-reckoned from the wheel encoders along arcs (`base_pose = "odometry"`, which no slip can
+  be seen in).
+- Delay: the reading the controller gets in period k was taken in period k - delay (the first
+  reading until then), with its own sequence counter.
+
+Every metric of a run is computed on the true state, never on the readings.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from types import SimpleNamespace
+
+import casadi as ca
+import numpy as np
+
+from pcvcc.config.schema import Config, PlantSpec
+from pcvcc.layout import Layout
+from pcvcc.model.platform import Platform
+from pcvcc.tasks.noise import Normal
+
+PLANT_SUBSTEPS = 4  # RK4 steps per control period
+NO_LIMIT = 1e300   # the velocity limit of a servo that does not saturate [rad/s]
+
+# name, size ("n" = 2 + 2m velocities, "nq" = 5 + 2m configuration entries), unit, description
+_FIELDS: tuple[tuple[str, str, str, str], ...] = (
+    ("lag_half", "n", "1", "each servo's lag decay over half an RK4 substep, exp(-h / (2 substeps tau)); 0: none"),
+    ("vel_limit", "n", "rad/s", "each servo's velocity saturation (1e300: none)"),
+    ("slip", "1", "1", "the platform moves with (1 - slip) of its wheel rates"),
+    ("enc_res", "nq", "rad", "encoder resolution of each entry of q (0: exact)"),
+    ("noise", "nq", "", "standard deviation of the Gaussian noise on each entry of q [m or rad]"),
+    ("odometry", "1", "1", "1: the pose reading is dead-reckoned from the wheel encoders"),
+)
+
+# The array operations the formulas need, for each kind of array they run on.
+NUMPY = SimpleNamespace(cos=np.cos, sin=np.sin, floor=np.floor, where=np.where,
+                        clamp=lambda x, lo, hi: np.minimum(np.maximum(x, lo), hi),
+                        stack=lambda *parts: np.concatenate([np.atleast_1d(p) for p in parts]))
+CASADI = SimpleNamespace(cos=ca.cos, sin=ca.sin, floor=ca.floor, where=ca.if_else,
+                         clamp=lambda x, lo, hi: ca.fmin(ca.fmax(x, lo), hi), stack=ca.vertcat)
+
+
+def world_layout(m: int) -> Layout:
+    """The layout of a plant's data vector w for arms of m joints."""
+    return Layout.of(_FIELDS, {"1": 1, "n": 2 + 2 * m, "nq": 5 + 2 * m})
+
+
+def world_parameters(config: Config, plant: PlantSpec) -> np.ndarray:
+    """The data vector w of `plant` at the config's period."""
+    n, nq = config.n_omega, config.nq
+    dt_half = config.period / (2 * PLANT_SUBSTEPS)
+    lag = np.asarray(plant.lag_s or (0.0,) * n, dtype=float)
+    enc = np.r_[np.zeros(3), np.full(nq - 3, plant.encoder_rad)]
+    noise = np.r_[plant.pose_noise, np.zeros(2), np.full(nq - 5, plant.joint_noise_rad)]
+    return world_layout(config.m).pack(dict(
+        lag_half=[np.exp(-dt_half / tau) if tau > 0 else 0.0 for tau in lag],
+        vel_limit=plant.velocity_limit or (NO_LIMIT,) * n, slip=plant.slip, enc_res=enc, noise=noise,
+        odometry=1.0 if plant.base_pose == "odometry" else 0.0))
+
+
+def _rates(q, v, pf: Platform, slip, ops):
+    """q' = N(q) v, the platform moving with (1 - slip) of the wheels' rates (Eqs. 1-3, the notes'
+    r_w / (2a)); wheel angles and joints integrate their rates."""
+    move = 1 - slip
+    forward = pf.r_w / 2.0 * (v[0] + v[1]) * move
+    return ops.stack(forward * ops.cos(q[2]), forward * ops.sin(q[2]), pf.r_w / (2.0 * pf.a) * (v[1] - v[0]) * move,
+                     v)
+
+
+def servo_step(q, v, u, w: dict, h: float, pf: Platform, ops=NUMPY, substeps: int = PLANT_SUBSTEPS):
+    """The configuration and servo velocities after the command u is held for h seconds.
+
+    Args:
+        q: configuration (5 + 2m); v: the servos' velocities (2 + 2m) [rad/s]; u: the command
+            [rad/s]; w: the plant's data, unpacked (world_layout).
+
+    Returns:
+        (q_next, v_next).
+    """
+    u = ops.clamp(u, -w["vel_limit"], w["vel_limit"])
+    lag = w["lag_half"]
+    # v at each half substep m: u + (v0 - u) lag^m; with no lag (0) the servo is at u from t = 0+
+    decay = ops.where(lag > 0, 1.0, 0.0)
+    gap = v - u
+    dt = h / substeps
+    for _ in range(substeps):
+        v0 = u + gap * decay
+        decay = decay * lag
+        v1 = u + gap * decay
+        decay = decay * lag
+        v2 = u + gap * decay
+        k1 = _rates(q, v0, pf, w["slip"], ops)
+        k2 = _rates(q + dt / 2 * k1, v1, pf, w["slip"], ops)
+        k3 = _rates(q + dt / 2 * k2, v1, pf, w["slip"], ops)
+        k4 = _rates(q + dt * k3, v2, pf, w["slip"], ops)
+        q = q + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return q, u + gap * decay
+
+
+def sense(q, z, odo, phi_prev, w: dict, pf: Platform, ops=NUMPY):
+    """A reading of the configuration q.
+
+    Args:
+        q: the true configuration; z: standard normal deviates, one per entry (0 where the noise
+            is 0); odo: the dead-reckoned pose (3) and phi_prev the wheel readings (2) of the
+            previous reading.
+
+    Returns:
+        (q_meas, odo_next): the reading, and the dead-reckoned pose after it.
+    """
+    res = w["enc_res"]
+    safe = ops.where(res > 0, res, 1.0)
+    angles = ops.where(res > 0, ops.floor(q / safe + 0.5) * safe, q) + w["noise"] * z
+    phi = angles[3:5]
+    dl, dr = phi[0] - phi_prev[0], phi[1] - phi_prev[1]
+    ds = pf.r_w / 2.0 * (dl + dr)
+    dmu = pf.r_w / (2.0 * pf.a) * (dr - dl)
+    heading = odo[2] + dmu / 2
+    odo_next = ops.stack(odo[0] + ds * ops.cos(heading), odo[1] + ds * ops.sin(heading), odo[2] + dmu)
+    pose = ops.where(w["odometry"] > 0.5, odo_next, angles[0:3])
+    return ops.stack(pose, angles[3:]), odo_next
+
+
+def servo_function(config: Config, name: str) -> ca.Function:
+    """servo_step as an SX Function name(q, v, u, w) -> (q_next, v_next), at the config's period."""
+    layout = world_layout(config.m)
+    q, v, u = ca.SX.sym("q", config.nq), ca.SX.sym("v", config.n_omega), ca.SX.sym("u", config.n_omega)
+    w = ca.SX.sym("w", layout.size)
+    q_next, v_next = servo_step(q, v, u, layout.unpack(w), config.period, config.platform, CASADI)
+    return ca.Function(name, [q, v, u, w], [q_next, v_next], ["q", "v", "u", "w"], ["q_next", "v_next"])
+
+
+def sense_function(config: Config, name: str) -> ca.Function:
+    """sense as an SX Function name(q, z, odo, phi_prev, w) -> (q_meas, odo_next)."""
+    layout = world_layout(config.m)
+    q, z = ca.SX.sym("q", config.nq), ca.SX.sym("z", config.nq)
+    odo, phi_prev = ca.SX.sym("odo", 3), ca.SX.sym("phi_prev", 2)
+    w = ca.SX.sym("w", layout.size)
+    q_meas, odo_next = sense(q, z, odo, phi_prev, layout.unpack(w), config.platform, CASADI)
+    return ca.Function(name, [q, z, odo, phi_prev, w], [q_meas, odo_next],
+                       ["q", "z", "odo", "phi_prev", "w"], ["q_meas", "odo_next"])
+
+
+class World:
+    """One run's plant: the true state, the servos, the sensors and the delay line.
+
+    Args:
+        config: the robot (at the run's rate).
+        plant: the plant scenario.
+        q0: the true initial configuration.
+    """
+
+    def __init__(self, config: Config, plant: PlantSpec, q0: np.ndarray):
+        layout = world_layout(config.m)
+        self.config, self.plant = config, plant
+        self.w = layout.unpack(world_parameters(config, plant))
+        self.q = np.array(q0, dtype=float)
+        self.v = np.zeros(config.n_omega)
+        self.odo = self.q[0:3].copy()   # odometry starts at the true pose, from the first wheel reading
+        self.phi_prev = sense(self.q, np.zeros(config.nq), self.odo, self.q[3:5], self.w, config.platform)[0][3:5]
+        self.normal = Normal(plant.seed)
+        self.readings: deque[tuple[np.ndarray, int]] = deque(maxlen=plant.delay_periods + 1)
+        self.taken = 0
+
+    def read(self) -> tuple[np.ndarray, int]:
+        """Take a reading of the true state now and deliver the one `delay` readings old (the
+        first until then): (q_meas, seq), seq counting readings from 1. The noise generator draws
+        one deviate per entry with noise, in q's order, every reading."""
+        z = np.array([self.normal() if s > 0 else 0.0 for s in self.w["noise"]])
+        q_meas, self.odo = sense(self.q, z, self.odo, self.phi_prev, self.w, self.config.platform)
+        self.phi_prev = q_meas[3:5]
+        self.taken += 1
+        self.readings.append((q_meas, self.taken))
+        return self.readings[0]
+
+    def advance(self, u: np.ndarray, h: float, periods: int = 1) -> None:
+        """Hold the command u for `periods` control periods of h seconds, period by period."""
+        for _ in range(periods):
+            self.q, self.v = servo_step(self.q, self.v, u, self.w, h, self.config.platform)
