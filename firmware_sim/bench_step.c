@@ -25,8 +25,8 @@
 
 #define MAX_STATES 20001L  /* states in the file, at most (ok-straight at 1 kHz has 10001) */
 #define MAX_CALLS 2000000L
-#define MAX_RECORD 256  /* doubles of all inputs together */
-#define MAX_OUT 256     /* doubles of all outputs together */
+#define MAX_RECORD 512  /* doubles of all inputs together */
+#define MAX_OUT 512     /* doubles of all outputs together */
 
 /* Settings: from the command line. */
 typedef struct {

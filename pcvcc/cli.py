@@ -11,6 +11,7 @@ from pcvcc.config import DEFAULT_CONFIG, load_config
 from pcvcc.errors import PcvccError
 
 BACKENDS = ("python", "c", "fmu")
+EXIT_STOPPED = 3  # the run ended with the robot stopped by a fault: tracking lost, oscillation, ...
 
 
 def _add_config(p: argparse.ArgumentParser) -> None:
@@ -20,7 +21,10 @@ def _add_config(p: argparse.ArgumentParser) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="pcvcc", description=__doc__)
+    ap = argparse.ArgumentParser(prog="pcvcc", description=__doc__,
+                                 epilog="exit status: 0 done; 1 a check failed (check-model, generate --check); "
+                                        "2 bad input (config, arguments, a build); 3 a run ended with the robot "
+                                        "stopped by a fault (tracking lost, oscillation, stale sensor, ...)")
     sub = ap.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run a task closed-loop and print its Table 2 figures")
@@ -30,6 +34,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--scheme", default="pcvcc", choices=("pcvcc", "min-norm"),
                      help="pcvcc (default) or min-norm: the same step with kappa = 0")
     run.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: the config's)")
+    run.add_argument("--plant", default="ideal", metavar="NAME",
+                     help="the plant of the config's plant table to run against (default: ideal; see --list)")
     run.add_argument("--comm-step", type=float, default=None, metavar="SECONDS",
                      help="communication step [s], a whole number of periods (default: one period): the fmu "
                           "backend's doStep, held the same way by the python backend")
@@ -59,6 +65,15 @@ def _parser() -> argparse.ArgumentParser:
     res.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
     _add_config(res)
 
+    rob = sub.add_parser("robustness", help="run every plant of the config on ok-straight in parallel; print the "
+                                            "table, write robustness.json and robustness.png")
+    rob.add_argument("--backend", default="python", choices=("python", "c"))
+    rob.add_argument("--jobs", type=int, default=None, help="processes at a time (default: one per CPU)")
+    rob.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    rob.add_argument("--out", type=Path, default=Path("results") / "robustness",
+                     help="folder of the runs, the JSON and the figure (default: %(default)s)")
+    _add_config(rob)
+
     fmu = sub.add_parser("fmu", help="export a config's controller as an FMI 2.0 Co-Simulation FMU")
     fmu.add_argument("--out", type=Path, default=None, help="the .fmu to write (default: build/fmu/<name>.fmu)")
     _add_config(fmu)
@@ -82,15 +97,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
     config = load_config(args.config)
     if args.list:
         for name, task in config.tasks.items():
-            print(f"{name:12s} {task.description}")
+            print(f"{name:22s} {task.description}")
+        for name, plant in config.plants.items():
+            print(f"plant {name:16s} {plant.description}")
         return 0
     if not args.task:
         raise PcvccError("run needs a task name", allowed=sorted(config.tasks))
     config.task(args.task)  # an unknown name fails here, listing the valid ones
+    config.plant(args.plant)
     from pcvcc.runs.session import run_task
 
     result = run_task(config, args.task, backend=args.backend, scheme=args.scheme, rate_hz=args.rate,
-                      out_dir=args.out, plots=not args.no_plots, comm_step=args.comm_step)
+                      out_dir=args.out, plots=not args.no_plots, comm_step=args.comm_step, plant=args.plant)
     if "stopped" in result.summary:
         print(f"pcvcc: the FMU stopped the run: {result.summary['stopped']}", file=sys.stderr)
     if args.json:
@@ -98,7 +116,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
     else:
         print(result.table())
         print(f"log and figures: {result.folder}")
-    return 0
+    return _exit_status(result.summary)
+
+
+def _exit_status(summary: dict) -> int:
+    """0, or EXIT_STOPPED when the run ended with the robot stopped by a fault (said on stderr)."""
+    from pcvcc.controller.step import FAULT_BITS, STOPPING_FAULTS
+
+    final = summary["final_fault"]
+    if not final & STOPPING_FAULTS:
+        return 0
+    names = ", ".join(name for name, bit in FAULT_BITS.items() if final & bit)
+    print(f"pcvcc: the run ended with the robot stopped (fault code {final}: {names}); "
+          f"fault periods per bit: {summary['fault_periods']}", file=sys.stderr)
+    return EXIT_STOPPED
 
 
 def _cmd_check_model(args: argparse.Namespace) -> int:
@@ -135,6 +166,14 @@ def _cmd_fmu(args: argparse.Namespace) -> int:
     return fmu_command(args.config, args.out)
 
 
+def _cmd_robustness(args: argparse.Namespace) -> int:
+    from pcvcc.runs.robustness import robustness_command
+
+    if args.jobs is not None and args.jobs < 1:
+        raise PcvccError(f"--jobs needs a whole number >= 1, got {args.jobs}", value=args.jobs)
+    return robustness_command(args.config, args.backend, args.jobs, args.json, args.out)
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from pcvcc.bench.run import BenchOptions, run_bench
     from pcvcc.codegen.build import default_build_dir
@@ -154,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return {"run": _cmd_run, "check-model": _cmd_check_model, "generate": _cmd_generate,
                 "build": _cmd_build, "results": _cmd_results, "bench": _cmd_bench,
-                "fmu": _cmd_fmu}[args.command](args)
+                "fmu": _cmd_fmu, "robustness": _cmd_robustness}[args.command](args)
     except PcvccError as exc:
         print(f"pcvcc: error: {exc}", file=sys.stderr)
         return 2

@@ -28,10 +28,11 @@ def test_json_prints_exactly_one_object_with_the_required_keys_and_progress_on_s
     assert done.returncode == 0, done.stderr
     obj = json.loads(done.stdout)          # the whole of stdout is one JSON object
     for key in ("x_sl_err", "y_sl_err", "max_abs_mu", "theta_l_err", "theta_r_err", "max_track_err",
-                "final_track_err", "max_abs_omega", "steps", "rate_hz", "backend", "scheme", "task"):
+                "final_track_err", "max_abs_omega", "steps", "rate_hz", "backend", "scheme", "task", "plant",
+                "chatter_rms", "bound_share", "fault_bits", "fault_periods", "final_fault"):
         assert key in obj, key
     assert obj["steps"] == 2500 and obj["rate_hz"] == 250.0 and obj["task"] == "adjust"
-    assert obj["fault_periods"] == 0
+    assert obj["fault_bits"] == obj["final_fault"] == 0 and set(obj["fault_periods"].values()) == {0}
     assert "100%" in done.stderr
     assert (tmp_path / "adjust-pcvcc-python" / "log.csv").is_file()
 

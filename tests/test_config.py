@@ -134,3 +134,36 @@ def test_bounds_must_straddle_zero(tmp_path):
     path = _write(tmp_path, "[bounds]\nomega_max = 1.5\nomega_min = 0.5\n")
     with pytest.raises(ConfigError, match="omega_min < 0 < omega_max"):
         load_config(path)
+
+
+def test_the_default_config_ships_the_plants_and_the_papers_law(config):
+    assert list(config.plants)[0] == "ideal"
+    for name in ("delay1", "delay2", "lag5", "delay1-lag5", "encoders", "base-noise", "delay1-lag5-noise",
+                 "delay2-as-1", "delay2-uncompensated", "slip-odometry"):
+        assert name in config.plants, name
+    ctl = config.controller
+    assert ctl.delay_periods == 0 and not any(ctl.lag_s) and ctl.gain_joints is None   # auto: the paper's law
+    assert config.plant("delay1").controller.delay_periods == 1
+    assert config.plant("delay2-uncompensated").controller == config.controller   # told nothing
+
+
+@pytest.mark.parametrize("text,match", [
+    ('[plants.x]\nwobble = 1\n', r"plants\.x\.wobble: unknown key"),
+    ('[plants.x]\nslip = 1.0\n', r"plants\.x\.slip: must be < 1"),
+    ('[plants.x]\nbase_pose = "gps"\n', r"plants\.x\.base_pose: got 'gps' \(allowed: true, odometry\)"),
+    ('[plants.x]\npose_noise = [1e-4, 1e-4]\n', r"plants\.x\.pose_noise: needs 3 entries"),
+    ('[plants.x]\nlag_s = [0.005, 0.005]\n', r"plants\.x\.lag_s: has 2 entries, needs 1 or 2 \+ 2m = 14"),
+    ('[plants.x]\ncontroller = { delay_periods = 3 }\n', r"plants\.x\.controller\.delay_periods: is 3, but the step is "
+                                                        r"generated for at most controller\.max_delay_periods = 2"),
+    ('[controller]\ngain_pose = 1.5\n', r"controller\.gain_pose: must be in \(0, 1\] or \"auto\""),
+    ('[controller]\ndelay_periods = -1\n', r"controller\.delay_periods: must be >= 0"),
+    ('[monitors]\ntrack_lost_m = 0\n', r"monitors\.track_lost_m: must be > 0"),
+])
+def test_a_bad_plant_controller_or_monitor_value_is_an_error_naming_the_field(tmp_path, text, match):
+    with pytest.raises(ConfigError, match=match):
+        load_config(_write(tmp_path, text))
+
+
+def test_an_unknown_plant_lists_the_valid_ones(config):
+    with pytest.raises(ConfigError, match=r"unknown plant 'mars'.*delay1"):
+        config.plant("mars")

@@ -158,13 +158,13 @@
 #define PCVCC_SIM_STEP_IN_HOLD 7
 #define PCVCC_SIM_STEP_IN_HOLD_SIZE 1
 #define PCVCC_SIM_STEP_IN_MEM 8
-#define PCVCC_SIM_STEP_IN_MEM_SIZE 100
+#define PCVCC_SIM_STEP_IN_MEM_SIZE 113
 #define PCVCC_SIM_STEP_OUT_OMEGA 0
 #define PCVCC_SIM_STEP_OUT_OMEGA_SIZE 14
 #define PCVCC_SIM_STEP_OUT_S_NEXT 1
 #define PCVCC_SIM_STEP_OUT_S_NEXT_SIZE 6
 #define PCVCC_SIM_STEP_OUT_MEM_NEXT 2
-#define PCVCC_SIM_STEP_OUT_MEM_NEXT_SIZE 100
+#define PCVCC_SIM_STEP_OUT_MEM_NEXT_SIZE 113
 #define PCVCC_SIM_STEP_OUT_FAULT 3
 #define PCVCC_SIM_STEP_OUT_FAULT_SIZE 1
 #define PCVCC_SIM_STEP_OUT_TRACK_ERR 4
@@ -231,23 +231,23 @@
 #define PCVCC_SIM_SENSE_SZ_IW 0
 #define PCVCC_SIM_SENSE_SZ_W 17
 #define PCVCC_SIM_SENSE_WORK_BYTES (5 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 17 * sizeof(casadi_real))
-/* sim_step_adjust: 2990 operations (3433 SX instructions) */
+/* sim_step_adjust: 3107 operations (3576 SX instructions) */
 #define PCVCC_SIM_STEP_ADJUST_SZ_ARG 9
 #define PCVCC_SIM_STEP_ADJUST_SZ_RES 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_IW 0
-#define PCVCC_SIM_STEP_ADJUST_SZ_W 380
-#define PCVCC_SIM_STEP_ADJUST_WORK_BYTES (9 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 380 * sizeof(casadi_real))
-/* sim_step_tracking: 3431 operations (3874 SX instructions) */
+#define PCVCC_SIM_STEP_ADJUST_SZ_W 393
+#define PCVCC_SIM_STEP_ADJUST_WORK_BYTES (9 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 393 * sizeof(casadi_real))
+/* sim_step_tracking: 3548 operations (4017 SX instructions) */
 #define PCVCC_SIM_STEP_TRACKING_SZ_ARG 9
 #define PCVCC_SIM_STEP_TRACKING_SZ_RES 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0
-#define PCVCC_SIM_STEP_TRACKING_SZ_W 387
-#define PCVCC_SIM_STEP_TRACKING_WORK_BYTES (9 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 387 * sizeof(casadi_real))
+#define PCVCC_SIM_STEP_TRACKING_SZ_W 400
+#define PCVCC_SIM_STEP_TRACKING_WORK_BYTES (9 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 400 * sizeof(casadi_real))
 /* The largest over all functions, and at least 1 so that each can size a C array */
 #define PCVCC_SIM_MAX_SZ_ARG 9
 #define PCVCC_SIM_MAX_SZ_RES 8
 #define PCVCC_SIM_MAX_SZ_IW 1
-#define PCVCC_SIM_MAX_SZ_W 387
+#define PCVCC_SIM_MAX_SZ_W 400
 
 /* Fault bits of the step's `fault` output (pcvcc/controller/step.py) */
 #define PCVCC_SIM_FAULT_INPUT 1
@@ -522,7 +522,7 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
 #define PCVCC_SIM_W_NOISE_SIZE 17
 #define PCVCC_SIM_W_ODOMETRY 63                          /* [1] 1: the pose reading is dead-reckoned from the wheel encoders */
 #define PCVCC_SIM_W_ODOMETRY_SIZE 1
-#define PCVCC_SIM_MEM_SIZE 100                           /* the step's memory (pcvcc/controller/memory.py), zeros at the start */
+#define PCVCC_SIM_MEM_SIZE 113                           /* the step's memory (pcvcc/controller/memory.py), zeros at the start */
 
 typedef struct {
   const char *name;
@@ -555,7 +555,7 @@ static const sim_plant sim_plants[PCVCC_SIM_N_PLANTS] = {
       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     },
     { /* ctl */
-      1.0, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      1.0, 0.3, 0.3, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     },
@@ -568,7 +568,7 @@ static const sim_plant sim_plants[PCVCC_SIM_N_PLANTS] = {
       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     },
     { /* ctl */
-      2.0, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      2.0, 0.3, 0.3, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     },
@@ -584,7 +584,7 @@ static const sim_plant sim_plants[PCVCC_SIM_N_PLANTS] = {
       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     },
     { /* ctl */
-      0.0, 0.7, 0.7, 0.7, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
+      0.0, 0.5, 0.5, 0.5, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
       0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
       0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
       0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.9063462346100908,
@@ -608,7 +608,7 @@ static const sim_plant sim_plants[PCVCC_SIM_N_PLANTS] = {
       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     },
     { /* ctl */
-      1.0, 0.5, 0.5, 0.5, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
+      1.0, 0.7, 0.7, 0.7, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
       0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
       0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.8187307530779818,
       0.8187307530779818, 0.8187307530779818, 0.8187307530779818, 0.9063462346100908,
@@ -687,7 +687,7 @@ static const sim_plant sim_plants[PCVCC_SIM_N_PLANTS] = {
       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     },
     { /* ctl */
-      1.0, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+      1.0, 0.3, 0.3, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     },

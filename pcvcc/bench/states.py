@@ -5,11 +5,12 @@ what a controller sees: the previous period's problem). They come from one Pytho
 of the task (`run_python`), whose wall time is also a whole-task measurement. A full bench uses
 every instant of the task; a quick one a seeded window of consecutive instants.
 
-The step's inputs at each state are the run's: t, q, s, r_p, dr_p, p from the log and the path,
-the sensor's sequence counter seq = k + 1 (a fresh measurement every period, as run_python feeds
-it) and the monitor state mon, which the log does not keep: it is reproduced by evaluating the
-step over the rows until mon_next of each row is the next row's mon (a fixed point reached in a
-few sweeps). The step's omega there must then be the logged one, which is checked.
+The step's inputs at each state are the run's: t, q, s, r_p, dr_p, p from the log and the path
+(the ideal plant: the measurement is the true q), the sensor's sequence counter seq = k + 1 (a
+fresh measurement every period, as run_python feeds it), hold = 1, and the step's memory mem,
+which the log does not keep: it is replayed by running the step over the rows in order, each
+row's mem_next the next row's mem. The step's omega there must then be the logged one, which is
+checked.
 """
 
 from __future__ import annotations
@@ -112,21 +113,18 @@ def _evaluate(step, inputs: list[np.ndarray]) -> dict[str, np.ndarray]:
     return {step.name_out(i): np.asarray(out[i]).reshape(-1, n).T for i in range(step.n_out())}
 
 
-def _monitor_inputs(step, core: dict, n_rows: int, max_sweeps: int = 10) -> dict:
-    """seq and mon along the whole run (see the module docstring); {} for a step without them."""
-    if "seq" not in step.name_in():
-        return {}
-    extra = dict(seq=np.arange(1, n_rows + 1, dtype=float)[:, None])
-    if "mon" not in step.name_in():
-        return extra
-    mon = np.zeros((n_rows, step.nnz_in(step.index_in("mon"))))
-    for _ in range(max_sweeps):
-        mon_next = _evaluate(step, _in_order(step, dict(core, mon=mon, **extra)))["mon_next"]
-        shifted = np.vstack([np.zeros((1, mon.shape[1])), mon_next[:-1]])
-        if np.array_equal(shifted, mon):
-            return dict(extra, mon=mon)
-        mon = shifted
-    raise PcvccError(f"the step's monitor state did not settle in {max_sweeps} sweeps over the log")
+def _replayed_inputs(step, core: dict, n_rows: int, initial_memory) -> dict:
+    """seq, hold and mem along the whole run (see the module docstring)."""
+    extra = dict(seq=np.arange(1, n_rows + 1, dtype=float)[:, None], hold=np.ones((n_rows, 1)))
+    mem = np.empty((n_rows, initial_memory.size))
+    mem[0] = initial_memory
+    rows = _in_order(step, dict(core, mem=mem, **extra))
+    i_mem, i_next = step.index_in("mem"), step.index_out("mem_next")
+    for k in range(n_rows - 1):
+        args = [block[k] for block in rows]
+        args[i_mem] = mem[k]
+        mem[k + 1] = np.asarray(step(*args)[i_next]).ravel()
+    return dict(extra, mem=mem)
 
 
 def sample_states(config: Config, *, window: int | None = None, seed: int = 6) -> BenchStates:
@@ -153,7 +151,7 @@ def sample_states(config: Config, *, window: int | None = None, seed: int = 6) -
     q_all = log.data[:, q_cols]
     core = dict(t=t_all[:, None], q=q_all, s=log.block("s"), r_p=r_p_all, dr_p=dr_p_all,
                 p=np.broadcast_to(setup.params, (n_rows, len(setup.params))))
-    extra = _monitor_inputs(setup.step, core, n_rows)
+    extra = _replayed_inputs(setup.step, core, n_rows, setup.initial_memory())
     states = BenchStates(setup=setup, log=log, python_wall_s=wall, rows=rows, t=t_all[rows], q=q_all[rows],
                          s=log.block("s")[rows], r=log.block("r")[rows], r_p=r_p_all[rows], dr_p=dr_p_all[rows],
                          omega=log.block("omega")[rows], extra={k: v[rows] for k, v in extra.items()})

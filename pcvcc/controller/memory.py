@@ -13,7 +13,7 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     ("last_seq", "1", "1", "the sequence counter of the last measurement"),
     ("age", "1", "1", "periods since the measurement was fresh"),
     ("lost", "1", "1", "periods the tracking error has stayed above track_lost_m"),
-    ("osc", "1", "1", "oscillation score: reversals of large command changes per period, smoothed"),
+    ("osc", "n", "1", "each command's oscillation score: its reversals of large changes per period, smoothed"),
     ("lost_latched", "1", "1", "1 once tracking was lost: the robot stays stopped"),
     ("osc_latched", "1", "1", "1 once an oscillation was flagged: the robot stays stopped"),
     ("u_prev", "n", "rad/s", "the command of the previous period (what the servos were given)"),

@@ -4,17 +4,16 @@ real robot's plant").
 A scalar model of the sampled loop: the plant integrates its servo's velocity, x+ = x + h v, the
 servo lags its command u with time constant tau, and the measurement arrives D periods old. The
 step predicts over the d periods it is told (its own commands through its lag model tau_c),
-corrects its estimate by G times the innovation, and commands the average velocity -c x_hat / h
-(c = h zeta lambda / (1 + h zeta lambda), the share of the error the implicit feedback removes in
-one period: about 0.99 with the paper's gains at 1 kHz). With D = d and tau = tau_c the loop is
+corrects its estimate by G times the innovation, and commands the velocity -c x_hat / h through
+the step's lag compensation (c = h zeta lambda / (1 + h zeta lambda), the share of the error the
+implicit feedback removes in one period: about 0.99 with the paper's gains at 1 kHz). With D = d and tau = tau_c the loop is
 exact for any G; a plant one period slower than told turns the predictor's missed motion into a
 delay in the loop, which at c = 0.99 and G = 1 is unstable for d >= 1 (spectral radius 1.3). A
 smaller G lets the model carry the estimate and the measurement correct it slowly, which keeps the
-mismatched loop stable. The rule picks the largest gain of CANDIDATES whose mismatched loops (one
-period more delay than told; a servo twice as slow as told) decay, over the feedback shares
-COVERED_C, no slower than the told loop's own slowest mode (the servo's lag, which no gain can
-speed up) or RADIUS_LIMIT, whichever is slower, plus SLACK. With nothing configured (no delay,
-no lag) it keeps the paper's law, G = 1.
+mismatched loop stable. The rule is minimax: of CANDIDATES, the gain whose worst mismatched loop
+(one period more delay than told, or a servo twice as slow, over the feedback shares COVERED_C)
+decays fastest, the largest of those within SLACK of it. With nothing configured (no delay, no
+lag) it keeps the paper's law, G = 1.
 """
 
 from __future__ import annotations
@@ -25,8 +24,7 @@ import numpy as np
 
 CANDIDATES = (1.0, 0.7, 0.5, 0.3, 0.2, 0.1)
 COVERED_C = (0.5, 0.9, 0.99)   # feedback shares of the paper's gains over KK''s eigenvalues
-RADIUS_LIMIT = 0.9             # spectral radius the mismatched loop may always reach ...
-SLACK = 0.01                   # ... or the told loop's own, plus this
+SLACK = 0.01                   # spectral radii this close count as equal: the larger gain wins
 
 
 def spectral_radius(c: float, gain: float, told_delay: int, delay: int, tau: float = 0.0, told_tau: float = 0.0,
@@ -37,6 +35,7 @@ def spectral_radius(c: float, gain: float, told_delay: int, delay: int, tau: flo
     beta = tau / h * (1 - lam)
     lam_c = math.exp(-h / told_tau) if told_tau > 0 else 0.0
     beta_c = told_tau / h * (1 - lam_c)
+    weight = (lam_c + beta_c) / 2   # the step's command for a lagging servo (params.controller_values)
     d, big_d = told_delay, delay
     # state: true x_k .. x_{k-D}, servo v, prior estimate, the estimate's history (d), model v
     n = big_d + 1 + 1 + 1 + d + 1
@@ -46,7 +45,7 @@ def spectral_radius(c: float, gain: float, told_delay: int, delay: int, tau: flo
         hist, vh = s[big_d + 3:big_d + 3 + d], s[big_d + 3 + d]
         corr = gain * (xs[big_d] - (hist[d - 1] if d else xh))
         xhat, hist = xh + corr, hist + corr
-        u = (-c * xhat / h - beta_c * vh) / (1 - beta_c)     # the average velocity -c x_hat / h
+        u = (-c * xhat / h - weight * vh) / (1 - weight)     # for the velocity -c x_hat / h
         x_next = xs[0] + u * h + (v - u) * beta * h
         v_next = u + (v - u) * lam
         xh_next = xhat + u * h + (vh - u) * beta_c * h
@@ -62,12 +61,14 @@ def robust_gain(delay_periods: int, lag_s: float, h: float) -> float:
     `lag_s` [s] (the largest of the configured channels), at period h [s]."""
     if delay_periods == 0 and lag_s == 0:
         return 1.0
-    tau = lag_s / h
-    for gain in CANDIDATES:
-        told = max(spectral_radius(c, gain, delay_periods, delay_periods, tau, tau) for c in COVERED_C)
-        worst = max(max(spectral_radius(c, gain, delay_periods, delay_periods + 1, tau, tau),
-                        spectral_radius(c, gain, delay_periods, delay_periods, 2 * tau, tau))
-                    for c in COVERED_C)
-        if worst <= max(RADIUS_LIMIT, told) + SLACK:
-            return gain
-    return CANDIDATES[-1]
+    worst = {gain: worst_radius(gain, delay_periods, lag_s / h) for gain in CANDIDATES}
+    best = min(worst.values())
+    return max(gain for gain, radius in worst.items() if radius <= best + SLACK)
+
+
+def worst_radius(gain: float, delay_periods: int, tau: float) -> float:
+    """The largest spectral radius of the loops the rule guards against, over COVERED_C: the
+    plant one period later than told, and its servo twice as slow (tau in periods)."""
+    return max(max(spectral_radius(c, gain, delay_periods, delay_periods + 1, tau, tau),
+                   spectral_radius(c, gain, delay_periods, delay_periods, 2 * tau, tau))
+               for c in COVERED_C)

@@ -39,7 +39,7 @@ lurch):
 - a computation that overflows anyway (inputs near 1e300): omega = 0, s kept, FAULT_OVERFLOW;
 - tracking lost: the error above `track_lost_m` for `track_lost_periods` (tracking solver):
   FAULT_TRACKING, latched: the robot stays stopped;
-- oscillation: reversals of large command changes (`osc_step`) at a rate (smoothed by
+- oscillation: a command whose large changes (`osc_step`) reverse at a rate (smoothed by
   `osc_rate`) above `osc_threshold`: a limit cycle or chatter, FAULT_OSCILLATION, latched.
 Joint velocities are cut so that no joint passes its URDF limit within the period, and omega
 never leaves [omega_min, omega_max].
@@ -280,11 +280,13 @@ def controller_step(model, layout: ParamLayout, h: float, solver: str = "trackin
         lost_next = M["lost"] * 0   # no end-effector task, no tracking to lose
     du = omega_new - M["u_prev"]
     big = ca.fabs(du) > P["osc_step"]
-    reversal = _any([ca.logic_and(big[i], du[i] * M["du_last"][i] < 0) for i in range(du.shape[0])])
+    # per command: one swing out and back is a reversal, a limit cycle reverses again and again
+    reversal = ca.logic_and(big, du * M["du_last"] < 0)
     osc_next = ca.if_else(healthy, M["osc"] + P["osc_rate"] * (reversal - M["osc"]), M["osc"])
     du_last_next = ca.if_else(ca.logic_and(healthy, big), du, M["du_last"])
     lost_latched = ca.logic_or(M["lost_latched"] > 0, lost_next >= P["track_lost_periods"])
-    osc_latched = ca.logic_or(M["osc_latched"] > 0, osc_next > P["osc_threshold"])
+    osc_latched = ca.logic_or(M["osc_latched"] > 0, _any([osc_next[i] > P["osc_threshold"]
+                                                         for i in range(osc_next.shape[0])]))
     run = _all([healthy, ca.logic_not(lost_latched), ca.logic_not(osc_latched)])
     fault = (FAULT_INPUT * in_bad
              + FAULT_SINGULAR * ca.logic_and(inputs_ok, singular)

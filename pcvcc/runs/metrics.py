@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from pcvcc.config.schema import Task
+from pcvcc.controller.step import FAULT_BITS
 from pcvcc.tasks.log import RunLog
 
 # Table 2 of the paper, PCVCC row and VOA [5] row: the figures to beat.
@@ -15,12 +16,28 @@ PAPER_PCVCC = dict(zip(TABLE2_KEYS, (6.08e-6, 9.35e-5, 1.14e-2, 1.11e-4, 1.00e-4
 PAPER_VOA = dict(zip(TABLE2_KEYS, (2.14e-2, 7.24e-2, 3.04e-1, 1.59e-1, 1.63e-1, 6.23e-3)))
 
 
+def chatter_rms(omega: np.ndarray) -> float:
+    """The largest, over the channels, RMS of a command's change from one row to the next [rad/s]."""
+    if len(omega) < 2:
+        return 0.0
+    return float(np.sqrt(np.mean(np.diff(omega, axis=0) ** 2, axis=0)).max())
+
+
+def fault_summary(fault: np.ndarray) -> tuple[int, dict[str, int]]:
+    """The fault bits a run ever raised (OR over its rows), and the rows each bit was set in."""
+    codes = fault.astype(np.int64)
+    return int(np.bitwise_or.reduce(codes)) if len(codes) else 0, \
+        {name: int(np.count_nonzero(codes & bit)) for name, bit in FAULT_BITS.items()}
+
+
 def run_metrics(log: RunLog, task: Task) -> dict[str, float]:
-    """The figures of one run, read at the last logged instant T."""
+    """The figures of one run, read at the last logged instant T. The log holds the true state
+    (whatever the controller was told), so every figure is on the true state."""
     tg = task.target
     theta_l, theta_r = log.block("theta_l"), log.block("theta_r")
     track = log.col("track_err")
     x_sp, y_sp = log.col("x_sp"), log.col("y_sp")
+    bits, per_bit = fault_summary(log.col("fault"))
     return dict(
         x_sl_err=float(abs(log.col("x_sl")[-1] - tg.x_p)),
         y_sl_err=float(abs(log.col("y_sl")[-1] - tg.y_p)),
@@ -33,7 +50,9 @@ def run_metrics(log: RunLog, task: Task) -> dict[str, float]:
         max_sp_travel=float(np.max(np.hypot(x_sp - x_sp[0], y_sp - y_sp[0]))),
         final_sp_offset=float(np.hypot(x_sp[-1] - x_sp[0], y_sp[-1] - y_sp[0])),
         final_mu=float(log.col("mu")[-1]),
-        fault_periods=int(np.count_nonzero(log.col("fault"))),
+        chatter_rms=chatter_rms(log.block("omega")),
+        bound_share=float(np.mean(np.any(log.block("active") != 0, axis=1))),
+        fault_bits=bits, fault_periods=per_bit,
     )
 
 

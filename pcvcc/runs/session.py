@@ -7,7 +7,7 @@ from pathlib import Path
 
 from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import hold_periods, setup_task
-from pcvcc.config.schema import Config
+from pcvcc.config.schema import IDEAL, Config
 from pcvcc.errors import ConfigError
 from pcvcc.files import write_json
 from pcvcc.progress import ProgressBar
@@ -30,14 +30,16 @@ class RunResult:
 
 def run_task(config: Config, task_name: str, *, backend: str = "python", scheme: str = "pcvcc",
              rate_hz: float | None = None, out_dir: Path = Path("results"), plots: bool = True,
-             progress: bool = True, comm_step: float | None = None) -> RunResult:
-    """Run `task_name` on `backend` and write log.csv, results.json and the figures.
+             progress: bool = True, comm_step: float | None = None, plant: str = IDEAL) -> RunResult:
+    """Run `task_name` on `backend` against `plant` and write log.csv, results.json and the figures.
 
     `comm_step` [s] (a whole number k of periods; default one period) is the communication step
     of the "fmu" backend; the "python" backend holds the same way (run_python(hold=k)); the "c"
-    harness steps every period only. With k > 1 the folder name ends in "-hold<k>".
+    harness steps every period only. The folder is results/<task>-<scheme>-<backend>, with
+    "-<plant>" for a plant other than ideal and "-hold<k>" for k > 1. The summary's
+    `final_fault` is the last row's fault code: a run that ended with the robot stopped failed.
     """
-    setup = setup_task(config, task_name, scheme=scheme, rate_hz=rate_hz)
+    setup = setup_task(config, task_name, scheme=scheme, rate_hz=rate_hz, plant=plant)
     hold = hold_periods(setup, comm_step)
     bar = ProgressBar(f"{task_name} ({backend})") if progress else None
     if backend == "python":
@@ -57,7 +59,7 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
         raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python", "c", "fmu"))
     summary = run_metrics(log, setup.task)
     summary.update(steps=setup.steps, rate_hz=1.0 / setup.h, backend=backend, scheme=scheme,
-                   task=task_name, config=config.name)
+                   task=task_name, config=config.name, plant=plant, final_fault=int(log.col("fault")[-1]))
     if "c_timing" in log.meta:
         summary["c_timing"] = log.meta["c_timing"]
     if backend == "fmu" or hold != 1:
@@ -65,7 +67,8 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     for key in ("fmu", "stopped"):
         if key in log.meta:
             summary[key] = log.meta[key]
-    folder = Path(out_dir) / (f"{task_name}-{scheme}-{backend}" + (f"-hold{hold}" if hold != 1 else ""))
+    folder = Path(out_dir) / (f"{task_name}-{scheme}-{backend}" + (f"-{plant}" if plant != IDEAL else "")
+                              + (f"-hold{hold}" if hold != 1 else ""))
     log.write_csv(folder / "log.csv")
     write_json(folder / "results.json", summary)
     if plots:

@@ -1,6 +1,7 @@
 """Each generated function, compiled, against the CasADi Function it came from (1e-12, relative
 where values exceed 1) at 1000 seeded inputs in realistic ranges; the plant and the measurement
-also against the Python plant's numpy RK4 and Pinocchio's numeric kinematics."""
+also against the Python world's numpy formulas (servos, sensors) and Pinocchio's numeric
+kinematics."""
 
 from __future__ import annotations
 
@@ -10,8 +11,10 @@ import pytest
 
 from pcvcc.codegen import functions
 from pcvcc.codegen.load import CompiledFunction, load_library
+from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout, task_parameters
 from pcvcc.model.urdf import inspect_arm
+from pcvcc.tasks import world
 from pcvcc.tasks.plant import Plant
 from pcvcc.tasks.schemes import SCHEMES
 
@@ -19,7 +22,7 @@ N_SAMPLES = 1000
 TOL = 1e-12
 SEED = 20240604
 
-NAMES = ["sim_step_tracking", "sim_step_adjust", "sim_plant_step", "sim_measure", "sim_path_ok_straight",
+NAMES = ["sim_step_tracking", "sim_step_adjust", "sim_plant_step", "sim_sense", "sim_measure", "sim_path_ok_straight",
          "sim_path_ok_spin", "sim_path_adjust", "sim_path_adjust_rho0", "sim_path_hexagon", "sim_path_soak"]
 
 
@@ -51,10 +54,11 @@ class Sampler:
 
     def p(self, n: int) -> np.ndarray:
         rng, L = self.rng, self.layout
-        tasks = list(self.config.tasks.values())
+        tasks, plants = list(self.config.tasks.values()), list(self.config.plants.values())
         out = np.empty((n, L.size))
         for k in range(n):
-            p = task_parameters(self.config, tasks[rng.integers(len(tasks))], scheme=SCHEMES[rng.integers(2)])
+            p = task_parameters(self.config, tasks[rng.integers(len(tasks))], scheme=SCHEMES[rng.integers(2)],
+                                settings=plants[rng.integers(len(plants))].controller)
             for name in ("zeta", "sigma", "alpha", "lambda1", "lambda2", "lambda3", "b"):
                 p[L.field(name).offset] *= np.exp(rng.uniform(-0.7, 0.7))
             for name, spread in (("rho", 2.0), ("x_p", 0.5), ("y_p", 0.5), ("theta_lp", 0.3), ("theta_rp", 0.3)):
@@ -62,6 +66,23 @@ class Sampler:
                 p[f.offset:f.offset + f.size] += rng.uniform(-spread, spread, f.size)
             out[k] = p
         return out
+
+    def memory(self, q: np.ndarray) -> np.ndarray:
+        """Memories the step meets: counters, scores and latches, commands in their bounds, estimates
+        near the measured q."""
+        rng, n = self.rng, len(q)
+        layout = memory_layout(self.config.m, self.config.max_delay_periods)
+        drawn = dict(readings=rng.integers(0, 300, n), last_seq=rng.integers(0, 3, n), age=rng.integers(0, 15, n),
+                     lost=rng.integers(0, 300, n), osc=rng.uniform(0, 0.1, (n, self.config.n_omega)),
+                     lost_latched=rng.integers(0, 2, n) * (rng.uniform(size=n) < 0.1),
+                     osc_latched=rng.integers(0, 2, n) * (rng.uniform(size=n) < 0.1),
+                     u_prev=rng.uniform(self.config.omega_min, self.config.omega_max, (n, self.config.n_omega)),
+                     du_last=rng.uniform(-1, 1, (n, self.config.n_omega)),
+                     v_est=rng.uniform(self.config.omega_min, self.config.omega_max, (n, self.config.n_omega)),
+                     q_est=q + rng.normal(0, 1e-3, q.shape),
+                     q_hist=np.tile(q, self.config.max_delay_periods) + rng.normal(0, 1e-3, (n, q.shape[1]
+                                                                                               * self.config.max_delay_periods)))
+        return np.array([layout.pack({k: v[i] for k, v in drawn.items()}) for i in range(n)])
 
     def inputs(self, f, n: int) -> list[np.ndarray]:
         """One (n, size) array per input of f."""
@@ -87,8 +108,22 @@ class Sampler:
             elif name == "seq":
                 # fresh about half the time, repeated (stale counting) the other half
                 drawn[name] = rng.integers(0, 3, (n, 1)).astype(float)
-            elif name == "mon":
-                drawn[name] = np.c_[rng.integers(0, 3, n), rng.integers(0, 15, n)].astype(float)
+            elif name == "hold":
+                drawn[name] = rng.choice([1.0, 1.0, 1.0, 2.0, 10.0], (n, 1))
+            elif name == "mem":
+                drawn[name] = self.memory(drawn.get("q", self.q(n)))
+            elif name in ("v", "u"):
+                drawn[name] = rng.uniform(self.config.omega_min, self.config.omega_max, (n, size))
+            elif name == "w":
+                plants = list(self.config.plants.values())
+                drawn[name] = np.array([world.world_parameters(self.config, plants[rng.integers(len(plants))])
+                                        for _ in range(n)])
+            elif name == "z":
+                drawn[name] = rng.normal(0, 1, (n, size))
+            elif name == "odo":
+                drawn[name] = drawn["q"][:, 0:3] + rng.normal(0, 0.01, (n, 3))
+            elif name == "phi_prev":
+                drawn[name] = drawn["q"][:, 3:5] + rng.normal(0, 0.01, (n, 2))
             else:
                 raise AssertionError(f"{f.name()}: no sampler for input {name!r}; add one")
         return [drawn[name] for name in f.name_in()]
@@ -123,16 +158,29 @@ def test_compiled_function_equals_its_casadi_function(name, config, robot, roles
                                   f"entry {worst[1]}: C {got[j][worst]!r} vs CasADi {want[worst]!r}")
 
 
-def test_compiled_plant_step_equals_the_python_plant(config, robot, library):
-    plant, compiled = Plant(config), CompiledFunction(library, "sim_plant_step")
-    sampler = Sampler(config, robot, np.random.default_rng(SEED))
-    qs, omegas = sampler.q(N_SAMPLES), np.random.default_rng(SEED + 1).uniform(
-        config.omega_min, config.omega_max, (N_SAMPLES, config.n_omega))
+def test_compiled_plant_step_and_sensor_equal_the_python_world_on_every_plant(config, robot, library):
+    plant_step, sense = CompiledFunction(library, "sim_plant_step"), CompiledFunction(library, "sim_sense")
+    layout = world.world_layout(config.m)
+    rng = np.random.default_rng(SEED + 1)
+    qs = Sampler(config, robot, np.random.default_rng(SEED)).q(N_SAMPLES)
     worst = 0.0
-    for q, omega in zip(qs, omegas):
-        want = plant.advance(q, omega, config.period)
-        worst = max(worst, float(np.max(np.abs(compiled(q, omega)[0] - want) / np.maximum(1.0, np.abs(want)))))
-    assert worst <= 1e-15, f"C plant vs numpy plant: relative {worst:.2e}"
+    for k, q in enumerate(qs):
+        spec = list(config.plants.values())[k % len(config.plants)]
+        w = world.world_parameters(config, spec)
+        v, u = (rng.uniform(config.omega_min, config.omega_max) for _ in range(2))
+        want_q, want_v = world.servo_step(q, v, u, layout.unpack(w), config.period, config.platform)
+        got_q, got_v = plant_step(q, v, u, w)
+        z, odo, phi = rng.normal(0, 1, q.size), q[:3] + rng.normal(0, 0.01, 3), q[3:5] + rng.normal(0, 0.01, 2)
+        want_meas, want_odo = world.sense(q, z, odo, phi, layout.unpack(w), config.platform)
+        got_meas, got_odo = sense(q, z, odo, phi, w)
+        for got, want in ((got_q, want_q), (got_v, want_v), (got_meas, want_meas), (got_odo, want_odo)):
+            worst = max(worst, float(np.max(np.abs(got - want) / np.maximum(1.0, np.abs(want)))))
+    assert worst == 0.0, f"C world vs numpy world: relative {worst:.2e} (they are the same formula)"
+    # the ideal plant is the Python plant's motion
+    ideal = Plant(config)
+    for q, u in zip(qs[:50], rng.uniform(config.omega_min, config.omega_max, (50, config.n_omega))):
+        np.testing.assert_array_equal(plant_step(q, u, u, world.world_parameters(config, config.plant("ideal")))[0],
+                                      ideal.advance(q, u, config.period))
 
 
 def test_compiled_measurement_equals_pinocchio_numeric_kinematics(config, robot, library):

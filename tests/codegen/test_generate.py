@@ -79,7 +79,7 @@ def test_symbols_carry_the_config_name(c_model):
     header = (c_model.report.out_dir / "sim_controller.h").read_text()
     assert "int sim_step_tracking(" in header and "int sim_step_adjust(" in header
     assert set(c_model.report.functions) == {
-        "sim_step_tracking", "sim_step_adjust", "sim_plant_step", "sim_measure",
+        "sim_step_tracking", "sim_step_adjust", "sim_plant_step", "sim_sense", "sim_measure",
         *(f"sim_path_{t.replace('-', '_')}"
           for t in ("ok-straight", "ok-spin", "adjust", "adjust-rho0", "hexagon", "soak"))}
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from pcvcc.controller.dnn import dnn_rhs
+from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout, task_parameters
 from pcvcc.controller.step import controller_step
 from pcvcc.tasks.robots import initial_configuration
@@ -23,9 +24,14 @@ def _arr(x):
     return np.asarray(x).ravel()
 
 
+def _memory(config):
+    """The step's memory at the start: zeros."""
+    return np.zeros(memory_layout(config.m, config.max_delay_periods).size)
+
+
 def _healthy(step, t, q, s, r_p, dr_p, p):
-    """One call with a fresh measurement (seq 1 after the zero monitor state)."""
-    return step(t, q, s, r_p, dr_p, p, 1.0, np.zeros(2))
+    """One call with a fresh measurement (seq 1 after the zero memory), the command held one period."""
+    return step(t, q, s, r_p, dr_p, p, 1.0, 1.0, np.zeros(step.size1_in(step.index_in("mem"))))
 
 
 def _inside_bounds_state(config, robot, rng):
@@ -41,9 +47,10 @@ def _inside_bounds_state(config, robot, rng):
 
 def test_step_has_named_inputs_and_outputs(config, robot, layout):
     step = controller_step(robot, layout, 1e-3)
-    assert step.name_in() == ["t", "q", "s", "r_p", "dr_p", "p", "seq", "mon"]
-    assert step.name_out() == ["omega", "s_next", "mon_next", "fault", "track_err", "active", "r", "s_l"]
+    assert step.name_in() == ["t", "q", "s", "r_p", "dr_p", "p", "seq", "hold", "mem"]
+    assert step.name_out() == ["omega", "s_next", "mem_next", "fault", "track_err", "active", "r", "s_l"]
     assert step.size_in(5) == (layout.size, 1)
+    assert step.size_in(8) == step.size_out(2) == (memory_layout(config.m, config.max_delay_periods).size, 1)
 
 
 def test_equilibrium_of_eq_27_is_kept_exactly(config, robot, layout):
@@ -109,9 +116,9 @@ def test_sampled_loop_at_1khz_with_paper_gains_is_stable_from_a_1cm_error(config
     r_p = plant.measure(q) + np.array([0.01, 0.0, -0.005, 0.0, 0.006, 0.0])  # hold a fixed target
     s = np.zeros(6)
     errs = []
-    mon = np.zeros(2)
+    mem = _memory(config)
     for k in range(400):
-        omega, s, mon, fault, err = (_arr(v) for v in step(k * h, q, s, r_p, np.zeros(6), p, k + 1, mon)[:5])
+        omega, s, mem, fault, err = (_arr(v) for v in step(k * h, q, s, r_p, np.zeros(6), p, k + 1, 1, mem)[:5])
         assert fault[0] == 0
         errs.append(float(err[0]))
         assert np.all(np.abs(omega) <= 1.5 + 1e-12) and np.all(np.isfinite(s))

@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
 from pcvcc.codegen.load import CompiledFunction, load_library
+from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout, task_parameters
 from pcvcc.controller.step import FAULT_INPUT, FAULT_SINGULAR, FAULT_STALE
 from pcvcc.tasks.robots import initial_configuration
@@ -28,6 +29,14 @@ def step(c_model):
 @pytest.fixture(scope="module")
 def layout(config):
     return ParamLayout.for_arms(config.m)
+
+
+def _memory(config, last_seq: float = 0.0) -> np.ndarray:
+    """The step's memory at the start (zeros), having last seen sequence counter `last_seq`."""
+    memory = memory_layout(config.m, config.max_delay_periods)
+    mem = np.zeros(memory.size)
+    mem[memory.field("last_seq").offset] = last_seq
+    return mem
 
 
 def _case(data, config, layout, *, near_task: bool):
@@ -68,10 +77,10 @@ def test_outputs_are_finite_bounded_and_the_fault_code_is_exact(data, step, conf
     p = inputs["p"]
     lo = p[layout.field("omega_min").offset:][:config.n_omega]
     hi = p[layout.field("omega_max").offset:][:config.n_omega]
-    seq, mon = 7.0, np.array([6.0, 0.0])   # a fresh measurement
-    omega, s_next, mon_next, fault, track_err, active, r, s_l = step(
-        inputs["t"], inputs["q"], inputs["s"], inputs["r_p"], inputs["dr_p"], p, seq, mon)
-    for name, v in dict(omega=omega, s_next=s_next, mon_next=mon_next, track_err=track_err, active=active,
+    seq, mem = 7.0, _memory(config, last_seq=6.0)   # a fresh measurement
+    omega, s_next, mem_next, fault, track_err, active, r, s_l = step(
+        inputs["t"], inputs["q"], inputs["s"], inputs["r_p"], inputs["dr_p"], p, seq, 1.0, mem)
+    for name, v in dict(omega=omega, s_next=s_next, mem_next=mem_next, track_err=track_err, active=active,
                         r=r, s_l=s_l).items():
         assert np.all(np.isfinite(v)), f"{name} not finite: {v}"
     if poisoned and not np.all(np.isfinite(p[layout.field("omega_min").offset:][:2 * config.n_omega])):
@@ -101,7 +110,8 @@ def test_inputs_near_overflow_still_give_finite_bounded_outputs(data, exponent, 
     inputs = _case(data, config, layout, near_task=True)
     name = data.draw(st.sampled_from(["q", "s", "r_p", "dr_p"]))
     inputs[name][data.draw(st.integers(0, inputs[name].size - 1))] = data.draw(st.sampled_from([-1, 1])) * 10.0 ** exponent
-    out = step(inputs["t"], inputs["q"], inputs["s"], inputs["r_p"], inputs["dr_p"], inputs["p"], 7.0, np.array([6.0, 0.0]))
+    out = step(inputs["t"], inputs["q"], inputs["s"], inputs["r_p"], inputs["dr_p"], inputs["p"], 7.0, 1.0,
+               _memory(config, last_seq=6.0))
     assert all(np.all(np.isfinite(v)) for v in out)
     assert np.all(np.abs(out[0]) <= 1.5)
 
@@ -110,18 +120,18 @@ def test_a_sensor_that_stops_advancing_stops_the_robot_after_stale_periods(step,
     task = config.task("ok-straight")
     p = task_parameters(config, task)
     q = initial_configuration(config, task.initial)
-    r_p = np.asarray(step(0.0, q, np.zeros(6), np.zeros(6), np.zeros(6), p, 1.0, np.zeros(2))[6])
+    r_p = np.asarray(step(0.0, q, np.zeros(6), np.zeros(6), np.zeros(6), p, 1.0, 1.0, _memory(config))[6])
     dr_p = np.full(6, 0.05)
-    mon, s = np.zeros(2), np.zeros(6)
+    mem, s = _memory(config), np.zeros(6)
     faults = []
     for k in range(30):
         seq = float(min(k, 4) + 1)              # 1..5 fresh, then frozen at 5
-        omega, s, mon, fault = step(k * 1e-3, q, s, r_p, dr_p, p, seq, mon)[:4]
+        omega, s, mem, fault = step(k * 1e-3, q, s, r_p, dr_p, p, seq, 1.0, mem)[:4]
         faults.append(int(fault[0]))
         if fault[0]:
             assert np.all(omega == 0.0)
     # seq stops at period 4: periods 5.. repeat it; the 10th repeat (period 14) trips the fault
     assert faults[:14] == [0] * 14 and all(f == FAULT_STALE for f in faults[14:])
     # a fresh measurement clears it at once
-    omega, s, mon, fault = step(0.03, q, s, r_p, dr_p, p, 99.0, mon)[:4]
+    omega, s, mem, fault = step(0.03, q, s, r_p, dr_p, p, 99.0, 1.0, mem)[:4]
     assert fault[0] == 0 and np.any(omega != 0.0)

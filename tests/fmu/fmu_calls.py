@@ -225,8 +225,8 @@ def frozen_seq_trips_stale_after_stale_periods(k: Case) -> None:
 @scenario
 def frozen_seq_within_a_20_period_step(k: Case) -> None:
     k.initialised()
-    k.step(0.0, 20 * H)                          # fresh: 20 internal periods, seq advancing
-    k.step(20 * H, 20 * H)                       # not fresh: stale from the 10th period on
+    k.step(0.0, 20 * H)                          # fresh: one step, its command held 20 periods
+    k.step(20 * H, 20 * H)                       # not fresh: the measurement is 20 periods old
     k.values["last_successful_time"] = k.last_successful_time()
     k.values["fault"] = k.get_integer(["fault"])[0]
     k.values["omega"] = k.get_real(OMEGA)

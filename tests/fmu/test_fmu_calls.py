@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from pcvcc.controller.params import ParamLayout
+
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
 
 
@@ -96,12 +98,12 @@ def test_a_master_that_stops_advancing_seq_trips_stale_after_stale_periods(calls
     assert f"fault code 4 (stale sensor) from t = {n * 1e-3:.6f} s" in case["messages"][-1]
 
 
-def test_a_frozen_seq_trips_stale_inside_one_long_communication_step(calls, config):
+def test_a_seq_frozen_over_one_long_communication_step_trips_stale_at_the_next(calls, config):
     case = calls["frozen_seq_within_a_20_period_step"]
     assert config.stale_periods < 20
     assert case["status"] == [OK, DISCARD]
-    # the first doStep's 20 periods were fresh; the second goes stale at its stale_periods-th period
-    assert case["values"]["last_successful_time"] == pytest.approx((20 + config.stale_periods - 1) * 1e-3)
+    # the first doStep's measurement was fresh; at the second it is 20 periods old, past stale_periods
+    assert case["values"]["last_successful_time"] == pytest.approx(20 * 1e-3)
     assert case["values"]["fault"] == 4 and case["values"]["omega"] == [0.0] * 14
 
 
@@ -134,10 +136,11 @@ def test_instantiate_refuses_a_missing_name_or_callbacks(calls):
     assert calls["null_callbacks"]["status"] == ["NULL"]  # no logger to tell
 
 
-def test_unknown_value_references_outputs_and_fixed_parameters_are_refused_whole(calls):
+def test_unknown_value_references_outputs_and_fixed_parameters_are_refused_whole(calls, config):
     case = calls["bad_value_references_and_outputs"]
     errors = _errors_with_messages(case, 8)
-    assert "omega[1] (value reference 105) is an output or internal, not settable" in errors[2]
+    omega_vr = config.nq + 12 + ParamLayout.for_arms(config.m).size   # after q, r_p, dr_p and p
+    assert f"omega[1] (value reference {omega_vr}) is an output or internal, not settable" in errors[2]
     assert "task is a fixed parameter" in errors[5]
     assert case["values"]["q1"] == -0.5  # the call that also named an output stored nothing
 

@@ -26,6 +26,7 @@ from pcvcc.backends.fmu import run_fmu
 from pcvcc.tasks.log import RunLog, log_columns
 from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import hold_periods, setup_task
+from pcvcc.runs.metrics import run_metrics
 
 TOL = 1e-9
 H = 1e-3
@@ -70,6 +71,10 @@ def test_ok_straight_with_a_10ms_communication_step_equals_run_python_holding_10
     np.testing.assert_array_equal(fmu.col("t"), np.arange(1001) * 10 * H)
     _assert_logs_equal(fmu, py, "FMU (10 ms doStep) vs run_python(hold=10)", config.m)
     assert py.meta["hold"] == 10 and fmu.meta["comm_step_s"] == pytest.approx(0.01)
+    # each doStep's command is designed for the 10 ms it is held: the loop tracks, off its bounds
+    # (the 1 ms law held 10 ms flipped its joint rates every step: 3.9e-2 m)
+    summary = run_metrics(fmu, setup.task)
+    assert summary["max_track_err"] <= 1e-3 and summary["bound_share"] <= 0.01 and summary["fault_bits"] == 0
 
 
 def test_run_python_hold_of_one_period_is_the_harness_loop(setup, python_1khz):
@@ -150,10 +155,10 @@ def test_simulate_fmu_with_path_inputs_from_a_csv_equals_the_compiled_step_loope
                           stop_time=steps * H, start_values={"task": 0},
                           output=[f"omega[{i + 1}]" for i in range(n)] + ["track_err", "fault"])
     step = CompiledFunction(load_library(c_model.build.library), "sim_step_tracking")
-    s, mon = np.zeros(6), np.zeros(2)
+    s, mem = np.zeros(6), setup.initial_memory()
     expected = []
     for k in range(steps):
-        omega, s, mon, fault, err, *_ = step(t[k], setup.q0, s, r_p[k], dr_p[k], setup.params, k + 1, mon)
+        omega, s, mem, fault, err, *_ = step(t[k], setup.q0, s, r_p[k], dr_p[k], setup.params, k + 1, 1, mem)
         expected.append(np.concatenate([omega, err, fault]))
     expected = np.array(expected)
     np.testing.assert_allclose(_vector(result, "omega", n)[1:], expected[:, :n], rtol=0, atol=1e-12)

@@ -1,0 +1,112 @@
+"""The controller on a real robot's plant (issue 11's table): every shipped plant on ok-straight in
+the C harness meets its bound, Python agrees, the unguarded delay is flagged and fails the run."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+
+import numpy as np
+import pytest
+
+from pcvcc.backends import c as c_backend
+from pcvcc.backends.c import run_c
+from pcvcc.backends.setup import setup_task
+from pcvcc.cli import EXIT_STOPPED, main
+from pcvcc.codegen import build as build_module
+from pcvcc.controller.step import FAULT_OSCILLATION
+from pcvcc.runs.metrics import PAPER_PCVCC, TABLE2_KEYS, run_metrics
+from pcvcc.runs.robustness import KEYS, run_robustness
+
+# plant: (max_track_err, chatter_rms, bound_share, max_abs_omega) bounds, None where none is asked
+MUST = {
+    "ideal": (1.5e-6, None, None, None),
+    "delay1": (2e-6, None, None, None),
+    "delay2": (2e-6, None, None, None),
+    "lag5": (2e-6, None, None, None),
+    "delay1-lag5": (2e-6, None, None, None),
+    "encoders": (7e-5, 0.01, None, None),
+    "base-noise": (1e-3, 0.05, None, 0.6),
+    "delay1-lag5-noise": (2e-4, 0.05, 0.01, None),
+    "delay2-as-1": (1e-3, None, 0.01, None),
+}
+
+
+@pytest.fixture(scope="module")
+def c_rows(c_model, tmp_path_factory):
+    """`pcvcc robustness --backend c --json`, on the session's generated and built model."""
+    mp = pytest.MonkeyPatch()
+    mp.setattr(c_backend, "default_generated_root", lambda cfg: c_model.generated_root)
+    mp.setattr(build_module, "default_build_dir", lambda name: c_model.build_root / name)
+    out = tmp_path_factory.mktemp("robustness")
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        assert main(["robustness", "--backend", "c", "--json", "--jobs", "2", "--out", str(out)]) == 0
+    mp.undo()
+    obj = json.loads(buffer.getvalue())
+    assert json.loads((out / "robustness.json").read_text()) == obj and (out / "robustness.png").is_file()
+    return {row["name"]: row for row in obj["scenarios"]}
+
+
+def test_the_json_has_every_plant_with_the_required_keys(config, c_rows):
+    assert list(c_rows) == list(config.plants)
+    for row in c_rows.values():
+        assert set(KEYS) | {"name", "description"} == set(row)
+
+
+@pytest.mark.parametrize("plant", sorted(MUST))
+def test_each_plant_meets_its_bound_in_the_c_harness_with_no_fault(c_rows, plant):
+    row = c_rows[plant]
+    track, chatter, bound, omega = MUST[plant]
+    assert row["max_track_err"] <= track, row
+    assert chatter is None or row["chatter_rms"] <= chatter, row
+    assert bound is None or row["bound_share"] <= bound, row
+    assert omega is None or row["max_abs_omega"] <= omega, row
+    assert row["fault_bits"] == 0 and not any(row["fault_periods"].values()), row
+
+
+def test_the_ideal_plant_still_beats_every_table_2_figure(config, c_model):
+    log = run_c(setup_task(config, "ok-straight"), generated_root=c_model.generated_root,
+                build_root=c_model.build_root)
+    figures = run_metrics(log, config.task("ok-straight"))
+    for key in TABLE2_KEYS:
+        assert figures[key] < PAPER_PCVCC[key], key
+
+
+def test_slip_under_odometry_is_not_seen_and_not_flagged(c_rows):
+    row = c_rows["slip-odometry"]
+    # no controller can see it: the wheels say the platform went where it was sent
+    assert row["max_track_err"] > 5e-4 and row["fault_bits"] == 0
+
+
+def test_the_unguarded_delay_is_flagged_within_0_1_s_of_its_cycle_and_fails_the_run(config, c_model, tmp_path,
+                                                                                      monkeypatch, capsys):
+    setup = setup_task(config, "ok-straight", plant="delay2-uncompensated")
+    log = run_c(setup, generated_root=c_model.generated_root, build_root=c_model.build_root)
+    t, omega, fault = log.col("t"), log.block("omega"), log.col("fault").astype(int)
+    # the cycle starts where the commands begin to jump: a tenth of the oscillation monitor's step
+    jumps = np.abs(np.diff(omega, axis=0)).max(axis=1) > 0.1 * config.monitors.oscillation_step
+    start = t[1 + np.argmax(jumps)]
+    flagged = t[np.argmax(fault & FAULT_OSCILLATION)]
+    assert np.any(fault & FAULT_OSCILLATION) and 0 <= flagged - start <= 0.1, (start, flagged)
+    assert np.all(omega[t > flagged] == 0)   # stopped, and it stays stopped
+    monkeypatch.setattr(c_backend, "default_generated_root", lambda cfg: c_model.generated_root)
+    monkeypatch.setattr(build_module, "default_build_dir", lambda name: c_model.build_root / name)
+    code = main(["run", "ok-straight", "--backend", "c", "--plant", "delay2-uncompensated", "--json", "--no-plots",
+                 "--out", str(tmp_path)])
+    captured = capsys.readouterr()
+    assert code == EXIT_STOPPED and "the run ended with the robot stopped" in captured.err
+    assert json.loads(captured.out)["fault_bits"] & FAULT_OSCILLATION
+
+
+def test_python_agrees_with_c_on_every_row(config, c_rows, tmp_path):
+    python = {s.name: s.to_json() for s in run_robustness(config, backend="python", jobs=2, out_dir=tmp_path,
+                                                           say=lambda msg: None)}
+    for name, row in c_rows.items():
+        for key in KEYS:
+            a, b = python[name][key], row[key]
+            if isinstance(a, float):   # r by Pinocchio in Python, by the generated C there: 1e-15 apart
+                assert a == pytest.approx(b, rel=1e-9, abs=1e-15), (name, key)
+            else:
+                assert a == b, (name, key)
