@@ -177,7 +177,7 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
         # JSON has no comments: the banner is the first key instead ("_" sorts before letters)
         _generated=emit.banner(name, __version__),
         generator=dict(pcvcc=__version__, casadi=ca.__version__, pinocchio=pin.__version__, fk_route=route(),
-                       casadi_options=emit.CASADI_OPTIONS),
+                       casadi_options=emit.casadi_options(config.precision)),
         config=portable_config(config),
         model=dict(name=name, m=config.m, nq=step.inputs[[p.name for p in step.inputs].index("q")].size,
                    n_omega=config.n_omega, np=layout.size, rate_hz=config.rate_hz, period_s=config.period,
@@ -229,7 +229,7 @@ def render(config: Config) -> tuple[dict[str, str], dict[str, Any]]:
     for file in FILE_ORDER:
         fns = [f for key, role in roles.items() if functions.ROLE_FILES[key] == file for f in role.functions.values()]
         stem = f"{name}_{file}"
-        c_text, h_text = emit.casadi_c(fns, stem, prefix=stem)
+        c_text, h_text = emit.casadi_c(fns, stem, prefix=stem, precision=config.precision)
         files[f"{stem}.c"] = emit.normalise(c_text, first)
         files[f"{stem}.h"] = emit.normalise(h_text, first, guard=f"PCVCC_{stem.upper()}_H")
     files[f"{name}_config.h"] = render_config_header(resolved, first)

@@ -29,6 +29,8 @@ extern "C" {
 #define casadi_int int
 #endif
 
+#include "sim_controller.h"
+
 /* Add prefix to internal symbols */
 #define casadi_expm1 CASADI_PREFIX(expm1)
 #define casadi_f0 CASADI_PREFIX(f0)
@@ -61,7 +63,7 @@ extern "C" {
   #endif
 #endif
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -70,20 +72,20 @@ casadi_real casadi_fabs(casadi_real x) {
 #endif
 }
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
+static casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
 
-casadi_real casadi_fmin(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return fmin(x, y);
+  return (x < y || y != y) ? x : y;
 #endif
 }
 
-casadi_real casadi_expm1(casadi_real x) {
+static casadi_real casadi_expm1(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return exp(x)-1;
@@ -92,12 +94,12 @@ casadi_real casadi_expm1(casadi_real x) {
 #endif
 }
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return fmax(x, y);
+  return (x > y || y != y) ? x : y;
 #endif
 }
 

@@ -29,6 +29,8 @@ extern "C" {
 #define casadi_int int
 #endif
 
+#include "sim_plant.h"
+
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)

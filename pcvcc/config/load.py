@@ -14,12 +14,12 @@ from pathlib import Path
 from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader
-from pcvcc.config.schema import (PATH_KINDS, SOLVERS, Arm, Config, Gains, Initial, PathSpec, Platform, Target,
-                                 Task, default_of)
+from pcvcc.config.schema import (PATH_KINDS, PRECISIONS, SOLVERS, Arm, Config, Gains, Initial, PathSpec, Platform,
+                                 Target, Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, read_toml, resolve_path
 from pcvcc.model.urdf import ArmInfo, inspect_arm
 
-_TOP_LEVEL = {"name", "platform", "arms", "bounds", "controller", "faults", "gains", "initial", "tasks"}
+_TOP_LEVEL = {"name", "platform", "arms", "bounds", "codegen", "controller", "faults", "gains", "initial", "tasks"}
 _PLATFORM = {"a", "r_w", "x_l", "y_l", "x_r", "y_r", "z_m"}
 _INITIAL = {"theta_l", "theta_r", "mu", "x_sl", "y_sl"}
 _PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period"}
@@ -63,12 +63,19 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     m = infos["left"].nq
     omega_min, omega_max = _read_bounds(rd, st.bounds, 2 + 2 * m)
     tasks = _read_tasks(rd, st, m)
+    precision = _read_codegen(rd, data)
     rd.finish()
     return Config(name=st.name, source=text, platform=st.platform, left=st.arms["left"], right=st.arms["right"],
                   m=m, omega_min=omega_min, omega_max=omega_max, rate_hz=st.rate_hz,
                   theta_min=tuple(float(v) for side in ("left", "right") for v in infos[side].lower),
                   theta_max=tuple(float(v) for side in ("left", "right") for v in infos[side].upper),
-                  kkt_floor=st.kkt_floor, stale_periods=st.stale_periods, tasks=tasks)
+                  kkt_floor=st.kkt_floor, stale_periods=st.stale_periods, tasks=tasks, precision=precision)
+
+
+def _read_codegen(rd: FieldReader, data: dict) -> str:
+    """The [codegen] table: the C's precision ("double" or "float")."""
+    ct = rd.table(data, "codegen", "", {"precision"}, required=False)
+    return rd.string(ct, "precision", "codegen", default=default_of(Config, "precision"), choices=PRECISIONS)
 
 
 def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], config_dir: Path) -> _Structure:

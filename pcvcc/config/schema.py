@@ -15,11 +15,14 @@ from pcvcc.errors import ConfigError
 from pcvcc.model.platform import Platform
 from pcvcc.model.urdf import Arm
 
-__all__ = ["Arm", "Config", "Gains", "Initial", "PATH_KINDS", "PathSpec", "Platform", "SOLVERS", "Target", "Task",
-           "default_of"]
+__all__ = ["Arm", "Config", "Gains", "Initial", "PATH_KINDS", "PRECISIONS", "PathSpec", "Platform", "SOLVERS", "Target",
+           "Task", "default_of"]
 
 SOLVERS = ("tracking", "adjust")      # Eq. 27 and Eq. 37
 PATH_KINDS = ("ok", "hexagon", "none")
+# The C's floating-point type: "double" (host, Cortex-M7's fpv5-d16) or "float" (single-precision
+# FPUs such as the Cortex-M4F's fpv4-sp-d16). A float model is its own model ("<name>_f32").
+PRECISIONS = ("double", "float")
 
 
 def default_of(cls: type, name: str) -> Any:
@@ -113,6 +116,7 @@ class Config:
     kkt_floor: float = 1e-3             # KK' eigenvalue below which K counts as near singular [m^2]
     stale_periods: int = 10             # periods without a fresh measurement before the robot stops
     tasks: dict[str, Task] = field(default_factory=dict)
+    precision: str = "double"           # the generated C's real type: "double" or "float" (PRECISIONS)
 
     @property
     def n_omega(self) -> int:
@@ -149,6 +153,16 @@ class Config:
             raise ConfigError(f"rate must be a positive number of Hz, got {rate_hz!r}", value=rate_hz)
         tag = repr(float(rate_hz)).removesuffix(".0").replace(".", "p").replace("+", "").replace("-", "m")
         return dataclasses.replace(self, name=f"{self.name}_{tag}hz", rate_hz=float(rate_hz))
+
+    def at_precision(self, precision: str | None) -> "Config":
+        """This config generated in another precision. The C differs, so it is another model: a
+        double config in float is named "<name>_f32" (a config that says float keeps its name)."""
+        if precision is None or precision == self.precision:
+            return self
+        if precision not in PRECISIONS:
+            raise ConfigError(f"unknown precision {precision!r}", value=precision, allowed=PRECISIONS)
+        name = f"{self.name}_f32" if precision == "float" else self.name.removesuffix("_f32")
+        return dataclasses.replace(self, name=name, precision=precision)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain, JSON-ready view (paths as strings), for the resolved-config file."""
