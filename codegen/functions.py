@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 
 from pcvcc.config.schema import SOLVERS, Config
+from pcvcc.controller import linalg
 from pcvcc.controller.params import ParamLayout
 from pcvcc.controller.step import controller_step
 from pcvcc.errors import ConfigError
@@ -85,7 +86,7 @@ def measure_function(config: Config, name: str) -> ca.Function:
 
 
 def renamed(f: ca.Function, name: str) -> ca.Function:
-    """`f` as an SX Function called `name`, every output dense.
+    """`f` as an SX Function called `name`, every output dense, common subexpressions merged.
 
     Dense outputs matter: a structurally zero output (r_p' of a path that stands still) would
     otherwise be left unwritten by the C, and the caller would read whatever was there before.
@@ -93,8 +94,12 @@ def renamed(f: ca.Function, name: str) -> ca.Function:
     if not f.is_a("SXFunction"):
         f = f.expand()
     ins = f.sx_in()
-    outs = [ca.densify(o) for o in f.call(ins)]
-    return ca.Function(name, ins, outs, f.name_in(), f.name_out())
+    # The copy keeps f's graph (reciprocals stay reciprocals, see linalg.as_written), and cse
+    # merges nodes that compute the same operation on the same operands (the kinematics builds
+    # sin and cos of a joint more than once): the same values, fewer instructions.
+    with linalg.as_written():
+        outs = [ca.densify(o) for o in f.call(ins)]
+        return ca.Function(name, ins, outs, f.name_in(), f.name_out(), {"cse": True})
 
 
 def _ports(f: ca.Function, kind: str) -> tuple[Port, ...]:
