@@ -94,6 +94,8 @@ def render_config_header(resolved: dict[str, Any], first_line: str) -> str:
         out.append(f"/* {key}: {', '.join(role['functions'].values())} */")
         out.append(_define(f"{R}N_IN", str(len(role["inputs"]))))
         out.append(_define(f"{R}N_OUT", str(len(role["outputs"]))))
+        out.append(_define(f"{R}N_IN_REALS", str(sum(p["size"] for p in role["inputs"])), "all inputs' entries"))
+        out.append(_define(f"{R}N_OUT_REALS", str(sum(p["size"] for p in role["outputs"])), "all outputs' entries"))
         for kind, ports in (("IN", role["inputs"]), ("OUT", role["outputs"])):
             for index, port in enumerate(ports):
                 out.append(_define(f"{R}{kind}_{port['name'].upper()}", str(index)))
@@ -194,7 +196,8 @@ def render_config_header(resolved: dict[str, Any], first_line: str) -> str:
     for key in sorted(roles):
         role = roles[key]
         R = f"{key.upper()}_"
-        alias += [(f"PCVCC_{R}N_IN", f"{P}{R}N_IN"), (f"PCVCC_{R}N_OUT", f"{P}{R}N_OUT")]
+        alias += [(f"PCVCC_{R}N_IN", f"{P}{R}N_IN"), (f"PCVCC_{R}N_OUT", f"{P}{R}N_OUT"),
+                  (f"PCVCC_{R}N_IN_REALS", f"{P}{R}N_IN_REALS"), (f"PCVCC_{R}N_OUT_REALS", f"{P}{R}N_OUT_REALS")]
         for kind, ports in (("IN", role["inputs"]), ("OUT", role["outputs"])):
             for port in ports:
                 m = f"{R}{kind}_{port['name'].upper()}"

@@ -37,7 +37,7 @@ int pcvcc_step(pcvcc_function step, const pcvcc_step_in *in, const pcvcc_memory 
   return rc;
 }
 
-int pcvcc_path_at(pcvcc_function path, double t, double *r_p, double *dr_p, pcvcc_work *work) {
+int pcvcc_path_at(pcvcc_function path, casadi_real t, casadi_real *r_p, casadi_real *dr_p, pcvcc_work *work) {
   pcvcc_clear_ports(work);
   work->arg[PCVCC_PATH_IN_T] = &t;
   work->res[PCVCC_PATH_OUT_R_P] = r_p;

@@ -6,6 +6,12 @@
  * (pcvcc_path_at), and it puts fault codes into words. It includes only the generated
  * pcvcc_model.h, needs no libc beyond <string.h>, no heap and no static state: everything lives
  * in the caller's structs, whose arrays carry their shape in a comment (TinyMPC style).
+ *
+ * Its numbers are casadi_real, the generated code's type: double, or float for a model generated
+ * in single precision (firmware for single-precision FPUs). Two layout rules hold for every model
+ * (checked below), so that a program can move a step's inputs and outputs as flat arrays of reals
+ * (the MCU programs read recorded states that way): pcvcc_memory holds, in port order, every step
+ * input X that has an output X_next; pcvcc_step_out every other output, in port order.
  */
 #ifndef PCVCC_RUNTIME_H
 #define PCVCC_RUNTIME_H
@@ -34,29 +40,38 @@ typedef struct {
 
 /* The controller's memory from one period to the next: zeros at the start (pcvcc_memory_reset). */
 typedef struct {
-  double s[PCVCC_STEP_IN_S_SIZE];     /* 6: auxiliary state s of the DNN (Eq. 26) */
-  double mon[PCVCC_STEP_IN_MON_SIZE]; /* 2: monitor state: last seq, periods without a fresh one */
+  casadi_real s[PCVCC_STEP_IN_S_SIZE];     /* 6: auxiliary state s of the DNN (Eq. 26) */
+  casadi_real mon[PCVCC_STEP_IN_MON_SIZE]; /* 2: monitor state: last seq, periods without a fresh one */
 } pcvcc_memory;
 
 /* What one controller step is given besides its memory. */
 typedef struct {
-  double t;           /* 1: time of the period [s] */
-  const double *q;    /* nq: measured configuration */
-  const double *r_p;  /* 6: desired end-effector points [m] */
-  const double *dr_p; /* 6: their rates [m/s] */
-  const double *p;    /* np: parameter vector (pcvcc/controller/params.py) */
-  double seq;         /* 1: the measurement's sequence counter; it changes with every fresh q */
+  casadi_real t;           /* 1: time of the period [s] */
+  const casadi_real *q;    /* nq: measured configuration */
+  const casadi_real *r_p;  /* 6: desired end-effector points [m] */
+  const casadi_real *dr_p; /* 6: their rates [m/s] */
+  const casadi_real *p;    /* np: parameter vector (pcvcc/controller/params.py) */
+  casadi_real seq;         /* 1: the measurement's sequence counter; it changes with every fresh q */
 } pcvcc_step_in;
 
 /* What one controller step returns. */
 typedef struct {
-  double omega[PCVCC_STEP_OUT_OMEGA_SIZE];   /* n_omega: commanded velocities [rad/s] */
-  double fault;                              /* 1: PCVCC_FAULT_* bits, 0 when healthy */
-  double track_err;                          /* 1: |r_p - r| by the step's own kinematics [m] */
-  double active[PCVCC_STEP_OUT_ACTIVE_SIZE]; /* n_omega: +1 / -1 on the upper / lower bound, 0 inside */
-  double r[PCVCC_STEP_OUT_R_SIZE];           /* 6: the step's r [m] */
-  double s_l[PCVCC_STEP_OUT_S_L_SIZE];       /* 3: the step's left mount point [m] */
+  casadi_real omega[PCVCC_STEP_OUT_OMEGA_SIZE];   /* n_omega: commanded velocities [rad/s] */
+  casadi_real fault;                              /* 1: PCVCC_FAULT_* bits, 0 when healthy */
+  casadi_real track_err;                          /* 1: |r_p - r| by the step's own kinematics [m] */
+  casadi_real active[PCVCC_STEP_OUT_ACTIVE_SIZE]; /* n_omega: +1 / -1 on the upper / lower bound, 0 inside */
+  casadi_real r[PCVCC_STEP_OUT_R_SIZE];           /* 6: the step's r [m] */
+  casadi_real s_l[PCVCC_STEP_OUT_S_L_SIZE];       /* 3: the step's left mount point [m] */
 } pcvcc_step_out;
+
+/* The layout rules above, as sizes: the memory and the outputs are flat arrays of reals. */
+#define PCVCC_MEMORY_REALS (PCVCC_STEP_IN_S_SIZE + PCVCC_STEP_IN_MON_SIZE)
+#define PCVCC_STEP_OUT_REALS (PCVCC_STEP_OUT_OMEGA_SIZE + PCVCC_STEP_OUT_FAULT_SIZE + \
+                              PCVCC_STEP_OUT_TRACK_ERR_SIZE + PCVCC_STEP_OUT_ACTIVE_SIZE + \
+                              PCVCC_STEP_OUT_R_SIZE + PCVCC_STEP_OUT_S_L_SIZE)
+PCVCC_STATIC_ASSERT(memory_is_flat, sizeof(pcvcc_memory) == PCVCC_MEMORY_REALS * sizeof(casadi_real) &&
+                    PCVCC_MEMORY_REALS + PCVCC_STEP_OUT_REALS == PCVCC_STEP_N_OUT_REALS);
+PCVCC_STATIC_ASSERT(outputs_are_flat, sizeof(pcvcc_step_out) == PCVCC_STEP_OUT_REALS * sizeof(casadi_real));
 
 /* Every port unconnected: inputs read as zeros, outputs are not written. */
 void pcvcc_clear_ports(pcvcc_work *work);
@@ -70,7 +85,7 @@ int pcvcc_step(pcvcc_function step, const pcvcc_step_in *in, const pcvcc_memory 
                pcvcc_step_out *out, pcvcc_work *work);
 
 /* A desired path at time t: r_p (6) [m] and r_p' (6) [m/s]. Returns 0 or the function's status. */
-int pcvcc_path_at(pcvcc_function path, double t, double *r_p, double *dr_p, pcvcc_work *work);
+int pcvcc_path_at(pcvcc_function path, casadi_real t, casadi_real *r_p, casadi_real *dr_p, pcvcc_work *work);
 
 /* The fault bits of `code` in words ("non-finite input, stale sensor"; "healthy" for 0), written
  * into buf (size bytes, always terminated). Returns the length written. */

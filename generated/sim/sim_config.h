@@ -67,6 +67,8 @@
 /* measure: sim_measure */
 #define PCVCC_SIM_MEASURE_N_IN 1
 #define PCVCC_SIM_MEASURE_N_OUT 2
+#define PCVCC_SIM_MEASURE_N_IN_REALS 17                  /* all inputs' entries */
+#define PCVCC_SIM_MEASURE_N_OUT_REALS 9                  /* all outputs' entries */
 #define PCVCC_SIM_MEASURE_IN_Q 0
 #define PCVCC_SIM_MEASURE_IN_Q_SIZE 17
 #define PCVCC_SIM_MEASURE_OUT_R 0
@@ -76,6 +78,8 @@
 /* path: sim_path_ok_straight, sim_path_ok_spin, sim_path_adjust, sim_path_adjust_rho0, sim_path_hexagon, sim_path_soak */
 #define PCVCC_SIM_PATH_N_IN 1
 #define PCVCC_SIM_PATH_N_OUT 2
+#define PCVCC_SIM_PATH_N_IN_REALS 1                      /* all inputs' entries */
+#define PCVCC_SIM_PATH_N_OUT_REALS 12                    /* all outputs' entries */
 #define PCVCC_SIM_PATH_IN_T 0
 #define PCVCC_SIM_PATH_IN_T_SIZE 1
 #define PCVCC_SIM_PATH_OUT_R_P 0
@@ -85,6 +89,8 @@
 /* plant: sim_plant_step */
 #define PCVCC_SIM_PLANT_N_IN 2
 #define PCVCC_SIM_PLANT_N_OUT 1
+#define PCVCC_SIM_PLANT_N_IN_REALS 31                    /* all inputs' entries */
+#define PCVCC_SIM_PLANT_N_OUT_REALS 17                   /* all outputs' entries */
 #define PCVCC_SIM_PLANT_IN_Q 0
 #define PCVCC_SIM_PLANT_IN_Q_SIZE 17
 #define PCVCC_SIM_PLANT_IN_OMEGA 1
@@ -94,6 +100,8 @@
 /* step: sim_step_tracking, sim_step_adjust */
 #define PCVCC_SIM_STEP_N_IN 8
 #define PCVCC_SIM_STEP_N_OUT 8
+#define PCVCC_SIM_STEP_N_IN_REALS 115                    /* all inputs' entries */
+#define PCVCC_SIM_STEP_N_OUT_REALS 47                    /* all outputs' entries */
 #define PCVCC_SIM_STEP_IN_T 0
 #define PCVCC_SIM_STEP_IN_T_SIZE 1
 #define PCVCC_SIM_STEP_IN_Q 1
@@ -430,6 +438,8 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
 #define PCVCC_N_FAULTS PCVCC_SIM_N_FAULTS
 #define PCVCC_MEASURE_N_IN PCVCC_SIM_MEASURE_N_IN
 #define PCVCC_MEASURE_N_OUT PCVCC_SIM_MEASURE_N_OUT
+#define PCVCC_MEASURE_N_IN_REALS PCVCC_SIM_MEASURE_N_IN_REALS
+#define PCVCC_MEASURE_N_OUT_REALS PCVCC_SIM_MEASURE_N_OUT_REALS
 #define PCVCC_MEASURE_IN_Q PCVCC_SIM_MEASURE_IN_Q
 #define PCVCC_MEASURE_IN_Q_SIZE PCVCC_SIM_MEASURE_IN_Q_SIZE
 #define PCVCC_MEASURE_OUT_R PCVCC_SIM_MEASURE_OUT_R
@@ -438,6 +448,8 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
 #define PCVCC_MEASURE_OUT_S_L_SIZE PCVCC_SIM_MEASURE_OUT_S_L_SIZE
 #define PCVCC_PATH_N_IN PCVCC_SIM_PATH_N_IN
 #define PCVCC_PATH_N_OUT PCVCC_SIM_PATH_N_OUT
+#define PCVCC_PATH_N_IN_REALS PCVCC_SIM_PATH_N_IN_REALS
+#define PCVCC_PATH_N_OUT_REALS PCVCC_SIM_PATH_N_OUT_REALS
 #define PCVCC_PATH_IN_T PCVCC_SIM_PATH_IN_T
 #define PCVCC_PATH_IN_T_SIZE PCVCC_SIM_PATH_IN_T_SIZE
 #define PCVCC_PATH_OUT_R_P PCVCC_SIM_PATH_OUT_R_P
@@ -446,6 +458,8 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
 #define PCVCC_PATH_OUT_DR_P_SIZE PCVCC_SIM_PATH_OUT_DR_P_SIZE
 #define PCVCC_PLANT_N_IN PCVCC_SIM_PLANT_N_IN
 #define PCVCC_PLANT_N_OUT PCVCC_SIM_PLANT_N_OUT
+#define PCVCC_PLANT_N_IN_REALS PCVCC_SIM_PLANT_N_IN_REALS
+#define PCVCC_PLANT_N_OUT_REALS PCVCC_SIM_PLANT_N_OUT_REALS
 #define PCVCC_PLANT_IN_Q PCVCC_SIM_PLANT_IN_Q
 #define PCVCC_PLANT_IN_Q_SIZE PCVCC_SIM_PLANT_IN_Q_SIZE
 #define PCVCC_PLANT_IN_OMEGA PCVCC_SIM_PLANT_IN_OMEGA
@@ -454,6 +468,8 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
 #define PCVCC_PLANT_OUT_Q_NEXT_SIZE PCVCC_SIM_PLANT_OUT_Q_NEXT_SIZE
 #define PCVCC_STEP_N_IN PCVCC_SIM_STEP_N_IN
 #define PCVCC_STEP_N_OUT PCVCC_SIM_STEP_N_OUT
+#define PCVCC_STEP_N_IN_REALS PCVCC_SIM_STEP_N_IN_REALS
+#define PCVCC_STEP_N_OUT_REALS PCVCC_SIM_STEP_N_OUT_REALS
 #define PCVCC_STEP_IN_T PCVCC_SIM_STEP_IN_T
 #define PCVCC_STEP_IN_T_SIZE PCVCC_SIM_STEP_IN_T_SIZE
 #define PCVCC_STEP_IN_Q PCVCC_SIM_STEP_IN_Q

@@ -1,0 +1,35 @@
+/* mcu_world.c: mcu_world.h over the double model's generated plant and paths (pcvcc_world.h). */
+#include <string.h>
+
+#include "mcu_world.h"
+#include "pcvcc_world.h"
+
+static pcvcc_work world_work; /* the world's own work memory, apart from the controller's */
+
+static const pcvcc_task *find(const char *name) {
+  int i;
+  for (i = 0; i < PCVCC_N_TASKS; ++i)
+    if (strcmp(pcvcc_tasks[i].name, name) == 0) return &pcvcc_tasks[i];
+  return NULL;
+}
+
+int mcu_world_start(const char *task, double *q0, int nq_max) {
+  const pcvcc_task *t = find(task);
+  if (!t || nq_max < PCVCC_STEP_IN_Q_SIZE) return -1;
+  memcpy(q0, t->q0, sizeof t->q0);
+  return PCVCC_STEP_IN_Q_SIZE;
+}
+
+int mcu_world_measure(const double *q, double *r, double *s_l) {
+  return pcvcc_world_measure(q, r, s_l, &world_work);
+}
+
+int mcu_world_advance(const double *q, const double *omega, double *q_next) {
+  return pcvcc_world_advance(q, omega, q_next, &world_work);
+}
+
+int mcu_world_path(const char *task, double t, double *r_p, double *dr_p) {
+  const pcvcc_task *found = find(task);
+  if (!found) return -1;
+  return pcvcc_path_at(found->path, t, r_p, dr_p, &world_work);
+}

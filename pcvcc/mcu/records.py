@@ -1,0 +1,196 @@
+"""The states the MCU programs step on, and their outputs, as the programs' binary files.
+
+States are recorded from the ok-straight closed loop of the Python backend: its log gives t and
+q of every period, the task's path r_p and r_p', and the step is then replayed in order from
+zero memory, each period's memory the previous period's next memory (the step's memory ports
+are found by name: every input X with an output X_next), with the sensor's seq = k + 1 as
+run_python feeds it. The replay's omega must equal the log's (checked), so the recorded inputs
+are exactly what the step saw. A subset (every `every`-th period) is written for the target.
+
+File layouts: firmware_sim/mcu_steps.c's docstring.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pcvcc.backends.python import run_python
+from pcvcc.backends.setup import TaskSetup, setup_task
+from pcvcc.config.schema import SOLVERS, Config
+from pcvcc.errors import PcvccError
+
+TASK = "ok-straight"
+MAGIC_STATES, MAGIC_OUTPUTS, MAGIC_LOG = 0x53564350, 0x4F564350, 0x4C564350
+# the step's inputs the programs fill (pcvcc_step_in), in the files' order; memory follows
+FED = ("t", "q", "r_p", "dr_p", "p", "seq")
+DTYPES = {"double": np.dtype("<f8"), "float": np.dtype("<f4")}
+
+
+@dataclass(frozen=True)
+class StepStates:
+    """Consecutive periods of a closed loop and the step's full inputs there.
+
+    Attributes:
+        setup: the task's setup (its step is the double CasADi step).
+        periods: the log rows (period indices) recorded.
+        inputs: input name -> N x size, every input of the step (memory included).
+        memory: the memory inputs' names, in port order.
+        outputs: output name -> N x size, the CasADi step's outputs on these inputs.
+    """
+
+    setup: TaskSetup
+    periods: np.ndarray
+    inputs: dict[str, np.ndarray]
+    memory: tuple[str, ...]
+    outputs: dict[str, np.ndarray]
+
+    @property
+    def n(self) -> int:
+        return len(self.periods)
+
+
+def memory_ports(step) -> tuple[str, ...]:
+    """Inputs X of the step that have an output X_next, in port order (pcvcc_memory's fields)."""
+    return tuple(name for name in step.name_in() if f"{name}_next" in step.name_out())
+
+
+def record_states(config: Config, *, every: int = 50, task: str = TASK) -> StepStates:
+    """Run `task` with the Python backend and replay its step (see the module docstring).
+
+    Args:
+        config: the robot config (double: the recording is CasADi's).
+        every: keep every `every`-th period (50: 201 states of a 10 s task at 1 kHz).
+        task: the task.
+
+    Raises:
+        PcvccError: the step has inputs the MCU programs do not feed, or the replay does not
+            reproduce the run.
+    """
+    setup = setup_task(config.at_precision("double"), task)
+    step = setup.step
+    memory = memory_ports(step)
+    unknown = [n for n in step.name_in() if n not in FED and n not in memory]
+    if unknown:
+        raise PcvccError(f"the step takes {unknown}, which firmware_sim/mcu_steps.c and pcvcc/mcu/records.py do "
+                         f"not feed: teach them", value=unknown, allowed=FED + memory)
+    log = run_python(setup)
+    n_rows = log.data.shape[0]
+    t = log.col("t")
+    q = log.data[:, [log.columns.index(c) for c in log.columns[1:6 + 2 * config.m]]]
+    r_p, dr_p = (np.asarray(v).T for v in setup.path.map(n_rows)(t[None, :]))
+    fed = dict(t=t[:, None], q=q, r_p=r_p, dr_p=dr_p, p=np.broadcast_to(setup.params, (n_rows, len(setup.params))),
+               seq=np.arange(1, n_rows + 1, dtype=float)[:, None])
+    mem = {name: np.zeros(step.nnz_in(step.index_in(name))) for name in memory}
+    rows = {name: np.zeros((n_rows, step.nnz_in(step.index_in(name)))) for name in step.name_in()}
+    omega = np.zeros((n_rows, step.nnz_out(step.index_out("omega"))))
+    for k in range(n_rows):
+        args = []
+        for name in step.name_in():
+            value = mem[name] if name in memory else fed[name][k]
+            rows[name][k] = value
+            args.append(value)
+        res = step(*args)
+        omega[k] = np.asarray(res[step.index_out("omega")]).ravel()
+        for name in memory:
+            mem[name] = np.asarray(res[step.index_out(f"{name}_next")]).ravel()
+    if not np.array_equal(omega, log.block("omega")):
+        raise PcvccError(f"replaying the step over the {task} log gives omega off by "
+                         f"{np.abs(omega - log.block('omega')).max():.3g} rad/s: the recording is not the run's")
+    keep = np.arange(0, n_rows, every)
+    inputs = {name: rows[name][keep] for name in step.name_in()}
+    out = step.map(len(keep))(*[inputs[name].T for name in step.name_in()])
+    outputs = {step.name_out(i): np.asarray(out[i]).reshape(-1, len(keep)).T for i in range(step.n_out())}
+    return StepStates(setup=setup, periods=keep, inputs=inputs, memory=memory, outputs=outputs)
+
+
+def write_states(states: StepStates, path: Path, precision: str) -> Path:
+    """The states file of mcu_steps.c at `precision` (a float file holds the nearest floats)."""
+    dtype = DTYPES[precision]
+    solver = SOLVERS.index(states.setup.task.solver)
+    blocks = [states.inputs[name] for name in FED] + [states.inputs[name] for name in states.memory]
+    data = np.hstack(blocks).astype(dtype)
+    n_mem = sum(states.inputs[name].shape[1] for name in states.memory)
+    header = np.array([MAGIC_STATES, dtype.itemsize, states.n, solver, data.shape[1],
+                       states.inputs["q"].shape[1], states.inputs["p"].shape[1], n_mem], dtype="<u4")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(header.tobytes() + np.ascontiguousarray(data).tobytes())
+    return path
+
+
+@dataclass(frozen=True)
+class StepOutputs:
+    """What mcu_steps wrote.
+
+    Attributes:
+        ticks: per state, the emulator's clock ticks of the call (0 on the host).
+        overhead_ticks: ticks of an empty measurement (the two clock reads).
+        stack: per state, the stack the call used (painted) [bytes].
+        status: per state, the step's return value.
+        values: output name -> N x size (outputs, then next memory as "<name>_next").
+        raw: N x reals, every output and next memory entry, at the file's precision.
+    """
+
+    ticks: np.ndarray
+    overhead_ticks: int
+    stack: np.ndarray
+    status: np.ndarray
+    values: dict[str, np.ndarray]
+    raw: np.ndarray
+
+
+def read_outputs(path: Path, step, precision: str) -> StepOutputs:
+    """Read mcu_steps.c's outputs file, decoding the flat outputs by the step's port names."""
+    dtype = DTYPES[precision]
+    blob = Path(path).read_bytes()
+    header = np.frombuffer(blob[:32], dtype="<u4")
+    if header[0] != MAGIC_OUTPUTS or header[1] != dtype.itemsize:
+        raise PcvccError(f"{path} is not a {precision} outputs file of mcu_steps", value=str(path))
+    n, n_out, n_mem = int(header[2]), int(header[3]), int(header[4])
+    record = 16 + (n_out + n_mem) * dtype.itemsize
+    body = blob[32:]
+    if len(body) != n * record:
+        raise PcvccError(f"{path} holds {len(body)} bytes of states, expected {n} x {record}", value=str(path))
+    rec = np.frombuffer(body, dtype=np.dtype([("meta", "<u4", 4), ("reals", dtype, n_out + n_mem)]))
+    memory = memory_ports(step)
+    names = [o for o in step.name_out() if not (o.endswith("_next") and o[:-5] in memory)]
+    names += [f"{m}_next" for m in memory]
+    values, col = {}, 0
+    for name in names:
+        size = step.nnz_out(step.index_out(name))
+        values[name] = rec["reals"][:, col:col + size].astype(float)
+        col += size
+    if col != n_out + n_mem:
+        raise PcvccError(f"{path}: {n_out + n_mem} reals per state, the step's outputs are {col}", value=str(path))
+    return StepOutputs(ticks=rec["meta"][:, 0].astype(np.int64), overhead_ticks=int(header[5]),
+                       stack=rec["meta"][:, 1].astype(np.int64), status=rec["meta"][:, 2].view(np.int32),
+                       values=values, raw=np.array(rec["reals"]))
+
+
+@dataclass(frozen=True)
+class LoopLog:
+    """What mcu_loop wrote: per period t [s], q, omega [rad/s], the true tracking error [m], fault."""
+
+    t: np.ndarray
+    q: np.ndarray
+    omega: np.ndarray
+    track_err: np.ndarray
+    fault: np.ndarray
+
+
+def read_loop_log(path: Path) -> LoopLog:
+    blob = Path(path).read_bytes()
+    header = np.frombuffer(blob[:16], dtype="<u4")
+    if header[0] != MAGIC_LOG:
+        raise PcvccError(f"{path} is not a log of mcu_loop", value=str(path))
+    n, nq, n_omega = (int(v) for v in header[1:4])
+    data = np.frombuffer(blob[16:], dtype="<f8")
+    width = 1 + nq + n_omega + 2
+    if data.size != n * width:
+        raise PcvccError(f"{path}: {data.size} doubles, expected {n} periods of {width}", value=str(path))
+    data = data.reshape(n, width)
+    return LoopLog(t=data[:, 0], q=data[:, 1:1 + nq], omega=data[:, 1 + nq:1 + nq + n_omega],
+                   track_err=np.sqrt(data[:, -2]), fault=data[:, -1])
