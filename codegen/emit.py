@@ -19,10 +19,13 @@ import numpy as np
 from pcvcc.errors import BuildError
 
 # CasADi options: plain C with `double` and `int`, a header beside the source, no MEX/main
-# wrappers, no memory-object API (checkout/release stay no-ops). avoid_stack puts every temporary
-# in the caller's work array w, so the exported sz_w is exactly the memory a call uses.
+# wrappers, no memory-object API (checkout/release stay no-ops). avoid_stack=False: temporaries
+# are local variables, which the compiler keeps in registers, instead of entries of the caller's
+# work array w, which it must store and reload (a store through res may alias w). Measured on
+# the emulated targets: the tracking step 6939 -> 5850 instructions on the Cortex-M7, 6586 ->
+# 6117 on the M4F, for 64 and 80 more bytes of stack.
 CASADI_OPTIONS = dict(with_header=True, casadi_real="double", casadi_int="int", main=False,
-                      mex=False, with_mem=False, avoid_stack=True, verbose=True)
+                      mex=False, with_mem=False, avoid_stack=False, verbose=True)
 
 ALLOWED_INCLUDES = ("<math.h>",)
 _FORBIDDEN = re.compile(r"\b(malloc|calloc|realloc|free|alloca|printf|fprintf|sprintf|snprintf|"

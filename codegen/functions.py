@@ -15,7 +15,6 @@ import casadi as ca
 import numpy as np
 
 from pcvcc.config.schema import SOLVERS, Config
-from pcvcc.controller import linalg
 from pcvcc.controller.params import ParamLayout
 from pcvcc.controller.step import controller_step
 from pcvcc.errors import ConfigError
@@ -94,12 +93,10 @@ def renamed(f: ca.Function, name: str) -> ca.Function:
     if not f.is_a("SXFunction"):
         f = f.expand()
     ins = f.sx_in()
-    # The copy keeps f's graph (reciprocals stay reciprocals, see linalg.as_written), and cse
-    # merges nodes that compute the same operation on the same operands (the kinematics builds
-    # sin and cos of a joint more than once): the same values, fewer instructions.
-    with linalg.as_written():
-        outs = [ca.densify(o) for o in f.call(ins)]
-        return ca.Function(name, ins, outs, f.name_in(), f.name_out(), {"cse": True})
+    outs = [ca.densify(o) for o in f.call(ins)]
+    # cse merges nodes that compute the same operation on the same operands (the kinematics
+    # builds sin and cos of a joint more than once): the same values, fewer instructions
+    return ca.Function(name, ins, outs, f.name_in(), f.name_out(), {"cse": True})
 
 
 def _ports(f: ca.Function, kind: str) -> tuple[Port, ...]:

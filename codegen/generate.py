@@ -21,6 +21,7 @@ import dataclasses
 import filecmp
 import hashlib
 import json
+import re
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -213,6 +214,21 @@ def _check_log_layout(resolved: dict[str, Any]) -> None:
                           f"{len(resolved['log']['columns'])}", value=n)
 
 
+def _work_from_c(records: dict[str, dict[str, Any]], names: list[str], c_text: str) -> None:
+    """Each function's work sizes as its C reports them (`<name>_work`): with avoid_stack=False
+    the temporaries are the C function's locals, so its w is smaller than the Function's sz_w
+    (zero for straight-line SX), and the caller's work array need only be that large."""
+    for name in names:
+        m = re.search(rf"int {name}_work\(.*?\{{(.*?)\n}}", c_text, re.DOTALL)
+        sizes = dict(re.findall(r"if \((sz_\w+)\) \*\1 = (\d+);", m.group(1))) if m else {}
+        if set(sizes) != {"sz_arg", "sz_res", "sz_iw", "sz_w"}:
+            raise ConfigError(f"cannot read {name}_work's sizes from its generated C", value=name)
+        rec = records[name]
+        rec.update({k: int(v) for k, v in sizes.items()})
+        rec["work_bytes"] = ((rec["sz_arg"] + rec["sz_res"]) * LP64["pointer"] + rec["sz_iw"] * LP64["casadi_int"]
+                             + rec["sz_w"] * LP64["casadi_real"])
+
+
 def render(config: Config) -> tuple[dict[str, str], dict[str, Any]]:
     """Every file of `config`'s set as text, checked, and the resolved data.
 
@@ -230,6 +246,7 @@ def render(config: Config) -> tuple[dict[str, str], dict[str, Any]]:
         fns = [f for key, role in roles.items() if functions.ROLE_FILES[key] == file for f in role.functions.values()]
         stem = f"{name}_{file}"
         c_text, h_text = emit.casadi_c(fns, stem, prefix=stem, precision=config.precision)
+        _work_from_c(resolved["functions"], [f.name() for f in fns], c_text)
         files[f"{stem}.c"] = emit.normalise(c_text, first)
         files[f"{stem}.h"] = emit.normalise(h_text, first, guard=f"PCVCC_{stem.upper()}_H")
     files[f"{name}_config.h"] = render_config_header(resolved, first)

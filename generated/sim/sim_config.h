@@ -140,67 +140,67 @@
 #define PCVCC_SIM_MEASURE_SZ_ARG 1
 #define PCVCC_SIM_MEASURE_SZ_RES 2
 #define PCVCC_SIM_MEASURE_SZ_IW 0
-#define PCVCC_SIM_MEASURE_SZ_W 39
-#define PCVCC_SIM_MEASURE_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 39 * sizeof(casadi_real))
+#define PCVCC_SIM_MEASURE_SZ_W 0
+#define PCVCC_SIM_MEASURE_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
 /* sim_path_adjust: 0 operations (17 SX instructions) */
 #define PCVCC_SIM_PATH_ADJUST_SZ_ARG 1
 #define PCVCC_SIM_PATH_ADJUST_SZ_RES 2
 #define PCVCC_SIM_PATH_ADJUST_SZ_IW 0
-#define PCVCC_SIM_PATH_ADJUST_SZ_W 2
-#define PCVCC_SIM_PATH_ADJUST_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 2 * sizeof(casadi_real))
+#define PCVCC_SIM_PATH_ADJUST_SZ_W 0
+#define PCVCC_SIM_PATH_ADJUST_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
 /* sim_path_adjust_rho0: 0 operations (17 SX instructions) */
 #define PCVCC_SIM_PATH_ADJUST_RHO0_SZ_ARG 1
 #define PCVCC_SIM_PATH_ADJUST_RHO0_SZ_RES 2
 #define PCVCC_SIM_PATH_ADJUST_RHO0_SZ_IW 0
-#define PCVCC_SIM_PATH_ADJUST_RHO0_SZ_W 2
-#define PCVCC_SIM_PATH_ADJUST_RHO0_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 2 * sizeof(casadi_real))
-/* sim_path_hexagon: 118 operations (154 SX instructions) */
+#define PCVCC_SIM_PATH_ADJUST_RHO0_SZ_W 0
+#define PCVCC_SIM_PATH_ADJUST_RHO0_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
+/* sim_path_hexagon: 118 operations (153 SX instructions) */
 #define PCVCC_SIM_PATH_HEXAGON_SZ_ARG 1
 #define PCVCC_SIM_PATH_HEXAGON_SZ_RES 2
 #define PCVCC_SIM_PATH_HEXAGON_SZ_IW 0
-#define PCVCC_SIM_PATH_HEXAGON_SZ_W 31
-#define PCVCC_SIM_PATH_HEXAGON_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 31 * sizeof(casadi_real))
-/* sim_path_ok_spin: 222 operations (289 SX instructions) */
+#define PCVCC_SIM_PATH_HEXAGON_SZ_W 0
+#define PCVCC_SIM_PATH_HEXAGON_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
+/* sim_path_ok_spin: 222 operations (288 SX instructions) */
 #define PCVCC_SIM_PATH_OK_SPIN_SZ_ARG 1
 #define PCVCC_SIM_PATH_OK_SPIN_SZ_RES 2
 #define PCVCC_SIM_PATH_OK_SPIN_SZ_IW 0
-#define PCVCC_SIM_PATH_OK_SPIN_SZ_W 74
-#define PCVCC_SIM_PATH_OK_SPIN_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 74 * sizeof(casadi_real))
-/* sim_path_ok_straight: 222 operations (289 SX instructions) */
+#define PCVCC_SIM_PATH_OK_SPIN_SZ_W 0
+#define PCVCC_SIM_PATH_OK_SPIN_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
+/* sim_path_ok_straight: 222 operations (288 SX instructions) */
 #define PCVCC_SIM_PATH_OK_STRAIGHT_SZ_ARG 1
 #define PCVCC_SIM_PATH_OK_STRAIGHT_SZ_RES 2
 #define PCVCC_SIM_PATH_OK_STRAIGHT_SZ_IW 0
-#define PCVCC_SIM_PATH_OK_STRAIGHT_SZ_W 74
-#define PCVCC_SIM_PATH_OK_STRAIGHT_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 74 * sizeof(casadi_real))
-/* sim_path_soak: 229 operations (296 SX instructions) */
+#define PCVCC_SIM_PATH_OK_STRAIGHT_SZ_W 0
+#define PCVCC_SIM_PATH_OK_STRAIGHT_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
+/* sim_path_soak: 229 operations (295 SX instructions) */
 #define PCVCC_SIM_PATH_SOAK_SZ_ARG 1
 #define PCVCC_SIM_PATH_SOAK_SZ_RES 2
 #define PCVCC_SIM_PATH_SOAK_SZ_IW 0
-#define PCVCC_SIM_PATH_SOAK_SZ_W 75
-#define PCVCC_SIM_PATH_SOAK_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 75 * sizeof(casadi_real))
+#define PCVCC_SIM_PATH_SOAK_SZ_W 0
+#define PCVCC_SIM_PATH_SOAK_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
 /* sim_plant_step: 564 operations (619 SX instructions) */
 #define PCVCC_SIM_PLANT_STEP_SZ_ARG 2
 #define PCVCC_SIM_PLANT_STEP_SZ_RES 1
 #define PCVCC_SIM_PLANT_STEP_SZ_IW 0
-#define PCVCC_SIM_PLANT_STEP_SZ_W 43
-#define PCVCC_SIM_PLANT_STEP_WORK_BYTES (2 * sizeof(const casadi_real *) + 1 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 43 * sizeof(casadi_real))
-/* sim_step_adjust: 1842 operations (2034 SX instructions) */
+#define PCVCC_SIM_PLANT_STEP_SZ_W 0
+#define PCVCC_SIM_PLANT_STEP_WORK_BYTES (2 * sizeof(const casadi_real *) + 1 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
+/* sim_step_adjust: 1765 operations (1957 SX instructions) */
 #define PCVCC_SIM_STEP_ADJUST_SZ_ARG 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_RES 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_IW 0
-#define PCVCC_SIM_STEP_ADJUST_SZ_W 237
-#define PCVCC_SIM_STEP_ADJUST_WORK_BYTES (8 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 237 * sizeof(casadi_real))
-/* sim_step_tracking: 2315 operations (2507 SX instructions) */
+#define PCVCC_SIM_STEP_ADJUST_SZ_W 0
+#define PCVCC_SIM_STEP_ADJUST_WORK_BYTES (8 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
+/* sim_step_tracking: 2147 operations (2339 SX instructions) */
 #define PCVCC_SIM_STEP_TRACKING_SZ_ARG 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_RES 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0
-#define PCVCC_SIM_STEP_TRACKING_SZ_W 243
-#define PCVCC_SIM_STEP_TRACKING_WORK_BYTES (8 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 243 * sizeof(casadi_real))
+#define PCVCC_SIM_STEP_TRACKING_SZ_W 0
+#define PCVCC_SIM_STEP_TRACKING_WORK_BYTES (8 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
 /* The largest over all functions, and at least 1 so that each can size a C array */
 #define PCVCC_SIM_MAX_SZ_ARG 8
 #define PCVCC_SIM_MAX_SZ_RES 8
 #define PCVCC_SIM_MAX_SZ_IW 1
-#define PCVCC_SIM_MAX_SZ_W 243
+#define PCVCC_SIM_MAX_SZ_W 1
 
 /* Fault bits of the step's `fault` output (pcvcc/controller/step.py) */
 #define PCVCC_SIM_FAULT_INPUT 1

@@ -38,7 +38,7 @@ int sim_step_tracking_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_
 #define sim_step_tracking_SZ_ARG 8
 #define sim_step_tracking_SZ_RES 8
 #define sim_step_tracking_SZ_IW 0
-#define sim_step_tracking_SZ_W 243
+#define sim_step_tracking_SZ_W 0
 int sim_step_adjust(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int sim_step_adjust_checkout(void);
 void sim_step_adjust_release(int mem);
@@ -56,7 +56,7 @@ int sim_step_adjust_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define sim_step_adjust_SZ_ARG 8
 #define sim_step_adjust_SZ_RES 8
 #define sim_step_adjust_SZ_IW 0
-#define sim_step_adjust_SZ_W 237
+#define sim_step_adjust_SZ_W 0
 void sim_controller_casadi_version(int* major, int* minor, int* patch);
 int sim_controller_casadi_int_size(void);
 int sim_controller_casadi_real_size(void);

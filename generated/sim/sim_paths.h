@@ -38,7 +38,7 @@ int sim_path_ok_straight_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casa
 #define sim_path_ok_straight_SZ_ARG 1
 #define sim_path_ok_straight_SZ_RES 2
 #define sim_path_ok_straight_SZ_IW 0
-#define sim_path_ok_straight_SZ_W 74
+#define sim_path_ok_straight_SZ_W 0
 int sim_path_ok_spin(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int sim_path_ok_spin_checkout(void);
 void sim_path_ok_spin_release(int mem);
@@ -56,7 +56,7 @@ int sim_path_ok_spin_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
 #define sim_path_ok_spin_SZ_ARG 1
 #define sim_path_ok_spin_SZ_RES 2
 #define sim_path_ok_spin_SZ_IW 0
-#define sim_path_ok_spin_SZ_W 74
+#define sim_path_ok_spin_SZ_W 0
 int sim_path_adjust(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int sim_path_adjust_checkout(void);
 void sim_path_adjust_release(int mem);
@@ -74,7 +74,7 @@ int sim_path_adjust_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define sim_path_adjust_SZ_ARG 1
 #define sim_path_adjust_SZ_RES 2
 #define sim_path_adjust_SZ_IW 0
-#define sim_path_adjust_SZ_W 2
+#define sim_path_adjust_SZ_W 0
 int sim_path_adjust_rho0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int sim_path_adjust_rho0_checkout(void);
 void sim_path_adjust_rho0_release(int mem);
@@ -92,7 +92,7 @@ int sim_path_adjust_rho0_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casa
 #define sim_path_adjust_rho0_SZ_ARG 1
 #define sim_path_adjust_rho0_SZ_RES 2
 #define sim_path_adjust_rho0_SZ_IW 0
-#define sim_path_adjust_rho0_SZ_W 2
+#define sim_path_adjust_rho0_SZ_W 0
 int sim_path_hexagon(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int sim_path_hexagon_checkout(void);
 void sim_path_hexagon_release(int mem);
@@ -110,7 +110,7 @@ int sim_path_hexagon_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
 #define sim_path_hexagon_SZ_ARG 1
 #define sim_path_hexagon_SZ_RES 2
 #define sim_path_hexagon_SZ_IW 0
-#define sim_path_hexagon_SZ_W 31
+#define sim_path_hexagon_SZ_W 0
 int sim_path_soak(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int sim_path_soak_checkout(void);
 void sim_path_soak_release(int mem);
@@ -128,7 +128,7 @@ int sim_path_soak_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
 #define sim_path_soak_SZ_ARG 1
 #define sim_path_soak_SZ_RES 2
 #define sim_path_soak_SZ_IW 0
-#define sim_path_soak_SZ_W 75
+#define sim_path_soak_SZ_W 0
 void sim_paths_casadi_version(int* major, int* minor, int* patch);
 int sim_paths_casadi_int_size(void);
 int sim_paths_casadi_real_size(void);

@@ -38,7 +38,7 @@ int sim_plant_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
 #define sim_plant_step_SZ_ARG 2
 #define sim_plant_step_SZ_RES 1
 #define sim_plant_step_SZ_IW 0
-#define sim_plant_step_SZ_W 43
+#define sim_plant_step_SZ_W 0
 int sim_measure(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int sim_measure_checkout(void);
 void sim_measure_release(int mem);
@@ -56,7 +56,7 @@ int sim_measure_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
 #define sim_measure_SZ_ARG 1
 #define sim_measure_SZ_RES 2
 #define sim_measure_SZ_IW 0
-#define sim_measure_SZ_W 39
+#define sim_measure_SZ_W 0
 void sim_plant_casadi_version(int* major, int* minor, int* patch);
 int sim_plant_casadi_int_size(void);
 int sim_plant_casadi_real_size(void);
