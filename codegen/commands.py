@@ -70,3 +70,18 @@ def fmu_command(config_source: str, out: Path | None) -> int:
     state = "written" if result.rebuilt else "up to date"
     print(f"{result.path}\n{result.model_identifier} {result.guid} ({state}, from {gen_dir})")
     return 0
+
+
+def cross_build_command(config_source: str, target: str) -> int:
+    """Generate a config at a Cortex-M target's precision and build its MCU programs, checked."""
+    from pcvcc.codegen.cross import cross_build
+
+    result = cross_build(load_config(config_source), target)
+    state = "rebuilt" if result.rebuilt else "up to date"
+    for name, path in result.programs.items():
+        print(f"{name:12s} {path}")
+    print(f"{result.step}: {result.step_text_bytes} bytes of code, {result.step_stack_bytes} bytes of stack "
+          f"(-fstack-usage); model {result.name} ({result.target.precision}, {state}, from {result.gen_dir})")
+    for check in result.checks:
+        print(f"checked: {check}")
+    return 0

@@ -51,7 +51,10 @@ def _parser() -> argparse.ArgumentParser:
     _add_config(gen)
 
     bld = sub.add_parser("build", help="build a generated config's firmware harness and shared library "
-                                       "into build/<name>/")
+                                       "into build/<name>/ (or, with --target, its Cortex-M programs)")
+    bld.add_argument("--target", default=None, choices=("cortex-m7", "cortex-m4f"),
+                     help="cross-build for a Cortex-M target into build/mcu/<target>/ (cortex-m7: double, "
+                          "fpv5-d16; cortex-m4f: float, fpv4-sp-d16)")
     _add_config(bld)
 
     res = sub.add_parser("results", help="run every task and the baseline; print the README's markdown table")
@@ -62,6 +65,13 @@ def _parser() -> argparse.ArgumentParser:
     fmu = sub.add_parser("fmu", help="export a config's controller as an FMI 2.0 Co-Simulation FMU")
     fmu.add_argument("--out", type=Path, default=None, help="the .fmu to write (default: build/fmu/<name>.fmu)")
     _add_config(fmu)
+
+    mcu = sub.add_parser("mcu", help="build for the Cortex-M targets, run the step and the ok-straight loop in "
+                                     "QEMU, compare with the host; print a table (or --json)")
+    mcu.add_argument("--target", default=None, choices=("cortex-m7", "cortex-m4f"), help="one target (default: both)")
+    mcu.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
+    mcu.add_argument("--root", type=Path, default=None, help="the builds' folder (default: build/mcu in the checkout)")
+    _add_config(mcu)
 
     bench = sub.add_parser("bench", help="time the generated step against QP solvers, pink and the backends, "
                                          "on the same ok-straight states; print a table (or --json)")
@@ -124,9 +134,19 @@ def _cmd_results(args: argparse.Namespace) -> int:
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
-    from pcvcc.codegen.commands import build_command
+    from pcvcc.codegen.commands import build_command, cross_build_command
 
+    if args.target:
+        return cross_build_command(args.config, args.target)
     return build_command(args.config)
+
+
+def _cmd_mcu(args: argparse.Namespace) -> int:
+    from pcvcc.mcu.report import run_mcu, table
+
+    report = run_mcu(load_config(args.config), [args.target] if args.target else None, args.root)
+    print(json.dumps(report, sort_keys=True) if args.json else table(report))
+    return 0
 
 
 def _cmd_fmu(args: argparse.Namespace) -> int:
@@ -154,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return {"run": _cmd_run, "check-model": _cmd_check_model, "generate": _cmd_generate,
                 "build": _cmd_build, "results": _cmd_results, "bench": _cmd_bench,
-                "fmu": _cmd_fmu}[args.command](args)
+                "fmu": _cmd_fmu, "mcu": _cmd_mcu}[args.command](args)
     except PcvccError as exc:
         print(f"pcvcc: error: {exc}", file=sys.stderr)
         return 2

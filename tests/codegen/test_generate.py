@@ -15,6 +15,7 @@ import pytest
 
 from pcvcc import __version__
 from pcvcc.cli import main
+from pcvcc.codegen.load import CompiledFunction, load_library
 from pcvcc.codegen import emit, functions
 from pcvcc.codegen.generate import file_names, generate
 from pcvcc.codegen.header import MODEL_HEADER
@@ -134,7 +135,11 @@ def test_report_gives_the_step_operation_count_and_work_bytes(c_model, config, c
     report = c_model.report
     assert report.step == "sim_step_tracking"
     assert report.step_operations == functions.operation_count(step) < step.n_instructions()
-    assert report.step_work_bytes == 8 * (step.sz_arg() + step.sz_res() + step.sz_w()) + 4 * step.sz_iw()
+    # the work the C asks for (its <name>_work): temporaries are the C function's locals
+    # (avoid_stack=False), so its w is smaller than the Function's sz_w
+    compiled = CompiledFunction(load_library(c_model.build.library), "sim_step_tracking")
+    assert report.step_work_bytes == 8 * (compiled.sz_arg + compiled.sz_res + compiled.sz_w) + 4 * compiled.sz_iw
+    assert compiled.sz_w < step.sz_w()
     assert main(["generate", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert f"sim_step_tracking: {report.step_operations} SX operations" in out
