@@ -7,7 +7,11 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test install clean
+# The Cortex-M toolchain and emulator of the MCU tests (Debian packages): installed by `make test`
+# when missing and run as root with apt; elsewhere those tests skip, naming these packages.
+MCU_PACKAGES := gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+
+.PHONY: demo test install clean mcu-toolchain
 
 install: $(STAMP)
 
@@ -20,8 +24,17 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/pcvcc run ok-straight --backend c
 
-test: $(STAMP)
+test: $(STAMP) mcu-toolchain
 	$(PY) -m pytest -q
+
+mcu-toolchain:
+	@if command -v arm-none-eabi-gcc >/dev/null 2>&1 && command -v qemu-system-arm >/dev/null 2>&1 && \
+	    [ -f "$$(arm-none-eabi-gcc -print-file-name=libm.a)" ]; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing $(MCU_PACKAGES)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+	        $(MCU_PACKAGES) >/dev/null; \
+	else echo "note: the MCU tests will skip: install the Debian packages $(MCU_PACKAGES)"; fi
 
 clean:
 	rm -rf $(VENV) results build
