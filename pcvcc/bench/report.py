@@ -137,6 +137,11 @@ class Report:
         if counted:
             lines.append("instructions per call (callgrind, repeatable): "
                          + "; ".join(f"{k} {v:.0f}" for k, v in counted.items()))
+            pipeline = counted.get("C++ pipeline: kinematics + daqp on Eq. 12")
+            step_count = counted.get("generated step (C)")
+            if pipeline and step_count:
+                lines.append(f"the generated step takes {pipeline / step_count:.1f} times fewer instructions than the "
+                             f"C++ pipeline (Pinocchio kinematics + daqp), same run")
         lines.append(f"machine: {self.machine.get('cpu', '?')}, {self.machine.get('cpus', '?')} CPUs, "
                      f"load average {self.machine.get('load_before')} before, {self.machine.get('load_after')} after")
         lines.append("max err: largest |w - w_ref| over the checked states [rad/s]; track err: largest |r_p - r| "

@@ -13,7 +13,7 @@ from typing import Callable
 
 import numpy as np
 
-from pcvcc.bench import c_step, pink_ik, qp, qp_solvers, tasks
+from pcvcc.bench import c_step, cpp_pipeline, pink_ik, qp, qp_solvers, tasks
 from pcvcc.bench.report import Report, Row, fastest_qp
 from pcvcc.bench.states import TASK, sample_states
 from pcvcc.bench.timing import stats
@@ -208,8 +208,18 @@ def run_bench(config: Config, options: BenchOptions, log: Callable[[str], None] 
             instructions[r.name] = r.instructions
     if "daqp" in by_solver and not options.quick:
         say("daqp's C under callgrind")
-        instructions["daqp (daqp_quadprog, called from Python)"] = qp_solvers.daqp_callgrind(
-            qps, work, options.callgrind_calls // 10, c_step.callgrind_per_call)
+        daqp_count = qp_solvers.daqp_callgrind(qps, work, options.callgrind_calls // 10, c_step.callgrind_per_call)
+        instructions["daqp (daqp_quadprog, called from Python)"] = daqp_count
+        say("the C++ pipeline's kinematics (Pinocchio, both arms) under callgrind")
+        try:
+            kin = cpp_pipeline.kinematics_instructions(states, work, options.callgrind_calls,
+                                                       c_step.callgrind_per_call)
+        except PcvccError as exc:  # reported: the rest of the bench still stands
+            notes.append(f"the C++ pipeline's kinematics did not run: {exc}")
+            kin = None
+        if kin is not None and daqp_count is not None:
+            instructions["C++ pipeline: Pinocchio kinematics + Jacobians, both arms"] = kin
+            instructions["C++ pipeline: kinematics + daqp on Eq. 12"] = kin + daqp_count
 
     best = fastest_qp(rows)
     loop_solvers = [name for name, rs in by_solver.items() if all(r.correct for r in rs)]
