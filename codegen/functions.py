@@ -68,7 +68,7 @@ def measure_function(config: Config, name: str) -> ca.Function:
 
 
 def renamed(f: ca.Function, name: str) -> ca.Function:
-    """`f` as an SX Function called `name`, every output dense.
+    """`f` as an SX Function called `name`, every output dense, common subexpressions merged.
 
     Dense outputs matter: a structurally zero output (r_p' of a path that stands still) would
     otherwise be left unwritten by the C, and the caller would read whatever was there before.
@@ -77,7 +77,9 @@ def renamed(f: ca.Function, name: str) -> ca.Function:
         f = f.expand()
     ins = f.sx_in()
     outs = [ca.densify(o) for o in f.call(ins)]
-    return ca.Function(name, ins, outs, f.name_in(), f.name_out())
+    # cse merges nodes that compute the same operation on the same operands (the kinematics
+    # builds sin and cos of a joint more than once): the same values, fewer instructions
+    return ca.Function(name, ins, outs, f.name_in(), f.name_out(), {"cse": True})
 
 
 def _ports(f: ca.Function, kind: str) -> tuple[Port, ...]:

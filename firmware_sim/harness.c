@@ -53,7 +53,7 @@ typedef struct {
   double p[PCVCC_STEP_IN_P_SIZE];             /* np: the task's parameters, told the plant's settings */
   double q_meas[PCVCC_STEP_IN_Q_SIZE];        /* nq: configuration as the sensor reports it */
   double seq;                                 /* 1: the measurement's sequence counter */
-  pcvcc_memory mem;                           /* the controller's memory (s, mon) */
+  pcvcc_memory mem;                           /* the controller's memory (s, mem) */
   pcvcc_memory mem_in;                        /* ... as passed to the step (fault injection) */
   double r_p_in[PCVCC_PATH_OUT_R_P_SIZE];     /* 6: r_p as passed to the step */
   double dr_p_in[PCVCC_PATH_OUT_DR_P_SIZE];   /* 6: r_p' as passed to the step */

@@ -91,6 +91,8 @@
 /* measure: sim_measure */
 #define PCVCC_SIM_MEASURE_N_IN 1
 #define PCVCC_SIM_MEASURE_N_OUT 2
+#define PCVCC_SIM_MEASURE_N_IN_REALS 17                  /* all inputs' entries */
+#define PCVCC_SIM_MEASURE_N_OUT_REALS 9                  /* all outputs' entries */
 #define PCVCC_SIM_MEASURE_IN_Q 0
 #define PCVCC_SIM_MEASURE_IN_Q_SIZE 17
 #define PCVCC_SIM_MEASURE_OUT_R 0
@@ -100,6 +102,8 @@
 /* path: sim_path_ok_straight, sim_path_ok_spin, sim_path_adjust, sim_path_adjust_rho0, sim_path_hexagon, sim_path_soak */
 #define PCVCC_SIM_PATH_N_IN 1
 #define PCVCC_SIM_PATH_N_OUT 2
+#define PCVCC_SIM_PATH_N_IN_REALS 1                      /* all inputs' entries */
+#define PCVCC_SIM_PATH_N_OUT_REALS 12                    /* all outputs' entries */
 #define PCVCC_SIM_PATH_IN_T 0
 #define PCVCC_SIM_PATH_IN_T_SIZE 1
 #define PCVCC_SIM_PATH_OUT_R_P 0
@@ -109,6 +113,8 @@
 /* plant: sim_plant_step */
 #define PCVCC_SIM_PLANT_N_IN 4
 #define PCVCC_SIM_PLANT_N_OUT 2
+#define PCVCC_SIM_PLANT_N_IN_REALS 109                   /* all inputs' entries */
+#define PCVCC_SIM_PLANT_N_OUT_REALS 31                   /* all outputs' entries */
 #define PCVCC_SIM_PLANT_IN_Q 0
 #define PCVCC_SIM_PLANT_IN_Q_SIZE 17
 #define PCVCC_SIM_PLANT_IN_V 1
@@ -124,6 +130,8 @@
 /* sense: sim_sense */
 #define PCVCC_SIM_SENSE_N_IN 5
 #define PCVCC_SIM_SENSE_N_OUT 2
+#define PCVCC_SIM_SENSE_N_IN_REALS 103                   /* all inputs' entries */
+#define PCVCC_SIM_SENSE_N_OUT_REALS 20                   /* all outputs' entries */
 #define PCVCC_SIM_SENSE_IN_Q 0
 #define PCVCC_SIM_SENSE_IN_Q_SIZE 17
 #define PCVCC_SIM_SENSE_IN_Z 1
@@ -141,6 +149,8 @@
 /* step: sim_step_tracking, sim_step_adjust */
 #define PCVCC_SIM_STEP_N_IN 9
 #define PCVCC_SIM_STEP_N_OUT 8
+#define PCVCC_SIM_STEP_N_IN_REALS 278                    /* all inputs' entries */
+#define PCVCC_SIM_STEP_N_OUT_REALS 158                   /* all outputs' entries */
 #define PCVCC_SIM_STEP_IN_T 0
 #define PCVCC_SIM_STEP_IN_T_SIZE 1
 #define PCVCC_SIM_STEP_IN_Q 1
@@ -181,73 +191,73 @@
 #define PCVCC_SIM_MEASURE_SZ_ARG 1
 #define PCVCC_SIM_MEASURE_SZ_RES 2
 #define PCVCC_SIM_MEASURE_SZ_IW 0
-#define PCVCC_SIM_MEASURE_SZ_W 39
-#define PCVCC_SIM_MEASURE_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 39 * sizeof(casadi_real))
+#define PCVCC_SIM_MEASURE_SZ_W 0
+#define PCVCC_SIM_MEASURE_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
 /* sim_path_adjust: 0 operations (17 SX instructions) */
 #define PCVCC_SIM_PATH_ADJUST_SZ_ARG 1
 #define PCVCC_SIM_PATH_ADJUST_SZ_RES 2
 #define PCVCC_SIM_PATH_ADJUST_SZ_IW 0
-#define PCVCC_SIM_PATH_ADJUST_SZ_W 2
-#define PCVCC_SIM_PATH_ADJUST_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 2 * sizeof(casadi_real))
+#define PCVCC_SIM_PATH_ADJUST_SZ_W 0
+#define PCVCC_SIM_PATH_ADJUST_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
 /* sim_path_adjust_rho0: 0 operations (17 SX instructions) */
 #define PCVCC_SIM_PATH_ADJUST_RHO0_SZ_ARG 1
 #define PCVCC_SIM_PATH_ADJUST_RHO0_SZ_RES 2
 #define PCVCC_SIM_PATH_ADJUST_RHO0_SZ_IW 0
-#define PCVCC_SIM_PATH_ADJUST_RHO0_SZ_W 2
-#define PCVCC_SIM_PATH_ADJUST_RHO0_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 2 * sizeof(casadi_real))
-/* sim_path_hexagon: 128 operations (163 SX instructions) */
+#define PCVCC_SIM_PATH_ADJUST_RHO0_SZ_W 0
+#define PCVCC_SIM_PATH_ADJUST_RHO0_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
+/* sim_path_hexagon: 118 operations (153 SX instructions) */
 #define PCVCC_SIM_PATH_HEXAGON_SZ_ARG 1
 #define PCVCC_SIM_PATH_HEXAGON_SZ_RES 2
 #define PCVCC_SIM_PATH_HEXAGON_SZ_IW 0
-#define PCVCC_SIM_PATH_HEXAGON_SZ_W 33
-#define PCVCC_SIM_PATH_HEXAGON_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 33 * sizeof(casadi_real))
-/* sim_path_ok_spin: 248 operations (314 SX instructions) */
+#define PCVCC_SIM_PATH_HEXAGON_SZ_W 0
+#define PCVCC_SIM_PATH_HEXAGON_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
+/* sim_path_ok_spin: 222 operations (288 SX instructions) */
 #define PCVCC_SIM_PATH_OK_SPIN_SZ_ARG 1
 #define PCVCC_SIM_PATH_OK_SPIN_SZ_RES 2
 #define PCVCC_SIM_PATH_OK_SPIN_SZ_IW 0
-#define PCVCC_SIM_PATH_OK_SPIN_SZ_W 66
-#define PCVCC_SIM_PATH_OK_SPIN_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 66 * sizeof(casadi_real))
-/* sim_path_ok_straight: 248 operations (314 SX instructions) */
+#define PCVCC_SIM_PATH_OK_SPIN_SZ_W 0
+#define PCVCC_SIM_PATH_OK_SPIN_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
+/* sim_path_ok_straight: 222 operations (288 SX instructions) */
 #define PCVCC_SIM_PATH_OK_STRAIGHT_SZ_ARG 1
 #define PCVCC_SIM_PATH_OK_STRAIGHT_SZ_RES 2
 #define PCVCC_SIM_PATH_OK_STRAIGHT_SZ_IW 0
-#define PCVCC_SIM_PATH_OK_STRAIGHT_SZ_W 66
-#define PCVCC_SIM_PATH_OK_STRAIGHT_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 66 * sizeof(casadi_real))
-/* sim_path_soak: 255 operations (321 SX instructions) */
+#define PCVCC_SIM_PATH_OK_STRAIGHT_SZ_W 0
+#define PCVCC_SIM_PATH_OK_STRAIGHT_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
+/* sim_path_soak: 229 operations (295 SX instructions) */
 #define PCVCC_SIM_PATH_SOAK_SZ_ARG 1
 #define PCVCC_SIM_PATH_SOAK_SZ_RES 2
 #define PCVCC_SIM_PATH_SOAK_SZ_IW 0
-#define PCVCC_SIM_PATH_SOAK_SZ_W 67
-#define PCVCC_SIM_PATH_SOAK_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 67 * sizeof(casadi_real))
+#define PCVCC_SIM_PATH_SOAK_SZ_W 0
+#define PCVCC_SIM_PATH_SOAK_WORK_BYTES (1 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
 /* sim_plant_step: 1376 operations (1488 SX instructions) */
 #define PCVCC_SIM_PLANT_STEP_SZ_ARG 4
 #define PCVCC_SIM_PLANT_STEP_SZ_RES 2
 #define PCVCC_SIM_PLANT_STEP_SZ_IW 0
-#define PCVCC_SIM_PLANT_STEP_SZ_W 75
-#define PCVCC_SIM_PLANT_STEP_WORK_BYTES (4 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 75 * sizeof(casadi_real))
+#define PCVCC_SIM_PLANT_STEP_SZ_W 0
+#define PCVCC_SIM_PLANT_STEP_WORK_BYTES (4 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
 /* sim_sense: 298 operations (398 SX instructions) */
 #define PCVCC_SIM_SENSE_SZ_ARG 5
 #define PCVCC_SIM_SENSE_SZ_RES 2
 #define PCVCC_SIM_SENSE_SZ_IW 0
-#define PCVCC_SIM_SENSE_SZ_W 17
-#define PCVCC_SIM_SENSE_WORK_BYTES (5 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 17 * sizeof(casadi_real))
-/* sim_step_adjust: 3107 operations (3576 SX instructions) */
+#define PCVCC_SIM_SENSE_SZ_W 0
+#define PCVCC_SIM_SENSE_WORK_BYTES (5 * sizeof(const casadi_real *) + 2 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
+/* sim_step_adjust: 2944 operations (3413 SX instructions) */
 #define PCVCC_SIM_STEP_ADJUST_SZ_ARG 9
 #define PCVCC_SIM_STEP_ADJUST_SZ_RES 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_IW 0
-#define PCVCC_SIM_STEP_ADJUST_SZ_W 393
-#define PCVCC_SIM_STEP_ADJUST_WORK_BYTES (9 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 393 * sizeof(casadi_real))
-/* sim_step_tracking: 3548 operations (4017 SX instructions) */
+#define PCVCC_SIM_STEP_ADJUST_SZ_W 0
+#define PCVCC_SIM_STEP_ADJUST_WORK_BYTES (9 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
+/* sim_step_tracking: 3333 operations (3802 SX instructions) */
 #define PCVCC_SIM_STEP_TRACKING_SZ_ARG 9
 #define PCVCC_SIM_STEP_TRACKING_SZ_RES 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0
-#define PCVCC_SIM_STEP_TRACKING_SZ_W 400
-#define PCVCC_SIM_STEP_TRACKING_WORK_BYTES (9 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 400 * sizeof(casadi_real))
+#define PCVCC_SIM_STEP_TRACKING_SZ_W 0
+#define PCVCC_SIM_STEP_TRACKING_WORK_BYTES (9 * sizeof(const casadi_real *) + 8 * sizeof(casadi_real *) + 0 * sizeof(casadi_int) + 0 * sizeof(casadi_real))
 /* The largest over all functions, and at least 1 so that each can size a C array */
 #define PCVCC_SIM_MAX_SZ_ARG 9
 #define PCVCC_SIM_MAX_SZ_RES 8
 #define PCVCC_SIM_MAX_SZ_IW 1
-#define PCVCC_SIM_MAX_SZ_W 400
+#define PCVCC_SIM_MAX_SZ_W 1
 
 /* Fault bits of the step's `fault` output (pcvcc/controller/step.py) */
 #define PCVCC_SIM_FAULT_INPUT 1
@@ -763,6 +773,8 @@ static const sim_plant sim_plants[PCVCC_SIM_N_PLANTS] = {
 #define PCVCC_N_FAULTS PCVCC_SIM_N_FAULTS
 #define PCVCC_MEASURE_N_IN PCVCC_SIM_MEASURE_N_IN
 #define PCVCC_MEASURE_N_OUT PCVCC_SIM_MEASURE_N_OUT
+#define PCVCC_MEASURE_N_IN_REALS PCVCC_SIM_MEASURE_N_IN_REALS
+#define PCVCC_MEASURE_N_OUT_REALS PCVCC_SIM_MEASURE_N_OUT_REALS
 #define PCVCC_MEASURE_IN_Q PCVCC_SIM_MEASURE_IN_Q
 #define PCVCC_MEASURE_IN_Q_SIZE PCVCC_SIM_MEASURE_IN_Q_SIZE
 #define PCVCC_MEASURE_OUT_R PCVCC_SIM_MEASURE_OUT_R
@@ -771,6 +783,8 @@ static const sim_plant sim_plants[PCVCC_SIM_N_PLANTS] = {
 #define PCVCC_MEASURE_OUT_S_L_SIZE PCVCC_SIM_MEASURE_OUT_S_L_SIZE
 #define PCVCC_PATH_N_IN PCVCC_SIM_PATH_N_IN
 #define PCVCC_PATH_N_OUT PCVCC_SIM_PATH_N_OUT
+#define PCVCC_PATH_N_IN_REALS PCVCC_SIM_PATH_N_IN_REALS
+#define PCVCC_PATH_N_OUT_REALS PCVCC_SIM_PATH_N_OUT_REALS
 #define PCVCC_PATH_IN_T PCVCC_SIM_PATH_IN_T
 #define PCVCC_PATH_IN_T_SIZE PCVCC_SIM_PATH_IN_T_SIZE
 #define PCVCC_PATH_OUT_R_P PCVCC_SIM_PATH_OUT_R_P
@@ -779,6 +793,8 @@ static const sim_plant sim_plants[PCVCC_SIM_N_PLANTS] = {
 #define PCVCC_PATH_OUT_DR_P_SIZE PCVCC_SIM_PATH_OUT_DR_P_SIZE
 #define PCVCC_PLANT_N_IN PCVCC_SIM_PLANT_N_IN
 #define PCVCC_PLANT_N_OUT PCVCC_SIM_PLANT_N_OUT
+#define PCVCC_PLANT_N_IN_REALS PCVCC_SIM_PLANT_N_IN_REALS
+#define PCVCC_PLANT_N_OUT_REALS PCVCC_SIM_PLANT_N_OUT_REALS
 #define PCVCC_PLANT_IN_Q PCVCC_SIM_PLANT_IN_Q
 #define PCVCC_PLANT_IN_Q_SIZE PCVCC_SIM_PLANT_IN_Q_SIZE
 #define PCVCC_PLANT_IN_V PCVCC_SIM_PLANT_IN_V
@@ -793,6 +809,8 @@ static const sim_plant sim_plants[PCVCC_SIM_N_PLANTS] = {
 #define PCVCC_PLANT_OUT_V_NEXT_SIZE PCVCC_SIM_PLANT_OUT_V_NEXT_SIZE
 #define PCVCC_SENSE_N_IN PCVCC_SIM_SENSE_N_IN
 #define PCVCC_SENSE_N_OUT PCVCC_SIM_SENSE_N_OUT
+#define PCVCC_SENSE_N_IN_REALS PCVCC_SIM_SENSE_N_IN_REALS
+#define PCVCC_SENSE_N_OUT_REALS PCVCC_SIM_SENSE_N_OUT_REALS
 #define PCVCC_SENSE_IN_Q PCVCC_SIM_SENSE_IN_Q
 #define PCVCC_SENSE_IN_Q_SIZE PCVCC_SIM_SENSE_IN_Q_SIZE
 #define PCVCC_SENSE_IN_Z PCVCC_SIM_SENSE_IN_Z
@@ -809,6 +827,8 @@ static const sim_plant sim_plants[PCVCC_SIM_N_PLANTS] = {
 #define PCVCC_SENSE_OUT_ODO_NEXT_SIZE PCVCC_SIM_SENSE_OUT_ODO_NEXT_SIZE
 #define PCVCC_STEP_N_IN PCVCC_SIM_STEP_N_IN
 #define PCVCC_STEP_N_OUT PCVCC_SIM_STEP_N_OUT
+#define PCVCC_STEP_N_IN_REALS PCVCC_SIM_STEP_N_IN_REALS
+#define PCVCC_STEP_N_OUT_REALS PCVCC_SIM_STEP_N_OUT_REALS
 #define PCVCC_STEP_IN_T PCVCC_SIM_STEP_IN_T
 #define PCVCC_STEP_IN_T_SIZE PCVCC_SIM_STEP_IN_T_SIZE
 #define PCVCC_STEP_IN_Q PCVCC_SIM_STEP_IN_Q

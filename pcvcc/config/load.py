@@ -15,13 +15,14 @@ from pathlib import Path
 from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader
-from pcvcc.config.schema import (BASE_POSE_SOURCES, IDEAL, PATH_KINDS, SOLVERS, Arm, Config, ControllerSettings,
-                                 Gains, Initial, Monitors, PathSpec, PlantSpec, Platform, Target, Task, default_of)
+from pcvcc.config.schema import (BASE_POSE_SOURCES, IDEAL, PATH_KINDS, PRECISIONS, SOLVERS, Arm, Config,
+                                 ControllerSettings, Gains, Initial, Monitors, PathSpec, PlantSpec, Platform, Target,
+                                 Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, read_toml, resolve_path
 from pcvcc.model.urdf import ArmInfo, inspect_arm
 
-_TOP_LEVEL = {"name", "platform", "arms", "bounds", "controller", "faults", "gains", "initial", "monitors", "plants",
-              "tasks"}
+_TOP_LEVEL = {"name", "platform", "arms", "bounds", "codegen", "controller", "faults", "gains", "initial", "monitors",
+              "plants", "tasks"}
 _CONTROLLER_SETTINGS = {"delay_periods", "lag_s", "gain_pose", "gain_wheels", "gain_joints"}
 _PLANT = {"description", "delay_periods", "lag_s", "velocity_limit", "encoder_rad", "joint_noise_rad", "pose_noise",
           "slip", "base_pose", "seed", "controller"}
@@ -74,13 +75,20 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     controller = _read_controller(rd, st.controller, "controller", 2 + 2 * m, st.max_delay_periods)
     plants = _read_plants(rd, st.plants, 2 + 2 * m, controller, st.max_delay_periods)
     tasks = _read_tasks(rd, st, m)
+    precision = _read_codegen(rd, data)
     rd.finish()
     return Config(name=st.name, source=text, platform=st.platform, left=st.arms["left"], right=st.arms["right"],
                   m=m, omega_min=omega_min, omega_max=omega_max, rate_hz=st.rate_hz,
                   theta_min=tuple(float(v) for side in ("left", "right") for v in infos[side].lower),
                   theta_max=tuple(float(v) for side in ("left", "right") for v in infos[side].upper),
                   kkt_floor=st.kkt_floor, stale_periods=st.stale_periods, max_delay_periods=st.max_delay_periods,
-                  controller=controller, monitors=st.monitors, tasks=tasks, plants=plants)
+                  controller=controller, monitors=st.monitors, tasks=tasks, plants=plants, precision=precision)
+
+
+def _read_codegen(rd: FieldReader, data: dict) -> str:
+    """The [codegen] table: the C's precision ("double" or "float")."""
+    ct = rd.table(data, "codegen", "", {"precision"}, required=False)
+    return rd.string(ct, "precision", "codegen", default=default_of(Config, "precision"), choices=PRECISIONS)
 
 
 def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], config_dir: Path) -> _Structure:

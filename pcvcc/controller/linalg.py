@@ -12,21 +12,32 @@ import casadi as ca
 def ldl(A: ca.SX) -> tuple[list[list[ca.SX]], list[ca.SX]]:
     """LDL' factorisation of a symmetric positive definite matrix (lower triangle is read).
 
+    The column before scaling, U[i][j] = L[i][j] d[j], is kept, so every update term
+    L[i][k] d[k] L[j][k] is one product L[i][k] U[j][k] instead of two (exact in meaning).
+
+    A reciprocal per pivot (v * (1 / d) instead of v / d, 61 divisions instead of 104 in the
+    tracking step) was measured and left out: CasADi's on-the-fly simplification then no longer
+    shares work between the step's factors, 46 more operations per solve, and on the emulated
+    Cortex-M7 and M4F the step took 225 and 239 more instructions (5850 against 5625, 6117
+    against 5878).
+
     Returns:
         (L, d): unit lower-triangular factor as nested lists (L[i][j], j < i) and the diagonal d.
     """
     n = A.shape[0]
     L: list[list[ca.SX]] = [[ca.SX(0)] * n for _ in range(n)]
+    U: list[list[ca.SX]] = [[ca.SX(0)] * n for _ in range(n)]
     d: list[ca.SX] = [ca.SX(0)] * n
     for j in range(n):
         dj = A[j, j]
         for k in range(j):
-            dj = dj - L[j][k] * L[j][k] * d[k]
+            dj = dj - L[j][k] * U[j][k]
         d[j] = dj
         for i in range(j + 1, n):
             v = A[i, j]
             for k in range(j):
-                v = v - L[i][k] * L[j][k] * d[k]
+                v = v - L[i][k] * U[j][k]
+            U[i][j] = v
             L[i][j] = v / dj
     return L, d
 

@@ -111,7 +111,6 @@ def _params_consistent(P: dict[str, ca.SX], max_delay: int) -> ca.SX:
     ok += [P[k] >= 0 for k in ("zeta", "sigma", "alpha", "lambda1", "lambda2", "lambda3")]
     ok += [P["kkt_floor"] > 0, P["stale_periods"] >= 1]
     ok += [P["theta_min"][i] <= P["theta_max"][i] for i in range(P["theta_min"].shape[0])]
-    # what the law is told: a delay the history covers, gains in (0, 1], lag factors in [0, 1)
     # what the law is told: a delay the history covers, gains in (0, 1] (the lag factors come from
     # the config; one that makes the command's division blow up is an overflow fault)
     ok += [_any([P["ctl_delay"] == d for d in range(max_delay + 1)])]
@@ -284,9 +283,11 @@ def controller_step(model, layout: ParamLayout, h: float, solver: str = "trackin
     reversal = ca.logic_and(big, du * M["du_last"] < 0)
     osc_next = ca.if_else(healthy, M["osc"] + P["osc_rate"] * (reversal - M["osc"]), M["osc"])
     du_last_next = ca.if_else(ca.logic_and(healthy, big), du, M["du_last"])
-    lost_latched = ca.logic_or(M["lost_latched"] > 0, lost_next >= P["track_lost_periods"])
-    osc_latched = ca.logic_or(M["osc_latched"] > 0, _any([osc_next[i] > P["osc_threshold"]
-                                                         for i in range(osc_next.shape[0])]))
+    # a monitor trips only while the law runs (its thresholds are parameters, checked by then)
+    lost_latched = ca.logic_or(M["lost_latched"] > 0,
+                               ca.logic_and(healthy, lost_next >= P["track_lost_periods"]))
+    osc_latched = ca.logic_or(M["osc_latched"] > 0, ca.logic_and(
+        healthy, _any([osc_next[i] > P["osc_threshold"] for i in range(osc_next.shape[0])])))
     run = _all([healthy, ca.logic_not(lost_latched), ca.logic_not(osc_latched)])
     fault = (FAULT_INPUT * in_bad
              + FAULT_SINGULAR * ca.logic_and(inputs_ok, singular)
