@@ -15,15 +15,12 @@ from __future__ import annotations
 
 import functools
 import re
-from pathlib import Path
 
 import casadi
-import numpy as np
-import pinocchio as pin
 
 from pcvcc.errors import BuildError, ConfigError
 from pcvcc.model import cpp_helper
-from pcvcc.model.urdf import checked_model
+from pcvcc.model.urdf import Arm, ArmModel, arm_model
 
 
 def route() -> str:
@@ -35,35 +32,38 @@ def route() -> str:
     return "pinocchio.casadi" if _cpin() is not None else "cpp-helper"
 
 
-def arm_fk_function(urdf: Path, frame: str, name: str = "arm_fk") -> casadi.Function:
-    """Build the SX Function ``name(theta) -> (p, R)`` of one frame, derived by Pinocchio.
+def arm_fk_function(arm: Arm, name: str = "arm_fk") -> casadi.Function:
+    """Build the SX Function ``name(theta) -> (p, R, J)`` of the arm's frame, derived by Pinocchio.
+
+    Both routes start from the same chain model (pcvcc.model.urdf.arm_model: joints off the
+    chain locked, continuous joints revolute, placements relative to the base link and snapped).
 
     Args:
-        urdf: path to the URDF file (fixed base: the URDF root link is the arm base frame).
-        frame: the frame whose placement is computed.
+        arm: the arm (URDF, base link, frame, locked joints).
         name: the Function's name; a C identifier, since it ends up in generated code.
 
     Returns:
-        An SX Function with input ``theta`` (nq x 1, [rad]) and outputs ``p`` (3 x 1, [m], frame
-        origin in the URDF root frame), ``R`` (3 x 3, frame orientation in the root frame) and
-        ``J`` (3 x nq, dp/dtheta from Pinocchio's geometric frame Jacobian, far fewer operations
+        An SX Function with input ``theta`` (m x 1, [rad]) and outputs ``p`` (3 x 1, [m], frame
+        origin in the arm's base frame), ``R`` (3 x 3, frame orientation in the base frame) and
+        ``J`` (3 x m, dp/dtheta from Pinocchio's geometric frame Jacobian, far fewer operations
         than differentiating ``p``). Calling it with SX arguments inlines the expressions.
 
     Raises:
-        ModelError: the URDF or frame is unusable (see :func:`inspect_arm`).
+        ModelError: the URDF, base or frame is unusable (see :func:`arm_model`).
         ConfigError: ``name`` is not a C identifier.
         BuildError: the C++ helper cannot be built or fails (``cpp-helper`` route only).
     """
-    urdf = Path(urdf).resolve()
     if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name):
         raise ConfigError(f"Function name {name!r} is not a C identifier", value=name)
-    model, frame_id, info = checked_model(urdf, frame)
+    chain = arm_model(arm)
     cpin = _cpin()
     if cpin is not None:
-        return _fk_with_pinocchio_casadi(cpin, model, frame_id, name)
-    f = casadi.Function.load(str(cpp_helper.saved_function(urdf, frame, name)))
-    if not f.is_a("SXFunction") or f.size1_in(0) != info.nq or f.name_out() != ["p", "R", "J"]:
-        raise BuildError(f"the helper's Function for {urdf} is not an SX Function of {info.nq} angles")
+        return _fk_with_pinocchio_casadi(cpin, chain, name)
+    what = f"{arm.urdf} (frame '{arm.frame}')"
+    f = casadi.Function.load(str(cpp_helper.saved_function(chain.binary(), chain.frame_id, name, what)))
+    m = chain.info.nq
+    if not f.is_a("SXFunction") or f.size1_in(0) != m or f.name_out() != ["p", "R", "J"]:
+        raise BuildError(f"the helper's Function for {what} is not an SX Function of {m} angles")
     return f
 
 
@@ -80,35 +80,14 @@ def _cpin():
     return cpin
 
 
-def _snapped_placement(M: pin.SE3) -> pin.SE3:
-    """The C++ helper's snap: entries within 1e-15 of 0 or +-1 become exact (cos(pi/2) = 6e-17
-    would otherwise be a live operand in every product of the symbolic kinematics)."""
-    def snap(a: np.ndarray) -> np.ndarray:
-        out = a.copy()
-        for v in (0.0, 1.0, -1.0):
-            out[np.abs(out - v) < 1e-15] = v
-        return out
-
-    return pin.SE3(snap(M.rotation), snap(M.translation))
-
-
-def _fk_with_pinocchio_casadi(cpin, model: pin.Model, frame_id: int, name: str) -> casadi.Function:
-    model = model.copy()
-    for i in range(len(model.jointPlacements)):
-        model.jointPlacements[i] = _snapped_placement(model.jointPlacements[i])
-    for i in range(len(model.frames)):
-        frame = model.frames[i]
-        frame.placement = _snapped_placement(frame.placement)
-        model.frames[i] = frame
-    cmodel = cpin.Model(model)
+def _fk_with_pinocchio_casadi(cpin, chain: ArmModel, name: str) -> casadi.Function:
+    cmodel = cpin.Model(chain.model)
     cdata = cmodel.createData()
-    theta = casadi.SX.sym("theta", model.nq)
+    theta = casadi.SX.sym("theta", chain.model.nq)
     cpin.computeJointJacobians(cmodel, cdata, theta)
     cpin.updateFramePlacements(cmodel, cdata)
-    placement = cdata.oMf[frame_id]
+    placement = cdata.oMf[chain.frame_id]
     p = casadi.SX(placement.translation)
     R = casadi.SX(placement.rotation)
-    J = casadi.SX(cpin.getFrameJacobian(cmodel, cdata, frame_id, cpin.LOCAL_WORLD_ALIGNED))[0:3, :]
+    J = casadi.SX(cpin.getFrameJacobian(cmodel, cdata, chain.frame_id, cpin.LOCAL_WORLD_ALIGNED))[0:3, :]
     return casadi.Function(name, [theta], [p, R, J], ["theta"], ["p", "R", "J"])
-
-

@@ -1,9 +1,11 @@
 """The C++ helper of the ``cpp-helper`` route: Pinocchio's CasADi interface from the pip wheels.
 
 The pip wheels lack ``pinocchio.casadi`` but ship the C++ headers of the same interface, so a
-small C++ program (``cpp/pinocchio_fk.cpp``) is compiled once with g++, run per URDF, and the
-Function it saves is read back with ``casadi.Function.load``. The binary and the saved Functions
-are cached (pcvcc.locations.cache_dir), keyed by everything they are built from.
+small C++ program (``cpp/pinocchio_fk.cpp``) is compiled once with g++, run per arm on the arm's
+chain model (pcvcc.model.urdf.ArmModel, handed over in Pinocchio's binary serialization, so that
+this route builds on exactly the model the Python side built), and the Function it saves is
+read back with ``casadi.Function.load``. The binary and the saved Functions are cached
+(pcvcc.locations.cache_dir), keyed by everything they are built from.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import re
 import shlex
 import shutil
 import sys
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -52,20 +55,27 @@ class _Toolchain:
     defines: tuple[str, ...]
 
 
-def saved_function(urdf: Path, frame: str, name: str) -> Path:
-    """The helper's saved Function for this URDF, frame and name, exported if not cached."""
+def saved_function(model: bytes, frame_id: int, name: str, what: str) -> Path:
+    """The helper's saved Function for this model, frame and name, exported if not cached.
+
+    Args:
+        model: the arm's chain model in Pinocchio's binary serialization (ArmModel.binary()).
+        frame_id: the end-effector frame's index in it.
+        name: the Function's name.
+        what: the arm in words (its URDF), for the error message.
+    """
     binary = _helper_binary()
-    key = _sha256(binary.name.encode(), urdf.read_bytes(), frame.encode(), name.encode())
+    key = _sha256(binary.name.encode(), model, str(frame_id).encode(), name.encode())
     target = cache_dir() / f"fk-{key[:24]}.casadi"
     if target.is_file():
         return target
     # No lock: the helper is quick and deterministic, and os.replace makes a concurrent
-    # duplicate export harmless.
-    with atomic_path(target) as tmp:
-        _run(
-            [str(binary), str(urdf), frame, name, str(tmp)],
-            f"the Pinocchio-CasADi helper failed on {urdf}",
-        )
+    # duplicate export harmless (each process hands the helper its own copy of the model).
+    with tempfile.TemporaryDirectory() as folder, atomic_path(target) as tmp:
+        model_file = Path(folder) / "arm.bin"
+        model_file.write_bytes(model)
+        _run([str(binary), str(model_file), str(frame_id), name, str(tmp)],
+             f"the Pinocchio-CasADi helper failed on {what}")
     return target
 
 
@@ -109,8 +119,6 @@ def _toolchain() -> _Toolchain:
     prefix = _pinocchio_prefix()
     include = prefix / "include"
     includes = [include, casadi_dir / "include", casadi_dir / "include" / "eigen3"]
-    # urdfdom's pip/cmeel packages put their headers one level down.
-    includes += [d for d in (include / "urdfdom_headers", include / "urdfdom") if d.is_dir()]
     return _Toolchain(
         cxx=cxx,
         include_dirs=tuple(includes),
@@ -160,13 +168,13 @@ def _check_headers(tc: _Toolchain) -> None:
         ("Eigen/Core", "casadi (pip install casadi; it ships Eigen)"),
         ("pinocchio/autodiff/casadi.hpp", "libpinocchio (pip install pin libpinocchio)"),
         ("boost/variant.hpp", "cmeel-boost (pip install pin)"),
-        ("urdf_model/model.h", "cmeel-urdfdom-headers (pip install cmeel-urdfdom-headers)"),
-        ("urdf_parser/urdf_parser.h", "cmeel-urdfdom (pip install cmeel-urdfdom)"),
+        ("boost/archive/binary_iarchive.hpp", "cmeel-boost (pip install pin)"),
     ]
     for header, package in needs:
         if not any((d / header).is_file() for d in tc.include_dirs):
             raise BuildError(f"header {header} not found; install {package}", value=header)
-    for lib, package in [("libpinocchio_parsers.so", "libpinocchio"), ("libcasadi.so", "casadi")]:
+    for lib, package in [("libpinocchio_default.so", "libpinocchio"), ("libboost_serialization.so", "cmeel-boost"),
+                         ("libcasadi.so", "casadi")]:
         if not any((d / lib).exists() for d in tc.lib_dirs):
             raise BuildError(f"library {lib} not found; install {package} with pip", value=lib)
 
@@ -178,7 +186,7 @@ def _compile_command(tc: _Toolchain, output: Path) -> list[str]:
     cmd += [f"-I{d}" for d in tc.include_dirs]
     cmd += [str(_CPP_SOURCE), "-o", str(output)]
     cmd += [f"-L{d}" for d in tc.lib_dirs]
-    cmd += ["-lpinocchio_parsers", "-lpinocchio_default", "-lurdfdom_model", "-lcasadi"]
+    cmd += ["-lpinocchio_default", "-lboost_serialization", "-lcasadi"]
     cmd += [f"-Wl,-rpath,{d}" for d in tc.lib_dirs]
     return cmd
 

@@ -9,6 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from pcvcc.model.urdf import snapped, snapped_angle
 
 
 @dataclass(frozen=True)
@@ -43,6 +47,13 @@ def mount_offsets(platform: Platform) -> tuple[ca.DM, ca.DM]:
     the two front corners (the reading under which Eq. 5 is the derivative of the mount position)."""
     return (ca.DM([platform.x_l, platform.y_l, platform.z_m]),
             ca.DM([platform.x_r, -platform.y_r, platform.z_m]))
+
+
+def mount_rotation(rpy: tuple[float, float, float]) -> np.ndarray:
+    """An arm base frame's orientation in the platform frame (3 x 3), from URDF roll-pitch-yaw
+    [rad] (R = Rz(yaw) Ry(pitch) Rx(roll)), snapped like the URDF's placements so that a
+    quarter-turn mount gives exact 0 and +-1 entries."""
+    return snapped(pin.rpy.rpyToMatrix(*(snapped_angle(float(a)) for a in rpy)))
 
 
 def base_rates(platform: Platform) -> ca.DM:

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from pcvcc.errors import ModelError
 from pcvcc.model import platform as plat
@@ -24,7 +25,7 @@ class RobotModel:
     """Symbolic kinematics of one configured robot; every member is a named casadi.Function."""
 
     m: int
-    fk_left: ca.Function   # theta (m) -> p (3), R (3x3): arm base frame
+    fk_left: ca.Function   # theta (m) -> p (3), R (3x3), J (3 x m): in the arm's base frame
     fk_right: ca.Function
     r: ca.Function         # q -> r (6): both end-effector points in the world, Eq. 10
     K: ca.Function         # q -> K (6 x 2+2m), Eq. 11
@@ -42,8 +43,17 @@ class RobotModel:
         return 2 + 2 * self.m
 
 
-def symbolic_kinematics(q: ca.SX, pf: Platform, fk_left: ca.Function, fk_right: ca.Function):
-    """r, K, s_l, C and N as SX expressions of the configuration symbol q."""
+def symbolic_kinematics(q: ca.SX, pf: Platform, fk_left: ca.Function, fk_right: ca.Function,
+                        mount_l: np.ndarray | None = None, mount_r: np.ndarray | None = None):
+    """r, K, s_l, C and N as SX expressions of the configuration symbol q.
+
+    Args:
+        q: the configuration symbol (5 + 2m).
+        pf: the platform.
+        fk_left, fk_right: each arm's kinematics in its base frame.
+        mount_l, mount_r: each base frame's orientation in the platform frame (3 x 3; default
+            the identity).
+    """
     m = fk_left.size1_in(0)
     mu = q[2]
     theta_l, theta_r = q[5:5 + m], q[5 + m:5 + 2 * m]
@@ -52,8 +62,11 @@ def symbolic_kinematics(q: ca.SX, pf: Platform, fk_left: ca.Function, fk_right: 
     base = ca.vertcat(q[0], q[1], 0)
     s_l = base + B @ off_l
     s_r = base + B @ off_r
+    # the mounts as sparse constants: exact zeros drop out, an identity mount costs nothing
+    Rm_l, Rm_r = (ca.sparsify(ca.DM(np.eye(3) if M is None else M)) for M in (mount_l, mount_r))
     p_l, _, J_l = fk_left(theta_l)
     p_r, _, J_r = fk_right(theta_r)
+    p_l, J_l, p_r, J_r = Rm_l @ p_l, Rm_l @ J_l, Rm_r @ p_r, Rm_r @ J_r   # base frames -> platform frame
     r = ca.vertcat(B @ p_l + s_l, B @ p_r + s_r)  # Eq. 10
 
     D2 = plat.base_rates(pf)  # [v; mu'] per wheel rate
@@ -79,15 +92,16 @@ def build_robot(name: str, platform: Platform, left: Arm, right: Arm) -> RobotMo
     Args:
         name: the robot's (config's) name, the prefix of its arms' Function names.
         platform: the platform's geometry.
-        left, right: the arms.
+        left, right: the arms (their mount_rpy places each base frame on the platform).
     """
-    fk_left = arm_fk_function(left.urdf, left.frame, name=f"{name}_fk_left")
-    fk_right = arm_fk_function(right.urdf, right.frame, name=f"{name}_fk_right")
+    fk_left = arm_fk_function(left, name=f"{name}_fk_left")
+    fk_right = arm_fk_function(right, name=f"{name}_fk_right")
     m = fk_left.size1_in(0)
     if fk_right.size1_in(0) != m:
         raise ModelError(f"the arms have {m} and {fk_right.size1_in(0)} joints; they must have the same number")
     q = ca.SX.sym("q", 5 + 2 * m)
-    r, K, s_l, C, N = symbolic_kinematics(q, platform, fk_left, fk_right)
+    r, K, s_l, C, N = symbolic_kinematics(q, platform, fk_left, fk_right, plat.mount_rotation(left.mount_rpy),
+                                          plat.mount_rotation(right.mount_rpy))
     fn = lambda name, outs, names: ca.Function(name, [q], outs, ["q"], names)  # noqa: E731
     return RobotModel(
         m=m, fk_left=fk_left, fk_right=fk_right,

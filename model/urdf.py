@@ -1,11 +1,28 @@
-"""An arm's URDF, read and checked: its joints, their limits, and the frame that ends the chain.
+"""An arm from any URDF: the chain of joints from a base link to a frame, every other joint locked.
 
-Pinocchio parses the file (numeric model); this module decides whether the controller can use
-it and reports, naming the joint or frame, why not. Angles are in rad, velocities in rad/s.
+A published URDF is rarely just an arm: fingers hang after the tip frame (Franka Panda), a
+two-arm robot carries the other arm (Baxter), joints sit above the link the arm should start
+at. pcvcc takes the chain from a `base` link (default: the URDF's root link) to the `frame`
+whose origin is the end-effector point, and locks every joint off that chain, at zero or at a
+configured value (Pinocchio's buildReducedModel). The chain's joints must be revolute or
+continuous; a continuous joint becomes a revolute joint without position limits, so that the
+controller sees one angle per joint (Pinocchio would store it as cos and sin).
+
+The result is one numeric Pinocchio model per arm (`ArmModel.model`): the chain only, its root
+frame the base link, quarter turns exact (see snapped_rpy and SNAP_TOL). Both symbolic routes
+(pinocchio.casadi and the C++ helper, which loads this very model serialized) and the Python
+plant are built from it, so they cannot disagree about what was locked or snapped.
+
+Angles are in rad, lengths in m, velocities in rad/s.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import math
+import re
+import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,14 +32,25 @@ import pinocchio as pin
 
 from pcvcc.errors import ModelError
 
+# Quarter turns, exact. ROS files write pi/2 with 11 digits (1.57079632679, 4.9e-12 off), pi as
+# 3.14159265359, some with 9 (1.570796327, 2.1e-10 off): each URDF rpy angle within
+# QUARTER_TURN_TOL of a multiple of pi/2 is read as that multiple (in the text, before Pinocchio
+# parses it), so that no entry within 1e-9 of 0 or +-1 is left over from a rounded quarter turn. Even an exact quarter turn parses to
+# cos(pi/2) = 6e-17 rather than 0, so every placement entry within SNAP_TOL of 0 or +-1 is then
+# made exact. Cast to SX, either leftover would be a live operand in every product of the
+# symbolic kinematics (ghost constants in the C). The change to the kinematics is below 1e-9 m
+# per metre of arm; an angle or entry that is small on purpose (a 1e-6 rad tilt) is kept.
+QUARTER_TURN_TOL = 1e-9
+SNAP_TOL = 1e-15
+_RPY = re.compile(r"""(\brpy\s*=\s*)(["'])([^"']*)\2""")
+
 # Pinocchio shortnames of joints whose configuration is one angle.
 _REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
-# URDF words for the shortnames we reject, for messages when the URDF text cannot tell us.
+# Continuous joints (configuration (cos, sin)) and the revolute joint each becomes.
+_UNBOUNDED = {"JointModelRUBX": pin.JointModelRX, "JointModelRUBY": pin.JointModelRY,
+              "JointModelRUBZ": pin.JointModelRZ, "JointModelRevoluteUnboundedUnaligned": None}
+# URDF words for the other shortnames, for messages when the URDF text cannot tell us.
 _KIND_BY_SHORTNAME = {
-    "JointModelRUBX": "continuous",
-    "JointModelRUBY": "continuous",
-    "JointModelRUBZ": "continuous",
-    "JointModelRevoluteUnboundedUnaligned": "continuous",
     "JointModelPX": "prismatic",
     "JointModelPY": "prismatic",
     "JointModelPZ": "prismatic",
@@ -35,10 +63,24 @@ _KIND_BY_SHORTNAME = {
 
 @dataclass(frozen=True)
 class Arm:
-    """One arm as configured: its URDF and the frame whose origin is the end-effector point."""
+    """One arm as configured.
+
+    Attributes:
+        urdf: the URDF file, unedited.
+        frame: the frame (link or joint name) whose origin is the end-effector point.
+        base: the link the arm's chain starts at; its frame is the arm's base frame ("": the
+            URDF's root link).
+        lock: (joint, value) pairs: joints off the chain held at these values [rad or m]; every
+            other joint off the chain is held at zero.
+        mount_rpy: the base frame's orientation on the platform, URDF roll-pitch-yaw [rad];
+            zeros: base axes along the platform's.
+    """
 
     urdf: Path
     frame: str
+    base: str = ""
+    lock: tuple[tuple[str, float], ...] = ()
+    mount_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -46,11 +88,16 @@ class ArmInfo:
     """What the controller needs to know about an arm, read from its URDF.
 
     Attributes:
-        nq: number of joints m (each one angle).
-        joint_names: the joints from base to tip.
-        lower: lower position limits [rad], shape (nq,).
-        upper: upper position limits [rad], shape (nq,).
-        velocity: velocity limits [rad/s], shape (nq,).
+        nq: number of joints m on the chain (each one angle).
+        joint_names: the chain's joints from base to tip.
+        lower: lower position limits [rad], shape (nq,); -inf for a continuous joint.
+        upper: upper position limits [rad], shape (nq,); +inf for a continuous joint.
+        velocity: velocity limits [rad/s], shape (nq,); +inf where the URDF gives none (or 0).
+        continuous: per joint, whether the URDF declares it continuous.
+        base: the base link (the URDF's root link when none was configured).
+        frame: the end-effector frame.
+        locked: (joint, value) of every joint held off the chain [rad or m]; None for a joint
+            of several coordinates, held at its neutral configuration.
     """
 
     nq: int
@@ -58,97 +105,236 @@ class ArmInfo:
     lower: np.ndarray
     upper: np.ndarray
     velocity: np.ndarray
+    continuous: tuple[bool, ...]
+    base: str
+    frame: str
+    locked: tuple[tuple[str, float | None], ...]
 
 
-def inspect_arm(urdf: Path, frame: str) -> ArmInfo:
-    """Check that a URDF describes a usable arm and read its joints and limits.
+@dataclass(frozen=True, eq=False)
+class ArmModel:
+    """The arm's chain as one numeric Pinocchio model (see the module docstring).
 
-    Usable means: the file parses; ``frame`` exists; every moving joint is a bounded revolute
-    joint (type ``revolute``, any axis); the moving joints form one serial chain; and the chain
-    ends at ``frame`` (no joint comes after it). Fixed joints are allowed anywhere, including
-    fixed side branches (sensors, flanges), since they do not change the kinematics.
+    Attributes:
+        model: joints 1..m are the chain, all revolute (one angle each); its universe frame
+            is the base link. Shared: never modify it (make Data with `model.createData()`).
+        frame_id: the end-effector frame's index in `model`.
+        info: joint names and limits.
+    """
 
-    Continuous joints are rejected rather than handled: Pinocchio stores them as (cos, sin), and
-    the controller needs position limits anyway.
+    model: pin.Model
+    frame_id: int
+    info: ArmInfo
 
-    Args:
-        urdf: path to the URDF file.
-        frame: name of the end-effector frame (a link or joint name in the URDF).
+    def binary(self) -> bytes:
+        """The model in Pinocchio's binary serialization (what the C++ helper loads)."""
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "arm.bin"
+            self.model.saveToBinary(str(path))
+            return path.read_bytes()
 
-    Returns:
-        The arm's joint count, names and limits.
+
+def inspect_arm(arm: Arm) -> ArmInfo:
+    """Check that an arm can be used and read its chain's joints and limits.
 
     Raises:
-        ModelError: naming the problem (missing path, unknown frame with the frames that exist,
-            the offending joint and its type, the branching point).
+        ModelError: naming the problem (see arm_model).
     """
-    return checked_model(Path(urdf), frame)[2]
+    return arm_model(arm).info
 
 
-def checked_model(urdf: Path, frame: str) -> tuple[pin.Model, int, ArmInfo]:
-    """Parse and validate; return the numeric model, the frame id and the ArmInfo."""
+def arm_model(arm: Arm) -> ArmModel:
+    """The arm's chain model, built once per process and URDF content (see the module docstring).
+
+    Usable means: the file parses; `frame` and `base` exist and `frame` lies below `base`; every
+    joint on the chain between them is revolute or continuous and not a mimic joint; every lock
+    names a joint off the chain, with a value inside its limits.
+
+    Raises:
+        ModelError: naming the problem (missing file, unknown frame or link with those that
+            exist, the offending joint and its type, a lock value and the joint's range).
+    """
+    urdf = Path(arm.urdf)
     if not urdf.is_file():
         raise ModelError(f"URDF file not found: {urdf}", value=str(urdf))
+    digest = hashlib.sha256(urdf.read_bytes()).hexdigest()
+    return _arm_model(str(urdf.resolve()), digest, arm.frame, arm.base, tuple(sorted(arm.lock)))
+
+
+def snapped_angle(angle: float) -> float:
+    """`angle` [rad], or the multiple of pi/2 it is within QUARTER_TURN_TOL of."""
+    k = round(angle / (math.pi / 2))
+    return k * (math.pi / 2) if abs(angle - k * (math.pi / 2)) < QUARTER_TURN_TOL else float(angle)
+
+
+def snapped_rpy(urdf_text: str) -> str:
+    """The URDF text with every rpy angle snapped (snapped_angle); everything else unchanged."""
+
+    def fix(match: re.Match) -> str:
+        try:
+            angles = [snapped_angle(float(v)) for v in match.group(3).split()]
+        except ValueError:
+            return match.group(0)  # not numbers: let Pinocchio's parser say what is wrong
+        return f"{match.group(1)}{match.group(2)}{' '.join(repr(a) for a in angles)}{match.group(2)}"
+
+    return _RPY.sub(fix, urdf_text)
+
+
+def snapped(values: np.ndarray) -> np.ndarray:
+    """A copy with entries within SNAP_TOL of 0 or +-1 made exact."""
+    out = np.array(values, dtype=float)
+    for v in (0.0, 1.0, -1.0):
+        out[np.abs(out - v) < SNAP_TOL] = v
+    return out
+
+
+def snapped_placement(M: pin.SE3) -> pin.SE3:
+    """A placement with its rotation and translation entries snapped."""
+    return pin.SE3(snapped(M.rotation), snapped(M.translation))
+
+
+# --------------------------------------------------------------------------------------------
+
+
+@functools.lru_cache(maxsize=32)
+def _arm_model(urdf_path: str, digest: str, frame: str, base: str, lock: tuple[tuple[str, float], ...]) -> ArmModel:
+    """arm_model's work; `digest` (the file's SHA-256) keys the cache on the URDF's content."""
+    urdf = Path(urdf_path)
     try:
-        model = pin.buildModelFromUrdf(str(urdf))
+        full = pin.buildModelFromXML(snapped_rpy(urdf.read_text(errors="replace")))
     except Exception as e:  # Pinocchio raises ValueError or RuntimeError depending on the fault.
         raise ModelError(f"cannot parse URDF {urdf}: {e}", value=str(urdf)) from e
-
-    if not model.existFrame(frame):
-        names = [f.name for f in model.frames if f.name != "universe"]
+    if not full.existFrame(frame):
+        names = [f.name for f in full.frames if f.name != "universe"]
         raise ModelError(f"frame '{frame}' is not in {urdf}", value=frame, allowed=names)
-    frame_id = model.getFrameId(frame)
 
     urdf_types = _urdf_joint_types(urdf)
-    joints = range(1, model.njoints)  # joint 0 is Pinocchio's "universe"
-    if not joints:
-        raise ModelError(f"{urdf} has no moving joint", value=str(urdf))
-    for j in joints:
-        jname, short = model.names[j], model.joints[j].shortname()
-        if short in _REVOLUTE:
-            continue
-        kind = urdf_types.get(jname) or _KIND_BY_SHORTNAME.get(short, short)
-        extra = (
-            " (Pinocchio gives it two configuration entries, cos and sin, and it has no position "
-            "limits; declare it type=\"revolute\" with <limit lower=... upper=...>)"
-            if kind == "continuous"
-            else ""
-        )
-        raise ModelError(
-            f"joint '{jname}' in {urdf} has type {kind}; only 1-DOF revolute joints are supported{extra}",
-            value=jname,
-        )
-    mimic = [n for n in (model.names[j] for j in joints) if urdf_types.get(n + "#mimic")]
-    if mimic:
-        raise ModelError(f"mimic joints are not supported: {', '.join(mimic)}", value=mimic[0])
-
-    # Pinocchio numbers joints depth first, so a serial chain has parent(j) == j - 1.
-    for j in range(2, model.njoints):
-        if model.parents[j] != j - 1:
-            parent = model.parents[j]
-            siblings = [model.names[k] for k in joints if model.parents[k] == parent]
-            where = f"joint '{model.names[parent]}'" if parent else "the base (URDF root link)"
+    base_name = base or _root_link(full)
+    base_joint = _link_joint(full, base_name, urdf)
+    chain = _chain(full, base_joint, full.frames[full.getFrameId(frame)].parentJoint, base_name, frame, urdf)
+    for j in chain:
+        name, short = full.names[j], full.joints[j].shortname()
+        if short not in _REVOLUTE and short not in _UNBOUNDED:
+            kind = urdf_types.get(name) or _KIND_BY_SHORTNAME.get(short, short)
             raise ModelError(
-                f"{urdf} is not a serial chain: joints {', '.join(siblings)} all hang from {where}",
-                value=siblings,
-            )
-    last = model.njoints - 1
-    owner = model.frames[frame_id].parentJoint
-    if owner != last:
-        after = [model.names[k] for k in range(owner + 1, model.njoints)]
-        raise ModelError(
-            f"frame '{frame}' does not end the chain: joints {', '.join(after)} come after it",
-            value=frame,
-        )
+                f"joint '{name}' in {urdf} has type {kind} and lies on the chain from '{base_name}' to '{frame}'; "
+                "the chain's joints must be revolute or continuous (joints off the chain are locked)", value=name)
+        if urdf_types.get(name + "#mimic"):
+            raise ModelError(f"joint '{name}' on the chain from '{base_name}' to '{frame}' is a mimic joint; "
+                             "mimic joints are supported only off the chain (locked)", value=name)
 
-    info = ArmInfo(
-        nq=int(model.nq),
-        joint_names=tuple(model.names[j] for j in joints),
-        lower=_frozen(model.lowerPositionLimit),
-        upper=_frozen(model.upperPositionLimit),
-        velocity=_frozen(model.velocityLimit),
-    )
-    return model, frame_id, info
+    locked_ids = [j for j in range(1, full.njoints) if j not in chain]
+    q_ref, locked = _reference_configuration(full, chain, locked_ids, dict(lock), urdf)
+    reduced = pin.buildReducedModel(full, locked_ids, q_ref)
+    model = _rebased_revolute_chain(reduced, base_name)
+    frame_id = model.getFrameId(frame)
+    if model.nq != len(chain) or model.nv != len(chain):
+        raise ModelError(f"reducing {urdf} to the chain from '{base_name}' to '{frame}' left {model.nq} "
+                         f"coordinates for {len(chain)} joints", value=frame)
+    continuous = tuple(full.joints[j].shortname() in _UNBOUNDED for j in chain)
+    velocity = np.array([v if v > 0 and math.isfinite(v) else math.inf for v in model.velocityLimit])
+    info = ArmInfo(nq=int(model.nq), joint_names=tuple(model.names[1:]),
+                   lower=_frozen(model.lowerPositionLimit), upper=_frozen(model.upperPositionLimit),
+                   velocity=_frozen(velocity), continuous=continuous, base=base_name, frame=frame, locked=locked)
+    return ArmModel(model=model, frame_id=frame_id, info=info)
+
+
+def _root_link(model: pin.Model) -> str:
+    """The URDF's root link: the body frame hung directly from the universe frame."""
+    return next(f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentFrame == 0)
+
+
+def _link_joint(model: pin.Model, link: str, urdf: Path) -> int:
+    """The joint a link moves with (0: the universe)."""
+    links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
+    if link not in links:
+        raise ModelError(f"base link '{link}' is not a link of {urdf}", value=link, allowed=links)
+    return model.frames[model.getFrameId(link, pin.FrameType.BODY)].parentJoint
+
+
+def _chain(model: pin.Model, base_joint: int, tip_joint: int, base: str, frame: str, urdf: Path) -> list[int]:
+    """The joints from below `base_joint` down to `tip_joint`, base first."""
+    chain = []
+    j = tip_joint
+    while j != base_joint:
+        if j == 0:
+            raise ModelError(f"frame '{frame}' does not hang below base link '{base}' in {urdf}: "
+                             "no chain of joints leads from the base to it", value=frame)
+        chain.append(j)
+        j = model.parents[j]
+    if not chain:
+        raise ModelError(f"no moving joint between base link '{base}' and frame '{frame}' in {urdf}", value=frame)
+    return chain[::-1]
+
+
+def _reference_configuration(full: pin.Model, chain: list[int], locked_ids: list[int], lock: dict[str, float],
+                             urdf: Path) -> tuple[np.ndarray, tuple[tuple[str, float | None], ...]]:
+    """The full model's configuration the locked joints are held at, and (name, value) of each.
+
+    A locked joint is held at its configured value, else at zero (or, where zero lies outside
+    its limits, at the limit nearest to zero).
+    """
+    names = {full.names[j]: j for j in range(1, full.njoints)}
+    off_chain = [full.names[j] for j in locked_ids]
+    for name in lock:
+        if name not in names:
+            raise ModelError(f"lock: joint '{name}' is not in {urdf}", value=name, allowed=off_chain)
+        if names[name] in chain:
+            raise ModelError(f"lock: joint '{name}' is on the arm's chain; only joints off it can be locked",
+                             value=name, allowed=off_chain)
+    q = pin.neutral(full)
+    locked: list[tuple[str, float | None]] = []
+    for j in locked_ids:
+        name, jm = full.names[j], full.joints[j]
+        iq, short = jm.idx_q, jm.shortname()
+        value = lock.get(name)
+        if jm.nq == 1:
+            lo, hi = float(full.lowerPositionLimit[iq]), float(full.upperPositionLimit[iq])
+            if value is None:
+                value = min(max(0.0, lo), hi)
+            elif not lo <= value <= hi:
+                raise ModelError(f"lock: joint '{name}' = {value:g} is outside its range [{lo:g}, {hi:g}]",
+                                 value=value, allowed=f"[{lo:g}, {hi:g}]")
+            q[iq] = value
+        elif short in _UNBOUNDED:
+            value = 0.0 if value is None else float(value)
+            q[iq:iq + 2] = (math.cos(value), math.sin(value))
+        elif value is not None:
+            raise ModelError(f"lock: joint '{name}' has {jm.nq} coordinates; it can only be held at its neutral "
+                             "configuration (leave it out of lock)", value=name)
+        locked.append((name, None if value is None else float(value)))
+    return q, tuple(locked)
+
+
+def _rebased_revolute_chain(reduced: pin.Model, base: str) -> pin.Model:
+    """The reduced model rebuilt: every joint revolute (continuous ones without position
+    limits), placements relative to the base link, every placement snapped."""
+    base_id = reduced.getFrameId(base, pin.FrameType.BODY)
+    to_base = reduced.frames[base_id].placement.inverse()  # the base link hangs from the universe now
+    out = pin.Model()
+    out.name = reduced.name
+    for j in range(1, reduced.njoints):
+        jm, parent = reduced.joints[j], reduced.parents[j]
+        placement = reduced.jointPlacements[j]
+        if parent == 0:
+            placement = to_base * placement
+        iq, iv = jm.idx_q, jm.idx_v
+        short = jm.shortname()
+        if short in _UNBOUNDED:
+            make = _UNBOUNDED[short]
+            joint = make() if make is not None else pin.JointModelRevoluteUnaligned(jm.extract().axis)
+            lo, hi = np.array([-math.inf]), np.array([math.inf])
+        else:
+            joint = jm
+            lo, hi = reduced.lowerPositionLimit[iq:iq + 1], reduced.upperPositionLimit[iq:iq + 1]
+        out.addJoint(parent, joint, snapped_placement(placement), reduced.names[j],
+                     reduced.effortLimit[iv:iv + 1], reduced.velocityLimit[iv:iv + 1], lo, hi)
+        out.appendBodyToJoint(j, reduced.inertias[j], pin.SE3.Identity())
+    # frames in the same order, so that every frame keeps its index (and parentFrame stays valid)
+    for f in list(reduced.frames)[1:]:
+        placement = to_base * f.placement if f.parentJoint == 0 else f.placement
+        out.addFrame(pin.Frame(f.name, f.parentJoint, f.parentFrame, snapped_placement(placement), f.type), False)
+    return out
 
 
 def _urdf_joint_types(urdf: Path) -> dict[str, str]:
@@ -175,4 +361,3 @@ def _frozen(values: np.ndarray) -> np.ndarray:
     out = np.array(values, dtype=float).reshape(-1)
     out.setflags(write=False)
     return out
-

@@ -36,6 +36,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     run.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
+    run.add_argument("--no-prerun", action="store_true",
+                     help="skip the kinematic pre-run that refuses a path the robot cannot follow")
     _add_config(run)
 
     chk = sub.add_parser("check-model", help="compare the symbolic model with Pinocchio's numeric one")
@@ -90,7 +92,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from pcvcc.runs.session import run_task
 
     result = run_task(config, args.task, backend=args.backend, scheme=args.scheme, rate_hz=args.rate,
-                      out_dir=args.out, plots=not args.no_plots, comm_step=args.comm_step)
+                      out_dir=args.out, plots=not args.no_plots, comm_step=args.comm_step,
+                      check=not args.no_prerun)
     if "stopped" in result.summary:
         print(f"pcvcc: the FMU stopped the run: {result.summary['stopped']}", file=sys.stderr)
     if args.json:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.metadata
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +22,19 @@ def config():
 @pytest.fixture(scope="session")
 def robot(config):
     return robot_for(config)
+
+
+@pytest.fixture(scope="session")
+def robots() -> Path:
+    """example-robot-data's robots/ folder (a test extra, `pip install -e '.[test]'`): published
+    URDFs that the bring-your-own-arm tests use unedited."""
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        pytest.fail("example-robot-data is not installed; it is a test extra: pip install -e '.[test]'")
+    folder = Path(dist.locate_file("cmeel.prefix/share/example-robot-data/robots"))
+    assert folder.is_dir(), folder
+    return folder
 
 
 # --- The default config's C, generated and built once per session into a temporary folder

@@ -20,7 +20,10 @@ def test_default_config_is_the_papers_simulation_set(config):
     pf = config.platform
     assert (pf.a, pf.x_l, pf.y_l, pf.x_r, pf.y_r, pf.r_w) == (0.5, 0.5, 0.5, 0.5, 0.5, 0.25)
     assert config.m == 6 and config.n_omega == 14
-    assert config.omega_max == (1.5,) * 14 and config.omega_min == (-1.5,) * 14
+    # the paper's 1.5 rad/s everywhere, but never above the URDF's limit (the Sawyer's j1: 1.328)
+    arm = (1.5, 1.328, 1.5, 1.5, 1.5, 1.5)
+    assert config.omega_max == (1.5, 1.5) + arm * 2
+    assert config.omega_min == tuple(-v for v in config.omega_max)
     assert {"ok-straight", "ok-spin", "adjust", "hexagon"} <= set(config.tasks)
     g = config.task("ok-straight").gains
     assert (g.zeta, g.sigma, g.alpha, g.rho, g.lambda1, g.lambda2, g.lambda3, g.b) == (1e5, 1e3, 10, 8, 2, 100, 2, -1)

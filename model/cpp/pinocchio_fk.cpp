@@ -1,18 +1,20 @@
 // pinocchio_fk: writes a CasADi Function of one frame's forward kinematics, derived by Pinocchio.
 //
-// Usage: pinocchio_fk URDF FRAME NAME OUTPUT
+// Usage: pinocchio_fk MODEL FRAME_ID NAME OUTPUT
 //
-// Loads URDF (fixed base), casts the model to casadi::SX, runs forwardKinematics and
-// updateFramePlacements on a symbolic configuration and saves the SX Function
+// Loads MODEL, a Pinocchio model in its binary serialization: the arm's chain exactly as
+// pcvcc/model/urdf.py built it from the URDF (joints off the chain locked, continuous joints
+// made revolute, placements relative to the base link and snapped), so that this route and the
+// Python ones share one model. Casts it to casadi::SX, runs the kinematics on a symbolic
+// configuration and saves the SX Function
 //   NAME(theta[nq]) -> (p[3], R[3x3], J[3 x nq])
-// (frame origin and rotation in the URDF root frame, and the origin's Jacobian dp/dtheta from
-// Pinocchio's geometric frame Jacobian) with casadi::Function::save to OUTPUT.
+// (frame FRAME_ID's origin and rotation in the base frame, and the origin's Jacobian
+// dp/dtheta from Pinocchio's geometric frame Jacobian) with casadi::Function::save to OUTPUT.
 // It exists because the pip wheels of Pinocchio lack the Python module pinocchio.casadi but ship
-// the C++ headers of the same interface; pcvcc/model/arm_kinematics.py compiles and runs it.
+// the C++ headers of the same interface; pcvcc/model/cpp_helper.py compiles and runs it.
 //
 // Exit status: 0 on success, 2 on bad arguments or an unusable model, 1 on any other error.
 
-#include <cmath>
 #include <exception>
 #include <iostream>
 #include <string>
@@ -26,42 +28,13 @@
 #include "pinocchio/algorithm/kinematics.hpp"
 #include "pinocchio/algorithm/frames.hpp"
 #include "pinocchio/algorithm/jacobian.hpp"
-#include "pinocchio/parsers/urdf.hpp"
+#include "pinocchio/serialization.hpp"
 
 namespace
 {
   using ModelSX = pinocchio::ModelTpl<casadi::SX>;
   using DataSX = pinocchio::DataTpl<casadi::SX>;
   using VectorSX = Eigen::Matrix<casadi::SX, Eigen::Dynamic, 1>;
-
-  // Quarter turns in a URDF parse to cos(pi/2) = 6e-17 rather than 0. Cast to SX, such
-  // entries are live operands: snapping them to exact 0 and +-1 lets CasADi drop whole terms.
-  // The change to the kinematics is below 1e-15 m.
-  double snapped(double x)
-  {
-    constexpr double tol = 1e-15;
-    if (std::abs(x) < tol)
-      return 0.0;
-    if (std::abs(x - 1.0) < tol)
-      return 1.0;
-    if (std::abs(x + 1.0) < tol)
-      return -1.0;
-    return x;
-  }
-
-  void snap(pinocchio::SE3 & placement)
-  {
-    Eigen::Matrix3d R = placement.rotation();
-    Eigen::Vector3d p = placement.translation();
-    for (int r = 0; r < 3; ++r)
-    {
-      p[r] = snapped(p[r]);
-      for (int c = 0; c < 3; ++c)
-        R(r, c) = snapped(R(r, c));
-    }
-    placement.rotation(R);
-    placement.translation(p);
-  }
 
   int fail(int status, const std::string & message)
   {
@@ -73,25 +46,22 @@ namespace
 int main(int argc, char ** argv)
 {
   if (argc != 5)
-    return fail(2, "usage: pinocchio_fk URDF FRAME NAME OUTPUT");
-  const std::string urdf_path = argv[1], frame = argv[2], name = argv[3], output = argv[4];
+    return fail(2, "usage: pinocchio_fk MODEL FRAME_ID NAME OUTPUT");
+  const std::string model_path = argv[1], frame_arg = argv[2], name = argv[3], output = argv[4];
 
   try
   {
     pinocchio::Model model;
-    pinocchio::urdf::buildModel(urdf_path, model);
+    model.loadFromBinary(model_path);
 
-    // The Python side validates the model; these checks only keep a direct caller from getting a
-    // silently wrong Function (e.g. a continuous joint would need (cos, sin) per angle).
-    if (!model.existFrame(frame))
-      return fail(2, "frame '" + frame + "' is not in " + urdf_path);
+    // The Python side builds and checks the model; these checks only keep a direct caller from
+    // getting a silently wrong Function (e.g. a continuous joint would need (cos, sin) per angle).
+    std::size_t used = 0;
+    const unsigned long frame_id = std::stoul(frame_arg, &used);
+    if (used != frame_arg.size() || frame_id >= model.frames.size())
+      return fail(2, "frame index '" + frame_arg + "' is not a frame of " + model_path);
     if (model.nq != model.nv)
       return fail(2, "the model has joints whose configuration is not one angle (nq != nv)");
-
-    for (auto & placement : model.jointPlacements)
-      snap(placement);
-    for (auto & f : model.frames)
-      snap(f.placement);
 
     const ModelSX model_sx = model.cast<casadi::SX>();
     DataSX data_sx(model_sx);
@@ -106,7 +76,6 @@ int main(int argc, char ** argv)
     pinocchio::computeJointJacobians(model_sx, data_sx, q);
     pinocchio::updateFramePlacements(model_sx, data_sx);
 
-    const auto frame_id = model.getFrameId(frame);
     const auto & placement = data_sx.oMf[frame_id];
     Eigen::Matrix<casadi::SX, 6, Eigen::Dynamic> J6(6, model.nv);
     J6.setZero();

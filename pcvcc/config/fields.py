@@ -4,8 +4,10 @@ together, each naming the field, its value and what is allowed."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
+from pcvcc.config.source import display_name
 from pcvcc.errors import ConfigError
 
 MISSING = object()
@@ -16,14 +18,29 @@ class FieldReader:
 
     Args:
         source: the config as the user named it, for the message.
+        path: the config file itself.
+        origins: for each value of the merged tree (dotted path), the file that set it; a
+            problem with a value inherited from another file names that file.
     """
 
-    def __init__(self, source: str):
+    def __init__(self, source: str, path: Path | None = None, origins: dict[str, Path] | None = None):
         self.source = source
+        self.path = path
+        self.origins = origins or {}
         self.problems: list[str] = []
 
     def fail(self, where: str, message: str) -> None:
+        origin = self.origin(where)
+        if origin is not None and origin != self.path:
+            where = f"{where} (from {display_name(origin)})"
         self.problems.append(f"{where}: {message}")
+
+    def origin(self, where: str) -> Path | None:
+        """The file that set the value (or every value of the table) at `where`, if one did."""
+        if where in self.origins:
+            return self.origins[where]
+        files = {f for leaf, f in self.origins.items() if leaf.startswith(where + ".")}
+        return files.pop() if len(files) == 1 else None
 
     def table(self, data: dict, key: str, where: str, allowed: set[str], required: bool = True) -> dict:
         value = data.get(key, MISSING)

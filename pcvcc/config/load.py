@@ -2,12 +2,17 @@
 
 Three jobs, in order, each collecting every problem it finds before anything runs:
 1. structure: the tables and scalar fields (`_read_structure`);
-2. the arms: each URDF inspected for its joints and limits, which fixes m (`_inspect_arms`);
-3. what depends on m: the velocity bounds (`_read_bounds`) and the tasks (`_read_tasks`).
+2. the arms: each URDF inspected for its chain's joints and limits, which fixes m
+   (`_inspect_arms`); arms of different m stop here, since every later size would be wrong too;
+3. what depends on m: the velocity bounds, capped by the URDFs' (`_read_bounds`), the start
+   poses, given as angles (checked against the URDF limits) or as hand targets (solved by
+   pcvcc.model.ik), and the tasks (`_read_initial`, `_read_tasks`).
+A problem with a value inherited through `extends` names the file it came from.
 """
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,14 +21,17 @@ from typing import Any
 from pcvcc.config.fields import MISSING, FieldReader
 from pcvcc.config.schema import (PATH_KINDS, SOLVERS, Arm, Config, Gains, Initial, PathSpec, Platform, Target,
                                  Task, default_of)
-from pcvcc.config.source import DEFAULT_CONFIG, read_toml, resolve_path
+from pcvcc.config.source import DEFAULT_CONFIG, read_toml_with_origins, resolve_path
+from pcvcc.model.ik import REACH_TOL, solve_hand
 from pcvcc.model.urdf import ArmInfo, inspect_arm
 
-_TOP_LEVEL = {"name", "platform", "arms", "bounds", "controller", "faults", "gains", "initial", "tasks"}
+_TOP_LEVEL = {"name", "platform", "arms", "bounds", "controller", "faults", "gains", "initial", "prerun", "tasks"}
 _PLATFORM = {"a", "r_w", "x_l", "y_l", "x_r", "y_r", "z_m"}
-_INITIAL = {"theta_l", "theta_r", "mu", "x_sl", "y_sl"}
-_PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period"}
+_ARM = {"urdf", "frame", "base", "lock", "mount_rpy"}
+_INITIAL = {"theta_l", "theta_r", "hand_l", "hand_r", "seed_l", "seed_r", "mu", "x_sl", "y_sl"}
+_PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period", "scale"}
 _SHARED_GAINS = ("zeta", "sigma", "alpha", "rho")
+_SIDES = (("left", "l"), ("right", "r"))
 
 
 @dataclass
@@ -55,20 +63,21 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     """
     text = str(source)
     path = resolve_path(text, Path.cwd())
-    data, arm_dirs = read_toml(path)
-    rd = FieldReader(text)
+    data, arm_dirs, origins = read_toml_with_origins(path)
+    rd = FieldReader(text, path, origins)
     st = _read_structure(rd, data, arm_dirs, path.parent)
+    prerun = _read_prerun(rd, data)
     rd.finish()  # the structure must be sound before the arms are inspected
     infos = _inspect_arms(rd, st.arms)
     m = infos["left"].nq
-    omega_min, omega_max = _read_bounds(rd, st.bounds, 2 + 2 * m)
-    tasks = _read_tasks(rd, st, m)
+    omega_min, omega_max = _read_bounds(rd, st.bounds, 2 + 2 * m, infos)
+    tasks = _read_tasks(rd, st, m, infos)
     rd.finish()
     return Config(name=st.name, source=text, platform=st.platform, left=st.arms["left"], right=st.arms["right"],
                   m=m, omega_min=omega_min, omega_max=omega_max, rate_hz=st.rate_hz,
                   theta_min=tuple(float(v) for side in ("left", "right") for v in infos[side].lower),
                   theta_max=tuple(float(v) for side in ("left", "right") for v in infos[side].upper),
-                  kkt_floor=st.kkt_floor, stale_periods=st.stale_periods, tasks=tasks)
+                  kkt_floor=st.kkt_floor, stale_periods=st.stale_periods, tasks=tasks, **prerun)
 
 
 def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], config_dir: Path) -> _Structure:
@@ -84,12 +93,8 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
         **{k: rd.number(pt, k, "platform") for k in ("x_l", "y_l", "x_r", "y_r", "z_m")})
 
     arms_t = rd.table(data, "arms", "", {"left", "right"})
-    arms: dict[str, Arm] = {}
-    for side in ("left", "right"):
-        at = rd.table(arms_t, side, "arms", {"urdf", "frame"})
-        urdf = rd.string(at, "urdf", f"arms.{side}")
-        frame = rd.string(at, "frame", f"arms.{side}")
-        arms[side] = Arm(urdf=resolve_path(urdf, arm_dirs.get(side, config_dir)) if urdf else Path(), frame=frame)
+    arms = {side: _read_arm(rd, rd.table(arms_t, side, "arms", _ARM), f"arms.{side}", arm_dirs.get(side, config_dir))
+            for side in ("left", "right")}
 
     ct = rd.table(data, "controller", "", {"rate_hz"}, required=False)
     ft = rd.table(data, "faults", "", {"kkt_floor", "stale_periods"}, required=False)
@@ -105,6 +110,34 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
         tasks=data.get("tasks", {}))
 
 
+def _read_arm(rd: FieldReader, at: dict, where: str, folder: Path) -> Arm:
+    """One [arms.SIDE] table: the URDF and frame, and optionally the base link, the locked
+    joints' values and the mount orientation."""
+    urdf = rd.string(at, "urdf", where)
+    frame = rd.string(at, "frame", where)
+    base = rd.string(at, "base", where) if "base" in at else default_of(Arm, "base")
+    lock_t = at.get("lock", {})
+    lock: list[tuple[str, float]] = []
+    if isinstance(lock_t, dict):
+        lock = [(str(k), rd.number(lock_t, k, f"{where}.lock")) for k in lock_t]
+    else:
+        rd.fail(f"{where}.lock", f"must be a table of joint = value [rad or m], got {lock_t!r}")
+    rpy = rd.vector(at, "mount_rpy", where, default=default_of(Arm, "mount_rpy"))
+    if rpy and len(rpy) != 3:
+        rd.fail(f"{where}.mount_rpy", f"has {len(rpy)} entries, needs 3 (roll, pitch, yaw [rad])")
+    return Arm(urdf=resolve_path(urdf, folder) if urdf else Path(), frame=frame, base=base,
+               lock=tuple(sorted(lock)), mount_rpy=tuple(rpy) if len(rpy) == 3 else default_of(Arm, "mount_rpy"))
+
+
+def _read_prerun(rd: FieldReader, data: dict) -> dict[str, float]:
+    """The [prerun] table: how `pcvcc run` checks a task's path before it starts."""
+    pt = rd.table(data, "prerun", "", {"rate_hz", "max_err"}, required=False)
+    return dict(prerun_rate_hz=rd.number(pt, "rate_hz", "prerun", default=default_of(Config, "prerun_rate_hz"),
+                                         positive=True),
+                prerun_max_err=rd.number(pt, "max_err", "prerun", default=default_of(Config, "prerun_max_err"),
+                                         positive=True))
+
+
 def _gain_sign(key: str) -> dict[str, bool]:
     """What each gain must be: zeta and sigma > 0, alpha and the lambdas >= 0, b != 0, rho free."""
     if key in ("zeta", "sigma"):
@@ -118,17 +151,21 @@ def _gain_sign(key: str) -> dict[str, bool]:
 
 def _inspect_arms(rd: FieldReader, arms: dict[str, Arm]) -> dict[str, ArmInfo]:
     """Each arm's URDF read and checked; both arms must have the same number of joints."""
-    infos = {side: inspect_arm(arm.urdf, arm.frame) for side, arm in arms.items()}
+    infos = {side: inspect_arm(arm) for side, arm in arms.items()}
     m = infos["left"].nq
     if infos["right"].nq != m:
-        rd.fail("arms.right", f"has {infos['right'].nq} joints but the left arm has {m}; "
-                              "the two arms must have the same number of joints")
+        rd.fail("arms.right", f"has {infos['right'].nq} joints ({', '.join(infos['right'].joint_names)}) but the "
+                              f"left arm has {m} ({', '.join(infos['left'].joint_names)}); the two arms must have "
+                              "the same number of joints")
+        rd.finish()  # every size read after this follows m: stop rather than report each one again
     return infos
 
 
-def _read_bounds(rd: FieldReader, bt: dict, n_omega: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+def _read_bounds(rd: FieldReader, bt: dict, n_omega: int,
+                 infos: dict[str, ArmInfo]) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """omega_min and omega_max, each a scalar (for all entries) or 2 + 2m entries; omega_min
-    defaults to -omega_max."""
+    defaults to -omega_max. A joint's bounds are the config's or its URDF velocity limit,
+    whichever is tighter."""
 
     def bound_vector(key: str, default: Any) -> tuple[float, ...]:
         value = bt.get(key, default)
@@ -145,26 +182,115 @@ def _read_bounds(rd: FieldReader, bt: dict, n_omega: int) -> tuple[tuple[float, 
         for i, (lo, hi) in enumerate(zip(omega_min, omega_max)):
             if not lo < 0 < hi:
                 rd.fail("bounds", f"entry {i}: needs omega_min < 0 < omega_max, got [{lo}, {hi}]")
+    if len(omega_max) == n_omega and len(omega_min) == n_omega:
+        cap = [math.inf, math.inf] + [float(v) for side in ("left", "right") for v in infos[side].velocity]
+        omega_max = tuple(min(v, c) for v, c in zip(omega_max, cap))
+        omega_min = tuple(max(v, -c) for v, c in zip(omega_min, cap))
     return omega_min, omega_max
+
+
+def _read_initial(rd: FieldReader, table: dict, where: str, m: int, st: _Structure, infos: dict[str, ArmInfo],
+                  base: Initial | None = None, base_table: dict | None = None) -> Initial:
+    """An [initial] table; a task's own falls back, key by key, on the top-level one (`base`).
+
+    Each arm's start is theta_X (joint angles [rad], inside the URDF limits) or hand_X (the
+    end-effector point [m] in the arm's base frame, solved by pcvcc.model.ik, preferring the
+    posture seed_X [rad] when given, here or in the top-level table).
+    """
+    dflt = (lambda k: MISSING) if base is None else (lambda k: getattr(base, k))  # noqa: E731
+    poses: dict[str, tuple[float, ...]] = {}
+    for side, x in _SIDES:
+        theta_key, hand_key, seed_key = f"theta_{x}", f"hand_{x}", f"seed_{x}"
+        poses[hand_key] = ()
+        if theta_key in table and hand_key in table:
+            rd.fail(where, f"gives both {theta_key} and {hand_key}; give one start per arm")
+            poses[theta_key] = ()
+        elif hand_key in table:
+            seed_t = table if seed_key in table else (base_table or {})
+            seed = _joints(rd, seed_t, seed_key, where if seed_t is table else "initial", m, None) \
+                if seed_key in seed_t else None
+            poses[hand_key] = hand = _point(rd, table, hand_key, where)
+            poses[theta_key] = _solved(rd, f"{where}.{hand_key}", side, st.arms[side], infos[side], hand, seed,
+                                       st.kkt_floor) if hand and seed != () else ()
+        elif theta_key in table:
+            theta = _joints(rd, table, theta_key, where, m)
+            if theta:
+                _check_limits(rd, f"{where}.{theta_key}", theta, infos[side])
+            poses[theta_key] = theta
+        elif base is None:
+            rd.fail(f"{where}.{theta_key}", f"missing value (give {theta_key} [rad] or {hand_key} [m])")
+            poses[theta_key] = ()
+        else:
+            poses[theta_key], poses[hand_key] = dflt(theta_key), dflt(hand_key)
+    return Initial(**poses, **{k: rd.number(table, k, where, default=dflt(k)) for k in ("mu", "x_sl", "y_sl")})
+
+
+def _point(rd: FieldReader, table: dict, key: str, where: str) -> tuple[float, ...]:
+    vec = rd.vector(table, key, where)
+    if vec and len(vec) != 3:
+        rd.fail(f"{where}.{key}", f"has {len(vec)} entries, needs 3 (x, y, z [m] in the arm's base frame)")
+        return ()
+    return vec
+
+
+def _solved(rd: FieldReader, where: str, side: str, arm: Arm, info: ArmInfo, hand: tuple[float, ...],
+            seed: tuple[float, ...] | None, kkt_floor: float) -> tuple[float, ...]:
+    """The joint angles that put the hand on `hand`, or () after reporting why there are none."""
+    sol = solve_hand(arm, hand, seed=seed, min_eig=kkt_floor)
+    if sol.reached:
+        return tuple(float(v) for v in sol.theta)
+    arm_text = f"the {side} arm ({Path(arm.urdf).name}, '{info.base}' to '{info.frame}')"
+    target = "[" + ", ".join(f"{v:g}" for v in hand) + "] m"
+    if sol.distance <= 10 * REACH_TOL:
+        rd.fail(where, f"{target} is reached by {arm_text} only at a singular pose (smallest eigenvalue of "
+                       f"J J' {sol.min_eig:.2g} m^2, below faults.kkt_floor = {kkt_floor:g}); move it inward")
+    else:
+        nearest = "[" + ", ".join(f"{v:.3f}" for v in sol.point) + "]"
+        rd.fail(where, f"{target} is out of reach of {arm_text} by {sol.distance:.3g} m "
+                       f"(nearest reachable point {nearest} m)")
+    return ()
+
+
+def _check_limits(rd: FieldReader, where: str, theta: tuple[float, ...], info: ArmInfo) -> None:
+    """Report every joint of `theta` outside its URDF limits, in one line."""
+    out = [f"joint '{name}' = {v:g} rad is outside its range [{lo:g}, {hi:g}]"
+           for name, v, lo, hi in zip(info.joint_names, theta, info.lower, info.upper) if not lo <= v <= hi]
+    if out:
+        rd.fail(where, "; ".join(out) + " (URDF limits, rad)")
 
 
 def _joints(rd: FieldReader, table: dict, key: str, where: str, m: int, default: Any = MISSING) -> tuple[float, ...]:
     vec = rd.vector(table, key, where, default=default)
     if vec and len(vec) != m:
         rd.fail(f"{where}.{key}", f"has {len(vec)} entries, the arms have m = {m} joints")
+        return ()
     return vec
 
 
-def _read_initial(rd: FieldReader, table: dict, where: str, m: int, base: Initial | None = None) -> Initial:
-    """An [initial] table; a task's own falls back, key by key, on the top-level one (`base`)."""
-    dflt = (lambda k: MISSING) if base is None else (lambda k: getattr(base, k))  # noqa: E731
-    return Initial(theta_l=_joints(rd, table, "theta_l", where, m, dflt("theta_l")),
-                   theta_r=_joints(rd, table, "theta_r", where, m, dflt("theta_r")),
-                   **{k: rd.number(table, k, where, default=dflt(k)) for k in ("mu", "x_sl", "y_sl")})
+def _target_joints(rd: FieldReader, tg: dict, key: str, where: str, m: int,
+                   start: tuple[float, ...]) -> tuple[float, ...]:
+    """A joint target: "initial" (the start angles), one number for every joint, m numbers, or
+    {offset = number or m numbers} from the start angles; sizes follow m unless m are given."""
+    value = tg.get(key, MISSING)
+    if value == "initial":
+        return start
+    if isinstance(value, dict):
+        rd.unknown(value, f"{where}.{key}", {"offset"})
+        off = _joint_values(rd, value, "offset", f"{where}.{key}", m)
+        return tuple(s + o for s, o in zip(start, off)) if start and off else ()
+    return _joint_values(rd, tg, key, where, m)
 
 
-def _read_tasks(rd: FieldReader, st: _Structure, m: int) -> dict[str, Task]:
-    base_initial = _read_initial(rd, st.initial, "initial", m)
+def _joint_values(rd: FieldReader, table: dict, key: str, where: str, m: int) -> tuple[float, ...]:
+    """One number for every joint, or m numbers."""
+    value = table.get(key, MISSING)
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return rd.vector({key: [value] * m}, key, where)
+    return _joints(rd, table, key, where, m)
+
+
+def _read_tasks(rd: FieldReader, st: _Structure, m: int, infos: dict[str, ArmInfo]) -> dict[str, Task]:
+    base_initial = _read_initial(rd, st.initial, "initial", m, st, infos)
     tasks_t = st.tasks
     if not isinstance(tasks_t, dict) or not tasks_t:
         rd.fail("tasks", "needs at least one [tasks.NAME] table")
@@ -185,24 +311,19 @@ def _read_tasks(rd: FieldReader, st: _Structure, m: int) -> dict[str, Task]:
             tilt_deg=rd.number(pth, "tilt_deg", pw, default=default_of(PathSpec, "tilt_deg")),
             bulge=rd.number(pth, "bulge", pw, default=default_of(PathSpec, "bulge"), nonneg=True),
             yaw_deg=rd.number(pth, "yaw_deg", pw, default=default_of(PathSpec, "yaw_deg")),
-            period=rd.number(pth, "period", pw, default=default_of(PathSpec, "period"), nonneg=True))
+            period=rd.number(pth, "period", pw, default=default_of(PathSpec, "period"), nonneg=True),
+            scale=rd.number(pth, "scale", pw, default=default_of(PathSpec, "scale"), positive=True))
         gt = rd.table(tt, "gains", where, set(_SHARED_GAINS) | {"lambda1", "lambda2", "lambda3", "b"})
         gw = f"{where}.gains"
         gains = Gains(**{k: rd.number(gt, k, gw, default=st.gains.get(k, MISSING), **_gain_sign(k))
                          for k in ("lambda1", "lambda2", "lambda3", "b", *_SHARED_GAINS)})
         it = rd.table(tt, "initial", where, _INITIAL, required=False)
-        initial = _read_initial(rd, it, f"{where}.initial", m, base_initial)
+        initial = _read_initial(rd, it, f"{where}.initial", m, st, infos, base_initial, st.initial)
         tg = rd.table(tt, "target", where, {"x_p", "y_p", "theta_lp", "theta_rp"})
         tw = f"{where}.target"
-
-        def target_joints(key: str, start: tuple[float, ...]) -> tuple[float, ...]:
-            if tg.get(key) == "initial":
-                return start
-            return _joints(rd, tg, key, tw, m)
-
         target = Target(x_p=rd.number(tg, "x_p", tw), y_p=rd.number(tg, "y_p", tw),
-                        theta_lp=target_joints("theta_lp", initial.theta_l),
-                        theta_rp=target_joints("theta_rp", initial.theta_r))
+                        theta_lp=_target_joints(rd, tg, "theta_lp", tw, m, initial.theta_l),
+                        theta_rp=_target_joints(rd, tg, "theta_rp", tw, m, initial.theta_r))
         tasks[tname] = Task(
             name=tname, description=rd.string(tt, "description", where, default=tname),
             solver=rd.string(tt, "solver", where, choices=SOLVERS),

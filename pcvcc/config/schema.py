@@ -56,6 +56,8 @@ class Initial:
     mu: float                    # heading [rad]
     x_sl: float                  # left mount point in the world [m]
     y_sl: float
+    hand_l: tuple[float, ...] = ()   # the hand target theta_l was solved for, in the arm's base frame [m]; () if given
+    hand_r: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -79,6 +81,7 @@ class PathSpec:
     bulge: float = 0.025      # hexagon: how far the vertices stand out of the circle [-]
     yaw_deg: float = 0.0      # hexagon: plane turned about the vertical; 0 faces forward [deg]
     period: float = 0.0       # > 0: the path repeats with this period (soak runs) [s]
+    scale: float = 1.0        # each hand's path, as an offset from its start, times this [-]
 
 
 @dataclass(frozen=True)
@@ -112,6 +115,8 @@ class Config:
     theta_max: tuple[float, ...] = ()
     kkt_floor: float = 1e-3             # KK' eigenvalue below which K counts as near singular [m^2]
     stale_periods: int = 10             # periods without a fresh measurement before the robot stops
+    prerun_rate_hz: float = 100.0       # rate of the kinematic pre-run that checks a path before a run [Hz]
+    prerun_max_err: float = 1e-3        # a path the pre-run follows worse than this is refused [m]
     tasks: dict[str, Task] = field(default_factory=dict)
 
     @property

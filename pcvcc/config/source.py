@@ -26,13 +26,35 @@ def resolve_path(text: str, relative_to: Path) -> Path:
     return path if path.is_absolute() else (relative_to / path).resolve()
 
 
+# Keys that say the same thing two ways: a file that sets one drops the other from the files it
+# extends (a start pose given as hand targets replaces inherited joint angles, and back).
+ALTERNATIVES = {"theta_l": "hand_l", "hand_l": "theta_l", "theta_r": "hand_r", "hand_r": "theta_r"}
+
+
+def display_name(path: Path) -> str:
+    """A config file as the user would write it: "pcvcc:NAME" for a shipped one."""
+    path = Path(path)
+    return f"{PACKAGE_PREFIX}{path.name}" if path.parent == CONFIG_DIR else str(path)
+
+
 def _merge(base: dict, over: dict) -> dict:
     out = dict(base)
     for key, value in over.items():
+        if key in ALTERNATIVES and key not in base:
+            out.pop(ALTERNATIVES[key], None)
         if isinstance(value, dict) and isinstance(out.get(key), dict):
             out[key] = _merge(out[key], value)
         else:
             out[key] = value
+    return out
+
+
+def _leaves(data: dict, prefix: str = "") -> list[str]:
+    """The dotted paths of every value that is not a table ("tasks.hexagon.initial.theta_l")."""
+    out = []
+    for key, value in data.items():
+        path = f"{prefix}.{key}" if prefix else str(key)
+        out += _leaves(value, path) if isinstance(value, dict) else [path]
     return out
 
 
@@ -43,6 +65,13 @@ def read_toml(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict[str, 
     Raises:
         ConfigError: a file is missing, not TOML, or the chain loops.
     """
+    data, arm_dirs, _ = read_toml_with_origins(path, seen)
+    return data, arm_dirs
+
+
+def read_toml_with_origins(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict[str, Path], dict[str, Path]]:
+    """read_toml, and for every value of the merged tree (by dotted path) the file that set it,
+    so that a message about an inherited field can name the file it came from."""
     if not path.is_file():
         raise ConfigError(f"config file not found: {path}", value=str(path))
     if path in seen:
@@ -53,9 +82,12 @@ def read_toml(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict[str, 
         raise ConfigError(f"{path} is not valid TOML: {exc}", value=str(path)) from exc
     arm_dirs = {side: path.parent for side in data.get("arms", {}) if isinstance(data.get("arms"), dict)}
     parent = data.pop("extends", None)
+    own = {leaf: path for leaf in _leaves(data)}
     if parent is None:
-        return data, arm_dirs
+        return data, arm_dirs, own
     if not isinstance(parent, str):
         raise ConfigError(f"{path}: extends must be a path string, got {parent!r}", value=parent)
-    base, base_dirs = read_toml(resolve_path(parent, path.parent), seen + (path,))
-    return _merge(base, data), {**base_dirs, **arm_dirs}
+    base, base_dirs, base_origins = read_toml_with_origins(resolve_path(parent, path.parent), seen + (path,))
+    merged = _merge(base, data)
+    origins = {leaf: own.get(leaf) or base_origins[leaf] for leaf in _leaves(merged)}
+    return merged, {**base_dirs, **arm_dirs}, origins

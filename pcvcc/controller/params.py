@@ -92,6 +92,13 @@ class ParamLayout:
         return p
 
 
+# A continuous joint has no position limits (theta_min/theta_max = -+inf in the config), but the
+# step treats a parameter vector that is not finite as a fault. So p carries them as
+# -+UNBOUNDED_LIMIT: finite, and so far out that the step's joint-limit cut (limit - theta) / h
+# never binds (the cut's ends are clamped into the velocity bounds anyway).
+UNBOUNDED_LIMIT = 1e300  # [rad]
+
+
 def task_parameters(config: Config, task: Task, *, scheme: str = "pcvcc") -> np.ndarray:
     """The parameter vector of `task`; scheme "min-norm" sets alpha = 0 (kappa = 0)."""
     if scheme not in SCHEMES:
@@ -102,6 +109,7 @@ def task_parameters(config: Config, task: Task, *, scheme: str = "pcvcc") -> np.
         lambda1=g.lambda1, lambda2=g.lambda2, lambda3=g.lambda3, b=g.b, x_p=tg.x_p, y_p=tg.y_p,
         theta_lp=tg.theta_lp, theta_rp=tg.theta_rp,
         omega_min=config.omega_min, omega_max=config.omega_max,
-        theta_min=config.theta_min, theta_max=config.theta_max,
+        theta_min=np.maximum(config.theta_min, -UNBOUNDED_LIMIT),
+        theta_max=np.minimum(config.theta_max, UNBOUNDED_LIMIT),
         kkt_floor=config.kkt_floor, stale_periods=float(config.stale_periods))
     return ParamLayout.for_arms(config.m).pack(values)

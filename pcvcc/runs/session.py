@@ -12,6 +12,7 @@ from pcvcc.errors import ConfigError
 from pcvcc.files import write_json
 from pcvcc.progress import ProgressBar
 from pcvcc.runs.metrics import PAPER_PCVCC, PAPER_VOA, format_table, run_metrics
+from pcvcc.runs.prerun import check_path
 from pcvcc.tasks.log import RunLog
 
 
@@ -30,15 +31,23 @@ class RunResult:
 
 def run_task(config: Config, task_name: str, *, backend: str = "python", scheme: str = "pcvcc",
              rate_hz: float | None = None, out_dir: Path = Path("results"), plots: bool = True,
-             progress: bool = True, comm_step: float | None = None) -> RunResult:
-    """Run `task_name` on `backend` and write log.csv, results.json and the figures.
+             progress: bool = True, comm_step: float | None = None, check: bool = True) -> RunResult:
+    """Run `task_name` on `backend` and write log.csv, results.json and the figures into
+    <out_dir>/<config name>/<task>-<scheme>-<backend>/.
 
     `comm_step` [s] (a whole number k of periods; default one period) is the communication step
     of the "fmu" backend; the "python" backend holds the same way (run_python(hold=k)); the "c"
     harness steps every period only. With k > 1 the folder name ends in "-hold<k>".
+
+    With `check` (the default) the path is first checked by the kinematic pre-run
+    (pcvcc.runs.prerun), and a path the robot cannot follow is refused before anything runs.
+
+    Raises:
+        PathRefused: the pre-run refused the path (naming why).
     """
     setup = setup_task(config, task_name, scheme=scheme, rate_hz=rate_hz)
     hold = hold_periods(setup, comm_step)
+    checked = check_path(config, setup.task) if check else None
     bar = ProgressBar(f"{task_name} ({backend})") if progress else None
     if backend == "python":
         log = run_python(setup, progress=bar, hold=hold)
@@ -65,7 +74,10 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     for key in ("fmu", "stopped"):
         if key in log.meta:
             summary[key] = log.meta[key]
-    folder = Path(out_dir) / (f"{task_name}-{scheme}-{backend}" + (f"-hold{hold}" if hold != 1 else ""))
+    if checked is not None:
+        summary["prerun"] = checked.to_json()
+    # keyed by the config too, so that runs of two robots do not overwrite each other
+    folder = Path(out_dir) / config.name / (f"{task_name}-{scheme}-{backend}" + (f"-hold{hold}" if hold != 1 else ""))
     log.write_csv(folder / "log.csv")
     write_json(folder / "results.json", summary)
     if plots:

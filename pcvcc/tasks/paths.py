@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 
 from pcvcc.config.schema import PathSpec
+from pcvcc.errors import ConfigError
 
 # "OK" as one closed stroke in a unit box (x right, y up): the O counter-clockwise from its
 # right-hand point, over to the K's stem, up, down, back to the junction, out along both legs
@@ -56,13 +57,14 @@ def min_jerk(t: ca.SX, duration: float) -> ca.SX:
 
 
 def ok_offset(tau: ca.SX, spec: PathSpec) -> ca.SX:
-    """Offset (e_h, e_v) of the "OK" stroke from its start, scaled to width x height [m]."""
+    """Offset (e_h, e_v) of the "OK" stroke from its start, scaled to width x height, times the
+    path's scale [m]."""
     a, b = ok_coefficients()
     off = ca.SX.zeros(2)
     for k in range(1, OK_HARMONICS + 1):
         w = 2 * np.pi * k * tau
         off += ca.DM(a[k - 1]) * (ca.cos(w) - 1) + ca.DM(b[k - 1]) * ca.sin(w)
-    return off * ca.DM([spec.width, spec.height])
+    return off * ca.DM([spec.width * spec.scale, spec.height * spec.scale])
 
 
 def _plane_point(origin: np.ndarray, e_h: np.ndarray, e_v: np.ndarray, xy: ca.SX) -> ca.SX:
@@ -78,8 +80,15 @@ def hexagon_frame(r0: np.ndarray, yaw_deg: float = 0.0) -> tuple[np.ndarray, np.
     """
     top, bottom = np.asarray(r0[0:3]), np.asarray(r0[3:6])
     centre = (top + bottom) / 2
-    e_v = (top - bottom) / np.linalg.norm(top - bottom)
+    gap = float(np.linalg.norm(top - bottom))
+    if gap < 1e-3:
+        raise ConfigError(f"the hexagon runs through both hands' start points, but they are only {gap:.2g} m apart",
+                          value=gap, allowed="> 0.001 m")
+    e_v = (top - bottom) / gap
     side = np.cross(e_v, [1.0, 0.0, 0.0])
+    if np.linalg.norm(side) < 1e-3:
+        raise ConfigError("the hexagon's axis (right hand's start to the left's) lies along the platform's X axis; "
+                          "start the hands one above the other or side by side", value=list(e_v))
     e_right = -side / np.linalg.norm(side)
     yaw = np.radians(yaw_deg)
     e_h = np.cos(yaw) * e_right + np.sin(yaw) * np.cross(e_v, e_right)
@@ -116,6 +125,10 @@ def path_function(spec: PathSpec, duration: float, r0: np.ndarray, name: str = "
         left = hexagon_point(np.pi / 2 + np.pi * tau, spec, radius)
         right = hexagon_point(3 * np.pi / 2 + np.pi * tau, spec, radius)
         r_p = ca.vertcat(_plane_point(centre, e_h, e_v, left), _plane_point(centre, e_h, e_v, right))
+        if spec.scale != 1.0:
+            # each hand's half, as an offset from its start, scaled: the halves then no longer
+            # meet at the vertices, but each still starts where its hand is
+            r_p = ca.DM(r0) + spec.scale * (r_p - ca.DM(r0))
     elif spec.kind == "none":
         r_p = ca.DM(r0) + 0 * t
     else:

@@ -4,7 +4,9 @@ The plant integrates q' = N(q) omega under a zero-order hold (classic RK4, PLANT
 per period). `hold_step` is the formula; the Python plant evaluates it on numpy arrays and
 codegen on SX symbols (the generated plant step), so the two agree to rounding of libm's cos and
 sin. The Python plant measures r with Pinocchio's numeric kinematics, not the symbolic model, so
-that each checks the other.
+that each checks the other; both evaluate the same chain model (pcvcc.model.urdf.arm_model:
+joints off the chain locked, continuous joints revolute, placements snapped), placed on the
+platform by the mount offsets and each arm's mount_rpy.
 """
 
 from __future__ import annotations
@@ -16,7 +18,8 @@ import numpy as np
 import pinocchio as pin
 
 from pcvcc.config.schema import Config
-from pcvcc.model.platform import Platform
+from pcvcc.model.platform import Platform, mount_rotation
+from pcvcc.model.urdf import arm_model
 
 PLANT_SUBSTEPS = 4  # RK4 steps per control period
 
@@ -66,10 +69,11 @@ class Plant:
         self.substeps = substeps
         pf = config.platform
         self._mounts = (np.array([pf.x_l, pf.y_l, pf.z_m]), np.array([pf.x_r, -pf.y_r, pf.z_m]))
+        self._rotations = tuple(mount_rotation(arm.mount_rpy) for arm in (config.left, config.right))
         self._arms = []
         for arm in (config.left, config.right):
-            model = pin.buildModelFromUrdf(str(arm.urdf))
-            self._arms.append((model, model.createData(), model.getFrameId(arm.frame)))
+            chain = arm_model(arm)
+            self._arms.append((chain.model, chain.model.createData(), chain.frame_id))
 
     def advance(self, q: np.ndarray, omega: np.ndarray, h: float) -> np.ndarray:
         """q after holding omega for h seconds."""
@@ -93,10 +97,10 @@ class Plant:
         m = self.m
         B = rotation(q[2])
         out = []
-        for (model, data, frame), s, theta in zip(self._arms, self.mount_points(q),
-                                                  (q[5:5 + m], q[5 + m:5 + 2 * m])):
+        for (model, data, frame), s, Rm, theta in zip(self._arms, self.mount_points(q), self._rotations,
+                                                      (q[5:5 + m], q[5 + m:5 + 2 * m])):
             pin.framesForwardKinematics(model, data, np.ascontiguousarray(theta))
-            out.append(B @ data.oMf[frame].translation + s)
+            out.append(B @ (Rm @ data.oMf[frame].translation) + s)
         return np.concatenate(out)
 
     def arm_points(self, q: np.ndarray) -> list[np.ndarray]:
@@ -104,12 +108,12 @@ class Plant:
         m = self.m
         B = rotation(q[2])
         chains = []
-        for (model, data, frame), s, theta in zip(self._arms, self.mount_points(q),
-                                                  (q[5:5 + m], q[5 + m:5 + 2 * m])):
+        for (model, data, frame), s, Rm, theta in zip(self._arms, self.mount_points(q), self._rotations,
+                                                      (q[5:5 + m], q[5 + m:5 + 2 * m])):
             pin.framesForwardKinematics(model, data, np.ascontiguousarray(theta))
             pts = [np.zeros(3)] + [data.oMi[j].translation for j in range(1, model.njoints)]
             pts.append(data.oMf[frame].translation)
-            chains.append(np.array([B @ p + s for p in pts]))
+            chains.append(np.array([B @ (Rm @ p) + s for p in pts]))
         return chains
 
     def footprint(self, q: np.ndarray) -> np.ndarray:

@@ -22,7 +22,7 @@ def test_run_backend_c_prints_and_writes_the_python_backends_summary(config, c_m
     monkeypatch.setattr(build_module, "default_build_dir", lambda name: c_model.build_root / name)
     assert main(["run", "ok-straight", "--backend", "c", "--json", "--no-plots", "--out", str(tmp_path)]) == 0
     printed = json.loads(capsys.readouterr().out)
-    folder = tmp_path / "ok-straight-pcvcc-c"
+    folder = tmp_path / config.name / "ok-straight-pcvcc-c"
     assert json.loads((folder / "results.json").read_text()) == printed
     log = RunLog.read_csv(folder / "log.csv", config.m)
     assert {k: printed[k] for k in run_metrics(log, config.task("ok-straight"))} == run_metrics(

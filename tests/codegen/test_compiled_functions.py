@@ -39,7 +39,7 @@ class Sampler:
 
     def __init__(self, config, robot, rng: np.random.Generator):
         self.config, self.robot, self.rng = config, robot, rng
-        infos = [inspect_arm(arm.urdf, arm.frame) for arm in (config.left, config.right)]
+        infos = [inspect_arm(arm) for arm in (config.left, config.right)]
         self.lower = np.concatenate([i.lower for i in infos])
         self.upper = np.concatenate([i.upper for i in infos])
         self.layout = ParamLayout.for_arms(config.m)

@@ -89,7 +89,7 @@ def test_run_backend_fmu_with_a_comm_step_writes_the_usual_summary(config, c_mod
     assert main(["run", "ok-straight", "--backend", "fmu", "--comm-step", "0.01", "--json", "--no-plots",
                  "--out", str(tmp_path)]) == 0
     printed = json.loads(capsys.readouterr().out)
-    folder = tmp_path / "ok-straight-pcvcc-fmu-hold10"
+    folder = tmp_path / config.name / "ok-straight-pcvcc-fmu-hold10"
     assert json.loads((folder / "results.json").read_text()) == printed
     assert (printed["backend"], printed["hold_periods"], printed["fmu"]["guid"]) == ("fmu", 10, fmu_model.guid)
     assert RunLog.read_csv(folder / "log.csv", config.m).data.shape == (1001, len(log_columns(config.m)))

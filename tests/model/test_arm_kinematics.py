@@ -16,13 +16,13 @@ import pytest
 
 from pcvcc.errors import BuildError
 from pcvcc.model import URDF_DIR, cpp_helper
-from pcvcc.model.urdf import ArmInfo, inspect_arm
+from pcvcc.model.urdf import Arm, ArmInfo, arm_model, inspect_arm
 from pcvcc.model import arm_kinematics as ak
 from pcvcc import locations
 
 SAWYER = URDF_DIR / "sawyer6.urdf"
 UR5 = URDF_DIR / "ur5.urdf"
-ARMS = {"sawyer6": (SAWYER, "hand"), "ur5": (UR5, "tool0")}
+ARMS = {"sawyer6": Arm(SAWYER, "hand"), "ur5": Arm(UR5, "tool0")}
 N_SAMPLES = 200
 
 # UR5 standard DH figures, as published by Universal Robots.
@@ -32,12 +32,14 @@ UR5_ALPHA = np.array([np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0])
 
 @pytest.fixture(scope="session")
 def fk_functions() -> dict[str, casadi.Function]:
-    return {arm: ak.arm_fk_function(urdf, frame) for arm, (urdf, frame) in ARMS.items()}
+    return {name: ak.arm_fk_function(arm) for name, arm in ARMS.items()}
 
 
 def _random_configs(info: ArmInfo, seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
-    return rng.uniform(info.lower, info.upper, size=(N_SAMPLES, info.nq))
+    lo = np.where(np.isfinite(info.lower), info.lower, -np.pi)   # a continuous joint: one turn
+    hi = np.where(np.isfinite(info.upper), info.upper, np.pi)
+    return rng.uniform(lo, hi, size=(N_SAMPLES, info.nq))
 
 
 def _dh_position(theta: np.ndarray) -> np.ndarray:
@@ -60,7 +62,7 @@ def test_route_is_cpp_helper_on_pip_install_without_pinocchio_casadi():
 @pytest.mark.parametrize("arm", ARMS)
 def test_fk_function_is_sx_with_named_theta_p_R_J(fk_functions, arm):
     f = fk_functions[arm]
-    nq = inspect_arm(*ARMS[arm]).nq
+    nq = inspect_arm(ARMS[arm]).nq
     assert f.is_a("SXFunction")
     assert f.name() == "arm_fk"
     assert f.name_in() == ["theta"] and f.name_out() == ["p", "R", "J"]
@@ -76,12 +78,13 @@ def test_fk_function_is_sx_with_named_theta_p_R_J(fk_functions, arm):
 
 @pytest.mark.parametrize("arm", ARMS)
 def test_p_R_and_jacobian_match_numeric_pinocchio_at_random_configs(fk_functions, arm):
-    urdf, frame = ARMS[arm]
-    info = inspect_arm(urdf, frame)
+    urdf, frame = ARMS[arm].urdf, ARMS[arm].frame
+    info = inspect_arm(ARMS[arm])
     theta = casadi.SX.sym("theta", info.nq)
     p_sym, R_sym, J_sym = fk_functions[arm](theta)
     check = casadi.Function("check", [theta], [p_sym, R_sym, J_sym, casadi.jacobian(p_sym, theta)])
 
+    # Pinocchio's own model of the unedited URDF (these two have no joint off the chain)
     model = pin.buildModelFromUrdf(str(urdf))
     data = model.createData()
     fid = model.getFrameId(frame)
@@ -101,7 +104,7 @@ def test_sawyer_check_point_position(fk_functions):
 
 
 def test_ur5_urdf_equals_standard_dh_forward_kinematics_at_random_angles(fk_functions):
-    info = inspect_arm(UR5, "tool0")
+    info = inspect_arm(ARMS["ur5"])
     assert info.nq == 6
     for q in _random_configs(info, seed=5):
         p = np.array(fk_functions["ur5"](theta=q)["p"]).ravel()
@@ -111,9 +114,10 @@ def test_ur5_urdf_equals_standard_dh_forward_kinematics_at_random_angles(fk_func
 @pytest.mark.skipif(ak.route() != "cpp-helper", reason="cache exists only on the cpp-helper route")
 def test_second_call_reuses_cached_binary_and_function(fk_functions):
     binary = cpp_helper._helper_binary()
-    saved = cpp_helper.saved_function(SAWYER.resolve(), "hand", "arm_fk")
+    chain = arm_model(ARMS["sawyer6"])
+    saved = cpp_helper.saved_function(chain.binary(), chain.frame_id, "arm_fk", "sawyer6")
     stamps = (binary.stat().st_mtime_ns, saved.stat().st_mtime_ns)
-    f = ak.arm_fk_function(SAWYER, "hand")
+    f = ak.arm_fk_function(ARMS["sawyer6"])
     assert cpp_helper._helper_binary() == binary
     assert (binary.stat().st_mtime_ns, saved.stat().st_mtime_ns) == stamps
     assert f.is_a("SXFunction")
@@ -122,17 +126,19 @@ def test_second_call_reuses_cached_binary_and_function(fk_functions):
 @pytest.mark.skipif(ak.route() != "cpp-helper", reason="cache exists only on the cpp-helper route")
 def test_changed_urdf_bytes_give_a_new_saved_function(fk_functions, tmp_path):
     binary_stamp = cpp_helper._helper_binary().stat().st_mtime_ns
-    original = cpp_helper.saved_function(SAWYER.resolve(), "hand", "arm_fk")
+    chain = arm_model(ARMS["sawyer6"])
+    original = cpp_helper.saved_function(chain.binary(), chain.frame_id, "arm_fk", "sawyer6")
     # Lengthen the hand by 0.1 m: a new model must give a new Function, not the cached one.
     changed = tmp_path / "sawyer_long.urdf"
     changed.write_text(SAWYER.read_text().replace('xyz="0 0 0.0245"', 'xyz="0 0 0.1245"'))
     assert changed.read_text() != SAWYER.read_text()
-    new = cpp_helper.saved_function(changed.resolve(), "hand", "arm_fk")
+    long_chain = arm_model(Arm(changed, "hand"))
+    new = cpp_helper.saved_function(long_chain.binary(), long_chain.frame_id, "arm_fk", "long")
     assert new != original and new.is_file() and original.is_file()
     assert cpp_helper._helper_binary().stat().st_mtime_ns == binary_stamp
     q = [0, -0.67, 0, 1.3, 0, 0.5]
-    p_old = np.array(ak.arm_fk_function(SAWYER, "hand")(theta=q)["p"]).ravel()
-    p_new = np.array(ak.arm_fk_function(changed, "hand")(theta=q)["p"]).ravel()
+    p_old = np.array(ak.arm_fk_function(ARMS["sawyer6"])(theta=q)["p"]).ravel()
+    p_new = np.array(ak.arm_fk_function(Arm(changed, "hand"))(theta=q)["p"]).ravel()
     assert np.linalg.norm(p_new - p_old) == pytest.approx(0.1, abs=1e-9)
 
 
@@ -141,7 +147,7 @@ def test_missing_compiler_raises_build_error_saying_install_gxx(tmp_path, monkey
     monkeypatch.setenv("PCVCC_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.setenv("CXX", str(tmp_path / "no-such-g++"))
     with pytest.raises(BuildError, match="install g\\+\\+"):
-        ak.arm_fk_function(SAWYER, "hand")
+        ak.arm_fk_function(ARMS["sawyer6"])
 
 
 @pytest.mark.skipif(ak.route() != "cpp-helper", reason="headers are used only on the cpp-helper route")
@@ -153,7 +159,7 @@ def test_missing_pinocchio_casadi_header_raises_build_error_naming_package(tmp_p
     monkeypatch.setenv("PCVCC_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.setattr(cpp_helper, "_toolchain", lambda: fake)
     with pytest.raises(BuildError, match="pinocchio/autodiff/casadi.hpp.*pip install pin"):
-        ak.arm_fk_function(SAWYER, "hand")
+        ak.arm_fk_function(ARMS["sawyer6"])
 
 
 def test_cache_dir_follows_environment(monkeypatch, tmp_path):
