@@ -55,3 +55,36 @@ def c_model(config, tmp_path_factory) -> CModel:
     report = generate(config, root / "generated")
     result = build(report.out_dir, root / "build" / config.name, name=config.name)
     return CModel(generated_root=root / "generated", build_root=root / "build", report=report, build=result)
+
+
+# --- Two published arms, unedited (example-robot-data), each in a config of a few lines that
+# extends the paper's: a 7-DOF Panda with its fingers after the tip frame, and a Kinova Jaco2
+# with continuous joints, its chain started at its own base link and turned onto the platform.
+
+ARM_CONFIGS = {
+    "panda": """name = "panda"
+extends = "pcvcc:sim.toml"
+arms.left = {{ urdf = "{robots}/panda_description/urdf/panda.urdf", frame = "panda_hand_tcp" }}
+arms.right = {{ urdf = "{robots}/panda_description/urdf/panda.urdf", frame = "panda_hand_tcp" }}
+initial = {{ hand_l = [0.5, 0.0, 0.3], hand_r = [0.5, 0.0, 0.3] }}
+tasks.hexagon.initial = {{ hand_l = [0.45, -0.5, 0.55], hand_r = [0.45, 0.5, 0.05] }}
+""",
+    "kinova": """name = "kinova"
+extends = "pcvcc:sim.toml"
+arms.left = {{ urdf = "{robots}/kinova_description/robots/kinova.urdf", base = "j2s6s200_link_base", frame = "j2s6s200_end_effector", mount_rpy = [0.0, 0.0, 1.5707963267948966] }}
+arms.right = {{ urdf = "{robots}/kinova_description/robots/kinova.urdf", base = "j2s6s200_link_base", frame = "j2s6s200_end_effector", mount_rpy = [0.0, 0.0, 1.5707963267948966] }}
+initial = {{ hand_l = [0.0, -0.5, 0.3], hand_r = [0.0, -0.5, 0.3] }}
+tasks.hexagon.initial = {{ hand_l = [-0.5, -0.45, 0.55], hand_r = [0.5, -0.45, 0.05] }}
+""",
+}
+
+
+@pytest.fixture(scope="session")
+def arm_configs(robots, tmp_path_factory) -> dict[str, Path]:
+    """The two published arms' config files (ARM_CONFIGS), by name."""
+    folder = tmp_path_factory.mktemp("arm-configs")
+    out = {}
+    for name, text in ARM_CONFIGS.items():
+        out[name] = folder / f"{name}.toml"
+        out[name].write_text(text.format(robots=robots))
+    return out

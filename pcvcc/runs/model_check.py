@@ -71,7 +71,8 @@ def k_fd_error(config: Config, q: np.ndarray, omega: np.ndarray, plant: Plant, e
 
 
 def _vec(values, digits: int = 4) -> str:
-    return "[" + ", ".join(f"{v:.{digits}f}" for v in values) + "]"
+    # round first, so that -1e-17 prints as 0.0000, not -0.0000
+    return "[" + ", ".join(f"{round(float(v), digits) + 0.0:.{digits}f}" for v in values) + "]"
 
 
 def arms_text(config: Config) -> str:
@@ -88,7 +89,7 @@ def arms_text(config: Config) -> str:
         for j, name in enumerate(info.joint_names):
             i = 2 + k * config.m + j
             kind = "  (continuous)" if info.continuous[j] else ""
-            bound = f"[{config.omega_min[i]:g}, {config.omega_max[i]:g}]"
+            bound = f"[{config.omega_min[i]:.4g}, {config.omega_max[i]:.4g}]"
             lines.append(f"  {name:24s} {info.lower[j]:12.4f} {info.upper[j]:12.4f} {info.velocity[j]:13.4g} "
                          f"{bound:>16s}{kind}")
         held = ", ".join(f"{n} = {'neutral' if v is None else f'{v:g}'}" for n, v in info.locked)

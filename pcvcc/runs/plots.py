@@ -158,17 +158,25 @@ def _joints(log: RunLog, setup, folder: Path) -> None:
         vel = om[:, 2 + side * m:2 + (side + 1) * m]
         ang = log.block("theta_l" if side == 0 else "theta_r")
         target = tg.theta_lp if side == 0 else tg.theta_rp
+        lower = cfg.theta_min[side * m:(side + 1) * m]
+        upper = cfg.theta_max[side * m:(side + 1) * m]
+        drawn = False
         for j in range(m):
             ax[0, side].plot(t, vel[:, j], lw=1.0, label=f"theta_{j + 1}'")
             line, = ax[1, side].plot(t, ang[:, j], lw=1.0, label=f"theta_{j + 1}")
             ax[1, side].axhline(target[j], color=line.get_color(), ls=":", lw=0.8)
-        lo = min(cfg.omega_min[2 + side * m:2 + (side + 1) * m])
-        hi = max(cfg.omega_max[2 + side * m:2 + (side + 1) * m])
-        ax[0, side].axhline(lo, color="k", ls="--", lw=0.8)
-        ax[0, side].axhline(hi, color="k", ls="--", lw=0.8, label="bounds")
+            for limit in (lower[j], upper[j]):   # a continuous joint has none
+                if np.isfinite(limit):
+                    ax[1, side].axhline(limit, color=line.get_color(), ls="--", lw=0.7, alpha=0.7,
+                                        label=None if drawn else "URDF limits")
+                    drawn = True
+        # every distinct bound (a URDF's velocity limits may differ per joint)
+        bounds = sorted(set(cfg.omega_min[2 + side * m:2 + (side + 1) * m] + cfg.omega_max[2 + side * m:2 + (side + 1) * m]))
+        for k, b in enumerate(bounds):
+            ax[0, side].axhline(b, color="k", ls="--", lw=0.8, label="bounds" if k == 0 else None)
         ax[0, side].set_title(f"{col} arm joint velocities (Fig. 6g)")
         ax[0, side].set_ylabel("[rad/s]")
-        ax[1, side].set_title(f"{col} arm joint angles, targets dotted (Fig. 6h)")
+        ax[1, side].set_title(f"{col} arm joint angles, targets dotted, limits dashed (Fig. 6h)")
         ax[1, side].set_ylabel("[rad]")
         ax[1, side].set_xlabel("t [s]")
         ax[0, side].legend(ncol=4, fontsize=7)

@@ -105,9 +105,13 @@ def prerun(config: Config, task: Task | str) -> PreRun:
     steps = max(1, int(round(checked / h)))
     w_lo, w_hi = np.array(config.omega_min), np.array(config.omega_max)
     m2 = 2 * config.m
+    rates = ["left wheel", "right wheel"] + names
     st = dict(max_err=0.0, t_max_err=0.0, min_eig=np.inf, t_min_eig=0.0, min_margin=np.inf, margin_joint="",
               t_min_margin=0.0)
     reasons: list[str] = []
+    cut: list[str] = []           # what limited the rates in the last period
+    cause: list[str] = []         # ... in the period before the largest error
+    eig_at_err = np.inf           # KK''s smallest eigenvalue there
     r_next = np.asarray(path(0.0)[0]).ravel()
     for k in range(steps + 1):
         t = k * h
@@ -118,10 +122,11 @@ def prerun(config: Config, task: Task | str) -> PreRun:
             reasons.append(f"the path or the kinematics is not finite at t = {t:.2f} s")
             break
         err = float(np.linalg.norm(r_p - r))
-        if err > st["max_err"]:
-            st.update(max_err=err, t_max_err=t)
         A = K @ K.T
         eig = float(np.linalg.eigvalsh(A)[0])
+        if err > st["max_err"]:
+            st.update(max_err=err, t_max_err=t)
+            cause, eig_at_err = cut, eig
         if eig < st["min_eig"]:
             st.update(min_eig=eig, t_min_eig=t)
         theta = q[5:5 + m2]
@@ -133,18 +138,24 @@ def prerun(config: Config, task: Task | str) -> PreRun:
             break
         r_next = np.asarray(path(t + h)[0]).ravel()
         # minimum-norm rates onto the next path point; the tiny ridge only keeps a singular K finite
-        omega = K.T @ np.linalg.solve(A + 1e-12 * np.eye(6), (r_next - r) / h)
+        wanted = K.T @ np.linalg.solve(A + 1e-12 * np.eye(6), (r_next - r) / h)
         j_lo = np.clip((lo - theta) / h, w_lo[2:], w_hi[2:])
         j_hi = np.clip((hi - theta) / h, w_lo[2:], w_hi[2:])
-        omega = np.clip(omega, np.r_[w_lo[:2], j_lo], np.r_[w_hi[:2], j_hi])
+        b_lo, b_hi = np.r_[w_lo[:2], j_lo], np.r_[w_hi[:2], j_hi]
+        omega = np.clip(wanted, b_lo, b_hi)
+        at_limit = (b_lo > w_lo) | (b_hi < w_hi)
+        cut = [f"{rates[i]} at its {'position limit' if at_limit[i] else 'velocity bound'}"
+               for i in np.flatnonzero((wanted < b_lo - 1e-12) | (wanted > b_hi + 1e-12))]
         q = hold_step(q, omega, h, config.platform, NUMPY)
 
     if st["max_err"] > config.prerun_max_err:
+        why = (f"held back by {', '.join(cause[:4])}" + (f" and {len(cause) - 4} more" if len(cause) > 4 else "")
+               if cause else "out of the arms' reach")
         reasons.append(f"the hands cannot follow the path: {st['max_err']:.3g} m from it at t = {st['t_max_err']:.2f} s "
-                       f"(prerun.max_err = {config.prerun_max_err:g} m); it leaves the arms' workspace or needs more "
-                       "than the velocity bounds")
+                       f"(prerun.max_err = {config.prerun_max_err:g} m), {why}, smallest eigenvalue of KK' "
+                       f"{eig_at_err:.2g} m^2 there")
     if st["min_eig"] < config.kkt_floor:
-        reasons.append(f"it passes a singular pose: KK''s smallest eigenvalue is {st['min_eig']:.2g} m^2 at "
+        reasons.append(f"it passes a singular pose: the smallest eigenvalue of KK' is {st['min_eig']:.2g} m^2 at "
                        f"t = {st['t_min_eig']:.2f} s (faults.kkt_floor = {config.kkt_floor:g} m^2)")
     if st["min_margin"] <= _LIMIT_TOUCH:
         reasons.append(f"joint {st['margin_joint']} reaches its limit at t = {st['t_min_margin']:.2f} s")

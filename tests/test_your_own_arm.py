@@ -1,0 +1,170 @@
+"""Bring your own arm: two published URDFs, unedited (example-robot-data), each in a config of a
+few lines (urdf, base/frame, hand targets), run the paper's tasks in the C backend; a start
+pose out of the limits or out of reach, and a path out of the workspace, are refused before
+anything runs, with the reason and no traceback.
+
+The arms (tests/conftest.py, ARM_CONFIGS): a 7-DOF Franka Panda whose prismatic fingers hang
+after its tip frame, and a Kinova Jaco2 whose joints 1, 4 and 6 are continuous, its chain
+started at its own base link and turned onto the platform by mount_rpy.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from pcvcc.backends.c import run_c
+from pcvcc.backends.setup import setup_task
+from pcvcc.codegen.build import build
+from pcvcc.codegen.generate import generate
+from pcvcc.config import load_config
+from pcvcc.runs.metrics import run_metrics
+from pcvcc.runs.model_check import hand_in_base
+from pcvcc.runs.prerun import prerun
+
+ARMS = ("panda", "kinova")   # the arm_configs fixture's
+TASKS = ("ok-straight", "hexagon")
+
+
+def _pcvcc(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "pcvcc", *args], capture_output=True, text=True, cwd=cwd)
+
+
+@pytest.fixture(scope="session")
+def arm_c(arm_configs, tmp_path_factory):
+    """Each arm's config, and its C generated and built once per session."""
+    root = tmp_path_factory.mktemp("arm-c")
+    out = {}
+    for name, path in arm_configs.items():
+        config = load_config(path)
+        report = generate(config, root / "generated")
+        build(report.out_dir, root / "build" / config.name, name=config.name)
+        out[name] = (config, root / "generated", root / "build")
+    return out
+
+
+def _config_with(tmp_path, arm_configs, name: str, text: str):
+    path = tmp_path / f"{name}-variant.toml"
+    path.write_text(f'extends = "{arm_configs[name]}"\n{text}')
+    return path
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_each_arm_needs_a_config_of_at_most_15_lines(arm_configs, name):
+    lines = [ln for ln in arm_configs[name].read_text().splitlines() if ln.strip()]
+    assert len(lines) <= 15
+    assert "theta" not in arm_configs[name].read_text()   # hand targets only, no joint angles
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_the_start_pose_puts_each_hand_on_its_target_inside_the_limits(arm_c, name):
+    config = arm_c[name][0]
+    lo, hi = np.array(config.theta_min), np.array(config.theta_max)
+    for task in TASKS:
+        initial = config.task(task).initial
+        for arm, theta, hand in ((config.left, initial.theta_l, initial.hand_l),
+                                 (config.right, initial.theta_r, initial.hand_r)):
+            np.testing.assert_allclose(hand_in_base(arm, theta), hand, rtol=0, atol=1e-9)
+        theta = np.r_[initial.theta_l, initial.theta_r]
+        assert np.all((lo < theta) & (theta < hi))
+
+
+@pytest.mark.parametrize("name,task", [(a, t) for a in ARMS for t in TASKS])
+def test_runs_in_the_c_backend_to_3um_with_no_fault(arm_c, name, task):
+    config, generated_root, build_root = arm_c[name]
+    assert prerun(config, task).ok
+    setup = setup_task(config, task)
+    log = run_c(setup, generated_root=generated_root, build_root=build_root)
+    assert log.meta["backend"] == "c"
+    mt = run_metrics(log, setup.task)
+    assert mt["max_track_err"] <= 3e-6, mt["max_track_err"]
+    assert mt["fault_periods"] == 0 and not np.any(log.col("fault"))
+    assert log.data.shape[0] == setup.steps + 1
+
+
+def test_the_kinova_started_at_its_own_base_link_and_turned_onto_the_platform_is_the_same_robot(
+        arm_configs, robots, tmp_path):
+    """A base link and a mount rotation that cancel out give the robot of the URDF's root link."""
+    turned = load_config(arm_configs["kinova"])
+    urdf = robots / "kinova_description/robots/kinova.urdf"
+    plain = tmp_path / "plain.toml"
+    plain.write_text(f'name = "plain"\nextends = "pcvcc:sim.toml"\n'
+                     f'arms.left = {{ urdf = "{urdf}", frame = "j2s6s200_end_effector" }}\n'
+                     f'arms.right = {{ urdf = "{urdf}", frame = "j2s6s200_end_effector" }}\n'
+                     f'initial = {{ hand_l = [0.5, 0.0, 0.3], hand_r = [0.5, 0.0, 0.3] }}\n'
+                     f'tasks.hexagon.initial = {{ hand_l = [0.45, -0.5, 0.55], hand_r = [0.45, 0.5, 0.05] }}\n')
+    from pcvcc.tasks.robots import initial_configuration, robot_for
+
+    a, b = robot_for(load_config(plain)), robot_for(turned)
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        q = initial_configuration(turned, turned.task("ok-straight").initial) + rng.normal(0, 0.3, turned.nq)
+        np.testing.assert_allclose(np.asarray(a.r(q)), np.asarray(b.r(q)), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(np.asarray(a.K(q)), np.asarray(b.K(q)), rtol=0, atol=1e-15)
+
+
+def test_joint_angles_inherited_outside_the_urdf_limits_are_an_error_before_the_run(robots, tmp_path):
+    """The paper's Sawyer angles, inherited by a Kinova: each joint named with its range."""
+    urdf = robots / "kinova_description/robots/kinova.urdf"
+    cfg = tmp_path / "kinova.toml"
+    cfg.write_text(f'name = "k"\nextends = "pcvcc:sim.toml"\n'
+                   f'arms.left = {{ urdf = "{urdf}", frame = "j2s6s200_end_effector" }}\n'
+                   f'arms.right = {{ urdf = "{urdf}", frame = "j2s6s200_end_effector" }}\n')
+    done = _pcvcc("run", "ok-straight", "--config", str(cfg), "--out", str(tmp_path / "res"))
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "initial.theta_l (from pcvcc:sim.toml): joint 'j2s6s200_joint_2' = -0.67 rad is outside its range " \
+           "[0.820305, 5.46288]" in done.stderr
+    assert "tasks.hexagon.initial.theta_r (from pcvcc:sim.toml)" in done.stderr
+    assert not (tmp_path / "res").exists()
+
+
+def test_an_unreachable_hand_target_is_an_error_naming_arm_target_and_distance(arm_configs, tmp_path):
+    cfg = _config_with(tmp_path, arm_configs, "panda", "initial = { hand_r = [1.5, 0.0, 0.3] }\n")
+    done = _pcvcc("run", "ok-straight", "--config", str(cfg), "--out", str(tmp_path / "res"))
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "initial.hand_r: [1.5, 0, 0.3] m is out of reach of the right arm (panda.urdf, 'panda_link0' to " \
+           "'panda_hand_tcp') by 0.553 m" in done.stderr
+    assert not (tmp_path / "res").exists()
+
+
+def test_a_path_out_of_the_workspace_is_refused_before_the_run(arm_configs, tmp_path):
+    """The "OK" three times its size on a vertical board from near the top of the Panda's reach."""
+    cfg = _config_with(tmp_path, arm_configs, "panda",
+                       "initial = { hand_l = [0.2, 0.0, 1.1], hand_r = [0.2, 0.0, 1.1] }\n"
+                       "tasks.ok-straight.path = { tilt_deg = 90.0, scale = 3.0 }\n")
+    done = _pcvcc("run", "ok-straight", "--backend", "c", "--config", str(cfg), "--out", str(tmp_path / "res"))
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "task 'ok-straight' refused before the run: the hands cannot follow the path" in done.stderr
+    assert "it passes a singular pose" in done.stderr
+    assert not (tmp_path / "res").exists()
+    # the same path at its own size, from a reachable start, runs
+    ok = prerun(load_config(_config_with(tmp_path, arm_configs, "panda",
+                                         "tasks.ok-straight.path = { tilt_deg = 90.0 }\n")), "ok-straight")
+    assert ok.ok and ok.max_err < 1e-4
+
+
+def test_check_model_prints_m_joints_limits_solved_angles_and_hands(arm_configs):
+    done = _pcvcc("check-model", "--config", str(arm_configs["kinova"]), "--samples", "5")
+    assert done.returncode == 0, done.stderr
+    out = done.stdout
+    assert "m = 6 joints per arm" in out
+    assert "chain 'j2s6s200_link_base' -> 'j2s6s200_end_effector'" in out
+    assert "j2s6s200_joint_2" in out and "0.8203" in out and "5.4629" in out
+    assert "j2s6s200_joint_1" in out and "(continuous)" in out and "-inf" in out
+    assert "solved for hand target [0.000, -0.500, 0.300]" in out
+    assert "hand [0.0000, -0.5000, 0.3000] m" in out
+    assert "hexagon: ok" in out and "FAIL" not in out
+
+
+def test_runs_of_two_arms_keep_their_own_results_folders(arm_configs, tmp_path):
+    for name in ARMS:
+        done = _pcvcc("run", "ok-straight", "--config", str(arm_configs[name]), "--rate", "250", "--no-plots",
+                      "--json", "--out", str(tmp_path))
+        assert done.returncode == 0, done.stderr
+        summary = json.loads(done.stdout)
+        assert summary["config"] == name and summary["prerun"]["ok"]
+        assert json.loads((tmp_path / name / "ok-straight-pcvcc-python" / "results.json").read_text()) == summary
