@@ -6,6 +6,8 @@ from pathlib import Path
 
 import pytest
 
+import numpy as np
+
 from pcvcc.config import load_config
 from pcvcc.errors import ConfigError, ModelError
 
@@ -137,3 +139,121 @@ def test_bounds_must_straddle_zero(tmp_path):
     path = _write(tmp_path, "[bounds]\nomega_max = 1.5\nomega_min = 0.5\n")
     with pytest.raises(ConfigError, match="omega_min < 0 < omega_max"):
         load_config(path)
+
+
+# --- bring your own arm: hand targets, limits, sizes that follow m, errors that name their file
+
+
+def _arm_config(tmp_path: Path, robots: Path, text: str, arm: str = "panda") -> Path:
+    urdf, frame = {"panda": ("panda_description/urdf/panda.urdf", "panda_hand_tcp"),
+                   "kinova": ("kinova_description/robots/kinova.urdf", "j2s6s200_end_effector")}[arm]
+    table = f'{{ urdf = "{robots / urdf}", frame = "{frame}" }}'
+    return _write(tmp_path, f"arms.left = {table}\narms.right = {table}\n" + text)
+
+
+def _problems(path: Path) -> list[str]:
+    with pytest.raises(ConfigError) as err:
+        load_config(path)
+    return err.value.value
+
+
+def test_hand_targets_give_the_start_angles_of_every_task_that_inherits_them(tmp_path, robots):
+    cfg = load_config(_arm_config(tmp_path, robots, "[initial]\nhand_l = [0.5, 0.0, 0.3]\nhand_r = [0.4, 0.1, 0.5]\n"
+                                  "[tasks.hexagon.initial]\nhand_l = [0.45, -0.5, 0.55]\n"
+                                  "hand_r = [0.45, 0.5, 0.05]\n"))
+    ok, adj, hx = cfg.task("ok-straight"), cfg.task("adjust"), cfg.task("hexagon")
+    assert ok.initial.hand_l == (0.5, 0.0, 0.3) and ok.initial.hand_r == (0.4, 0.1, 0.5)
+    assert len(ok.initial.theta_l) == 7 and ok.initial.theta_l != ok.initial.theta_r
+    assert adj.initial == ok.initial and ok.target.theta_lp == ok.initial.theta_l
+    assert hx.initial.hand_l == (0.45, -0.5, 0.55) and hx.initial.theta_l != ok.initial.theta_l
+    # the paper's -0.5 rad for every joint, whatever m
+    assert adj.target.theta_lp == (-0.5,) * 7 and adj.target.theta_rp == (-0.5,) * 7
+
+
+def test_a_file_that_gives_hand_targets_replaces_the_inherited_angles_and_back(tmp_path, robots):
+    hands = _arm_config(tmp_path, robots, "[initial]\nhand_l = [0.5, 0.0, 0.3]\nhand_r = [0.5, 0.0, 0.3]\n"
+                        "[tasks.hexagon.initial]\nhand_l = [0.45, -0.5, 0.55]\nhand_r = [0.45, 0.5, 0.05]\n")
+    angles = tmp_path / "angles.toml"
+    theta = load_config(hands).task("ok-straight").initial.theta_l
+    angles.write_text(f'extends = "{hands}"\n[initial]\ntheta_l = {list(theta)}\n')
+    cfg = load_config(angles)
+    assert cfg.task("ok-straight").initial.theta_l == theta and cfg.task("ok-straight").initial.hand_l == ()
+
+
+def test_theta_and_hand_for_one_arm_in_one_table_is_an_error(tmp_path):
+    path = _write(tmp_path, "[initial]\ntheta_l = [0.0, -0.67, 0.0, 1.3, 0.0, 0.5]\nhand_l = [0.7, 0.1, 0.2]\n")
+    assert _problems(path) == ["initial: gives both theta_l and hand_l; give one start per arm"]
+
+
+def test_a_hand_target_needs_three_coordinates(tmp_path):
+    path = _write(tmp_path, "[initial]\nhand_r = [0.7, 0.1]\n")
+    assert _problems(path) == ["initial.hand_r: has 2 entries, needs 3 (x, y, z [m] in the arm's base frame)"]
+
+
+def test_start_angles_outside_the_urdf_limits_are_one_error_per_field_naming_every_joint(tmp_path):
+    path = _write(tmp_path, "[initial]\ntheta_l = [0.0, -4.0, 0.0, 1.3, 0.0, 3.0]\n")
+    assert _problems(path) == [
+        "initial.theta_l: joint 'j1' = -4 rad is outside its range [-3.8095, 2.2736]; joint 'j5' = 3 rad is "
+        "outside its range [-2.9761, 2.9761] (URDF limits, rad)"]
+
+
+def test_inherited_fields_of_the_wrong_size_name_the_file_they_came_from(tmp_path, robots):
+    # a 7-DOF arm: the hexagon's own start, 6 angles per arm, comes from the shipped file
+    path = _arm_config(tmp_path, robots, "[initial]\nhand_l = [0.5, 0.0, 0.3]\nhand_r = [0.5, 0.0, 0.3]\n")
+    assert _problems(path) == [
+        "tasks.hexagon.initial.theta_l (from pcvcc:sim.toml): has 6 entries, the arms have m = 7 joints",
+        "tasks.hexagon.initial.theta_r (from pcvcc:sim.toml): has 6 entries, the arms have m = 7 joints"]
+
+
+def test_arms_of_different_m_are_one_error_and_nothing_else(tmp_path, robots):
+    urdf = robots / "kinova_description/robots/kinova.urdf"
+    path = _arm_config(tmp_path, robots, f'arms.right = {{ urdf = "{urdf}", frame = "j2s6s200_end_effector" }}\n')
+    path.write_text(path.read_text().replace('arms.right = { urdf = "' + str(robots / "panda_description/urdf/panda.urdf")
+                                             + '", frame = "panda_hand_tcp" }\n', "", 1))
+    problems = _problems(path)
+    assert len(problems) == 1 and problems[0].startswith("arms.right: has 6 joints") and "left arm has 7" in problems[0]
+
+
+def test_velocity_bounds_are_the_urdfs_where_they_are_tighter(tmp_path, robots):
+    cfg = load_config(_arm_config(tmp_path, robots, "[initial]\nhand_l = [0.5, 0.0, 0.3]\nhand_r = [0.5, 0.0, 0.3]\n"
+                                  "[tasks.hexagon.initial]\nhand_l = [0.45, -0.5, 0.55]\n"
+                                  "hand_r = [0.45, 0.5, 0.05]\n", arm="kinova"))
+    joints = (0.628318530718,) * 3 + (0.837758040957,) * 3
+    np.testing.assert_allclose(cfg.omega_max, (1.5, 1.5) + joints * 2, rtol=1e-12)
+    np.testing.assert_allclose(cfg.omega_min, tuple(-v for v in cfg.omega_max), rtol=0)
+    assert cfg.theta_min[0] == -np.inf and cfg.theta_max[3] == np.inf     # continuous joints 1 and 4
+
+
+@pytest.mark.parametrize("value,expected", [
+    ("-0.25", (-0.25,) * 6),
+    ("{ offset = 0.1 }", tuple(v + 0.1 for v in (0.0, -0.67, 0.0, 1.3, 0.0, 0.5))),
+    ("{ offset = [0.1, 0.0, 0.0, 0.0, 0.0, -0.1] }", (0.1, -0.67, 0.0, 1.3, 0.0, 0.4)),
+    ("[0.0, 0.1, 0.2, 0.3, 0.4, 0.5]", (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)),
+])
+def test_joint_targets_as_one_number_offsets_from_the_start_or_m_numbers(tmp_path, value, expected):
+    cfg = load_config(_write(tmp_path, f"[tasks.ok-straight.target]\ntheta_lp = {value}\n"))
+    np.testing.assert_allclose(cfg.task("ok-straight").target.theta_lp, expected, rtol=0, atol=1e-15)
+
+
+def test_arm_keys_base_lock_and_mount_are_read_and_checked(tmp_path, robots):
+    urdf = robots / "panda_description/urdf/panda.urdf"
+    arm = (f'{{ urdf = "{urdf}", base = "panda_link0", frame = "panda_hand_tcp", '
+           f'lock = {{ panda_finger_joint1 = 0.04 }}, mount_rpy = [0.0, 0.0, 0.5] }}')
+    hands = "[initial]\nhand_l = [0.5, 0.0, 0.3]\nhand_r = [0.5, 0.0, 0.3]\n" \
+            "[tasks.hexagon.initial]\nhand_l = [0.45, -0.5, 0.55]\nhand_r = [0.45, 0.5, 0.05]\n"
+    cfg = load_config(_write(tmp_path, f"arms.left = {arm}\narms.right = {arm}\n{hands}"))
+    assert cfg.left.base == "panda_link0" and cfg.left.lock == (("panda_finger_joint1", 0.04),)
+    assert cfg.left.mount_rpy == (0.0, 0.0, 0.5)
+    bad = _write(tmp_path, f'arms.left = {{ urdf = "{urdf}", frame = "panda_hand_tcp", lock = 3, '
+                           f'mount_rpy = [0.0, 1.0] }}\n', name="bad.toml")
+    assert _problems(bad) == ["arms.left.lock: must be a table of joint = value [rad or m], got 3",
+                              "arms.left.mount_rpy: has 2 entries, needs 3 (roll, pitch, yaw [rad])"]
+
+
+def test_prerun_settings_and_path_scale(tmp_path):
+    cfg = load_config(_write(tmp_path, "[prerun]\nrate_hz = 50.0\nmax_err = 2e-3\n"
+                                       "[tasks.ok-straight.path]\nscale = 0.5\n"))
+    assert (cfg.prerun_rate_hz, cfg.prerun_max_err) == (50.0, 2e-3)
+    assert cfg.task("ok-straight").path.scale == 0.5 and cfg.task("ok-spin").path.scale == 1.0
+    bad = _write(tmp_path, "[tasks.ok-straight.path]\nscale = 0\n", name="bad.toml")
+    assert _problems(bad) == ["tasks.ok-straight.path.scale: must be > 0, got 0"]

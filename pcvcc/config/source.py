@@ -40,7 +40,7 @@ def display_name(path: Path) -> str:
 def _merge(base: dict, over: dict) -> dict:
     out = dict(base)
     for key, value in over.items():
-        if key in ALTERNATIVES and key not in base:
+        if key in ALTERNATIVES and ALTERNATIVES[key] not in over:   # both in one file: load reports it
             out.pop(ALTERNATIVES[key], None)
         if isinstance(value, dict) and isinstance(out.get(key), dict):
             out[key] = _merge(out[key], value)

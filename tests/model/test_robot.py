@@ -117,3 +117,39 @@ def test_second_arm_ur5_gives_a_consistent_model_with_m_from_the_urdf(tmp_path):
     for _ in range(30):
         q = random_state(config, rng)
         assert np.max(np.abs(np.asarray(model.r(q)).ravel() - plant.measure(q))) < 1e-12
+
+
+def _rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """URDF convention, written out: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return Rz @ Ry @ Rx
+
+
+def test_mount_rpy_turns_each_arm_on_the_platform(config, tmp_path):
+    """An arm hung upside down and yawed (left) and one pitched (right): r, K and the Python
+    plant all place each arm's base frame by R(mount_rpy)."""
+    path = tmp_path / "mounted.toml"
+    path.write_text('name = "mounted"\nextends = "pcvcc:sim.toml"\n'
+                    '[arms.left]\nmount_rpy = [3.141592653589793, 0.0, 0.4]\n'
+                    '[arms.right]\nmount_rpy = [0.0, -0.3, 0.0]\n')
+    mounted = load_config(path)
+    robot = build_robot(mounted.name, mounted.platform, mounted.left, mounted.right)
+    plain = build_robot(config.name, config.platform, config.left, config.right)
+    plant = Plant(mounted)
+    rng = np.random.default_rng(4)
+    m = config.m
+    rot = (_rpy(np.pi, 0.0, 0.4), _rpy(0.0, -0.3, 0.0))
+    for _ in range(20):
+        q = random_state(mounted, rng)
+        B = np.array([[np.cos(q[2]), -np.sin(q[2]), 0], [np.sin(q[2]), np.cos(q[2]), 0], [0, 0, 1]])
+        s = plant.mount_points(q)
+        for k, theta in enumerate((q[5:5 + m], q[5 + m:])):
+            p = np.asarray((plain.fk_left if k == 0 else plain.fk_right)(theta)[0]).ravel()
+            np.testing.assert_allclose(np.asarray(robot.r(q)).ravel()[3 * k:3 * k + 3], B @ (rot[k] @ p) + s[k],
+                                       rtol=0, atol=1e-14)
+        np.testing.assert_allclose(np.asarray(robot.r(q)).ravel(), plant.measure(q), rtol=0, atol=1e-14)
+        omega = rng.uniform(-1, 1, mounted.n_omega)
+        assert k_fd_error(mounted, q, omega, Plant(mounted, substeps=8)) < 1e-7
