@@ -35,11 +35,12 @@ from pcvcc.errors import ModelError
 # Quarter turns, exact. ROS files write pi/2 with 11 digits (1.57079632679, 4.9e-12 off), pi as
 # 3.14159265359, some with 9 (1.570796327, 2.1e-10 off): each URDF rpy angle within
 # QUARTER_TURN_TOL of a multiple of pi/2 is read as that multiple (in the text, before Pinocchio
-# parses it), so that no entry within 1e-9 of 0 or +-1 is left over from a rounded quarter turn. Even an exact quarter turn parses to
-# cos(pi/2) = 6e-17 rather than 0, so every placement entry within SNAP_TOL of 0 or +-1 is then
-# made exact. Cast to SX, either leftover would be a live operand in every product of the
-# symbolic kinematics (ghost constants in the C). The change to the kinematics is below 1e-9 m
-# per metre of arm; an angle or entry that is small on purpose (a 1e-6 rad tilt) is kept.
+# parses it), so that no entry within 1e-9 of 0 or +-1 is left over from a rounded quarter turn.
+# Even an exact quarter turn parses to cos(pi/2) = 6e-17 rather than 0, so every placement entry
+# within SNAP_TOL of 0 or +-1 is then made exact. Cast to SX, either leftover would be a live
+# operand in every product of the symbolic kinematics (ghost constants in the C). The change to
+# the kinematics is below 1e-9 m per metre of arm; an angle or entry that is small on purpose
+# (a 1e-6 rad tilt) is kept.
 QUARTER_TURN_TOL = 1e-9
 SNAP_TOL = 1e-15
 _RPY = re.compile(r"""(\brpy\s*=\s*)(["'])([^"']*)\2""")

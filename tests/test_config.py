@@ -206,10 +206,9 @@ def test_inherited_fields_of_the_wrong_size_name_the_file_they_came_from(tmp_pat
 
 
 def test_arms_of_different_m_are_one_error_and_nothing_else(tmp_path, robots):
-    urdf = robots / "kinova_description/robots/kinova.urdf"
-    path = _arm_config(tmp_path, robots, f'arms.right = {{ urdf = "{urdf}", frame = "j2s6s200_end_effector" }}\n')
-    path.write_text(path.read_text().replace('arms.right = { urdf = "' + str(robots / "panda_description/urdf/panda.urdf")
-                                             + '", frame = "panda_hand_tcp" }\n', "", 1))
+    panda = f'{{ urdf = "{robots / "panda_description/urdf/panda.urdf"}", frame = "panda_hand_tcp" }}'
+    kinova = f'{{ urdf = "{robots / "kinova_description/robots/kinova.urdf"}", frame = "j2s6s200_end_effector" }}'
+    path = _write(tmp_path, f"arms.left = {panda}\narms.right = {kinova}\n")
     problems = _problems(path)
     assert len(problems) == 1 and problems[0].startswith("arms.right: has 6 joints") and "left arm has 7" in problems[0]
 
@@ -257,3 +256,33 @@ def test_prerun_settings_and_path_scale(tmp_path):
     assert cfg.task("ok-straight").path.scale == 0.5 and cfg.task("ok-spin").path.scale == 1.0
     bad = _write(tmp_path, "[tasks.ok-straight.path]\nscale = 0\n", name="bad.toml")
     assert _problems(bad) == ["tasks.ok-straight.path.scale: must be > 0, got 0"]
+
+
+def test_a_hand_target_reached_only_at_full_stretch_is_an_error(tmp_path, robots):
+    from pcvcc.model.ik import solve_hand
+    from pcvcc.model.urdf import Arm
+
+    panda = Arm(robots / "panda_description/urdf/panda.urdf", "panda_hand_tcp")
+    edge = [float(v) for v in solve_hand(panda, (1.5, 0.0, 0.3)).point]   # the nearest it comes: stretched out
+    path = _arm_config(tmp_path, robots, f"[initial]\nhand_l = {edge}\nhand_r = [0.5, 0.0, 0.3]\n"
+                                         "[tasks.hexagon.initial]\nhand_l = [0.45, -0.5, 0.55]\n"
+                                         "hand_r = [0.45, 0.5, 0.05]\n")
+    problems = _problems(path)
+    assert len(problems) == 1, problems
+    assert problems[0].startswith("initial.hand_l: [0.947187, -1.0231e-10, 0.312162] m is reached by the left arm "
+                              "(panda.urdf, 'panda_link0' to 'panda_hand_tcp') only at a singular pose")
+
+
+def test_a_seed_is_the_preferred_posture_of_the_hand_targets_and_is_checked_once(tmp_path, robots):
+    hands = ("[initial]\nhand_l = [0.5, 0.0, 0.3]\nhand_r = [0.5, 0.0, 0.3]\n{seed}"
+             "[tasks.hexagon.initial]\nhand_l = [0.45, -0.5, 0.55]\nhand_r = [0.45, 0.5, 0.05]\n")
+    plain = load_config(_arm_config(tmp_path, robots, hands.format(seed="")))
+    seed = [0.6, 0.16, -0.6, -1.9, 0.5, 1.6, 0.4]
+    seeded = load_config(_arm_config(tmp_path, robots, hands.format(seed=f"seed_l = {seed}\n")))
+    a, b = plain.task("ok-straight").initial, seeded.task("ok-straight").initial
+    assert a.theta_r == b.theta_r and a.theta_l != b.theta_l
+    assert np.linalg.norm(np.subtract(b.theta_l, seed)) < np.linalg.norm(np.subtract(a.theta_l, seed))
+    # the top-level seed serves the hexagon's own left target too, and a bad one is one error
+    assert seeded.task("hexagon").initial.theta_l != plain.task("hexagon").initial.theta_l
+    bad = _arm_config(tmp_path, robots, hands.format(seed="seed_l = [0.0, 0.1]\n"))
+    assert _problems(bad) == ["initial.seed_l: has 2 entries, the arms have m = 7 joints"]

@@ -168,3 +168,15 @@ def test_runs_of_two_arms_keep_their_own_results_folders(arm_configs, tmp_path):
         summary = json.loads(done.stdout)
         assert summary["config"] == name and summary["prerun"]["ok"]
         assert json.loads((tmp_path / name / "ok-straight-pcvcc-python" / "results.json").read_text()) == summary
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_the_resolved_config_is_strict_json_even_with_unbounded_joints(arm_c, name):
+    config, generated_root, _ = arm_c[name]
+    text = (generated_root / config.name / f"{config.name}_resolved.json").read_text()
+
+    def refuse(constant: str):
+        raise AssertionError(f"{constant} is not JSON")
+
+    data = json.loads(text, parse_constant=refuse)
+    assert ("-inf" in data["config"]["theta_min"]) == (name == "kinova")

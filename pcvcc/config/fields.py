@@ -33,7 +33,9 @@ class FieldReader:
         origin = self.origin(where)
         if origin is not None and origin != self.path:
             where = f"{where} (from {display_name(origin)})"
-        self.problems.append(f"{where}: {message}")
+        problem = f"{where}: {message}"
+        if problem not in self.problems:   # a field read for several tasks is reported once
+            self.problems.append(problem)
 
     def origin(self, where: str) -> Path | None:
         """The file that set the value (or every value of the table) at `where`, if one did."""

@@ -206,9 +206,11 @@ def _read_initial(rd: FieldReader, table: dict, where: str, m: int, st: _Structu
             rd.fail(where, f"gives both {theta_key} and {hand_key}; give one start per arm")
             poses[theta_key] = ()
         elif hand_key in table:
-            seed_t = table if seed_key in table else (base_table or {})
-            seed = _joints(rd, seed_t, seed_key, where if seed_t is table else "initial", m, None) \
-                if seed_key in seed_t else None
+            seed = None   # the preferred posture: this table's seed, else the top level's
+            for seed_table, seed_where in ((table, where), (base_table or {}, "initial")):
+                if seed_key in seed_table:
+                    seed = _joints(rd, seed_table, seed_key, seed_where, m)   # () after a reported problem
+                    break
             poses[hand_key] = hand = _point(rd, table, hand_key, where)
             poses[theta_key] = _solved(rd, f"{where}.{hand_key}", side, st.arms[side], infos[side], hand, seed,
                                        st.kkt_floor) if hand and seed != () else ()

@@ -7,6 +7,7 @@ them from these classes. Platform and Arm are the model layer's own types (pcvcc
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -156,11 +157,14 @@ class Config:
         return dataclasses.replace(self, name=f"{self.name}_{tag}hz", rate_hz=float(rate_hz))
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain, JSON-ready view (paths as strings), for the resolved-config file."""
+        """Plain, JSON-ready view (paths as strings; a continuous joint's infinite limits as
+        "inf" and "-inf", which JSON has no number for), for the resolved-config file."""
 
         def plain(obj: Any) -> Any:
             if isinstance(obj, Path):
                 return str(obj)
+            if isinstance(obj, float) and math.isinf(obj):
+                return "inf" if obj > 0 else "-inf"
             if isinstance(obj, dict):
                 return {k: plain(v) for k, v in obj.items()}
             if isinstance(obj, (list, tuple)):

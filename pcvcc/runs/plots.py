@@ -171,7 +171,8 @@ def _joints(log: RunLog, setup, folder: Path) -> None:
                                         label=None if drawn else "URDF limits")
                     drawn = True
         # every distinct bound (a URDF's velocity limits may differ per joint)
-        bounds = sorted(set(cfg.omega_min[2 + side * m:2 + (side + 1) * m] + cfg.omega_max[2 + side * m:2 + (side + 1) * m]))
+        joints = slice(2 + side * m, 2 + (side + 1) * m)
+        bounds = sorted(set(cfg.omega_min[joints] + cfg.omega_max[joints]))
         for k, b in enumerate(bounds):
             ax[0, side].axhline(b, color="k", ls="--", lw=0.8, label="bounds" if k == 0 else None)
         ax[0, side].set_title(f"{col} arm joint velocities (Fig. 6g)")

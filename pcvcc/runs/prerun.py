@@ -77,9 +77,10 @@ class PreRun:
                 f"{self.t_max_err:.2f} s, min eig KK' {self.min_eig:.3g} m^2 at t = {self.t_min_eig:.2f} s, {margin})")
 
     def to_json(self) -> dict:
+        """Plain JSON (null for a figure there is none of: no path, no joint limits)."""
+        finite = lambda v: v if np.isfinite(v) else None  # noqa: E731
         return dict(ok=self.ok, reasons=list(self.reasons), max_err=self.max_err, t_max_err=self.t_max_err,
-                    min_eig=self.min_eig, t_min_eig=self.t_min_eig,
-                    min_margin=self.min_margin if np.isfinite(self.min_margin) else None,
+                    min_eig=finite(self.min_eig), t_min_eig=self.t_min_eig, min_margin=finite(self.min_margin),
                     margin_joint=self.margin_joint, t_min_margin=self.t_min_margin, checked_s=self.checked,
                     steps=self.steps)
 
@@ -151,9 +152,9 @@ def prerun(config: Config, task: Task | str) -> PreRun:
     if st["max_err"] > config.prerun_max_err:
         why = (f"held back by {', '.join(cause[:4])}" + (f" and {len(cause) - 4} more" if len(cause) > 4 else "")
                if cause else "out of the arms' reach")
-        reasons.append(f"the hands cannot follow the path: {st['max_err']:.3g} m from it at t = {st['t_max_err']:.2f} s "
-                       f"(prerun.max_err = {config.prerun_max_err:g} m), {why}, smallest eigenvalue of KK' "
-                       f"{eig_at_err:.2g} m^2 there")
+        reasons.append(f"the hands cannot follow the path: {st['max_err']:.3g} m from it at "
+                       f"t = {st['t_max_err']:.2f} s (prerun.max_err = {config.prerun_max_err:g} m), {why}, "
+                       f"smallest eigenvalue of KK' {eig_at_err:.2g} m^2 there")
     if st["min_eig"] < config.kkt_floor:
         reasons.append(f"it passes a singular pose: the smallest eigenvalue of KK' is {st['min_eig']:.2g} m^2 at "
                        f"t = {st['t_min_eig']:.2f} s (faults.kkt_floor = {config.kkt_floor:g} m^2)")
