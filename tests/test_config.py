@@ -286,3 +286,11 @@ def test_a_seed_is_the_preferred_posture_of_the_hand_targets_and_is_checked_once
     assert seeded.task("hexagon").initial.theta_l != plain.task("hexagon").initial.theta_l
     bad = _arm_config(tmp_path, robots, hands.format(seed="seed_l = [0.0, 0.1]\n"))
     assert _problems(bad) == ["initial.seed_l: has 2 entries, the arms have m = 7 joints"]
+
+
+def test_an_unusable_arm_is_an_error_naming_its_table(tmp_path, robots):
+    urdf = robots / "panda_description/urdf/panda.urdf"
+    path = _write(tmp_path, f'arms.right = {{ urdf = "{urdf}", frame = "panda_hand_tcp", '
+                            f'lock = {{ panda_joint4 = -1.0 }} }}\n')
+    with pytest.raises(ModelError, match=r"^arms\.right: lock: joint 'panda_joint4' is on the arm's chain"):
+        load_config(path)

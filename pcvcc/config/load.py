@@ -21,7 +21,8 @@ from typing import Any
 from pcvcc.config.fields import MISSING, FieldReader
 from pcvcc.config.schema import (PATH_KINDS, SOLVERS, Arm, Config, Gains, Initial, PathSpec, Platform, Target,
                                  Task, default_of)
-from pcvcc.config.source import DEFAULT_CONFIG, read_toml_with_origins, resolve_path
+from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
+from pcvcc.errors import ModelError
 from pcvcc.model.ik import REACH_TOL, solve_hand
 from pcvcc.model.urdf import ArmInfo, inspect_arm
 
@@ -150,8 +151,19 @@ def _gain_sign(key: str) -> dict[str, bool]:
 
 
 def _inspect_arms(rd: FieldReader, arms: dict[str, Arm]) -> dict[str, ArmInfo]:
-    """Each arm's URDF read and checked; both arms must have the same number of joints."""
-    infos = {side: inspect_arm(arm) for side, arm in arms.items()}
+    """Each arm's URDF read and checked; both arms must have the same number of joints.
+
+    Raises:
+        ModelError: an arm cannot be used; the message starts with its config table.
+    """
+    infos = {}
+    for side, arm in arms.items():
+        try:
+            infos[side] = inspect_arm(arm)
+        except ModelError as exc:
+            origin = rd.origin(f"arms.{side}")
+            where = f"arms.{side}" + (f" (from {display_name(origin)})" if origin not in (None, rd.path) else "")
+            raise ModelError(f"{where}: {exc}", value=exc.value) from exc
     m = infos["left"].nq
     if infos["right"].nq != m:
         rd.fail("arms.right", f"has {infos['right'].nq} joints ({', '.join(infos['right'].joint_names)}) but the "
