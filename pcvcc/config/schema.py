@@ -7,6 +7,7 @@ them from these classes. Platform and Arm are the model layer's own types (pcvcc
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -60,6 +61,8 @@ class Initial:
     mu: float                    # heading [rad]
     x_sl: float                  # left mount point in the world [m]
     y_sl: float
+    hand_l: tuple[float, ...] = ()   # the hand target theta_l was solved for, in the arm's base frame [m]; () if given
+    hand_r: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -83,6 +86,7 @@ class PathSpec:
     bulge: float = 0.025      # hexagon: how far the vertices stand out of the circle [-]
     yaw_deg: float = 0.0      # hexagon: plane turned about the vertical; 0 faces forward [deg]
     period: float = 0.0       # > 0: the path repeats with this period (soak runs) [s]
+    scale: float = 1.0        # each hand's path, as an offset from its start, times this [-]
 
 
 @dataclass(frozen=True)
@@ -173,6 +177,8 @@ class Config:
     max_delay_periods: int = 2          # the longest delay the generated step can be told [periods]
     controller: ControllerSettings = ControllerSettings()
     monitors: Monitors = Monitors()
+    prerun_rate_hz: float = 100.0       # rate of the kinematic pre-run that checks a path before a run [Hz]
+    prerun_max_err: float = 1e-3        # a path the pre-run follows worse than this is refused [m]
     tasks: dict[str, Task] = field(default_factory=dict)
     plants: dict[str, PlantSpec] = field(default_factory=dict)
     precision: str = "double"           # the generated C's real type: "double" or "float" (PRECISIONS)
@@ -230,11 +236,14 @@ class Config:
         return dataclasses.replace(self, name=name, precision=precision)
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain, JSON-ready view (paths as strings), for the resolved-config file."""
+        """Plain, JSON-ready view (paths as strings; a continuous joint's infinite limits as
+        "inf" and "-inf", which JSON has no number for), for the resolved-config file."""
 
         def plain(obj: Any) -> Any:
             if isinstance(obj, Path):
                 return str(obj)
+            if isinstance(obj, float) and math.isinf(obj):
+                return "inf" if obj > 0 else "-inf"
             if isinstance(obj, dict):
                 return {k: plain(v) for k, v in obj.items()}
             if isinstance(obj, (list, tuple)):

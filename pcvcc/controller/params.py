@@ -69,6 +69,14 @@ class ParamLayout(Layout):
         return self.span(*CONTROLLER_SETTINGS)
 
 
+# A continuous joint has no position limits (theta_min/theta_max = -+inf in the config), but the
+# step treats a parameter vector that is not finite as a fault. So p carries them as
+# -+UNBOUNDED_LIMIT: finite, and so far out that the step's joint-limit cut (limit - theta) / h
+# never binds (the cut's ends are clamped into the velocity bounds anyway). 1e30, not more: a
+# float build holds it, and its cut stays finite there (1e30 / 1e-3 s = 1e33 < FLT_MAX = 3.4e38).
+UNBOUNDED_LIMIT = 1e30  # [rad]
+
+
 def controller_values(config: Config, settings: ControllerSettings) -> dict[str, float | np.ndarray]:
     """The controller-settings block of p for `settings` at the config's period: the delay, the
     estimator gains ("auto": pcvcc.controller.robust_gain's rule) and the lag model's factors.
@@ -109,7 +117,8 @@ def task_parameters(config: Config, task: Task, *, scheme: str = "pcvcc",
         lambda1=g.lambda1, lambda2=g.lambda2, lambda3=g.lambda3, b=g.b, x_p=tg.x_p, y_p=tg.y_p,
         theta_lp=tg.theta_lp, theta_rp=tg.theta_rp,
         omega_min=config.omega_min, omega_max=config.omega_max,
-        theta_min=config.theta_min, theta_max=config.theta_max,
+        theta_min=np.maximum(config.theta_min, -UNBOUNDED_LIMIT),
+        theta_max=np.minimum(config.theta_max, UNBOUNDED_LIMIT),
         kkt_floor=config.kkt_floor, stale_periods=float(config.stale_periods),
         track_lost_m=mo.track_lost_m, track_lost_periods=float(max(1, round(mo.track_lost_s / h))),
         osc_step=mo.oscillation_step, osc_rate=min(1.0, h / mo.oscillation_window_s),

@@ -2,7 +2,10 @@
 
 Its motion is the world's formula (pcvcc.tasks.world.servo_step) for the ideal plant: the
 command applied at once, no slip, no saturation. It measures r with Pinocchio's numeric
-kinematics, not the symbolic model, so that each checks the other, and draws the robot.
+kinematics, not the symbolic model, so that each checks the other, and draws the robot. Both
+evaluate the same chain model (pcvcc.model.urdf.arm_model: joints off the chain locked,
+continuous joints revolute, placements snapped), placed on the platform by the mount offsets and
+each arm's mount_rpy.
 """
 
 from __future__ import annotations
@@ -11,6 +14,8 @@ import numpy as np
 import pinocchio as pin
 
 from pcvcc.config.schema import IDEAL, Config, PlantSpec
+from pcvcc.model.platform import mount_rotation
+from pcvcc.model.urdf import arm_model
 from pcvcc.tasks.world import PLANT_SUBSTEPS, servo_step, world_layout, world_parameters
 
 
@@ -35,10 +40,11 @@ class Plant:
         self._ideal = world_layout(config.m).unpack(world_parameters(config, PlantSpec(name=IDEAL)))
         pf = config.platform
         self._mounts = (np.array([pf.x_l, pf.y_l, pf.z_m]), np.array([pf.x_r, -pf.y_r, pf.z_m]))
+        self._rotations = tuple(mount_rotation(arm.mount_rpy) for arm in (config.left, config.right))
         self._arms = []
         for arm in (config.left, config.right):
-            model = pin.buildModelFromUrdf(str(arm.urdf))
-            self._arms.append((model, model.createData(), model.getFrameId(arm.frame)))
+            chain = arm_model(arm)
+            self._arms.append((chain.model, chain.model.createData(), chain.frame_id))
 
     def advance(self, q: np.ndarray, omega: np.ndarray, h: float) -> np.ndarray:
         """q after holding omega for h seconds."""
@@ -62,10 +68,10 @@ class Plant:
         m = self.m
         B = rotation(q[2])
         out = []
-        for (model, data, frame), s, theta in zip(self._arms, self.mount_points(q),
-                                                  (q[5:5 + m], q[5 + m:5 + 2 * m])):
+        for (model, data, frame), s, Rm, theta in zip(self._arms, self.mount_points(q), self._rotations,
+                                                      (q[5:5 + m], q[5 + m:5 + 2 * m])):
             pin.framesForwardKinematics(model, data, np.ascontiguousarray(theta))
-            out.append(B @ data.oMf[frame].translation + s)
+            out.append(B @ (Rm @ data.oMf[frame].translation) + s)
         return np.concatenate(out)
 
     def arm_points(self, q: np.ndarray) -> list[np.ndarray]:
@@ -73,12 +79,12 @@ class Plant:
         m = self.m
         B = rotation(q[2])
         chains = []
-        for (model, data, frame), s, theta in zip(self._arms, self.mount_points(q),
-                                                  (q[5:5 + m], q[5 + m:5 + 2 * m])):
+        for (model, data, frame), s, Rm, theta in zip(self._arms, self.mount_points(q), self._rotations,
+                                                      (q[5:5 + m], q[5 + m:5 + 2 * m])):
             pin.framesForwardKinematics(model, data, np.ascontiguousarray(theta))
             pts = [np.zeros(3)] + [data.oMi[j].translation for j in range(1, model.njoints)]
             pts.append(data.oMf[frame].translation)
-            chains.append(np.array([B @ p + s for p in pts]))
+            chains.append(np.array([B @ (Rm @ p) + s for p in pts]))
         return chains
 
     def footprint(self, q: np.ndarray) -> np.ndarray:
