@@ -36,4 +36,23 @@ long mcu_libm_misses(void);
 
 void mcu_libm_close(void);
 
+/* The traced functions as the linker's --wrap names them (trace and replay define the __wrap_
+ * ones; __real_ is the library's own). */
+double __real_sin(double x);
+double __real_cos(double x);
+double __real_exp(double x);
+double __real_expm1(double x);
+float __real_sinf(float x);
+float __real_cosf(float x);
+float __real_expf(float x);
+float __real_expm1f(float x);
+double __wrap_sin(double x);
+double __wrap_cos(double x);
+double __wrap_exp(double x);
+double __wrap_expm1(double x);
+float __wrap_sinf(float x);
+float __wrap_cosf(float x);
+float __wrap_expf(float x);
+float __wrap_expm1f(float x);
+
 #endif /* MCU_LIBM_H */

@@ -19,22 +19,6 @@ static entry *table;
 static size_t n_table;
 static long misses;
 
-double __real_sin(double x);
-double __real_cos(double x);
-double __real_exp(double x);
-double __real_expm1(double x);
-float __real_sinf(float x);
-float __real_cosf(float x);
-float __real_expf(float x);
-float __real_expm1f(float x);
-double __wrap_sin(double x);
-double __wrap_cos(double x);
-double __wrap_exp(double x);
-double __wrap_expm1(double x);
-float __wrap_sinf(float x);
-float __wrap_cosf(float x);
-float __wrap_expf(float x);
-float __wrap_expm1f(float x);
 void __wrap_sincos(double x, double *s, double *c);
 void __wrap_sincosf(float x, float *s, float *c);
 

@@ -12,22 +12,6 @@ static long trace_file = -1;
 static uint64_t buffer[BUFFER_RECORDS][3]; /* records: id, argument bits, result bits */
 static int used;
 
-double __real_sin(double x);
-double __real_cos(double x);
-double __real_exp(double x);
-double __real_expm1(double x);
-float __real_sinf(float x);
-float __real_cosf(float x);
-float __real_expf(float x);
-float __real_expm1f(float x);
-double __wrap_sin(double x);
-double __wrap_cos(double x);
-double __wrap_exp(double x);
-double __wrap_expm1(double x);
-float __wrap_sinf(float x);
-float __wrap_cosf(float x);
-float __wrap_expf(float x);
-float __wrap_expm1f(float x);
 
 int mcu_libm_open(const char *path) {
   trace_file = mcu_open(path, "wb");
