@@ -85,12 +85,19 @@ _LITERAL = re.compile(r"(/\*.*?\*/|\"(?:[^\"\\]|\\.)*\")|(?<![\w.])(\d+\.\d*(?:[
                       r"(?![\w.])", re.DOTALL)
 _DBL_MAX = float(np.finfo(np.float64).max)
 _FLT_MAX = float(np.finfo(np.float32).max)
-# fmin/fmax as the comparisons C99's fmin/fmax are (glibc's and newlib's alike): the other
-# operand when one is NaN, else the smaller (larger), `y` on a tie. No library call, and on
-# cores without VMINNM/VMAXNM (every Armv7-M) a compare and a conditional move instead of one.
+# fmin/fmax as one comparison, "x unless y is smaller" (larger): `!(y < x) ? x : y`. GCC makes it
+# one MINSD and a move on x86 and a compare and a VSEL on the Cortex-M7 (a conditional move on
+# the M4F); C99's NaN-correct form took 3 to 7 instructions at each of the step's 111 uses. On a
+# tie of 0 and -0 it gives x, as glibc's fmin does and so CasADi's own evaluation (newlib's
+# gives y; the generated code calls neither). Its meaning is C99's for every pair but one: when
+# x is NaN the result is x, where fmin gives y. In the generated functions the first operand is
+# the computed value; where it can be NaN (a bad input, parameter or memory entry) the step
+# stops and zeroes what it computed, so the NaN never reaches an output:
+# tests/controller/test_step_faults.py puts NaN and +-inf into every input entry and finds the C
+# equal to CasADi's evaluation on every output bit.
 _MINMAX_HELPERS = {
-    "fmin": ("  return fmin(x, y);", "  return (x < y || y != y) ? x : y;"),
-    "fmax": ("  return fmax(x, y);", "  return (x > y || y != y) ? x : y;"),
+    "fmin": ("  return fmin(x, y);", "  return !(y < x) ? x : y;"),
+    "fmax": ("  return fmax(x, y);", "  return !(y > x) ? x : y;"),
 }
 _HELPER = re.compile(r"^casadi_real (casadi_\w+)\(", re.MULTILINE)
 
@@ -100,8 +107,8 @@ def firmware_c(text: str, stem: str, precision: str) -> str:
 
     * It includes its own header `stem`.h, so the exported functions have their prototypes.
     * Its scalar helpers (casadi_sq, casadi_fmin, ...) are static: internal, no prototype needed.
-    * fmin and fmax are inline comparisons with C99's meaning, NaN cases included (see
-      _MINMAX_HELPERS), so the result is the same value as CasADi's own evaluation.
+    * fmin and fmax are one inline comparison each, C99's meaning but for a NaN first operand
+      (see _MINMAX_HELPERS).
     * In float, every maths call is single precision (sinf, ...) and every literal a float: a
       literal is the float nearest its double value; DBL_MAX, the step's finiteness limit,
       becomes FLT_MAX (the largest finite float keeps its meaning: DBL_MAX as a float is +inf,

@@ -77,7 +77,7 @@ static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return (x > y || y != y) ? x : y;
+  return !(y > x) ? x : y;
 #endif
 }
 
@@ -90,7 +90,7 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return (x < y || y != y) ? x : y;
+  return !(y < x) ? x : y;
 #endif
 }
 
@@ -3817,7 +3817,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a262=(a168?a262:0);
   if (res[2]!=0) res[2][112]=a262;
   a283=(!a283);
-  a042=(a003&&a042);
+  a042=(a280&&a042);
   a042=(2.*a042);
   a283=(a283+a042);
   a042=4.;
@@ -7338,7 +7338,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a282=(a282<a266);
   a282=(!a282);
   a255=(a255||a282);
-  a255=(a003&&a255);
+  a255=(a273&&a255);
   a255=(2.*a255);
   a276=(a276+a255);
   a255=4.;

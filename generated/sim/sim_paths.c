@@ -64,7 +64,7 @@ static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
 #else
-  return (x > y || y != y) ? x : y;
+  return !(y > x) ? x : y;
 #endif
 }
 
@@ -73,7 +73,7 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #if __STDC_VERSION__ < 199901L
   return x<y ? x : y;
 #else
-  return (x < y || y != y) ? x : y;
+  return !(y < x) ? x : y;
 #endif
 }
 

@@ -2,8 +2,11 @@
 // pcvcc's step: Pinocchio's numeric forward kinematics and frame Jacobian of both arms, per
 // state (the QP half, daqp on Eq. 12, is counted by pcvcc bench from daqp's own C).
 //
-// Usage: bench_kinematics URDF_LEFT FRAME_LEFT URDF_RIGHT FRAME_RIGHT STATES CALLS
+// Usage: bench_kinematics MODEL_LEFT FRAME_ID_LEFT MODEL_RIGHT FRAME_ID_RIGHT STATES CALLS
 //
+// MODEL_*: each arm's chain model in Pinocchio's binary serialization, the same one pcvcc's step
+// is built from (pcvcc.model.urdf.ArmModel.binary(): joints off the chain locked, placements
+// snapped), so both sides compute the same arm; FRAME_ID_*: the end-effector frame's index.
 // STATES: raw little-endian doubles, per state the left arm's joint angles then the right's.
 // Every call of pcvcc_bench_kinematics (the function callgrind counts) computes, for both arms,
 // computeFrameJacobian (forward kinematics and the 6 x m Jacobian, LOCAL_WORLD_ALIGNED) and the
@@ -13,6 +16,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -20,7 +24,7 @@
 #include "pinocchio/algorithm/frames.hpp"
 #include "pinocchio/algorithm/jacobian.hpp"
 #include "pinocchio/algorithm/kinematics.hpp"
-#include "pinocchio/parsers/urdf.hpp"
+#include "pinocchio/serialization.hpp"
 
 namespace
 {
@@ -32,12 +36,14 @@ namespace
     pinocchio::Data::Matrix6x J;
   };
 
-  Arm load(const std::string & urdf, const std::string & frame)
+  Arm load(const std::string & model, const std::string & frame)
   {
     Arm arm;
-    pinocchio::urdf::buildModel(urdf, arm.model);
+    arm.model.loadFromBinary(model);
     arm.data = pinocchio::Data(arm.model);
-    arm.frame = arm.model.getFrameId(frame);
+    arm.frame = static_cast<pinocchio::FrameIndex>(std::stoul(frame));
+    if (arm.frame >= arm.model.frames.size())
+      throw std::invalid_argument("frame index " + frame + " is not a frame of " + model);
     arm.J = pinocchio::Data::Matrix6x::Zero(6, arm.model.nv);
     return arm;
   }
@@ -66,10 +72,20 @@ int main(int argc, char ** argv)
 {
   if (argc != 7)
   {
-    std::cerr << "usage: bench_kinematics URDF_LEFT FRAME_LEFT URDF_RIGHT FRAME_RIGHT STATES CALLS\n";
+    std::cerr << "usage: bench_kinematics MODEL_LEFT FRAME_ID_LEFT MODEL_RIGHT FRAME_ID_RIGHT STATES CALLS\n";
     return 2;
   }
-  Arm left = load(argv[1], argv[2]), right = load(argv[3], argv[4]);
+  Arm left, right;
+  try
+  {
+    left = load(argv[1], argv[2]);
+    right = load(argv[3], argv[4]);
+  }
+  catch (const std::exception & e)
+  {
+    std::cerr << "bench_kinematics: " << e.what() << "\n";
+    return 2;
+  }
   const std::size_t width = static_cast<std::size_t>(left.model.nq + right.model.nq);
   std::vector<double> states;
   {

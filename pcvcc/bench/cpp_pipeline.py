@@ -21,6 +21,7 @@ from pcvcc.errors import BuildError
 from pcvcc.files import atomic_path
 from pcvcc.locations import cache_dir
 from pcvcc.model import cpp_helper
+from pcvcc.model.urdf import arm_model
 from pcvcc.tools import run_tool
 
 SOURCE = Path(cpp_helper.__file__).resolve().parent / "cpp" / "bench_kinematics.cpp"
@@ -39,7 +40,7 @@ def program() -> Path:
     with atomic_path(target, mode=0o755) as tmp:
         cmd = [*tc.cxx, "-std=c++17", "-O2", "-DNDEBUG", *[f"-D{d}" for d in tc.defines],
                *[f"-I{d}" for d in tc.include_dirs], str(SOURCE), "-o", str(tmp),
-               *[f"-L{d}" for d in tc.lib_dirs], "-lpinocchio_parsers", "-lpinocchio_default", "-lurdfdom_model",
+               *[f"-L{d}" for d in tc.lib_dirs], "-lpinocchio_default", "-lboost_serialization",
                *[f"-Wl,-rpath,{d}" for d in tc.lib_dirs]]
         run_tool(cmd, "compiling bench_kinematics failed", error=BuildError, excerpt=cpp_helper._error_excerpt)
     return target
@@ -53,7 +54,12 @@ def kinematics_instructions(states: BenchStates, work: Path, calls: int, callgri
     path = Path(work) / "arm_joints.f64"
     joints.tofile(path)
     exe = program()
-    cmd = [str(exe), str(config.left.urdf), config.left.frame, str(config.right.urdf), config.right.frame, str(path),
-           str(calls)]
+    arms = []
+    for side, arm in (("left", config.left), ("right", config.right)):
+        chain = arm_model(arm)   # the chain the step is built from
+        model = Path(work) / f"arm_{side}.bin"
+        model.write_bytes(chain.binary())
+        arms += [str(model), str(chain.frame_id)]
+    cmd = [str(exe), *arms, str(path), str(calls)]
     run_tool(cmd, "bench_kinematics failed", error=BuildError)
     return callgrind_per_call(cmd, FUNCTION, calls)

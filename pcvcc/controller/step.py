@@ -290,7 +290,7 @@ def controller_step(model, layout: ParamLayout, h: float, solver: str = "trackin
         healthy, _any([osc_next[i] > P["osc_threshold"] for i in range(osc_next.shape[0])])))
     run = _all([healthy, ca.logic_not(lost_latched), ca.logic_not(osc_latched)])
     fault = (FAULT_INPUT * in_bad
-             + FAULT_SINGULAR * ca.logic_and(inputs_ok, singular)
+             + FAULT_SINGULAR * _all([inputs_ok, mem_ok, singular])   # K at a sound estimate
              + FAULT_STALE * is_stale
              + FAULT_PARAM * ca.logic_and(inputs_ok, ca.logic_not(params_ok))
              + FAULT_OVERFLOW * _all([params_ok, mem_ok, ca.logic_not(computed_ok)])

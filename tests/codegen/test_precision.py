@@ -70,20 +70,26 @@ def test_a_literal_beyond_float_range_is_refused():
                         "t", "float")
 
 
-def test_inline_fmin_fmax_have_c99_meaning():
-    # the helpers' text, compiled and run: NaN gives the other operand, a tie the second
+def test_inline_fmin_fmax_are_c99s_but_for_a_nan_first_operand():
+    # the helpers' text, compiled and run against glibc's fmin/fmax (CasADi evaluates with them),
+    # bit for bit, ties of 0 and -0 included: equal for every pair whose first operand is a
+    # number, that NaN when it is not (emit._MINMAX_HELPERS says why that is safe)
     cc = shutil.which("cc") or shutil.which("gcc")
     body = "\n".join(f"static double {n}_(double x, double y) {{\n{after}\n}}"
                      for n, (_, after) in emit._MINMAX_HELPERS.items())
     prog = body + """
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
+static int same(double a, double b) { return memcmp(&a, &b, sizeof a) == 0 || (a != a && b != b); }
 int main(void) {
-  double v[] = {1.0, -2.0, 0.0, -0.0, NAN, INFINITY, -INFINITY};
+  /* volatile: the library's fmin at run time, not GCC's folding of it (ties differ there) */
+  volatile double v[] = {1.0, -2.0, 0.0, -0.0, NAN, INFINITY, -INFINITY};
   int i, j, bad = 0;
   for (i = 0; i < 7; ++i) for (j = 0; j < 7; ++j) {
-    double a = fmin_(v[i], v[j]), b = fmin(v[i], v[j]), c = fmax_(v[i], v[j]), d = fmax(v[i], v[j]);
-    if (!((a == b || (a != a && b != b)) && (c == d || (c != c && d != d)))) bad++;
+    double a = fmin_(v[i], v[j]), c = fmax_(v[i], v[j]);
+    if (v[i] == v[i]) bad += !same(a, fmin(v[i], v[j])) + !same(c, fmax(v[i], v[j]));
+    else bad += (a == a) + (c == c);
   }
   printf("%d\\n", bad);
   return bad;

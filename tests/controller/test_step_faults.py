@@ -135,3 +135,37 @@ def test_a_sensor_that_stops_advancing_stops_the_robot_after_stale_periods(step,
     # a fresh measurement clears it at once
     omega, s, mem, fault = step(0.03, q, s, r_p, dr_p, p, 99.0, 1.0, mem)[:4]
     assert fault[0] == 0 and np.any(omega != 0.0)
+
+
+def test_the_compiled_step_equals_casadis_on_a_non_finite_entry_of_any_input(step, config, layout):
+    """NaN, +inf and -inf into each entry of each input in turn, at a running state (memory from
+    a few periods of ok-straight): the C and CasADi's evaluation agree on every output bit. The
+    C's min/max differ from C99's fmin/fmax only when the first operand is NaN (codegen/emit.py),
+    so this is what shows that such a value never reaches an output."""
+    from pcvcc.controller.step import config_step
+    from pcvcc.tasks.robots import robot_for
+
+    f = config_step(config, robot_for(config), "tracking")
+    task = config.task("ok-straight")
+    p = task_parameters(config, task)
+    q = initial_configuration(config, task.initial)
+    s, mem = np.zeros(6), _memory(config)
+    r_p = np.asarray(f(0.0, q, s, np.zeros(6), np.zeros(6), p, 1.0, 1.0, mem)[6]).ravel()
+    dr_p = np.full(6, 0.05)
+    for k in range(3):   # a running state: the estimator's, lag model's and monitors' memory filled
+        out = f(k * 1e-3, q, s, r_p, dr_p, p, float(k + 1), 1.0, mem)
+        s, mem = np.asarray(out[1]).ravel(), np.asarray(out[2]).ravel()
+    base = dict(t=np.array([3e-3]), q=q, s=s, r_p=r_p, dr_p=dr_p, p=p, seq=np.array([4.0]), hold=np.array([1.0]),
+                mem=mem)
+    cases = 0
+    for name in base:
+        for i in range(base[name].size):
+            for bad in NONFINITE:
+                args = {k: v.copy() for k, v in base.items()}
+                args[name][i] = bad
+                want = [np.asarray(v).ravel() for v in f(*args.values())]
+                got = step(*args.values())
+                for j, (a, b) in enumerate(zip(got, want)):
+                    np.testing.assert_array_equal(a, b, err_msg=f"{name}[{i}] = {bad}: output {f.name_out(j)}")
+                cases += 1
+    assert cases == 3 * sum(v.size for v in base.values())
