@@ -34,7 +34,7 @@ from pcvcc import __version__
 from pcvcc.codegen import emit, functions
 from pcvcc.codegen.header import MODEL_HEADER, render_config_header, render_model_header
 from pcvcc.config import DEFAULT_CONFIG, load_config
-from pcvcc.config.schema import SOLVERS, Config
+from pcvcc.config.schema import KINEMATIC, SOLVERS, Config
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout, task_parameters
 from pcvcc.controller.step import FAULT_BITS, FAULT_WORDS, STOPPING_FAULTS
@@ -175,11 +175,12 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
             path_function=roles["path"].functions[task_name].name(), ident=idents[task_name]))
     ctl_offset, ctl_size = layout.controller_settings
     first = next(iter(config.tasks.values()))
+    # the C world is the kinematic one: a MuJoCo plant runs in Python only (pcvcc.physics)
     plants = [dict(name=pname, description=spec.description, delay=spec.delay_periods, seed=spec.seed,
                    world=[float(v) for v in world_parameters(config, spec)],
                    controller=[float(v) for v in task_parameters(config, first, settings=spec.controller)
                                [ctl_offset:ctl_offset + ctl_size]])
-              for pname, spec in config.plants.items()]
+              for pname, spec in config.plants.items() if spec.kind == KINEMATIC]
     step = roles["step"]
     ports = lambda ps: [dict(name=p.name, size=p.size) for p in ps]  # noqa: E731
     resolved = dict(

@@ -20,8 +20,9 @@ import numpy as np
 from pcvcc.backends.python import Progress
 from pcvcc.backends.setup import TaskSetup
 from pcvcc.codegen.build import BuildResult, build
+from pcvcc.config.schema import KINEMATIC
 from pcvcc.codegen.generate import default_generated_root, generate
-from pcvcc.errors import PcvccError
+from pcvcc.errors import ConfigError, PcvccError
 from pcvcc.locations import checkout_root
 from pcvcc.tools import run_tool
 from pcvcc.tasks.log import RunLog
@@ -70,12 +71,19 @@ def _check_task_data(resolved_json: Path, setup: TaskSetup) -> None:
     the plant table); they must be the setup's."""
     resolved = json.loads(resolved_json.read_text())
     task = next((t for t in resolved["tasks"] if t["name"] == setup.task.name), None)
+    # the generated plant table holds the kinematic plants (the C world's); a MuJoCo plant's
+    # controller settings reach the step as p itself (the FMU's parameters), checked below
+    kinematic = setup.plant.kind == KINEMATIC
     plant = next((pl for pl in resolved["plants"] if pl["name"] == setup.plant.name), None)
-    if task is None or plant is None:
+    if task is None or (kinematic and plant is None):
         raise PcvccError(f"task {setup.task.name!r} or plant {setup.plant.name!r} is not in {resolved_json}")
     params = np.array(task["params"][setup.scheme])
     block = resolved["controller_block"]
-    params[block["offset"]:block["offset"] + block["size"]] = plant["controller"]
+    if kinematic:
+        params[block["offset"]:block["offset"] + block["size"]] = plant["controller"]
+    else:
+        params[block["offset"]:block["offset"] + block["size"]] = setup.params[block["offset"]:block["offset"]
+                                                                                + block["size"]]
     if not (np.array_equal(task["q0"], setup.q0) and np.array_equal(params, setup.params)
             and task["steps"] == setup.steps):
         raise PcvccError(f"the generated task table in {resolved_json} does not match task "
@@ -97,6 +105,10 @@ def run_c(setup: TaskSetup, *, progress: Progress | None = None, steps: int | No
         The log; meta["c_timing"] holds the harness's controller call times [ns] and missed
         deadlines.
     """
+    if setup.plant.kind != KINEMATIC:
+        raise ConfigError(f"plant {setup.plant.name!r} is a {setup.plant.kind} plant, simulated in Python only; the C "
+                          "harness's world is the kinematic one: run it with --backend python or fmu",
+                          value=setup.plant.name)
     n_steps = setup.steps if steps is None else steps
     if progress is not None:
         progress(0, n_steps)

@@ -30,9 +30,9 @@ from pcvcc.codegen.fmu import FmuResult, export_fmu
 from pcvcc.codegen.fmu_xml import fmu_guid
 from pcvcc.controller.params import ParamLayout
 from pcvcc.errors import PcvccError
+from pcvcc.physics.worlds import make_world
 from pcvcc.tasks.log import RunLog, log_row
 from pcvcc.tasks.plant import Plant
-from pcvcc.tasks.world import World
 
 
 def prepare_fmu(setup: TaskSetup, *, generated_root: Path | None = None,
@@ -132,12 +132,12 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
         slave.setInteger([vr["task"], vr["solver"]], [task_index, 0])
         slave.setReal(vr_p, [float(v) for v in setup.params])
         slave.exitInitializationMode()
-        world = World(setup.config, setup.plant, setup.q0)
+        world = make_world(setup.config, setup.plant, setup.q0)
         for n in range(n_comm + 1):
             t_n = n * hold * h
             q_meas, seq = world.read()
             q = world.q
-            r = plant.measure(q)
+            r, s_l = world.truth(plant)
             r_p = np.asarray(setup.path(t_n)[0]).ravel()
             s = np.array(slave.getReal(vr_s))  # the state the step at t_n starts from
             slave.setReal(vr_q, [float(v) for v in q_meas])
@@ -151,7 +151,7 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
             omega = np.array(slave.getReal(vr_omega))
             active = np.array(slave.getInteger(vr_active), dtype=float)
             fault = float(slave.getInteger([vr["fault"]])[0])
-            rows.append(log_row(t_n, q, s, omega, r, r_p, plant.mount_points(q)[0], active, fault))
+            rows.append(log_row(t_n, q, s, omega, r, r_p, s_l, active, fault))
             if stopped is not None:
                 break
             if n < n_comm:

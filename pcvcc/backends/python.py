@@ -5,7 +5,8 @@ period; k > 1: the FMU's doStep of k periods). At each communication point t_n =
 (n = 0 .. steps // hold) the world (pcvcc.tasks.world: the run's plant, its sensors and delay
 line) is read; the controller step runs once, told that its command will be held for `hold`
 periods; the world holds that command over [t_n, t_n + hold h], period by period. One log row per
-communication point: the true q, r and s_l at t_n, s as the step got it, the step's omega,
+communication point: the true q, r and s_l at t_n (world.truth: a MuJoCo plant's are its own
+sites), s as the step got it, the step's omega,
 active and fault. firmware_sim/harness.c is this loop in C for hold = 1, firmware_sim/fmu2.c's
 doStep for any hold.
 """
@@ -18,9 +19,9 @@ import numpy as np
 
 from pcvcc.backends.setup import TaskSetup
 from pcvcc.errors import ConfigError
+from pcvcc.physics.worlds import make_world
 from pcvcc.tasks.log import RunLog, log_row
 from pcvcc.tasks.plant import Plant
-from pcvcc.tasks.world import World
 
 Progress = Callable[[int, int], None]
 
@@ -37,7 +38,7 @@ def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int 
         raise ConfigError(f"hold must be a whole number of periods >= 1, got {hold!r}", value=hold)
     hold = int(hold)
     plant = Plant(setup.config)
-    world = World(setup.config, setup.plant, setup.q0)
+    world = make_world(setup.config, setup.plant, setup.q0)
     h = setup.h
     n_comm = setup.steps // hold
     every = max(1, 500 // hold)
@@ -51,7 +52,8 @@ def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int 
         r_p, dr_p = (np.asarray(v).ravel() for v in setup.path(t))
         omega, s_next, mem, fault, _, active, _, _ = (
             np.asarray(v).ravel() for v in setup.step(t, q_meas, s, r_p, dr_p, setup.params, seq, hold, mem))
-        rows.append(log_row(t, q, s, omega, plant.measure(q), r_p, plant.mount_points(q)[0], active, fault))
+        r, s_l = world.truth(plant)
+        rows.append(log_row(t, q, s, omega, r, r_p, s_l, active, fault))
         if n < n_comm:
             world.advance(omega, h, hold)
             s = s_next

@@ -20,9 +20,9 @@ from pathlib import Path
 from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader
-from pcvcc.config.schema import (BASE_POSE_SOURCES, IDEAL, PATH_KINDS, PRECISIONS, SOLVERS, Arm, Config,
-                                 ControllerSettings, Gains, Initial, Monitors, PathSpec, PlantSpec, Platform, Target,
-                                 Task, default_of)
+from pcvcc.config.schema import (BASE_POSE_SOURCES, IDEAL, INTEGRATORS, KINEMATIC, MUJOCO, PATH_KINDS, PLANT_KINDS,
+                                 PRECISIONS, SOLVERS, Arm, Config, ControllerSettings, Gains, Initial, Monitors,
+                                 MujocoSpec, PathSpec, PlantSpec, Platform, Target, Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
 from pcvcc.errors import ModelError
 from pcvcc.model.ik import REACH_TOL, solve_hand
@@ -32,7 +32,11 @@ _TOP_LEVEL = {"name", "platform", "arms", "bounds", "codegen", "controller", "fa
               "plants", "prerun", "tasks"}
 _CONTROLLER_SETTINGS = {"delay_periods", "lag_s", "gain_pose", "gain_wheels", "gain_joints"}
 _PLANT = {"description", "delay_periods", "lag_s", "velocity_limit", "encoder_rad", "joint_noise_rad", "pose_noise",
-          "slip", "base_pose", "seed", "controller"}
+          "slip", "base_pose", "seed", "controller", "kind", "mujoco"}
+# a MuJoCo plant's physics, and the length of each of its vectors
+_MUJOCO_VECTORS = {"chassis_size": 3, "chassis_center": 3, "caster_x": None}
+# what a MuJoCo plant takes from its physics rather than from the world's formula
+_KINEMATIC_ONLY = ("lag_s", "slip")
 _PLATFORM = {"a", "r_w", "x_l", "y_l", "x_r", "y_r", "z_m"}
 _ARM = {"urdf", "frame", "base", "lock", "mount_rpy"}
 _INITIAL = {"theta_l", "theta_r", "hand_l", "hand_r", "seed_l", "seed_r", "mu", "x_sl", "y_sl"}
@@ -83,7 +87,7 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     m = infos["left"].nq
     omega_min, omega_max = _read_bounds(rd, st.bounds, 2 + 2 * m, infos)
     controller = _read_controller(rd, st.controller, "controller", 2 + 2 * m, st.max_delay_periods)
-    plants = _read_plants(rd, st.plants, 2 + 2 * m, controller, st.max_delay_periods)
+    plants = _read_plants(rd, st.plants, 2 + 2 * m, controller, st.max_delay_periods, 1.0 / st.rate_hz)
     tasks = _read_tasks(rd, st, m, infos)
     precision = _read_codegen(rd, data)
     rd.finish()
@@ -264,8 +268,33 @@ def _read_controller(rd: FieldReader, table: dict, where: str, n_omega: int, max
         **{k: _read_gain(rd, table, k, where, getattr(base, k)) for k in ("gain_pose", "gain_wheels", "gain_joints")})
 
 
+def _read_mujoco(rd: FieldReader, table: dict, where: str, period: float) -> MujocoSpec:
+    """A MuJoCo plant's `mujoco` table: every physics number, defaults from MujocoSpec."""
+    rd.unknown(table, where, set(MujocoSpec.__dataclass_fields__))
+    kw: dict[str, Any] = {}
+    for key in MujocoSpec.__dataclass_fields__:
+        if key == "integrator":
+            kw[key] = rd.string(table, key, where, default=default_of(MujocoSpec, key), choices=INTEGRATORS)
+        elif key in _MUJOCO_VECTORS:
+            vec = rd.vector(table, key, where, default=default_of(MujocoSpec, key))
+            size = _MUJOCO_VECTORS[key]
+            if size is not None and vec and len(vec) != size:
+                rd.fail(f"{where}.{key}", f"has {len(vec)} entries, needs {size}")
+            if key == "chassis_size" and any(v <= 0 for v in vec):
+                rd.fail(f"{where}.{key}", f"must be > 0, got {list(vec)}")
+            kw[key] = vec
+        else:
+            kw[key] = rd.number(table, key, where, default=default_of(MujocoSpec, key),
+                                **({"nonneg": True} if key.endswith("armature") else {"positive": True}))
+    steps = period / kw["timestep"] if kw["timestep"] > 0 else 0.0
+    if kw["timestep"] > 0 and abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+        rd.fail(f"{where}.timestep", f"{kw['timestep']!r} s does not divide the control period {period:g} s "
+                                     "into whole physics steps")
+    return MujocoSpec(**kw)
+
+
 def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: ControllerSettings,
-                 max_delay: int) -> dict[str, PlantSpec]:
+                 max_delay: int, period: float) -> dict[str, PlantSpec]:
     """The [plants.NAME] tables; `ideal` (today's exact plant) is always there."""
     if not isinstance(plants_t, dict):
         rd.fail("plants", f"must be a table of [plants.NAME] tables, got {plants_t!r}")
@@ -287,6 +316,18 @@ def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: Contr
             rd.fail(f"{where}.slip", f"must be < 1 (a share of the wheel rates), got {slip!r}")
         per_channel = lambda key: (_per_channel(rd, pt, key, where, n_omega, nonneg=True)  # noqa: E731
                                    if key in pt else ())  # () = none: no lag, no saturation
+        kind = rd.string(pt, "kind", where, default=KINEMATIC, choices=PLANT_KINDS)
+        physics = None
+        if kind == MUJOCO:
+            physics = _read_mujoco(rd, rd.table(pt, "mujoco", where, set(MujocoSpec.__dataclass_fields__),
+                                                required=False), f"{where}.mujoco", period)
+            for key in _KINEMATIC_ONLY:
+                if key in pt:
+                    rd.fail(f"{where}.{key}", f"is the kinematic world's; a MuJoCo plant's servos and wheels are "
+                                              f"its physics (what the law is told goes in {where}.controller)")
+        elif "mujoco" in pt:
+            rd.fail(f"{where}.mujoco", f"is the physics of a MuJoCo plant; this plant's kind is {kind!r} "
+                                       "(set kind = \"mujoco\")")
         plants[pname] = PlantSpec(
             name=pname, description=rd.string(pt, "description", where, default=pname),
             delay_periods=rd.count(pt, "delay_periods", where, default=0, minimum=0),
@@ -298,7 +339,8 @@ def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: Contr
             base_pose=rd.string(pt, "base_pose", where, default=default_of(PlantSpec, "base_pose"),
                                 choices=BASE_POSE_SOURCES),
             seed=rd.count(pt, "seed", where, default=default_of(PlantSpec, "seed"), minimum=0),
-            controller=_read_controller(rd, ctl_t, f"{where}.controller", n_omega, max_delay, controller))
+            controller=_read_controller(rd, ctl_t, f"{where}.controller", n_omega, max_delay, controller),
+            kind=kind, mujoco=physics)
     return plants
 
 

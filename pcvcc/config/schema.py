@@ -16,9 +16,9 @@ from pcvcc.errors import ConfigError
 from pcvcc.model.platform import Platform
 from pcvcc.model.urdf import Arm
 
-__all__ = ["Arm", "BASE_POSE_SOURCES", "Config", "ControllerSettings", "Gains", "IDEAL", "Initial", "Monitors",
-           "PATH_KINDS", "PRECISIONS", "PathSpec", "PlantSpec", "Platform", "SOLVERS", "Target", "Task",
-           "default_of"]
+__all__ = ["Arm", "BASE_POSE_SOURCES", "Config", "ControllerSettings", "Gains", "IDEAL", "INTEGRATORS", "Initial",
+           "KINEMATIC", "MUJOCO", "Monitors", "MujocoSpec", "PATH_KINDS", "PLANT_KINDS", "PRECISIONS", "PathSpec",
+           "PlantSpec", "Platform", "SOLVERS", "Target", "Task", "default_of"]
 
 SOLVERS = ("tracking", "adjust")      # Eq. 27 and Eq. 37
 PATH_KINDS = ("ok", "hexagon", "none")
@@ -130,6 +130,39 @@ class Monitors:
     oscillation_reversals: float = 2.0     # ... within this window flag an oscillation [s]
 
 
+KINEMATIC = "kinematic"   # the world pcvcc writes itself (pcvcc.tasks.world), in Python and in C
+MUJOCO = "mujoco"         # the robot in MuJoCo (pcvcc.physics), Python side only
+PLANT_KINDS = (KINEMATIC, MUJOCO)
+INTEGRATORS = ("implicitfast", "implicit", "RK4", "Euler")   # MuJoCo's
+
+
+@dataclass(frozen=True)
+class MujocoSpec:
+    """A MuJoCo plant's physics: every number its model is built from besides the platform's
+    geometry and the arms' URDFs (README, "The robot in MuJoCo", gives each one's source).
+
+    The platform frame is the kinematic model's: origin at the axle midpoint, X forward, Z up; the
+    floor is at z = -r_w, so that a wheel standing on it has its axle at z = 0.
+    """
+
+    timestep: float = 2e-4                 # physics step; a whole number of them per control period [s]
+    integrator: str = "implicitfast"       # MuJoCo's integrator (INTEGRATORS)
+    chassis_mass: float = 100.0            # the platform without its wheels (arm bases included) [kg]
+    chassis_size: tuple[float, ...] = (1.3, 1.1, 0.3)      # its box, full lengths along X, Y, Z [m]
+    chassis_center: tuple[float, ...] = (0.0, 0.0, 0.25)   # the box's centre = centre of mass [m]
+    wheel_mass: float = 5.0                # each drive wheel [kg] (a solid disc of radius r_w)
+    wheel_width: float = 0.08              # [m]
+    caster_radius: float = 0.05            # ball casters on the centre line [m]
+    caster_x: tuple[float, ...] = (0.6, -0.6)   # their positions along X [m]
+    floor_friction: float = 1.0            # sliding friction of the wheels on the floor [-]
+    wheel_kv: float = 400.0                # wheel velocity servo gain: torque = kv (u - phi') [N m s/rad]
+    wheel_effort: float = 80.0             # its torque limit [N m]
+    wheel_armature: float = 0.05           # the motor's reflected rotor inertia [kg m^2]
+    joint_kv_per_effort: float = 20.0      # joint servo gain kv = this x the URDF effort limit [s/rad]
+    joint_armature: float = 0.1            # each joint's reflected rotor inertia [kg m^2]
+    contact_timeconst: float = 0.002       # contact stiffness as MuJoCo's solref time constant [s]
+
+
 @dataclass(frozen=True)
 class PlantSpec:
     """A plant the controller can be run against: the robot as the sensors and motors make it.
@@ -137,6 +170,9 @@ class PlantSpec:
     Attributes besides the defaults' comments:
         controller: what the law is told in this scenario (the config's [controller] settings
             with the plant's own `controller` table on top).
+        kind: "kinematic" moves the robot by the world's formula (lag_s, velocity_limit and slip
+            are its servos and wheels); "mujoco" by MuJoCo's physics (`mujoco`), with the same
+            sensors (delay, encoders, noise, odometry) on top and velocity_limit on the commands.
     """
 
     name: str
@@ -151,6 +187,8 @@ class PlantSpec:
     base_pose: str = "true"                # "true" (a localiser) or "odometry" (from the wheel encoders)
     seed: int = 1                          # of the noise generator
     controller: ControllerSettings = ControllerSettings()
+    kind: str = KINEMATIC                  # PLANT_KINDS: how the robot moves
+    mujoco: MujocoSpec | None = None       # the physics of a "mujoco" plant
 
 
 BASE_POSE_SOURCES = ("true", "odometry")

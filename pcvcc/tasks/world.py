@@ -154,8 +154,10 @@ def sense_function(config: Config, name: str) -> ca.Function:
                        ["q", "z", "odo", "phi_prev", "w"], ["q_meas", "odo_next"])
 
 
-class World:
-    """One run's plant: the true state, the servos, the sensors and the delay line.
+class Sensors:
+    """A plant's sensors and delay line: readings of whatever moves the robot (this module's
+    World, or the MuJoCo plant of pcvcc.physics), with the plant's encoders, noise, odometry and
+    delay on top.
 
     Args:
         config: the robot (at the run's rate).
@@ -164,29 +166,56 @@ class World:
     """
 
     def __init__(self, config: Config, plant: PlantSpec, q0: np.ndarray):
-        layout = world_layout(config.m)
-        self.config, self.plant = config, plant
-        self.w = layout.unpack(world_parameters(config, plant))
-        self.q = np.array(q0, dtype=float)
-        self.v = np.zeros(config.n_omega)
-        self.odo = self.q[0:3].copy()   # odometry starts at the true pose, from the first wheel reading
-        self.phi_prev = sense(self.q, np.zeros(config.nq), self.odo, self.q[3:5], self.w, config.platform)[0][3:5]
+        self.config = config
+        self.w = world_layout(config.m).unpack(world_parameters(config, plant))
+        q0 = np.asarray(q0, dtype=float)
+        self.odo = q0[0:3].copy()   # odometry starts at the true pose, from the first wheel reading
+        self.phi_prev = sense(q0, np.zeros(config.nq), self.odo, q0[3:5], self.w, config.platform)[0][3:5]
         self.normal = Normal(plant.seed)
         self.readings: deque[tuple[np.ndarray, int]] = deque(maxlen=plant.delay_periods + 1)
         self.taken = 0
 
-    def read(self) -> tuple[np.ndarray, int]:
-        """Take a reading of the true state now and deliver the one `delay` readings old (the
-        first until then): (q_meas, seq), seq counting readings from 1. The noise generator draws
-        one deviate per entry with noise, in q's order, every reading."""
+    def read(self, q: np.ndarray) -> tuple[np.ndarray, int]:
+        """Take a reading of the true configuration q now and deliver the one `delay` readings
+        old (the first until then): (q_meas, seq), seq counting readings from 1. The noise
+        generator draws one deviate per entry with noise, in q's order, every reading."""
         z = np.array([self.normal() if s > 0 else 0.0 for s in self.w["noise"]])
-        q_meas, self.odo = sense(self.q, z, self.odo, self.phi_prev, self.w, self.config.platform)
+        q_meas, self.odo = sense(q, z, self.odo, self.phi_prev, self.w, self.config.platform)
         self.phi_prev = q_meas[3:5]
         self.taken += 1
         self.readings.append((q_meas, self.taken))
         return self.readings[0]
 
+
+class World:
+    """One run's plant: the true state, the servos, the sensors and the delay line.
+
+    The interface every world offers the backends: `q` (the true configuration), `read()`,
+    `advance(u, h, periods)` and `truth(plant)`.
+
+    Args:
+        config: the robot (at the run's rate).
+        plant: the plant scenario.
+        q0: the true initial configuration.
+    """
+
+    def __init__(self, config: Config, plant: PlantSpec, q0: np.ndarray):
+        self.config, self.plant = config, plant
+        self.sensors = Sensors(config, plant, q0)
+        self.w = self.sensors.w
+        self.q = np.array(q0, dtype=float)
+        self.v = np.zeros(config.n_omega)
+
+    def read(self) -> tuple[np.ndarray, int]:
+        """A reading of the true state now, as the controller gets it (Sensors.read)."""
+        return self.sensors.read(self.q)
+
     def advance(self, u: np.ndarray, h: float, periods: int = 1) -> None:
         """Hold the command u for `periods` control periods of h seconds, period by period."""
         for _ in range(periods):
             self.q, self.v = servo_step(self.q, self.v, u, self.w, h, self.config.platform)
+
+    def truth(self, plant) -> tuple[np.ndarray, np.ndarray]:
+        """Both hand points (6) and s_l (3) in the world, true [m]: the kinematic model's at the
+        true q (`plant`: the Python plant's geometry, pcvcc.tasks.plant.Plant)."""
+        return plant.measure(self.q), plant.mount_points(self.q)[0]
