@@ -79,6 +79,20 @@ def _parser() -> argparse.ArgumentParser:
                      help="folder of the runs, the JSON and the figure (default: %(default)s)")
     _add_config(rob)
 
+    ident = sub.add_parser("identify", help="step-respond a MuJoCo plant's servos, fit time constant and droop, and "
+                                            "write the time constants as what the law is told (the plant's "
+                                            "controller.lag_s in the config file)")
+    ident.add_argument("--plant", default="mujoco", metavar="NAME", help="a MuJoCo plant (default: %(default)s)")
+    ident.add_argument("--task", default="ok-straight", help="whose start pose the servos are stepped at "
+                                                             "(default: %(default)s)")
+    ident.add_argument("--check", action="store_true",
+                       help="write nothing; exit 1 when the config's lag_s differs from what the servos measure")
+    ident.add_argument("--no-write", action="store_true", help="print and draw the fit only")
+    ident.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    ident.add_argument("--out", type=Path, default=Path("results") / "identify",
+                       help="folder of the fit's JSON and figure (default: %(default)s)")
+    _add_config(ident)
+
     fmu = sub.add_parser("fmu", help="export a config's controller as an FMI 2.0 Co-Simulation FMU")
     fmu.add_argument("--out", type=Path, default=None, help="the .fmu to write (default: build/fmu/<name>.fmu)")
     _add_config(fmu)
@@ -197,6 +211,12 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     return robustness_command(args.config, args.backend, args.jobs, args.json, args.out)
 
 
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from pcvcc.runs.identify import identify_command
+
+    return identify_command(args.config, args.plant, args.task, args.check, not args.no_write, args.json, args.out)
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from pcvcc.bench.run import BenchOptions, run_bench
     from pcvcc.codegen.build import default_build_dir
@@ -216,7 +236,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return {"run": _cmd_run, "check-model": _cmd_check_model, "generate": _cmd_generate,
                 "build": _cmd_build, "results": _cmd_results, "bench": _cmd_bench,
-                "fmu": _cmd_fmu, "robustness": _cmd_robustness, "mcu": _cmd_mcu}[args.command](args)
+                "fmu": _cmd_fmu, "robustness": _cmd_robustness, "mcu": _cmd_mcu,
+                "identify": _cmd_identify}[args.command](args)
     except PcvccError as exc:
         print(f"pcvcc: error: {exc}", file=sys.stderr)
         return 2

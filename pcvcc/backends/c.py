@@ -85,7 +85,7 @@ def _check_task_data(resolved_json: Path, setup: TaskSetup) -> None:
         params[block["offset"]:block["offset"] + block["size"]] = setup.params[block["offset"]:block["offset"]
                                                                                 + block["size"]]
     if not (np.array_equal(task["q0"], setup.q0) and np.array_equal(params, setup.params)
-            and task["steps"] == setup.steps):
+            and task["steps"] == setup.config.periods(setup.task)):
         raise PcvccError(f"the generated task table in {resolved_json} does not match task "
                          f"{setup.task.name!r} ({setup.scheme}): regenerate")
 

@@ -254,6 +254,19 @@ def _read_gain(rd: FieldReader, table: dict, key: str, where: str, default: floa
     return gain
 
 
+def _told_lag(rd: FieldReader, table: dict, where: str, n_omega: int, base: tuple[float, ...]) -> tuple[float, ...]:
+    """The servo lags the law is told: a scalar for every channel, 2 + 2m entries, or
+    { wheels = s, joints = s } (one for both wheels, one for every joint: what `pcvcc identify`
+    writes, so that a config extending this one with an arm of another m still loads)."""
+    value = table.get("lag_s")
+    if not isinstance(value, dict):
+        return _per_channel(rd, table, "lag_s", where, n_omega, base, nonneg=True)
+    rd.unknown(value, f"{where}.lag_s", {"wheels", "joints"})
+    wheels = rd.number(value, "wheels", f"{where}.lag_s", nonneg=True)
+    joints = rd.number(value, "joints", f"{where}.lag_s", nonneg=True)
+    return (wheels,) * 2 + (joints,) * (n_omega - 2)
+
+
 def _read_controller(rd: FieldReader, table: dict, where: str, n_omega: int, max_delay: int,
                      base: ControllerSettings | None = None) -> ControllerSettings:
     """What the law is told ([controller], or a plant's `controller` table over `base`)."""
@@ -264,7 +277,7 @@ def _read_controller(rd: FieldReader, table: dict, where: str, n_omega: int, max
                                           f"controller.max_delay_periods = {max_delay}")
     return ControllerSettings(
         delay_periods=delay,
-        lag_s=_per_channel(rd, table, "lag_s", where, n_omega, base.lag_s, nonneg=True),
+        lag_s=_told_lag(rd, table, where, n_omega, base.lag_s),
         **{k: _read_gain(rd, table, k, where, getattr(base, k)) for k in ("gain_pose", "gain_wheels", "gain_joints")})
 
 

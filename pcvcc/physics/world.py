@@ -67,6 +67,9 @@ class MujocoWorld:
         for _ in range(periods):
             mujoco.mj_step(scene.model, data, nstep=scene.substeps)
             self.q = scene.configuration(data, self.q[2])
+        # mj_step leaves the sites where they were before its last integration: place them at the
+        # new qpos (kinematics only; the next step recomputes everything from qpos and qvel)
+        mujoco.mj_kinematics(scene.model, data)
         self.v = data.qvel[scene.dof_angles].copy()
         self.time = data.time
 
