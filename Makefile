@@ -10,8 +10,11 @@ STAMP := $(VENV)/.installed
 # The Cortex-M toolchain and emulator of the MCU tests (Debian packages): installed by `make test`
 # when missing and run as root with apt; elsewhere those tests skip, naming these packages.
 MCU_PACKAGES := gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+# MuJoCo's offscreen renderer (the MuJoCo plant's animation): EGL with Mesa, or OSMesa. Installed
+# the same way when missing; elsewhere the animation is skipped with one line and the figures written.
+RENDER_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6
 
-.PHONY: demo test install clean mcu-toolchain
+.PHONY: demo test install clean mcu-toolchain renderer
 
 install: $(STAMP)
 
@@ -21,11 +24,19 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-demo: $(STAMP)
+demo: $(STAMP) renderer
 	$(VENV)/bin/pcvcc run ok-straight --backend c
 
-test: $(STAMP) mcu-toolchain
+test: $(STAMP) mcu-toolchain renderer
 	$(PY) -m pytest -q
+
+renderer:
+	@if ldconfig -p 2>/dev/null | grep -q 'libEGL_mesa.so.0' || ldconfig -p 2>/dev/null | grep -q 'libOSMesa.so'; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing $(RENDER_PACKAGES)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+	        $(RENDER_PACKAGES) >/dev/null; \
+	else echo "note: the MuJoCo animation will be skipped: install the Debian packages $(RENDER_PACKAGES)"; fi
 
 mcu-toolchain:
 	@if command -v arm-none-eabi-gcc >/dev/null 2>&1 && command -v qemu-system-arm >/dev/null 2>&1 && \

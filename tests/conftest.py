@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.metadata
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
+from pcvcc.backends.setup import TaskSetup, setup_task
 from pcvcc.codegen.build import BuildResult, build
 from pcvcc.codegen.generate import GenerateReport, generate
 from pcvcc.config import load_config
@@ -88,3 +90,25 @@ def arm_configs(robots, tmp_path_factory) -> dict[str, Path]:
         out[name] = folder / f"{name}.toml"
         out[name].write_text(text.format(robots=robots))
     return out
+
+
+# --- The first second of a task (the tests' MuJoCo runs: a whole task belongs in the README's
+# commands, not in every test run).
+
+
+class _FirstSecond(TaskSetup):
+    """A task setup whose run stops after its first second; the path is the whole task's, so
+    the generated C and FMU, which know only whole tasks, run it unchanged."""
+
+    @property
+    def steps(self) -> int:
+        return int(round(1.0 / self.h))
+
+
+@pytest.fixture(scope="session")
+def first_second():
+    def make(config, task: str, plant: str = "ideal") -> TaskSetup:
+        setup = setup_task(config, task, plant=plant)
+        return _FirstSecond(**{f.name: getattr(setup, f.name) for f in dataclasses.fields(setup)})
+
+    return make

@@ -2,7 +2,8 @@
 a JSON object and a figure (the true tracking error per plant; the commands where one oscillates).
 
 Each scenario is one `pcvcc run TASK --plant NAME` (the law told that plant's controller
-settings); its figures are on the true state. The C backend's model is generated and built once
+settings); its figures are on the true state. The C backend runs the kinematic plants (a MuJoCo
+plant is simulated in Python only), the Python backend every plant. The C backend's model is generated and built once
 before the workers start, so they only run the harness.
 """
 
@@ -18,7 +19,7 @@ import numpy as np
 
 from pcvcc.backends.setup import setup_task
 from pcvcc.config import load_config
-from pcvcc.config.schema import Config
+from pcvcc.config.schema import KINEMATIC, Config
 from pcvcc.controller.step import FAULT_BITS, FAULT_OSCILLATION
 from pcvcc.errors import ConfigError
 from pcvcc.files import write_json
@@ -70,7 +71,11 @@ def run_robustness(config: Config, *, backend: str = "python", jobs: int | None 
         say("generating and building the C harness")
         prepare(setup_task(config, task))
     jobs = max(1, jobs or os.cpu_count() or 1)
-    names = list(config.plants)
+    # the C harness's world is the kinematic one: a MuJoCo plant runs in Python only
+    names = [name for name, plant in config.plants.items() if backend == "python" or plant.kind == KINEMATIC]
+    skipped = [name for name in config.plants if name not in names]
+    if skipped:
+        say(f"skipping {', '.join(skipped)}: MuJoCo plants run with the python backend only")
     say(f"{len(names)} plants on {task} with the {backend} backend, {jobs} at a time")
     work = [(config.source, task, backend, name, str(out_dir)) for name in names]
     done: list[Scenario] = []

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import hold_periods, setup_task
-from pcvcc.config.schema import IDEAL, Config
+from pcvcc.config.schema import IDEAL, MUJOCO, Config
 from pcvcc.errors import ConfigError
 from pcvcc.files import write_json
 from pcvcc.progress import ProgressBar
@@ -35,7 +36,8 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
              check: bool = True) -> RunResult:
     """Run `task_name` on `backend` against `plant` and write log.csv, results.json and the figures
     into <out_dir>/<config name>/<task>-<scheme>-<backend>/, with "-<plant>" for a plant other
-    than ideal and "-hold<k>" for k > 1.
+    than ideal and "-hold<k>" for k > 1. A MuJoCo plant's run is also drawn as animation.gif
+    (pcvcc.physics.render; where no offscreen renderer works, one line on stderr says so).
 
     `comm_step` [s] (a whole number k of periods; default one period) is the communication step
     of the "fmu" backend; the "python" backend holds the same way (run_python(hold=k)); the "c"
@@ -88,4 +90,11 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
         from pcvcc.runs.plots import write_figures
 
         write_figures(log, setup, folder)
+        if setup.plant.kind == MUJOCO:
+            from pcvcc.physics.render import render_animation
+
+            drawn, message = render_animation(config.source, plant, folder / "log.csv", folder / "animation.gif")
+            print(f"pcvcc: {message}", file=sys.stderr)
+            summary["animation"] = str(folder / "animation.gif") if drawn else None
+            write_json(folder / "results.json", summary)
     return RunResult(summary=summary, log=log, folder=folder)

@@ -49,8 +49,10 @@ def c_rows(c_model, tmp_path_factory):
     return {row["name"]: row for row in obj["scenarios"]}
 
 
-def test_the_json_has_every_plant_with_the_required_keys(config, c_rows):
-    assert list(c_rows) == list(config.plants)
+def test_the_json_has_every_kinematic_plant_with_the_required_keys(config, c_rows):
+    # the C harness's world is the kinematic one: MuJoCo plants run in Python only
+    assert list(c_rows) == [name for name, plant in config.plants.items() if plant.kind == "kinematic"]
+    assert "mujoco" in config.plants and "mujoco" not in c_rows
     for row in c_rows.values():
         assert set(KEYS) | {"name", "description"} == set(row)
 
