@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from pcvcc.config.schema import IDEAL, Config, PlantSpec, Task
+from pcvcc.config.schema import IDEAL, MUJOCO, Config, PlantSpec, Task
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import task_parameters
 from pcvcc.controller.step import config_step
@@ -78,6 +78,12 @@ def setup_task(config: Config, task_name: str, *, scheme: str = "pcvcc", rate_hz
     config = config.at_rate(rate_hz)
     task = config.task(task_name)
     spec = config.plant(plant)
+    if spec.kind == MUJOCO:   # the config checked its own rate; another --rate must fit the physics too
+        steps = config.period / spec.mujoco.timestep
+        if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+            raise ConfigError(f"plant {plant!r}: its physics timestep {spec.mujoco.timestep:g} s does not divide the "
+                              f"control period {config.period:g} s (rate {config.rate_hz:g} Hz)",
+                              value=config.rate_hz)
     model = robot_for(config)
     q0 = initial_configuration(config, task.initial)
     r0 = np.asarray(model.r(q0)).ravel()

@@ -113,9 +113,8 @@ def _box_inertia(mass: float, size: tuple[float, ...]) -> list[float]:
 
 
 def _check(spec: MujocoSpec, config: Config) -> None:
+    """What the config's checks cannot see alone: the casters against the wheels."""
     pf = config.platform
-    if min(spec.caster_x, default=0.0) == 0.0 and len(spec.caster_x) == 0:
-        raise ModelError("the MuJoCo platform needs at least one caster (mujoco.caster_x)")
     if spec.caster_radius > pf.r_w:
         raise ModelError(f"mujoco.caster_radius {spec.caster_radius} m is larger than the wheel radius "
                          f"r_w = {pf.r_w} m: the casters would lift the wheels", value=spec.caster_radius)

@@ -86,3 +86,11 @@ def test_the_run_is_drawn_offscreen_or_one_line_says_why_not(config, told, tmp_p
 
     with Image.open(tmp_path / "a.gif") as gif:
         assert gif.n_frames == 5 and gif.size == (render.SIZE[1], render.SIZE[0])
+
+
+def test_a_rate_the_physics_timestep_does_not_divide_is_refused_before_the_run(tmp_path, capsys):
+    assert main(["run", "ok-straight", "--plant", "mujoco", "--rate", "4000", "--no-plots", "--out",
+                 str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "does not divide the control period 0.00025 s" in err
+    assert not any(tmp_path.iterdir())   # nothing half-written
