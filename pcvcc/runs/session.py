@@ -93,6 +93,8 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
         if setup.plant.kind == MUJOCO:
             from pcvcc.physics.render import render_animation
 
+            if progress:
+                print(f"pcvcc: drawing {folder / 'animation.gif'} (MuJoCo offscreen, about 10 s)", file=sys.stderr)
             drawn, message = render_animation(config.source, plant, folder / "log.csv", folder / "animation.gif")
             print(f"pcvcc: {message}", file=sys.stderr)
             summary["animation"] = str(folder / "animation.gif") if drawn else None
