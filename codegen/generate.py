@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import casadi as ca
+import numpy as np
 import pinocchio as pin
 
 from pcvcc import __version__
@@ -36,8 +37,8 @@ from pcvcc.codegen.header import MODEL_HEADER, render_config_header, render_mode
 from pcvcc.config import DEFAULT_CONFIG, load_config
 from pcvcc.config.schema import SOLVERS, Config
 from pcvcc.controller.memory import memory_layout
-from pcvcc.controller.params import ParamLayout, task_parameters
-from pcvcc.controller.step import FAULT_BITS, FAULT_WORDS, STOPPING_FAULTS
+from pcvcc.controller.params import COUNTS, ParamLayout, entry_labels, task_parameters
+from pcvcc.controller.step import FAULT_BITS, FAULT_WORDS, MONITOR_FAULTS, STOPPING_FAULTS
 from pcvcc.errors import ConfigError
 from pcvcc.files import write_if_changed
 from pcvcc.locations import work_root
@@ -45,7 +46,7 @@ from pcvcc.model import URDF_DIR
 from pcvcc.model.arm_kinematics import route
 from pcvcc.tasks.log import log_columns
 from pcvcc.tasks.world import PLANT_SUBSTEPS, world_layout, world_parameters
-from pcvcc.tasks.robots import initial_configuration
+from pcvcc.tasks.robots import initial_configuration, robot_for
 from pcvcc.tasks.schemes import SCHEMES
 
 FILE_ORDER = ("controller", "plant", "paths")
@@ -165,15 +166,19 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
         for key in (k for k in roles if functions.ROLE_FILES[k] == file):
             for f in roles[key].functions.values():
                 fn_records[f.name()] = _function_record(f, key, f"{name}_{file}.c")
+    model = robot_for(config)
     tasks = []
     for task_name, task in config.tasks.items():
+        q0 = initial_configuration(config, task.initial)
         tasks.append(dict(
             name=task_name, description=task.description, solver=task.solver, duration=task.duration,
-            steps=config.periods(task),
-            q0=[float(v) for v in initial_configuration(config, task.initial)],
+            steps=config.periods(task), q0=[float(v) for v in q0],
+            # both hands' start points r(q0): where the task's path starts (and the FMU's path inputs)
+            r0=[float(v) for v in np.asarray(model.r(q0)).ravel()],
             params={s: [float(v) for v in task_parameters(config, task, scheme=s)] for s in SCHEMES},
             path_function=roles["path"].functions[task_name].name(), ident=idents[task_name]))
     ctl_offset, ctl_size = layout.controller_settings
+    labels = entry_labels(config.m)
     first = next(iter(config.tasks.values()))
     plants = [dict(name=pname, description=spec.description, delay=spec.delay_periods, seed=spec.seed,
                    world=[float(v) for v in world_parameters(config, spec)],
@@ -191,7 +196,11 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
         model=dict(name=name, m=config.m, nq=step.inputs[[p.name for p in step.inputs].index("q")].size,
                    n_omega=config.n_omega, np=layout.size, rate_hz=config.rate_hz, period_s=config.period,
                    plant_substeps=PLANT_SUBSTEPS),
-        parameters=[dataclasses.asdict(f) for f in layout.fields],
+        # each field with what its entries are, and for a count its smallest (and largest) value
+        parameters=[dict(dataclasses.asdict(f), entries=list(labels[f.name]),
+                         count=(dict(min=COUNTS[f.name], max=config.max_delay_periods) if f.name == "ctl_delay"
+                                else dict(min=COUNTS[f.name]) if f.name in COUNTS else None))
+                    for f in layout.fields],
         controller_block=dict(offset=ctl_offset, size=ctl_size),
         memory=[dataclasses.asdict(f) for f in memory_layout(config.m, config.max_delay_periods).fields],
         world=[dataclasses.asdict(f) for f in world_layout(config.m).fields],
@@ -201,7 +210,7 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
                for key, role in roles.items()},
         functions=fn_records,
         log=dict(columns=log_columns(config.m)),
-        faults=dict(bits=dict(FAULT_BITS), stopping=STOPPING_FAULTS, words=dict(FAULT_WORDS)),
+        faults=dict(bits=dict(FAULT_BITS), stopping=STOPPING_FAULTS, latched=MONITOR_FAULTS, words=dict(FAULT_WORDS)),
         schemes=list(SCHEMES), solvers=list(SOLVERS), tasks=tasks,
         headers=[f"{name}_{file}.h" for file in FILE_ORDER],
         files=file_names(name))

@@ -153,6 +153,7 @@ def render_config_header(resolved: dict[str, Any], first_line: str) -> str:
             "  double duration;               /* [s] */",
             "  long steps;                    /* periods in duration: round(duration / h) */",
             f"  double q0[{P}NQ];             /* nq: initial configuration */",
+            "  double r0[6];                  /* 6: both hands' start points r(q0), where the path starts [m] */",
             f"  double p[{P}N_SCHEMES][{P}NP]; /* schemes x np: parameter vector per scheme */",
             f"  {name}_function path;         /* r_p(t), r_p'(t) of this task */",
             "  const char *path_name;",
@@ -173,6 +174,9 @@ def render_config_header(resolved: dict[str, Any], first_line: str) -> str:
                    f"{t['steps']},")
         out.append("    { /* q0 */")
         out += _wrap([c_double(v) for v in t["q0"]], "      ")
+        out.append("    },")
+        out.append("    { /* r0 */")
+        out += _wrap([c_double(v) for v in t["r0"]], "      ")
         out.append("    },")
         out.append("    {")
         for s in schemes:

@@ -54,9 +54,9 @@
 #define PCVCC_SIM_P_OMEGA_MIN_SIZE 14
 #define PCVCC_SIM_P_OMEGA_MAX 36                         /* [rad/s] upper velocity bounds, wheels then joints (Eq. 12) */
 #define PCVCC_SIM_P_OMEGA_MAX_SIZE 14
-#define PCVCC_SIM_P_THETA_MIN 50                         /* [rad] joint position limits (URDF), left arm then right arm */
+#define PCVCC_SIM_P_THETA_MIN 50                         /* [rad] lower joint position limits (URDF), left arm then right arm */
 #define PCVCC_SIM_P_THETA_MIN_SIZE 12
-#define PCVCC_SIM_P_THETA_MAX 62                         /* [rad] joint position limits (URDF), left arm then right arm */
+#define PCVCC_SIM_P_THETA_MAX 62                         /* [rad] upper joint position limits (URDF), left arm then right arm */
 #define PCVCC_SIM_P_THETA_MAX_SIZE 12
 #define PCVCC_SIM_P_KKT_FLOOR 74                         /* [m2] KK' eigenvalue below which K counts as near singular (damped solve) */
 #define PCVCC_SIM_P_KKT_FLOOR_SIZE 1
@@ -312,6 +312,7 @@ typedef struct {
   double duration;               /* [s] */
   long steps;                    /* periods in duration: round(duration / h) */
   double q0[PCVCC_SIM_NQ];             /* nq: initial configuration */
+  double r0[6];                  /* 6: both hands' start points r(q0), where the path starts [m] */
   double p[PCVCC_SIM_N_SCHEMES][PCVCC_SIM_NP]; /* schemes x np: parameter vector per scheme */
   sim_function path;         /* r_p(t), r_p'(t) of this task */
   const char *path_name;
@@ -327,6 +328,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
     "ok-straight", PCVCC_SIM_SOLVER_TRACKING, 10.0, 10000,
     { /* q0 */
       -0.5, -0.5, 0.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
+    },
+    { /* r0 */
+      0.7751252510610426, 0.1603, 0.6080929753736217, 0.7751252510610426, -0.8397,
+      0.6080929753736217,
     },
     {
       { /* p, pcvcc */
@@ -359,6 +364,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
     { /* q0 */
       -0.5, -0.5, 0.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
     },
+    { /* r0 */
+      0.7751252510610426, 0.1603, 0.6080929753736217, 0.7751252510610426, -0.8397,
+      0.6080929753736217,
+    },
     {
       { /* p, pcvcc */
         100000.0, 1000.0, 10.0, 8.0, 2.0, 100.0, 2.0, 1.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
@@ -390,6 +399,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
     { /* q0 */
       -0.5, -0.5, 0.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
     },
+    { /* r0 */
+      0.7751252510610426, 0.1603, 0.6080929753736217, 0.7751252510610426, -0.8397,
+      0.6080929753736217,
+    },
     {
       { /* p, pcvcc */
         100000.0, 1000.0, 10.0, 8.0, 200.0, 0.01, 1.0, -1.0, 1.0, 0.5, -0.5, -0.5, -0.5, -0.5, -0.5,
@@ -420,6 +433,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
     "adjust-rho0", PCVCC_SIM_SOLVER_ADJUST, 10.0, 10000,
     { /* q0 */
       -0.5, -0.5, 0.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
+    },
+    { /* r0 */
+      0.7751252510610426, 0.1603, 0.6080929753736217, 0.7751252510610426, -0.8397,
+      0.6080929753736217,
     },
     {
       { /* p, pcvcc */
@@ -453,6 +470,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
       -0.5, -0.5, 0.0, 0.0, 0.0, -1.14, -1.47, -0.44, 0.95, 0.06, 0.45, 1.2, -0.65, -0.33, 1.71,
       -0.13, 0.65,
     },
+    { /* r0 */
+      0.20261728005038948, -0.5047393161109128, 1.3358959644006174, 0.2014010399772272,
+      -0.502205287198171, 0.500940656082771,
+    },
     {
       { /* p, pcvcc */
         100000.0, 1000.0, 10.0, 8.0, 1.0, 10.0, 0.0, -1.0, 0.0, 0.0, -1.14, -1.47, -0.44, 0.95,
@@ -483,6 +504,10 @@ static const sim_task sim_tasks[PCVCC_SIM_N_TASKS] = {
     "soak", PCVCC_SIM_SOLVER_TRACKING, 3600.0, 3600000,
     { /* q0 */
       -0.5, -0.5, 0.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
+    },
+    { /* r0 */
+      0.7751252510610426, 0.1603, 0.6080929753736217, 0.7751252510610426, -0.8397,
+      0.6080929753736217,
     },
     {
       { /* p, pcvcc */

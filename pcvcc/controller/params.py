@@ -15,7 +15,8 @@ from pcvcc.layout import Layout, scalar_names
 from pcvcc.controller.robust_gain import robust_gain
 from pcvcc.tasks.schemes import SCHEMES
 
-__all__ = ["CONTROLLER_SETTINGS", "ParamLayout", "controller_values", "scalar_names", "task_parameters"]
+__all__ = ["CONTROLLER_SETTINGS", "COUNTS", "ParamLayout", "controller_values", "entry_labels", "scalar_names",
+           "task_parameters"]
 
 # name, size ("m" = joints of one arm, "n" = 2 + 2m controlled velocities), unit, description
 _FIELDS: tuple[tuple[str, str, str, str], ...] = (
@@ -33,8 +34,8 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     ("theta_rp", "m", "rad", "target joint angles of the right arm (Eq. 17)"),
     ("omega_min", "n", "rad/s", "lower velocity bounds, wheels then joints (Eq. 12)"),
     ("omega_max", "n", "rad/s", "upper velocity bounds, wheels then joints (Eq. 12)"),
-    ("theta_min", "2m", "rad", "joint position limits (URDF), left arm then right arm"),
-    ("theta_max", "2m", "rad", "joint position limits (URDF), left arm then right arm"),
+    ("theta_min", "2m", "rad", "lower joint position limits (URDF), left arm then right arm"),
+    ("theta_max", "2m", "rad", "upper joint position limits (URDF), left arm then right arm"),
     ("kkt_floor", "1", "m2", "KK' eigenvalue below which K counts as near singular (damped solve)"),
     ("stale_periods", "1", "1", "periods without a fresh measurement before the robot stops"),
     # what the law is told (the controller settings; a plant scenario replaces this block)
@@ -53,6 +54,19 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     ("osc_threshold", "1", "1", "oscillation score (reversals per period) above which the robot stops"),
 )
 CONTROLLER_SETTINGS = ("ctl_delay", "lag_weight")  # the first and last field of that block
+# The fields that are whole numbers of periods (p carries them as doubles, the step compares them
+# with counters): Integer variables of the FMU, each with its smallest allowed value.
+COUNTS = {"stale_periods": 1, "ctl_delay": 0, "track_lost_periods": 1}
+
+
+def entry_labels(m: int) -> dict[str, tuple[str, ...]]:
+    """What each entry of each field of p is, by field name ("" for a scalar): the size keys of
+    the layout spelled out (wheels, then the left arm's joints, then the right arm's), for the
+    descriptions of the FMU's variables."""
+    joints = tuple(f"joint {i + 1}" for i in range(m))
+    both = tuple(f"{arm} arm joint {i + 1}" for arm in ("left", "right") for i in range(m))
+    by_key = {"1": ("",), "m": joints, "2m": both, "n": ("left wheel", "right wheel") + both}
+    return {name: by_key[size] for name, size, _, _ in _FIELDS}
 
 
 class ParamLayout(Layout):
