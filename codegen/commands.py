@@ -55,20 +55,21 @@ def build_command(config_source: str) -> int:
     return 0
 
 
-def fmu_command(config_source: str, out: Path | None) -> int:
+def fmu_command(config_source: str, out: Path | None, fmi: int = 2) -> int:
     """Generate a config's C (if it changed) and export it as an FMU.
 
     Args:
         config_source: the config, as for load_config.
-        out: the .fmu to write (default: build/fmu/<name>.fmu).
+        out: the .fmu to write (default: build/fmu/<name>.fmu, FMI 3.0 <name>-fmi3.fmu).
+        fmi: the FMI version, 2 or 3.
     """
     from pcvcc.codegen.fmu import export_fmu
 
     config = load_config(config_source)
     gen_dir = _generated(config)
-    result = export_fmu(gen_dir, out, name=config.name)
+    result = export_fmu(gen_dir, out, name=config.name, fmi=fmi)
     state = "written" if result.rebuilt else "up to date"
-    print(f"{result.path}\n{result.model_identifier} {result.guid} ({state}, from {gen_dir})")
+    print(f"{result.path}\n{result.model_identifier} {result.guid} (FMI {fmi}.0, {state}, from {gen_dir})")
     return 0
 
 

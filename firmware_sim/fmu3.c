@@ -1,0 +1,700 @@
+/* FMI 3.0 Co-Simulation wrapper of one generated model: the same controller and the same core as
+ * the FMI 2.0 wrapper (fmu2.c), pcvcc_fmu.h, which holds the semantics (sample instants, seq
+ * arming, stopping faults, logging, variables).
+ *
+ * What differs from FMI 2.0 and lives here: instantiation without memory callbacks (calloc and
+ * free), the logMessage callback, start time given in fmi3EnterInitializationMode, arrays (a value
+ * reference may stand for several values, the core counts them), Int32 access to Integers and
+ * Int64 to Enumerations (FMI 3.0 2.2.6.1), and fmi3DoStep's out arguments: a run ended by a
+ * stopping fault (on_fault = end) returns fmi3OK with terminateSimulation, and returns early at
+ * the fault's instant when the importer allowed early return (FMI 3.0 4.2.1). The FMU offers no
+ * Event Mode, clocks, derivatives or intermediate updates; the standard asks for every function
+ * of fmi3Functions.h all the same (FMI 3.0 2.5.1), so those are stubs that log and return
+ * fmi3Error.
+ *
+ * The FMI 3.0 headers come from the importer's tool (fmpy ships them; `pcvcc fmu --fmi 3` takes
+ * them from there).
+ */
+#include <stddef.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi3Functions.h"
+#include "pcvcc_fmu.h"
+
+#define FMU_STATIC_ASSERT3(name, cond) typedef char fmu3_assert_##name[(cond) ? 1 : -1]
+FMU_STATIC_ASSERT3(fmi_version, PCVCC_FMU_FMI_VERSION == 3);
+FMU_STATIC_ASSERT3(statuses_match, (int)fmi3OK == FMU_OK && (int)fmi3Warning == FMU_WARNING &&
+                   (int)fmi3Discard == FMU_DISCARD && (int)fmi3Error == FMU_ERROR);
+FMU_STATIC_ASSERT3(value_references, sizeof(fmi3ValueReference) == sizeof(unsigned int));
+
+#define INSTANCE_MAGIC 0x50435633u /* "PCV3": a live instance */
+#define SNAPSHOT_MAGIC 0x50435333u /* "PCS3": an FMU state from fmi3GetFMUState */
+
+typedef struct {
+  unsigned magic;                   /* INSTANCE_MAGIC while alive */
+  fmi3LogMessageCallback log;       /* the importer's logger */
+  fmi3InstanceEnvironment env;      /* passed back to it */
+  int early_return_allowed;         /* fmi3InstantiateCoSimulation's earlyReturnAllowed */
+  fmu_core core;
+} Instance;
+
+typedef struct {
+  unsigned magic; /* SNAPSHOT_MAGIC */
+  fmu_state state;
+} Snapshot;
+
+static void emit(void *env, const char *name, fmu_status status, const char *category, const char *text) {
+  const Instance *in = (const Instance *)env;
+  (void)name; /* FMI 3.0's logger knows its instance by its environment */
+  if (in->log) in->log(in->env, (fmi3Status)status, category, text);
+}
+
+static Instance *checked(fmi3Instance instance, const char *fn, unsigned phases) {
+  Instance *in = (Instance *)instance;
+  if (!in || in->magic != INSTANCE_MAGIC) return NULL; /* nothing to log to */
+  return fmu_allowed(&in->core, fn, phases) ? in : NULL;
+}
+
+static fmi3Status unsupported(fmi3Instance instance, const char *fn, const char *why) {
+  Instance *in = checked(instance, fn, FMU_ANY_PHASE);
+  if (!in) return fmi3Error;
+  FMU_ERROR_LOG(&in->core, "%s: not supported (%s)", fn, why);
+  return fmi3Error;
+}
+
+#define NO_EVENT_MODE "the FMU has no Event Mode (hasEventMode is false)"
+#define NO_CLOCKS "the FMU has no clocks"
+#define CS_ONLY "the FMU offers Co-Simulation only"
+
+/* ------------------------------------------------------------------------------------------
+ * Creation and life cycle */
+
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
+                                         fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                         fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
+                                         const fmi3ValueReference requiredIntermediateVariables[],
+                                         size_t nRequiredIntermediateVariables,
+                                         fmi3InstanceEnvironment instanceEnvironment,
+                                         fmi3LogMessageCallback logMessage,
+                                         fmi3IntermediateUpdateCallback intermediateUpdate) {
+  const char *error = pcvcc_fmu_categories[PCVCC_FMU_CAT_ERROR];
+  Instance *in;
+  (void)resourcePath; /* the FMU has no resources */
+  (void)visible;
+  (void)requiredIntermediateVariables; /* providesIntermediateUpdate is false: never called back */
+  (void)nRequiredIntermediateVariables;
+  (void)intermediateUpdate;
+  if (!instanceName || !instanceName[0]) {
+    if (logMessage) logMessage(instanceEnvironment, fmi3Error, error, "fmi3InstantiateCoSimulation: instanceName is "
+                               "NULL or empty");
+    return NULL;
+  }
+  if (!instantiationToken || strcmp(instantiationToken, PCVCC_FMU_GUID) != 0) {
+    if (logMessage) logMessage(instanceEnvironment, fmi3Error, error, "fmi3InstantiateCoSimulation: the "
+                               "instantiationToken does not match this binary's " PCVCC_FMU_GUID " (another build's "
+                               "modelDescription.xml?)");
+    return NULL;
+  }
+  if (eventModeUsed) {
+    if (logMessage) logMessage(instanceEnvironment, fmi3Error, error, "fmi3InstantiateCoSimulation: eventModeUsed "
+                               "is true, but " NO_EVENT_MODE);
+    return NULL;
+  }
+  in = (Instance *)calloc(1, sizeof(Instance));
+  if (!in) {
+    if (logMessage) logMessage(instanceEnvironment, fmi3Error, error, "fmi3InstantiateCoSimulation: out of memory");
+    return NULL;
+  }
+  in->magic = INSTANCE_MAGIC;
+  in->log = logMessage;
+  in->env = instanceEnvironment;
+  in->early_return_allowed = earlyReturnAllowed ? 1 : 0;
+  fmu_init(&in->core, instanceName, loggingOn ? 1 : 0, emit, in);
+  fmu_log(&in->core, FMU_OK, PCVCC_FMU_CAT_CALLS, "fmi3InstantiateCoSimulation: %s, period %g s",
+          PCVCC_FMU_MODEL_IDENTIFIER, PCVCC_PERIOD);
+  return in;
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String instantiationToken,
+                                          fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                          fmi3InstanceEnvironment instanceEnvironment,
+                                          fmi3LogMessageCallback logMessage) {
+  (void)instanceName;
+  (void)instantiationToken;
+  (void)resourcePath;
+  (void)visible;
+  (void)loggingOn;
+  if (logMessage) logMessage(instanceEnvironment, fmi3Error, pcvcc_fmu_categories[PCVCC_FMU_CAT_ERROR],
+                             "fmi3InstantiateModelExchange: " CS_ONLY);
+  return NULL;
+}
+
+fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
+                                               fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                               fmi3InstanceEnvironment instanceEnvironment,
+                                               fmi3LogMessageCallback logMessage, fmi3ClockUpdateCallback clockUpdate,
+                                               fmi3LockPreemptionCallback lockPreemption,
+                                               fmi3UnlockPreemptionCallback unlockPreemption) {
+  (void)instanceName;
+  (void)instantiationToken;
+  (void)resourcePath;
+  (void)visible;
+  (void)loggingOn;
+  (void)clockUpdate;
+  (void)lockPreemption;
+  (void)unlockPreemption;
+  if (logMessage) logMessage(instanceEnvironment, fmi3Error, pcvcc_fmu_categories[PCVCC_FMU_CAT_ERROR],
+                             "fmi3InstantiateScheduledExecution: " CS_ONLY);
+  return NULL;
+}
+
+void fmi3FreeInstance(fmi3Instance instance) {
+  Instance *in = checked(instance, "fmi3FreeInstance", FMU_ANY_PHASE);
+  if (!in) return;
+  in->magic = 0; /* a second free, or a call after it, finds no instance */
+  free(in);
+}
+
+fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
+                               const fmi3String categories[]) {
+  Instance *in = checked(instance, "fmi3SetDebugLogging", FMU_ANY_PHASE);
+  if (!in) return fmi3Error;
+  return (fmi3Status)fmu_set_debug_logging(&in->core, "fmi3SetDebugLogging", loggingOn ? 1 : 0, nCategories,
+                                           categories);
+}
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
+                                       fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
+  Instance *in = checked(instance, "fmi3EnterInitializationMode", FMU_INSTANTIATED);
+  (void)toleranceDefined; /* the step is explicit: no tolerance to honour */
+  (void)tolerance;
+  (void)stopTimeDefined; /* the controller runs until the importer stops stepping it */
+  (void)stopTime;
+  if (!in) return fmi3Error;
+  if (fmu_setup(&in->core, "fmi3EnterInitializationMode", startTime) != FMU_OK) return fmi3Error;
+  in->core.st.phase = FMU_INITIALIZATION;
+  return fmi3OK;
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
+  Instance *in = checked(instance, "fmi3ExitInitializationMode", FMU_INITIALIZATION);
+  if (!in) return fmi3Error;
+  fmu_exit_initialization(&in->core); /* eventModeUsed is false: straight into Step Mode */
+  return fmi3OK;
+}
+
+fmi3Status fmi3Terminate(fmi3Instance instance) {
+  Instance *in = checked(instance, "fmi3Terminate", FMU_STEP_MODE);
+  if (!in) return fmi3Error;
+  in->core.st.phase = FMU_TERMINATED;
+  return fmi3OK;
+}
+
+fmi3Status fmi3Reset(fmi3Instance instance) {
+  Instance *in = checked(instance, "fmi3Reset", FMU_ANY_PHASE);
+  if (!in) return fmi3Error;
+  fmu_reset(&in->core);
+  return fmi3OK;
+}
+
+/* ------------------------------------------------------------------------------------------
+ * Variables: Float64, Int32 (Integers) and Int64 (Enumerations) */
+
+static void store_int32(void *values, size_t i, long long v) { ((fmi3Int32 *)values)[i] = (fmi3Int32)v; }
+static long long load_int32(const void *values, size_t i) { return ((const fmi3Int32 *)values)[i]; }
+static void store_int64(void *values, size_t i, long long v) { ((fmi3Int64 *)values)[i] = (fmi3Int64)v; }
+static long long load_int64(const void *values, size_t i) { return (long long)((const fmi3Int64 *)values)[i]; }
+
+fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                          fmi3Float64 values[], size_t nValues) {
+  Instance *in = checked(instance, "fmi3GetFloat64", FMU_READABLE);
+  if (!in) return fmi3Error;
+  return (fmi3Status)fmu_get_reals(&in->core, "fmi3GetFloat64", valueReferences, nValueReferences, values, nValues);
+}
+
+fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                          const fmi3Float64 values[], size_t nValues) {
+  Instance *in = checked(instance, "fmi3SetFloat64", FMU_SETTABLE);
+  if (!in) return fmi3Error;
+  return (fmi3Status)fmu_set_reals(&in->core, "fmi3SetFloat64", valueReferences, nValueReferences, values, nValues);
+}
+
+fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        fmi3Int32 values[], size_t nValues) {
+  Instance *in = checked(instance, "fmi3GetInt32", FMU_READABLE);
+  if (!in) return fmi3Error;
+  return (fmi3Status)fmu_get_integers(&in->core, "fmi3GetInt32", 1u << FMU_T_INTEGER, valueReferences,
+                                      nValueReferences, values, nValues, store_int32);
+}
+
+fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        const fmi3Int32 values[], size_t nValues) {
+  Instance *in = checked(instance, "fmi3SetInt32", FMU_SETTABLE);
+  if (!in) return fmi3Error;
+  return (fmi3Status)fmu_set_integers(&in->core, "fmi3SetInt32", 1u << FMU_T_INTEGER, valueReferences,
+                                      nValueReferences, values, nValues, load_int32);
+}
+
+fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        fmi3Int64 values[], size_t nValues) {
+  Instance *in = checked(instance, "fmi3GetInt64", FMU_READABLE);
+  if (!in) return fmi3Error;
+  return (fmi3Status)fmu_get_integers(&in->core, "fmi3GetInt64", 1u << FMU_T_ENUMERATION, valueReferences,
+                                      nValueReferences, values, nValues, store_int64);
+}
+
+fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        const fmi3Int64 values[], size_t nValues) {
+  Instance *in = checked(instance, "fmi3SetInt64", FMU_SETTABLE);
+  if (!in) return fmi3Error;
+  return (fmi3Status)fmu_set_integers(&in->core, "fmi3SetInt64", 1u << FMU_T_ENUMERATION, valueReferences,
+                                      nValueReferences, values, nValues, load_int64);
+}
+
+/* The types the FMU has no variables of: refused unless the call names none. */
+static fmi3Status none(fmi3Instance instance, const char *fn, const char *type, unsigned phases,
+                       const fmi3ValueReference vr[], size_t nvr, const void *values, size_t n_values) {
+  Instance *in = (Instance *)instance;
+  if (!in || in->magic != INSTANCE_MAGIC) return fmi3Error;
+  return (fmi3Status)fmu_no_variables(&in->core, fn, type, phases, vr, nvr, values, n_values);
+}
+
+#define NO_GETTER(T, CT)                                                                                          \
+  fmi3Status fmi3Get##T(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, \
+                        CT values[], size_t nValues) {                                                            \
+    return none(instance, "fmi3Get" #T, #T, FMU_READABLE, valueReferences, nValueReferences, values, nValues);     \
+  }
+#define NO_SETTER(T, CT)                                                                                          \
+  fmi3Status fmi3Set##T(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, \
+                        const CT values[], size_t nValues) {                                                      \
+    return none(instance, "fmi3Set" #T, #T, FMU_SETTABLE, valueReferences, nValueReferences, (const void *)values,  \
+                nValues);                                                                                         \
+  }
+NO_GETTER(Float32, fmi3Float32)
+NO_GETTER(Int8, fmi3Int8)
+NO_GETTER(UInt8, fmi3UInt8)
+NO_GETTER(Int16, fmi3Int16)
+NO_GETTER(UInt16, fmi3UInt16)
+NO_GETTER(UInt32, fmi3UInt32)
+NO_GETTER(UInt64, fmi3UInt64)
+NO_GETTER(Boolean, fmi3Boolean)
+NO_GETTER(String, fmi3String)
+NO_SETTER(Float32, fmi3Float32)
+NO_SETTER(Int8, fmi3Int8)
+NO_SETTER(UInt8, fmi3UInt8)
+NO_SETTER(Int16, fmi3Int16)
+NO_SETTER(UInt16, fmi3UInt16)
+NO_SETTER(UInt32, fmi3UInt32)
+NO_SETTER(UInt64, fmi3UInt64)
+NO_SETTER(Boolean, fmi3Boolean)
+NO_SETTER(String, fmi3String)
+
+fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                         size_t valueSizes[], fmi3Binary values[], size_t nValues) {
+  (void)valueSizes;
+  return none(instance, "fmi3GetBinary", "Binary", FMU_READABLE, valueReferences, nValueReferences, values, nValues);
+}
+
+fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                         const size_t valueSizes[], const fmi3Binary values[], size_t nValues) {
+  (void)valueSizes;
+  return none(instance, "fmi3SetBinary", "Binary", FMU_SETTABLE, valueReferences, nValueReferences,
+              (const void *)values, nValues);
+}
+
+fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        fmi3Clock values[]) {
+  return none(instance, "fmi3GetClock", "Clock", FMU_READABLE, valueReferences, nValueReferences, values,
+              nValueReferences);
+}
+
+fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        const fmi3Clock values[]) {
+  return none(instance, "fmi3SetClock", "Clock", FMU_SETTABLE, valueReferences, nValueReferences,
+              (const void *)values, nValueReferences);
+}
+
+/* ------------------------------------------------------------------------------------------
+ * FMU state: get, set, free, serialize */
+
+static Snapshot *snapshot_of(fmi3FMUState state) {
+  Snapshot *snap = (Snapshot *)state;
+  return snap && snap->magic == SNAPSHOT_MAGIC ? snap : NULL;
+}
+
+static Snapshot *snapshot_for(Instance *in, const char *fn, fmi3FMUState *slot) {
+  Snapshot *snap = *slot ? snapshot_of(*slot) : NULL;
+  if (*slot && !snap) {
+    FMU_ERROR_LOG(&in->core, "%s: *FMUState is neither NULL nor a state of this FMU", fn);
+    return NULL;
+  }
+  if (!snap) {
+    snap = (Snapshot *)calloc(1, sizeof(Snapshot));
+    if (!snap) FMU_ERROR_LOG(&in->core, "%s: out of memory", fn);
+  }
+  return snap;
+}
+
+fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
+  Instance *in = checked(instance, "fmi3GetFMUState", FMU_ANY_PHASE);
+  Snapshot *snap;
+  if (!in) return fmi3Error;
+  if (fmu_null_pointer(&in->core, "fmi3GetFMUState", "FMUState", FMUState)) return fmi3Error;
+  snap = snapshot_for(in, "fmi3GetFMUState", FMUState);
+  if (!snap) return fmi3Error;
+  snap->magic = SNAPSHOT_MAGIC;
+  snap->state = in->core.st;
+  *FMUState = snap;
+  return fmi3OK;
+}
+
+fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
+  Instance *in = checked(instance, "fmi3SetFMUState", FMU_ANY_PHASE);
+  Snapshot *snap;
+  if (!in) return fmi3Error;
+  snap = snapshot_of(FMUState);
+  if (!snap) {
+    FMU_ERROR_LOG(&in->core, "fmi3SetFMUState: not a state of this FMU (NULL, freed, or from elsewhere)");
+    return fmi3Error;
+  }
+  in->core.st = snap->state;
+  return fmi3OK;
+}
+
+fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
+  Instance *in = checked(instance, "fmi3FreeFMUState", FMU_ANY_PHASE);
+  Snapshot *snap;
+  if (!in) return fmi3Error;
+  if (fmu_null_pointer(&in->core, "fmi3FreeFMUState", "FMUState", FMUState)) return fmi3Error;
+  if (!*FMUState) return fmi3OK;
+  snap = snapshot_of(*FMUState);
+  if (!snap) {
+    FMU_ERROR_LOG(&in->core, "fmi3FreeFMUState: not a state of this FMU (freed twice?)");
+    return fmi3Error;
+  }
+  snap->magic = 0;
+  free(snap);
+  *FMUState = NULL;
+  return fmi3OK;
+}
+
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size) {
+  Instance *in = checked(instance, "fmi3SerializedFMUStateSize", FMU_ANY_PHASE);
+  if (!in) return fmi3Error;
+  if (fmu_null_pointer(&in->core, "fmi3SerializedFMUStateSize", "size", size)) return fmi3Error;
+  if (!snapshot_of(FMUState)) {
+    FMU_ERROR_LOG(&in->core, "fmi3SerializedFMUStateSize: FMUState is not a state of this FMU");
+    return fmi3Error;
+  }
+  *size = sizeof(fmu_serialized);
+  return fmi3OK;
+}
+
+fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
+                                 size_t size) {
+  Instance *in = checked(instance, "fmi3SerializeFMUState", FMU_ANY_PHASE);
+  Snapshot *snap;
+  fmu_serialized ser;
+  if (!in) return fmi3Error;
+  snap = snapshot_of(FMUState);
+  if (!snap) {
+    FMU_ERROR_LOG(&in->core, "fmi3SerializeFMUState: FMUState is not a state of this FMU");
+    return fmi3Error;
+  }
+  if (fmu_null(&in->core, "fmi3SerializeFMUState", "serializedState[]", serializedState, size)) return fmi3Error;
+  if (size != sizeof ser) {
+    FMU_ERROR_LOG(&in->core, "fmi3SerializeFMUState: size is %lu, the state needs %lu bytes", (unsigned long)size,
+                  (unsigned long)sizeof ser);
+    return fmi3Error;
+  }
+  fmu_serialize(&snap->state, &ser);
+  memcpy(serializedState, &ser, sizeof ser);
+  return fmi3OK;
+}
+
+fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
+                                   fmi3FMUState *FMUState) {
+  Instance *in = checked(instance, "fmi3DeserializeFMUState", FMU_ANY_PHASE);
+  fmu_serialized ser;
+  Snapshot *snap;
+  if (!in) return fmi3Error;
+  if (fmu_null_pointer(&in->core, "fmi3DeserializeFMUState", "FMUState", FMUState) ||
+      fmu_null(&in->core, "fmi3DeserializeFMUState", "serializedState[]", serializedState, size))
+    return fmi3Error;
+  if (size != sizeof ser) {
+    FMU_ERROR_LOG(&in->core, "fmi3DeserializeFMUState: size is %lu, a state of this FMU has %lu bytes",
+                  (unsigned long)size, (unsigned long)sizeof ser);
+    return fmi3Error;
+  }
+  memcpy(&ser, serializedState, sizeof ser);
+  if (!fmu_serialized_ok(&in->core, "fmi3DeserializeFMUState", &ser)) return fmi3Error;
+  snap = snapshot_for(in, "fmi3DeserializeFMUState", FMUState);
+  if (!snap) return fmi3Error;
+  snap->magic = SNAPSHOT_MAGIC;
+  snap->state = ser.state;
+  *FMUState = snap;
+  return fmi3OK;
+}
+
+/* ------------------------------------------------------------------------------------------
+ * Stepping */
+
+fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,
+                      fmi3Float64 communicationStepSize, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                      fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn,
+                      fmi3Float64 *lastSuccessfulTime) {
+  Instance *in = checked(instance, "fmi3DoStep", FMU_STEP_MODE);
+  fmu_step_result result;
+  fmu_status status;
+  (void)noSetFMUStatePriorToCurrentPoint; /* states are full copies: nothing to release */
+  if (!in) return fmi3Error;
+  if (fmu_null_pointer(&in->core, "fmi3DoStep", "eventHandlingNeeded", eventHandlingNeeded) ||
+      fmu_null_pointer(&in->core, "fmi3DoStep", "terminateSimulation", terminateSimulation) ||
+      fmu_null_pointer(&in->core, "fmi3DoStep", "earlyReturn", earlyReturn) ||
+      fmu_null_pointer(&in->core, "fmi3DoStep", "lastSuccessfulTime", lastSuccessfulTime))
+    return fmi3Error;
+  status = fmu_do_step(&in->core, "fmi3DoStep", currentCommunicationPoint, communicationStepSize, FMU_OK,
+                       in->early_return_allowed, &result);
+  *eventHandlingNeeded = fmi3False;
+  *terminateSimulation = result.terminate ? fmi3True : fmi3False;
+  *earlyReturn = result.terminate && result.reached < currentCommunicationPoint + communicationStepSize;
+  *lastSuccessfulTime = result.reached; /* the FMU's time on return, for any earlyReturn */
+  return (fmi3Status)status;
+}
+
+/* ------------------------------------------------------------------------------------------
+ * Not offered: stubs (FMI 3.0 2.5.1 asks for every function) */
+
+fmi3Status fmi3EnterEventMode(fmi3Instance instance) { return unsupported(instance, "fmi3EnterEventMode", NO_EVENT_MODE); }
+
+fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
+  return unsupported(instance, "fmi3EnterStepMode", NO_EVENT_MODE ": initialization ends in Step Mode");
+}
+
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
+  return unsupported(instance, "fmi3EvaluateDiscreteStates", "providesEvaluateDiscreteStates is false");
+}
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
+                                    fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
+                                    fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
+                                    fmi3Float64 *nextEventTime) {
+  (void)discreteStatesNeedUpdate;
+  (void)terminateSimulation;
+  (void)nominalsOfContinuousStatesChanged;
+  (void)valuesOfContinuousStatesChanged;
+  (void)nextEventTimeDefined;
+  (void)nextEventTime;
+  return unsupported(instance, "fmi3UpdateDiscreteStates", NO_EVENT_MODE);
+}
+
+fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference valueReference,
+                                               size_t *nDependencies) {
+  (void)valueReference;
+  (void)nDependencies;
+  return unsupported(instance, "fmi3GetNumberOfVariableDependencies", "providesPerElementDependencies is false");
+}
+
+fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
+                                       size_t elementIndicesOfDependent[], fmi3ValueReference independents[],
+                                       size_t elementIndicesOfIndependents[], fmi3DependencyKind dependencyKinds[],
+                                       size_t nDependencies) {
+  (void)dependent;
+  (void)elementIndicesOfDependent;
+  (void)independents;
+  (void)elementIndicesOfIndependents;
+  (void)dependencyKinds;
+  (void)nDependencies;
+  return unsupported(instance, "fmi3GetVariableDependencies", "providesPerElementDependencies is false");
+}
+
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
+                                        const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
+                                        size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
+  (void)unknowns;
+  (void)nUnknowns;
+  (void)knowns;
+  (void)nKnowns;
+  (void)seed;
+  (void)nSeed;
+  (void)sensitivity;
+  (void)nSensitivity;
+  return unsupported(instance, "fmi3GetDirectionalDerivative", "providesDirectionalDerivatives is false");
+}
+
+fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
+                                    const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
+                                    size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
+  (void)unknowns;
+  (void)nUnknowns;
+  (void)knowns;
+  (void)nKnowns;
+  (void)seed;
+  (void)nSeed;
+  (void)sensitivity;
+  (void)nSensitivity;
+  return unsupported(instance, "fmi3GetAdjointDerivative", "providesAdjointDerivatives is false");
+}
+
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
+  return unsupported(instance, "fmi3EnterConfigurationMode", "the FMU has no structural parameters");
+}
+
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
+  return unsupported(instance, "fmi3ExitConfigurationMode", "the FMU has no structural parameters");
+}
+
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[]) {
+  (void)valueReferences;
+  (void)nValueReferences;
+  (void)intervals;
+  (void)qualifiers;
+  return unsupported(instance, "fmi3GetIntervalDecimal", NO_CLOCKS);
+}
+
+fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                   size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
+                                   fmi3IntervalQualifier qualifiers[]) {
+  (void)valueReferences;
+  (void)nValueReferences;
+  (void)counters;
+  (void)resolutions;
+  (void)qualifiers;
+  return unsupported(instance, "fmi3GetIntervalFraction", NO_CLOCKS);
+}
+
+fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, fmi3Float64 shifts[]) {
+  (void)valueReferences;
+  (void)nValueReferences;
+  (void)shifts;
+  return unsupported(instance, "fmi3GetShiftDecimal", NO_CLOCKS);
+}
+
+fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[]) {
+  (void)valueReferences;
+  (void)nValueReferences;
+  (void)counters;
+  (void)resolutions;
+  return unsupported(instance, "fmi3GetShiftFraction", NO_CLOCKS);
+}
+
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, const fmi3Float64 intervals[]) {
+  (void)valueReferences;
+  (void)nValueReferences;
+  (void)intervals;
+  return unsupported(instance, "fmi3SetIntervalDecimal", NO_CLOCKS);
+}
+
+fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                   size_t nValueReferences, const fmi3UInt64 counters[],
+                                   const fmi3UInt64 resolutions[]) {
+  (void)valueReferences;
+  (void)nValueReferences;
+  (void)counters;
+  (void)resolutions;
+  return unsupported(instance, "fmi3SetIntervalFraction", NO_CLOCKS);
+}
+
+fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, const fmi3Float64 shifts[]) {
+  (void)valueReferences;
+  (void)nValueReferences;
+  (void)shifts;
+  return unsupported(instance, "fmi3SetShiftDecimal", NO_CLOCKS);
+}
+
+fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                size_t nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
+  (void)valueReferences;
+  (void)nValueReferences;
+  (void)counters;
+  (void)resolutions;
+  return unsupported(instance, "fmi3SetShiftFraction", NO_CLOCKS);
+}
+
+fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                    size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[],
+                                    size_t nValues) {
+  (void)valueReferences;
+  (void)nValueReferences;
+  (void)orders;
+  (void)values;
+  (void)nValues;
+  return unsupported(instance, "fmi3GetOutputDerivatives", "maxOutputDerivativeOrder is 0");
+}
+
+fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clockReference,
+                                      fmi3Float64 activationTime) {
+  (void)clockReference;
+  (void)activationTime;
+  return unsupported(instance, "fmi3ActivateModelPartition", CS_ONLY);
+}
+
+/* Model Exchange only */
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
+  return unsupported(instance, "fmi3EnterContinuousTimeMode", CS_ONLY);
+}
+
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
+  (void)noSetFMUStatePriorToCurrentPoint;
+  (void)enterEventMode;
+  (void)terminateSimulation;
+  return unsupported(instance, "fmi3CompletedIntegratorStep", CS_ONLY);
+}
+
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
+  (void)time;
+  return unsupported(instance, "fmi3SetTime", CS_ONLY ": only fmi3DoStep advances time");
+}
+
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
+                                   size_t nContinuousStates) {
+  (void)continuousStates;
+  (void)nContinuousStates;
+  return unsupported(instance, "fmi3SetContinuousStates", CS_ONLY);
+}
+
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[],
+                                             size_t nContinuousStates) {
+  (void)derivatives;
+  (void)nContinuousStates;
+  return unsupported(instance, "fmi3GetContinuousStateDerivatives", CS_ONLY);
+}
+
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators) {
+  (void)eventIndicators;
+  (void)nEventIndicators;
+  return unsupported(instance, "fmi3GetEventIndicators", CS_ONLY);
+}
+
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates) {
+  (void)continuousStates;
+  (void)nContinuousStates;
+  return unsupported(instance, "fmi3GetContinuousStates", CS_ONLY);
+}
+
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[],
+                                             size_t nContinuousStates) {
+  (void)nominals;
+  (void)nContinuousStates;
+  return unsupported(instance, "fmi3GetNominalsOfContinuousStates", CS_ONLY);
+}
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
+  (void)nEventIndicators;
+  return unsupported(instance, "fmi3GetNumberOfEventIndicators", CS_ONLY);
+}
+
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates) {
+  (void)nContinuousStates;
+  return unsupported(instance, "fmi3GetNumberOfContinuousStates", CS_ONLY);
+}

@@ -1,0 +1,449 @@
+/* pcvcc_fmu.c: see pcvcc_fmu.h. */
+#include "pcvcc_fmu.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#define FMU_STATIC_ASSERT(name, cond) typedef char fmu_assert_##name[(cond) ? 1 : -1]
+FMU_STATIC_ASSERT(q_is_the_step_input, PCVCC_FMU_N_Q == PCVCC_STEP_IN_Q_SIZE);
+FMU_STATIC_ASSERT(path_inputs_feed_step, PCVCC_FMU_N_R_P == PCVCC_STEP_IN_R_P_SIZE &&
+                  PCVCC_FMU_N_DR_P == PCVCC_STEP_IN_DR_P_SIZE);
+FMU_STATIC_ASSERT(p_is_the_step_input, PCVCC_FMU_N_P == PCVCC_STEP_IN_P_SIZE);
+FMU_STATIC_ASSERT(s_is_the_steps, PCVCC_FMU_N_S == PCVCC_STEP_IN_S_SIZE);
+FMU_STATIC_ASSERT(outputs_are_the_steps, PCVCC_FMU_N_OMEGA == PCVCC_STEP_OUT_OMEGA_SIZE &&
+                  PCVCC_FMU_N_ACTIVE == PCVCC_STEP_OUT_ACTIVE_SIZE);
+FMU_STATIC_ASSERT(default_task_exists, PCVCC_FMU_DEFAULT_TASK >= 1 && PCVCC_FMU_DEFAULT_TASK <= PCVCC_N_TASKS);
+
+#define FMU_ROW(name, type, field, offset, count, access, has_range, lo, hi, allowed) \
+  {name, FMU_T_##type, FMU_F_##field, offset, count, FMU_A_##access, has_range, lo, hi, allowed},
+const fmu_variable fmu_variables[PCVCC_FMU_N_VARIABLES] = {PCVCC_FMU_VARIABLES(FMU_ROW)};
+
+#define MESSAGE_SIZE 768
+
+/* ------------------------------------------------------------------------------------------
+ * Logging and checks */
+
+void fmu_log(fmu_core *c, fmu_status status, int category, const char *fmt, ...) {
+  char text[MESSAGE_SIZE];
+  va_list ap;
+  if (!c->emit || !(c->categories & (1u << category))) return; /* only enabled categories log */
+  va_start(ap, fmt);
+  vsnprintf(text, sizeof text, fmt, ap);
+  va_end(ap);
+  c->emit(c->env, c->name, status, pcvcc_fmu_categories[category], text);
+}
+
+const char *fmu_phase_name(fmu_phase p) {
+  switch (p) {
+    case FMU_INSTANTIATED: return "instantiated";
+    case FMU_INITIALIZATION: return "initialization mode";
+    case FMU_STEP_MODE: return "step mode";
+    case FMU_STEP_FAILED: return "step failed (the run ended)";
+    case FMU_TERMINATED: return "terminated";
+    default: return "error";
+  }
+}
+
+int fmu_allowed(fmu_core *c, const char *fn, unsigned phases) {
+  if (!((unsigned)c->st.phase & phases)) {
+    const char *hint = c->st.phase == FMU_STEP_FAILED || c->st.dyn.ended
+                           ? ": the FMU ended the run at a stopping fault (on_fault = end); call Terminate or "
+                             "Reset, or roll back with SetFMUstate"
+                           : "";
+    FMU_ERROR_LOG(c, "%s: not allowed in state %s%s", fn, fmu_phase_name(c->st.phase), hint);
+    return 0;
+  }
+  fmu_log(c, FMU_OK, PCVCC_FMU_CAT_CALLS, "%s (state %s)", fn, fmu_phase_name(c->st.phase));
+  return 1;
+}
+
+int fmu_null(fmu_core *c, const char *fn, const char *what, const void *ptr, size_t n) {
+  if (n > 0 && ptr == NULL) {
+    FMU_ERROR_LOG(c, "%s: %s is NULL with n = %lu", fn, what, (unsigned long)n);
+    return 1;
+  }
+  return 0;
+}
+
+int fmu_null_pointer(fmu_core *c, const char *fn, const char *what, const void *ptr) {
+  if (ptr == NULL) {
+    FMU_ERROR_LOG(c, "%s: %s is NULL", fn, what);
+    return 1;
+  }
+  return 0;
+}
+
+/* ------------------------------------------------------------------------------------------
+ * Life cycle */
+
+/* The start values, from the task table (the XML's come from the same resolved data): the
+ * default task's pose, its hands' points as the path inputs, its parameters. */
+static void set_start_values(fmu_state *st) {
+  const pcvcc_task *task = &pcvcc_tasks[PCVCC_FMU_DEFAULT_TASK - 1];
+  memset(st, 0, sizeof *st);
+  st->phase = FMU_INSTANTIATED;
+  memcpy(st->set.q, task->q0, sizeof st->set.q);
+  memcpy(st->set.r_p, task->r0, sizeof st->set.r_p);
+  memcpy(st->set.p, task->p[PCVCC_FMU_SCHEME_PCVCC], sizeof st->set.p);
+}
+
+void fmu_init(fmu_core *c, const char *name, int logging_on, fmu_emit_fn emit, void *env) {
+  memset(c, 0, sizeof *c);
+  c->emit = emit;
+  c->env = env;
+  strncpy(c->name, name, sizeof c->name - 1);
+  c->categories = logging_on ? PCVCC_FMU_CATEGORIES_LOGGING_ON : PCVCC_FMU_CATEGORIES_LOGGING_OFF;
+  set_start_values(&c->st);
+}
+
+void fmu_reset(fmu_core *c) { set_start_values(&c->st); } /* the logging settings stay */
+
+fmu_status fmu_set_debug_logging(fmu_core *c, const char *fn, int on, size_t n, const char *const categories[]) {
+  unsigned chosen = 0;
+  size_t i;
+  int j;
+  if (fmu_null(c, fn, "categories[]", categories, n)) return FMU_ERROR;
+  for (i = 0; i < n; ++i) {
+    int found = -1;
+    for (j = 0; categories[i] && j < PCVCC_FMU_N_CATEGORIES; ++j)
+      if (strcmp(categories[i], pcvcc_fmu_categories[j]) == 0) found = j;
+    if (found < 0) {
+      char names[256] = "";
+      for (j = 0; j < PCVCC_FMU_N_CATEGORIES; ++j) {
+        if (j) strncat(names, ", ", sizeof names - strlen(names) - 1);
+        strncat(names, pcvcc_fmu_categories[j], sizeof names - strlen(names) - 1);
+      }
+      FMU_ERROR_LOG(c, "%s: unknown log category %s (allowed: %s)", fn, categories[i] ? categories[i] : "(NULL)",
+                    names);
+      return FMU_ERROR;
+    }
+    chosen |= 1u << found;
+  }
+  /* FMI 2.0 2.1.5 / FMI 3.0 2.3.5: no categories: all of them on or off; with categories and
+     loggingOn, only those; without loggingOn, those off */
+  if (n == 0) c->categories = on ? (1u << PCVCC_FMU_N_CATEGORIES) - 1u : 0u;
+  else if (on) c->categories = chosen;
+  else c->categories &= ~chosen;
+  return FMU_OK;
+}
+
+/* The index of the first sample instant at or after t (an instant within the tolerance before
+   t counts as at it); + 0.0 turns ceil's -0 (of a t just below 0) into the harness's t = 0. */
+static double first_instant(double t) { return ceil(t / PCVCC_PERIOD - PCVCC_FMU_TIME_TOLERANCE) + 0.0; }
+
+static int on_grid(double t) { return fabs(t) / PCVCC_PERIOD < PCVCC_FMU_GRID_PERIODS; } /* NaN: 0 */
+
+fmu_status fmu_setup(fmu_core *c, const char *fn, double start_time) {
+  if (!on_grid(start_time)) {
+    FMU_ERROR_LOG(c, "%s: startTime = %.17g s is not a finite time within %.0f periods h = %g s", fn, start_time,
+                  PCVCC_FMU_GRID_PERIODS, PCVCC_PERIOD);
+    return FMU_ERROR;
+  }
+  c->st.dyn.time = start_time;
+  c->st.dyn.k_next = first_instant(start_time);
+  return FMU_OK;
+}
+
+void fmu_exit_initialization(fmu_core *c) {
+  /* outputs before the first sample instant: at rest, healthy (zeros from the start values) */
+  c->st.dyn.seq_ref = c->st.set.seq;
+  c->st.phase = FMU_STEP_MODE;
+}
+
+/* ------------------------------------------------------------------------------------------
+ * Stepping */
+
+/* One controller step at the sample instant t = k h with the held settings; 0 or the generated
+ * code's status. */
+static int step_at(fmu_core *c, double k) {
+  fmu_state *st = &c->st;
+  fmu_workspace *ws = &c->ws;
+  const int step_index = st->set.solver == PCVCC_FMU_SOLVER_TRACKING ? PCVCC_FMU_STEP_TRACKING
+                         : st->set.solver == PCVCC_FMU_SOLVER_ADJUST ? PCVCC_FMU_STEP_ADJUST
+                         : st->set.task > 0 ? pcvcc_tasks[st->set.task - 1].solver
+                                            : PCVCC_FMU_STEP_TRACKING;
+  pcvcc_step_in step;
+  int rc, i;
+  step.t = k * PCVCC_PERIOD; /* the harness's t */
+  if (st->set.task > 0) {
+    rc = pcvcc_path_at(pcvcc_tasks[st->set.task - 1].path, step.t, ws->r_p, ws->dr_p, &ws->work);
+    if (rc) return rc;
+  } else {
+    memcpy(ws->r_p, st->set.r_p, sizeof ws->r_p);
+    memcpy(ws->dr_p, st->set.dr_p, sizeof ws->dr_p);
+  }
+  if (!st->dyn.armed && st->set.seq != st->dyn.seq_ref) {
+    st->dyn.armed = 1;
+    fmu_log(c, FMU_OK, PCVCC_FMU_CAT_EVENTS, "t = %.6f s: seq changed (%d, was %d): the stale-sensor check is armed",
+            step.t, st->set.seq, st->dyn.seq_ref);
+  }
+  step.q = st->set.q;
+  step.r_p = ws->r_p;
+  step.dr_p = ws->dr_p;
+  step.p = st->set.p;
+  /* armed: the master's seq tells a fresh measurement; not armed: a value new every instant that
+     no Integer seq can take, so every instant is fresh */
+  step.seq = st->dyn.armed ? (double)st->set.seq : k + 0.5;
+  step.hold = 1.0; /* the command is held one period: the next instant replaces it */
+  rc = pcvcc_step(pcvcc_step_functions[step_index], &step, &st->dyn.mem, &st->dyn.mem, &ws->out, &ws->work);
+  if (rc) return rc;
+  memcpy(st->out.omega, ws->out.omega, sizeof st->out.omega);
+  st->out.track_err = ws->out.track_err;
+  st->out.fault = (int)ws->out.fault;
+  for (i = 0; i < PCVCC_FMU_N_ACTIVE; ++i) st->out.active[i] = (int)ws->out.active[i];
+  return 0;
+}
+
+fmu_status fmu_do_step(fmu_core *c, const char *fn, double tc, double H, fmu_status end_status, int early,
+                       fmu_step_result *result) {
+  fmu_state *st = &c->st;
+  const double tol = PCVCC_FMU_TIME_TOLERANCE * PCVCC_PERIOD;
+  fmu_status status = FMU_OK;
+  double t_end;
+  char words[160];
+  result->terminate = 0;
+  result->reached = st->dyn.time;
+  if (st->dyn.ended) {
+    FMU_ERROR_LOG(c, "%s: the FMU ended the run at t = %.6f s (a stopping fault, on_fault = end): call Terminate or "
+                  "Reset, or roll back with SetFMUstate", fn, st->dyn.time);
+    return FMU_ERROR;
+  }
+  /* FMI 2.0 4.2.2, FMI 3.0 4.2.1: the step size must be > 0 */
+  if (!(H > 0.0) || !on_grid(H)) {
+    FMU_ERROR_LOG(c, "%s: communicationStepSize = %.17g s must be positive and finite", fn, H);
+    return FMU_ERROR;
+  }
+  /* the communication point must be the FMU's time (the previous t_c + H, or the start); the
+     master's value then counts, so that the two clocks cannot drift apart */
+  if (!(fabs(tc - st->dyn.time) <= tol)) {
+    FMU_ERROR_LOG(c, "%s: currentCommunicationPoint = %.17g s is not the FMU's time %.17g s (the end of the previous "
+                  "step, or the start time)", fn, tc, st->dyn.time);
+    return FMU_ERROR;
+  }
+  t_end = tc + H;
+  if (!on_grid(t_end)) {
+    FMU_ERROR_LOG(c, "%s: t = %.17g s is past the %.0f periods h = %g s the sample grid holds exactly", fn, t_end,
+                  PCVCC_FMU_GRID_PERIODS, PCVCC_PERIOD);
+    return FMU_ERROR;
+  }
+  /* every sample instant in [t_c, t_c + H), each one period, the inputs held */
+  while (st->dyn.k_next * PCVCC_PERIOD < t_end - tol) {
+    const double k = st->dyn.k_next;
+    const int previous = st->out.fault;
+    int rc = step_at(c, k);
+    if (rc) {
+      st->phase = FMU_ERROR_STATE;
+      FMU_ERROR_LOG(c, "%s: the generated step returned %d at t = %.17g s", fn, rc, k * PCVCC_PERIOD);
+      return FMU_ERROR;
+    }
+    st->dyn.k_next = k + 1.0;
+    if (st->out.fault != previous) {
+      pcvcc_fault_words(st->out.fault, words, sizeof words);
+      fmu_log(c, FMU_OK, PCVCC_FMU_CAT_EVENTS, "t = %.6f s: fault code %d (was %d): %s", k * PCVCC_PERIOD,
+              st->out.fault, previous, words);
+    }
+    if ((st->out.fault & PCVCC_FAULT_STOPPING) && !(previous & PCVCC_FAULT_STOPPING)) { /* a stop begins */
+      pcvcc_fault_words(st->out.fault & PCVCC_FAULT_STOPPING, words, sizeof words);
+      if (st->set.on_fault == PCVCC_FMU_ON_FAULT_END) {
+        st->dyn.ended = 1;
+        st->dyn.time = early ? k * PCVCC_PERIOD : t_end;
+        result->terminate = 1;
+        result->reached = st->dyn.time;
+        fmu_log(c, end_status, end_status == FMU_DISCARD ? PCVCC_FMU_CAT_DISCARD : PCVCC_FMU_CAT_EVENTS,
+                "%s: fault code %d (%s) at t = %.6f s: the robot is stopped (omega = 0) and the FMU ends the run "
+                "there (on_fault = end)", fn, st->out.fault, words, k * PCVCC_PERIOD);
+        return end_status;
+      }
+      status = FMU_WARNING;
+      fmu_log(c, FMU_WARNING, PCVCC_FMU_CAT_WARNING, "%s: fault code %d (%s) at t = %.6f s: the robot is stopped "
+              "(omega = 0) while it lasts; the run goes on (on_fault = continue)", fn, st->out.fault, words,
+              k * PCVCC_PERIOD);
+    }
+  }
+  st->dyn.time = t_end;
+  result->reached = t_end;
+  return status;
+}
+
+/* ------------------------------------------------------------------------------------------
+ * Variables */
+
+static double *real_slot(fmu_state *st, const fmu_variable *v, int i) {
+  switch (v->field) {
+    case FMU_F_TIME: return &st->dyn.time;
+    case FMU_F_Q: return &st->set.q[v->offset + i];
+    case FMU_F_R_P: return &st->set.r_p[v->offset + i];
+    case FMU_F_DR_P: return &st->set.dr_p[v->offset + i];
+    case FMU_F_P: return &st->set.p[v->offset + i];
+    case FMU_F_OMEGA: return &st->out.omega[v->offset + i];
+    case FMU_F_TRACK_ERR: return &st->out.track_err;
+    default: return &st->dyn.mem.s[v->offset + i];
+  }
+}
+
+static int *integer_slot(fmu_state *st, const fmu_variable *v, int i) {
+  switch (v->field) {
+    case FMU_F_SEQ: return &st->set.seq;
+    case FMU_F_TASK: return &st->set.task;
+    case FMU_F_SOLVER: return &st->set.solver;
+    case FMU_F_ON_FAULT: return &st->set.on_fault;
+    case FMU_F_FAULT: return &st->out.fault;
+    case FMU_F_ACTIVE: return &st->out.active[v->offset + i];
+    default: return NULL; /* FMU_F_P: a count, kept in p */
+  }
+}
+
+static const char *type_name(fmu_type t) {
+  return t == FMU_T_REAL ? "Real" : t == FMU_T_INTEGER ? "Integer" : "Enumeration";
+}
+
+/* 1 when every variable of vr[] exists, is of an accepted type, may be set now (`setting`), and
+ * their entries add up to n_values; 0 after logging otherwise. */
+static int lookup(fmu_core *c, const char *fn, unsigned types, const unsigned int vr[], size_t nvr, size_t n_values,
+                  int setting) {
+  size_t i, total = 0;
+  for (i = 0; i < nvr; ++i) {
+    const fmu_variable *v;
+    if (vr[i] >= PCVCC_FMU_N_VARIABLES) {
+      FMU_ERROR_LOG(c, "%s: no variable has value reference %u (0..%d)", fn, vr[i], PCVCC_FMU_N_VARIABLES - 1);
+      return 0;
+    }
+    v = &fmu_variables[vr[i]];
+    if (!(types & (1u << v->type))) {
+      FMU_ERROR_LOG(c, "%s: %s (value reference %u) is of type %s", fn, v->name, vr[i], type_name(v->type));
+      return 0;
+    }
+    if (setting) {
+      const char *why = v->access == FMU_A_OUTPUT ? "an output"
+                        : v->access == FMU_A_LOCAL ? "internal"
+                        : v->access == FMU_A_INDEPENDENT ? "the independent variable" : NULL;
+      if (why) {
+        FMU_ERROR_LOG(c, "%s: %s (value reference %u) is %s, not settable", fn, v->name, vr[i], why);
+        return 0;
+      }
+      if (v->access == FMU_A_FIXED && !(c->st.phase & (FMU_INSTANTIATED | FMU_INITIALIZATION))) {
+        FMU_ERROR_LOG(c, "%s: %s is a fixed parameter: set it before exiting initialization mode", fn, v->name);
+        return 0;
+      }
+    }
+    total += (size_t)v->count;
+  }
+  if (total != n_values) {
+    FMU_ERROR_LOG(c, "%s: the value references name %lu values, nValues is %lu", fn, (unsigned long)total,
+                  (unsigned long)n_values);
+    return 0;
+  }
+  return 1;
+}
+
+fmu_status fmu_get_reals(fmu_core *c, const char *fn, const unsigned int vr[], size_t nvr, double values[],
+                         size_t n_values) {
+  size_t i, at = 0;
+  int j;
+  if (fmu_null(c, fn, "vr[]", vr, nvr) || fmu_null(c, fn, "values[]", values, n_values)) return FMU_ERROR;
+  if (!lookup(c, fn, 1u << FMU_T_REAL, vr, nvr, n_values, 0)) return FMU_ERROR;
+  for (i = 0; i < nvr; ++i)
+    for (j = 0; j < fmu_variables[vr[i]].count; ++j) values[at++] = *real_slot(&c->st, &fmu_variables[vr[i]], j);
+  return FMU_OK;
+}
+
+/* All values are checked before any is stored: a refused call changes nothing. */
+fmu_status fmu_set_reals(fmu_core *c, const char *fn, const unsigned int vr[], size_t nvr, const double values[],
+                         size_t n_values) {
+  fmu_status status = FMU_OK;
+  size_t i, at = 0;
+  int j;
+  if (fmu_null(c, fn, "vr[]", vr, nvr) || fmu_null(c, fn, "values[]", values, n_values)) return FMU_ERROR;
+  if (!lookup(c, fn, 1u << FMU_T_REAL, vr, nvr, n_values, 1)) return FMU_ERROR;
+  for (i = 0; i < nvr; ++i) {
+    const fmu_variable *v = &fmu_variables[vr[i]];
+    for (j = 0; j < v->count; ++j, ++at) {
+      *real_slot(&c->st, v, j) = values[at];
+      if (!isfinite(values[at])) { /* kept: the step's fault handling is the only one */
+        fmu_log(c, FMU_WARNING, PCVCC_FMU_CAT_WARNING, "%s: %s%s = %g is not finite: a controller step that uses it "
+                "stops the robot (omega = 0, fault %d: non-finite input)", fn, v->name,
+                v->count > 1 ? " (an entry)" : "", values[at], PCVCC_FAULT_INPUT);
+        status = FMU_WARNING;
+      }
+    }
+  }
+  return status;
+}
+
+fmu_status fmu_get_integers(fmu_core *c, const char *fn, unsigned types, const unsigned int vr[], size_t nvr,
+                            void *values, size_t n_values, fmu_store_fn store) {
+  size_t i, at = 0;
+  int j;
+  if (fmu_null(c, fn, "vr[]", vr, nvr) || fmu_null(c, fn, "values[]", values, n_values)) return FMU_ERROR;
+  if (!lookup(c, fn, types, vr, nvr, n_values, 0)) return FMU_ERROR;
+  for (i = 0; i < nvr; ++i) {
+    const fmu_variable *v = &fmu_variables[vr[i]];
+    for (j = 0; j < v->count; ++j) {
+      const int *slot = integer_slot(&c->st, v, j);
+      store(values, at++, slot ? (long long)*slot : (long long)c->st.set.p[v->offset]);
+    }
+  }
+  return FMU_OK;
+}
+
+fmu_status fmu_set_integers(fmu_core *c, const char *fn, unsigned types, const unsigned int vr[], size_t nvr,
+                            const void *values, size_t n_values, fmu_load_fn load) {
+  size_t i, at = 0;
+  int j;
+  if (fmu_null(c, fn, "vr[]", vr, nvr) || fmu_null(c, fn, "values[]", values, n_values)) return FMU_ERROR;
+  if (!lookup(c, fn, types, vr, nvr, n_values, 1)) return FMU_ERROR;
+  for (i = 0; i < nvr; ++i) {
+    const fmu_variable *v = &fmu_variables[vr[i]];
+    for (j = 0; j < v->count; ++j, ++at) {
+      const long long x = load(values, at);
+      if ((v->has_range && (x < v->min || x > v->max)) || x < -2147483647LL - 1 || x > 2147483647LL) {
+        FMU_ERROR_LOG(c, "%s: %s = %lld is not allowed (%s)", fn, v->name, x, v->has_range ? v->allowed : "an int");
+        return FMU_ERROR;
+      }
+    }
+  }
+  for (i = 0, at = 0; i < nvr; ++i) {
+    const fmu_variable *v = &fmu_variables[vr[i]];
+    for (j = 0; j < v->count; ++j, ++at) {
+      int *slot = integer_slot(&c->st, v, j);
+      const long long x = load(values, at);
+      if (slot) *slot = (int)x;
+      else c->st.set.p[v->offset] = (double)x; /* a count: p carries it as a double */
+    }
+  }
+  return FMU_OK;
+}
+
+fmu_status fmu_no_variables(fmu_core *c, const char *fn, const char *type, unsigned phases, const void *vr,
+                            size_t nvr, const void *values, size_t n_values) {
+  if (!fmu_allowed(c, fn, phases)) return FMU_ERROR;
+  if (fmu_null(c, fn, "vr[]", vr, nvr) || fmu_null(c, fn, "values[]", values, n_values)) return FMU_ERROR;
+  if (nvr > 0) {
+    FMU_ERROR_LOG(c, "%s: the FMU has no %s variables (value reference %u)", fn, type, ((const unsigned int *)vr)[0]);
+    return FMU_ERROR;
+  }
+  return FMU_OK;
+}
+
+/* ------------------------------------------------------------------------------------------
+ * FMU states */
+
+void fmu_serialize(const fmu_state *st, fmu_serialized *ser) {
+  memset(ser, 0, sizeof *ser);
+  strncpy(ser->tag, FMU_SERIAL_TAG, sizeof ser->tag - 1);
+  strncpy(ser->guid, PCVCC_FMU_GUID, sizeof ser->guid - 1);
+  ser->state = *st;
+}
+
+int fmu_serialized_ok(fmu_core *c, const char *fn, const fmu_serialized *ser) {
+  const unsigned phase = (unsigned)ser->state.phase;
+  if (memchr(ser->tag, '\0', sizeof ser->tag) == NULL || memchr(ser->guid, '\0', sizeof ser->guid) == NULL ||
+      strcmp(ser->tag, FMU_SERIAL_TAG) != 0 || strcmp(ser->guid, PCVCC_FMU_GUID) != 0 || !(phase & FMU_ANY_PHASE) ||
+      (phase & (phase - 1u)) != 0) {
+    FMU_ERROR_LOG(c, "%s: the bytes are not a serialized state of this FMU (GUID %s)", fn, PCVCC_FMU_GUID);
+    return 0;
+  }
+  return 1;
+}
