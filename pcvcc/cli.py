@@ -37,8 +37,12 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--plant", default="ideal", metavar="NAME",
                      help="the plant of the config's plant table to run against (default: ideal; see --list)")
     run.add_argument("--comm-step", type=float, default=None, metavar="SECONDS",
-                     help="communication step [s], a whole number of periods (default: one period): the fmu "
-                          "backend's doStep, held the same way by the python backend")
+                     help="the fmu backend's communication step [s], any positive value (default: one period); "
+                          "the FMU steps at its own sample instants inside each")
+    run.add_argument("--hold", type=int, default=None, metavar="K",
+                     help="the python backend: step every K periods, each command designed for the K periods it "
+                          "is held (default: 1)")
+    run.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="the fmu backend's FMI version (default: 2)")
     run.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     run.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
@@ -79,8 +83,10 @@ def _parser() -> argparse.ArgumentParser:
                      help="folder of the runs, the JSON and the figure (default: %(default)s)")
     _add_config(rob)
 
-    fmu = sub.add_parser("fmu", help="export a config's controller as an FMI 2.0 Co-Simulation FMU")
-    fmu.add_argument("--out", type=Path, default=None, help="the .fmu to write (default: build/fmu/<name>.fmu)")
+    fmu = sub.add_parser("fmu", help="export a config's controller as an FMI 2.0 or 3.0 Co-Simulation FMU")
+    fmu.add_argument("--out", type=Path, default=None,
+                     help="the .fmu to write (default: build/fmu/<name>.fmu, with --fmi 3 <name>-fmi3.fmu)")
+    fmu.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="FMI version (default: 2)")
     _add_config(fmu)
 
     mcu = sub.add_parser("mcu", help="build for the Cortex-M targets, run the step and the ok-straight loop in "
@@ -120,7 +126,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from pcvcc.runs.session import run_task
 
     result = run_task(config, args.task, backend=args.backend, scheme=args.scheme, rate_hz=args.rate,
-                      out_dir=args.out, plots=not args.no_plots, comm_step=args.comm_step, plant=args.plant,
+                      out_dir=args.out, plots=not args.no_plots, comm_step=args.comm_step, hold=args.hold,
+                      fmi=args.fmi, plant=args.plant,
                       check=not args.no_prerun)
     if "stopped" in result.summary:
         print(f"pcvcc: the FMU stopped the run: {result.summary['stopped']}", file=sys.stderr)
@@ -186,7 +193,7 @@ def _cmd_mcu(args: argparse.Namespace) -> int:
 def _cmd_fmu(args: argparse.Namespace) -> int:
     from pcvcc.codegen.commands import fmu_command
 
-    return fmu_command(args.config, args.out)
+    return fmu_command(args.config, args.out, args.fmi)
 
 
 def _cmd_robustness(args: argparse.Namespace) -> int:

@@ -1,79 +1,116 @@
-"""The FMU backend: the controller exported as an FMI 2.0 Co-Simulation FMU, co-simulated by
-fmpy's FMU2Slave against the Python plant.
+"""The FMU backend: the controller exported as an FMI 2.0 or 3.0 Co-Simulation FMU, co-simulated
+by fmpy (FMU2Slave or FMU3Slave, through pcvcc.backends.fmu_slave) against the Python plant.
 
 generate (only changed files are rewritten) -> export the FMU (codegen/fmu.py, rebuilt only
-when an input changed) -> the master loop below. Each communication point t_n (every k
-periods) the master reads the world (pcvcc.tasks.world: the run's plant, sensors and delay
-line), sets the reading and its seq, and calls doStep(t_n, k h); the world then holds the FMU's
-omega over [t_n, t_n + k h], period by period; the log holds the true state. The task's path is
-the FMU's built-in one (parameter `task`), so the FMU runs the same generated path as the C harness. The semantics of a doStep
-are firmware_sim/fmu2.c's, which pcvcc.backends.python.run_python(..., hold=k) repeats in
-Python; one log row per communication point, the same columns as the other backends.
+when an input changed) -> the master loop below, a Gauss-Seidel master with any communication
+points t_0 = 0 < t_1 < ... < t_N = T (default: every period). The world (pcvcc.tasks.world: the
+run's plant, sensors and delay line) is a sampled plant of period h, like the controller: it is
+read once per period and advances period by period, each period with the FMU's output as it was
+when the period began (a zero-order hold). At each communication point t_n the master sets the
+latest reading and its seq and calls doStep(t_n, t_{n+1} - t_n), inside which the FMU steps at its
+sample instants (firmware_sim/pcvcc_fmu.h); then the world advances over every period that ends
+by t_{n+1}. With a communication point at every sample instant (the default, or sub-period steps
+that hit them) the run is the C harness's loop bit for bit. The task's path is the FMU's built-in
+one (parameter `task`), so the FMU runs the same generated path as the C harness.
 
-A doStep that returns fmi2Discard (a stopping fault: omega = 0) ends the run there, its row
-logged: FMI leaves the instance in "step failed", from which only a rollback continues.
+One log row per communication point, the same columns as the other backends. With on_fault =
+"end" a stopping fault ends the run at its doStep (meta["stopped"]); the default, "continue",
+runs to the end with the robot stopped while the fault lasts, as the harness does.
 """
 
 from __future__ import annotations
 
 import json
-import shutil
-import tempfile
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
 from pcvcc.backends.c import generate_for
+from pcvcc.backends.fmu_slave import FmuSlave
 from pcvcc.backends.python import Progress
 from pcvcc.backends.setup import TaskSetup
 from pcvcc.codegen.fmu import FmuResult, export_fmu
-from pcvcc.codegen.fmu_xml import fmu_guid
-from pcvcc.controller.params import ParamLayout
-from pcvcc.errors import PcvccError
+from pcvcc.codegen.fmu_layout import TIME_TOLERANCE, fmu_guid
+from pcvcc.controller.params import COUNTS, ParamLayout
+from pcvcc.errors import ConfigError, PcvccError
 from pcvcc.tasks.log import RunLog, log_row
 from pcvcc.tasks.plant import Plant
 from pcvcc.tasks.world import World
 
+ON_FAULT = {"continue": 0, "end": 1}
 
-def prepare_fmu(setup: TaskSetup, *, generated_root: Path | None = None,
-                fmu_path: Path | None = None) -> tuple[Path, FmuResult]:
+
+def prepare_fmu(setup: TaskSetup, *, generated_root: Path | None = None, fmu_path: Path | None = None,
+                fmi: int = 2) -> tuple[Path, FmuResult]:
     """Generate (if anything changed) and export the FMU of the model that runs `setup`.
 
     Args:
         setup: the resolved task; its config and period pick the model (another --rate is
             another model, as for the C backend).
         generated_root: folder of the model folders (default: generated/ for the default config).
-        fmu_path: the .fmu (default: build/fmu/<name>.fmu).
+        fmu_path: the .fmu (default: build/fmu/<name>.fmu, FMI 3.0 <name>-fmi3.fmu).
+        fmi: the FMI version.
 
     Returns:
         The model's generated folder and the export.
     """
     gen_dir, _ = generate_for(setup, generated_root)
-    return gen_dir, export_fmu(gen_dir, fmu_path, name=gen_dir.name)
+    return gen_dir, export_fmu(gen_dir, fmu_path, name=gen_dir.name, fmi=fmi)
+
+
+def communication_points(setup: TaskSetup, comm_step: float | None = None) -> np.ndarray:
+    """The master's communication points t_n = n H from 0 to the task's end T (the last step shorter
+    when H does not divide T; within 1e-3 periods counts as dividing it).
+
+    Raises:
+        ConfigError: `comm_step` is not a positive, finite number of seconds.
+    """
+    h, end = setup.h, setup.steps * setup.h
+    if comm_step is None:
+        return np.arange(setup.steps + 1) * h
+    if not (isinstance(comm_step, (int, float)) and np.isfinite(comm_step) and comm_step > 0):
+        raise ConfigError(f"communication step {comm_step!r} s must be a positive number of seconds",
+                          value=comm_step)
+    n = int(np.floor(end / comm_step + TIME_TOLERANCE * h / comm_step))
+    points = np.arange(n + 1) * comm_step
+    return points if end - points[-1] <= TIME_TOLERANCE * h else np.append(points, end)
+
+
+def _settings(setup: TaskSetup, task_index: int, on_fault: str) -> dict:
+    """The FMU's parameters for the run, by variable name (the counts as Integers)."""
+    out: dict = {"task": task_index, "solver": 0, "on_fault": ON_FAULT[on_fault]}
+    for f in ParamLayout.for_arms(setup.config.m).fields:
+        values = setup.params[f.offset:f.offset + f.size]
+        out[f.name] = int(values[0]) if f.name in COUNTS else values
+    return out
 
 
 class _Messages:
-    """The FMU's log messages, kept (fmpy's logger callback type)."""
+    """The FMU's log messages, kept."""
 
     def __init__(self) -> None:
         self.lines: list[tuple[int, str, str]] = []
 
-    def __call__(self, env, instance, status, category, message) -> None:
-        self.lines.append((int(status), category.decode(errors="replace") if category else "",
-                           message.decode(errors="replace") if message else ""))
+    def __call__(self, status: int, category: str, message: str) -> None:
+        self.lines.append((status, category, message))
 
     def text(self) -> str:
         return "\n".join(f"  [{cat}] {msg}" for _, cat, msg in self.lines[-5:])
 
 
-def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None,
-            generated_root: Path | None = None, fmu_path: Path | None = None,
-            fmu: Path | None = None) -> RunLog:
-    """Co-simulate the task: fmpy's FMU2Slave runs the FMU, the Python plant closes the loop.
+def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Sequence[float] | None = None,
+            fmi: int = 2, on_fault: str = "continue", progress: Progress | None = None,
+            generated_root: Path | None = None, fmu_path: Path | None = None, fmu: Path | None = None) -> RunLog:
+    """Co-simulate the task: fmpy runs the FMU, the Python plant closes the loop.
 
     Args:
         setup: the resolved task.
-        hold: periods per communication step (>= 1).
+        comm_step: the master's communication step [s], any positive value (default: one period).
+        comm_points: the communication points themselves, from 0 to T, increasing (instead of
+            comm_step).
+        fmi: the FMU's FMI version, 2 or 3.
+        on_fault: "continue" (the FMU's default) or "end" (the run ends at a stopping fault).
         progress: called as progress(n, total) now and then.
         generated_root: see `prepare_fmu`.
         fmu_path: see `prepare_fmu`.
@@ -82,96 +119,74 @@ def run_fmu(setup: TaskSetup, *, hold: int = 1, progress: Progress | None = None
 
     Returns:
         The log, one row per communication point; meta["fmu"] holds the FMU's path and GUID,
-        meta["stopped"] the fault message when a doStep returned fmi2Discard.
+        meta["stopped"] the message of a run the FMU ended.
     """
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-    from fmpy.fmi2 import defaultCallbacks
-    from fmpy.fmi1 import FMICallException
-
-    if not (isinstance(hold, (int, np.integer)) and hold >= 1):
-        raise PcvccError(f"hold must be a whole number of periods >= 1, got {hold!r}", value=hold)
-    hold = int(hold)
+    if on_fault not in ON_FAULT:
+        raise ConfigError(f"unknown on_fault {on_fault!r}", value=on_fault, allowed=tuple(ON_FAULT))
+    if comm_points is not None:
+        points = np.asarray(comm_points, dtype=float)
+        if points.ndim != 1 or len(points) < 2 or points[0] != 0.0 or not np.all(np.diff(points) > 0):
+            raise ConfigError("communication points must increase from 0", value=list(points[:3]))
+    else:
+        points = communication_points(setup, comm_step)
     if fmu is None:
-        gen_dir, exported = prepare_fmu(setup, generated_root=generated_root, fmu_path=fmu_path)
+        gen_dir, exported = prepare_fmu(setup, generated_root=generated_root, fmu_path=fmu_path, fmi=fmi)
     else:
         gen_dir, _ = generate_for(setup, generated_root)
     resolved = json.loads((gen_dir / f"{gen_dir.name}_resolved.json").read_text())
     task_index = 1 + [t["name"] for t in resolved["tasks"]].index(setup.task.name)
-    md = read_model_description(str(exported.path if fmu is None else fmu))
-    if fmu is not None:
-        if md.guid != fmu_guid(resolved):
-            raise PcvccError(f"{fmu} is not an FMU of model {gen_dir.name!r} as generated now (GUID {md.guid}, "
-                             f"expected {fmu_guid(resolved)})", value=str(fmu))
-        exported = FmuResult(path=Path(fmu).resolve(), model_identifier=md.coSimulation.modelIdentifier,
-                             guid=md.guid, rebuilt=False)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    block = lambda name, n: [vr[f"{name}[{i + 1}]"] for i in range(n)]  # noqa: E731
-    m, nq, n_omega = setup.config.m, len(setup.q0), setup.config.n_omega
-    vr_q, vr_s, vr_omega, vr_active = block("q", nq), block("s", 6), block("omega", n_omega), block("active", n_omega)
-    vr_p = [vr[name] for name in ParamLayout.for_arms(m).scalar_names()]
     messages = _Messages()
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(messages)
-    callbacks.allocateMemory = defaultCallbacks.allocateMemory
-    callbacks.freeMemory = defaultCallbacks.freeMemory
     plant = Plant(setup.config)
-    h = setup.h
-    n_comm = setup.steps // hold
-    unzipdir = extract(str(exported.path), unzipdir=tempfile.mkdtemp(prefix="pcvcc-fmu-"))
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
-                      instanceName="pcvcc")
+    h, n_omega = setup.h, setup.config.n_omega
+    tol = TIME_TOLERANCE * h
+    path = exported.path if fmu is None else Path(fmu).resolve()
     rows, stopped = [], None
-    try:
+    with FmuSlave(path, logger=messages) as slave:
+        if fmu is not None:
+            fmi = slave.fmi
+            if slave.guid != fmu_guid(resolved, fmi):
+                raise PcvccError(f"{fmu} is not an FMU of model {gen_dir.name!r} as generated now (GUID {slave.guid}, "
+                                 f"expected {fmu_guid(resolved, fmi)})", value=str(fmu))
+            exported = FmuResult(path=path, model_identifier=slave.model_identifier, guid=slave.guid, rebuilt=False,
+                                 fmi=fmi)
+        from fmpy.fmi1 import FMICallException
+
         try:
-            slave.instantiate(callbacks=callbacks)
-        except Exception as exc:  # fmpy raises a plain Exception when fmi2Instantiate returns NULL
-            raise PcvccError(f"cannot instantiate the FMU {exported.path}: {exc}\n{messages.text()}") from exc
-        slave.setupExperiment(startTime=0.0)
-        slave.enterInitializationMode()
-        slave.setInteger([vr["task"], vr["solver"]], [task_index, 0])
-        slave.setReal(vr_p, [float(v) for v in setup.params])
-        slave.exitInitializationMode()
-        world = World(setup.config, setup.plant, setup.q0)
-        for n in range(n_comm + 1):
-            t_n = n * hold * h
-            q_meas, seq = world.read()
-            q = world.q
-            r = plant.measure(q)
-            r_p = np.asarray(setup.path(t_n)[0]).ravel()
-            s = np.array(slave.getReal(vr_s))  # the state the step at t_n starts from
-            slave.setReal(vr_q, [float(v) for v in q_meas])
-            slave.setInteger([vr["seq"]], [seq])
-            try:
-                slave.doStep(currentCommunicationPoint=t_n, communicationStepSize=hold * h)
-            except FMICallException as exc:
-                if exc.status != 2:  # fmi2Discard: a stopping fault, the outputs are valid
-                    raise
-                stopped = messages.lines[-1][2] if messages.lines else "fmi2Discard"
-            omega = np.array(slave.getReal(vr_omega))
-            active = np.array(slave.getInteger(vr_active), dtype=float)
-            fault = float(slave.getInteger([vr["fault"]])[0])
-            rows.append(log_row(t_n, q, s, omega, r, r_p, plant.mount_points(q)[0], active, fault))
-            if stopped is not None:
-                break
-            if n < n_comm:
-                world.advance(omega, h, hold)
-            if progress is not None and (n % 100 == 0 or n == n_comm):
-                progress(n, n_comm)
-        if stopped is None:
-            slave.terminate()
-    except FMICallException as exc:
-        raise PcvccError(f"the FMU {exported.path} failed: {exc}\n{messages.text()}") from exc
-    finally:
-        try:
-            slave.freeInstance()
-        finally:
-            shutil.rmtree(unzipdir, ignore_errors=True)
+            slave.start(0.0, _settings(setup, task_index, on_fault))
+            world = World(setup.config, setup.plant, setup.q0)
+            k_world, k_read = 0, -1
+            for n, t_n in enumerate(points):
+                if k_read != k_world:   # the sensor samples once per period
+                    q_meas, seq = world.read()
+                    k_read = k_world
+                q = world.q
+                r_p = np.asarray(setup.path(t_n)[0]).ravel()
+                s = slave.get("s", 6)   # the state the step at t_n starts from
+                slave.set("q", q_meas)
+                slave.set("seq", seq)
+                last = n + 1 == len(points)
+                slave.do_step(float(t_n), h if last else float(points[n + 1] - t_n))
+                omega = slave.get("omega", n_omega)
+                rows.append(log_row(t_n, q, s, omega, plant.measure(q), r_p, plant.mount_points(q)[0],
+                                    slave.get("active", n_omega), float(slave.get("fault")[0])))
+                if slave.ended:
+                    stopped = messages.lines[-1][2] if messages.lines else "the FMU ended the run"
+                    break
+                if not last:   # every period that ends by the next point, the command held
+                    while (k_world + 1) * h <= points[n + 1] + tol:
+                        world.advance(omega, h, 1)
+                        k_world += 1
+                if progress is not None and (n % 100 == 0 or last):
+                    progress(n, len(points) - 1)
+            if not slave.ended:
+                slave.terminate()
+        except FMICallException as exc:
+            raise PcvccError(f"the FMU {path} failed: {exc}\n{messages.text()}") from exc
     meta = dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / h, backend="fmu", plant=setup.plant.name,
-                hold=hold,
-                comm_step_s=hold * h,
+                fmi=fmi, comm_points=len(points),
                 fmu=dict(path=str(exported.path), guid=exported.guid, rebuilt=exported.rebuilt))
+    if comm_points is None:
+        meta["comm_step_s"] = h if comm_step is None else float(comm_step)
     if stopped is not None:
         meta["stopped"] = stopped
-    return RunLog(m=m, data=np.array(rows), meta=meta)
-
+    return RunLog(m=setup.config.m, data=np.array(rows), meta=meta)

@@ -1,13 +1,14 @@
 """The Python backend: the CasADi step against the Python world, closed loop.
 
-One loop serves every communication step of `hold` periods (1: the harness's loop, one row per
-period; k > 1: the FMU's doStep of k periods). At each communication point t_n = n hold h
-(n = 0 .. steps // hold) the world (pcvcc.tasks.world: the run's plant, its sensors and delay
-line) is read; the controller step runs once, told that its command will be held for `hold`
-periods; the world holds that command over [t_n, t_n + hold h], period by period. One log row per
-communication point: the true q, r and s_l at t_n, s as the step got it, the step's omega,
-active and fault. firmware_sim/harness.c is this loop in C for hold = 1, firmware_sim/fmu2.c's
-doStep for any hold.
+One loop serves a command held for `hold` periods (1: the harness's loop, one row per period;
+k > 1: a controller that steps every k periods, its command designed for the k h it is held). At
+each step t_n = n hold h (n = 0 .. steps // hold) the world (pcvcc.tasks.world: the run's plant,
+its sensors and delay line) is read; the controller step runs once, told that its command will
+be held for `hold` periods (the step's input `hold`); the world holds that command over
+[t_n, t_n + hold h], period by period. One log row per step: the true q, r and s_l at t_n, s as
+the step got it, the step's omega, active and fault. firmware_sim/harness.c is this loop in C
+for hold = 1. (The FMU always holds one period: it steps at its own sample instants, see
+firmware_sim/pcvcc_fmu.h; a k-times slower controller is better a model generated at that rate.)
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int 
     Args:
         setup: the resolved task.
         progress: called as progress(n, total) now and then.
-        hold: communication step in periods (>= 1).
+        hold: the periods each command is held (>= 1).
     """
     if not (isinstance(hold, (int, np.integer)) and hold >= 1):
         raise ConfigError(f"hold must be a whole number of periods >= 1, got {hold!r}", value=hold)
@@ -59,5 +60,5 @@ def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int 
             progress(n, n_comm)
     meta = dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / h, backend="python", plant=setup.plant.name)
     if hold != 1:
-        meta.update(hold=hold, comm_step_s=hold * h)
+        meta.update(hold=hold)
     return RunLog(m=setup.config.m, data=np.array(rows), meta=meta)

@@ -87,16 +87,14 @@ def setup_task(config: Config, task_name: str, *, scheme: str = "pcvcc", rate_hz
                      step=config_step(config, model, task.solver))
 
 
-def hold_periods(setup: TaskSetup, comm_step: float | None) -> int:
-    """The communication step `comm_step` [s] as a whole number of periods (None: one period).
+def hold_periods(hold: int | None) -> int:
+    """`hold` as a whole number of periods >= 1 (None: one period).
 
     Raises:
-        ConfigError: it is not a positive whole number of periods (within 1e-6 of one).
+        ConfigError: it is not a whole number >= 1.
     """
-    if comm_step is None:
+    if hold is None:
         return 1
-    k = round(comm_step / setup.h) if np.isfinite(comm_step) and comm_step > 0 else 0
-    if k < 1 or abs(comm_step / setup.h - k) > 1e-6:
-        raise ConfigError(f"communication step {comm_step!r} s is not a whole number of control periods "
-                          f"h = {setup.h:g} s", value=comm_step, allowed=f"k * {setup.h:g} s, k = 1, 2, ...")
-    return k
+    if isinstance(hold, bool) or not isinstance(hold, (int, np.integer)) or hold < 1:
+        raise ConfigError(f"hold {hold!r} must be a whole number of periods >= 1", value=hold, allowed="1, 2, ...")
+    return int(hold)

@@ -31,25 +31,44 @@ class RunResult:
 
 def run_task(config: Config, task_name: str, *, backend: str = "python", scheme: str = "pcvcc",
              rate_hz: float | None = None, out_dir: Path = Path("results"), plots: bool = True,
-             progress: bool = True, comm_step: float | None = None, plant: str = IDEAL,
-             check: bool = True) -> RunResult:
+             progress: bool = True, comm_step: float | None = None, hold: int | None = None, fmi: int = 2,
+             plant: str = IDEAL, check: bool = True) -> RunResult:
     """Run `task_name` on `backend` against `plant` and write log.csv, results.json and the figures
     into <out_dir>/<config name>/<task>-<scheme>-<backend>/, with "-<plant>" for a plant other
-    than ideal and "-hold<k>" for k > 1.
+    than ideal, "-hold<k>" for a hold of k > 1 periods, "-comm<S>s" for a communication step and
+    "-fmi3" for the FMI 3.0 FMU.
 
-    `comm_step` [s] (a whole number k of periods; default one period) is the communication step
-    of the "fmu" backend; the "python" backend holds the same way (run_python(hold=k)); the "c"
-    harness steps every period only. The summary's `final_fault` is the last row's fault code: a
-    run that ended with the robot stopped failed.
+    `comm_step` [s] (any positive value; default one period) is the "fmu" backend's communication
+    step: the FMU steps at its own sample instants inside each (pcvcc.backends.fmu). `hold` (k >= 1,
+    default 1) is the "python" backend's: the step runs every k periods, its command designed for
+    the k periods it is held (run_python(hold=k)). The "c" harness steps every period only. `fmi`
+    (2 or 3) picks the FMU. The summary's `final_fault` is the last row's fault code: a run that
+    ended with the robot stopped failed.
 
     With `check` (the default) the path is first checked by the kinematic pre-run
     (pcvcc.runs.prerun), and a path the robot cannot follow is refused before anything runs.
 
     Raises:
         PathRefused: the pre-run refused the path (naming why).
+        ConfigError: an option the backend does not take.
     """
     setup = setup_task(config, task_name, scheme=scheme, rate_hz=rate_hz, plant=plant)
-    hold = hold_periods(setup, comm_step)
+    if backend not in ("python", "c", "fmu"):
+        raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python", "c", "fmu"))
+    if comm_step is not None and backend != "fmu":
+        raise ConfigError(f"--comm-step is the fmu backend's communication step; the {backend} backend steps every "
+                          f"period (the python backend's --hold K runs the step designed for K held periods)",
+                          value=comm_step)
+    if hold is not None and backend != "python":
+        raise ConfigError(f"--hold is the python backend's; the {backend} backend steps every period "
+                          f"(the fmu backend's --comm-step is the master's step)", value=hold)
+    if fmi != 2 and backend != "fmu":
+        raise ConfigError(f"--fmi picks the fmu backend's FMU, not the {backend} backend's", value=fmi)
+    hold = hold_periods(hold)
+    if backend == "fmu":
+        from pcvcc.backends.fmu import communication_points
+
+        communication_points(setup, comm_step)   # a bad step is refused before anything runs
     checked = check_path(config, setup.task) if check else None
     bar = ProgressBar(f"{task_name} ({backend})") if progress else None
     if backend == "python":
@@ -57,23 +76,20 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     elif backend == "c":
         from pcvcc.backends.c import run_c
 
-        if hold != 1:
-            raise ConfigError(f"the C harness steps every period: --comm-step {comm_step} needs the python or "
-                              f"fmu backend", value=comm_step, allowed=(setup.h,))
         log = run_c(setup, progress=bar)
-    elif backend == "fmu":
+    else:
         from pcvcc.backends.fmu import run_fmu
 
-        log = run_fmu(setup, hold=hold, progress=bar)
-    else:
-        raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python", "c", "fmu"))
+        log = run_fmu(setup, comm_step=comm_step, fmi=fmi, progress=bar)
     summary = run_metrics(log, setup.task)
     summary.update(steps=setup.steps, rate_hz=1.0 / setup.h, backend=backend, scheme=scheme,
                    task=task_name, config=config.name, plant=plant, final_fault=int(log.col("fault")[-1]))
     if "c_timing" in log.meta:
         summary["c_timing"] = log.meta["c_timing"]
-    if backend == "fmu" or hold != 1:
-        summary.update(hold_periods=hold, comm_step_s=hold * setup.h)
+    if hold != 1:
+        summary.update(hold_periods=hold)
+    if backend == "fmu":
+        summary.update(comm_step_s=log.meta["comm_step_s"], fmi=fmi)
     for key in ("fmu", "stopped"):
         if key in log.meta:
             summary[key] = log.meta[key]
@@ -81,7 +97,9 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
         summary["prerun"] = checked.to_json()
     # keyed by the config too, so that runs of two robots do not overwrite each other
     folder = Path(out_dir) / config.name / (f"{task_name}-{scheme}-{backend}" + (f"-{plant}" if plant != IDEAL else "")
-                                            + (f"-hold{hold}" if hold != 1 else ""))
+                                            + (f"-hold{hold}" if hold != 1 else "")
+                                            + (f"-comm{comm_step:g}s" if comm_step is not None else "")
+                                            + ("-fmi3" if fmi == 3 else ""))
     log.write_csv(folder / "log.csv")
     write_json(folder / "results.json", summary)
     if plots:
