@@ -58,7 +58,8 @@ def test_wheel_maps_model_codegen_and_firmware_into_pcvcc_and_ships_data(wheel):
                  "pcvcc/model/robot.py", "pcvcc/model/urdf/sawyer6.urdf", "pcvcc/model/urdf/ur5.urdf",
                  "pcvcc/model/cpp/pinocchio_fk.cpp", "pcvcc/configs/sim.toml", "pcvcc/configs/experiment.toml",
                  "pcvcc/codegen/__init__.py", "pcvcc/firmware_sim/Makefile", "pcvcc/firmware_sim/harness.c",
-                 "pcvcc/firmware_sim/fmu2.c", "pcvcc/firmware_sim/pcvcc_runtime.c",
+                 "pcvcc/firmware_sim/fmu2.c", "pcvcc/firmware_sim/fmu3.c", "pcvcc/firmware_sim/pcvcc_fmu.c",
+                 "pcvcc/firmware_sim/pcvcc_fmu.h", "pcvcc/firmware_sim/pcvcc_runtime.c",
                  "pcvcc/firmware_sim/pcvcc_runtime.h"):
         assert need in names, need
 
@@ -95,3 +96,8 @@ def test_normal_install_generates_builds_runs_the_c_backend_and_exports_the_fmu(
     assert done.returncode == 0, done.stderr
     with zipfile.ZipFile(work / "out" / "sim.fmu") as zf:
         assert "binaries/linux64/pcvcc_sim.so" in zf.namelist()
+    done = _pcvcc(installed, work, "fmu", "--fmi", "3", "--out", str(work / "out" / "sim3.fmu"))
+    assert done.returncode == 0, done.stderr
+    with zipfile.ZipFile(work / "out" / "sim3.fmu") as zf:
+        assert "binaries/x86_64-linux/pcvcc_sim.so" in zf.namelist()
+    assert sorted(p.name for p in (work / "out").iterdir()) == ["sim.fmu", "sim3.fmu"]

@@ -1,4 +1,5 @@
-"""The default config's FMU, exported once per session from the session's generated C (c_model)."""
+"""The default config's FMUs, FMI 2.0 and FMI 3.0, exported once per session from the session's
+generated C (c_model)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,22 @@ from pcvcc.codegen.fmu import FmuResult, export_fmu
 
 
 @pytest.fixture(scope="session")
-def fmu_model(c_model, config, tmp_path_factory) -> FmuResult:
-    folder = tmp_path_factory.mktemp("fmu")
-    # staged beside the .fmu (export_fmu's default), where run_fmu's export finds it up to date
-    return export_fmu(c_model.generated_root / config.name, folder / f"{config.name}.fmu", name=config.name)
+def fmu_folder(tmp_path_factory):
+    return tmp_path_factory.mktemp("fmu")
+
+
+@pytest.fixture(scope="session")
+def fmu_model(c_model, config, fmu_folder) -> FmuResult:
+    return export_fmu(c_model.generated_root / config.name, fmu_folder / f"{config.name}.fmu", name=config.name)
+
+
+@pytest.fixture(scope="session")
+def fmu3_model(c_model, config, fmu_folder) -> FmuResult:
+    return export_fmu(c_model.generated_root / config.name, fmu_folder / f"{config.name}-fmi3.fmu", name=config.name,
+                      fmi=3)
+
+
+@pytest.fixture(scope="session", params=[2, 3], ids=["fmi2", "fmi3"])
+def any_fmu(request, fmu_model, fmu3_model) -> FmuResult:
+    """Each of the two FMUs in turn."""
+    return fmu_model if request.param == 2 else fmu3_model

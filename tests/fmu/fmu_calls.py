@@ -1,11 +1,11 @@
-"""Wrong calls into the FMU's binary, run by test_fmu_calls.py in a subprocess so that a crash
-would take down only this process.
+"""Calls into the FMI 2.0 FMU's binary, right and wrong, run by test_fmu_calls.py in a subprocess so
+that a crash would take down only this process.
 
     python fmu_calls.py FMU_PATH
 
 prints one JSON object: for each scenario, the status of each call (0 OK, 1 warning, 2 discard,
-3 error; "NULL"/"instance" for fmi2Instantiate), the messages logged, and values it read. The
-scenario's name goes to stderr before it runs, so a crash names it.
+3 error; "NULL"/"instance" for fmi2Instantiate), the messages logged ("status:category:text"),
+and values it read. The scenario's name goes to stderr before it runs, so a crash names it.
 """
 
 from __future__ import annotations
@@ -20,10 +20,11 @@ from typing import Any, Callable
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2CoSimulation,
-                       fmi2FMUstate, fmi2Integer, fmi2LastSuccessfulTime, fmi2Real, fmi2String, fmi2ValueReference,
-                       defaultCallbacks)
+                       fmi2FMUstate, fmi2Integer, fmi2LastSuccessfulTime, fmi2Real, fmi2String, fmi2Terminated,
+                       fmi2ValueReference, defaultCallbacks)
 
 H = 1e-3
+END = 1   # on_fault = end
 
 
 class Case:
@@ -54,17 +55,22 @@ class Case:
         return self.status[-1]
 
     def instantiate(self, guid: str | None = None, kind: int = fmi2CoSimulation, name: bytes | None = b"case",
-                    callbacks: Any = "own") -> bool:
+                    callbacks: Any = "own", logging_on: int = 1) -> bool:
         cb = byref(self.callbacks) if callbacks == "own" else callbacks
-        self.c = self.slave.fmi2Instantiate(name, kind, (guid or self.guid).encode(), b"", cb, 0, 0)
+        self.c = self.slave.fmi2Instantiate(name, kind, (guid or self.guid).encode(), b"", cb, 0, logging_on)
         self.status.append("instance" if self.c else "NULL")
         return bool(self.c)
 
-    def initialised(self) -> None:
-        assert self.instantiate()
-        self.call("SetupExperiment", self.c, 0, 0.0, 0.0, 0, 0.0)
+    def initialised(self, start: float = 0.0, logging_on: int = 1, **settings: int) -> None:
+        """Instantiated, set up at `start`, `settings` (Integer / Enumeration name -> value) set in
+        initialization mode; the statuses so far cleared."""
+        assert self.instantiate(logging_on=logging_on)
+        self.call("SetupExperiment", self.c, 0, 0.0, start, 0, 0.0)
         self.call("EnterInitializationMode", self.c)
+        if settings:
+            self.set_integer(list(settings), list(settings.values()))
         self.call("ExitInitializationMode", self.c)
+        assert self.status[1:] == [0] * (len(self.status) - 1), self.status
         self.status.clear()
 
     def reals(self, names: list[str]):
@@ -103,6 +109,12 @@ class Case:
         self.status.pop()
         return value.value
 
+    def terminated(self) -> bool:
+        value = fmi2Boolean()
+        self.call("GetBooleanStatus", self.c, fmi2Terminated, byref(value))
+        self.status.pop()
+        return bool(value.value)
+
     def free(self) -> None:
         if self.c:
             self.slave.fmi2FreeInstance(self.c)
@@ -116,6 +128,9 @@ SCENARIOS: dict[str, Callable[[Case], None]] = {}
 def scenario(fn: Callable[[Case], None]) -> Callable[[Case], None]:
     SCENARIOS[fn.__name__] = fn
     return fn
+
+
+# --- calling sequence -----------------------------------------------------------------------
 
 
 @scenario
@@ -146,19 +161,21 @@ def wrong_call_sequence(k: Case) -> None:
     k.step(0.0)
 
 
+# --- time: any step, any start ----------------------------------------------------------------
+
+
 @scenario
-def step_size_not_a_whole_number_of_periods(k: Case) -> None:
+def any_step_size_is_accepted_and_bad_ones_change_nothing(k: Case) -> None:
     k.initialised()
-    k.step(0.0, 1.5e-3)
-    k.step(0.0, 0.0)
-    k.step(0.0, -1e-3)
-    k.step(0.0, math.nan)
-    k.step(0.0, math.inf)
-    k.step(0.0, 1e300)
-    k.step(0.0, 0.4e-3)
+    t = 0.0
+    for h in (0.5e-3, 1.5e-3, 16e-3):
+        k.step(t, h)
+        t += h
+    k.values["time_after_steps"] = k.last_successful_time()
+    for h in (0.0, -1e-3, math.nan, math.inf, 1e300):
+        k.step(t, h)
     k.values["time_after_refusals"] = k.last_successful_time()
-    k.step(0.0, 10e-3)                           # a whole number: fine, and nothing had changed
-    k.values["time_after_step"] = k.last_successful_time()
+    k.step(t, 1e-3)                              # and it goes on from there
 
 
 @scenario
@@ -169,23 +186,66 @@ def communication_point_is_not_the_fmus_time(k: Case) -> None:
     k.step(0.0)                                  # the FMU is at 1 ms now
 
 
+def _instants_seen(k: Case, start: float, steps: list[float]) -> None:
+    """q[1] non-finite from the start: the fault code appears at the first doStep holding a
+    sample instant t = k h and not before."""
+    k.set_real(["q[1]"], [math.nan])
+    faults, t = [], start
+    for h in steps:
+        k.step(t, h)
+        faults.append(k.get_integer(["fault"])[0])
+        t += h
+    k.values["faults"] = faults
+    k.values["time"] = k.last_successful_time()
+
+
 @scenario
-def start_time_off_the_period_grid(k: Case) -> None:
+def start_off_the_period_grid_steps_at_the_next_instant(k: Case) -> None:
+    k.initialised(start=0.0005)
+    _instants_seen(k, 0.0005, [0.0005, 0.0005])   # [0.5, 1) ms: no instant; [1, 1.5) ms: the instant 1 ms
+
+
+@scenario
+def times_past_a_million_seconds_step_on_the_same_grid(k: Case) -> None:
+    k.initialised(start=1e6 + 0.0005)
+    _instants_seen(k, 1e6 + 0.0005, [0.0005, 0.0005, 0.0005])
+
+
+@scenario
+def start_time_not_finite(k: Case) -> None:
     k.instantiate()
-    k.call("SetupExperiment", k.c, 0, 0.0, 0.0005, 0, 0.0)
     k.call("SetupExperiment", k.c, 0, 0.0, math.nan, 0, 0.0)
-    k.call("SetupExperiment", k.c, 0, 0.0, 0.002, 0, 0.0)
+    k.call("SetupExperiment", k.c, 0, 0.0, 0.0005, 0, 0.0)
+
+
+# --- stopping faults ----------------------------------------------------------------------------
 
 
 @scenario
-def nan_input(k: Case) -> None:
+def nan_input_stops_the_robot_and_the_run_goes_on(k: Case) -> None:
     k.initialised()
     k.set_real(["q[1]"], [math.nan])
     k.step(0.0)
     k.values["omega"] = k.get_real(OMEGA)
     k.values["fault"] = k.get_integer(["fault"])[0]
     k.values["last_successful_time"] = k.last_successful_time()
-    k.step(H)                                    # step failed: no further step without a rollback
+    k.set_real(["q[1]"], [-0.5])                 # finite again: the next instant is healthy
+    k.step(H)
+    k.values["fault_after"] = k.get_integer(["fault"])[0]
+
+
+@scenario
+def nan_input_ends_the_run_with_on_fault_end(k: Case) -> None:
+    k.initialised(on_fault=END)
+    k.step(0.0, 3 * H)                           # healthy
+    k.set_real(["q[1]"], [math.nan])
+    k.step(3 * H, 5 * H)                         # the fault at the instant 3 ms: the run ends there
+    k.values["omega"] = k.get_real(OMEGA)
+    k.values["fault"] = k.get_integer(["fault"])[0]
+    k.values["terminated"] = k.terminated()
+    k.values["last_successful_time"] = k.last_successful_time()
+    k.step(3 * H)                                # the run has ended: refused
+    k.call("Terminate", k.c)
 
 
 @scenario
@@ -197,10 +257,9 @@ def infinite_parameter(k: Case) -> None:
 
 
 @scenario
-def rollback_after_a_discard(k: Case) -> None:
-    k.initialised()
+def rollback_after_an_ended_run_continues_healthy(k: Case) -> None:
+    k.initialised(on_fault=END, task=1)
     k.step(0.0, 0.5)                             # half a second of the built-in path
-    k.set_integer(["seq"], [2])
     state = fmi2FMUstate()
     k.call("GetFMUstate", k.c, byref(state))
     k.set_real(["q[5]"], [-math.inf])
@@ -209,27 +268,96 @@ def rollback_after_a_discard(k: Case) -> None:
     k.step(0.5)
     k.values["omega"] = k.get_real(OMEGA)
     k.values["fault"] = k.get_integer(["fault"])[0]
+    k.values["terminated"] = k.terminated()
     k.call("FreeFMUstate", k.c, byref(state))
 
 
+# --- the sensor check --------------------------------------------------------------------------
+
+
 @scenario
-def frozen_seq_trips_stale_after_stale_periods(k: Case) -> None:
+def seq_left_alone_never_trips_stale(k: Case) -> None:
     k.initialised()
-    n = 0
-    while k.step(n * H) == 0 and n < 50:        # seq stays at its start value
-        n += 1
-    k.values["discard_at_do_step"] = n
+    for n in range(60):
+        k.step(n * H)
     k.values["fault"] = k.get_integer(["fault"])[0]
 
 
 @scenario
-def frozen_seq_within_a_20_period_step(k: Case) -> None:
+def seq_changed_once_then_frozen_trips_stale_after_stale_periods(k: Case) -> None:
     k.initialised()
-    k.step(0.0, 20 * H)                          # fresh: one step, its command held 20 periods
-    k.step(20 * H, 20 * H)                       # not fresh: the measurement is 20 periods old
+    k.set_integer(["seq"], [1])                  # arms the check; then frozen
+    n = 0
+    while k.step(n * H) == 0 and n < 50:
+        n += 1
+    k.values["warning_at_do_step"] = n
+    k.values["fault"] = k.get_integer(["fault"])[0]
+
+
+@scenario
+def armed_seq_frozen_within_a_20_period_step(k: Case) -> None:
+    k.initialised()
+    k.set_integer(["seq"], [1])
+    k.step(0.0, 20 * H)                          # fresh at 0 ms, held after it: stale inside the step
     k.values["last_successful_time"] = k.last_successful_time()
     k.values["fault"] = k.get_integer(["fault"])[0]
     k.values["omega"] = k.get_real(OMEGA)
+
+
+# --- logging --------------------------------------------------------------------------------------
+
+
+def _a_fault_and_a_wrong_call(k: Case) -> None:
+    """A warning (non-finite value), an event and a warning (the stop), an error (a wrong call)."""
+    k.set_real(["q[1]"], [math.nan])
+    k.step(0.0)
+    k.step(0.5)                                  # not the FMU's time: an error
+
+
+@scenario
+def logging_off_at_instantiation_logs_only_errors(k: Case) -> None:
+    k.initialised(logging_on=0)
+    _a_fault_and_a_wrong_call(k)
+
+
+@scenario
+def logging_on_at_instantiation_logs_the_documented_set(k: Case) -> None:
+    k.initialised(logging_on=1)
+    _a_fault_and_a_wrong_call(k)
+
+
+@scenario
+def set_debug_logging_with_log_events_logs_only_events(k: Case) -> None:
+    k.initialised(logging_on=1)
+    k.call("SetDebugLogging", k.c, 1, 1, (fmi2String * 1)(b"logEvents"))
+    _a_fault_and_a_wrong_call(k)
+
+
+@scenario
+def set_debug_logging_off_silences_every_category(k: Case) -> None:
+    k.initialised(logging_on=1)
+    k.call("SetDebugLogging", k.c, 0, 0, None)
+    _a_fault_and_a_wrong_call(k)
+
+
+@scenario
+def set_debug_logging_with_no_categories_logs_all_of_them(k: Case) -> None:
+    k.initialised(logging_on=0)
+    k.call("SetDebugLogging", k.c, 1, 0, None)
+    _a_fault_and_a_wrong_call(k)
+
+
+@scenario
+def unknown_log_category(k: Case) -> None:
+    k.instantiate()
+    cats = (fmi2String * 1)(b"logEverything")
+    k.call("SetDebugLogging", k.c, 1, 1, cats)
+    cats = (fmi2String * 2)(b"logEvents", b"logCalls")
+    k.call("SetDebugLogging", k.c, 1, 2, cats)
+    k.call("EnterInitializationMode", k.c)       # logCalls on: logged with status OK
+
+
+# --- pointers, references, values -----------------------------------------------------------------
 
 
 @scenario
@@ -302,7 +430,7 @@ def no_memory_callbacks(k: Case) -> None:
 
 
 @scenario
-def bad_value_references_and_outputs(k: Case) -> None:
+def bad_value_references_types_and_outputs(k: Case) -> None:
     k.initialised()
     buf = (fmi2Real * 1)()
     k.call("GetReal", k.c, (fmi2ValueReference * 1)(9999), 1, buf)
@@ -314,25 +442,23 @@ def bad_value_references_and_outputs(k: Case) -> None:
     k.set_integer(["task"], [0])                   # fixed parameter, in step mode
     k.call("GetBoolean", k.c, (fmi2ValueReference * 1)(0), 1, (fmi2Boolean * 1)())
     k.call("GetString", k.c, (fmi2ValueReference * 1)(0), 1, (fmi2String * 1)())
+    k.call("GetReal", k.c, (fmi2ValueReference * 1)(k.vr["seq"]), 1, buf)          # an Integer read as Real
+    k.call("SetInteger", k.c, (fmi2ValueReference * 1)(k.vr["zeta"]), 1, (fmi2Integer * 1)(1))
 
 
 @scenario
-def out_of_range_parameters(k: Case) -> None:
+def out_of_range_parameters_and_counts(k: Case) -> None:
     k.instantiate()
     k.set_integer(["task"], [99])
     k.set_integer(["task"], [-1])
     k.set_integer(["solver"], [3])
+    k.set_integer(["stale_periods"], [0])
+    k.set_integer(["ctl_delay"], [99])
     k.set_integer(["task"], [0])                   # fine before initialisation
-
-
-@scenario
-def unknown_log_category(k: Case) -> None:
-    k.instantiate()
-    cats = (fmi2String * 1)(b"logEverything")
-    k.call("SetDebugLogging", k.c, 1, 1, cats)
-    cats = (fmi2String * 2)(b"logEvents", b"logCalls")
-    k.call("SetDebugLogging", k.c, 1, 2, cats)
-    k.call("EnterInitializationMode", k.c)       # logCalls on: logged with status OK
+    k.set_integer(["stale_periods"], [7])          # a count: an Integer, kept in p
+    k.call("SetupExperiment", k.c, 0, 0.0, 0.0, 0, 0.0)
+    k.call("EnterInitializationMode", k.c)
+    k.values["stale_periods"] = k.get_integer(["stale_periods"])[0]
 
 
 @scenario

@@ -1,19 +1,27 @@
-"""The FMU's files: fmpy's validation, modelDescription.xml from the resolved JSON alone (same
-inputs, same bytes; starts from the task table), sources/ complete, only fmi2* exported."""
+"""The FMUs' files, FMI 2.0 and 3.0: fmpy's validation, modelDescription.xml from the resolved JSON
+alone (same inputs, same bytes; starts from the task table), what the XML declares (types,
+counts, descriptions, dependencies, flags, GUID), documentation/, sources/ complete, only fmi2* or
+fmi3* exported, and an export that leaves nothing but the .fmu."""
 
 from __future__ import annotations
 
 import copy
 import json
+import re
 import subprocess
+import uuid
 import zipfile
 
+import numpy as np
+import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from pcvcc.codegen import fmu_xml
-from pcvcc.codegen.fmu import export_fmu
-from pcvcc.controller.params import ParamLayout, task_parameters
+from pcvcc.cli import main
+from pcvcc.codegen import fmu_doc, fmu_header, fmu_layout, fmu_xml
+from pcvcc.codegen.fmu import export_fmu, fmi_headers_dir
+from pcvcc.controller.params import COUNTS, ParamLayout, task_parameters
+from pcvcc.controller.step import FAULT_BITS, FAULT_WORDS, STOPPING_FAULTS
 from pcvcc.tasks.robots import initial_configuration
 
 
@@ -21,83 +29,200 @@ def _resolved(c_model, config) -> dict:
     return json.loads((c_model.generated_root / config.name / f"{config.name}_resolved.json").read_text())
 
 
-def test_fmpy_validation_finds_no_problem(fmu_model):
-    assert validate_fmu(str(fmu_model.path)) == []
+def _md(fmu):
+    return read_model_description(str(fmu.path))
 
 
-def test_model_description_is_rendered_byte_identical_and_is_the_one_in_the_fmu(c_model, config, fmu_model):
+def test_fmpy_validation_finds_no_problem(any_fmu):
+    assert validate_fmu(str(any_fmu.path)) == []
+
+
+def test_model_description_header_and_documentation_are_rendered_byte_identical_and_are_the_fmus(
+        c_model, config, any_fmu):
     resolved = _resolved(c_model, config)
-    first = fmu_xml.render_model_description(resolved)
-    assert fmu_xml.render_model_description(copy.deepcopy(resolved)) == first
-    with zipfile.ZipFile(fmu_model.path) as zf:
+    fmi = any_fmu.fmi
+    first = fmu_xml.render_model_description(resolved, fmi)
+    assert fmu_xml.render_model_description(copy.deepcopy(resolved), fmi) == first
+    with zipfile.ZipFile(any_fmu.path) as zf:
         assert zf.read("modelDescription.xml").decode() == first
-        assert zf.read("sources/pcvcc_fmu_config.h").decode() == fmu_xml.render_fmu_header(resolved)
-    assert fmu_model.guid in first and "generationDateAndTime" not in first
+        assert zf.read("sources/pcvcc_fmu_config.h").decode() == fmu_header.render_fmu_header(resolved, fmi)
+        assert zf.read("documentation/index.html").decode() == fmu_doc.render_documentation(resolved, fmi)
+    assert any_fmu.guid in first and "generationDateAndTime" not in first and f'fmiVersion="{fmi}.0"' in first
 
 
-def test_a_second_export_of_the_same_inputs_gives_the_same_bytes(c_model, config, fmu_model, tmp_path):
-    again = export_fmu(c_model.generated_root / config.name, tmp_path / "again.fmu", name=config.name,
-                       build_dir=tmp_path / "stage")
-    assert again.rebuilt and again.guid == fmu_model.guid
-    assert again.path.read_bytes() == fmu_model.path.read_bytes()
-    up_to_date = export_fmu(c_model.generated_root / config.name, tmp_path / "again.fmu", name=config.name,
-                            build_dir=tmp_path / "stage")
-    assert not up_to_date.rebuilt
+def test_a_second_export_of_the_same_inputs_gives_the_same_bytes_and_an_up_to_date_one_is_kept(
+        c_model, config, any_fmu, tmp_path):
+    gen = c_model.generated_root / config.name
+    again = export_fmu(gen, tmp_path / "again.fmu", name=config.name, fmi=any_fmu.fmi)
+    assert again.rebuilt and again.guid == any_fmu.guid
+    assert again.path.read_bytes() == any_fmu.path.read_bytes()
+    assert not export_fmu(gen, tmp_path / "again.fmu", name=config.name, fmi=any_fmu.fmi).rebuilt
+    # the export staged nothing beside the .fmu (a temporary folder, a rename onto the target)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["again.fmu"]
 
 
-def test_guid_is_a_hash_of_the_resolved_data(c_model, config):
+def test_pcvcc_fmu_leaves_only_the_fmu_in_its_folder_and_says_which_version(tmp_path, capsys):
+    out = tmp_path / "out" / "controller.fmu"
+    assert main(["fmu", "--fmi", "3", "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.parent.iterdir()) == ["controller.fmu"]
+    assert "(FMI 3.0, written" in capsys.readouterr().out
+    assert read_model_description(str(out)).fmiVersion == "3.0"
+
+
+def test_an_fmi_version_not_offered_is_one_line_exit_2(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["fmu", "--fmi", "1"])
+    assert exc.value.code == 2 and "invalid choice: 1" in capsys.readouterr().err
+
+
+def test_guid_is_an_rfc_4122_uuid_hashed_from_the_resolved_data(c_model, config):
     resolved = _resolved(c_model, config)
-    changed = copy.deepcopy(resolved)
-    changed["tasks"][0]["params"]["pcvcc"][0] += 1.0
-    assert fmu_xml.fmu_guid(resolved) == fmu_xml.fmu_guid(copy.deepcopy(resolved))
-    assert fmu_xml.fmu_guid(changed) != fmu_xml.fmu_guid(resolved)
+    for fmi in (2, 3):
+        guid = fmu_layout.fmu_guid(resolved, fmi)
+        parsed = uuid.UUID(guid.strip("{}"))
+        assert guid == "{" + str(parsed) + "}" and parsed.version == 5 and parsed.variant == uuid.RFC_4122
+        assert fmu_layout.fmu_guid(copy.deepcopy(resolved), fmi) == guid
+        changed = copy.deepcopy(resolved)
+        changed["tasks"][0]["params"]["pcvcc"][0] += 1.0
+        assert fmu_layout.fmu_guid(changed, fmi) != guid
+    assert fmu_layout.fmu_guid(resolved, 2) != fmu_layout.fmu_guid(resolved, 3)
 
 
-def test_variables_are_structured_with_units_and_the_default_tasks_start_values(fmu_model, config):
-    md = read_model_description(str(fmu_model.path))
+def test_start_values_are_the_default_tasks_and_the_path_inputs_hold_the_hands_at_the_start(any_fmu, config, robot):
+    md = _md(any_fmu)
     by_name = {v.name: v for v in md.modelVariables}
     task = config.task("ok-straight")
     q0 = initial_configuration(config, task.initial)
     p0 = task_parameters(config, task)
-    nq, n = len(q0), config.n_omega
-    assert [float(by_name[f"q[{i + 1}]"].start) for i in range(nq)] == list(q0)
-    names = ParamLayout.for_arms(config.m).scalar_names()
-    assert [float(by_name[name].start) for name in names] == list(p0)
-    assert all(by_name[name].causality == "parameter" and by_name[name].variability == "tunable" for name in names)
-    assert by_name["theta_lp[1]"].unit == "rad" and by_name["zeta"].unit == "1/s" and by_name["q[1]"].unit == "m"
-    assert all(by_name[f"omega[{i + 1}]"].causality == "output" for i in range(n))
-    assert by_name["omega[3]"].unit == "rad/s" and by_name["track_err"].unit == "m"
-    assert by_name["fault"].type == "Integer" and by_name["seq"].type == "Integer"
-    assert by_name["seq"].causality == "input" and by_name["task"].variability == "fixed"
-    assert int(by_name["task"].start) == 1 + list(config.tasks).index("ok-straight")
-    assert all(v.description for v in md.modelVariables)
-    outputs = {u.variable.name for u in md.outputs}
-    assert outputs == {f"omega[{i + 1}]" for i in range(n)} | {f"active[{i + 1}]" for i in range(n)} | {
-        "track_err", "fault"}
-    cs = md.coSimulation
-    assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate and cs.modelIdentifier == fmu_model.model_identifier
+    r0 = np.asarray(robot.r(q0)).ravel()
+
+    def starts(name: str, n: int) -> list[float]:
+        if any_fmu.fmi == 3 or n == 1:
+            return [float(x) for x in str(by_name[name].start).split()]
+        return [float(by_name[f"{name}[{i + 1}]"].start) for i in range(n)]
+
+    assert starts("q", len(q0)) == list(q0)
+    assert starts("r_p", 6) == list(r0) and starts("dr_p", 6) == [0.0] * 6
+    for f in ParamLayout.for_arms(config.m).fields:
+        assert starts(f.name, f.size) == list(p0[f.offset:f.offset + f.size]), f.name
+    assert int(by_name["task"].start) == 0 and int(by_name["seq"].start) == 0
+    assert float(md.defaultExperiment.stopTime) == task.duration
     assert float(md.defaultExperiment.stepSize) == 1.0 / config.rate_hz
 
 
-def test_sources_hold_every_listed_file_and_the_headers_but_no_fmi_headers(fmu_model):
-    md = read_model_description(str(fmu_model.path))
-    listed = md.buildConfigurations[0].sourceFileSets[0].sourceFiles
-    with zipfile.ZipFile(fmu_model.path) as zf:
+def test_task_solver_and_on_fault_are_enumerations_and_counts_are_integers(any_fmu, config):
+    md = _md(any_fmu)
+    by_name = {v.name: v for v in md.modelVariables}
+    types = {t.name: [(i.name, int(i.value)) for i in t.items] for t in md.typeDefinitions}
+    assert types["Task"] == [("inputs", 0)] + [(name, i + 1) for i, name in enumerate(config.tasks)]
+    assert types["Solver"] == [("auto", 0), ("tracking", 1), ("adjust", 2)]
+    assert types["OnFault"] == [("continue", 0), ("end", 1)]
+    for name, kind in (("task", "Task"), ("solver", "Solver"), ("on_fault", "OnFault")):
+        v = by_name[name]
+        assert v.type == "Enumeration" and v.declaredType.name == kind and v.variability == "fixed", name
+    integer = "Integer" if any_fmu.fmi == 2 else "Int32"
+    for name in COUNTS:
+        assert by_name[name].type == integer and by_name[name].causality == "parameter", name
+    assert int(by_name["stale_periods"].min) == 1 and int(by_name["ctl_delay"].max) == config.max_delay_periods
+    assert by_name["seq"].type == integer and by_name["fault"].type == integer
+
+
+def test_every_description_is_distinct_and_says_what_it_is(any_fmu, config):
+    md = _md(any_fmu)
+    descriptions = [v.description for v in md.modelVariables]
+    assert all(descriptions) and len(set(descriptions)) == len(descriptions)
+    by_name = {v.name: v for v in md.modelVariables}
+    low, high = ("theta_min[1]", "theta_max[1]") if any_fmu.fmi == 2 else ("theta_min", "theta_max")
+    assert by_name[low].description.startswith("lower") and by_name[high].description.startswith("upper")
+    fault = by_name["fault"].description
+    for name, bit in FAULT_BITS.items():  # each bit named in words, and the stopping ones listed
+        assert f"{bit} {FAULT_WORDS[name]}" in fault
+    stopping = ", ".join(str(b) for b in sorted(FAULT_BITS.values()) if b & STOPPING_FAULTS)
+    assert f"any of {stopping} is set" in fault and "bits 125" not in fault
+    assert "r_p and dr_p are then unused" in by_name["task"].description
+    assert "arms the check" in by_name["seq"].description
+
+
+def test_no_output_depends_directly_on_an_input(any_fmu, config):
+    md = _md(any_fmu)
+    n = config.n_omega
+    names = {u.variable.name for u in md.outputs}
+    if any_fmu.fmi == 2:
+        assert names == {f"omega[{i + 1}]" for i in range(n)} | {f"active[{i + 1}]" for i in range(n)} | {
+            "track_err", "fault"}
+    else:
+        assert names == {"omega", "active", "track_err", "fault"}
+    assert all(u.dependencies == [] for u in md.outputs)
+    assert {u.variable.name for u in md.initialUnknowns} == names
+    assert all(u.dependencies == [] for u in md.initialUnknowns)
+
+
+def test_fmi3_keeps_vectors_as_arrays_and_has_its_independent_variable(fmu3_model, config):
+    by_name = {v.name: v for v in _md(fmu3_model).modelVariables}
+    for name, n in (("q", config.nq), ("r_p", 6), ("dr_p", 6), ("omega", config.n_omega), ("active", config.n_omega),
+                    ("s", 6), ("theta_min", 2 * config.m)):
+        assert [int(d.start) for d in by_name[name].dimensions] == [n], name
+    assert by_name["omega"].unit == "rad/s" and by_name["r_p"].unit == "m" and by_name["q"].unit is None
+    assert by_name["time"].causality == "independent" and by_name["time"].type == "Float64"
+
+
+def test_capability_flags_say_what_the_fmu_does(any_fmu, config):
+    cs = _md(any_fmu).coSimulation
+    assert cs.canHandleVariableCommunicationStepSize and cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
+    assert not cs.canInterpolateInputs and not cs.canRunAsynchronuously
+    if any_fmu.fmi == 3:   # it steps at fixed instants, has no Event Mode, and may return early (on_fault = end)
+        assert float(cs.fixedInternalStepSize) == 1.0 / config.rate_hz
+        assert not cs.hasEventMode and cs.mightReturnEarlyFromDoStep and not cs.providesIntermediateUpdate
+    assert cs.maxOutputDerivativeOrder == 0 and not cs.canBeInstantiatedOnlyOncePerProcess
+    assert cs.modelIdentifier == any_fmu.model_identifier
+
+
+def test_documentation_names_every_variable_with_its_unit_and_how_to_drive_the_fmu(any_fmu):
+    md = _md(any_fmu)
+    with zipfile.ZipFile(any_fmu.path) as zf:
+        html = zf.read("documentation/index.html").decode()
+    for v in md.modelVariables:
+        assert f"<code>{v.name}" in html, v.name
+    assert "<td>rad/s</td>" in html and "<td>m</td>" in html
+    for text in ("A sampled controller", "The sensor check", "on_fault = end", "Only enabled categories log"):
+        assert text in html
+
+
+def test_sources_hold_every_listed_file_and_the_headers_but_no_fmi_headers(any_fmu):
+    with zipfile.ZipFile(any_fmu.path) as zf:
         names = set(zf.namelist())
-    # the generated controller and paths, the runtime the harness uses too, and the wrapper
-    assert listed == ["sim_controller.c", "sim_paths.c", "pcvcc_runtime.c", "fmu2.c"]
+        if any_fmu.fmi == 2:
+            listed = _md(any_fmu).buildConfigurations[0].sourceFileSets[0].sourceFiles
+        else:
+            build = zf.read("sources/buildDescription.xml").decode()
+            listed = re.findall(r'<SourceFile name="([^"]+)"/>', build)
+    wrapper = "fmu2.c" if any_fmu.fmi == 2 else "fmu3.c"
+    # the generated controller and paths, the runtime the harness uses too, the FMU core, the wrapper
+    assert listed == ["sim_controller.c", "sim_paths.c", "pcvcc_runtime.c", "pcvcc_fmu.c", wrapper]
     assert {f"sources/{f}" for f in listed} <= names
     assert {"sources/sim_config.h", "sources/sim_controller.h", "sources/sim_paths.h", "sources/pcvcc_model.h",
-            "sources/pcvcc_runtime.h", "sources/pcvcc_fmu_config.h"} <= names
-    assert not any("fmi2Functions" in n for n in names)
-    assert f"binaries/linux64/{fmu_model.model_identifier}.so" in names
+            "sources/pcvcc_runtime.h", "sources/pcvcc_fmu.h", "sources/pcvcc_fmu_config.h"} <= names
+    assert not any("fmi2Functions" in n or "fmi3Functions" in n for n in names)
+    platform = "linux64" if any_fmu.fmi == 2 else "x86_64-linux"
+    assert f"binaries/{platform}/{any_fmu.model_identifier}.so" in names
 
 
-def test_the_binary_exports_only_fmi2_functions(fmu_model, tmp_path):
-    with zipfile.ZipFile(fmu_model.path) as zf:
+def _exported_symbols(fmu, tmp_path) -> list[str]:
+    with zipfile.ZipFile(fmu.path) as zf:
         zf.extractall(tmp_path)
-    so = tmp_path / "binaries" / "linux64" / f"{fmu_model.model_identifier}.so"
+    so = next(tmp_path.glob(f"binaries/*/{fmu.model_identifier}.so"))
     done = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True, check=True)
-    symbols = [line.split()[-1] for line in done.stdout.splitlines() if line.split()[1] in ("T", "D", "B", "R")]
+    return [line.split()[-1] for line in done.stdout.splitlines() if line.split()[1] in ("T", "D", "B", "R")]
+
+
+def test_the_fmi2_binary_exports_only_fmi2_functions(fmu_model, tmp_path):
+    symbols = _exported_symbols(fmu_model, tmp_path)
     assert symbols and all(s.startswith("fmi2") for s in symbols), symbols
     assert {"fmi2Instantiate", "fmi2DoStep", "fmi2GetFMUstate", "fmi2SerializeFMUstate"} <= set(symbols)
+
+
+def test_the_fmi3_binary_exports_every_function_of_fmi3functions_h_and_nothing_else(fmu3_model, tmp_path):
+    declared = set(re.findall(r"FMI3_Export\s+fmi3\w+TYPE\s+(fmi3\w+);",
+                              (fmi_headers_dir(3) / "fmi3Functions.h").read_text()))
+    assert len(declared) > 70
+    assert set(_exported_symbols(fmu3_model, tmp_path)) == declared
