@@ -13,7 +13,8 @@ by t_{n+1}. With a communication point at every sample instant (the default, or 
 that hit them) the run is the C harness's loop bit for bit. The task's path is the FMU's built-in
 one (parameter `task`), so the FMU runs the same generated path as the C harness.
 
-One log row per communication point, the same columns as the other backends. With on_fault =
+One log row per communication point, the same columns as the other backends (between the world's
+sample instants, the state and path of the last one). With on_fault =
 "end" a stopping fault ends the run at its doStep (meta["stopped"]); the default, "continue",
 runs to the end with the robot stopped while the fault lasts, as the harness does.
 """
@@ -160,7 +161,8 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
                     q_meas, seq = world.read()
                     k_read = k_world
                 q = world.q
-                r_p = np.asarray(setup.path(t_n)[0]).ravel()
+                # the plant is sampled: between its instants a row holds the last instant's state and path
+                r_p = np.asarray(setup.path(k_world * h)[0]).ravel()
                 s = slave.get("s", 6)   # the state the step at t_n starts from
                 slave.set("q", q_meas)
                 slave.set("seq", seq)
