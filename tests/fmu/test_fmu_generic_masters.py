@@ -2,8 +2,9 @@
 libcosim (libcosimpy, the Open Simulation Platform's engine) with nothing connected run the
 default experiment to its stop time; a scripted input with a stopping fault (NaN into q at
 t = 0.1 s) goes on with omega = 0 (on_fault = continue, the default) in both masters, and with
-on_fault = end fmpy's result ends at the fault. The FMI 3.0 FMU ends its run through
-terminateSimulation, early when the importer allows it."""
+on_fault = end fmpy's result ends at the fault; libcosim's outputs are fmpy's, bit for bit, for the
+same inputs. The FMI 3.0 FMU ends its run through terminateSimulation, early when the importer
+allows it."""
 
 from __future__ import annotations
 
@@ -166,3 +167,34 @@ def test_libcosim_with_a_nan_at_0_1s_goes_on_with_omega_zero_without_an_error(li
     status = execution.status()
     assert status.current_time == _ns(0.3) and status.state == CosimExecutionState.STOPPED.value
     assert observer.last_integer_values(index, [vr["fault"]]) == [0]
+
+
+def test_libcosim_and_fmpy_give_bit_identical_outputs_for_the_same_inputs(libcosim, fmu_model, config, robot,
+                                                                           tmp_path):
+    # the path inputs 5 mm off the hands, q[1] drifting: both masters set the same values at t_k = k h
+    from pcvcc.tasks.robots import initial_configuration
+
+    steps = 300
+    vr = {v.name: v.valueReference for v in read_model_description(str(fmu_model.path)).modelVariables}
+    q0 = initial_configuration(config, config.task("ok-straight").initial)
+    r_p1 = float(np.asarray(robot.r(q0)).ravel()[0]) + 0.005
+    q1 = [float(q0[0] + 1e-5 * k) for k in range(steps + 1)]
+    with open(tmp_path / "in.csv", "w") as fh:
+        fh.write("time,q[1]\n")
+        fh.writelines(f"{float(k * H)!r},{q1[k]!r}\n" for k in range(steps + 1))
+    names = [f"omega[{i + 1}]" for i in range(14)] + ["track_err"]
+    result = simulate_fmu(str(fmu_model.path), input=read_csv(str(tmp_path / "in.csv")), output_interval=H,
+                          stop_time=steps * H, start_values={"r_p[1]": r_p1}, output=names + ["fault"])
+    by_fmpy = np.column_stack([result[n] for n in names + ["fault"]])[1:]   # row k + 1: doStep(t_k)'s outputs
+
+    execution, index, observer, manipulator = _execution(fmu_model.path)
+    assert execution.real_initial_value(index, vr["r_p[1]"], r_p1)
+    rows = []
+    for k in range(steps):
+        manipulator.slave_real_values(index, [vr["q[1]"]], [q1[k]])
+        assert execution.step()
+        rows.append(observer.last_real_values(index, [vr[n] for n in names])
+                    + observer.last_integer_values(index, [vr["fault"]]))
+    by_libcosim = np.array(rows, dtype=float)
+    assert np.max(np.abs(by_fmpy[:, :14])) > 0   # the robot is commanded to move
+    np.testing.assert_array_equal(by_libcosim, by_fmpy)
