@@ -14,6 +14,7 @@ from xml.sax.saxutils import quoteattr
 
 from pcvcc import __version__
 from pcvcc.codegen import fmu_layout as fl
+from pcvcc.codegen.fmu_header import CONFIG_HEADER
 from pcvcc.codegen.header import MODEL_HEADER, c_double
 
 WRAPPERS = {2: "fmu2.c", 3: "fmu3.c"}
@@ -32,8 +33,6 @@ def source_files(resolved: dict[str, Any], fmi: int = 2) -> list[str]:
 def header_files(resolved: dict[str, Any]) -> list[str]:
     """The headers that sources/ also holds: the model's generated ones, the runtime's and the
     core's, and the rendered pcvcc_fmu_config.h."""
-    from pcvcc.codegen.fmu_header import CONFIG_HEADER
-
     name = resolved["model"]["name"]
     return sorted(list(resolved["headers"]) + [f"{name}_config.h", MODEL_HEADER, *CORE_HEADERS, CONFIG_HEADER])
 

@@ -142,7 +142,7 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
     tol = TIME_TOLERANCE * h
     path = exported.path if fmu is None else Path(fmu).resolve()
     rows, stopped = [], None
-    with FmuSlave(path, logger=messages) as slave:
+    with FmuSlave(path, logger=messages, logging_on=True) as slave:
         if fmu is not None:
             fmi = slave.fmi
             if slave.guid != fmu_guid(resolved, fmi):

@@ -126,6 +126,18 @@ def test_a_do_step_of_k_periods_equals_k_one_period_steps_with_the_inputs_held(a
         assert moved   # the outputs compared are not all zeros
 
 
+def test_with_on_fault_end_the_run_ends_at_the_first_stop_with_its_message(config, c_model, fmu_model):
+    # the paper's law on a measurement two periods old oscillates and is stopped at about 0.12 s
+    late = setup_task(config, "ok-straight", plant="delay2-uncompensated")
+    log = run_fmu(late, on_fault="end", generated_root=c_model.generated_root, fmu_path=fmu_model.path)
+    go_on = run_fmu(late, generated_root=c_model.generated_root, fmu_path=fmu_model.path)
+    n = log.data.shape[0]
+    assert n < 1000 and log.col("fault")[-1] and not np.any(log.col("fault")[:-1].astype(int) & STOPPING_FAULTS)
+    assert "the FMU ends the run there (on_fault = end)" in log.meta["stopped"]
+    assert go_on.data.shape[0] == 10001 and "stopped" not in go_on.meta
+    assert go_on.data[:n].tobytes() == log.data.tobytes()   # the same run up to the stop
+
+
 def test_long_communication_steps_run_to_the_end(setup, c_model, fmu_model):
     # the FMU accepts them; the plant sees only each step's last command (see the README for how
     # the loop then tracks, and for a model generated at the master's rate instead)
