@@ -40,6 +40,9 @@ def render_documentation(resolved: dict[str, Any], fmi: int = 2) -> str:
                         for i in t.items)
         types.append(f"<h3><code>{e(t.name)}</code>: {e(t.description)}</h3><ul>{items}</ul>")
     cats = "".join(f"<li><code>{e(c)}</code>: {e(text)}</li>" for _, c, text in fl.LOG_CATEGORIES)
+    setdebug = ("loggingOn true leaves exactly those on (FMI 2.0 2.1.5: only the listed categories are output) and "
+                "false switches those off" if fmi == 2 else
+                "loggingOn true switches those on and false those off, the others as they were (FMI 3.0 2.3.1)")
     status = ("doStep returns <code>fmi2Discard</code>, <code>fmi2GetBooleanStatus(fmi2Terminated)</code> is true "
               "and <code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code> is the fault's instant"
               if fmi == 2 else
@@ -82,9 +85,9 @@ age, and <code>stale_periods</code> periods without a fresh one stop the robot (
 <code>on_fault = continue</code> (the default) the run goes on with omega = 0 while a stopping fault lasts and
 the doStep in which it begins returns a warning; with <code>on_fault = end</code> the FMU ends the run at the
 fault's sample instant: {status}.</li>
-<li><b>Logging.</b> Only enabled categories log. Instantiation enables {', '.join(fl.LOGGING_OFF)}, or with
-loggingOn {', '.join(fl.LOGGING_ON)}; SetDebugLogging with no categories switches all of them, with categories
-exactly those.<ul>{cats}</ul></li>
+<li><b>Logging.</b> Only enabled categories log. Instantiation with loggingOn false enables none (the FMU
+then never calls the logger, errors included), with loggingOn true {', '.join(fl.logging_on_categories(fmi))}.
+SetDebugLogging with no categories switches all of them on or off; with categories, {setdebug}.<ul>{cats}</ul></li>
 <li><b>State.</b> FMU states can be got, set and serialised (a rollback repeats a run bit for bit); several
 instances may live in one process.</li>
 </ul>

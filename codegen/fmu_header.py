@@ -68,11 +68,11 @@ def render_fmu_header(resolved: dict[str, Any], fmi: int = 2) -> str:
                    "a sample instant this close to a communication point is at it [periods]"),
            _define("PCVCC_FMU_GRID_PERIODS", c_double(float(fl.GRID_PERIODS)),
                    "the period grid is exact up to this many periods"),
-           "", "/* Log categories of modelDescription.xml, in its order, and the ones instantiation enables */",
+           "", "/* Log categories of modelDescription.xml, in its order, and the ones loggingOn enables */",
            _define("PCVCC_FMU_N_CATEGORIES", str(len(keys)))]
     out += [_define(f"PCVCC_FMU_CAT_{key}", str(i)) for i, key in enumerate(keys)]
-    out += [_define("PCVCC_FMU_CATEGORIES_LOGGING_OFF", f"({mask(fl.LOGGING_OFF)})"),
-            _define("PCVCC_FMU_CATEGORIES_LOGGING_ON", f"({mask(fl.LOGGING_ON)})"),
+    out += [_define("PCVCC_FMU_CATEGORIES_LOGGING_ON", f"({mask(fl.logging_on_categories(fmi))})",
+                    "what instantiation with loggingOn enables (without: none)"),
             "static const char *const pcvcc_fmu_categories[PCVCC_FMU_N_CATEGORIES] = {"]
     out += [f"  {c_string(cat)}," for _, cat, _ in fl.LOG_CATEGORIES]
     out += ["};", "",

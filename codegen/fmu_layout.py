@@ -36,8 +36,8 @@ TIME_TOLERANCE = 1e-3
 # The period grid t = k h is exact up to 2^52 periods (k + 0.5 is still a double apart from k).
 GRID_PERIODS = 2 ** 52
 
-# Log categories (FMI 2.0 2.2.4, FMI 3.0 2.4.4: the standard names where one applies), which of
-# them instantiation enables with loggingOn false and true, and the key the wrapper knows each by.
+# Log categories (FMI 2.0 2.2.4, FMI 3.0 2.4.5: the standard names where one applies) and the key
+# the wrapper knows each by.
 LOG_CATEGORIES = (
     ("WARNING", "logStatusWarning", "calls that return a warning: a non-finite value set, a stopping fault "
                                     "beginning with on_fault = continue"),
@@ -48,8 +48,15 @@ LOG_CATEGORIES = (
                             "the FMU ended the run"),
     ("CALLS", "logCalls", "every FMI call (debug)"),
 )
-LOGGING_OFF = ("logStatusError",)
-LOGGING_ON = ("logStatusWarning", "logStatusDiscard", "logStatusError", "logEvents")
+
+
+
+def logging_on_categories(fmi: int) -> tuple[str, ...]:
+    """The categories instantiation enables with loggingOn true (with false, none: FMI 2.0.3 2.1.5,
+    FMI 3.0 2.3.1 "the logMessage callback function must not be called"). FMI 3.0 says all of them;
+    FMI 2.0 leaves the set to the FMU, and pcvcc's leaves out logCalls, which logs every call."""
+    names = tuple(name for _, name, _ in LOG_CATEGORIES)
+    return names if fmi == 3 else tuple(n for n in names if n != "logCalls")
 
 # Unit name -> SI base-unit exponents (<BaseUnit>); "1" is dimensionless.
 SI_UNITS: dict[str, dict[str, int]] = {

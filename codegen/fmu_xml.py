@@ -76,13 +76,12 @@ def _units(variables: list[fl.Variable], indent: str) -> list[str]:
     return out + [f"{indent}</UnitDefinitions>"]
 
 
-def _categories_and_experiment(resolved: dict[str, Any]) -> list[str]:
+def _categories_and_experiment(resolved: dict[str, Any], fmi: int) -> list[str]:
     a = quoteattr
-    on, off = set(fl.LOGGING_ON), set(fl.LOGGING_OFF)
+    on = set(fl.logging_on_categories(fmi))
     out = ["  <LogCategories>"]
     for _, cat, text in fl.LOG_CATEGORIES:
-        when = ("on at instantiation" if cat in off else
-                "on at instantiation with loggingOn" if cat in on else "off at instantiation")
+        when = "on from instantiation with loggingOn" if cat in on else "on only when SetDebugLogging enables it"
         out.append(f"    <Category name={a(cat)} description={a(f'{text} ({when})')}/>")
     _, task = fl.default_task(resolved)
     out += ["  </LogCategories>",
@@ -122,7 +121,7 @@ def _fmi2(resolved: dict[str, Any]) -> str:
                 for i in t.items]
         out += ["      </Enumeration>", "    </SimpleType>"]
     out.append("  </TypeDefinitions>")
-    out += _categories_and_experiment(resolved)
+    out += _categories_and_experiment(resolved, 2)
     out.append("  <ModelVariables>")
     for v in variables:
         attrs = [f"name={a(v.name)}", f"valueReference=\"{v.vr}\"", f"description={a(v.description)}",
@@ -185,7 +184,7 @@ def _fmi3(resolved: dict[str, Any]) -> str:
                 for i in t.items]
         out.append("    </EnumerationType>")
     out.append("  </TypeDefinitions>")
-    out += _categories_and_experiment(resolved)
+    out += _categories_and_experiment(resolved, 3)
     out.append("  <ModelVariables>")
     for v in variables:
         attrs = [f"name={a(v.name)}", f"valueReference=\"{v.vr}\"", f"description={a(v.description)}",

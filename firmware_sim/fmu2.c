@@ -78,34 +78,35 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
   const char *name = instanceName && instanceName[0] ? instanceName : "?";
   const char *error = pcvcc_fmu_categories[PCVCC_FMU_CAT_ERROR];
   char text[MESSAGE_SIZE];
+  const fmi2CallbackFunctions *report = loggingOn ? functions : NULL; /* without loggingOn: no logging at all */
   Instance *in;
   (void)fmuResourceLocation; /* the FMU has no resources */
   (void)visible;
   if (!functions) return NULL; /* no logger to report to */
   if (!instanceName || !instanceName[0]) {
-    emit2(functions, name, FMU_ERROR, error, "fmi2Instantiate: instanceName is NULL or empty");
+    emit2(report, name, FMU_ERROR, error, "fmi2Instantiate: instanceName is NULL or empty");
     return NULL;
   }
   if (fmuType != fmi2CoSimulation) {
     snprintf(text, sizeof text, "fmi2Instantiate: %s offers Co-Simulation only (fmuType %d is not fmi2CoSimulation)",
              PCVCC_FMU_MODEL_IDENTIFIER, (int)fmuType);
-    emit2(functions, name, FMU_ERROR, error, text);
+    emit2(report, name, FMU_ERROR, error, text);
     return NULL;
   }
   if (!fmuGUID || strcmp(fmuGUID, PCVCC_FMU_GUID) != 0) {
     snprintf(text, sizeof text, "fmi2Instantiate: GUID %s does not match this binary's %s (another build's "
              "modelDescription.xml?)", fmuGUID ? fmuGUID : "(NULL)", PCVCC_FMU_GUID);
-    emit2(functions, name, FMU_ERROR, error, text);
+    emit2(report, name, FMU_ERROR, error, text);
     return NULL;
   }
   if (!functions->allocateMemory || !functions->freeMemory) {
-    emit2(functions, name, FMU_ERROR, error, "fmi2Instantiate: the callbacks allocateMemory and freeMemory are "
+    emit2(report, name, FMU_ERROR, error, "fmi2Instantiate: the callbacks allocateMemory and freeMemory are "
           "required");
     return NULL;
   }
   in = (Instance *)functions->allocateMemory(1, sizeof(Instance));
   if (!in) {
-    emit2(functions, name, FMU_ERROR, error, "fmi2Instantiate: out of memory");
+    emit2(report, name, FMU_ERROR, error, "fmi2Instantiate: out of memory");
     return NULL;
   }
   memset(in, 0, sizeof *in);

@@ -81,6 +81,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
   const char *error = pcvcc_fmu_categories[PCVCC_FMU_CAT_ERROR];
+  const fmi3LogMessageCallback report = loggingOn ? logMessage : NULL; /* without loggingOn: no logging at all */
   Instance *in;
   (void)resourcePath; /* the FMU has no resources */
   (void)visible;
@@ -88,24 +89,24 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
   (void)nRequiredIntermediateVariables;
   (void)intermediateUpdate;
   if (!instanceName || !instanceName[0]) {
-    if (logMessage) logMessage(instanceEnvironment, fmi3Error, error, "fmi3InstantiateCoSimulation: instanceName is "
+    if (report) report(instanceEnvironment, fmi3Error, error, "fmi3InstantiateCoSimulation: instanceName is "
                                "NULL or empty");
     return NULL;
   }
   if (!instantiationToken || strcmp(instantiationToken, PCVCC_FMU_GUID) != 0) {
-    if (logMessage) logMessage(instanceEnvironment, fmi3Error, error, "fmi3InstantiateCoSimulation: the "
+    if (report) report(instanceEnvironment, fmi3Error, error, "fmi3InstantiateCoSimulation: the "
                                "instantiationToken does not match this binary's " PCVCC_FMU_GUID " (another build's "
                                "modelDescription.xml?)");
     return NULL;
   }
   if (eventModeUsed) {
-    if (logMessage) logMessage(instanceEnvironment, fmi3Error, error, "fmi3InstantiateCoSimulation: eventModeUsed "
+    if (report) report(instanceEnvironment, fmi3Error, error, "fmi3InstantiateCoSimulation: eventModeUsed "
                                "is true, but " NO_EVENT_MODE);
     return NULL;
   }
   in = (Instance *)calloc(1, sizeof(Instance));
   if (!in) {
-    if (logMessage) logMessage(instanceEnvironment, fmi3Error, error, "fmi3InstantiateCoSimulation: out of memory");
+    if (report) report(instanceEnvironment, fmi3Error, error, "fmi3InstantiateCoSimulation: out of memory");
     return NULL;
   }
   in->magic = INSTANCE_MAGIC;
@@ -126,8 +127,7 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
   (void)instantiationToken;
   (void)resourcePath;
   (void)visible;
-  (void)loggingOn;
-  if (logMessage) logMessage(instanceEnvironment, fmi3Error, pcvcc_fmu_categories[PCVCC_FMU_CAT_ERROR],
+  if (logMessage && loggingOn) logMessage(instanceEnvironment, fmi3Error, pcvcc_fmu_categories[PCVCC_FMU_CAT_ERROR],
                              "fmi3InstantiateModelExchange: " CS_ONLY);
   return NULL;
 }
@@ -142,11 +142,10 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
   (void)instantiationToken;
   (void)resourcePath;
   (void)visible;
-  (void)loggingOn;
   (void)clockUpdate;
   (void)lockPreemption;
   (void)unlockPreemption;
-  if (logMessage) logMessage(instanceEnvironment, fmi3Error, pcvcc_fmu_categories[PCVCC_FMU_CAT_ERROR],
+  if (logMessage && loggingOn) logMessage(instanceEnvironment, fmi3Error, pcvcc_fmu_categories[PCVCC_FMU_CAT_ERROR],
                              "fmi3InstantiateScheduledExecution: " CS_ONLY);
   return NULL;
 }

@@ -94,7 +94,7 @@ void fmu_init(fmu_core *c, const char *name, int logging_on, fmu_emit_fn emit, v
   c->emit = emit;
   c->env = env;
   strncpy(c->name, name, sizeof c->name - 1);
-  c->categories = logging_on ? PCVCC_FMU_CATEGORIES_LOGGING_ON : PCVCC_FMU_CATEGORIES_LOGGING_OFF;
+  c->categories = logging_on ? PCVCC_FMU_CATEGORIES_LOGGING_ON : 0u;
   set_start_values(&c->st);
 }
 
@@ -121,10 +121,10 @@ fmu_status fmu_set_debug_logging(fmu_core *c, const char *fn, int on, size_t n, 
     }
     chosen |= 1u << found;
   }
-  /* FMI 2.0 2.1.5 / FMI 3.0 2.3.5: no categories: all of them on or off; with categories and
-     loggingOn, only those; without loggingOn, those off */
+  /* no categories: all of them on or off; with categories and loggingOn, only those (FMI 2.0
+     2.1.5) or those as well (FMI 3.0 2.3.1); without loggingOn, those off */
   if (n == 0) c->categories = on ? (1u << PCVCC_FMU_N_CATEGORIES) - 1u : 0u;
-  else if (on) c->categories = chosen;
+  else if (on) c->categories = PCVCC_FMU_FMI_VERSION == 2 ? chosen : c->categories | chosen;
   else c->categories &= ~chosen;
   return FMU_OK;
 }

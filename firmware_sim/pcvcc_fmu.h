@@ -31,10 +31,13 @@
  * and fmi2LastSuccessfulTime t_f (FMI 2.0 4.2.3), the FMI 3.0 one terminateSimulation (returning
  * early at t_f when the importer allows it, FMI 3.0 4.2.1).
  *
- * Logging. A message goes out only when its category is enabled (FMI 2.0 2.1.5, FMI 3.0 2.3.5):
- * instantiation enables PCVCC_FMU_CATEGORIES_LOGGING_OFF (errors) or, with loggingOn,
- * PCVCC_FMU_CATEGORIES_LOGGING_ON; SetDebugLogging with no categories switches all to loggingOn,
- * with categories exactly those on (loggingOn true) or those off (false).
+ * Logging. A message goes out only when its category is enabled (FMI 2.0.3 2.1.5, FMI 3.0 2.3.1):
+ * instantiation enables none without loggingOn (the logger is then never called, errors included)
+ * and PCVCC_FMU_CATEGORIES_LOGGING_ON with it (FMI 3.0: all categories; FMI 2.0: all but logCalls).
+ * SetDebugLogging with no categories switches all of them to loggingOn. With categories and
+ * loggingOn false it switches those off; with loggingOn true, FMI 2.0 leaves exactly those on
+ * (2.1.5: "only debug messages according to the categories argument shall be output") and FMI 3.0
+ * switches those on, the others as they were (2.3.1: its example turns all off first).
  *
  * Every entry point checks the instance state it may be called in and NULL arrays; a refused
  * call changes nothing. No heap: the wrappers allocate the fmu_core.

@@ -117,6 +117,10 @@ class FmuSlave:
             out = s.getInteger(vr) if self.fmi == 2 else s.getInt32(vr, count)
         return np.asarray(out, dtype=float)
 
+    def set_debug_logging(self, on: bool, categories: Sequence[str] = ()) -> None:
+        """fmi2SetDebugLogging / fmi3SetDebugLogging."""
+        self._slave.setDebugLogging(on, list(categories))
+
     # -- life cycle ---------------------------------------------------------------------------
 
     def start(self, start_time: float = 0.0, settings: dict[str, Any] | None = None) -> None:

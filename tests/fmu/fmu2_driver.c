@@ -56,8 +56,8 @@ int main(void) {
   fmi2Component c, ender;
   int i, n;
 
-  expect("wrong GUID", fmi2Instantiate("x", fmi2CoSimulation, "{nope}", "", &cb, 0, 0) == NULL, 1);
-  expect("no memory callbacks", fmi2Instantiate("x", fmi2CoSimulation, PCVCC_FMU_GUID, "", &no_memory, 0, 0) == NULL,
+  expect("wrong GUID", fmi2Instantiate("x", fmi2CoSimulation, "{nope}", "", &cb, 0, 1) == NULL, 1);
+  expect("no memory callbacks", fmi2Instantiate("x", fmi2CoSimulation, PCVCC_FMU_GUID, "", &no_memory, 0, 1) == NULL,
          1);
   c = started(&cb, "driver", 0);
   ender = started(&cb, "ender", PCVCC_FMU_ON_FAULT_END); /* a second live instance in the process */

@@ -57,9 +57,9 @@ int main(void) {
   fmi3Instance c, ender;
   int n;
 
-  expect("wrong token", fmi3InstantiateCoSimulation("x", "{nope}", "", 0, 0, 0, 0, NULL, 0, NULL, logger, NULL) == NULL,
+  expect("wrong token", fmi3InstantiateCoSimulation("x", "{nope}", "", 0, 1, 0, 0, NULL, 0, NULL, logger, NULL) == NULL,
          1);
-  expect("no model exchange", fmi3InstantiateModelExchange("x", PCVCC_FMU_GUID, "", 0, 0, NULL, logger) == NULL, 1);
+  expect("no model exchange", fmi3InstantiateModelExchange("x", PCVCC_FMU_GUID, "", 0, 1, NULL, logger) == NULL, 1);
   c = started("driver", 0, fmi3False);
   ender = started("ender", PCVCC_FMU_ON_FAULT_END, fmi3True);
   if (!c || !ender) return 1;

@@ -315,7 +315,7 @@ def _a_fault_and_a_wrong_call(k: Case) -> None:
 
 
 @scenario
-def logging_off_at_instantiation_logs_only_errors(k: Case) -> None:
+def logging_off_at_instantiation_logs_nothing_even_errors(k: Case) -> None:
     k.initialised(logging_on=0)
     _a_fault_and_a_wrong_call(k)
 

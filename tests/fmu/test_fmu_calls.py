@@ -147,14 +147,15 @@ def test_an_armed_seq_frozen_over_one_long_step_trips_stale_inside_it(calls, con
 
 
 @pytest.mark.parametrize("name, expected", [
-    ("logging_off_at_instantiation_logs_only_errors", ["logStatusError"]),
+    ("logging_off_at_instantiation_logs_nothing_even_errors", []),
     ("logging_on_at_instantiation_logs_the_documented_set",
      ["logStatusWarning", "logEvents", "logStatusWarning", "logStatusError"]),
     ("set_debug_logging_with_log_events_logs_only_events", ["logEvents"]),
     ("set_debug_logging_off_silences_every_category", []),
 ])
 def test_only_enabled_categories_log(calls, name, expected):
-    # the same calls each time: a non-finite value, a doStep that stops the robot, a wrong call
+    # the same calls each time: a non-finite value, a doStep that stops the robot, a wrong call (FMI 2.0.3
+    # 2.1.5: the logger is called only for categories enabled by SetDebugLogging or loggingOn)
     case = calls[name]
     assert case["status"][-3:] == [WARNING, WARNING, ERROR]
     assert _categories(case) == expected
