@@ -152,6 +152,7 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
                                  fmi=fmi)
         from fmpy.fmi1 import FMICallException
 
+        slave.set_debug_logging(False, ["logCalls"])   # FMI 3.0's loggingOn enables it: not every call
         try:
             slave.start(0.0, _settings(setup, task_index, on_fault))
             world = World(setup.config, setup.plant, setup.q0)
