@@ -1,4 +1,4 @@
-"""The FMU's documentation/index.html (FMI 2.0 2.3, FMI 3.0 2.5.1: the documentation's entry
+"""The FMU's documentation/index.html (FMI 2.0 2.3, FMI 3.0 2.5.1.1: the documentation's entry
 point): how to drive the FMU and every variable with its unit, start value and description,
 rendered from the variable layout (codegen/fmu_layout.py) like modelDescription.xml. No date."""
 

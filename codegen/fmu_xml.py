@@ -221,7 +221,7 @@ def render_model_description(resolved: dict[str, Any], fmi: int = 2) -> str:
 
 
 def render_build_description(resolved: dict[str, Any]) -> str:
-    """sources/buildDescription.xml of the FMI 3.0 FMU (FMI 3.0 2.5.1.1): what to compile, so that
+    """sources/buildDescription.xml of the FMI 3.0 FMU (FMI 3.0 2.4.10, 2.5.1.3): what to compile, so that
     an importer (fmpy compile) rebuilds the binary from sources/."""
     a = quoteattr
     out = ['<?xml version="1.0" encoding="UTF-8"?>',

@@ -5,11 +5,11 @@
  * What differs from FMI 2.0 and lives here: instantiation without memory callbacks (calloc and
  * free), the logMessage callback, start time given in fmi3EnterInitializationMode, arrays (a value
  * reference may stand for several values, the core counts them), Int32 access to Integers and
- * Int64 to Enumerations (FMI 3.0 2.2.6.1), and fmi3DoStep's out arguments: a run ended by a
+ * Int64 to Enumerations (FMI 3.0 2.2.7.2), and fmi3DoStep's out arguments: a run ended by a
  * stopping fault (on_fault = end) returns fmi3OK with terminateSimulation, and returns early at
  * the fault's instant when the importer allowed early return (FMI 3.0 4.2.1). The FMU offers no
  * Event Mode, clocks, derivatives or intermediate updates; the standard asks for every function
- * of fmi3Functions.h all the same (FMI 3.0 2.5.1), so those are stubs that log and return
+ * of fmi3Functions.h all the same (FMI 3.0 2.5), so those are stubs that log and return
  * fmi3Error.
  *
  * The FMI 3.0 headers come from the importer's tool (fmpy ships them; `pcvcc fmu --fmi 3` takes
@@ -465,7 +465,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
 }
 
 /* ------------------------------------------------------------------------------------------
- * Not offered: stubs (FMI 3.0 2.5.1 asks for every function) */
+ * Not offered: stubs (FMI 3.0 2.5 asks for every function) */
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) { return unsupported(instance, "fmi3EnterEventMode", NO_EVENT_MODE); }
 
