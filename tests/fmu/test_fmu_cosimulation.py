@@ -67,6 +67,13 @@ def test_ok_straight_at_1khz_equals_the_c_harness_and_the_python_backend_at_ever
     assert not np.any(fmi2_1khz.col("fault"))
 
 
+def test_on_a_late_lagging_noisy_plant_the_fmu_equals_the_python_backend_bit_for_bit(config, c_model, fmu_model):
+    # the reading repeats its seq while the delay line fills: seq armed from the first (start 0)
+    noisy = setup_task(config, "ok-straight", plant="delay1-lag5-noise")
+    log = run_fmu(noisy, generated_root=c_model.generated_root, fmu_path=fmu_model.path)
+    assert log.data.tobytes() == run_python(noisy).data.tobytes()
+
+
 def test_the_fmi3_fmu_equals_the_fmi2_fmu_bit_for_bit_at_1khz(setup, c_model, fmu3_model, fmi2_1khz):
     fmi3 = run_fmu(setup, fmi=3, generated_root=c_model.generated_root, fmu_path=fmu3_model.path)
     assert fmi3.meta["fmi"] == 3 and fmi3.meta["fmu"]["guid"] == fmu3_model.guid
