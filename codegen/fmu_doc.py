@@ -72,6 +72,11 @@ communication step: a doStep from t<sub>c</sub> over H runs the controller at ev
 instant's, held until the next. Any step size and start time work; for tracking, a step of h or less
 (a longer step shows the plant only the last instant's command). The default experiment runs 0 to
 {float(task['duration']):g} s at h.</li>
+<li><b>A master that holds each output over a longer step.</b> With <code>output_hold = step</code> the
+controller steps once per doStep, at its first instant, and designs that command for the whole step, which
+must then be a whole number of periods h from a sample instant (another step is an error): a zero-order-hold
+master at 10 ms then keeps the 1 kHz law tracking. The default, <code>instant</code>, is the sampled controller
+above.</li>
 <li><b>The path.</b> By default (<code>task = inputs</code>) the desired points come from the inputs
 <code>r_p</code> and <code>dr_p</code>; their start values hold both hands where the start pose puts them, so with
 nothing connected the robot stays at rest. Setting <code>task</code> to one of the generated tasks runs its path

@@ -64,6 +64,8 @@ def render_fmu_header(resolved: dict[str, Any], fmi: int = 2) -> str:
            _define("PCVCC_FMU_SOLVER_TRACKING", str(item("Solver", "tracking")), "values of the solver parameter"),
            _define("PCVCC_FMU_SOLVER_ADJUST", str(item("Solver", "adjust"))),
            _define("PCVCC_FMU_ON_FAULT_END", str(item("OnFault", "end")), "the on_fault parameter's value for end"),
+           _define("PCVCC_FMU_OUTPUT_HOLD_STEP", str(item("OutputHold", "step")),
+                   "the output_hold parameter's value for step"),
            _define("PCVCC_FMU_TIME_TOLERANCE", c_double(fl.TIME_TOLERANCE),
                    "a sample instant this close to a communication point is at it [periods]"),
            _define("PCVCC_FMU_GRID_PERIODS", c_double(float(fl.GRID_PERIODS)),

@@ -194,7 +194,7 @@ def fault_text(resolved: dict[str, Any]) -> str:
 
 
 def fmu_types(resolved: dict[str, Any]) -> list[EnumType]:
-    """The Enumeration types of the parameters task, solver and on_fault."""
+    """The Enumeration types of the parameters task, solver, on_fault and output_hold."""
     tasks = resolved["tasks"]
     task_items = [EnumItem("inputs", 0, "the desired path from the r_p and dr_p inputs")]
     task_items += [EnumItem(t["name"], i + 1, f"the generated path of task {t['name']} ({t['description']}) "
@@ -212,6 +212,14 @@ def fmu_types(resolved: dict[str, Any]) -> list[EnumType]:
             EnumItem("end", 1, "the FMU ends the run at that sample instant: FMI 2.0 fmi2Discard with "
                                "fmi2Terminated true and fmi2LastSuccessfulTime the instant; FMI 3.0 "
                                "terminateSimulation"))),
+        EnumType("OutputHold", "how long the master holds each output (its zero-order hold)", (
+            EnumItem("instant", 0, "until the next sample instant: the controller steps at every instant t = k h "
+                                   "inside each doStep, a sampled controller at its own rate (for a loop that "
+                                   "holds, the master's step is then at most h)"),
+            EnumItem("step", 1, "for the whole communication step: one controller step per doStep, at its first "
+                                "instant, its command designed for the step's whole number of periods (each "
+                                "doStep then spans a whole number of periods from an instant, else it is an "
+                                "error)"))),
     ]
 
 
@@ -327,7 +335,11 @@ def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
                                                 "task = inputs"),
                            ("OnFault", "on_fault", "when a stopping fault stops the robot: continue (the default) "
                                                    "goes on with omega = 0 while it lasts, end ends the run at that "
-                                                   "sample instant")):
+                                                   "sample instant"),
+                           ("OutputHold", "output_hold", "how long the master holds each output: instant (the "
+                                                         "default) steps the controller at every sample instant; "
+                                                         "step designs one command per doStep for its whole "
+                                                         "length")):
         items = _enum(resolved, key).items
         b.scalar(name=var, type="Enumeration", causality="parameter", variability="fixed", target=var.upper(),
                  offset=0, declared_type=key, description=text, start=(0,), min=items[0].value, max=items[-1].value)

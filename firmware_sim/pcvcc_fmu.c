@@ -155,9 +155,9 @@ void fmu_exit_initialization(fmu_core *c) {
 /* ------------------------------------------------------------------------------------------
  * Stepping */
 
-/* One controller step at the sample instant t = k h with the held settings; 0 or the generated
- * code's status. */
-static int step_at(fmu_core *c, double k) {
+/* One controller step at the sample instant t = k h with the held settings, its command held for
+ * `periods` periods; 0 or the generated code's status. */
+static int step_at(fmu_core *c, double k, double periods) {
   fmu_state *st = &c->st;
   fmu_workspace *ws = &c->ws;
   const int step_index = st->set.solver == PCVCC_FMU_SOLVER_TRACKING ? PCVCC_FMU_STEP_TRACKING
@@ -186,7 +186,7 @@ static int step_at(fmu_core *c, double k) {
   /* armed: the master's seq tells a fresh measurement; not armed: a value new every instant that
      no Integer seq can take, so every instant is fresh */
   step.seq = st->dyn.armed ? (double)st->set.seq : k + 0.5;
-  step.hold = 1.0; /* the command is held one period: the next instant replaces it */
+  step.hold = periods; /* output_hold = instant: 1, the next instant replaces it */
   rc = pcvcc_step(pcvcc_step_functions[step_index], &step, &st->dyn.mem, &st->dyn.mem, &ws->out, &ws->work);
   if (rc) return rc;
   memcpy(st->out.omega, ws->out.omega, sizeof st->out.omega);
@@ -201,7 +201,7 @@ fmu_status fmu_do_step(fmu_core *c, const char *fn, double tc, double H, fmu_sta
   fmu_state *st = &c->st;
   const double tol = PCVCC_FMU_TIME_TOLERANCE * PCVCC_PERIOD;
   fmu_status status = FMU_OK;
-  double t_end;
+  double t_end, hold = 1.0; /* the periods each command is held */
   char words[160];
   result->terminate = 0;
   result->reached = st->dyn.time;
@@ -228,17 +228,28 @@ fmu_status fmu_do_step(fmu_core *c, const char *fn, double tc, double H, fmu_sta
                   PCVCC_FMU_GRID_PERIODS, PCVCC_PERIOD);
     return FMU_ERROR;
   }
-  /* every sample instant in [t_c, t_c + H), each one period, the inputs held */
+  if (st->set.output_hold == PCVCC_FMU_OUTPUT_HOLD_STEP) {
+    /* one command for the whole step: the step must start at an instant and span whole periods */
+    hold = floor(H / PCVCC_PERIOD + 0.5);
+    if (!(fabs(tc - st->dyn.k_next * PCVCC_PERIOD) <= tol) || hold < 1.0 ||
+        !(fabs(H - hold * PCVCC_PERIOD) <= tol)) {
+      FMU_ERROR_LOG(c, "%s: output_hold = step needs a doStep of a whole number of periods h = %g s from a sample "
+                    "instant; got t_c = %.17g s, H = %.17g s", fn, PCVCC_PERIOD, tc, H);
+      return FMU_ERROR;
+    }
+  }
+  /* every sample instant in [t_c, t_c + H), each one period, the inputs held (output_hold = step:
+     the first one only, its command held for the step's `hold` periods) */
   while (st->dyn.k_next * PCVCC_PERIOD < t_end - tol) {
     const double k = st->dyn.k_next;
     const int previous = st->out.fault;
-    int rc = step_at(c, k);
+    int rc = step_at(c, k, hold);
     if (rc) {
       st->phase = FMU_ERROR_STATE;
       FMU_ERROR_LOG(c, "%s: the generated step returned %d at t = %.17g s", fn, rc, k * PCVCC_PERIOD);
       return FMU_ERROR;
     }
-    st->dyn.k_next = k + 1.0;
+    st->dyn.k_next = k + hold;
     if (st->out.fault != previous) {
       pcvcc_fault_words(st->out.fault, words, sizeof words);
       fmu_log(c, FMU_OK, PCVCC_FMU_CAT_EVENTS, "t = %.6f s: fault code %d (was %d): %s", k * PCVCC_PERIOD,
@@ -289,6 +300,7 @@ static int *integer_slot(fmu_state *st, const fmu_variable *v, int i) {
     case FMU_F_TASK: return &st->set.task;
     case FMU_F_SOLVER: return &st->set.solver;
     case FMU_F_ON_FAULT: return &st->set.on_fault;
+    case FMU_F_OUTPUT_HOLD: return &st->set.output_hold;
     case FMU_F_FAULT: return &st->out.fault;
     case FMU_F_ACTIVE: return &st->out.active[v->offset + i];
     default: return NULL; /* FMU_F_P: a count, kept in p */

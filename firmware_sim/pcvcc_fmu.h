@@ -11,9 +11,13 @@
  * set them at t_c (held, as a zero-order-hold master gives them) and each one period long (the
  * step's hold = 1). Outputs are those of the last instant, held until the next: a doStep with no
  * instant inside leaves them as they were. So any step size and start time works, 0.5 ms or
- * 16 ms, and a doStep of k periods equals k one-period doSteps with the same inputs. (The
- * generated step can also design a command for k held periods, `hold`; the FMU does not use that:
- * at a master step longer than h the master sees only the last instant's command.)
+ * 16 ms, and a doStep of k periods equals k one-period doSteps with the same inputs. That is the
+ * default, parameter output_hold = instant. A master whose step is longer than h then shows its
+ * plant only each doStep's last command, held over the whole step, which a law designed for one
+ * period does not survive. With output_hold = step the FMU is told so: each doStep must span a
+ * whole number k >= 1 of periods from a sample instant, and the controller steps once, at its
+ * first instant, with the command designed for the k periods it is held (the generated step's
+ * `hold` input = k), so that the loop holds at a 10 ms master step with the 1 kHz model.
  *
  * The measurement's freshness (the stale-sensor fault needs it). Until seq changes from its value
  * when initialization ended, every sample instant takes q as fresh: the step is given a seq of
@@ -56,6 +60,7 @@ typedef enum { FMU_OK = 0, FMU_WARNING = 1, FMU_DISCARD = 2, FMU_ERROR = 3 } fmu
 typedef enum { FMU_T_REAL, FMU_T_INTEGER, FMU_T_ENUMERATION } fmu_type;
 typedef enum {
   FMU_F_TIME, FMU_F_Q, FMU_F_R_P, FMU_F_DR_P, FMU_F_SEQ, FMU_F_P, FMU_F_TASK, FMU_F_SOLVER, FMU_F_ON_FAULT,
+  FMU_F_OUTPUT_HOLD,
   FMU_F_OMEGA, FMU_F_TRACK_ERR, FMU_F_FAULT, FMU_F_ACTIVE, FMU_F_S
 } fmu_field;
 typedef enum { FMU_A_INDEPENDENT, FMU_A_INPUT, FMU_A_TUNABLE, FMU_A_FIXED, FMU_A_OUTPUT, FMU_A_LOCAL } fmu_access;
@@ -99,6 +104,7 @@ typedef struct {
   int task;                      /* 1: 0 = path inputs, i = the i-th task's generated path */
   int solver;                    /* 1: 0 = the task's, PCVCC_FMU_SOLVER_TRACKING, _ADJUST */
   int on_fault;                  /* 1: 0 = continue, PCVCC_FMU_ON_FAULT_END */
+  int output_hold;               /* 1: 0 = instant, PCVCC_FMU_OUTPUT_HOLD_STEP */
 } fmu_settings;
 
 /* Dynamics: time, the sample grid and the controller's memory. */

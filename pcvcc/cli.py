@@ -38,7 +38,11 @@ def _parser() -> argparse.ArgumentParser:
                      help="the plant of the config's plant table to run against (default: ideal; see --list)")
     run.add_argument("--comm-step", type=float, default=None, metavar="SECONDS",
                      help="the fmu backend's communication step [s], any positive value (default: one period); "
-                          "the FMU steps at its own sample instants inside each")
+                          "the FMU steps at its own sample instants inside each, or once per step (--output-hold)")
+    run.add_argument("--output-hold", default=None, choices=("instant", "step"),
+                     help="the FMU's output_hold: instant steps at every sample instant, step designs one command "
+                          "per doStep for its whole length (default: step for a communication step of k > 1 whole "
+                          "periods, which this master holds, else instant)")
     run.add_argument("--hold", type=int, default=None, metavar="K",
                      help="the python backend: step every K periods, each command designed for the K periods it "
                           "is held (default: 1)")
@@ -141,6 +145,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     result = run_task(config, args.task, backend=args.backend, scheme=args.scheme, rate_hz=args.rate,
                       out_dir=args.out, plots=not args.no_plots, comm_step=args.comm_step, hold=args.hold,
+                      output_hold=args.output_hold,
                       fmi=args.fmi, plant=args.plant,
                       check=not args.no_prerun)
     if "stopped" in result.summary:

@@ -10,7 +10,9 @@ when the period began (a zero-order hold). At each communication point t_n the m
 latest reading and its seq and calls doStep(t_n, t_{n+1} - t_n), inside which the FMU steps at its
 sample instants (firmware_sim/pcvcc_fmu.h); then the world advances over every period that ends
 by t_{n+1}. With a communication point at every sample instant (the default, or sub-period steps
-that hit them) the run is the C harness's loop bit for bit. The task's path is the FMU's built-in
+that hit them) the run is the C harness's loop bit for bit. A master step of k > 1 whole periods
+sets the FMU's output_hold to "step" (this master holds each output over its step): the FMU
+then steps once per doStep with the command designed for the k periods, as run_python(hold=k). The task's path is the FMU's built-in
 one (parameter `task`), so the FMU runs the same generated path as the C harness.
 
 One log row per communication point, the same columns as the other backends (between the world's
@@ -40,6 +42,7 @@ from pcvcc.tasks.log import RunLog, log_row
 from pcvcc.tasks.plant import Plant
 
 ON_FAULT = {"continue": 0, "end": 1}
+OUTPUT_HOLD = {"instant": 0, "step": 1}
 
 
 def prepare_fmu(setup: TaskSetup, *, generated_root: Path | None = None, fmu_path: Path | None = None,
@@ -78,9 +81,20 @@ def communication_points(setup: TaskSetup, comm_step: float | None = None) -> np
     return points if end - points[-1] <= TIME_TOLERANCE * h else np.append(points, end)
 
 
-def _settings(setup: TaskSetup, task_index: int, on_fault: str) -> dict:
+def output_hold_for(setup: TaskSetup, points: np.ndarray) -> str:
+    """What this master does with the FMU's outputs: it holds each over its communication step (the
+    world advances with the output as it was when the period began). So when every step is a whole
+    number of periods and some are longer than one, the FMU is told "step" (one command per doStep,
+    designed for its length); otherwise "instant" (it steps at every sample instant)."""
+    periods = np.diff(points) / setup.h
+    whole = np.all(np.abs(periods - np.round(periods)) <= TIME_TOLERANCE) and np.all(np.round(periods) >= 1)
+    return "step" if whole and np.any(np.round(periods) > 1) else "instant"
+
+
+def _settings(setup: TaskSetup, task_index: int, on_fault: str, output_hold: str) -> dict:
     """The FMU's parameters for the run, by variable name (the counts as Integers)."""
-    out: dict = {"task": task_index, "solver": 0, "on_fault": ON_FAULT[on_fault]}
+    out: dict = {"task": task_index, "solver": 0, "on_fault": ON_FAULT[on_fault],
+                 "output_hold": OUTPUT_HOLD[output_hold]}
     for f in ParamLayout.for_arms(setup.config.m).fields:
         values = setup.params[f.offset:f.offset + f.size]
         out[f.name] = int(values[0]) if f.name in COUNTS else values
@@ -101,7 +115,7 @@ class _Messages:
 
 
 def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Sequence[float] | None = None,
-            fmi: int = 2, on_fault: str = "continue", progress: Progress | None = None,
+            fmi: int = 2, on_fault: str = "continue", output_hold: str | None = None, progress: Progress | None = None,
             generated_root: Path | None = None, fmu_path: Path | None = None, fmu: Path | None = None) -> RunLog:
     """Co-simulate the task: fmpy runs the FMU, the Python plant closes the loop.
 
@@ -112,6 +126,8 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
             comm_step).
         fmi: the FMU's FMI version, 2 or 3.
         on_fault: "continue" (the FMU's default) or "end" (the run ends at a stopping fault).
+        output_hold: the FMU's output_hold, "instant" or "step" (default: output_hold_for the
+            points: "step" for whole-period steps longer than one period).
         progress: called as progress(n, total) now and then.
         generated_root: see `prepare_fmu`.
         fmu_path: see `prepare_fmu`.
@@ -130,6 +146,10 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
             raise ConfigError("communication points must increase from 0", value=list(points[:3]))
     else:
         points = communication_points(setup, comm_step)
+    if output_hold is None:
+        output_hold = output_hold_for(setup, points)
+    elif output_hold not in OUTPUT_HOLD:
+        raise ConfigError(f"unknown output_hold {output_hold!r}", value=output_hold, allowed=tuple(OUTPUT_HOLD))
     if fmu is None:
         gen_dir, exported = prepare_fmu(setup, generated_root=generated_root, fmu_path=fmu_path, fmi=fmi)
     else:
@@ -154,9 +174,11 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
 
         slave.set_debug_logging(False, ["logCalls"])   # FMI 3.0's loggingOn enables it: not every call
         try:
-            slave.start(0.0, _settings(setup, task_index, on_fault))
+            slave.start(0.0, _settings(setup, task_index, on_fault, output_hold))
             world = make_world(setup.config, setup.plant, setup.q0)
             k_world, k_read = 0, -1
+            # the outputs at T: one more doStep, as long as the last (output_hold = step: as it designs them)
+            tail = float(points[-1] - points[-2]) if output_hold == "step" else h
             for n, t_n in enumerate(points):
                 if k_read != k_world:   # the sensor samples once per period
                     q_meas, seq = world.read()
@@ -168,7 +190,7 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
                 slave.set("q", q_meas)
                 slave.set("seq", seq)
                 last = n + 1 == len(points)
-                slave.do_step(float(t_n), h if last else float(points[n + 1] - t_n))
+                slave.do_step(float(t_n), tail if last else float(points[n + 1] - t_n))
                 omega = slave.get("omega", n_omega)
                 r, s_l = world.truth(plant)   # a MuJoCo plant's are its own sites
                 rows.append(log_row(t_n, q, s, omega, r, r_p, s_l, slave.get("active", n_omega),
@@ -187,7 +209,7 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
         except FMICallException as exc:
             raise PcvccError(f"the FMU {path} failed: {exc}\n{messages.text()}") from exc
     meta = dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / h, backend="fmu", plant=setup.plant.name,
-                fmi=fmi, comm_points=len(points),
+                fmi=fmi, comm_points=len(points), output_hold=output_hold,
                 fmu=dict(path=str(exported.path), guid=exported.guid, rebuilt=exported.rebuilt))
     if comm_points is None:
         meta["comm_step_s"] = h if comm_step is None else float(comm_step)

@@ -33,7 +33,7 @@ class RunResult:
 def run_task(config: Config, task_name: str, *, backend: str = "python", scheme: str = "pcvcc",
              rate_hz: float | None = None, out_dir: Path = Path("results"), plots: bool = True,
              progress: bool = True, comm_step: float | None = None, hold: int | None = None, fmi: int = 2,
-             plant: str = IDEAL, check: bool = True) -> RunResult:
+             output_hold: str | None = None, plant: str = IDEAL, check: bool = True) -> RunResult:
     """Run `task_name` on `backend` against `plant` and write log.csv, results.json and the figures
     into <out_dir>/<config name>/<task>-<scheme>-<backend>/, with "-<plant>" for a plant other
     than ideal, "-hold<k>" for a hold of k > 1 periods, "-comm<S>s" for a communication step and
@@ -44,7 +44,8 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     step: the FMU steps at its own sample instants inside each (pcvcc.backends.fmu). `hold` (k >= 1,
     default 1) is the "python" backend's: the step runs every k periods, its command designed for
     the k periods it is held (run_python(hold=k)). The "c" harness steps every period only. `fmi`
-    (2 or 3) picks the FMU. The summary's `final_fault` is the last row's fault code: a run that
+    (2 or 3) picks the FMU; `output_hold` ("instant" or "step") is the FMU's parameter of that
+    name (default: pcvcc.backends.fmu.output_hold_for the communication step). The summary's `final_fault` is the last row's fault code: a run that
     ended with the robot stopped failed.
 
     With `check` (the default) the path is first checked by the kinematic pre-run
@@ -66,6 +67,9 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
                           f"(the fmu backend's --comm-step is the master's step)", value=hold)
     if fmi != 2 and backend != "fmu":
         raise ConfigError(f"--fmi picks the fmu backend's FMU, not the {backend} backend's", value=fmi)
+    if output_hold is not None and backend != "fmu":
+        raise ConfigError(f"--output-hold is the fmu backend's FMU parameter, not the {backend} backend's",
+                          value=output_hold)
     hold = hold_periods(hold)
     if backend == "fmu":
         from pcvcc.backends.fmu import communication_points
@@ -82,7 +86,7 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     else:
         from pcvcc.backends.fmu import run_fmu
 
-        log = run_fmu(setup, comm_step=comm_step, fmi=fmi, progress=bar)
+        log = run_fmu(setup, comm_step=comm_step, fmi=fmi, output_hold=output_hold, progress=bar)
     summary = run_metrics(log, setup.task)
     summary.update(steps=setup.steps, rate_hz=1.0 / setup.h, backend=backend, scheme=scheme,
                    task=task_name, config=config.name, plant=plant, final_fault=int(log.col("fault")[-1]))
@@ -91,7 +95,7 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     if hold != 1:
         summary.update(hold_periods=hold)
     if backend == "fmu":
-        summary.update(comm_step_s=log.meta["comm_step_s"], fmi=fmi)
+        summary.update(comm_step_s=log.meta["comm_step_s"], fmi=fmi, output_hold=log.meta["output_hold"])
     for key in ("fmu", "stopped"):
         if key in log.meta:
             summary[key] = log.meta[key]
@@ -101,7 +105,8 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     folder = Path(out_dir) / config.name / (f"{task_name}-{scheme}-{backend}" + (f"-{plant}" if plant != IDEAL else "")
                                             + (f"-hold{hold}" if hold != 1 else "")
                                             + (f"-comm{comm_step:g}s" if comm_step is not None else "")
-                                            + ("-fmi3" if fmi == 3 else ""))
+                                            + ("-fmi3" if fmi == 3 else "")
+                                            + (f"-{output_hold}" if output_hold is not None else ""))
     log.write_csv(folder / "log.csv")
     write_json(folder / "results.json", summary)
     if plots:

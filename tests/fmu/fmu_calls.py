@@ -178,6 +178,21 @@ def any_step_size_is_accepted_and_bad_ones_change_nothing(k: Case) -> None:
     k.step(t, 1e-3)                              # and it goes on from there
 
 
+STEP = 1  # output_hold = step
+
+
+@scenario
+def output_hold_step_takes_whole_periods_from_an_instant(k: Case) -> None:
+    k.initialised(output_hold=STEP)
+    k.step(0.0, 10e-3)                           # 10 periods: one command for them
+    k.values["omega_after_10ms"] = k.get_real(["omega[3]"])[0]
+    k.step(10e-3, 1.5e-3)                        # not a whole number of periods
+    k.step(10e-3, 0.5e-3)
+    k.values["time_after_refusals"] = k.last_successful_time()
+    k.step(10e-3, 2e-3)                          # and it goes on from there
+    k.values["time_at_end"] = k.last_successful_time()
+
+
 @scenario
 def communication_point_is_not_the_fmus_time(k: Case) -> None:
     k.initialised()

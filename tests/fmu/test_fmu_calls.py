@@ -62,6 +62,15 @@ def test_steps_of_half_one_and_a_half_and_sixteen_periods_are_accepted_and_bad_o
     assert case["values"]["time_after_refusals"] == case["values"]["time_after_steps"]
 
 
+def test_output_hold_step_takes_whole_periods_from_an_instant_and_refuses_other_steps(calls):
+    case = calls["output_hold_step_takes_whole_periods_from_an_instant"]
+    assert case["status"] == [OK, ERROR, ERROR, OK]
+    errors = _errors_with_messages(case, 2)
+    assert all("output_hold = step needs a doStep of a whole number of periods" in e for e in errors)
+    assert case["values"]["time_after_refusals"] == pytest.approx(0.010, abs=1e-15)
+    assert case["values"]["time_at_end"] == pytest.approx(0.012, abs=1e-15)
+
+
 def test_a_communication_point_that_is_not_the_fmus_time_is_refused(calls):
     case = calls["communication_point_is_not_the_fmus_time"]
     assert case["status"] == [ERROR, OK, ERROR]

@@ -27,7 +27,7 @@ from pcvcc.backends.setup import hold_periods, setup_task
 from pcvcc.cli import main
 from pcvcc.codegen import fmu as fmu_module
 from pcvcc.codegen.load import CompiledFunction, load_library
-from pcvcc.controller.step import STOPPING_FAULTS
+from pcvcc.controller.step import FAULT_OSCILLATION, FAULT_TRACKING, STOPPING_FAULTS
 from pcvcc.errors import ConfigError
 from pcvcc.runs.metrics import run_metrics
 from pcvcc.tasks.log import RunLog, log_columns
@@ -146,11 +146,23 @@ def test_with_on_fault_end_the_run_ends_at_the_first_stop_with_its_message(confi
 
 
 def test_long_communication_steps_run_to_the_end(setup, c_model, fmu_model):
-    # the FMU accepts them; the plant sees only each step's last command (see the README for how
-    # the loop then tracks, and for a model generated at the master's rate instead)
-    log = run_fmu(setup, comm_step=0.016, generated_root=c_model.generated_root, fmu_path=fmu_model.path)
+    # output_hold = instant (a generic master's default): the FMU accepts them; the plant sees only
+    # each step's last instant's command, and the 1 kHz law does not hold (see the README)
+    log = run_fmu(setup, comm_step=0.016, output_hold="instant", generated_root=c_model.generated_root,
+                  fmu_path=fmu_model.path)
     np.testing.assert_allclose(log.col("t")[[0, -2, -1]], [0.0, 624 * 0.016, 10.0], rtol=0, atol=1e-12)
-    assert log.data.shape[0] == 626 and log.meta["comm_step_s"] == 0.016
+    assert log.data.shape[0] == 626 and log.meta["comm_step_s"] == 0.016 and log.meta["output_hold"] == "instant"
+    assert run_metrics(log, setup.task)["fault_bits"] & (FAULT_TRACKING | FAULT_OSCILLATION)
+
+
+def test_a_10ms_master_step_with_output_hold_step_tracks_as_the_held_python_loop(setup, c_model, fmu_model):
+    # this master holds each output over its step, so it tells the FMU (output_hold = step): one
+    # command per doStep designed for its 10 periods, the Python backend's hold = 10, bit for bit
+    log = run_fmu(setup, comm_step=0.01, generated_root=c_model.generated_root, fmu_path=fmu_model.path)
+    assert log.meta["output_hold"] == "step"
+    assert log.data.tobytes() == run_python(setup, hold=10).data.tobytes()
+    summary = run_metrics(log, setup.task)
+    assert summary["max_track_err"] <= 1e-3 and summary["bound_share"] <= 0.01 and summary["fault_bits"] == 0
 
 
 def test_a_model_generated_at_100_hz_tracks_at_a_10ms_communication_step(config, tmp_path):
@@ -202,6 +214,7 @@ def test_run_backend_fmu_with_a_comm_step_and_fmi_3_writes_the_usual_summary(con
     folder = tmp_path / config.name / "ok-straight-pcvcc-fmu-comm0.016s-fmi3"
     assert json.loads((folder / "results.json").read_text()) == printed
     assert (printed["backend"], printed["comm_step_s"], printed["fmi"]) == ("fmu", 0.016, 3)
+    assert printed["output_hold"] == "step" and printed["final_fault"] == 0   # 16 whole periods, this master holds
     assert printed["fmu"]["guid"] == fmu3_model.guid
     assert RunLog.read_csv(folder / "log.csv", config.m).data.shape == (626, len(log_columns(config.m)))
 
@@ -211,6 +224,7 @@ def test_run_backend_fmu_with_a_comm_step_and_fmi_3_writes_the_usual_summary(con
     (["--backend", "python", "--comm-step", "0.01"], "--hold K runs the step designed for K held periods"),
     (["--backend", "fmu", "--hold", "10"], "--hold is the python backend's"),
     (["--backend", "python", "--fmi", "3"], "--fmi picks the fmu backend's FMU"),
+    (["--backend", "c", "--output-hold", "step"], "--output-hold is the fmu backend's FMU parameter"),
     (["--backend", "fmu", "--comm-step", "0"], "must be a positive number of seconds"),
 ])
 def test_a_step_option_the_backend_does_not_take_is_one_line_exit_2(tmp_path, capsys, args, text):

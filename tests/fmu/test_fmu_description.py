@@ -110,14 +110,15 @@ def test_start_values_are_the_default_tasks_and_the_path_inputs_hold_the_hands_a
     assert float(md.defaultExperiment.stepSize) == 1.0 / config.rate_hz
 
 
-def test_task_solver_and_on_fault_are_enumerations_and_counts_are_integers(any_fmu, config):
+def test_task_solver_on_fault_and_output_hold_are_enumerations_and_counts_are_integers(any_fmu, config):
     md = _md(any_fmu)
     by_name = {v.name: v for v in md.modelVariables}
     types = {t.name: [(i.name, int(i.value)) for i in t.items] for t in md.typeDefinitions}
     assert types["Task"] == [("inputs", 0)] + [(name, i + 1) for i, name in enumerate(config.tasks)]
     assert types["Solver"] == [("auto", 0), ("tracking", 1), ("adjust", 2)]
     assert types["OnFault"] == [("continue", 0), ("end", 1)]
-    for name, kind in (("task", "Task"), ("solver", "Solver"), ("on_fault", "OnFault")):
+    assert types["OutputHold"] == [("instant", 0), ("step", 1)]
+    for name, kind in (("task", "Task"), ("solver", "Solver"), ("on_fault", "OnFault"), ("output_hold", "OutputHold")):
         v = by_name[name]
         assert v.type == "Enumeration" and v.declaredType.name == kind and v.variability == "fixed", name
     integer = "Integer" if any_fmu.fmi == 2 else "Int32"
@@ -184,7 +185,8 @@ def test_documentation_names_every_variable_with_its_unit_and_how_to_drive_the_f
     for v in md.modelVariables:
         assert f"<code>{v.name}" in html, v.name
     assert "<td>rad/s</td>" in html and "<td>m</td>" in html
-    for text in ("A sampled controller", "The sensor check", "on_fault = end", "Only enabled categories log"):
+    for text in ("A sampled controller", "The sensor check", "on_fault = end", "Only enabled categories log",
+                 "output_hold = step"):
         assert text in html
 
 
