@@ -26,7 +26,6 @@ FMU_STATIC_ASSERT2(statuses_match, (int)fmi2OK == FMU_OK && (int)fmi2Warning == 
 FMU_STATIC_ASSERT2(value_references, sizeof(fmi2ValueReference) == sizeof(unsigned int));
 
 #define INSTANCE_MAGIC 0x50435643u /* "PCVC": a live instance */
-#define SNAPSHOT_MAGIC 0x50435653u /* "PCVS": an FMU state from fmi2GetFMUstate */
 #define MESSAGE_SIZE 768
 
 typedef struct {
@@ -34,11 +33,6 @@ typedef struct {
   fmi2CallbackFunctions cb;  /* the importer's callbacks (copied) */
   fmu_core core;
 } Instance;
-
-typedef struct {
-  unsigned magic; /* SNAPSHOT_MAGIC */
-  fmu_state state;
-} Snapshot;
 
 /* The logger takes a printf format: the text goes in with every '%' doubled. */
 static void emit2(const fmi2CallbackFunctions *cb, const char *name, fmu_status status, const char *category,
@@ -71,6 +65,13 @@ static Instance *checked(fmi2Component c, const char *fn, unsigned phases) {
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 
 const char *fmi2GetVersion(void) { return fmi2Version; }
+
+/* FMU states on the importer's heap (its calloc-like allocateMemory) */
+static void *heap_alloc(void *env, size_t bytes) {
+  return ((const fmi2CallbackFunctions *)env)->allocateMemory(1, bytes);
+}
+
+static void heap_free(void *env, void *block) { ((const fmi2CallbackFunctions *)env)->freeMemory(block); }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
@@ -112,7 +113,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
   memset(in, 0, sizeof *in);
   in->magic = INSTANCE_MAGIC;
   in->cb = *functions;
-  fmu_init(&in->core, instanceName, loggingOn ? 1 : 0, emit, &in->cb);
+  fmu_init(&in->core, instanceName, loggingOn ? 1 : 0, emit, heap_alloc, heap_free, &in->cb);
   fmu_log(&in->core, FMU_OK, PCVCC_FMU_CAT_CALLS, "fmi2Instantiate: %s, period %g s", PCVCC_FMU_MODEL_IDENTIFIER,
           PCVCC_PERIOD);
   return in;
@@ -236,124 +237,40 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 /* ------------------------------------------------------------------------------------------
  * FMU state: get, set, free, serialize */
 
-static Snapshot *snapshot_of(fmi2FMUstate state) {
-  Snapshot *snap = (Snapshot *)state;
-  return snap && snap->magic == SNAPSHOT_MAGIC ? snap : NULL;
-}
-
-/* A snapshot to fill: *slot's when it is one of ours, else a new one; NULL after logging. */
-static Snapshot *snapshot_for(Instance *in, const char *fn, fmi2FMUstate *slot) {
-  Snapshot *snap = *slot ? snapshot_of(*slot) : NULL;
-  if (*slot && !snap) {
-    FMU_ERROR_LOG(&in->core, "%s: *FMUstate is neither NULL nor a state of this FMU", fn);
-    return NULL;
-  }
-  if (!snap) {
-    snap = (Snapshot *)in->cb.allocateMemory(1, sizeof(Snapshot));
-    if (!snap) FMU_ERROR_LOG(&in->core, "%s: out of memory", fn);
-  }
-  return snap;
-}
-
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
   Instance *in = checked(c, "fmi2GetFMUstate", FMU_ANY_PHASE);
-  Snapshot *snap;
-  if (!in) return fmi2Error;
-  if (fmu_null_pointer(&in->core, "fmi2GetFMUstate", "FMUstate", FMUstate)) return fmi2Error;
-  snap = snapshot_for(in, "fmi2GetFMUstate", FMUstate);
-  if (!snap) return fmi2Error;
-  snap->magic = SNAPSHOT_MAGIC;
-  snap->state = in->core.st;
-  *FMUstate = snap;
-  return fmi2OK;
+  return in ? (fmi2Status)fmu_get_state(&in->core, "fmi2GetFMUstate", "FMUstate", FMUstate) : fmi2Error;
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
   Instance *in = checked(c, "fmi2SetFMUstate", FMU_ANY_PHASE);
-  Snapshot *snap;
-  if (!in) return fmi2Error;
-  if (fmu_null_pointer(&in->core, "fmi2SetFMUstate", "FMUstate", FMUstate)) return fmi2Error;
-  snap = snapshot_of(FMUstate);
-  if (!snap) {
-    FMU_ERROR_LOG(&in->core, "fmi2SetFMUstate: not a state of this FMU (freed, or from elsewhere)");
-    return fmi2Error;
-  }
-  in->core.st = snap->state;
-  return fmi2OK;
+  return in ? (fmi2Status)fmu_set_state(&in->core, "fmi2SetFMUstate", "FMUstate", FMUstate) : fmi2Error;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
   Instance *in = checked(c, "fmi2FreeFMUstate", FMU_ANY_PHASE);
-  Snapshot *snap;
-  if (!in) return fmi2Error;
-  if (fmu_null_pointer(&in->core, "fmi2FreeFMUstate", "FMUstate", FMUstate)) return fmi2Error;
-  if (!*FMUstate) return fmi2OK;
-  snap = snapshot_of(*FMUstate);
-  if (!snap) {
-    FMU_ERROR_LOG(&in->core, "fmi2FreeFMUstate: not a state of this FMU (freed twice?)");
-    return fmi2Error;
-  }
-  snap->magic = 0;
-  in->cb.freeMemory(snap);
-  *FMUstate = NULL;
-  return fmi2OK;
+  return in ? (fmi2Status)fmu_free_state(&in->core, "fmi2FreeFMUstate", "FMUstate", FMUstate) : fmi2Error;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
   Instance *in = checked(c, "fmi2SerializedFMUstateSize", FMU_ANY_PHASE);
-  if (!in) return fmi2Error;
-  if (fmu_null_pointer(&in->core, "fmi2SerializedFMUstateSize", "size", size)) return fmi2Error;
-  if (!snapshot_of(FMUstate)) {
-    FMU_ERROR_LOG(&in->core, "fmi2SerializedFMUstateSize: FMUstate is not a state of this FMU");
-    return fmi2Error;
-  }
-  *size = sizeof(fmu_serialized);
-  return fmi2OK;
+  return in ? (fmi2Status)fmu_state_size(&in->core, "fmi2SerializedFMUstateSize", "FMUstate", FMUstate, size)
+            : fmi2Error;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
   Instance *in = checked(c, "fmi2SerializeFMUstate", FMU_ANY_PHASE);
-  Snapshot *snap;
-  fmu_serialized ser;
-  if (!in) return fmi2Error;
-  snap = snapshot_of(FMUstate);
-  if (!snap) {
-    FMU_ERROR_LOG(&in->core, "fmi2SerializeFMUstate: FMUstate is not a state of this FMU");
-    return fmi2Error;
-  }
-  if (fmu_null(&in->core, "fmi2SerializeFMUstate", "serializedState[]", serializedState, size)) return fmi2Error;
-  if (size != sizeof ser) {
-    FMU_ERROR_LOG(&in->core, "fmi2SerializeFMUstate: size is %lu, the state needs %lu bytes", (unsigned long)size,
-                  (unsigned long)sizeof ser);
-    return fmi2Error;
-  }
-  fmu_serialize(&snap->state, &ser);
-  memcpy(serializedState, &ser, sizeof ser);
-  return fmi2OK;
+  return in ? (fmi2Status)fmu_serialize_state(&in->core, "fmi2SerializeFMUstate", "FMUstate", FMUstate,
+                                              (unsigned char *)serializedState, size)
+            : fmi2Error;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
   Instance *in = checked(c, "fmi2DeSerializeFMUstate", FMU_ANY_PHASE);
-  fmu_serialized ser;
-  Snapshot *snap;
-  if (!in) return fmi2Error;
-  if (fmu_null_pointer(&in->core, "fmi2DeSerializeFMUstate", "FMUstate", FMUstate) ||
-      fmu_null(&in->core, "fmi2DeSerializeFMUstate", "serializedState[]", serializedState, size))
-    return fmi2Error;
-  if (size != sizeof ser) {
-    FMU_ERROR_LOG(&in->core, "fmi2DeSerializeFMUstate: size is %lu, a state of this FMU has %lu bytes",
-                  (unsigned long)size, (unsigned long)sizeof ser);
-    return fmi2Error;
-  }
-  memcpy(&ser, serializedState, sizeof ser);
-  if (!fmu_serialized_ok(&in->core, "fmi2DeSerializeFMUstate", &ser)) return fmi2Error;
-  snap = snapshot_for(in, "fmi2DeSerializeFMUstate", FMUstate);
-  if (!snap) return fmi2Error;
-  snap->magic = SNAPSHOT_MAGIC;
-  snap->state = ser.state;
-  *FMUstate = snap;
-  return fmi2OK;
+  return in ? (fmi2Status)fmu_deserialize_state(&in->core, "fmi2DeSerializeFMUstate", "FMUstate",
+                                                (const unsigned char *)serializedState, size, FMUstate)
+            : fmi2Error;
 }
 
 /* ------------------------------------------------------------------------------------------

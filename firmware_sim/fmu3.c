@@ -29,7 +29,6 @@ FMU_STATIC_ASSERT3(statuses_match, (int)fmi3OK == FMU_OK && (int)fmi3Warning == 
 FMU_STATIC_ASSERT3(value_references, sizeof(fmi3ValueReference) == sizeof(unsigned int));
 
 #define INSTANCE_MAGIC 0x50435633u /* "PCV3": a live instance */
-#define SNAPSHOT_MAGIC 0x50435333u /* "PCS3": an FMU state from fmi3GetFMUState */
 
 typedef struct {
   unsigned magic;                   /* INSTANCE_MAGIC while alive */
@@ -38,11 +37,6 @@ typedef struct {
   int early_return_allowed;         /* fmi3InstantiateCoSimulation's earlyReturnAllowed */
   fmu_core core;
 } Instance;
-
-typedef struct {
-  unsigned magic; /* SNAPSHOT_MAGIC */
-  fmu_state state;
-} Snapshot;
 
 static void emit(void *env, const char *name, fmu_status status, const char *category, const char *text) {
   const Instance *in = (const Instance *)env;
@@ -71,6 +65,17 @@ static fmi3Status unsupported(fmi3Instance instance, const char *fn, const char 
  * Creation and life cycle */
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
+
+/* FMU states on the C heap: FMI 3.0 has no memory callbacks */
+static void *heap_alloc(void *env, size_t bytes) {
+  (void)env;
+  return calloc(1, bytes);
+}
+
+static void heap_free(void *env, void *block) {
+  (void)env;
+  free(block);
+}
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
                                          fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
@@ -113,7 +118,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
   in->log = logMessage;
   in->env = instanceEnvironment;
   in->early_return_allowed = earlyReturnAllowed ? 1 : 0;
-  fmu_init(&in->core, instanceName, loggingOn ? 1 : 0, emit, in);
+  fmu_init(&in->core, instanceName, loggingOn ? 1 : 0, emit, heap_alloc, heap_free, in);
   fmu_log(&in->core, FMU_OK, PCVCC_FMU_CAT_CALLS, "fmi3InstantiateCoSimulation: %s, period %g s",
           PCVCC_FMU_MODEL_IDENTIFIER, PCVCC_PERIOD);
   return in;
@@ -319,123 +324,41 @@ fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueRef
 /* ------------------------------------------------------------------------------------------
  * FMU state: get, set, free, serialize */
 
-static Snapshot *snapshot_of(fmi3FMUState state) {
-  Snapshot *snap = (Snapshot *)state;
-  return snap && snap->magic == SNAPSHOT_MAGIC ? snap : NULL;
-}
-
-static Snapshot *snapshot_for(Instance *in, const char *fn, fmi3FMUState *slot) {
-  Snapshot *snap = *slot ? snapshot_of(*slot) : NULL;
-  if (*slot && !snap) {
-    FMU_ERROR_LOG(&in->core, "%s: *FMUState is neither NULL nor a state of this FMU", fn);
-    return NULL;
-  }
-  if (!snap) {
-    snap = (Snapshot *)calloc(1, sizeof(Snapshot));
-    if (!snap) FMU_ERROR_LOG(&in->core, "%s: out of memory", fn);
-  }
-  return snap;
-}
-
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
   Instance *in = checked(instance, "fmi3GetFMUState", FMU_ANY_PHASE);
-  Snapshot *snap;
-  if (!in) return fmi3Error;
-  if (fmu_null_pointer(&in->core, "fmi3GetFMUState", "FMUState", FMUState)) return fmi3Error;
-  snap = snapshot_for(in, "fmi3GetFMUState", FMUState);
-  if (!snap) return fmi3Error;
-  snap->magic = SNAPSHOT_MAGIC;
-  snap->state = in->core.st;
-  *FMUState = snap;
-  return fmi3OK;
+  return in ? (fmi3Status)fmu_get_state(&in->core, "fmi3GetFMUState", "FMUState", FMUState) : fmi3Error;
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
   Instance *in = checked(instance, "fmi3SetFMUState", FMU_ANY_PHASE);
-  Snapshot *snap;
-  if (!in) return fmi3Error;
-  snap = snapshot_of(FMUState);
-  if (!snap) {
-    FMU_ERROR_LOG(&in->core, "fmi3SetFMUState: not a state of this FMU (NULL, freed, or from elsewhere)");
-    return fmi3Error;
-  }
-  in->core.st = snap->state;
-  return fmi3OK;
+  return in ? (fmi3Status)fmu_set_state(&in->core, "fmi3SetFMUState", "FMUState", FMUState) : fmi3Error;
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
   Instance *in = checked(instance, "fmi3FreeFMUState", FMU_ANY_PHASE);
-  Snapshot *snap;
-  if (!in) return fmi3Error;
-  if (fmu_null_pointer(&in->core, "fmi3FreeFMUState", "FMUState", FMUState)) return fmi3Error;
-  if (!*FMUState) return fmi3OK;
-  snap = snapshot_of(*FMUState);
-  if (!snap) {
-    FMU_ERROR_LOG(&in->core, "fmi3FreeFMUState: not a state of this FMU (freed twice?)");
-    return fmi3Error;
-  }
-  snap->magic = 0;
-  free(snap);
-  *FMUState = NULL;
-  return fmi3OK;
+  return in ? (fmi3Status)fmu_free_state(&in->core, "fmi3FreeFMUState", "FMUState", FMUState) : fmi3Error;
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size) {
   Instance *in = checked(instance, "fmi3SerializedFMUStateSize", FMU_ANY_PHASE);
-  if (!in) return fmi3Error;
-  if (fmu_null_pointer(&in->core, "fmi3SerializedFMUStateSize", "size", size)) return fmi3Error;
-  if (!snapshot_of(FMUState)) {
-    FMU_ERROR_LOG(&in->core, "fmi3SerializedFMUStateSize: FMUState is not a state of this FMU");
-    return fmi3Error;
-  }
-  *size = sizeof(fmu_serialized);
-  return fmi3OK;
+  return in ? (fmi3Status)fmu_state_size(&in->core, "fmi3SerializedFMUStateSize", "FMUState", FMUState, size)
+            : fmi3Error;
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
                                  size_t size) {
   Instance *in = checked(instance, "fmi3SerializeFMUState", FMU_ANY_PHASE);
-  Snapshot *snap;
-  fmu_serialized ser;
-  if (!in) return fmi3Error;
-  snap = snapshot_of(FMUState);
-  if (!snap) {
-    FMU_ERROR_LOG(&in->core, "fmi3SerializeFMUState: FMUState is not a state of this FMU");
-    return fmi3Error;
-  }
-  if (fmu_null(&in->core, "fmi3SerializeFMUState", "serializedState[]", serializedState, size)) return fmi3Error;
-  if (size != sizeof ser) {
-    FMU_ERROR_LOG(&in->core, "fmi3SerializeFMUState: size is %lu, the state needs %lu bytes", (unsigned long)size,
-                  (unsigned long)sizeof ser);
-    return fmi3Error;
-  }
-  fmu_serialize(&snap->state, &ser);
-  memcpy(serializedState, &ser, sizeof ser);
-  return fmi3OK;
+  return in ? (fmi3Status)fmu_serialize_state(&in->core, "fmi3SerializeFMUState", "FMUState", FMUState,
+                                              (unsigned char *)serializedState, size)
+            : fmi3Error;
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState) {
   Instance *in = checked(instance, "fmi3DeserializeFMUState", FMU_ANY_PHASE);
-  fmu_serialized ser;
-  Snapshot *snap;
-  if (!in) return fmi3Error;
-  if (fmu_null_pointer(&in->core, "fmi3DeserializeFMUState", "FMUState", FMUState) ||
-      fmu_null(&in->core, "fmi3DeserializeFMUState", "serializedState[]", serializedState, size))
-    return fmi3Error;
-  if (size != sizeof ser) {
-    FMU_ERROR_LOG(&in->core, "fmi3DeserializeFMUState: size is %lu, a state of this FMU has %lu bytes",
-                  (unsigned long)size, (unsigned long)sizeof ser);
-    return fmi3Error;
-  }
-  memcpy(&ser, serializedState, sizeof ser);
-  if (!fmu_serialized_ok(&in->core, "fmi3DeserializeFMUState", &ser)) return fmi3Error;
-  snap = snapshot_for(in, "fmi3DeserializeFMUState", FMUState);
-  if (!snap) return fmi3Error;
-  snap->magic = SNAPSHOT_MAGIC;
-  snap->state = ser.state;
-  *FMUState = snap;
-  return fmi3OK;
+  return in ? (fmi3Status)fmu_deserialize_state(&in->core, "fmi3DeserializeFMUState", "FMUState",
+                                                (const unsigned char *)serializedState, size, FMUState)
+            : fmi3Error;
 }
 
 /* ------------------------------------------------------------------------------------------

@@ -89,9 +89,12 @@ static void set_start_values(fmu_state *st) {
   memcpy(st->set.p, task->p[PCVCC_FMU_SCHEME_PCVCC], sizeof st->set.p);
 }
 
-void fmu_init(fmu_core *c, const char *name, int logging_on, fmu_emit_fn emit, void *env) {
+void fmu_init(fmu_core *c, const char *name, int logging_on, fmu_emit_fn emit, fmu_alloc_fn alloc,
+              fmu_free_fn release, void *env) {
   memset(c, 0, sizeof *c);
   c->emit = emit;
+  c->alloc = alloc;
+  c->release = release;
   c->env = env;
   strncpy(c->name, name, sizeof c->name - 1);
   c->categories = logging_on ? PCVCC_FMU_CATEGORIES_LOGGING_ON : 0u;
@@ -442,20 +445,114 @@ fmu_status fmu_no_variables(fmu_core *c, const char *fn, const char *type, unsig
 /* ------------------------------------------------------------------------------------------
  * FMU states */
 
-void fmu_serialize(const fmu_state *st, fmu_serialized *ser) {
-  memset(ser, 0, sizeof *ser);
-  strncpy(ser->tag, FMU_SERIAL_TAG, sizeof ser->tag - 1);
-  strncpy(ser->guid, PCVCC_FMU_GUID, sizeof ser->guid - 1);
-  ser->state = *st;
+#define SNAPSHOT_MAGIC 0x50435653u /* "PCVS": an FMU state this FMU handed out */
+
+typedef struct {
+  unsigned magic; /* SNAPSHOT_MAGIC while alive */
+  fmu_state state;
+} snapshot;
+
+static snapshot *snapshot_of(void *state) {
+  snapshot *snap = (snapshot *)state;
+  return snap && snap->magic == SNAPSHOT_MAGIC ? snap : NULL;
 }
 
-int fmu_serialized_ok(fmu_core *c, const char *fn, const fmu_serialized *ser) {
-  const unsigned phase = (unsigned)ser->state.phase;
-  if (memchr(ser->tag, '\0', sizeof ser->tag) == NULL || memchr(ser->guid, '\0', sizeof ser->guid) == NULL ||
-      strcmp(ser->tag, FMU_SERIAL_TAG) != 0 || strcmp(ser->guid, PCVCC_FMU_GUID) != 0 || !(phase & FMU_ANY_PHASE) ||
+/* A snapshot to fill: *slot's when it is one of ours, else a new one; NULL after logging. */
+static snapshot *snapshot_for(fmu_core *c, const char *fn, const char *arg, void **slot) {
+  snapshot *snap = *slot ? snapshot_of(*slot) : NULL;
+  if (*slot && !snap) {
+    FMU_ERROR_LOG(c, "%s: *%s is neither NULL nor a state of this FMU", fn, arg);
+    return NULL;
+  }
+  if (!snap) {
+    snap = (snapshot *)c->alloc(c->env, sizeof(snapshot));
+    if (!snap) FMU_ERROR_LOG(c, "%s: out of memory", fn);
+  }
+  return snap;
+}
+
+static snapshot *live_snapshot(fmu_core *c, const char *fn, const char *arg, void *state) {
+  snapshot *snap = snapshot_of(state);
+  if (!snap) FMU_ERROR_LOG(c, "%s: %s is not a state of this FMU (NULL, freed, or from elsewhere)", fn, arg);
+  return snap;
+}
+
+fmu_status fmu_get_state(fmu_core *c, const char *fn, const char *arg, void **slot) {
+  snapshot *snap;
+  if (fmu_null_pointer(c, fn, arg, slot)) return FMU_ERROR;
+  snap = snapshot_for(c, fn, arg, slot);
+  if (!snap) return FMU_ERROR;
+  snap->magic = SNAPSHOT_MAGIC;
+  snap->state = c->st;
+  *slot = snap;
+  return FMU_OK;
+}
+
+fmu_status fmu_set_state(fmu_core *c, const char *fn, const char *arg, void *state) {
+  snapshot *snap = live_snapshot(c, fn, arg, state);
+  if (!snap) return FMU_ERROR;
+  c->st = snap->state;
+  return FMU_OK;
+}
+
+fmu_status fmu_free_state(fmu_core *c, const char *fn, const char *arg, void **slot) {
+  snapshot *snap;
+  if (fmu_null_pointer(c, fn, arg, slot)) return FMU_ERROR;
+  if (!*slot) return FMU_OK;
+  snap = live_snapshot(c, fn, arg, *slot);
+  if (!snap) return FMU_ERROR;
+  snap->magic = 0;
+  c->release(c->env, snap);
+  *slot = NULL;
+  return FMU_OK;
+}
+
+fmu_status fmu_state_size(fmu_core *c, const char *fn, const char *arg, void *state, size_t *size) {
+  if (fmu_null_pointer(c, fn, "size", size) || !live_snapshot(c, fn, arg, state)) return FMU_ERROR;
+  *size = sizeof(fmu_serialized);
+  return FMU_OK;
+}
+
+fmu_status fmu_serialize_state(fmu_core *c, const char *fn, const char *arg, void *state, unsigned char *bytes,
+                               size_t size) {
+  snapshot *snap = live_snapshot(c, fn, arg, state);
+  fmu_serialized ser;
+  if (!snap || fmu_null(c, fn, "serializedState[]", bytes, size)) return FMU_ERROR;
+  if (size != sizeof ser) {
+    FMU_ERROR_LOG(c, "%s: size is %lu, the state needs %lu bytes", fn, (unsigned long)size, (unsigned long)sizeof ser);
+    return FMU_ERROR;
+  }
+  memset(&ser, 0, sizeof ser);
+  strncpy(ser.tag, FMU_SERIAL_TAG, sizeof ser.tag - 1);
+  strncpy(ser.guid, PCVCC_FMU_GUID, sizeof ser.guid - 1);
+  ser.state = snap->state;
+  memcpy(bytes, &ser, sizeof ser);
+  return FMU_OK;
+}
+
+fmu_status fmu_deserialize_state(fmu_core *c, const char *fn, const char *arg, const unsigned char *bytes,
+                                 size_t size, void **slot) {
+  fmu_serialized ser;
+  snapshot *snap;
+  unsigned phase;
+  if (fmu_null_pointer(c, fn, arg, slot) || fmu_null(c, fn, "serializedState[]", bytes, size)) return FMU_ERROR;
+  if (size != sizeof ser) {
+    FMU_ERROR_LOG(c, "%s: size is %lu, a state of this FMU has %lu bytes", fn, (unsigned long)size,
+                  (unsigned long)sizeof ser);
+    return FMU_ERROR;
+  }
+  memcpy(&ser, bytes, sizeof ser);
+  phase = (unsigned)ser.state.phase;
+  if (memchr(ser.tag, '\0', sizeof ser.tag) == NULL || memchr(ser.guid, '\0', sizeof ser.guid) == NULL ||
+      strcmp(ser.tag, FMU_SERIAL_TAG) != 0 || strcmp(ser.guid, PCVCC_FMU_GUID) != 0 || !(phase & FMU_ANY_PHASE) ||
       (phase & (phase - 1u)) != 0) {
     FMU_ERROR_LOG(c, "%s: the bytes are not a serialized state of this FMU (GUID %s)", fn, PCVCC_FMU_GUID);
-    return 0;
+    return FMU_ERROR;
   }
-  return 1;
+  snap = snapshot_for(c, fn, arg, slot);
+  if (!snap) return FMU_ERROR;
+  snap->magic = SNAPSHOT_MAGIC;
+  snap->state = ser.state;
+  *slot = snap;
+  return FMU_OK;
 }

@@ -145,9 +145,16 @@ typedef struct {
 typedef void (*fmu_emit_fn)(void *env, const char *instance, fmu_status status, const char *category,
                             const char *text);
 
+/* The wrapper's heap for FMU states: zeroed memory, or NULL (FMI 2.0: the importer's
+ * allocateMemory / freeMemory; FMI 3.0, which has no memory callbacks: calloc / free). */
+typedef void *(*fmu_alloc_fn)(void *env, size_t bytes);
+typedef void (*fmu_free_fn)(void *env, void *block);
+
 typedef struct {
   fmu_emit_fn emit;    /* the importer's logger, through the wrapper */
-  void *env;           /* passed back to emit */
+  fmu_alloc_fn alloc;  /* the heap FMU states live on */
+  fmu_free_fn release;
+  void *env;           /* passed back to emit, alloc and release */
   char name[128];      /* instance name (truncated copy) */
   unsigned categories; /* bit PCVCC_FMU_CAT_*: that category logs */
   fmu_state st;
@@ -161,7 +168,8 @@ typedef struct {
 } fmu_step_result;
 
 /* Life cycle */
-void fmu_init(fmu_core *c, const char *name, int logging_on, fmu_emit_fn emit, void *env);
+void fmu_init(fmu_core *c, const char *name, int logging_on, fmu_emit_fn emit, fmu_alloc_fn alloc,
+              fmu_free_fn release, void *env);
 int fmu_allowed(fmu_core *c, const char *fn, unsigned phases); /* 1, or 0 after logging why not */
 void fmu_reset(fmu_core *c);
 fmu_status fmu_set_debug_logging(fmu_core *c, const char *fn, int on, size_t n, const char *const categories[]);
@@ -189,15 +197,26 @@ fmu_status fmu_set_integers(fmu_core *c, const char *fn, unsigned types, const u
 fmu_status fmu_no_variables(fmu_core *c, const char *fn, const char *type, unsigned phases, const void *vr,
                             size_t nvr, const void *values, size_t n_values);
 
-/* FMU states: the bytes of a serialized one (this build only). */
+/* FMU states (FMI 2.0 2.1.8, FMI 3.0 2.2.6): copies of fmu_state on the wrapper's heap, handed to
+ * the importer as opaque pointers (`arg` names the importer's argument in messages: "FMUstate" in
+ * FMI 2.0, "FMUState" in 3.0). Get writes the instance's state into *slot (a new copy when *slot
+ * is NULL), Set restores one, Free releases *slot and sets it NULL; a serialized state is
+ * FMU_SERIAL_TAG, the GUID and the state's bytes (this build only). Every call refuses, logging
+ * why, a pointer that is not a live state of this FMU and a buffer of the wrong size. */
 #define FMU_SERIAL_TAG "pcvcc-fmu-state-2"
 typedef struct {
   char tag[32];  /* FMU_SERIAL_TAG */
   char guid[48]; /* PCVCC_FMU_GUID */
   fmu_state state;
 } fmu_serialized;
-int fmu_serialized_ok(fmu_core *c, const char *fn, const fmu_serialized *ser); /* 1, or 0 after logging */
-void fmu_serialize(const fmu_state *st, fmu_serialized *ser);
+fmu_status fmu_get_state(fmu_core *c, const char *fn, const char *arg, void **slot);
+fmu_status fmu_set_state(fmu_core *c, const char *fn, const char *arg, void *state);
+fmu_status fmu_free_state(fmu_core *c, const char *fn, const char *arg, void **slot);
+fmu_status fmu_state_size(fmu_core *c, const char *fn, const char *arg, void *state, size_t *size);
+fmu_status fmu_serialize_state(fmu_core *c, const char *fn, const char *arg, void *state, unsigned char *bytes,
+                               size_t size);
+fmu_status fmu_deserialize_state(fmu_core *c, const char *fn, const char *arg, const unsigned char *bytes,
+                                 size_t size, void **slot);
 
 /* Logging and checks the wrappers share. */
 void fmu_log(fmu_core *c, fmu_status status, int category, const char *fmt, ...)
