@@ -9,6 +9,7 @@ import copy
 import json
 import re
 import subprocess
+import sys
 import uuid
 import zipfile
 
@@ -35,6 +36,39 @@ def _md(fmu):
 
 def test_fmpy_validation_finds_no_problem(any_fmu):
     assert validate_fmu(str(any_fmu.path)) == []
+
+
+def _toolbox_check(fmu_path) -> subprocess.CompletedProcess:
+    """fmu-manipulation-toolbox's `fmutool -check`: its generic conformity and semantic checks of
+    modelDescription.xml, a checker written independently of fmpy's; it exits non-zero on an error."""
+    pytest.importorskip("fmu_manipulation_toolbox", reason="pip install fmu-manipulation-toolbox (a test extra)")
+    code = "import sys; from fmu_manipulation_toolbox.cli.fmutool import fmutool; sys.argv[0] = 'fmutool'; fmutool()"
+    return subprocess.run([sys.executable, "-c", code, "-input", str(fmu_path), "-check"],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_fmu_manipulation_toolbox_checks_find_no_error(any_fmu):
+    done = _toolbox_check(any_fmu.path)
+    text = done.stdout + done.stderr
+    assert done.returncode == 0, text
+    assert "No semantic error" in text and "seems to be compliant" in text, text
+
+
+def test_fmu_manipulation_toolbox_check_fails_on_a_broken_description(fmu_model, tmp_path):
+    """The check above can fail: the same FMU with two variables of one name."""
+    broken = tmp_path / "broken.fmu"
+    with zipfile.ZipFile(fmu_model.path) as src, zipfile.ZipFile(broken, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                xml = data.decode()
+                names = re.findall(r'<ScalarVariable name="([^"]+)"', xml)
+                xml = xml.replace(f'name="{names[1]}"', f'name="{names[0]}"', 1)
+                data = xml.encode()
+            dst.writestr(item, data)
+    done = _toolbox_check(broken)
+    text = done.stdout + done.stderr
+    assert done.returncode != 0 and "error(s) found" in text and "Traceback" not in text, text
 
 
 def test_model_description_header_and_documentation_are_rendered_byte_identical_and_are_the_fmus(
