@@ -76,10 +76,7 @@ def table(ident: Identification) -> str:
 
 def write_figure(ident: Identification, path: Path) -> Path:
     """Each step response and its fit, one panel per channel."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from pcvcc.runs.plots import plt, save_png  # matplotlib only when a figure is drawn
 
     n = len(ident.fits)
     cols = 4
@@ -101,11 +98,7 @@ def write_figure(ident: Identification, path: Path) -> Path:
         ax.axis("off")
     fig.suptitle(f"servo step responses, plant {ident.plant!r}, start of {ident.task!r}", fontsize=11)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
-    plt.close(fig)
-    return path
+    return save_png(fig, path, dpi=100)
 
 
 def identify(config: Config, plant: str, task: str = TASK) -> Identification:

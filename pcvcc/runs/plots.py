@@ -17,10 +17,13 @@ from pcvcc.tasks.plant import Plant  # noqa: E402
 _ROBOT_SNAPSHOTS = 4
 
 
-def _save(fig, path: Path) -> None:
+def save_png(fig, path: Path, dpi: int = 110) -> Path:
+    """Write `fig` to `path` (its folder made, the file replaced whole) and close it."""
+    path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+        fig.savefig(tmp, dpi=dpi, format="png")
     plt.close(fig)
+    return path
 
 
 def _face_the_path(ax, pts: np.ndarray) -> None:
@@ -87,7 +90,7 @@ def _paths3d(log: RunLog, setup, folder: Path) -> None:
         a.legend(fontsize=8)
     fig.suptitle(f"{setup.task.name}: {setup.task.description}", fontsize=11)
     fig.tight_layout()
-    _save(fig, folder / "paths3d.png")
+    save_png(fig, folder / "paths3d.png")
 
 
 def _errors(log: RunLog, setup, folder: Path) -> None:
@@ -108,7 +111,7 @@ def _errors(log: RunLog, setup, folder: Path) -> None:
     a2.set_title("tracking error norm (Fig. 11a)")
     a2.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    _save(fig, folder / "errors.png")
+    save_png(fig, folder / "errors.png")
 
 
 def _platform(log: RunLog, setup, folder: Path) -> None:
@@ -144,7 +147,7 @@ def _platform(log: RunLog, setup, folder: Path) -> None:
     for a in (ax[0, 0], ax[0, 1], ax[1, 0]):
         a.set_xlabel("t [s]")
     fig.tight_layout()
-    _save(fig, folder / "platform.png")
+    save_png(fig, folder / "platform.png")
 
 
 def _joints(log: RunLog, setup, folder: Path) -> None:
@@ -183,7 +186,7 @@ def _joints(log: RunLog, setup, folder: Path) -> None:
         ax[0, side].legend(ncol=4, fontsize=7)
         ax[1, side].legend(ncol=3, fontsize=7)
     fig.tight_layout()
-    _save(fig, folder / "joints.png")
+    save_png(fig, folder / "joints.png")
 
 
 def write_figures(log: RunLog, setup, folder: Path) -> list[Path]:

@@ -104,12 +104,7 @@ def table(scenarios: list[Scenario]) -> str:
 def write_figure(scenarios: list[Scenario], path: Path) -> Path:
     """The true tracking error of every plant over time, and for each one that oscillated its
     commands around the moment the monitor stopped the robot, with their spectrum before it."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from pcvcc.files import atomic_path
+    from pcvcc.runs.plots import plt, save_png  # matplotlib only when a figure is drawn
 
     flagged = [s for s in scenarios if np.any(s.fault.astype(int) & FAULT_OSCILLATION)]
     rows = 1 + len(flagged)
@@ -147,11 +142,7 @@ def write_figure(scenarios: list[Scenario], path: Path) -> Path:
         ax.set_title(f"{s.name}: spectrum of omega[{lead + 1}] before the stop")
         ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
-    plt.close(fig)
-    return path
+    return save_png(fig, path, dpi=100)
 
 
 def robustness_command(config_source: str, backend: str, jobs: int | None, as_json: bool, out: Path) -> int:

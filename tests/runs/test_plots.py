@@ -21,7 +21,7 @@ def test_joint_figure_draws_the_limits_and_the_bounds(arm_configs, tmp_path, mon
     setup = setup_task(cfg, "ok-straight", rate_hz=100.0)
     log = run_python(setup)
     figures = []
-    monkeypatch.setattr(plots, "_save", lambda fig, path: figures.append(fig))
+    monkeypatch.setattr(plots, "save_png", lambda fig, path, dpi=110: figures.append(fig))
     plots._joints(log, setup, tmp_path)
     (fig,) = figures
     vel_l, vel_r, ang_l, ang_r = fig.axes[0], fig.axes[1], fig.axes[2], fig.axes[3]
