@@ -19,14 +19,12 @@
 #include "fmi2Functions.h"
 #include "pcvcc_fmu.h"
 
-#define FMU_STATIC_ASSERT2(name, cond) typedef char fmu2_assert_##name[(cond) ? 1 : -1]
-FMU_STATIC_ASSERT2(fmi_version, PCVCC_FMU_FMI_VERSION == 2);
-FMU_STATIC_ASSERT2(statuses_match, (int)fmi2OK == FMU_OK && (int)fmi2Warning == FMU_WARNING &&
-                   (int)fmi2Discard == FMU_DISCARD && (int)fmi2Error == FMU_ERROR);
-FMU_STATIC_ASSERT2(value_references, sizeof(fmi2ValueReference) == sizeof(unsigned int));
+PCVCC_STATIC_ASSERT(fmi_version, PCVCC_FMU_FMI_VERSION == 2);
+PCVCC_STATIC_ASSERT(statuses_match, (int)fmi2OK == FMU_OK && (int)fmi2Warning == FMU_WARNING &&
+                    (int)fmi2Discard == FMU_DISCARD && (int)fmi2Error == FMU_ERROR);
+PCVCC_STATIC_ASSERT(value_references, sizeof(fmi2ValueReference) == sizeof(unsigned int));
 
 #define INSTANCE_MAGIC 0x50435643u /* "PCVC": a live instance */
-#define MESSAGE_SIZE 768
 
 typedef struct {
   unsigned magic;            /* INSTANCE_MAGIC while alive */
@@ -37,7 +35,7 @@ typedef struct {
 /* The logger takes a printf format: the text goes in with every '%' doubled. */
 static void emit2(const fmi2CallbackFunctions *cb, const char *name, fmu_status status, const char *category,
                   const char *text) {
-  char escaped[2 * MESSAGE_SIZE];
+  char escaped[2 * FMU_MESSAGE_SIZE];
   size_t i, j = 0;
   if (!cb || !cb->logger) return;
   for (i = 0; text[i] && j + 2 < sizeof escaped; ++i) {
@@ -78,7 +76,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
   const char *name = instanceName && instanceName[0] ? instanceName : "?";
   const char *error = pcvcc_fmu_categories[PCVCC_FMU_CAT_ERROR];
-  char text[MESSAGE_SIZE];
+  char text[FMU_MESSAGE_SIZE];
   const fmi2CallbackFunctions *report = loggingOn ? functions : NULL; /* without loggingOn: no logging at all */
   Instance *in;
   (void)fmuResourceLocation; /* the FMU has no resources */

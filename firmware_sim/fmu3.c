@@ -22,11 +22,10 @@
 #include "fmi3Functions.h"
 #include "pcvcc_fmu.h"
 
-#define FMU_STATIC_ASSERT3(name, cond) typedef char fmu3_assert_##name[(cond) ? 1 : -1]
-FMU_STATIC_ASSERT3(fmi_version, PCVCC_FMU_FMI_VERSION == 3);
-FMU_STATIC_ASSERT3(statuses_match, (int)fmi3OK == FMU_OK && (int)fmi3Warning == FMU_WARNING &&
-                   (int)fmi3Discard == FMU_DISCARD && (int)fmi3Error == FMU_ERROR);
-FMU_STATIC_ASSERT3(value_references, sizeof(fmi3ValueReference) == sizeof(unsigned int));
+PCVCC_STATIC_ASSERT(fmi_version, PCVCC_FMU_FMI_VERSION == 3);
+PCVCC_STATIC_ASSERT(statuses_match, (int)fmi3OK == FMU_OK && (int)fmi3Warning == FMU_WARNING &&
+                    (int)fmi3Discard == FMU_DISCARD && (int)fmi3Error == FMU_ERROR);
+PCVCC_STATIC_ASSERT(value_references, sizeof(fmi3ValueReference) == sizeof(unsigned int));
 
 #define INSTANCE_MAGIC 0x50435633u /* "PCV3": a live instance */
 

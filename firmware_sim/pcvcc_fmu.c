@@ -6,27 +6,24 @@
 #include <stdio.h>
 #include <string.h>
 
-#define FMU_STATIC_ASSERT(name, cond) typedef char fmu_assert_##name[(cond) ? 1 : -1]
-FMU_STATIC_ASSERT(q_is_the_step_input, PCVCC_FMU_N_Q == PCVCC_STEP_IN_Q_SIZE);
-FMU_STATIC_ASSERT(path_inputs_feed_step, PCVCC_FMU_N_R_P == PCVCC_STEP_IN_R_P_SIZE &&
-                  PCVCC_FMU_N_DR_P == PCVCC_STEP_IN_DR_P_SIZE);
-FMU_STATIC_ASSERT(p_is_the_step_input, PCVCC_FMU_N_P == PCVCC_STEP_IN_P_SIZE);
-FMU_STATIC_ASSERT(s_is_the_steps, PCVCC_FMU_N_S == PCVCC_STEP_IN_S_SIZE);
-FMU_STATIC_ASSERT(outputs_are_the_steps, PCVCC_FMU_N_OMEGA == PCVCC_STEP_OUT_OMEGA_SIZE &&
-                  PCVCC_FMU_N_ACTIVE == PCVCC_STEP_OUT_ACTIVE_SIZE);
-FMU_STATIC_ASSERT(default_task_exists, PCVCC_FMU_DEFAULT_TASK >= 1 && PCVCC_FMU_DEFAULT_TASK <= PCVCC_N_TASKS);
+PCVCC_STATIC_ASSERT(q_is_the_step_input, PCVCC_FMU_N_Q == PCVCC_STEP_IN_Q_SIZE);
+PCVCC_STATIC_ASSERT(path_inputs_feed_step, PCVCC_FMU_N_R_P == PCVCC_STEP_IN_R_P_SIZE &&
+                    PCVCC_FMU_N_DR_P == PCVCC_STEP_IN_DR_P_SIZE);
+PCVCC_STATIC_ASSERT(p_is_the_step_input, PCVCC_FMU_N_P == PCVCC_STEP_IN_P_SIZE);
+PCVCC_STATIC_ASSERT(s_is_the_steps, PCVCC_FMU_N_S == PCVCC_STEP_IN_S_SIZE);
+PCVCC_STATIC_ASSERT(outputs_are_the_steps, PCVCC_FMU_N_OMEGA == PCVCC_STEP_OUT_OMEGA_SIZE &&
+                    PCVCC_FMU_N_ACTIVE == PCVCC_STEP_OUT_ACTIVE_SIZE);
+PCVCC_STATIC_ASSERT(default_task_exists, PCVCC_FMU_DEFAULT_TASK >= 1 && PCVCC_FMU_DEFAULT_TASK <= PCVCC_N_TASKS);
 
 #define FMU_ROW(name, type, field, offset, count, access, has_range, lo, hi, allowed) \
   {name, FMU_T_##type, FMU_F_##field, offset, count, FMU_A_##access, has_range, lo, hi, allowed},
 const fmu_variable fmu_variables[PCVCC_FMU_N_VARIABLES] = {PCVCC_FMU_VARIABLES(FMU_ROW)};
 
-#define MESSAGE_SIZE 768
-
 /* ------------------------------------------------------------------------------------------
  * Logging and checks */
 
 void fmu_log(fmu_core *c, fmu_status status, int category, const char *fmt, ...) {
-  char text[MESSAGE_SIZE];
+  char text[FMU_MESSAGE_SIZE];
   va_list ap;
   if (!c->emit || !(c->categories & (1u << category))) return; /* only enabled categories log */
   va_start(ap, fmt);

@@ -224,6 +224,8 @@ void fmu_log(fmu_core *c, fmu_status status, int category, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)))
 #endif
     ;
+/* The longest message the core formats (longer ones are cut); wrappers size their buffers by it. */
+#define FMU_MESSAGE_SIZE 768
 #define FMU_ERROR_LOG(c, ...) fmu_log((c), FMU_ERROR, PCVCC_FMU_CAT_ERROR, __VA_ARGS__)
 int fmu_null(fmu_core *c, const char *fn, const char *what, const void *ptr, size_t n); /* 1 if NULL with n > 0 */
 int fmu_null_pointer(fmu_core *c, const char *fn, const char *what, const void *ptr);   /* 1 if NULL */
