@@ -45,7 +45,7 @@ def generate_for(setup: TaskSetup, generated_root: Path | None = None) -> tuple[
     if report.written and checkout is not None and root.resolve() == checkout / "generated":
         print(f"pcvcc: regenerated {', '.join(report.written)} in {report.out_dir} (commit them)",
               file=sys.stderr)
-    _check_task_data(report.out_dir / f"{config.name}_resolved.json", setup)
+    check_task_data(report.out_dir / f"{config.name}_resolved.json", setup)
     return report.out_dir, config.name
 
 
@@ -66,7 +66,7 @@ def prepare(setup: TaskSetup, *, generated_root: Path | None = None,
     return gen_dir, build(gen_dir, build_dir, name=name)
 
 
-def _check_task_data(resolved_json: Path, setup: TaskSetup) -> None:
+def check_task_data(resolved_json: Path, setup: TaskSetup) -> None:
     """The harness takes q0 and p from the generated task table (p's controller settings from
     the plant table); they must be the setup's."""
     resolved = json.loads(resolved_json.read_text())
@@ -91,7 +91,8 @@ def _check_task_data(resolved_json: Path, setup: TaskSetup) -> None:
 
 
 def run_c(setup: TaskSetup, *, progress: Progress | None = None, steps: int | None = None,
-          generated_root: Path | None = None, build_root: Path | None = None) -> RunLog:
+          generated_root: Path | None = None, build_root: Path | None = None,
+          built: BuildResult | None = None) -> RunLog:
     """Run the task closed-loop in the C harness; same log as run_python.
 
     Args:
@@ -100,6 +101,9 @@ def run_c(setup: TaskSetup, *, progress: Progress | None = None, steps: int | No
         steps: run only the first `steps` periods (default: the whole task).
         generated_root: see `prepare`.
         build_root: see `prepare`.
+        built: the build `prepare` made of this config's model (then nothing is generated or built
+            again: a caller running many tasks or plants prepares once; the task table is still
+            checked against the setup).
 
     Returns:
         The log; meta["c_timing"] holds the harness's controller call times [ns] and missed
@@ -112,7 +116,11 @@ def run_c(setup: TaskSetup, *, progress: Progress | None = None, steps: int | No
     n_steps = setup.steps if steps is None else steps
     if progress is not None:
         progress(0, n_steps)
-    _, result = prepare(setup, generated_root=generated_root, build_root=build_root)
+    if built is None:
+        _, result = prepare(setup, generated_root=generated_root, build_root=build_root)
+    else:
+        check_task_data(built.gen_dir / f"{built.name}_resolved.json", setup)
+        result = built
     with tempfile.TemporaryDirectory(prefix="pcvcc-c-run-") as tmp:
         log_path, timing_path = Path(tmp) / "log.csv", Path(tmp) / "timing.json"
         cmd = [str(result.harness), "--task", setup.task.name, "--scheme", setup.scheme, "--plant", setup.plant.name,

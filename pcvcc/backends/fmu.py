@@ -29,7 +29,7 @@ from typing import Sequence
 
 import numpy as np
 
-from pcvcc.backends.c import generate_for
+from pcvcc.backends.c import check_task_data, generate_for
 from pcvcc.backends.fmu_slave import FmuSlave
 from pcvcc.backends.python import Progress
 from pcvcc.backends.setup import TaskSetup
@@ -116,7 +116,8 @@ class _Messages:
 
 def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Sequence[float] | None = None,
             fmi: int = 2, on_fault: str = "continue", output_hold: str | None = None, progress: Progress | None = None,
-            generated_root: Path | None = None, fmu_path: Path | None = None, fmu: Path | None = None) -> RunLog:
+            generated_root: Path | None = None, fmu_path: Path | None = None, fmu: Path | None = None,
+            prepared: tuple[Path, FmuResult] | None = None) -> RunLog:
     """Co-simulate the task: fmpy runs the FMU, the Python plant closes the loop.
 
     Args:
@@ -133,6 +134,8 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
         fmu_path: see `prepare_fmu`.
         fmu: an FMU to run as it is, not exported here (e.g. one rebuilt by `fmpy compile`); its
             GUID must be the generated model's.
+        prepared: what `prepare_fmu` returned for this setup (then nothing is generated or
+            exported again; the task table is still checked against the setup).
 
     Returns:
         The log, one row per communication point; meta["fmu"] holds the FMU's path and GUID,
@@ -150,7 +153,11 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
         output_hold = output_hold_for(setup, points)
     elif output_hold not in OUTPUT_HOLD:
         raise ConfigError(f"unknown output_hold {output_hold!r}", value=output_hold, allowed=tuple(OUTPUT_HOLD))
-    if fmu is None:
+    if prepared is not None:
+        gen_dir, exported = prepared
+        fmi = exported.fmi
+        check_task_data(gen_dir / f"{gen_dir.name}_resolved.json", setup)
+    elif fmu is None:
         gen_dir, exported = prepare_fmu(setup, generated_root=generated_root, fmu_path=fmu_path, fmi=fmi)
     else:
         gen_dir, _ = generate_for(setup, generated_root)

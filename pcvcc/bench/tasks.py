@@ -53,7 +53,7 @@ class TaskRun:
 def c_harness_task(states: BenchStates, model: BenchModel) -> TaskRun:
     """The whole task in the C harness, as `pcvcc run --backend c` runs it (log CSV written)."""
     t0 = time.perf_counter()
-    log = run_c(states.setup, generated_root=model.generated_root, build_root=model.build_root)
+    log = run_c(states.setup, built=model.build)  # generated and built by c_step.prepare: not timed
     wall = time.perf_counter() - t0
     return TaskRun("c", wall, float(log.col("track_err").max()),
                    f"run_c ({model.build.harness.name}): {log.data.shape[0]} periods, full CSV log written",
@@ -71,9 +71,9 @@ def fmu_task(states: BenchStates, model: BenchModel) -> TaskRun:
     """The FMU co-simulation: exported from the bench's generated folder (not timed), then run."""
     config = states.setup.config
     where = dict(generated_root=model.generated_root, fmu_path=model.build_root / "fmu" / f"{config.name}.fmu")
-    prepare_fmu(states.setup, **where)
+    prepared = prepare_fmu(states.setup, **where)
     t0 = time.perf_counter()
-    log = run_fmu(states.setup, **where)
+    log = run_fmu(states.setup, prepared=prepared)
     wall = time.perf_counter() - t0
     return TaskRun("fmu", wall, float(log.col("track_err").max()),
                    f"run_fmu: {log.data.shape[0]} communication points (fmpy FMU2Slave, Python plant)", log=log)

@@ -47,12 +47,12 @@ class Scenario:
 
 def _run_one(args: tuple) -> Scenario:
     """One scenario, in a worker process (the config is loaded there again: Functions do not pickle)."""
-    source, task, backend, plant, out_dir = args
+    source, task, backend, plant, out_dir, built = args
     from pcvcc.runs.session import run_task
 
     config = load_config(source)
     result = run_task(config, task, backend=backend, plant=plant, out_dir=Path(out_dir), plots=False,
-                      progress=False)
+                      progress=False, built=built)
     log = result.log
     return Scenario(name=plant, description=config.plant(plant).description, figures=result.summary,
                     t=log.col("t"), track_err=log.col("track_err"), omega=log.block("omega"), fault=log.col("fault"))
@@ -65,11 +65,12 @@ def run_robustness(config: Config, *, backend: str = "python", jobs: int | None 
     if backend not in ("python", "c"):
         raise ConfigError(f"unknown backend {backend!r} for robustness", value=backend, allowed=("python", "c"))
     config.task(task)
-    if backend == "c":   # generate and build once, before the workers fork
+    built = None
+    if backend == "c":   # generate and build once, before the workers fork; they only run the harness
         from pcvcc.backends.c import prepare
 
         say("generating and building the C harness")
-        prepare(setup_task(config, task))
+        _, built = prepare(setup_task(config, task))
     jobs = max(1, jobs or os.cpu_count() or 1)
     # the C harness's world is the kinematic one: a MuJoCo plant runs in Python only
     names = [name for name, plant in config.plants.items() if backend == "python" or plant.kind == KINEMATIC]
@@ -77,7 +78,7 @@ def run_robustness(config: Config, *, backend: str = "python", jobs: int | None 
     if skipped:
         say(f"skipping {', '.join(skipped)}: MuJoCo plants run with the python backend only")
     say(f"{len(names)} plants on {task} with the {backend} backend, {jobs} at a time")
-    work = [(config.source, task, backend, name, str(out_dir)) for name in names]
+    work = [(config.source, task, backend, name, str(out_dir), built) for name in names]
     done: list[Scenario] = []
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         for scenario in pool.map(_run_one, work):

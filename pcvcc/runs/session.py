@@ -8,6 +8,7 @@ from pathlib import Path
 
 from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import hold_periods, setup_task
+from pcvcc.codegen.build import BuildResult
 from pcvcc.config.schema import IDEAL, MUJOCO, Config
 from pcvcc.errors import ConfigError
 from pcvcc.files import write_json
@@ -33,7 +34,8 @@ class RunResult:
 def run_task(config: Config, task_name: str, *, backend: str = "python", scheme: str = "pcvcc",
              rate_hz: float | None = None, out_dir: Path = Path("results"), plots: bool = True,
              progress: bool = True, comm_step: float | None = None, hold: int | None = None, fmi: int = 2,
-             output_hold: str | None = None, plant: str = IDEAL, check: bool = True) -> RunResult:
+             output_hold: str | None = None, plant: str = IDEAL, check: bool = True,
+             built: BuildResult | None = None) -> RunResult:
     """Run `task_name` on `backend` against `plant` and write log.csv, results.json and the figures
     into <out_dir>/<config name>/<task>-<scheme>-<backend>/, with "-<plant>" for a plant other
     than ideal, "-hold<k>" for a hold of k > 1 periods, "-comm<S>s" for a communication step and
@@ -47,6 +49,9 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     (2 or 3) picks the FMU; `output_hold` ("instant" or "step") is the FMU's parameter of that
     name (default: pcvcc.backends.fmu.output_hold_for the communication step). The summary's `final_fault` is the last row's fault code: a run that
     ended with the robot stopped failed.
+
+    `built` is the "c" backend's model as pcvcc.backends.c.prepare built it, for a caller that runs
+    many tasks or plants of one config (then it is not generated and built again for each).
 
     With `check` (the default) the path is first checked by the kinematic pre-run
     (pcvcc.runs.prerun), and a path the robot cannot follow is refused before anything runs.
@@ -67,6 +72,8 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
                           f"(the fmu backend's --comm-step is the master's step)", value=hold)
     if fmi != 2 and backend != "fmu":
         raise ConfigError(f"--fmi picks the fmu backend's FMU, not the {backend} backend's", value=fmi)
+    if built is not None and backend != "c":
+        raise ConfigError(f"a prepared C build is the c backend's, not the {backend} backend's", value=backend)
     if output_hold is not None and backend != "fmu":
         raise ConfigError(f"--output-hold is the fmu backend's FMU parameter, not the {backend} backend's",
                           value=output_hold)
@@ -82,7 +89,7 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     elif backend == "c":
         from pcvcc.backends.c import run_c
 
-        log = run_c(setup, progress=bar)
+        log = run_c(setup, progress=bar, built=built)
     else:
         from pcvcc.backends.fmu import run_fmu
 
