@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.optimize import least_squares, minimize
 
 from pcvcc.model.urdf import Arm, ArmModel, arm_model
 
@@ -72,6 +71,8 @@ def solve_hand(arm: Arm, target: tuple[float, float, float], *, seed: tuple[floa
 @functools.lru_cache(maxsize=256)
 def _solve(chain: ArmModel, target: tuple[float, ...], seed: tuple[float, ...] | None,
            min_eig: float) -> HandSolution:
+    from scipy.optimize import least_squares, minimize  # late: SciPy costs 0.4 s on every config load otherwise
+
     kin = _Kinematics(chain)
     goal = np.array(target)
     info = chain.info

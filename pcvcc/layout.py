@@ -55,10 +55,6 @@ class Layout:
         a, b = self.field(first), self.field(last)
         return a.offset, b.offset + b.size - a.offset
 
-    def scalar_names(self) -> list[str]:
-        """One name per entry, FMI structured style: `theta_lp[1]` (1-based)."""
-        return scalar_names((f.name, f.size) for f in self.fields)
-
     def unpack(self, x: ca.SX) -> dict[str, ca.SX]:
         """The named slices of a symbolic vector."""
         return {f.name: x[f.offset:f.offset + f.size] for f in self.fields}

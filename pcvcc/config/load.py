@@ -282,8 +282,8 @@ def _read_controller(rd: FieldReader, table: dict, where: str, n_omega: int, max
 
 
 def _read_mujoco(rd: FieldReader, table: dict, where: str, period: float) -> MujocoSpec:
-    """A MuJoCo plant's `mujoco` table: every physics number, defaults from MujocoSpec."""
-    rd.unknown(table, where, set(MujocoSpec.__dataclass_fields__))
+    """A MuJoCo plant's `mujoco` table (its keys checked by the caller's rd.table): every physics
+    number, defaults from MujocoSpec."""
     kw: dict[str, Any] = {}
     for key in MujocoSpec.__dataclass_fields__:
         if key == "integrator":

@@ -58,20 +58,14 @@ def _leaves(data: dict, prefix: str = "") -> list[str]:
     return out
 
 
-def read_toml(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict[str, Path]]:
-    """The merged TOML tree of `path` and its `extends` chain, and for each arm the folder its
-    URDF path is relative to.
+def read_toml_with_origins(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict[str, Path], dict[str, Path]]:
+    """The merged TOML tree of `path` and its `extends` chain, for each arm the folder its URDF
+    path is relative to, and for every value of the merged tree (by dotted path) the file that set
+    it, so that a message about an inherited field can name the file it came from.
 
     Raises:
         ConfigError: a file is missing, not TOML, or the chain loops.
     """
-    data, arm_dirs, _ = read_toml_with_origins(path, seen)
-    return data, arm_dirs
-
-
-def read_toml_with_origins(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict[str, Path], dict[str, Path]]:
-    """read_toml, and for every value of the merged tree (by dotted path) the file that set it,
-    so that a message about an inherited field can name the file it came from."""
     if not path.is_file():
         raise ConfigError(f"config file not found: {path}", value=str(path))
     if path in seen:

@@ -11,11 +11,11 @@ import math
 import numpy as np
 
 from pcvcc.config.schema import Config, ControllerSettings, Task
-from pcvcc.layout import Layout, scalar_names
+from pcvcc.layout import Layout
 from pcvcc.controller.robust_gain import robust_gain
 from pcvcc.tasks.schemes import SCHEMES
 
-__all__ = ["CONTROLLER_SETTINGS", "COUNTS", "ParamLayout", "controller_values", "entry_labels", "scalar_names",
+__all__ = ["CONTROLLER_SETTINGS", "COUNTS", "ParamLayout", "controller_values", "entry_labels",
            "task_parameters"]
 
 # name, size ("m" = joints of one arm, "n" = 2 + 2m controlled velocities), unit, description

@@ -22,12 +22,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pcvcc.config.schema import IDEAL, Config, PlantSpec, Task
+from pcvcc.config.schema import Config, Task
 from pcvcc.errors import PcvccError
 from pcvcc.model.urdf import inspect_arm
 from pcvcc.tasks.paths import path_function
 from pcvcc.tasks.robots import initial_configuration, robot_for
-from pcvcc.tasks.world import servo_step, world_layout, world_parameters
+from pcvcc.tasks.plant import Plant
 
 _LIMIT_TOUCH = 1e-9   # a joint this close to a limit has reached it [rad]
 
@@ -114,7 +114,7 @@ def prerun(config: Config, task: Task | str) -> PreRun:
     cause: list[str] = []         # ... in the period before the largest error
     eig_at_err = np.inf           # KK''s smallest eigenvalue there
     r_next = np.asarray(path(0.0)[0]).ravel()
-    ideal = world_layout(config.m).unpack(world_parameters(config, PlantSpec(name=IDEAL)))   # the exact plant
+    plant = Plant(config)   # the exact plant
     for k in range(steps + 1):
         t = k * h
         r_p = r_next
@@ -148,7 +148,7 @@ def prerun(config: Config, task: Task | str) -> PreRun:
         at_limit = (b_lo > w_lo) | (b_hi < w_hi)
         cut = [f"{rates[i]} at its {'position limit' if at_limit[i] else 'velocity bound'}"
                for i in np.flatnonzero((wanted < b_lo - 1e-12) | (wanted > b_hi + 1e-12))]
-        q = servo_step(q, omega, omega, ideal, h, config.platform)[0]
+        q = plant.advance(q, omega, h)
 
     if st["max_err"] > config.prerun_max_err:
         why = (f"held back by {', '.join(cause[:4])}" + (f" and {len(cause) - 4} more" if len(cause) > 4 else "")

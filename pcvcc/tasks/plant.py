@@ -50,13 +50,6 @@ class Plant:
         """q after holding omega for h seconds."""
         return servo_step(q, omega, omega, self._ideal, h, self.config.platform, substeps=self.substeps)[0]
 
-    def advance_held(self, q: np.ndarray, omega: np.ndarray, h: float, periods: int) -> np.ndarray:
-        """q after holding omega for `periods` control periods, integrated period by period (the
-        same RK4 steps as `periods` one-period holds)."""
-        for _ in range(periods):
-            q = self.advance(q, omega, h)
-        return q
-
     def mount_points(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """s_l, s_r in the world [m]."""
         B = rotation(q[2])
