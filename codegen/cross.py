@@ -202,8 +202,9 @@ def cross_build(config: Config, target: str, root: Path | str | None = None) -> 
     fw = firmware_dir()
     cc, host_cc = _tool("arm-none-eabi-gcc"), os.environ.get("CC", "cc")
     with locked(build_dir):
+        # this file too: its flags and link steps are the build's recipe, as the Makefile is the host's
         inputs = ([p for p in report.out_dir.iterdir() if p.is_file()] + [p for p in world_report.out_dir.iterdir()
-                  if p.is_file()] + [p for p in fw.iterdir() if p.is_file()])
+                  if p.is_file()] + [p for p in fw.iterdir() if p.is_file()] + [Path(__file__)])
         digest = _digest(inputs, [target, *tgt.cpu_flags, cc, host_cc, report.out_dir.name,
                                   world_report.out_dir.name])
         stamp = build_dir / ".inputs.sha256"
