@@ -10,7 +10,9 @@
  * The counter wraps after 2^24 ticks, 5.2 million instructions: far above one step.
  *
  * The stack is painted with a word pattern below the caller's frame; the lowest word no longer
- * holding it shows how deep a call went. */
+ * holding it shows how deep a call went, counted from the painter's stack pointer (the margin
+ * left unpainted below it counts as used: at most 64 B too many; the painter's own few bytes of
+ * frame, below the caller's, are the only ones it can miss). */
 #include <stdint.h>
 #include <string.h>
 
@@ -37,7 +39,8 @@ extern uint32_t __stack_limit[], __stack_top[];
 #define PAINT 0xC5A5C5A5u
 #define PAINT_MARGIN_WORDS 16 /* left unpainted below the painter's own frame */
 
-static uint32_t *painted_from; /* the word just below the painter's frame */
+static uint32_t *counted_from; /* the painter's stack pointer: where the caller's calls start */
+static uint32_t *painted_from; /* the first word below the margin */
 
 static long semihost(long op, void *arg) {
   register long r0 __asm__("r0") = op;
@@ -107,14 +110,15 @@ static uint32_t *stack_pointer(void) {
 
 void mcu_paint_stack(void) {
   uint32_t *p;
-  painted_from = stack_pointer() - PAINT_MARGIN_WORDS;
+  counted_from = stack_pointer();
+  painted_from = counted_from - PAINT_MARGIN_WORDS;
   for (p = __stack_limit; p < painted_from; ++p) *p = PAINT;
 }
 
 size_t mcu_stack_used(void) {
   const uint32_t *p = __stack_limit;
   while (p < painted_from && *p == PAINT) ++p;
-  return (size_t)(painted_from - p) * sizeof *p;
+  return (size_t)(counted_from - p) * sizeof *p;
 }
 
 /* Reset: copy .data, clear .bss, let the FPU run (CP10, CP11 full access), start SysTick on the

@@ -30,7 +30,7 @@ static casadi_real r_p_c[PCVCC_STEP_IN_R_P_SIZE]; /* 6: the controller's own pat
 static casadi_real dr_p_c[PCVCC_STEP_IN_DR_P_SIZE];
 static casadi_real p_c[PCVCC_STEP_IN_P_SIZE]; /* np: the task's parameters */
 static double rows[ROWS_PER_WRITE][ROW_DOUBLES];
-static pcvcc_memory mem;
+static pcvcc_memory mem, mem_next;
 static pcvcc_step_out out;
 static pcvcc_work work;
 
@@ -90,7 +90,8 @@ int mcu_main(void) {
     in.seq = (casadi_real)(k + 1); /* a fresh measurement every period ... */
     in.hold = 1;                   /* ... and a command for one period */
     if (pcvcc_path_at(task->path, in.t, r_p_c, dr_p_c, &work) != 0) return 3;
-    if (pcvcc_step(pcvcc_step_functions[task->solver], &in, &mem, &mem, &out, &work) != 0) return 3;
+    if (pcvcc_step(pcvcc_step_functions[task->solver], &in, &mem, &mem_next, &out, &work) != 0) return 3;
+    mem = mem_next;
     for (i = 0; i < PCVCC_STEP_OUT_OMEGA_SIZE; ++i) omega[i] = (double)out.omega[i];
     row[0] = t;
     memcpy(row + 1, q, sizeof q);

@@ -187,8 +187,9 @@ static int step_at(fmu_core *c, double k, double periods) {
      no Integer seq can take, so every instant is fresh */
   step.seq = st->dyn.armed ? (double)st->set.seq : k + 0.5;
   step.hold = periods; /* output_hold = instant: 1, the next instant replaces it */
-  rc = pcvcc_step(pcvcc_step_functions[step_index], &step, &st->dyn.mem, &st->dyn.mem, &ws->out, &ws->work);
+  rc = pcvcc_step(pcvcc_step_functions[step_index], &step, &st->dyn.mem, &ws->next, &ws->out, &ws->work);
   if (rc) return rc;
+  st->dyn.mem = ws->next;
   memcpy(st->out.omega, ws->out.omega, sizeof st->out.omega);
   st->out.track_err = ws->out.track_err;
   st->out.fault = (int)ws->out.fault;

@@ -138,6 +138,7 @@ typedef struct {
   double r_p[PCVCC_FMU_N_R_P];  /* 6: the path at the instant */
   double dr_p[PCVCC_FMU_N_DR_P];
   pcvcc_step_out out;
+  pcvcc_memory next; /* the memory after the step, kept in dyn.mem once it succeeded */
   pcvcc_work work;
 } fmu_workspace;
 

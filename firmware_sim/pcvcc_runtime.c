@@ -13,8 +13,6 @@ void pcvcc_memory_reset(pcvcc_memory *mem) { memset(mem, 0, sizeof *mem); }
 
 int pcvcc_step(pcvcc_function step, const pcvcc_step_in *in, const pcvcc_memory *mem, pcvcc_memory *next,
                pcvcc_step_out *out, pcvcc_work *work) {
-  pcvcc_memory after; /* `next` may be `mem`: the step reads all of mem before anything is kept */
-  int rc;
   pcvcc_clear_ports(work);
   work->arg[PCVCC_STEP_IN_T] = &in->t;
   work->arg[PCVCC_STEP_IN_Q] = in->q;
@@ -26,16 +24,14 @@ int pcvcc_step(pcvcc_function step, const pcvcc_step_in *in, const pcvcc_memory 
   work->arg[PCVCC_STEP_IN_HOLD] = &in->hold;
   work->arg[PCVCC_STEP_IN_MEM] = mem->mem;
   work->res[PCVCC_STEP_OUT_OMEGA] = out->omega;
-  work->res[PCVCC_STEP_OUT_S_NEXT] = after.s;
-  work->res[PCVCC_STEP_OUT_MEM_NEXT] = after.mem;
+  work->res[PCVCC_STEP_OUT_S_NEXT] = next->s;
+  work->res[PCVCC_STEP_OUT_MEM_NEXT] = next->mem;
   work->res[PCVCC_STEP_OUT_FAULT] = &out->fault;
   work->res[PCVCC_STEP_OUT_TRACK_ERR] = &out->track_err;
   work->res[PCVCC_STEP_OUT_ACTIVE] = out->active;
   work->res[PCVCC_STEP_OUT_R] = out->r;
   work->res[PCVCC_STEP_OUT_S_L] = out->s_l;
-  rc = step(work->arg, work->res, work->iw, work->w, 0);
-  if (rc == 0) *next = after;
-  return rc;
+  return step(work->arg, work->res, work->iw, work->w, 0);
 }
 
 int pcvcc_path_at(pcvcc_function path, casadi_real t, casadi_real *r_p, casadi_real *dr_p, pcvcc_work *work) {

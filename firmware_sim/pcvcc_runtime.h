@@ -82,8 +82,12 @@ void pcvcc_clear_ports(pcvcc_work *work);
 /* The memory a run starts from. */
 void pcvcc_memory_reset(pcvcc_memory *mem);
 
-/* One controller step: `mem` is the memory it starts from, `next` receives the memory after it
- * (it may be `mem`). Returns 0, or the generated function's non-zero status. */
+/* One controller step: `mem` is the memory it starts from, `next` receives the memory after it.
+ * `next` must not be `mem`: the generated step may write an output before it has read all of
+ * its inputs. A caller that keeps one memory copies `next` back after a successful step; callers
+ * that alternate two copy nothing (a firmware loop need not pay for a copy of the memory, nor
+ * hold a third one on the stack). Returns 0, or the generated function's non-zero status (then
+ * `next` holds nothing to keep). */
 int pcvcc_step(pcvcc_function step, const pcvcc_step_in *in, const pcvcc_memory *mem, pcvcc_memory *next,
                pcvcc_step_out *out, pcvcc_work *work);
 
