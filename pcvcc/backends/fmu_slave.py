@@ -81,11 +81,11 @@ class FmuSlave:
 
     # -- variables ----------------------------------------------------------------------------
 
-    def _refs(self, name: str, n: int) -> tuple[list[int], int]:
-        """(value references, values) of the vector or scalar `name` of n entries."""
+    def _refs(self, name: str, n: int) -> list[int]:
+        """The value references of the vector or scalar `name` of n entries (FMI 3.0: one array)."""
         if self.fmi == 3 or n == 1 and name in self.variables:
-            return [self.variables[name].valueReference], n
-        return [self.variables[f"{name}[{i + 1}]"].valueReference for i in range(n)], n
+            return [self.variables[name].valueReference]
+        return [self.variables[f"{name}[{i + 1}]"].valueReference for i in range(n)]
 
     def _type(self, name: str) -> str:
         key = name if name in self.variables else f"{name}[1]"
@@ -94,7 +94,7 @@ class FmuSlave:
     def set(self, name: str, values: Sequence[float] | float | int) -> None:
         """Set the variable (or vector) `name`."""
         vals = list(np.atleast_1d(values).tolist())
-        vr, _ = self._refs(name, len(vals))
+        vr = self._refs(name, len(vals))
         kind = self._type(name)
         s = self._slave
         if kind in ("Real", "Float64"):
@@ -106,15 +106,15 @@ class FmuSlave:
 
     def get(self, name: str, n: int = 1) -> np.ndarray:
         """The values of the variable (or vector of n entries) `name`."""
-        vr, count = self._refs(name, n)
+        vr = self._refs(name, n)
         kind = self._type(name)
         s = self._slave
         if kind in ("Real", "Float64"):
-            out = s.getReal(vr) if self.fmi == 2 else s.getFloat64(vr, count)
+            out = s.getReal(vr) if self.fmi == 2 else s.getFloat64(vr, n)
         elif kind == "Enumeration" and self.fmi == 3:
-            out = s.getInt64(vr, count)
+            out = s.getInt64(vr, n)
         else:
-            out = s.getInteger(vr) if self.fmi == 2 else s.getInt32(vr, count)
+            out = s.getInteger(vr) if self.fmi == 2 else s.getInt32(vr, n)
         return np.asarray(out, dtype=float)
 
     def set_debug_logging(self, on: bool, categories: Sequence[str] = ()) -> None:

@@ -17,8 +17,7 @@ from typing import Callable
 
 import numpy as np
 
-from pcvcc.backends.setup import TaskSetup
-from pcvcc.errors import ConfigError
+from pcvcc.backends.setup import TaskSetup, hold_periods
 from pcvcc.physics.worlds import make_world
 from pcvcc.tasks.log import RunLog, log_row
 from pcvcc.tasks.plant import Plant
@@ -34,9 +33,7 @@ def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int 
         progress: called as progress(n, total) now and then.
         hold: the periods each command is held (>= 1).
     """
-    if not (isinstance(hold, (int, np.integer)) and hold >= 1):
-        raise ConfigError(f"hold must be a whole number of periods >= 1, got {hold!r}", value=hold)
-    hold = int(hold)
+    hold = hold_periods(hold)
     plant = Plant(setup.config)
     world = make_world(setup.config, setup.plant, setup.q0)
     h = setup.h

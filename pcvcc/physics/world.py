@@ -47,11 +47,8 @@ class MujocoWorld:
         self.data = mujoco.MjData(self.scene.model)
         self.scene.place(self.data, np.asarray(q0, dtype=float))
         self.q = np.array(q0, dtype=float)
-        self.v = np.zeros(config.n_omega)
         self.sensors = Sensors(config, plant, q0)
-        limit = np.asarray(plant.velocity_limit or (NO_LIMIT,) * config.n_omega, dtype=float)
-        self._limit = limit
-        self.time = 0.0
+        self._limit = np.asarray(plant.velocity_limit or (NO_LIMIT,) * config.n_omega, dtype=float)
 
     def read(self) -> tuple[np.ndarray, int]:
         """A reading of the simulated state now, as the controller gets it (Sensors.read)."""
@@ -70,8 +67,6 @@ class MujocoWorld:
         # mj_step leaves the sites where they were before its last integration: place them at the
         # new qpos (kinematics only; the next step recomputes everything from qpos and qvel)
         mujoco.mj_kinematics(scene.model, data)
-        self.v = data.qvel[scene.dof_angles].copy()
-        self.time = data.time
 
     def truth(self, plant=None) -> tuple[np.ndarray, np.ndarray]:
         """Both hand points (6) and s_l (3) in the world, as MuJoCo has them [m]."""
