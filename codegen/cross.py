@@ -332,13 +332,12 @@ def _check(tgt: Target, name: str, build_dir: Path) -> tuple[str, ...]:
     done.append(f"generated objects: no .data/.bss, undefined symbols within {sorted(allowed)}")
     for prog in ("steps", "steps_trace", "loop"):
         members = _archive_members(build_dir / f"{prog}.map")
-        libm_members = {m for a, m, _, _ in members if a == "libm.a"}
         for archive, member, needed_by, symbol in members:
             if archive == "libm.a":
                 continue
-            by_libm = needed_by.endswith(tuple(f"({m})" for m in libm_members)) or "libm.a(" in needed_by
-            by_libc_chain = "libc.a(" in needed_by or "libgcc.a(" in needed_by
-            if not (by_libm or by_libc_chain or symbol in STRING_FUNCTIONS
+            # pulled in by libm itself, or by libc's or libgcc's own members (the map names them so)
+            by_libraries = any(f"{lib}(" in needed_by for lib in ("libm.a", "libc.a", "libgcc.a"))
+            if not (by_libraries or symbol in STRING_FUNCTIONS
                     or (prog == "loop" and archive == "libgcc.a")):
                 problems.append(f"{prog}: {archive}({member}) pulled in by {Path(needed_by).name} for {symbol}")
         if any(m for _, m, _, s in members if s in ("malloc", "_malloc_r", "_sbrk", "free")):

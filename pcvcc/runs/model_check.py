@@ -53,12 +53,12 @@ class ModelReport:
 
 def random_state(config: Config, rng: np.random.Generator) -> np.ndarray:
     """A random configuration q within the arms' joint limits (wide platform pose)."""
-    arms = [inspect_arm(arm) for arm in (config.left, config.right)]
-    # a continuous joint (no limits) anywhere in one turn
-    lims = [(np.where(np.isfinite(a.lower), a.lower, -np.pi), np.where(np.isfinite(a.upper), a.upper, np.pi))
-            for a in arms]
+    # the URDF limits as the config holds them; a continuous joint (no limits) anywhere in one turn
+    lo = np.where(np.isfinite(config.theta_min), config.theta_min, -np.pi)
+    hi = np.where(np.isfinite(config.theta_max), config.theta_max, np.pi)
+    m = config.m
     return np.concatenate([rng.uniform(-2, 2, 2), rng.uniform(-np.pi, np.pi, 1), rng.uniform(-5, 5, 2),
-                           *(rng.uniform(lo, hi) for lo, hi in lims)])
+                           rng.uniform(lo[:m], hi[:m]), rng.uniform(lo[m:], hi[m:])])
 
 
 def k_fd_error(config: Config, q: np.ndarray, omega: np.ndarray, plant: Plant, eps: float = 1e-6) -> float:
