@@ -16,7 +16,7 @@ checked.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -65,6 +65,13 @@ class BenchStates:
     @property
     def n(self) -> int:
         return len(self.t)
+
+    def every(self, k: int) -> BenchStates:
+        """Every k-th of these states, from the first."""
+        keep = np.arange(0, self.n, k)
+        return replace(self, rows=self.rows[keep], t=self.t[keep], q=self.q[keep], s=self.s[keep], r=self.r[keep],
+                       r_p=self.r_p[keep], dr_p=self.dr_p[keep], omega=self.omega[keep],
+                       extra={name: v[keep] for name, v in self.extra.items()})
 
     @property
     def h(self) -> float:

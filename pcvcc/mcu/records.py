@@ -1,11 +1,12 @@
 """The states the MCU programs step on, and their outputs, as the programs' binary files.
 
-States are recorded from the ok-straight closed loop of the Python backend: its log gives t and
-q of every period, the task's path r_p and r_p', and the step is then replayed in order from
-zero memory, each period's memory the previous period's next memory (the step's memory ports
-are found by name: every input X with an output X_next), with the sensor's seq = k + 1 and a
-command held one period, as run_python feeds them. The replay's omega must equal the log's (checked), so the recorded inputs
-are exactly what the step saw. A subset (every `every`-th period) is written for the target.
+States are the bench's (pcvcc.bench.states): the ok-straight closed loop of the Python backend
+gives t, q and s of every period, the task's path r_p and r_p', and the step is replayed in
+order from the run's initial memory, each period's memory the previous period's next memory,
+with the sensor's seq = k + 1 and a command held one period, as run_python feeds them. The
+replay's omega must equal the log's (checked), so the recorded inputs are exactly what the step
+saw. Every `every`-th period is written for the target; the memory ports (every input X with an
+output X_next) follow the fed inputs in the files.
 
 File layouts: firmware_sim/mcu_steps.c's docstring.
 """
@@ -17,12 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pcvcc.backends.python import run_python
-from pcvcc.backends.setup import TaskSetup, setup_task
+from pcvcc.backends.setup import TaskSetup
+from pcvcc.bench.states import sample_states
 from pcvcc.config.schema import SOLVERS, Config
 from pcvcc.errors import PcvccError
 
-TASK = "ok-straight"
 MAGIC_STATES, MAGIC_OUTPUTS, MAGIC_LOG = 0x53564350, 0x4F564350, 0x4C564350
 # the step's inputs the programs fill (pcvcc_step_in), in the files' order; memory follows
 FED = ("t", "q", "r_p", "dr_p", "p", "seq", "hold")
@@ -57,53 +57,27 @@ def memory_ports(step) -> tuple[str, ...]:
     return tuple(name for name in step.name_in() if f"{name}_next" in step.name_out())
 
 
-def record_states(config: Config, *, every: int = 50, task: str = TASK) -> StepStates:
-    """Run `task` with the Python backend and replay its step (see the module docstring).
+def record_states(config: Config, *, every: int = 50) -> StepStates:
+    """The bench's states of the ok-straight loop (pcvcc.bench.states.sample_states: the Python
+    backend's run, the step replayed over it and checked against it), every `every`-th period.
 
     Args:
         config: the robot config (double: the recording is CasADi's).
         every: keep every `every`-th period (50: 201 states of a 10 s task at 1 kHz).
-        task: the task.
 
     Raises:
         PcvccError: the step has inputs the MCU programs do not feed, or the replay does not
             reproduce the run.
     """
-    setup = setup_task(config.at_precision("double"), task)
-    step = setup.step
+    states = sample_states(config.at_precision("double")).every(every)
+    step = states.setup.step
     memory = memory_ports(step)
     unknown = [n for n in step.name_in() if n not in FED and n not in memory]
     if unknown:
         raise PcvccError(f"the step takes {unknown}, which firmware_sim/mcu_steps.c and pcvcc/mcu/records.py do "
                          f"not feed: teach them", value=unknown, allowed=FED + memory)
-    log = run_python(setup)
-    n_rows = log.data.shape[0]
-    t = log.col("t")
-    q = log.data[:, [log.columns.index(c) for c in log.columns[1:6 + 2 * config.m]]]
-    r_p, dr_p = (np.asarray(v).T for v in setup.path.map(n_rows)(t[None, :]))
-    fed = dict(t=t[:, None], q=q, r_p=r_p, dr_p=dr_p, p=np.broadcast_to(setup.params, (n_rows, len(setup.params))),
-               seq=np.arange(1, n_rows + 1, dtype=float)[:, None], hold=np.ones((n_rows, 1)))
-    mem = {name: np.zeros(step.nnz_in(step.index_in(name))) for name in memory}
-    rows = {name: np.zeros((n_rows, step.nnz_in(step.index_in(name)))) for name in step.name_in()}
-    omega = np.zeros((n_rows, step.nnz_out(step.index_out("omega"))))
-    for k in range(n_rows):
-        args = []
-        for name in step.name_in():
-            value = mem[name] if name in memory else fed[name][k]
-            rows[name][k] = value
-            args.append(value)
-        res = step(*args)
-        omega[k] = np.asarray(res[step.index_out("omega")]).ravel()
-        for name in memory:
-            mem[name] = np.asarray(res[step.index_out(f"{name}_next")]).ravel()
-    if not np.array_equal(omega, log.block("omega")):
-        raise PcvccError(f"replaying the step over the {task} log gives omega off by "
-                         f"{np.abs(omega - log.block('omega')).max():.3g} rad/s: the recording is not the run's")
-    keep = np.arange(0, n_rows, every)
-    inputs = {name: rows[name][keep] for name in step.name_in()}
-    out = step.map(len(keep))(*[inputs[name].T for name in step.name_in()])
-    outputs = {step.name_out(i): np.asarray(out[i]).reshape(-1, len(keep)).T for i in range(step.n_out())}
-    return StepStates(setup=setup, periods=keep, inputs=inputs, memory=memory, outputs=outputs)
+    return StepStates(setup=states.setup, periods=states.rows, inputs=dict(zip(step.name_in(), states.inputs())),
+                      memory=memory, outputs=states.step_outputs())
 
 
 def write_states(states: StepStates, path: Path, precision: str) -> Path:
