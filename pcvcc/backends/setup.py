@@ -73,17 +73,13 @@ def setup_task(config: Config, task_name: str, *, scheme: str = "pcvcc", rate_hz
     """
     if scheme not in SCHEMES:
         raise ConfigError(f"unknown scheme {scheme!r}", value=scheme, allowed=SCHEMES)
-    if rate_hz is not None and not (rate_hz > 0 and np.isfinite(rate_hz)):
-        raise ConfigError(f"rate must be a positive number of Hz, got {rate_hz!r}", value=rate_hz)
     config = config.at_rate(rate_hz)
     task = config.task(task_name)
     spec = config.plant(plant)
-    if spec.kind == MUJOCO:   # the config checked its own rate; another --rate must fit the physics too
-        steps = config.period / spec.mujoco.timestep
-        if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
-            raise ConfigError(f"plant {plant!r}: its physics timestep {spec.mujoco.timestep:g} s does not divide the "
-                              f"control period {config.period:g} s (rate {config.rate_hz:g} Hz)",
-                              value=config.rate_hz)
+    # the config checked its own rate; another --rate must fit the physics too
+    if spec.kind == MUJOCO and spec.mujoco.substeps(config.period) is None:
+        raise ConfigError(f"plant {plant!r}: its physics timestep {spec.mujoco.timestep:g} s does not divide the "
+                          f"control period {config.period:g} s (rate {config.rate_hz:g} Hz)", value=config.rate_hz)
     model = robot_for(config)
     q0 = initial_configuration(config, task.initial)
     r0 = np.asarray(model.r(q0)).ravel()

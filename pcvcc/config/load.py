@@ -299,11 +299,11 @@ def _read_mujoco(rd: FieldReader, table: dict, where: str, period: float) -> Muj
         else:
             kw[key] = rd.number(table, key, where, default=default_of(MujocoSpec, key),
                                 **({"nonneg": True} if key.endswith("armature") else {"positive": True}))
-    steps = period / kw["timestep"] if kw["timestep"] > 0 else 0.0
-    if kw["timestep"] > 0 and abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+    spec = MujocoSpec(**kw)
+    if kw["timestep"] > 0 and spec.substeps(period) is None:
         rd.fail(f"{where}.timestep", f"{kw['timestep']!r} s does not divide the control period {period:g} s "
                                      "into whole physics steps")
-    return MujocoSpec(**kw)
+    return spec
 
 
 def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: ControllerSettings,

@@ -162,6 +162,12 @@ class MujocoSpec:
     joint_armature: float = 0.1            # each joint's reflected rotor inertia [kg m^2]
     contact_timeconst: float = 0.002       # contact stiffness as MuJoCo's solref time constant [s]
 
+    def substeps(self, period: float) -> int | None:
+        """Physics steps per control period of `period` seconds; None when the timestep does not
+        divide it into whole steps (to 1e-9 of a step)."""
+        steps = period / self.timestep
+        return int(round(steps)) if abs(steps - round(steps)) <= 1e-9 * max(1.0, steps) else None
+
 
 @dataclass(frozen=True)
 class PlantSpec:

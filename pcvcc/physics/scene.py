@@ -113,7 +113,11 @@ def _box_inertia(mass: float, size: tuple[float, ...]) -> list[float]:
 
 
 def _check(spec: MujocoSpec, config: Config) -> None:
-    """What the config's checks cannot see alone: the casters against the wheels."""
+    """What the config's checks cannot see alone: the casters against the wheels, and the
+    timestep against this config's period (another rate than the one the config was checked at)."""
+    if spec.substeps(config.period) is None:
+        raise ModelError(f"mujoco.timestep {spec.timestep:g} s does not divide the control period "
+                         f"{config.period:g} s into whole physics steps", value=spec.timestep)
     pf = config.platform
     if spec.caster_radius > pf.r_w:
         raise ModelError(f"mujoco.caster_radius {spec.caster_radius} m is larger than the wheel radius "
@@ -124,7 +128,7 @@ def build_spec(config: Config, spec: MujocoSpec) -> tuple[mujoco.MjSpec, int]:
     """The MjSpec of the robot (module docstring) and its physics steps per control period."""
     _check(spec, config)
     pf = config.platform
-    substeps = int(round(config.period / spec.timestep))
+    substeps = spec.substeps(config.period)
     s = mujoco.MjSpec()
     s.modelname = f"pcvcc_{config.name}"
     s.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
