@@ -55,14 +55,26 @@ def default_build_dir(name: str) -> Path:
     return work_root() / "build" / name
 
 
-def _digest(gen_dir: Path, name: str, fw: Path) -> str:
+def files_in(*folders: Path) -> list[Path]:
+    """The files directly in `folders`."""
+    return [p for folder in folders for p in folder.iterdir() if p.is_file()]
+
+
+def input_digest(paths: list[Path], extra: list[str]) -> str:
+    """A build's inputs as one SHA-256: each file's name and bytes (in path order), then `extra`
+    (flags, tools, names); a build whose stamp (STAMP in its folder) holds another is stale."""
     h = hashlib.sha256()
-    inputs = sorted(p for p in gen_dir.iterdir() if p.is_file()) + sorted(p for p in fw.iterdir() if p.is_file())
-    for path in inputs:
+    for path in sorted(paths):
         h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    for var in ("CC", "OPT"):  # the Makefile's inputs from the environment
-        h.update(f"{var}={os.environ.get(var, '')}\0".encode())
+    for item in extra:
+        h.update(item.encode() + b"\0")
     return h.hexdigest()
+
+
+def stamp_is(build_dir: Path, digest: str) -> bool:
+    """Whether the build in `build_dir` was made from the inputs of `digest`."""
+    stamp = build_dir / STAMP
+    return stamp.is_file() and stamp.read_text().strip() == digest
 
 
 @contextlib.contextmanager
@@ -97,8 +109,8 @@ def build(gen_dir: Path | str, build_dir: Path | str | None = None, *, name: str
         build_dir: where to build (default: build/<name>/).
         name: the model (default: the folder's name).
         targets: further Makefile targets to make after the default ones (e.g. "bench").
-        variables: Makefile variables for those targets (e.g. QP_DIR); a change of them, like
-            any input, rebuilds.
+        variables: Makefile variables for those targets (e.g. QP_DIR; make's timestamps decide
+            for the files they name, they are not in the digest).
 
     Raises:
         BuildError: no generated code there, make or the compiler is missing, or a compile failed
@@ -116,9 +128,10 @@ def build(gen_dir: Path | str, build_dir: Path | str | None = None, *, name: str
             raise BuildError(f"make cannot handle white space in paths: {path}", value=str(path))
     extra = [f"{k}={v}" for k, v in sorted((variables or {}).items())]
     with locked(build_dir):
-        digest = _digest(gen_dir, name, fw)
+        # CC and OPT: the Makefile's inputs from the environment
+        digest = input_digest(files_in(gen_dir, fw), [f"{var}={os.environ.get(var, '')}" for var in ("CC", "OPT")])
         stamp = build_dir / STAMP
-        rebuilt = not stamp.is_file() or stamp.read_text().strip() != digest
+        rebuilt = not stamp_is(build_dir, digest)
         try:
             # make's timestamps decide for the inputs outside the digest (e.g. QP_DIR's files)
             _make(fw, name, gen_dir, build_dir, (["-B"] if rebuilt else []) + ["all", *targets, *extra])

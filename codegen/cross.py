@@ -23,19 +23,18 @@ twin `host_steps` runs the same program on x86-64 with the target's maths result
 
 from __future__ import annotations
 
-import hashlib
 import os
 import re
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from pcvcc.codegen.build import locked
+from pcvcc.codegen.build import STAMP, default_build_dir, files_in, input_digest, locked, stamp_is
 from pcvcc.codegen.generate import generate
 from pcvcc.config.schema import Config
 from pcvcc.errors import BuildError
 from pcvcc.files import write_text
-from pcvcc.locations import firmware_dir, work_root
+from pcvcc.locations import firmware_dir
 from pcvcc.tools import run_tool
 
 TOOLCHAIN_PACKAGES = ("gcc-arm-none-eabi", "libnewlib-arm-none-eabi", "qemu-system-arm")
@@ -150,7 +149,7 @@ def _newlib_present(gcc: str) -> bool:
 
 def default_cross_root() -> Path:
     """build/mcu/ in the checkout (or under the current directory outside one)."""
-    return work_root() / "build" / "mcu"
+    return default_build_dir("mcu")
 
 
 def _tool(name: str) -> str:
@@ -158,15 +157,6 @@ def _tool(name: str) -> str:
     if path is None:
         raise BuildError(missing_toolchain() or f"{name} not found", value=name)
     return path
-
-
-def _digest(paths: list[Path], extra: list[str]) -> str:
-    h = hashlib.sha256()
-    for path in sorted(paths):
-        h.update(str(path.name).encode() + b"\0" + path.read_bytes() + b"\0")
-    for item in extra:
-        h.update(item.encode() + b"\0")
-    return h.hexdigest()
 
 
 def _compile(cc: str, flags: list[str], src: Path, obj: Path, includes: list[Path]) -> None:
@@ -203,12 +193,11 @@ def cross_build(config: Config, target: str, root: Path | str | None = None) -> 
     cc, host_cc = _tool("arm-none-eabi-gcc"), os.environ.get("CC", "cc")
     with locked(build_dir):
         # this file too: its flags and link steps are the build's recipe, as the Makefile is the host's
-        inputs = ([p for p in report.out_dir.iterdir() if p.is_file()] + [p for p in world_report.out_dir.iterdir()
-                  if p.is_file()] + [p for p in fw.iterdir() if p.is_file()] + [Path(__file__)])
-        digest = _digest(inputs, [target, *tgt.cpu_flags, cc, host_cc, report.out_dir.name,
-                                  world_report.out_dir.name])
-        stamp = build_dir / ".inputs.sha256"
-        rebuilt = not stamp.is_file() or stamp.read_text().strip() != digest
+        inputs = files_in(report.out_dir, world_report.out_dir, fw) + [Path(__file__)]
+        digest = input_digest(inputs, [target, *tgt.cpu_flags, cc, host_cc, report.out_dir.name,
+                                       world_report.out_dir.name])
+        stamp = build_dir / STAMP
+        rebuilt = not stamp_is(build_dir, digest)
         if rebuilt:
             stamp.unlink(missing_ok=True)
             _build_all(tgt, model.name, report.out_dir, world.name, world_report.out_dir, build_dir, fw, cc, host_cc)
