@@ -54,6 +54,13 @@ FILE_ORDER = ("controller", "plant", "paths")
 LP64 = dict(pointer=8, casadi_int=4, casadi_real=8)
 
 
+def work_bytes(rec: dict[str, Any], sizes: dict[str, int] = LP64) -> int:
+    """The work a caller gives a function of `rec`'s sizes (its arg and res pointers, iw, w), with
+    `sizes` the target's pointer, casadi_int and casadi_real bytes."""
+    return ((rec["sz_arg"] + rec["sz_res"]) * sizes["pointer"] + rec["sz_iw"] * sizes["casadi_int"]
+            + rec["sz_w"] * sizes["casadi_real"])
+
+
 @dataclass(frozen=True)
 class GenerateReport:
     """What a generation wrote and measured.
@@ -149,11 +156,8 @@ def _function_record(f: ca.Function, role: str, unit_file: str) -> dict[str, Any
     ids = [f.instruction_id(k) for k in range(f.n_instructions())]
     rec = dict(role=role, file=unit_file, n_instructions=f.n_instructions(), n_nodes=f.n_nodes(),
                n_operations=functions.operation_count(f), n_input_reads=ids.count(ca.OP_INPUT),
-               n_output_writes=ids.count(ca.OP_OUTPUT), n_constants=ids.count(ca.OP_CONST),
-               sz_arg=f.sz_arg(), sz_res=f.sz_res(), sz_iw=f.sz_iw(), sz_w=f.sz_w())
-    rec["work_bytes"] = ((rec["sz_arg"] + rec["sz_res"]) * LP64["pointer"] + rec["sz_iw"] * LP64["casadi_int"]
-                         + rec["sz_w"] * LP64["casadi_real"])
-    return rec
+               n_output_writes=ids.count(ca.OP_OUTPUT), n_constants=ids.count(ca.OP_CONST))
+    return rec  # the work sizes come from the generated C (_work_from_c)
 
 
 def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
@@ -247,8 +251,7 @@ def _work_from_c(records: dict[str, dict[str, Any]], names: list[str], c_text: s
             raise ConfigError(f"cannot read {name}_work's sizes from its generated C", value=name)
         rec = records[name]
         rec.update({k: int(v) for k, v in sizes.items()})
-        rec["work_bytes"] = ((rec["sz_arg"] + rec["sz_res"]) * LP64["pointer"] + rec["sz_iw"] * LP64["casadi_int"]
-                             + rec["sz_w"] * LP64["casadi_real"])
+        rec["work_bytes"] = work_bytes(rec)
 
 
 def render(config: Config) -> tuple[dict[str, str], dict[str, Any]]:

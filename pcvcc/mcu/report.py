@@ -20,6 +20,7 @@ from typing import Callable
 import numpy as np
 
 from pcvcc.codegen.cross import TARGETS, CrossBuild, cross_build, default_cross_root
+from pcvcc.codegen.generate import work_bytes
 from pcvcc.config.schema import Config
 from pcvcc.mcu import qemu, records
 
@@ -67,8 +68,8 @@ def run_target(config: Config, target: str, states: records.StepStates, root: Pa
     loop = records.read_loop_log(work / "loop.bin")
     resolved = json.loads((b.gen_dir / f"{b.name}_resolved.json").read_text())
     fn = resolved["functions"][b.step]
-    real = 4 if prec == "float" else 8
-    work_bytes = (fn["sz_arg"] + fn["sz_res"] + fn["sz_iw"]) * POINTER_BYTES + fn["sz_w"] * real
+    work = work_bytes(fn, dict(pointer=POINTER_BYTES, casadi_int=POINTER_BYTES,
+                               casadi_real=records.DTYPES[prec].itemsize))
     median = float(np.median(ins))
     lo_us, hi_us = (median * c / tgt.clock_hz * 1e6 for c in tgt.cpi)
     diff_vs_double = {k: float(np.abs(out.values[k] - states.outputs[k]).max()) for k in ("omega", "r", "track_err")}
@@ -76,7 +77,7 @@ def run_target(config: Config, target: str, states: records.StepStates, root: Pa
         precision=prec, machine=tgt.machine, fpu=tgt.fpu, model=b.name, step=b.step,
         instructions_median=median, instructions_min=int(ins.min()), instructions_max=int(ins.max()),
         text_bytes=b.step_text_bytes, functions={k: v for k, v in b.functions.items()},
-        stack_bytes=int(out.stack.max()), stack_bytes_static=b.step_stack_bytes, work_bytes=int(work_bytes),
+        stack_bytes=int(out.stack.max()), stack_bytes_static=b.step_stack_bytes, work_bytes=int(work),
         outputs_compared=int(same.size), outputs_identical=int(same.sum()),
         max_abs_diff=float(np.abs(out.raw.astype(float) - host.raw.astype(float)).max()),
         trace_equals_counted=bool(np.array_equal(out.raw, traced.raw)), libm_misses=bool(rc == 4),
