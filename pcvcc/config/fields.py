@@ -30,12 +30,14 @@ class FieldReader:
         self.problems: list[str] = []
 
     def fail(self, where: str, message: str) -> None:
-        origin = self.origin(where)
-        if origin is not None and origin != self.path:
-            where = f"{where} (from {display_name(origin)})"
-        problem = f"{where}: {message}"
+        problem = f"{self.label(where)}: {message}"
         if problem not in self.problems:   # a field read for several tasks is reported once
             self.problems.append(problem)
+
+    def label(self, where: str) -> str:
+        """`where` as a message names it: with the file it came from when another file set it."""
+        origin = self.origin(where)
+        return f"{where} (from {display_name(origin)})" if origin is not None and origin != self.path else where
 
     def origin(self, where: str) -> Path | None:
         """The file that set the value (or every value of the table) at `where`, if one did."""

@@ -23,7 +23,7 @@ from pcvcc.config.fields import MISSING, FieldReader
 from pcvcc.config.schema import (BASE_POSE_SOURCES, IDEAL, INTEGRATORS, KINEMATIC, MUJOCO, PATH_KINDS, PLANT_KINDS,
                                  PRECISIONS, SOLVERS, Arm, Config, ControllerSettings, Gains, Initial, Monitors,
                                  MujocoSpec, PathSpec, PlantSpec, Platform, Target, Task, default_of)
-from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
+from pcvcc.config.source import DEFAULT_CONFIG, read_toml_with_origins, resolve_path
 from pcvcc.errors import ModelError
 from pcvcc.model.ik import REACH_TOL, solve_hand
 from pcvcc.model.urdf import ArmInfo, inspect_arm
@@ -191,9 +191,7 @@ def _inspect_arms(rd: FieldReader, arms: dict[str, Arm]) -> dict[str, ArmInfo]:
         try:
             infos[side] = inspect_arm(arm)
         except ModelError as exc:
-            origin = rd.origin(f"arms.{side}")
-            where = f"arms.{side}" + (f" (from {display_name(origin)})" if origin not in (None, rd.path) else "")
-            raise ModelError(f"{where}: {exc}", value=exc.value) from exc
+            raise ModelError(f"{rd.label(f'arms.{side}')}: {exc}", value=exc.value) from exc
     m = infos["left"].nq
     if infos["right"].nq != m:
         rd.fail("arms.right", f"has {infos['right'].nq} joints ({', '.join(infos['right'].joint_names)}) but the "
