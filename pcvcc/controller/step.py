@@ -53,6 +53,7 @@ from pcvcc.controller import criterion, linalg
 from pcvcc.controller.dnn import law_symbols
 from pcvcc.controller.memory import READINGS_CAP, memory_layout
 from pcvcc.controller.params import ParamLayout
+from pcvcc.tasks.world import CASADI, arc_pose
 
 STEP_INPUTS = ["t", "q", "s", "r_p", "dr_p", "p", "seq", "hold", "mem"]
 STEP_OUTPUTS = ["omega", "s_next", "mem_next", "fault", "track_err", "active", "r", "s_l"]
@@ -174,11 +175,7 @@ def _advance(q: ca.SX, u: ca.SX, v: ca.SX, P: dict[str, ca.SX], platform, h: ca.
     decay = ca.if_else(one_period, P["lag_decay"], 0)
     disp = u * h + (v - u) * avg * h
     v_next = u + (v - u) * decay
-    ds = platform.r_w / 2.0 * (disp[0] + disp[1])
-    dmu = platform.r_w / (2.0 * platform.a) * (disp[1] - disp[0])
-    heading = q[2] + dmu / 2
-    pose = ca.vertcat(q[0] + ds * ca.cos(heading), q[1] + ds * ca.sin(heading), q[2] + dmu)
-    return ca.vertcat(pose, q[3:] + disp), v_next
+    return ca.vertcat(arc_pose(q, disp[0], disp[1], platform, CASADI), q[3:] + disp), v_next
 
 
 def controller_step(model, layout: ParamLayout, h: float, solver: str = "tracking",

@@ -53,6 +53,16 @@ CASADI = SimpleNamespace(cos=ca.cos, sin=ca.sin, floor=ca.floor, where=ca.if_els
                          clamp=lambda x, lo, hi: ca.fmin(ca.fmax(x, lo), hi), stack=ca.vertcat)
 
 
+def arc_pose(pose, d_left, d_right, pf: Platform, ops=NUMPY):
+    """The platform pose (x_sp, y_sp, mu) after its wheels turn by d_left and d_right [rad], along
+    the arc they draw (Eqs. 1-8, exact for constant wheel rates): the controller's prediction
+    and the odometry use the same formula."""
+    ds = pf.r_w / 2.0 * (d_left + d_right)
+    dmu = pf.r_w / (2.0 * pf.a) * (d_right - d_left)
+    heading = pose[2] + dmu / 2
+    return ops.stack(pose[0] + ds * ops.cos(heading), pose[1] + ds * ops.sin(heading), pose[2] + dmu)
+
+
 def world_layout(m: int) -> Layout:
     """The layout of a plant's data vector w for arms of m joints."""
     return Layout.of(_FIELDS, {"1": 1, "n": 2 + 2 * m, "nq": 5 + 2 * m})
@@ -125,11 +135,7 @@ def sense(q, z, odo, phi_prev, w: dict, pf: Platform, ops=NUMPY):
     safe = ops.where(res > 0, res, 1.0)
     angles = ops.where(res > 0, ops.floor(q / safe + 0.5) * safe, q) + w["noise"] * z
     phi = angles[3:5]
-    dl, dr = phi[0] - phi_prev[0], phi[1] - phi_prev[1]
-    ds = pf.r_w / 2.0 * (dl + dr)
-    dmu = pf.r_w / (2.0 * pf.a) * (dr - dl)
-    heading = odo[2] + dmu / 2
-    odo_next = ops.stack(odo[0] + ds * ops.cos(heading), odo[1] + ds * ops.sin(heading), odo[2] + dmu)
+    odo_next = arc_pose(odo, phi[0] - phi_prev[0], phi[1] - phi_prev[1], pf, ops)
     pose = ops.where(w["odometry"] > 0.5, odo_next, angles[0:3])
     return ops.stack(pose, angles[3:]), odo_next
 
