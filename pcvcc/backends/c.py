@@ -78,14 +78,11 @@ def check_task_data(resolved_json: Path, setup: TaskSetup) -> None:
     if task is None or (kinematic and plant is None):
         raise PcvccError(f"task {setup.task.name!r} or plant {setup.plant.name!r} is not in {resolved_json}")
     params = np.array(task["params"][setup.scheme])
-    block = resolved["controller_block"]
-    if kinematic:
-        params[block["offset"]:block["offset"] + block["size"]] = plant["controller"]
-    else:
-        params[block["offset"]:block["offset"] + block["size"]] = setup.params[block["offset"]:block["offset"]
-                                                                                + block["size"]]
+    block = slice(resolved["controller_block"]["offset"],
+                  resolved["controller_block"]["offset"] + resolved["controller_block"]["size"])
+    params[block] = plant["controller"] if kinematic else setup.params[block]
     if not (np.array_equal(task["q0"], setup.q0) and np.array_equal(params, setup.params)
-            and task["steps"] == setup.config.periods(setup.task)):
+            and task["steps"] == setup.config.periods(setup.task)):  # the whole task, whatever the run's length
         raise PcvccError(f"the generated task table in {resolved_json} does not match task "
                          f"{setup.task.name!r} ({setup.scheme}): regenerate")
 
