@@ -120,7 +120,7 @@ def build(gen_dir: Path | str, build_dir: Path | str | None = None, *, name: str
     name = name or gen_dir.name
     build_dir = Path(build_dir).resolve() if build_dir is not None else default_build_dir(name)
     fw = firmware_dir()
-    if not (gen_dir / f"{name}_config.h").is_file():
+    if not (gen_dir / f"{name}_interface.h").is_file():
         raise BuildError(f"no generated code for model {name!r} in {gen_dir}: run `pcvcc generate` first",
                          value=str(gen_dir))
     for path in (gen_dir, build_dir, fw):

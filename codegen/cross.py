@@ -4,11 +4,11 @@
 hand-written MCU programs (firmware_sim/mcu_*.c) with arm-none-eabi-gcc and newlib, links them
 for QEMU's mps2 boards and checks what a firmware must not have:
 
-* warnings: `-std=c99 -Wall -Wextra -Werror -pedantic -Wmissing-prototypes -Wdouble-promotion
-  -Wfloat-conversion` everywhere (the generated C also `-Wno-unused-parameter`: CasADi's
-  functions take iw, w and mem whether they use them or not). `-std=c99`, not gnu99, also
-  keeps GCC from fusing a*b+c into one FMA (ISO C's default -ffp-contract=off): fused, the
-  results would differ from the host's in the last bits;
+* warnings: firmware_sim/flags.mk's, every build's (`-std=c99 -Wall -Wextra -Werror -pedantic
+  -Wmissing-prototypes -Wdouble-promotion -Wfloat-conversion`; the generated C also
+  `-Wno-unused-parameter`: CasADi's functions take iw, w and mem whether they use them or not).
+  `-std=c99`, not gnu99, also keeps GCC from fusing a*b+c into one FMA (ISO C's default
+  -ffp-contract=off): fused, the results would differ from the host's in the last bits;
 * the generated objects hold no .data or .bss (no mutable static state) and need nothing but
   the maths functions of their precision;
 * the link map: every archive member comes from libm, or from libc/libgcc to satisfy libm
@@ -29,6 +29,7 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+from pcvcc.codegen import flags
 from pcvcc.codegen.build import STAMP, default_build_dir, files_in, input_digest, locked, stamp_is
 from pcvcc.codegen.generate import generate
 from pcvcc.config.schema import Config
@@ -38,14 +39,14 @@ from pcvcc.locations import firmware_dir
 from pcvcc.tools import run_tool
 
 TOOLCHAIN_PACKAGES = ("gcc-arm-none-eabi", "libnewlib-arm-none-eabi", "qemu-system-arm")
-WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wmissing-prototypes", "-Wdouble-promotion",
-            "-Wfloat-conversion")
-OPT = ("-O2",)
+WARNINGS = flags.warnings()          # firmware_sim/flags.mk: every build's
+OPT = flags.optimisation()
 # per-function sections: code size per function, and --gc-sections drops what a program does not call
 SECTIONS = ("-ffunction-sections", "-fdata-sections")
-GENERATED_EXTRA = ("-Wno-unused-parameter",)
-LIBM = {"double": {"sin", "cos", "exp", "expm1", "sqrt", "fmod"},  # fmod: the periodic (soak) path
-        "float": {"sinf", "cosf", "expf", "expm1f", "sqrtf", "fmodf"}}
+GENERATED_EXTRA = flags.generated_extra()
+# fmod: the periodic (soak) path and the criterion's cycle; floor: the parameter check's whole numbers
+LIBM = {"double": {"sin", "cos", "exp", "expm1", "sqrt", "fmod", "floor"},
+        "float": {"sinf", "cosf", "expf", "expm1f", "sqrtf", "fmodf", "floorf"}}
 STRING_FUNCTIONS = {"memcpy", "memset", "memmove", "strchr", "strcmp", "strlen"}
 TRACED = ("sin", "cos", "exp", "expm1", "sinf", "cosf", "expf", "expm1f")
 
@@ -221,7 +222,8 @@ def _build_all(tgt: Target, name: str, gen: Path, world_name: str, world_gen: Pa
     gen_flags = base + list(GENERATED_EXTRA) + ["-fstack-usage"]
     for part in ("controller", "paths"):
         _compile(cc, gen_flags, gen / f"{name}_{part}.c", obj / f"{name}_{part}.o", [])
-    hand = ["pcvcc_runtime", "mcu_steps", "mcu_loop", "mcu_board_qemu", "mcu_libm_none", "mcu_libm_trace"]
+    hand = ["pcvcc_runtime", "pcvcc_tasks", "mcu_steps", "mcu_loop", "mcu_board_qemu", "mcu_libm_none",
+            "mcu_libm_trace"]
     for stem in hand:
         _compile(cc, base + ["-fstack-usage"], fw / f"{stem}.c", obj / f"{stem}.o", [gen, fw])
     # The simulated world of the closed loop, in double: the double model's plant, measurement
@@ -230,7 +232,7 @@ def _build_all(tgt: Target, name: str, gen: Path, world_name: str, world_gen: Pa
     # controller's.
     for part in ("plant", "paths"):
         _compile(cc, gen_flags, world_gen / f"{world_name}_{part}.c", world_obj / f"{world_name}_{part}.o", [])
-    for stem in ("pcvcc_runtime", "pcvcc_world", "mcu_world"):
+    for stem in ("pcvcc_runtime", "pcvcc_tasks", "pcvcc_world", "mcu_world"):
         _compile(cc, base, fw / f"{stem}.c", world_obj / f"{stem}.o", [world_gen, fw])
     ld, objcopy = _tool("arm-none-eabi-ld"), _tool("arm-none-eabi-objcopy")
     world = build_dir / "world.o"
@@ -247,7 +249,8 @@ def _build_all(tgt: Target, name: str, gen: Path, world_name: str, world_gen: Pa
     programs = {
         "steps": common + [str(obj / "mcu_steps.o"), str(obj / "mcu_libm_none.o")],
         "steps_trace": wrap + common + [str(obj / "mcu_steps.o"), str(obj / "mcu_libm_trace.o")],
-        "loop": common + [str(obj / f"{name}_paths.o"), str(obj / "mcu_loop.o"), str(world)],
+        "loop": common + [str(obj / f"{name}_paths.o"), str(obj / "pcvcc_tasks.o"), str(obj / "mcu_loop.o"),
+                          str(world)],
     }
     for prog, parts in programs.items():
         elf = build_dir / f"{prog}.elf"

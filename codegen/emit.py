@@ -99,7 +99,7 @@ _MINMAX_HELPERS = {
     "fmin": ("  return fmin(x, y);", "  return !(y < x) ? x : y;"),
     "fmax": ("  return fmax(x, y);", "  return !(y > x) ? x : y;"),
 }
-_HELPER = re.compile(r"^casadi_real (casadi_\w+)\(", re.MULTILINE)
+_HELPER = re.compile(r"^(casadi_real|void) (casadi_\w+)\(", re.MULTILINE)
 
 
 def firmware_c(text: str, stem: str, precision: str) -> str:
@@ -122,7 +122,7 @@ def firmware_c(text: str, stem: str, precision: str) -> str:
     if text.count(anchor) != 1:
         raise BuildError(f"{stem}.c: CasADi's casadi_int block not found; cannot include {stem}.h", value=stem)
     text = text.replace(anchor, anchor + f'\n#include "{stem}.h"\n')
-    text = _HELPER.sub(r"static casadi_real \1(", text)
+    text = _HELPER.sub(r"static \1 \2(", text)
     for name, (before, after) in _MINMAX_HELPERS.items():
         if f"static casadi_real casadi_{name}(" in text:
             if text.count(before) != 1:

@@ -29,16 +29,16 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from pcvcc.codegen import fmu_doc, fmu_header, fmu_layout, fmu_xml
+from pcvcc.codegen import flags, fmu_doc, fmu_header, fmu_layout, fmu_xml
 from pcvcc.errors import BuildError
 from pcvcc.files import atomic_path
 from pcvcc.locations import firmware_dir, work_root
 from pcvcc.tools import run_tool
 
-# The firmware's warnings (firmware_sim/Makefile); CasADi's code leaves parameters unused by design.
+# Every build's flags (firmware_sim/flags.mk); CasADi's code leaves parameters unused by design.
 # Only the fmi2* / fmi3* entry points are exported (the FMI headers mark them visible).
-CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror",
-          "-pedantic", "-Wno-unused-parameter")
+CFLAGS = (*flags.warnings(), *flags.optimisation(), *flags.generated_extra(), "-fPIC", "-shared",
+          "-fvisibility=hidden")
 ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 COMMENT = b"pcvcc inputs sha256 "
 FMI_HEADERS = {2: "fmi2Functions.h", 3: "fmi3Functions.h"}

@@ -3,7 +3,8 @@
 It is data only: the variable table as an X-macro list (one row per value reference, so the
 hand-written core firmware_sim/pcvcc_fmu.c expands it into its own table and no type crosses the
 generated boundary), the GUID, the log categories and the enumeration values the core needs. It
-includes the model's <name>_config.h, whose task table holds the start values the XML's come from.
+includes the model's simulation header (pcvcc_sim.h), whose task table holds the start values the XML's
+come from.
 """
 
 from __future__ import annotations
@@ -52,7 +53,7 @@ def render_fmu_header(resolved: dict[str, Any], fmi: int = 2) -> str:
            " * the wrapper (firmware_sim/pcvcc_fmu.c), rendered with modelDescription.xml from",
            f" * {name}_resolved.json. Data only; it is included through pcvcc_fmu.h. */",
            "#ifndef PCVCC_FMU_CONFIG_H", "#define PCVCC_FMU_CONFIG_H", "",
-           f"#include {c_string(f'{name}_config.h')}", "",
+           f"#include {c_string('pcvcc_sim.h')}", "",
            _define("PCVCC_FMU_FMI_VERSION", str(fmi)),
            _define("PCVCC_FMU_MODEL_IDENTIFIER", c_string(fl.model_identifier(resolved))),
            _define("PCVCC_FMU_GUID", c_string(fl.fmu_guid(resolved, fmi)), "FMI 3.0: the instantiation token"),
@@ -66,6 +67,8 @@ def render_fmu_header(resolved: dict[str, Any], fmi: int = 2) -> str:
            _define("PCVCC_FMU_ON_FAULT_END", str(item("OnFault", "end")), "the on_fault parameter's value for end"),
            _define("PCVCC_FMU_OUTPUT_HOLD_STEP", str(item("OutputHold", "step")),
                    "the output_hold parameter's value for step"),
+           _define("PCVCC_FMU_OUTPUT_HOLD_POINT", str(item("OutputHold", "point")),
+                   "the output_hold parameter's value for point"),
            _define("PCVCC_FMU_TIME_TOLERANCE", c_double(fl.TIME_TOLERANCE),
                    "a sample instant this close to a communication point is at it [periods]"),
            _define("PCVCC_FMU_GRID_PERIODS", c_double(float(fl.GRID_PERIODS)),

@@ -28,7 +28,7 @@ from pcvcc.layout import scalar_names
 
 FMI_VERSIONS = (2, 3)
 # Bump when the variable layout or the wrapper's contract changes: it is part of the GUID.
-LAYOUT_VERSION = 2
+LAYOUT_VERSION = 3
 DEFAULT_TASK = "ok-straight"   # whose start pose, parameters and duration are the FMU's defaults
 # A sample instant within this fraction of a period of a communication point counts as at it (a
 # master's rounding of its time, fmpy's t0 + n H or a sum of steps, is far below it).
@@ -60,7 +60,7 @@ def logging_on_categories(fmi: int) -> tuple[str, ...]:
 
 # Unit name -> SI base-unit exponents (<BaseUnit>); "1" is dimensionless.
 SI_UNITS: dict[str, dict[str, int]] = {
-    "1": {}, "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m2": {"m": 2}, "rad": {"rad": 1},
+    "1": {}, "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2}, "m2": {"m": 2}, "rad": {"rad": 1},
     "rad/s": {"rad": 1, "s": -1}, "s": {"s": 1}, "1/s": {"s": -1},
 }
 # The FMI 3.0 element of each type (Enumerations are accessed as Int64 there, FMI 3.0 2.2.7.2).
@@ -104,7 +104,7 @@ class Variable:
         count: its entries (more than one only for an FMI 3.0 array).
         unit: its unit ("" for none).
         start: its start values (count of them), or empty when it has none.
-        min, max: bounds of an Integer or Enumeration (None for none).
+        min, max: bounds of an Integer, an Enumeration or a parameter (None for none).
         declared_type: the Enumeration type's name.
     """
 
@@ -119,8 +119,8 @@ class Variable:
     count: int = 1
     unit: str = ""
     start: tuple[float | int, ...] = ()
-    min: int | None = None
-    max: int | None = None
+    min: int | float | None = None
+    max: int | float | None = None
     declared_type: str = ""
 
     @property
@@ -219,7 +219,10 @@ def fmu_types(resolved: dict[str, Any]) -> list[EnumType]:
             EnumItem("step", 1, "for the whole communication step: one controller step per doStep, at its first "
                                 "instant, its command designed for the step's whole number of periods (each "
                                 "doStep then spans a whole number of periods from an instant, else it is an "
-                                "error)"))),
+                                "error)"),
+            EnumItem("point", 2, "until the next doStep, a master loop at about h that jitters: one controller step "
+                                 "per doStep, at its communication point t_c, its command designed for one period; "
+                                 "the controller predicts over the time since the previous doStep"))),
     ]
 
 
@@ -289,6 +292,11 @@ def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
              whole=(f"measured configuration q = (x_sp, y_sp [m], mu [rad], phi_l, phi_r [rad], left arm joints "
                     f"1..{m}, right arm joints 1..{m} [rad]); the entries differ in unit, so the array declares none"),
              starts=list(task["q0"]))
+    b.scalar(name="age", type="Real", causality="input", variability="continuous", unit="", target="AGE", offset=0,
+             start=(-1.0,),
+             description=("the measurement's age when the master sets it, in periods: the controller predicts q over it "
+                          "(a varying delay is compensated exactly); -1 (the start) means unknown: the configured "
+                          "delay ctl_delay"))
     points = _point_entries()
     b.vector("r_p", "R_P", 0, type="Real", causality="input", variability="continuous", units=["m"] * 6,
              entry_texts=[f"desired point, {p} (task = inputs; unused for a built-in path)" for p in points],
@@ -299,6 +307,12 @@ def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
              entry_texts=[f"desired point's rate, {p} (task = inputs; unused for a built-in path)" for p in points],
              whole="rates of the desired points, left x, y, z then right x, y, z (task = inputs; unused for a "
                    "built-in path)",
+             starts=[0.0] * 6)
+    b.vector("ddr_p", "DDR_P", 0, type="Real", causality="input", variability="continuous", units=["m/s2"] * 6,
+             entry_texts=[f"desired point's second derivative, {p} (task = inputs; 0: the controller aims at the "
+                          f"first-order extrapolation over the period)" for p in points],
+             whole="second derivatives of the desired points, left x, y, z then right x, y, z (task = inputs; 0: the "
+                   "controller aims at the first-order extrapolation over the period)",
              starts=[0.0] * 6)
     b.scalar(name="seq", type="Integer", causality="input", variability="discrete", target="SEQ", offset=0,
              start=(0,),
@@ -311,7 +325,7 @@ def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
 
     params = scalar_names((f["name"], f["size"]) for f in resolved["parameters"])
     for f in resolved["parameters"]:
-        if f["unit"] not in SI_UNITS:
+        if f["unit"] and f["unit"] not in SI_UNITS:   # "": entries of mixed units (m and rad), none declared
             raise ConfigError(f"parameter {f['name']} has unit {f['unit']!r}, which the FMU does not define",
                               value=f["unit"], allowed=sorted(SI_UNITS))
         names = params[f["offset"]:f["offset"] + f["size"]]
@@ -322,12 +336,14 @@ def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
                      max=f["count"].get("max"))
             continue
         entries = f["entries"]
-        whole = (f["description"] if f["size"] == 1
-                 else f"{f['description']} ({f['size']} entries: {entries[0]}, ..., {entries[-1]})")
+        allowed = f"; allowed {f['range']}, checked when set" if f["range"] else ""
+        whole = (f"{f['description']}{allowed}" if f["size"] == 1
+                 else f"{f['description']} ({f['size']} entries: {entries[0]}, ..., {entries[-1]}){allowed}")
         b.vector(f["name"], "P", f["offset"], type="Real", causality="parameter", variability="tunable",
                  units=[f["unit"]] * f["size"], entry_names=names,
-                 entry_texts=[whole if f["size"] == 1 else f"{f['description']}: {e}" for e in entries],
-                 whole=whole, starts=task["params"]["pcvcc"][f["offset"]:f["offset"] + f["size"]])
+                 entry_texts=[whole if f["size"] == 1 else f"{f['description']}: {e}{allowed}" for e in entries],
+                 whole=whole, starts=task["params"]["pcvcc"][f["offset"]:f["offset"] + f["size"]],
+                 min=f["min"], max=f["max"])
     for key, var, text in (("Task", "task", "desired path: inputs (the default) takes r_p and dr_p from the inputs; "
                                             "a task's name runs that task's generated path from t = 0, and r_p and "
                                             "dr_p are then unused"),
@@ -339,7 +355,8 @@ def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
                            ("OutputHold", "output_hold", "how long the master holds each output: instant (the "
                                                          "default) steps the controller at every sample instant; "
                                                          "step designs one command per doStep for its whole "
-                                                         "length")):
+                                                         "length; point steps once per doStep at its "
+                                                         "communication point")):
         items = _enum(resolved, key).items
         b.scalar(name=var, type="Enumeration", causality="parameter", variability="fixed", target=var.upper(),
                  offset=0, declared_type=key, description=text, start=(0,), min=items[0].value, max=items[-1].value)

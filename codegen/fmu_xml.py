@@ -15,17 +15,19 @@ from xml.sax.saxutils import quoteattr
 from pcvcc import __version__
 from pcvcc.codegen import fmu_layout as fl
 from pcvcc.codegen.fmu_header import CONFIG_HEADER
-from pcvcc.codegen.header import MODEL_HEADER, c_double
+from pcvcc.codegen.header import MODEL_HEADER, SIM_HEADER, c_double
 
 WRAPPERS = {2: "fmu2.c", 3: "fmu3.c"}
-CORE_SOURCES = ("pcvcc_runtime.c", "pcvcc_fmu.c")   # firmware_sim/'s runtime (the harness's too) and FMU core
-CORE_HEADERS = ("pcvcc_runtime.h", "pcvcc_fmu.h")
+# firmware_sim/'s runtime (the harness's too), its simulation side (the tasks' paths) and the FMU core
+CORE_SOURCES = ("pcvcc_runtime.c", "pcvcc_tasks.c", "pcvcc_fmu.c")
+CORE_HEADERS = ("pcvcc_runtime.h", "pcvcc_tasks.h", "pcvcc_fmu.h")
 BUILD_DESCRIPTION = "buildDescription.xml"
 
 
 def source_files(resolved: dict[str, Any], fmi: int = 2) -> list[str]:
     """The C files compiled into the FMU's binary: the generated controller and paths (the plant is
-    the master's business), the runtime, the FMU core and the version's wrapper."""
+    the master's business), the runtime and its simulation side, the FMU core and the version's
+    wrapper."""
     name = resolved["model"]["name"]
     return [f"{name}_controller.c", f"{name}_paths.c", *CORE_SOURCES, WRAPPERS[fmi]]
 
@@ -34,7 +36,8 @@ def header_files(resolved: dict[str, Any]) -> list[str]:
     """The headers that sources/ also holds: the model's generated ones, the runtime's and the
     core's, and the rendered pcvcc_fmu_config.h."""
     name = resolved["model"]["name"]
-    return sorted(list(resolved["headers"]) + [f"{name}_config.h", MODEL_HEADER, *CORE_HEADERS, CONFIG_HEADER])
+    return sorted([f"{name}_controller.h", *resolved["simulation_headers"], f"{name}_interface.h",
+                   f"{name}_simulation.h", MODEL_HEADER, SIM_HEADER, *CORE_HEADERS, CONFIG_HEADER])
 
 
 def hand_written_files(fmi: int = 2) -> tuple[str, ...]:
@@ -130,9 +133,9 @@ def _fmi2(resolved: dict[str, Any]) -> str:
         if v.unit:
             inner.append(f"unit={a(v.unit)}")
         if v.min is not None:
-            inner.append(f"min=\"{v.min}\"")
+            inner.append(f"min=\"{_number(v.min, v.type)}\"")
         if v.max is not None:
-            inner.append(f"max=\"{v.max}\"")
+            inner.append(f"max=\"{_number(v.max, v.type)}\"")
         if v.start:
             inner.append(f"start={a(_number(v.start[0], v.type))}")
         out.append(f"    <!-- {v.vr + 1} -->")
@@ -194,9 +197,9 @@ def _fmi3(resolved: dict[str, Any]) -> str:
         if v.unit:
             attrs.append(f"unit={a(v.unit)}")
         if v.min is not None:
-            attrs.append(f"min=\"{v.min}\"")
+            attrs.append(f"min=\"{_number(v.min, v.type)}\"")
         if v.max is not None:
-            attrs.append(f"max=\"{v.max}\"")
+            attrs.append(f"max=\"{_number(v.max, v.type)}\"")
         if v.start:
             attrs.append(f"start={a(' '.join(_number(x, v.type) for x in v.start))}")
         element = fl.FMI3_TYPE_NAMES[v.type]

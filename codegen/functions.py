@@ -15,16 +15,21 @@ import casadi as ca
 import numpy as np
 
 from pcvcc.config.schema import SOLVERS, Config
+from pcvcc.controller import param_check
 from pcvcc.controller.step import config_step
 from pcvcc.errors import ConfigError
+from pcvcc.tasks.log import log_function
 from pcvcc.tasks.paths import path_function
 from pcvcc.tasks.robots import initial_configuration, robot_for
 from pcvcc.tasks.world import sense_function, servo_function
 
-# The C file each role is emitted into (<name>_<file>.c/.h). The controller is what a firmware
-# links; the plant (servos), the sensor, the measurement and the paths are the simulated world
-# around it.
-ROLE_FILES = {"step": "controller", "plant": "plant", "sense": "plant", "measure": "plant", "path": "paths"}
+# The C file each role is emitted into (<name>_<file>.c/.h). The controller (the steps, their
+# stages and the checks of what is set or restored) is what a firmware links; the plant (servos),
+# the sensor, the measurement, the log row and the paths are the simulated world around it.
+ROLE_FILES = {"step": "controller", "check_params": "controller", "check_memory": "controller", "plant": "plant",
+              "sense": "plant",
+              "measure": "plant", "log": "plant", "path": "paths"}
+FIRMWARE_ROLES = tuple(k for k, f in ROLE_FILES.items() if f == "controller")
 _TASK_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 
 
@@ -127,14 +132,16 @@ def model_roles(config: Config) -> dict[str, Role]:
     """Every Function generated for `config`, at its period, by role.
 
     Returns:
-        {"step": tracking and adjust steps, "plant": the servos and platform over one period,
-        "sense": a reading of q, "measure": r and s_l of q, "path": one r_p(t), r_p'(t) per task},
+        {"step": tracking and adjust steps, "check": the checks of the parameters and of a
+        restored memory, "plant": the servos and platform over one period, "sense": a reading of
+        q, "measure": r and s_l of q, "log": a log row, "path": one r_p(t), r_p'(t), r_p''(t) per
+        task},
         every Function named "<config.name>_<role>...".
     """
     name = config.name
     model = robot_for(config)
-    steps = {solver: renamed(config_step(config, model, solver), f"{name}_step_{solver}")
-             for solver in SOLVERS}
+    steps = {solver: config_step(config, model, solver, f"{name}_step_{solver}") for solver in SOLVERS}
+    checks = param_check.check_functions(config, name)
     paths = {}
     for task, ident in task_identifiers(config).items():
         spec = config.tasks[task]
@@ -142,15 +149,37 @@ def model_roles(config: Config) -> dict[str, Role]:
         paths[task] = renamed(path_function(spec.path, spec.duration, r0), f"{name}_path_{ident}")
     return {
         "step": make_role("step", steps),
+        "check_params": make_role("check_params", {"check_params": checks["params"]}),
+        "check_memory": make_role("check_memory", {"check_memory": checks["memory"]}),
         "plant": make_role("plant", {"plant": servo_function(config, f"{name}_plant_step")}),
         "sense": make_role("sense", {"sense": sense_function(config, f"{name}_sense")}),
         "measure": make_role("measure", {"measure": measure_function(config, f"{name}_measure")}),
+        "log": make_role("log", {"log": renamed(log_function(config.m), f"{name}_log_row")}),
         "path": make_role("path", paths),
     }
 
 
+def called_functions(f: ca.Function) -> list[ca.Function]:
+    """The SX Functions an MX Function calls (a staged step's stages), in call order; [f] for an
+    SX Function."""
+    if f.is_a("SXFunction"):
+        return [f]
+    out = []
+    for k in range(f.n_instructions()):
+        if f.instruction_id(k) == ca.OP_CALL:
+            g = f.instruction_MX(k).which_function()
+            if g.name() not in [h.name() for h in out]:
+                out.append(g)
+    return out
+
+
 def operation_count(f: ca.Function) -> int:
     """Arithmetic operations of an SX Function: its instructions less input reads, output
-    writes and constant loads."""
+    writes and constant loads; of an MX Function (a staged step), those of every SX Function it
+    calls, once per call."""
+    if not f.is_a("SXFunction"):
+        calls = [f.instruction_MX(k).which_function() for k in range(f.n_instructions())
+                 if f.instruction_id(k) == ca.OP_CALL]
+        return sum(operation_count(g) for g in calls)
     skip = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}
     return sum(1 for k in range(f.n_instructions()) if f.instruction_id(k) not in skip)

@@ -2,14 +2,17 @@
 
 Files, all named after the config (here "sim"):
 
-* ``sim_controller.c/.h``: the controller steps, ``sim_step_tracking`` and ``sim_step_adjust``.
-* ``sim_plant.c/.h``: the plant over one period, ``sim_plant_step``, and the measurement
-  ``sim_measure`` (r and s_l of q).
+* ``sim_controller.c/.h``: what a firmware links: the controller steps ``sim_step_tracking`` and
+  ``sim_step_adjust`` (each calling its stages: estimator, law, finish) and the checks of set
+  parameters and restored memory, ``sim_check_params`` and ``sim_check_memory``.
+* ``sim_interface.h`` (through ``pcvcc_model.h``): the firmware interface: dimensions, period,
+  parameter layout and ranges, the step's ports as structs, fault bits, work sizes.
+* ``sim_plant.c/.h``: the simulated world: the plant over one period, ``sim_plant_step``, the
+  sensor ``sim_sense``, the measurement ``sim_measure`` (r and s_l of q) and the log row.
 * ``sim_paths.c/.h``: each task's desired path, ``sim_path_<task>``.
-* ``sim_config.h``: dimensions, period, parameter layout, interfaces, work sizes, fault names,
-  task table.
-* ``pcvcc_model.h``: includes sim_config.h; the one name the hand-written runtime includes.
-* ``sim_resolved.json``: the resolved config and everything the header is rendered from.
+* ``sim_simulation.h`` (through ``pcvcc_sim.h``): their ports, the task and plant tables, the log
+  layout.
+* ``sim_resolved.json``: the resolved config and everything the headers are rendered from.
 
 Everything is rendered in memory and checked before the first file is written; a file is
 rewritten only when its bytes change, so that an up-to-date tree keeps its timestamps.
@@ -33,12 +36,14 @@ import pinocchio as pin
 
 from pcvcc import __version__
 from pcvcc.codegen import emit, functions
-from pcvcc.codegen.header import MODEL_HEADER, render_config_header, render_model_header
+from pcvcc.codegen.header import (MODEL_HEADER, SIM_HEADER, render_entry_header, render_interface_header,
+                                  render_simulation_header)
 from pcvcc.config import DEFAULT_CONFIG, load_config
 from pcvcc.config.schema import KINEMATIC, SOLVERS, Config
+from pcvcc.controller.faults import FAULT_BITS, FAULT_WORDS, MONITOR_FAULTS, STOPPING_FAULTS
 from pcvcc.controller.memory import memory_layout
-from pcvcc.controller.params import COUNTS, ParamLayout, entry_labels, task_parameters
-from pcvcc.controller.step import FAULT_BITS, FAULT_WORDS, MONITOR_FAULTS, STOPPING_FAULTS
+from pcvcc.controller.params import COUNTS, ParamLayout, entry_labels, param_ranges, task_parameters
+from pcvcc.controller.ports import MEMORY_PORTS, STEP_IN, STEP_OUT, port_sizes
 from pcvcc.errors import ConfigError
 from pcvcc.files import write_if_changed
 from pcvcc.locations import work_root
@@ -153,17 +158,33 @@ def default_generated_root(config: Config) -> Path:
 
 
 def _function_record(f: ca.Function, role: str, unit_file: str) -> dict[str, Any]:
-    ids = [f.instruction_id(k) for k in range(f.n_instructions())]
-    rec = dict(role=role, file=unit_file, n_instructions=f.n_instructions(), n_nodes=f.n_nodes(),
+    """What a generated function is: its role, file and size. A staged step (an MX Function that
+    calls its stages) counts its stages' SX instructions and names them."""
+    stages = functions.called_functions(f)
+    ids = [g.instruction_id(k) for g in stages for k in range(g.n_instructions())]
+    rec = dict(role=role, file=unit_file, n_instructions=len(ids), n_nodes=sum(g.n_nodes() for g in stages),
                n_operations=functions.operation_count(f), n_input_reads=ids.count(ca.OP_INPUT),
                n_output_writes=ids.count(ca.OP_OUTPUT), n_constants=ids.count(ca.OP_CONST))
+    if not f.is_a("SXFunction"):
+        rec["stages"] = {g.name(): functions.operation_count(g) for g in stages}
     return rec  # the work sizes come from the generated C (_work_from_c)
+
+
+def _step_ports(config: Config, n_params: int, n_memory: int) -> dict[str, Any]:
+    """The step's port table (pcvcc.controller.ports) with sizes: what the structs are made of."""
+    sizes = port_sizes(config.m, n_params, n_memory)
+    row = lambda p, memory: dict(name=p.name, size=sizes[p.size], unit=p.unit, description=p.description,  # noqa: E731
+                                 memory=memory, default=p.default)
+    return dict(inputs=[row(p, p.name in MEMORY_PORTS) for p in STEP_IN],
+                outputs=[row(p, p.name.endswith("_next") and p.name[:-5] in MEMORY_PORTS) for p in STEP_OUT])
 
 
 def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
     """The fully resolved model as plain data: what the JSON holds and the header is rendered from."""
     name = config.name
     layout = ParamLayout.for_arms(config.m)
+    memory = memory_layout(config.m, config.max_delay_periods)
+    ranges = param_ranges(config.max_delay_periods)
     idents = functions.task_identifiers(config)
     fn_records = {}
     for file in FILE_ORDER:
@@ -203,11 +224,15 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
                    plant_substeps=PLANT_SUBSTEPS),
         # each field with what its entries are, and for a count its smallest (and largest) value
         parameters=[dict(dataclasses.asdict(f), entries=list(labels[f.name]),
-                         count=(dict(min=COUNTS[f.name], max=config.max_delay_periods) if f.name == "ctl_delay"
-                                else dict(min=COUNTS[f.name]) if f.name in COUNTS else None))
+                         count=(dict(min=COUNTS[f.name], max=int(ranges[f.name].hi)) if f.name in COUNTS else None),
+                         range=ranges[f.name].words(),
+                         min=ranges[f.name].lo, max=ranges[f.name].hi, open_min=ranges[f.name].open_lo,
+                         open_max=ranges[f.name].open_hi)
                     for f in layout.fields],
+        step_ports=_step_ports(config, layout.size, memory.size),
+        platform=dict(r_w=config.platform.r_w, a=config.platform.a),
         controller_block=dict(offset=ctl_offset, size=ctl_size),
-        memory=[dataclasses.asdict(f) for f in memory_layout(config.m, config.max_delay_periods).fields],
+        memory=[dataclasses.asdict(f) for f in memory.fields],
         world=[dataclasses.asdict(f) for f in world_layout(config.m).fields],
         plants=plants,
         roles={key: dict(functions={label: f.name() for label, f in role.functions.items()},
@@ -217,7 +242,9 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
         log=dict(columns=log_columns(config.m)),
         faults=dict(bits=dict(FAULT_BITS), stopping=STOPPING_FAULTS, latched=MONITOR_FAULTS, words=dict(FAULT_WORDS)),
         schemes=list(SCHEMES), solvers=list(SOLVERS), tasks=tasks,
-        headers=[f"{name}_{file}.h" for file in FILE_ORDER],
+        firmware_roles=[k for k in roles if k in functions.FIRMWARE_ROLES],
+        simulation_roles=[k for k in roles if k not in functions.FIRMWARE_ROLES],
+        simulation_headers=[f"{name}_{file}.h" for file in FILE_ORDER if file != "controller"],
         files=file_names(name))
     return resolved
 
@@ -225,18 +252,16 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
 def file_names(name: str) -> list[str]:
     """The fixed file set of model `name`."""
     files = [f"{name}_{file}.{ext}" for file in FILE_ORDER for ext in ("c", "h")]
-    return sorted(files + [f"{name}_config.h", MODEL_HEADER, f"{name}_resolved.json"])
+    return sorted(files + [f"{name}_interface.h", f"{name}_simulation.h", MODEL_HEADER, SIM_HEADER,
+                           f"{name}_resolved.json"])
 
 
 def _check_log_layout(resolved: dict[str, Any]) -> None:
-    """The harness writes [t, q, s, omega, r, r_p, |r_p - r|, x_sl, y_sl, active, fault]; that must be
-    the Python log's column count, or the C backend's log would be misread."""
-    size = lambda role, kind, port: next(p["size"] for p in resolved["roles"][role][kind] if p["name"] == port)  # noqa: E731
-    n = (1 + size("step", "inputs", "q") + size("step", "inputs", "s") + size("step", "outputs", "omega")
-         + size("measure", "outputs", "r") + size("path", "outputs", "r_p") + 1 + 2
-         + size("step", "outputs", "active") + size("step", "outputs", "fault"))
+    """The generated row writer's row must have log_columns(m)'s entries, or the C backend's log
+    would be misread."""
+    n = next(p["size"] for p in resolved["roles"]["log"]["outputs"] if p["name"] == "row")
     if n != len(resolved["log"]["columns"]):
-        raise ConfigError(f"the harness's log row has {n} entries but log_columns(m) has "
+        raise ConfigError(f"the generated log row has {n} entries but log_columns(m) has "
                           f"{len(resolved['log']['columns'])}", value=n)
 
 
@@ -274,8 +299,10 @@ def render(config: Config) -> tuple[dict[str, str], dict[str, Any]]:
         _work_from_c(resolved["functions"], [f.name() for f in fns], c_text)
         files[f"{stem}.c"] = emit.normalise(c_text, first)
         files[f"{stem}.h"] = emit.normalise(h_text, first, guard=f"PCVCC_{stem.upper()}_H")
-    files[f"{name}_config.h"] = render_config_header(resolved, first)
-    files[MODEL_HEADER] = render_model_header(resolved, first)
+    files[f"{name}_interface.h"] = render_interface_header(resolved, first)
+    files[f"{name}_simulation.h"] = render_simulation_header(resolved, first)
+    files[MODEL_HEADER] = render_entry_header(resolved, first, "model")
+    files[SIM_HEADER] = render_entry_header(resolved, first, "sim")
     files[f"{name}_resolved.json"] = json.dumps(resolved, indent=2, sort_keys=True) + "\n"
     for fname, text in files.items():
         if fname.endswith((".c", ".h")):

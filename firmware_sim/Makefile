@@ -13,18 +13,20 @@ ROOT := $(patsubst %/,%,$(dir $(FIRMWARE_DIR)))
 GEN_DIR ?= $(ROOT)/generated/$(MODEL)
 BUILD_DIR ?= $(ROOT)/build/$(MODEL)
 
-WARNINGS := -std=c99 -Wall -Wextra -Werror -pedantic
-OPT ?= -O2
-# CasADi's generated functions leave some parameters (iw, w, mem) unused by design.
-GENERATED_CFLAGS := $(WARNINGS) $(OPT) -Wno-unused-parameter -fPIC
+# the flags of every build, written once (the FMU and the cross builds read the same file)
+include $(FIRMWARE_DIR)/flags.mk
+WARNINGS := $(PCVCC_WARNINGS)
+OPT ?= $(PCVCC_OPT)
+GENERATED_CFLAGS := $(WARNINGS) $(OPT) $(PCVCC_GENERATED) -fPIC
 # The hand-written C sees the generated headers (pcvcc_model.h) and its own, nothing else.
 HAND_CFLAGS := $(WARNINGS) $(OPT) -I$(GEN_DIR) -I$(FIRMWARE_DIR)
 
 GEN_SRC := $(sort $(wildcard $(GEN_DIR)/$(MODEL)_*.c))
-GEN_HDR := $(sort $(wildcard $(GEN_DIR)/$(MODEL)_*.h)) $(GEN_DIR)/pcvcc_model.h
+GEN_HDR := $(sort $(wildcard $(GEN_DIR)/$(MODEL)_*.h)) $(GEN_DIR)/pcvcc_model.h $(GEN_DIR)/pcvcc_sim.h
 GEN_OBJ := $(patsubst $(GEN_DIR)/%.c,$(BUILD_DIR)/%.o,$(GEN_SRC))
-RUNTIME_HDR := $(FIRMWARE_DIR)/pcvcc_runtime.h $(FIRMWARE_DIR)/pcvcc_world.h $(FIRMWARE_DIR)/pcvcc_host.h
-RUNTIME_OBJ := $(BUILD_DIR)/pcvcc_runtime.o $(BUILD_DIR)/pcvcc_world.o
+RUNTIME_HDR := $(FIRMWARE_DIR)/flags.mk $(FIRMWARE_DIR)/pcvcc_runtime.h $(FIRMWARE_DIR)/pcvcc_tasks.h $(FIRMWARE_DIR)/pcvcc_world.h \
+               $(FIRMWARE_DIR)/pcvcc_host.h
+RUNTIME_OBJ := $(BUILD_DIR)/pcvcc_runtime.o $(BUILD_DIR)/pcvcc_tasks.o $(BUILD_DIR)/pcvcc_world.o
 HOST_OBJ := $(BUILD_DIR)/pcvcc_host.o
 HARNESS := $(BUILD_DIR)/$(MODEL)_harness
 LIBRARY := $(BUILD_DIR)/lib$(MODEL).so

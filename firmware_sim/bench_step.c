@@ -181,14 +181,8 @@ static void point_at(Workspace *ws, Outputs *out, long k) {
   for (i = 0; i < PCVCC_STEP_N_OUT; ++i) ws->work.res[i] = out->out + ws->out_offset[i];
 }
 
-/* The tracking step (Eq. 27), found by its solver name: the header maps no model-independent index. */
-static pcvcc_function tracking_step(void) {
-  const int n = (int)(sizeof pcvcc_solver_names / sizeof pcvcc_solver_names[0]);
-  int i;
-  for (i = 0; i < n; ++i)
-    if (strcmp(pcvcc_solver_names[i], "tracking") == 0) return pcvcc_step_functions[i];
-  return NULL;
-}
+/* The tracking step (Eq. 27). */
+static pcvcc_function tracking_step(void) { return pcvcc_step_functions[PCVCC_SOLVER_TRACKING]; }
 
 /* The step's omega at each state, once, to `path` (written whole). */
 static int write_omega(const char *path, pcvcc_function step, Workspace *ws, Outputs *out) {

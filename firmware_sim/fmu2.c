@@ -155,8 +155,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
   Instance *in = checked(c, "fmi2ExitInitializationMode", FMU_INITIALIZATION);
   if (!in) return fmi2Error;
-  fmu_exit_initialization(&in->core);
-  return fmi2OK;
+  return (fmi2Status)fmu_exit_initialization(&in->core, "fmi2ExitInitializationMode");
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {

@@ -185,8 +185,8 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
   Instance *in = checked(instance, "fmi3ExitInitializationMode", FMU_INITIALIZATION);
   if (!in) return fmi3Error;
-  fmu_exit_initialization(&in->core); /* eventModeUsed is false: straight into Step Mode */
-  return fmi3OK;
+  /* eventModeUsed is false: straight into Step Mode */
+  return (fmi3Status)fmu_exit_initialization(&in->core, "fmi3ExitInitializationMode");
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {

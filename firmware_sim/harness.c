@@ -21,10 +21,6 @@
 #include "pcvcc_host.h"
 #include "pcvcc_world.h"
 
-PCVCC_STATIC_ASSERT(log_row, 1 + PCVCC_STEP_IN_Q_SIZE + PCVCC_STEP_IN_S_SIZE + PCVCC_STEP_OUT_OMEGA_SIZE +
-                    PCVCC_MEASURE_OUT_R_SIZE + PCVCC_PATH_OUT_R_P_SIZE + 1 + 2 +
-                    PCVCC_STEP_OUT_ACTIVE_SIZE + PCVCC_STEP_OUT_FAULT_SIZE == PCVCC_LOG_N_COLUMNS);
-
 #define EXIT_FAULT 3
 #define PATH_MAX_LEN 4096
 
@@ -50,25 +46,26 @@ typedef struct {
 typedef struct {
   double t;                                   /* 1: time of the period [s] */
   pcvcc_world world;                          /* the plant: the true state, servos, sensors */
-  double p[PCVCC_STEP_IN_P_SIZE];             /* np: the task's parameters, told the plant's settings */
-  double q_meas[PCVCC_STEP_IN_Q_SIZE];        /* nq: configuration as the sensor reports it */
+  double p[PCVCC_NP];                         /* np: the task's parameters, told the plant's settings */
+  double q_meas[PCVCC_NQ];                    /* nq: configuration as the sensor reports it */
   double seq;                                 /* 1: the measurement's sequence counter */
   pcvcc_memory mem;                           /* the controller's memory (s, mem) */
   pcvcc_memory mem_in;                        /* ... as passed to the step (fault injection) */
-  double r_p_in[PCVCC_PATH_OUT_R_P_SIZE];     /* 6: r_p as passed to the step */
-  double dr_p_in[PCVCC_PATH_OUT_DR_P_SIZE];   /* 6: r_p' as passed to the step */
+  pcvcc_step_in in;                           /* the step's inputs this period */
   double r[PCVCC_MEASURE_OUT_R_SIZE];         /* 6: measured end-effector points [m] */
   double s_l[PCVCC_MEASURE_OUT_S_L_SIZE];     /* 3: left mount point [m] */
-  double r_p[PCVCC_PATH_OUT_R_P_SIZE];        /* 6: desired end-effector points [m] */
-  double dr_p[PCVCC_PATH_OUT_DR_P_SIZE];      /* 6: their rates [m/s] */
-  pcvcc_work work;                            /* the generated functions' ports and work memory */
+  double r_p[6];                              /* 6: desired end-effector points [m] */
+  double dr_p[6];                             /* 6: their rates [m/s] */
+  double ddr_p[6];                            /* 6: their second derivatives [m/s^2] */
+  double row[PCVCC_LOG_N_COLUMNS];            /* the log row */
+  pcvcc_work work;                            /* the step's ports and work memory */
+  pcvcc_sim_work sim;                         /* the simulation functions' ports and work memory */
 } Workspace;
 
 /* Outputs: the controller's outputs of the current period and the run's timing. */
 typedef struct {
   pcvcc_step_out step;                         /* the step's outputs */
   pcvcc_memory mem_next;                       /* the memory the next period starts from */
-  double track_err;                            /* 1: |r_p - r| of the measurement [m] */
   long long call_ns[PCVCC_MAX_STEPS + 1];      /* calls: each controller call's duration [ns] */
   long calls;
   long missed;                                 /* periods whose work ended after their deadline */
@@ -97,8 +94,8 @@ static void usage(FILE *fp, const char *prog) {
           "                   for the one period at time T [s]\n"
           "  --freeze T:N     the sensor freezes for N periods from time T [s]: same q, same seq\n"
           "  --list           list the tasks and the plants and exit\n"
-          "Exit status: 0 on success, 2 on bad arguments, 3 when --stop-on-fault ended the run,\n"
-          "1 on any other error.\n",
+          "Exit status: 0 on success, 2 on bad arguments or refused parameters, 3 when --stop-on-fault\n"
+          "ended the run, 1 on any other error.\n",
           prog, (int)strlen(prog), "", (int)strlen(prog), "", prog, PCVCC_MODEL_NAME, PCVCC_RATE_HZ);
 }
 
@@ -106,27 +103,6 @@ static int usage_error(const char *prog, const char *what, const char *value) {
   fprintf(stderr, "%s: error: %s%s%s\n", prog, what, value ? ": " : "", value ? value : "");
   usage(stderr, prog);
   return PCVCC_EXIT_USAGE;
-}
-
-static const pcvcc_task *find_task(const char *name) {
-  int i;
-  for (i = 0; i < PCVCC_N_TASKS; ++i)
-    if (strcmp(pcvcc_tasks[i].name, name) == 0) return &pcvcc_tasks[i];
-  return NULL;
-}
-
-static int find_scheme(const char *name) {
-  int i;
-  for (i = 0; i < PCVCC_N_SCHEMES; ++i)
-    if (strcmp(pcvcc_scheme_names[i], name) == 0) return i;
-  return -1;
-}
-
-static const pcvcc_plant_spec *find_plant(const char *name) {
-  int i;
-  for (i = 0; i < PCVCC_N_PLANTS; ++i)
-    if (strcmp(pcvcc_plants[i].name, name) == 0) return &pcvcc_plants[i];
-  return NULL;
 }
 
 static void list_tasks(void) {
@@ -223,13 +199,13 @@ static int parse_args(int argc, char **argv, Settings *st) {
       if (!has_value) return usage_error(prog, "missing value after", a);
       v = argv[++i];
       if (strcmp(a, "--task") == 0) {
-        st->task = find_task(v);
+        st->task = pcvcc_find_task(v);
         if (!st->task) return usage_error(prog, "unknown task (see --list)", v);
       } else if (strcmp(a, "--scheme") == 0) {
-        st->scheme = find_scheme(v);
+        st->scheme = pcvcc_find_scheme(v);
         if (st->scheme < 0) return usage_error(prog, "unknown scheme", v);
       } else if (strcmp(a, "--plant") == 0) {
-        st->plant = find_plant(v);
+        st->plant = pcvcc_find_plant(v);
         if (!st->plant) return usage_error(prog, "unknown plant (see --list)", v);
       } else if (strcmp(a, "--out") == 0) {
         st->out = v;
@@ -258,26 +234,31 @@ static int parse_args(int argc, char **argv, Settings *st) {
 }
 
 static int desired_path(const Settings *st, Workspace *ws) {
-  return pcvcc_path_at(st->task->path, ws->t, ws->r_p, ws->dr_p, &ws->work);
+  return pcvcc_path_at(st->task->path, ws->t, ws->r_p, ws->dr_p, ws->ddr_p, &ws->sim);
 }
 
 /* What the sensor delivers in period k: the world's reading unless frozen (same q, same seq), and
  * the injected NaN. */
 static int sense(const Settings *st, Workspace *ws, long k) {
   const int frozen = st->freeze_k >= 0 && k >= st->freeze_k && k < st->freeze_k + st->freeze_n;
-  double q_meas[PCVCC_STEP_IN_Q_SIZE], seq;
-  if (pcvcc_world_read(&ws->world, q_meas, &seq, &ws->work)) return 1;
+  double q_meas[PCVCC_NQ], seq;
+  if (pcvcc_world_read(&ws->world, q_meas, &seq, &ws->sim)) return 1;
   if (!frozen) {
     memcpy(ws->q_meas, q_meas, sizeof ws->q_meas);
     ws->seq = seq; /* the memory starts at zeros: the first fresh seq is 1 */
   }
   ws->mem_in = ws->mem;
-  memcpy(ws->r_p_in, ws->r_p, sizeof ws->r_p_in);
-  memcpy(ws->dr_p_in, ws->dr_p, sizeof ws->dr_p_in);
+  pcvcc_step_in_defaults(&ws->in);
+  ws->in.t = ws->t;
+  memcpy(ws->in.q, ws->q_meas, sizeof ws->in.q);
+  ws->in.seq = ws->seq;
+  memcpy(ws->in.r_p, ws->r_p, sizeof ws->in.r_p);
+  memcpy(ws->in.dr_p, ws->dr_p, sizeof ws->in.dr_p);
+  memcpy(ws->in.ddr_p, ws->ddr_p, sizeof ws->in.ddr_p);
   if (k == st->nan_k) {
-    double *target = st->nan_input == PCVCC_STEP_IN_Q ? ws->q_meas
+    double *target = st->nan_input == PCVCC_STEP_IN_Q ? ws->in.q
                      : st->nan_input == PCVCC_STEP_IN_S ? ws->mem_in.s
-                     : st->nan_input == PCVCC_STEP_IN_R_P ? ws->r_p_in : ws->dr_p_in;
+                     : st->nan_input == PCVCC_STEP_IN_R_P ? ws->in.r_p : ws->in.dr_p;
     target[st->nan_index] = NAN;
   }
   return 0;
@@ -285,54 +266,31 @@ static int sense(const Settings *st, Workspace *ws, long k) {
 
 /* The controller call, timed on its own: nothing else runs between the two clock reads. */
 static int control(const Settings *st, Workspace *ws, Outputs *out) {
-  pcvcc_step_in in;
   long long t0, t1;
   int rc;
-  in.t = ws->t;
-  in.q = ws->q_meas;
-  in.r_p = ws->r_p_in;
-  in.dr_p = ws->dr_p_in;
-  in.p = ws->p;
-  in.seq = ws->seq;
-  in.hold = 1.0;
   t0 = pcvcc_now_ns();
-  rc = pcvcc_step(pcvcc_step_functions[st->task->solver], &in, &ws->mem_in, &out->mem_next, &out->step, &ws->work);
+  rc = pcvcc_step(pcvcc_step_functions[st->task->solver], &ws->in, ws->p, &ws->mem_in, &out->mem_next, &out->step,
+                  &ws->work);
   t1 = pcvcc_now_ns();
   out->call_ns[out->calls++] = t1 - t0;
   return rc;
 }
 
 static int advance_plant(Workspace *ws, const Outputs *out) {
-  const int rc = pcvcc_world_advance(&ws->world, out->step.omega, &ws->work);
+  const int rc = pcvcc_world_advance(&ws->world, out->step.omega, &ws->sim);
   ws->mem = out->mem_next;
   return rc;
 }
 
-static double distance(const double *a, const double *b, int n) {
-  double sum = 0.0;
+/* One log row (the generated row writer's, in PCVCC_LOG_HEADER's order) as CSV. */
+static int log_row(FILE *fp, Workspace *ws, const Outputs *out) {
   int i;
-  for (i = 0; i < n; ++i) sum += (a[i] - b[i]) * (a[i] - b[i]);
-  return sqrt(sum);
-}
-
-static void put(FILE *fp, const double *v, int n) {
-  int i;
-  for (i = 0; i < n; ++i) fprintf(fp, ",%.17g", v[i]);
-}
-
-/* One log row, in log_columns(m) order: t, q, s, omega, r, r_p, |r_p - r|, x_sl, y_sl, active, fault. */
-static void log_row(FILE *fp, const Workspace *ws, const Outputs *out) {
-  fprintf(fp, "%.17g", ws->t);
-  put(fp, ws->world.q, PCVCC_STEP_IN_Q_SIZE);
-  put(fp, ws->mem.s, PCVCC_STEP_IN_S_SIZE);
-  put(fp, out->step.omega, PCVCC_STEP_OUT_OMEGA_SIZE);
-  put(fp, ws->r, PCVCC_MEASURE_OUT_R_SIZE);
-  put(fp, ws->r_p, PCVCC_PATH_OUT_R_P_SIZE);
-  put(fp, &out->track_err, 1);
-  put(fp, ws->s_l, 2);
-  put(fp, out->step.active, PCVCC_STEP_OUT_ACTIVE_SIZE);
-  put(fp, &out->step.fault, 1);
+  if (pcvcc_log_row_of(ws->t, ws->world.q, ws->mem.s, out->step.omega, ws->r, ws->r_p, ws->s_l, out->step.active,
+                       out->step.fault, ws->row, &ws->sim))
+    return 1;
+  for (i = 0; i < PCVCC_LOG_N_COLUMNS; ++i) fprintf(fp, i ? ",%.17g" : "%.17g", ws->row[i]);
   fputc('\n', fp);
+  return 0;
 }
 
 static int write_timing(const Settings *st, const Outputs *out, pcvcc_stats s) {
@@ -368,11 +326,20 @@ static int run(const Settings *st, Workspace *ws, Outputs *out, FILE *log) {
   const long long start = pcvcc_now_ns();
   int last_fault = 0;
   long k;
+  int refused, first = 0;
   memcpy(ws->p, st->task->p[st->scheme], sizeof ws->p);
   memcpy(ws->p + PCVCC_P_CTL, st->plant->ctl, sizeof st->plant->ctl); /* what the law is told */
+  refused = pcvcc_params_refused(ws->p, &first, &ws->work);  /* checked once, when set */
+  if (refused != 0) {
+    char words[256];
+    pcvcc_param_words(first, words, sizeof words);
+    fprintf(stderr, "%s: error: task %s on plant %s: %d parameter entries are refused, the first %s (it is %g)\n",
+            PCVCC_MODEL_NAME, st->task->name, st->plant->name, refused, words, ws->p[first]);
+    return PCVCC_EXIT_USAGE;
+  }
   pcvcc_memory_reset(&ws->mem);
   ws->seq = 0.0;
-  if (pcvcc_world_reset(&ws->world, st->plant, st->task->q0, &ws->work)) {
+  if (pcvcc_world_reset(&ws->world, st->plant, st->task->q0, &ws->sim)) {
     fprintf(stderr, "error: the generated sensor failed at the start\n");
     return 1;
   }
@@ -384,7 +351,7 @@ static int run(const Settings *st, Workspace *ws, Outputs *out, FILE *log) {
   for (k = 0; k <= st->steps; ++k) {
     int code;
     ws->t = (double)k * PCVCC_PERIOD;
-    if (pcvcc_world_measure(ws->world.q, ws->r, ws->s_l, &ws->work) || desired_path(st, ws) || sense(st, ws, k)) {
+    if (pcvcc_world_measure(ws->world.q, ws->r, ws->s_l, &ws->sim) || desired_path(st, ws) || sense(st, ws, k)) {
       fprintf(stderr, "error: a generated function failed at k = %ld (t = %g s)\n", k, ws->t);
       return 1;
     }
@@ -392,11 +359,13 @@ static int run(const Settings *st, Workspace *ws, Outputs *out, FILE *log) {
       fprintf(stderr, "error: the controller step failed at k = %ld (t = %g s)\n", k, ws->t);
       return 1;
     }
-    out->track_err = distance(ws->r_p, ws->r, PCVCC_PATH_OUT_R_P_SIZE);
     code = (int)out->step.fault;
     if (code) out->fault_periods++;
     if (code != last_fault) report_fault(out, ws->t, k, code, last_fault);
-    if (k % st->log_every == 0 || k == st->steps || (code && st->stop_on_fault)) log_row(log, ws, out);
+    if ((k % st->log_every == 0 || k == st->steps || (code && st->stop_on_fault)) && log_row(log, ws, out)) {
+      fprintf(stderr, "error: the log row failed at k = %ld\n", k);
+      return 1;
+    }
     if (code && st->stop_on_fault) {
       fprintf(stderr, "%s: --stop-on-fault: stopped at t = %.6f s with fault code %d; the log up to it is written\n",
               PCVCC_MODEL_NAME, ws->t, code);

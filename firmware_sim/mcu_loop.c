@@ -1,38 +1,37 @@
-/* mcu_loop.c: a whole task closed loop on the target: the controller step at the model's
- * precision (float on the Cortex-M4F), the robot simulated in double (mcu_world.h).
+/* mcu_loop.c: a whole task closed loop on the target: the controller at the model's precision
+ * (float on the Cortex-M4F), the robot simulated in double (mcu_world.h).
  *
  *   mcu_loop TASK LOG
  *
- * Every period k = 0..N (t = k h), as run_python does: measure r(q) and the tracking error
- * against the true path (double), give the controller q, its own path's r_p and r_p' (at its
- * precision, as firmware would compute them) and a fresh seq, step, and let the plant hold omega
- * for one period. LOG: a header of four uint32 (magic "PCVL", periods, nq, n_omega), then per
- * period doubles: t, q (nq), omega (n_omega), |r_p - r|^2 [m^2] (no libm here), fault. Exit status 0, 2 for bad
- * arguments, 3 when a generated function failed. */
+ * As a firmware does, the controller's parameters are set once (checked then), and every period
+ * k = 0..N (t = k h), as run_python does: measure r(q) and the tracking error against the true
+ * path (double), give the controller q, its own path's r_p, r_p' and r_p'' (at its precision, as
+ * firmware would compute them) and a fresh seq, step, and let the plant hold omega for one
+ * period. LOG: a header of four uint32 (magic "PCVL", periods, nq, n_omega), then per period
+ * doubles: t, q (nq), omega (n_omega), |r_p - r|^2 [m^2] (no libm here), fault. Exit status 0, 2
+ * for bad arguments or refused parameters, 3 when a generated function failed. */
 #include <stdint.h>
 #include <string.h>
 
 #include "mcu_board.h"
 #include "mcu_world.h"
-#include "pcvcc_runtime.h"
+#include "pcvcc_tasks.h"
 
 #define MAGIC_LOG 0x4C564350u /* "PCVL" */
-#define ROW_DOUBLES (1 + PCVCC_STEP_IN_Q_SIZE + PCVCC_STEP_OUT_OMEGA_SIZE + 2)
+#define ROW_DOUBLES (1 + PCVCC_NQ + PCVCC_N_OMEGA + 2)
 #define ROWS_PER_WRITE 32
 
-/* Workspace: the true state (double), the controller's inputs (casadi_real), its memory. */
-static double q[PCVCC_STEP_IN_Q_SIZE], q_next[PCVCC_STEP_IN_Q_SIZE]; /* nq: true configuration */
-static double omega[PCVCC_STEP_OUT_OMEGA_SIZE];                     /* n_omega: command [rad/s] */
-static double r[PCVCC_PATH_OUT_R_P_SIZE], s_l[3];                   /* 6, 3: measurement [m] */
-static double r_p[PCVCC_PATH_OUT_R_P_SIZE], dr_p[PCVCC_PATH_OUT_DR_P_SIZE]; /* 6, 6: true path */
-static casadi_real q_c[PCVCC_STEP_IN_Q_SIZE];     /* nq: q as the controller gets it */
-static casadi_real r_p_c[PCVCC_STEP_IN_R_P_SIZE]; /* 6: the controller's own path */
-static casadi_real dr_p_c[PCVCC_STEP_IN_DR_P_SIZE];
-static casadi_real p_c[PCVCC_STEP_IN_P_SIZE]; /* np: the task's parameters */
+/* Workspace: the true state (double), the controller (casadi_real) and its inputs. */
+static double q[PCVCC_NQ], q_next[PCVCC_NQ];    /* nq: true configuration */
+static double omega[PCVCC_N_OMEGA];             /* n_omega: command [rad/s] */
+static double r[6], s_l[3];                     /* 6, 3: measurement [m] */
+static double r_p[6], dr_p[6];                  /* 6, 6: true path */
+static casadi_real p_c[PCVCC_NP];               /* np: the task's parameters */
 static double rows[ROWS_PER_WRITE][ROW_DOUBLES];
-static pcvcc_memory mem, mem_next;
+static pcvcc_controller controller;
+static pcvcc_step_in in;
 static pcvcc_step_out out;
-static pcvcc_work work;
+static pcvcc_sim_work sim;
 
 static int fail(const char *what) {
   mcu_print("mcu_loop: error: ");
@@ -41,17 +40,9 @@ static int fail(const char *what) {
   return 2;
 }
 
-static const pcvcc_task *find(const char *name) {
-  int i;
-  for (i = 0; i < PCVCC_N_TASKS; ++i)
-    if (strcmp(pcvcc_tasks[i].name, name) == 0) return &pcvcc_tasks[i];
-  return NULL;
-}
-
 int mcu_main(void) {
   char args[512], *task_name, *log_name;
   const pcvcc_task *task;
-  pcvcc_step_in in;
   uint32_t header[4];
   long log, k;
   int i, used = 0;
@@ -63,39 +54,34 @@ int mcu_main(void) {
   log_name = strchr(task_name, ' ');
   if (!log_name) return fail("usage: mcu_loop TASK LOG");
   *log_name++ = '\0';
-  task = find(task_name);
+  task = pcvcc_find_task(task_name);
   if (!task) return fail("unknown task");
-  if (mcu_world_start(task_name, q, PCVCC_STEP_IN_Q_SIZE) != PCVCC_STEP_IN_Q_SIZE)
-    return fail("the world model does not fit the controller's");
+  if (mcu_world_start(task_name, q, PCVCC_NQ) != PCVCC_NQ) return fail("the world model does not fit the controller's");
+  pcvcc_controller_init(&controller, task->solver);
+  for (i = 0; i < PCVCC_NP; ++i) p_c[i] = (casadi_real)task->p[0][i];
+  if (pcvcc_controller_set_params(&controller, p_c) != 0) return fail("the task's parameters are refused");
   log = mcu_open(log_name, "wb");
   if (log < 0) return fail("cannot write the log");
   header[0] = MAGIC_LOG;
   header[1] = (uint32_t)(task->steps + 1);
-  header[2] = PCVCC_STEP_IN_Q_SIZE;
-  header[3] = PCVCC_STEP_OUT_OMEGA_SIZE;
+  header[2] = PCVCC_NQ;
+  header[3] = PCVCC_N_OMEGA;
   if (mcu_write(log, header, sizeof header) != 0) return fail("cannot write the log");
-  for (i = 0; i < PCVCC_STEP_IN_P_SIZE; ++i) p_c[i] = (casadi_real)task->p[0][i];
-  pcvcc_memory_reset(&mem);
-  memset(&in, 0, sizeof in);
-  in.q = q_c;
-  in.r_p = r_p_c;
-  in.dr_p = dr_p_c;
-  in.p = p_c;
+  pcvcc_step_in_defaults(&in);
   for (k = 0; k <= task->steps; ++k) {
     double t = (double)k * PCVCC_PERIOD, err = 0.0, *row = rows[used];
     if (mcu_world_measure(q, r, s_l) != 0 || mcu_world_path(task_name, t, r_p, dr_p) != 0) return 3;
-    for (i = 0; i < PCVCC_PATH_OUT_R_P_SIZE; ++i) err += (r_p[i] - r[i]) * (r_p[i] - r[i]);
-    for (i = 0; i < PCVCC_STEP_IN_Q_SIZE; ++i) q_c[i] = (casadi_real)q[i];
+    for (i = 0; i < 6; ++i) err += (r_p[i] - r[i]) * (r_p[i] - r[i]);
+    for (i = 0; i < PCVCC_NQ; ++i) in.q[i] = (casadi_real)q[i];
     in.t = (casadi_real)t;
     in.seq = (casadi_real)(k + 1); /* a fresh measurement every period ... */
     in.hold = 1;                   /* ... and a command for one period */
-    if (pcvcc_path_at(task->path, in.t, r_p_c, dr_p_c, &work) != 0) return 3;
-    if (pcvcc_step(pcvcc_step_functions[task->solver], &in, &mem, &mem_next, &out, &work) != 0) return 3;
-    mem = mem_next;
-    for (i = 0; i < PCVCC_STEP_OUT_OMEGA_SIZE; ++i) omega[i] = (double)out.omega[i];
+    if (pcvcc_path_at(task->path, in.t, in.r_p, in.dr_p, in.ddr_p, &sim) != 0) return 3;
+    if (pcvcc_controller_step(&controller, &in, &out) != 0) return 3;
+    for (i = 0; i < PCVCC_N_OMEGA; ++i) omega[i] = (double)out.omega[i];
     row[0] = t;
     memcpy(row + 1, q, sizeof q);
-    memcpy(row + 1 + PCVCC_STEP_IN_Q_SIZE, omega, sizeof omega);
+    memcpy(row + 1 + PCVCC_NQ, omega, sizeof omega);
     row[ROW_DOUBLES - 2] = err;
     row[ROW_DOUBLES - 1] = (double)out.fault;
     if (++used == ROWS_PER_WRITE || k == task->steps) {

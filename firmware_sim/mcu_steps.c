@@ -4,9 +4,11 @@
  *
  * STATES (written by pcvcc.mcu.records): a header of eight uint32 (magic "PCVS", bytes per real,
  * states, the step's solver index, reals per state, nq, np, memory reals), then per state the
- * step's inputs as reals of the model's precision: t, q (nq), r_p (6), dr_p (6), p (np), seq, hold
- * and the memory (pcvcc_memory, flat). Each state is stepped from its own recorded memory, so the
- * states are independent and every build sees the same inputs.
+ * step's inputs as reals of the model's precision: pcvcc_step_in as it lies in memory (its
+ * members are reals: t, q, age, seq, r_p, dr_p, ddr_p, hold), p (np) and the memory (pcvcc_memory).
+ * Each state is stepped from its own recorded memory, so the states are independent and every
+ * build sees the same inputs. The parameters are checked once, with the first state's (they are
+ * the task's in every state), as a firmware checks them when they are set.
  *
  * OUTPUTS: a header of eight uint32 (magic "PCVO", bytes per real, states, output reals, memory
  * reals, ticks of an empty measurement, 0, 0), then per state four uint32 (ticks of the call,
@@ -25,12 +27,16 @@
 
 #define MAGIC_STATES 0x53564350u  /* "PCVS" little-endian */
 #define MAGIC_OUTPUTS 0x4F564350u /* "PCVO" */
-#define STATE_REALS (1 + PCVCC_STEP_IN_Q_SIZE + PCVCC_STEP_IN_R_P_SIZE + PCVCC_STEP_IN_DR_P_SIZE + \
-                     PCVCC_STEP_IN_P_SIZE + 1 + 1 + PCVCC_MEMORY_REALS)
+/* The step's structs are flat arrays of reals: the files move them whole. */
+#define IN_REALS (sizeof(pcvcc_step_in) / sizeof(casadi_real))
+#define MEMORY_REALS (sizeof(pcvcc_memory) / sizeof(casadi_real))
+#define OUT_REALS (sizeof(pcvcc_step_out) / sizeof(casadi_real))
+#define STATE_REALS (IN_REALS + PCVCC_NP + MEMORY_REALS)
 
 /* Workspace: one state's inputs, its outputs, and the generated step's work memory. The
  * program's own statics (.bss); the generated objects have none. */
-static casadi_real state[STATE_REALS]; /* STATE_REALS: t, q, r_p, dr_p, p, seq, hold, memory */
+static pcvcc_step_in in;          /* the step's inputs */
+static casadi_real p[PCVCC_NP];   /* np: the parameters */
 static pcvcc_memory mem, next;
 static pcvcc_step_out out;
 static pcvcc_work work;
@@ -57,12 +63,12 @@ static int split(char *args, char **words, int n) {
 }
 
 /* A measured step: the stack painted below this frame, the clock read just around the call. */
-static int measured_step(pcvcc_function step, const pcvcc_step_in *in, uint32_t record[4]) {
+static int measured_step(pcvcc_function step, uint32_t record[4]) {
   unsigned long start, end;
   int rc;
   mcu_paint_stack();
   start = mcu_ticks();
-  rc = pcvcc_step(step, in, &mem, &next, &out, &work);
+  rc = pcvcc_step(step, &in, p, &mem, &next, &out, &work);
   end = mcu_ticks();
   record[0] = (uint32_t)mcu_ticks_between(start, end);
   record[1] = (uint32_t)mcu_stack_used();
@@ -77,7 +83,6 @@ int mcu_main(void) {
   uint32_t header[8], out_header[8], record[4];
   unsigned long start, end;
   long in_file, out_file;
-  pcvcc_step_in in;
   pcvcc_function step;
   uint32_t k;
   int argc, failed = 0;
@@ -88,9 +93,9 @@ int mcu_main(void) {
   in_file = mcu_open(argv[1], "rb");
   if (in_file < 0 || mcu_read(in_file, header, sizeof header) != 0) return fail("cannot read the states file");
   if (header[0] != MAGIC_STATES || header[1] != sizeof(casadi_real) || header[4] != STATE_REALS ||
-      header[5] != PCVCC_STEP_IN_Q_SIZE || header[6] != PCVCC_STEP_IN_P_SIZE || header[7] != PCVCC_MEMORY_REALS)
+      header[5] != PCVCC_NQ || header[6] != PCVCC_NP || header[7] != MEMORY_REALS)
     return fail("the states file does not fit this model (precision or sizes)");
-  if (header[3] >= sizeof pcvcc_step_functions / sizeof pcvcc_step_functions[0]) return fail("bad solver index");
+  if (header[3] >= PCVCC_N_SOLVERS) return fail("bad solver index");
   step = pcvcc_step_functions[header[3]];
   out_file = mcu_open(argv[2], "wb");
   if (out_file < 0) return fail("cannot write the outputs file");
@@ -101,31 +106,20 @@ int mcu_main(void) {
   out_header[0] = MAGIC_OUTPUTS;
   out_header[1] = sizeof(casadi_real);
   out_header[2] = header[2];
-  out_header[3] = PCVCC_STEP_OUT_REALS;
-  out_header[4] = PCVCC_MEMORY_REALS;
+  out_header[3] = OUT_REALS;
+  out_header[4] = MEMORY_REALS;
   out_header[5] = (uint32_t)mcu_ticks_between(start, end);
   out_header[6] = out_header[7] = 0;
   if (mcu_write(out_file, out_header, sizeof out_header) != 0) return fail("cannot write the outputs file");
 
-  memset(&in, 0, sizeof in);
   for (k = 0; k < header[2]; ++k) {
-    const casadi_real *v = state;
-    if (mcu_read(in_file, state, sizeof state) != 0) return fail("the states file is short");
-    in.t = *v++;
-    in.q = v;
-    v += PCVCC_STEP_IN_Q_SIZE;
-    in.r_p = v;
-    v += PCVCC_STEP_IN_R_P_SIZE;
-    in.dr_p = v;
-    v += PCVCC_STEP_IN_DR_P_SIZE;
-    in.p = v;
-    v += PCVCC_STEP_IN_P_SIZE;
-    in.seq = *v++;
-    in.hold = *v++;
-    memcpy(&mem, v, sizeof mem);
+    if (mcu_read(in_file, &in, sizeof in) != 0 || mcu_read(in_file, p, sizeof p) != 0 ||
+        mcu_read(in_file, &mem, sizeof mem) != 0)
+      return fail("the states file is short");
+    if (k == 0 && pcvcc_params_refused(p, NULL, &work) != 0) return fail("the states' parameters are refused");
     memset(&next, 0, sizeof next);
     memset(&out, 0, sizeof out);
-    if (measured_step(step, &in, record) != 0) failed = 1;
+    if (measured_step(step, record) != 0) failed = 1;
     mcu_libm_flush();
     if (mcu_write(out_file, record, sizeof record) != 0 || mcu_write(out_file, &out, sizeof out) != 0 ||
         mcu_write(out_file, &next, sizeof next) != 0)

@@ -3,13 +3,14 @@
 
 #include <math.h>
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
-PCVCC_STATIC_ASSERT(q_is_the_step_input, PCVCC_FMU_N_Q == PCVCC_STEP_IN_Q_SIZE);
+PCVCC_STATIC_ASSERT(q_is_the_step_input, PCVCC_FMU_N_Q == PCVCC_STEP_IN_Q_SIZE && PCVCC_FMU_N_AGE == 1);
 PCVCC_STATIC_ASSERT(path_inputs_feed_step, PCVCC_FMU_N_R_P == PCVCC_STEP_IN_R_P_SIZE &&
-                    PCVCC_FMU_N_DR_P == PCVCC_STEP_IN_DR_P_SIZE);
-PCVCC_STATIC_ASSERT(p_is_the_step_input, PCVCC_FMU_N_P == PCVCC_STEP_IN_P_SIZE);
+                    PCVCC_FMU_N_DR_P == PCVCC_STEP_IN_DR_P_SIZE && PCVCC_FMU_N_DDR_P == PCVCC_STEP_IN_DDR_P_SIZE);
+PCVCC_STATIC_ASSERT(p_is_the_step_input, PCVCC_FMU_N_P == PCVCC_NP);
 PCVCC_STATIC_ASSERT(s_is_the_steps, PCVCC_FMU_N_S == PCVCC_STEP_IN_S_SIZE);
 PCVCC_STATIC_ASSERT(outputs_are_the_steps, PCVCC_FMU_N_OMEGA == PCVCC_STEP_OUT_OMEGA_SIZE &&
                     PCVCC_FMU_N_ACTIVE == PCVCC_STEP_OUT_ACTIVE_SIZE);
@@ -84,6 +85,7 @@ static void set_start_values(fmu_state *st) {
   memcpy(st->set.q, task->q0, sizeof st->set.q);
   memcpy(st->set.r_p, task->r0, sizeof st->set.r_p);
   memcpy(st->set.p, task->p[PCVCC_FMU_SCHEME_PCVCC], sizeof st->set.p);
+  st->set.age = -1.0; /* unknown: the configured delay */
 }
 
 void fmu_init(fmu_core *c, const char *name, int logging_on, fmu_emit_fn emit, fmu_alloc_fn alloc,
@@ -146,48 +148,68 @@ fmu_status fmu_setup(fmu_core *c, const char *fn, double start_time) {
   return FMU_OK;
 }
 
-void fmu_exit_initialization(fmu_core *c) {
+/* 0 when p passes the generated check; else logs (Error) which entry is refused and why. */
+static int params_refused(fmu_core *c, const char *fn, const double *p, const char *when) {
+  char words[160];
+  int first = 0;
+  const int refused = pcvcc_params_refused(p, &first, &c->ws.work);
+  if (refused == 0) return 0;
+  if (refused < 0) {
+    FMU_ERROR_LOG(c, "%s: the generated parameter check failed", fn);
+    return 1;
+  }
+  pcvcc_param_words(first, words, sizeof words);
+  FMU_ERROR_LOG(c, "%s: %s = %.17g is refused (%s)%s%s", fn, words, p[first], words, refused > 1 ? "; and others" : "",
+                when);
+  return 1;
+}
+
+fmu_status fmu_exit_initialization(fmu_core *c, const char *fn) {
+  if (params_refused(c, fn, c->st.set.p, ": set it within its range before exiting initialization mode"))
+    return FMU_ERROR;
   /* outputs before the first sample instant: at rest, healthy (zeros from the start values) */
   c->st.dyn.seq_ref = c->st.set.seq;
   c->st.phase = FMU_STEP_MODE;
+  return FMU_OK;
 }
 
 /* ------------------------------------------------------------------------------------------
  * Stepping */
 
-/* One controller step at the sample instant t = k h with the held settings, its command held for
- * `periods` periods; 0 or the generated code's status. */
-static int step_at(fmu_core *c, double k, double periods) {
+/* One controller step at time t (the sample instant k h, or output_hold = point: the
+ * communication point) with the held settings, its command held for `periods` periods; 0 or the
+ * generated code's status. */
+static int step_at(fmu_core *c, double t, double k, double periods) {
   fmu_state *st = &c->st;
   fmu_workspace *ws = &c->ws;
+  pcvcc_step_in *in = &ws->in;
   const int step_index = st->set.solver == PCVCC_FMU_SOLVER_TRACKING ? PCVCC_FMU_STEP_TRACKING
                          : st->set.solver == PCVCC_FMU_SOLVER_ADJUST ? PCVCC_FMU_STEP_ADJUST
                          : st->set.task > 0 ? pcvcc_tasks[st->set.task - 1].solver
                                             : PCVCC_FMU_STEP_TRACKING;
-  pcvcc_step_in step;
   int rc, i;
-  step.t = k * PCVCC_PERIOD; /* the harness's t */
+  pcvcc_step_in_defaults(in);
+  in->t = t; /* the harness's t */
   if (st->set.task > 0) {
-    rc = pcvcc_path_at(pcvcc_tasks[st->set.task - 1].path, step.t, ws->r_p, ws->dr_p, &ws->work);
+    rc = pcvcc_path_at(pcvcc_tasks[st->set.task - 1].path, in->t, in->r_p, in->dr_p, in->ddr_p, &ws->sim);
     if (rc) return rc;
   } else {
-    memcpy(ws->r_p, st->set.r_p, sizeof ws->r_p);
-    memcpy(ws->dr_p, st->set.dr_p, sizeof ws->dr_p);
+    memcpy(in->r_p, st->set.r_p, sizeof in->r_p);
+    memcpy(in->dr_p, st->set.dr_p, sizeof in->dr_p);
+    memcpy(in->ddr_p, st->set.ddr_p, sizeof in->ddr_p);
   }
   if (!st->dyn.armed && st->set.seq != st->dyn.seq_ref) {
     st->dyn.armed = 1;
     fmu_log(c, FMU_OK, PCVCC_FMU_CAT_EVENTS, "t = %.6f s: seq changed (%d, was %d): the stale-sensor check is armed",
-            step.t, st->set.seq, st->dyn.seq_ref);
+            in->t, st->set.seq, st->dyn.seq_ref);
   }
-  step.q = st->set.q;
-  step.r_p = ws->r_p;
-  step.dr_p = ws->dr_p;
-  step.p = st->set.p;
+  memcpy(in->q, st->set.q, sizeof in->q);
+  in->age = st->set.age;
   /* armed: the master's seq tells a fresh measurement; not armed: a value new every instant that
      no Integer seq can take, so every instant is fresh */
-  step.seq = st->dyn.armed ? (double)st->set.seq : k + 0.5;
-  step.hold = periods; /* output_hold = instant: 1, the next instant replaces it */
-  rc = pcvcc_step(pcvcc_step_functions[step_index], &step, &st->dyn.mem, &ws->next, &ws->out, &ws->work);
+  in->seq = st->dyn.armed ? (double)st->set.seq : k + 0.5;
+  in->hold = periods; /* output_hold = instant: 1, the next instant replaces it */
+  rc = pcvcc_step(pcvcc_step_functions[step_index], in, st->set.p, &st->dyn.mem, &ws->next, &ws->out, &ws->work);
   if (rc) return rc;
   st->dyn.mem = ws->next;
   memcpy(st->out.omega, ws->out.omega, sizeof st->out.omega);
@@ -202,6 +224,8 @@ fmu_status fmu_do_step(fmu_core *c, const char *fn, double tc, double H, fmu_sta
   fmu_state *st = &c->st;
   const double tol = PCVCC_FMU_TIME_TOLERANCE * PCVCC_PERIOD;
   fmu_status status = FMU_OK;
+  const int point = st->set.output_hold == PCVCC_FMU_OUTPUT_HOLD_POINT;
+  int points = 1;           /* output_hold = point: one step per doStep */
   double t_end, hold = 1.0; /* the periods each command is held */
   char words[160];
   result->terminate = 0;
@@ -240,38 +264,40 @@ fmu_status fmu_do_step(fmu_core *c, const char *fn, double tc, double H, fmu_sta
     }
   }
   /* every sample instant in [t_c, t_c + H), each one period, the inputs held (output_hold = step:
-     the first one only, its command held for the step's `hold` periods) */
-  while (st->dyn.k_next * PCVCC_PERIOD < t_end - tol) {
+     the first one only, its command held for the step's `hold` periods; output_hold = point: one
+     step at t_c itself, designed for one period, whatever H: a master loop that jitters) */
+  while (point ? points-- > 0 : st->dyn.k_next * PCVCC_PERIOD < t_end - tol) {
     const double k = st->dyn.k_next;
+    const double t = point ? tc : k * PCVCC_PERIOD;
     const int previous = st->out.fault;
-    int rc = step_at(c, k, hold);
+    int rc = step_at(c, t, k, hold);
     if (rc) {
       st->phase = FMU_ERROR_STATE;
-      FMU_ERROR_LOG(c, "%s: the generated step returned %d at t = %.17g s", fn, rc, k * PCVCC_PERIOD);
+      FMU_ERROR_LOG(c, "%s: the generated step returned %d at t = %.17g s", fn, rc, t);
       return FMU_ERROR;
     }
-    st->dyn.k_next = k + hold;
+    st->dyn.k_next = point ? first_instant(t_end) : k + hold;
     if (st->out.fault != previous) {
       pcvcc_fault_words(st->out.fault, words, sizeof words);
-      fmu_log(c, FMU_OK, PCVCC_FMU_CAT_EVENTS, "t = %.6f s: fault code %d (was %d): %s", k * PCVCC_PERIOD,
+      fmu_log(c, FMU_OK, PCVCC_FMU_CAT_EVENTS, "t = %.6f s: fault code %d (was %d): %s", t,
               st->out.fault, previous, words);
     }
     if ((st->out.fault & PCVCC_FAULT_STOPPING) && !(previous & PCVCC_FAULT_STOPPING)) { /* a stop begins */
       pcvcc_fault_words(st->out.fault & PCVCC_FAULT_STOPPING, words, sizeof words);
       if (st->set.on_fault == PCVCC_FMU_ON_FAULT_END) {
         st->dyn.ended = 1;
-        st->dyn.time = early ? k * PCVCC_PERIOD : t_end;
+        st->dyn.time = early ? t : t_end;
         result->terminate = 1;
         result->reached = st->dyn.time;
         fmu_log(c, end_status, end_status == FMU_DISCARD ? PCVCC_FMU_CAT_DISCARD : PCVCC_FMU_CAT_EVENTS,
                 "%s: fault code %d (%s) at t = %.6f s: the robot is stopped (omega = 0) and the FMU ends the run "
-                "there (on_fault = end)", fn, st->out.fault, words, k * PCVCC_PERIOD);
+                "there (on_fault = end)", fn, st->out.fault, words, t);
         return end_status;
       }
       status = FMU_WARNING;
       fmu_log(c, FMU_WARNING, PCVCC_FMU_CAT_WARNING, "%s: fault code %d (%s) at t = %.6f s: the robot is stopped "
               "(omega = 0) while it lasts; the run goes on (on_fault = continue)", fn, st->out.fault, words,
-              k * PCVCC_PERIOD);
+              t);
     }
   }
   st->dyn.time = t_end;
@@ -286,8 +312,10 @@ static double *real_slot(fmu_state *st, const fmu_variable *v, int i) {
   switch (v->field) {
     case FMU_F_TIME: return &st->dyn.time;
     case FMU_F_Q: return &st->set.q[v->offset + i];
+    case FMU_F_AGE: return &st->set.age;
     case FMU_F_R_P: return &st->set.r_p[v->offset + i];
     case FMU_F_DR_P: return &st->set.dr_p[v->offset + i];
+    case FMU_F_DDR_P: return &st->set.ddr_p[v->offset + i];
     case FMU_F_P: return &st->set.p[v->offset + i];
     case FMU_F_OMEGA: return &st->out.omega[v->offset + i];
     case FMU_F_TRACK_ERR: return &st->out.track_err;
@@ -362,19 +390,39 @@ fmu_status fmu_get_reals(fmu_core *c, const char *fn, const unsigned int vr[], s
   return FMU_OK;
 }
 
+/* In step mode, a set of a tunable parameter is checked with the whole vector as it would be
+ * (out of range: Error, the previous values kept); before, the check waits for the exit from
+ * initialization mode, when the master has set them all. 1 when the new p is refused. */
+static int tunables_refused(fmu_core *c, const char *fn, const double *p_new) {
+  if (!(c->st.phase & FMU_STEP_MODE)) return 0;
+  return params_refused(c, fn, p_new, "; the previous value is kept");
+}
+
 /* All values are checked before any is stored: a refused call changes nothing. */
 fmu_status fmu_set_reals(fmu_core *c, const char *fn, const unsigned int vr[], size_t nvr, const double values[],
                          size_t n_values) {
   fmu_status status = FMU_OK;
+  double p_new[PCVCC_FMU_N_P];
   size_t i, at = 0;
-  int j;
+  int j, sets_p = 0;
   if (fmu_null(c, fn, "vr[]", vr, nvr) || fmu_null(c, fn, "values[]", values, n_values)) return FMU_ERROR;
   if (!lookup(c, fn, 1u << FMU_T_REAL, vr, nvr, n_values, 1)) return FMU_ERROR;
+  memcpy(p_new, c->st.set.p, sizeof p_new);
   for (i = 0; i < nvr; ++i) {
     const fmu_variable *v = &fmu_variables[vr[i]];
     for (j = 0; j < v->count; ++j, ++at) {
+      if (v->field == FMU_F_P) {
+        p_new[v->offset + j] = values[at];
+        sets_p = 1;
+      }
+    }
+  }
+  if (sets_p && tunables_refused(c, fn, p_new)) return FMU_ERROR;
+  for (i = 0, at = 0; i < nvr; ++i) {
+    const fmu_variable *v = &fmu_variables[vr[i]];
+    for (j = 0; j < v->count; ++j, ++at) {
       *real_slot(&c->st, v, j) = values[at];
-      if (!isfinite(values[at])) { /* kept: the step's fault handling is the only one */
+      if (!isfinite(values[at]) && v->field != FMU_F_P) { /* kept: the step's fault handling is the only one */
         fmu_log(c, FMU_WARNING, PCVCC_FMU_CAT_WARNING, "%s: %s%s = %g is not finite: a controller step that uses it "
                 "stops the robot (omega = 0, fault %d: non-finite input)", fn, v->name,
                 v->count > 1 ? " (an entry)" : "", values[at], PCVCC_FAULT_INPUT);
@@ -403,10 +451,12 @@ fmu_status fmu_get_integers(fmu_core *c, const char *fn, unsigned types, const u
 
 fmu_status fmu_set_integers(fmu_core *c, const char *fn, unsigned types, const unsigned int vr[], size_t nvr,
                             const void *values, size_t n_values, fmu_load_fn load) {
+  double p_new[PCVCC_FMU_N_P];
   size_t i, at = 0;
-  int j;
+  int j, sets_p = 0;
   if (fmu_null(c, fn, "vr[]", vr, nvr) || fmu_null(c, fn, "values[]", values, n_values)) return FMU_ERROR;
   if (!lookup(c, fn, types, vr, nvr, n_values, 1)) return FMU_ERROR;
+  memcpy(p_new, c->st.set.p, sizeof p_new);
   for (i = 0; i < nvr; ++i) {
     const fmu_variable *v = &fmu_variables[vr[i]];
     for (j = 0; j < v->count; ++j, ++at) {
@@ -415,8 +465,13 @@ fmu_status fmu_set_integers(fmu_core *c, const char *fn, unsigned types, const u
         FMU_ERROR_LOG(c, "%s: %s = %lld is not allowed (%s)", fn, v->name, x, v->has_range ? v->allowed : "an int");
         return FMU_ERROR;
       }
+      if (!integer_slot(&c->st, v, j)) {
+        p_new[v->offset] = (double)x;
+        sets_p = 1;
+      }
     }
   }
+  if (sets_p && tunables_refused(c, fn, p_new)) return FMU_ERROR;
   for (i = 0, at = 0; i < nvr; ++i) {
     const fmu_variable *v = &fmu_variables[vr[i]];
     for (j = 0; j < v->count; ++j, ++at) {
@@ -511,6 +566,57 @@ fmu_status fmu_state_size(fmu_core *c, const char *fn, const char *arg, void *st
   return FMU_OK;
 }
 
+/* FNV-1a, 64 bit: a checksum that any change of one byte changes. */
+static unsigned long long fnv1a(const unsigned char *bytes, size_t n) {
+  unsigned long long h = 1469598103934665603ULL;
+  size_t i;
+  for (i = 0; i < n; ++i) {
+    h ^= bytes[i];
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+static int in_range(int x, int lo, int hi) { return x >= lo && x <= hi; }
+
+static int whole(double x) { return isfinite(x) && floor(x) == x; }
+
+const char *fmu_state_problem(fmu_core *c, const fmu_state *st, char *why, size_t size) {
+  const unsigned phase = (unsigned)st->phase;
+  const fmu_settings *set = &st->set;
+  const fmu_dynamics *dyn = &st->dyn;
+  int i, first = 0;
+  if (!(phase & FMU_ANY_PHASE) || (phase & (phase - 1u)) != 0) return "its phase is none of the FMU's";
+  if (!in_range(set->task, 0, PCVCC_N_TASKS)) return "its task is out of range";
+  if (!in_range(set->solver, 0, PCVCC_FMU_SOLVER_ADJUST)) return "its solver is out of range";
+  if (!in_range(set->on_fault, 0, PCVCC_FMU_ON_FAULT_END)) return "its on_fault is out of range";
+  if (!in_range(set->output_hold, 0, PCVCC_FMU_OUTPUT_HOLD_POINT)) return "its output_hold is out of range";
+  if (!on_grid(dyn->time)) return "its time is not finite or is past the sample grid";
+  if (!whole(dyn->k_next) || !on_grid(dyn->k_next * PCVCC_PERIOD)) return "its next sample instant is no instant";
+  /* the next instant is the first at or after the time, but at the instant a run ended */
+  if (!dyn->ended && dyn->k_next != first_instant(dyn->time))
+    return "its next sample instant does not follow its time";
+  if (!in_range(dyn->armed, 0, 1) || !in_range(dyn->ended, 0, 1)) return "its seq arming or end flag is not 0 or 1";
+  if (!in_range(st->out.fault, 0, 2 * PCVCC_FAULT_STOPPING + 1)) return "its fault output is no fault code";
+  for (i = 0; i < PCVCC_FMU_N_ACTIVE; ++i)
+    if (!in_range(st->out.active[i], -1, 1)) return "its active output is not -1, 0 or 1";
+  if (!(st->out.track_err >= 0.0 && st->out.track_err <= 1e300)) return "its tracking error is not a distance";
+  for (i = 0; i < PCVCC_FMU_N_OMEGA; ++i)
+    if (!(fabs(st->out.omega[i]) <= 1e300)) return "its command output is not finite";
+  /* parameters once they were checked (they are checked on leaving initialization mode) */
+  if (!(phase & (FMU_INSTANTIATED | FMU_INITIALIZATION)) && pcvcc_params_refused(set->p, &first, &c->ws.work) != 0) {
+    char words[160];
+    pcvcc_param_words(first, words, sizeof words);
+    snprintf(why, size, "its parameter %s is refused", words);
+    return why;
+  }
+  if (pcvcc_memory_refused(&dyn->mem, &first, &c->ws.work) != 0) {
+    snprintf(why, size, "its controller memory (entry %d) is not one the step writes", first);
+    return why;
+  }
+  return NULL;
+}
+
 fmu_status fmu_serialize_state(fmu_core *c, const char *fn, const char *arg, void *state, unsigned char *bytes,
                                size_t size) {
   snapshot *snap = live_snapshot(c, fn, arg, state);
@@ -524,6 +630,7 @@ fmu_status fmu_serialize_state(fmu_core *c, const char *fn, const char *arg, voi
   strncpy(ser.tag, FMU_SERIAL_TAG, sizeof ser.tag - 1);
   strncpy(ser.guid, PCVCC_FMU_GUID, sizeof ser.guid - 1);
   ser.state = snap->state;
+  ser.checksum = fnv1a((const unsigned char *)&ser, offsetof(fmu_serialized, checksum));
   memcpy(bytes, &ser, sizeof ser);
   return FMU_OK;
 }
@@ -532,7 +639,8 @@ fmu_status fmu_deserialize_state(fmu_core *c, const char *fn, const char *arg, c
                                  size_t size, void **slot) {
   fmu_serialized ser;
   snapshot *snap;
-  unsigned phase;
+  char why[200];
+  const char *problem;
   if (fmu_null_pointer(c, fn, arg, slot) || fmu_null(c, fn, "serializedState[]", bytes, size)) return FMU_ERROR;
   if (size != sizeof ser) {
     FMU_ERROR_LOG(c, "%s: size is %lu, a state of this FMU has %lu bytes", fn, (unsigned long)size,
@@ -540,11 +648,18 @@ fmu_status fmu_deserialize_state(fmu_core *c, const char *fn, const char *arg, c
     return FMU_ERROR;
   }
   memcpy(&ser, bytes, sizeof ser);
-  phase = (unsigned)ser.state.phase;
   if (memchr(ser.tag, '\0', sizeof ser.tag) == NULL || memchr(ser.guid, '\0', sizeof ser.guid) == NULL ||
-      strcmp(ser.tag, FMU_SERIAL_TAG) != 0 || strcmp(ser.guid, PCVCC_FMU_GUID) != 0 || !(phase & FMU_ANY_PHASE) ||
-      (phase & (phase - 1u)) != 0) {
+      strcmp(ser.tag, FMU_SERIAL_TAG) != 0 || strcmp(ser.guid, PCVCC_FMU_GUID) != 0) {
     FMU_ERROR_LOG(c, "%s: the bytes are not a serialized state of this FMU (GUID %s)", fn, PCVCC_FMU_GUID);
+    return FMU_ERROR;
+  }
+  if (ser.checksum != fnv1a(bytes, offsetof(fmu_serialized, checksum))) {
+    FMU_ERROR_LOG(c, "%s: the serialized state's checksum does not match its bytes (corrupted)", fn);
+    return FMU_ERROR;
+  }
+  problem = fmu_state_problem(c, &ser.state, why, sizeof why);
+  if (problem) {
+    FMU_ERROR_LOG(c, "%s: the serialized state is refused: %s", fn, problem);
     return FMU_ERROR;
   }
   snap = snapshot_for(c, fn, arg, slot);

@@ -51,7 +51,7 @@
 
 #include <stddef.h>
 
-#include "pcvcc_runtime.h"
+#include "pcvcc_tasks.h"
 
 /* Call statuses: the values of fmi2Status and fmi3Status. */
 typedef enum { FMU_OK = 0, FMU_WARNING = 1, FMU_DISCARD = 2, FMU_ERROR = 3 } fmu_status;
@@ -59,8 +59,8 @@ typedef enum { FMU_OK = 0, FMU_WARNING = 1, FMU_DISCARD = 2, FMU_ERROR = 3 } fmu
 /* What a row of the rendered variable table names (PCVCC_FMU_VARIABLES). */
 typedef enum { FMU_T_REAL, FMU_T_INTEGER, FMU_T_ENUMERATION } fmu_type;
 typedef enum {
-  FMU_F_TIME, FMU_F_Q, FMU_F_R_P, FMU_F_DR_P, FMU_F_SEQ, FMU_F_P, FMU_F_TASK, FMU_F_SOLVER, FMU_F_ON_FAULT,
-  FMU_F_OUTPUT_HOLD,
+  FMU_F_TIME, FMU_F_Q, FMU_F_AGE, FMU_F_R_P, FMU_F_DR_P, FMU_F_DDR_P, FMU_F_SEQ, FMU_F_P, FMU_F_TASK, FMU_F_SOLVER,
+  FMU_F_ON_FAULT, FMU_F_OUTPUT_HOLD,
   FMU_F_OMEGA, FMU_F_TRACK_ERR, FMU_F_FAULT, FMU_F_ACTIVE, FMU_F_S
 } fmu_field;
 typedef enum { FMU_A_INDEPENDENT, FMU_A_INPUT, FMU_A_TUNABLE, FMU_A_FIXED, FMU_A_OUTPUT, FMU_A_LOCAL } fmu_access;
@@ -97,14 +97,16 @@ typedef enum {
 /* Settings: what the master sets (inputs and parameters). */
 typedef struct {
   double q[PCVCC_FMU_N_Q];       /* nq: measured configuration */
+  double age;                    /* 1: the reading's age [periods]; -1: unknown (the configured delay) */
   double r_p[PCVCC_FMU_N_R_P];   /* 6: desired points [m] (task = inputs) */
   double dr_p[PCVCC_FMU_N_DR_P]; /* 6: their rates [m/s] (task = inputs) */
-  double p[PCVCC_FMU_N_P];       /* np: controller parameters (ParamLayout); counts as whole doubles */
+  double ddr_p[PCVCC_FMU_N_DDR_P]; /* 6: their second derivatives [m/s^2] (task = inputs) */
+  double p[PCVCC_FMU_N_P];       /* np: controller parameters (ParamLayout), checked when set; counts as whole doubles */
   int seq;                       /* 1: the measurement's sequence counter */
   int task;                      /* 1: 0 = path inputs, i = the i-th task's generated path */
   int solver;                    /* 1: 0 = the task's, PCVCC_FMU_SOLVER_TRACKING, _ADJUST */
   int on_fault;                  /* 1: 0 = continue, PCVCC_FMU_ON_FAULT_END */
-  int output_hold;               /* 1: 0 = instant, PCVCC_FMU_OUTPUT_HOLD_STEP */
+  int output_hold;               /* 1: 0 = instant, PCVCC_FMU_OUTPUT_HOLD_STEP, PCVCC_FMU_OUTPUT_HOLD_FREE */
 } fmu_settings;
 
 /* Dynamics: time, the sample grid and the controller's memory. */
@@ -135,11 +137,11 @@ typedef struct {
 
 /* Workspace of one step call. */
 typedef struct {
-  double r_p[PCVCC_FMU_N_R_P];  /* 6: the path at the instant */
-  double dr_p[PCVCC_FMU_N_DR_P];
+  pcvcc_step_in in;  /* the step's inputs at the instant */
   pcvcc_step_out out;
   pcvcc_memory next; /* the memory after the step, kept in dyn.mem once it succeeded */
   pcvcc_work work;
+  pcvcc_sim_work sim;
 } fmu_workspace;
 
 /* The wrapper's logger: the text is final (no format). */
@@ -175,7 +177,9 @@ int fmu_allowed(fmu_core *c, const char *fn, unsigned phases); /* 1, or 0 after 
 void fmu_reset(fmu_core *c);
 fmu_status fmu_set_debug_logging(fmu_core *c, const char *fn, int on, size_t n, const char *const categories[]);
 fmu_status fmu_setup(fmu_core *c, const char *fn, double start_time);
-void fmu_exit_initialization(fmu_core *c);
+/* Exit initialization: the parameters are checked (Error with a message naming the first refused
+ * entry and its range; the FMU stays in initialization mode to be set right). */
+fmu_status fmu_exit_initialization(fmu_core *c, const char *fn);
 
 /* One communication step from t_c = tc over H. end_status is what an ended run returns (FMI 2.0:
  * FMU_DISCARD; FMI 3.0: FMU_OK, with terminateSimulation); early: the run may end before t_c + H. */
@@ -202,14 +206,22 @@ fmu_status fmu_no_variables(fmu_core *c, const char *fn, const char *type, unsig
  * the importer as opaque pointers (`arg` names the importer's argument in messages: "FMUstate" in
  * FMI 2.0, "FMUState" in 3.0). Get writes the instance's state into *slot (a new copy when *slot
  * is NULL), Set restores one, Free releases *slot and sets it NULL; a serialized state is
- * FMU_SERIAL_TAG, the GUID and the state's bytes (this build only). Every call refuses, logging
- * why, a pointer that is not a live state of this FMU and a buffer of the wrong size. */
-#define FMU_SERIAL_TAG "pcvcc-fmu-state-2"
+ * FMU_SERIAL_TAG, the GUID, the state's bytes (this build only) and a checksum over all of them.
+ * Every call refuses, logging why, a pointer that is not a live state of this FMU and a buffer of
+ * the wrong size. A deserialized state is validated before it is taken (fmu_state_problem): its
+ * checksum, every enumeration and count in range, its time finite and on the sample grid, its
+ * parameters as the check on set has them, its memory as the step could have written it; any
+ * other is refused with Error and the reason, so no restored state can crash or hang a doStep. */
+#define FMU_SERIAL_TAG "pcvcc-fmu-state-3"
 typedef struct {
   char tag[32];  /* FMU_SERIAL_TAG */
   char guid[48]; /* PCVCC_FMU_GUID */
   fmu_state state;
+  unsigned long long checksum; /* FNV-1a (64 bit) of every byte before it */
 } fmu_serialized;
+
+/* Why a state may not be taken (NULL: it may), written for a message. */
+const char *fmu_state_problem(fmu_core *c, const fmu_state *st, char *why, size_t size);
 fmu_status fmu_get_state(fmu_core *c, const char *fn, const char *arg, void **slot);
 fmu_status fmu_set_state(fmu_core *c, const char *fn, const char *arg, void *state);
 fmu_status fmu_free_state(fmu_core *c, const char *fn, const char *arg, void **slot);

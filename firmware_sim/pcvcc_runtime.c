@@ -3,6 +3,13 @@
 
 #include <string.h>
 
+/* The wiring below fits the generated check's ports; a model whose ports do not fit stops here. */
+PCVCC_STATIC_ASSERT(check_params_ports, PCVCC_CHECK_PARAMS_IN_P_SIZE == PCVCC_NP &&
+                    PCVCC_CHECK_PARAMS_OUT_BAD_SIZE == PCVCC_NP);
+PCVCC_STATIC_ASSERT(check_memory_ports, PCVCC_CHECK_MEMORY_IN_MEM_SIZE == PCVCC_MEM_SIZE &&
+                    PCVCC_CHECK_MEMORY_OUT_BAD_MEM_SIZE == PCVCC_MEM_SIZE &&
+                    PCVCC_CHECK_MEMORY_OUT_BAD_S_SIZE == PCVCC_CHECK_MEMORY_IN_S_SIZE);
+
 void pcvcc_clear_ports(pcvcc_work *work) {
   int i;
   for (i = 0; i < PCVCC_MAX_SZ_ARG; ++i) work->arg[i] = NULL;
@@ -11,41 +18,129 @@ void pcvcc_clear_ports(pcvcc_work *work) {
 
 void pcvcc_memory_reset(pcvcc_memory *mem) { memset(mem, 0, sizeof *mem); }
 
-int pcvcc_step(pcvcc_function step, const pcvcc_step_in *in, const pcvcc_memory *mem, pcvcc_memory *next,
-               pcvcc_step_out *out, pcvcc_work *work) {
-  pcvcc_clear_ports(work);
-  work->arg[PCVCC_STEP_IN_T] = &in->t;
-  work->arg[PCVCC_STEP_IN_Q] = in->q;
-  work->arg[PCVCC_STEP_IN_S] = mem->s;
-  work->arg[PCVCC_STEP_IN_R_P] = in->r_p;
-  work->arg[PCVCC_STEP_IN_DR_P] = in->dr_p;
-  work->arg[PCVCC_STEP_IN_P] = in->p;
-  work->arg[PCVCC_STEP_IN_SEQ] = &in->seq;
-  work->arg[PCVCC_STEP_IN_HOLD] = &in->hold;
-  work->arg[PCVCC_STEP_IN_MEM] = mem->mem;
-  work->res[PCVCC_STEP_OUT_OMEGA] = out->omega;
-  work->res[PCVCC_STEP_OUT_S_NEXT] = next->s;
-  work->res[PCVCC_STEP_OUT_MEM_NEXT] = next->mem;
-  work->res[PCVCC_STEP_OUT_FAULT] = &out->fault;
-  work->res[PCVCC_STEP_OUT_TRACK_ERR] = &out->track_err;
-  work->res[PCVCC_STEP_OUT_ACTIVE] = out->active;
-  work->res[PCVCC_STEP_OUT_R] = out->r;
-  work->res[PCVCC_STEP_OUT_S_L] = out->s_l;
-  return step(work->arg, work->res, work->iw, work->w, 0);
+void pcvcc_step_in_defaults(pcvcc_step_in *in) {
+  memset(in, 0, sizeof *in);
+  in->age = -1;
+  in->hold = 1;
 }
 
-int pcvcc_path_at(pcvcc_function path, casadi_real t, casadi_real *r_p, casadi_real *dr_p, pcvcc_work *work) {
+/* The count of non-zero flags in flags[0..n), the first in *first. */
+static int count_flags(const casadi_real *flags, int n, int offset, int *first) {
+  int i, count = 0;
+  for (i = 0; i < n; ++i) {
+    if (flags[i] != 0) {
+      if (count == 0 && first) *first = offset + i;
+      ++count;
+    }
+  }
+  return count;
+}
+
+int pcvcc_params_refused(const casadi_real *p, int *first, pcvcc_work *work) {
+  casadi_real bad[PCVCC_NP];
   pcvcc_clear_ports(work);
-  work->arg[PCVCC_PATH_IN_T] = &t;
-  work->res[PCVCC_PATH_OUT_R_P] = r_p;
-  work->res[PCVCC_PATH_OUT_DR_P] = dr_p;
-  return path(work->arg, work->res, work->iw, work->w, 0);
+  work->arg[PCVCC_CHECK_PARAMS_IN_P] = p;
+  work->res[PCVCC_CHECK_PARAMS_OUT_BAD] = bad;
+  if (pcvcc_check_params(work->arg, work->res, work->iw, work->w, 0)) return -1;
+  return count_flags(bad, PCVCC_NP, 0, first);
+}
+
+int pcvcc_memory_refused(const pcvcc_memory *mem, int *first, pcvcc_work *work) {
+  casadi_real bad_s[PCVCC_CHECK_MEMORY_IN_S_SIZE], bad_mem[PCVCC_MEM_SIZE];
+  int n;
+  pcvcc_clear_ports(work);
+  work->arg[PCVCC_CHECK_MEMORY_IN_S] = mem->s;
+  work->arg[PCVCC_CHECK_MEMORY_IN_MEM] = mem->mem;
+  work->res[PCVCC_CHECK_MEMORY_OUT_BAD_S] = bad_s;
+  work->res[PCVCC_CHECK_MEMORY_OUT_BAD_MEM] = bad_mem;
+  if (pcvcc_check_memory(work->arg, work->res, work->iw, work->w, 0)) return -1;
+  n = count_flags(bad_s, PCVCC_CHECK_MEMORY_IN_S_SIZE, 0, first);
+  if (n) return n + count_flags(bad_mem, PCVCC_MEM_SIZE, PCVCC_CHECK_MEMORY_IN_S_SIZE, NULL);
+  return count_flags(bad_mem, PCVCC_MEM_SIZE, PCVCC_CHECK_MEMORY_IN_S_SIZE, first);
 }
 
 /* Appends text to buf at *used, keeping the terminator; stops when buf is full. */
 static void append(char *buf, size_t size, size_t *used, const char *text) {
   while (*text && *used + 1 < size) buf[(*used)++] = *text++;
   buf[*used] = '\0';
+}
+
+/* A small whole number in decimal (entries are counted from 1). */
+static void append_count(char *buf, size_t size, size_t *used, int n) {
+  char digits[12];
+  int k = 0;
+  do {
+    digits[k++] = (char)('0' + n % 10);
+    n /= 10;
+  } while (n > 0 && k < 11);
+  while (k > 0) {
+    char one[2];
+    one[0] = digits[--k];
+    one[1] = '\0';
+    append(buf, size, used, one);
+  }
+}
+
+size_t pcvcc_param_words(int index, char *buf, size_t size) {
+  size_t used = 0;
+  int i;
+  if (size == 0) return 0;
+  buf[0] = '\0';
+  for (i = 0; i < PCVCC_N_PARAM_FIELDS; ++i) {
+    const pcvcc_field *f = &pcvcc_param_fields[i];
+    if (index >= f->offset && index < f->offset + f->size) {
+      append(buf, size, &used, f->name);
+      if (f->size > 1) {
+        append(buf, size, &used, "[");
+        append_count(buf, size, &used, index - f->offset + 1);
+        append(buf, size, &used, "]");
+      }
+      if (f->unit[0]) {
+        append(buf, size, &used, " [");
+        append(buf, size, &used, f->unit);
+        append(buf, size, &used, "]");
+      }
+      append(buf, size, &used, ": allowed ");
+      append(buf, size, &used, f->range);
+      return used;
+    }
+  }
+  append(buf, size, &used, "(no such parameter)");
+  return used;
+}
+
+int pcvcc_step(pcvcc_function step, const pcvcc_step_in *in, const casadi_real *p, const pcvcc_memory *mem,
+               pcvcc_memory *next, pcvcc_step_out *out, pcvcc_work *work) {
+  pcvcc_clear_ports(work);
+  pcvcc_step_ports(in, p, mem, next, out, work->arg, work->res);
+  return step(work->arg, work->res, work->iw, work->w, 0);
+}
+
+void pcvcc_controller_init(pcvcc_controller *c, int solver) {
+  memset(c, 0, sizeof *c);
+  c->step = pcvcc_step_functions[solver >= 0 && solver < PCVCC_N_SOLVERS ? solver : 0];
+}
+
+int pcvcc_controller_set_params(pcvcc_controller *c, const casadi_real *p) {
+  int first = 0;
+  const int refused = pcvcc_params_refused(p, &first, &c->work);
+  if (refused < 0) return -1;
+  if (refused > 0) return 1 + first;
+  memcpy(c->p, p, sizeof c->p);
+  c->ready = 1;
+  return 0;
+}
+
+int pcvcc_controller_step(pcvcc_controller *c, const pcvcc_step_in *in, pcvcc_step_out *out) {
+  int rc;
+  if (!c->ready) {
+    memset(out, 0, sizeof *out);
+    out->fault = PCVCC_FAULT_PARAM;
+    return 0;
+  }
+  rc = pcvcc_step(c->step, in, c->p, &c->mem[c->now], &c->mem[1 - c->now], out, &c->work);
+  if (rc == 0) c->now = 1 - c->now;
+  return rc;
 }
 
 size_t pcvcc_fault_words(int code, char *buf, size_t size) {

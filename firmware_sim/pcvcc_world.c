@@ -40,8 +40,8 @@ static double normal(uint64_t s[4]) {
 }
 
 /* The generated sensor: q_meas and odo_next from the true q, the deviates z and phi_prev. */
-static int sense(pcvcc_world *world, const double *z, double *q_meas, double *odo_next, pcvcc_work *work) {
-  pcvcc_clear_ports(work);
+static int sense(pcvcc_world *world, const double *z, double *q_meas, double *odo_next, pcvcc_sim_work *work) {
+  pcvcc_sim_clear_ports(work);
   work->arg[PCVCC_SENSE_IN_Q] = world->q;
   work->arg[PCVCC_SENSE_IN_Z] = z;
   work->arg[PCVCC_SENSE_IN_ODO] = world->odo;
@@ -52,8 +52,8 @@ static int sense(pcvcc_world *world, const double *z, double *q_meas, double *od
   return pcvcc_sense(work->arg, work->res, work->iw, work->w, 0);
 }
 
-int pcvcc_world_reset(pcvcc_world *world, const pcvcc_plant_spec *plant, const double *q0, pcvcc_work *work) {
-  double zero[PCVCC_STEP_IN_Q_SIZE], first[PCVCC_STEP_IN_Q_SIZE], odo[3];
+int pcvcc_world_reset(pcvcc_world *world, const pcvcc_plant_spec *plant, const double *q0, pcvcc_sim_work *work) {
+  double zero[PCVCC_NQ], first[PCVCC_NQ], odo[3];
   memset(world, 0, sizeof *world);
   memset(zero, 0, sizeof zero);
   world->plant = plant;
@@ -67,14 +67,14 @@ int pcvcc_world_reset(pcvcc_world *world, const pcvcc_plant_spec *plant, const d
   return 0;
 }
 
-int pcvcc_world_read(pcvcc_world *world, double *q_meas, double *seq, pcvcc_work *work) {
+int pcvcc_world_read(pcvcc_world *world, double *q_meas, double *seq, pcvcc_sim_work *work) {
   const long slots = PCVCC_MAX_PLANT_DELAY + 1;
-  double z[PCVCC_STEP_IN_Q_SIZE], odo_next[3];
+  double z[PCVCC_NQ], odo_next[3];
   double *reading = world->readings[world->taken % slots];
   long delivered;
   int i;
   /* one deviate per entry with noise, in q's order, every reading */
-  for (i = 0; i < PCVCC_STEP_IN_Q_SIZE; ++i)
+  for (i = 0; i < PCVCC_NQ; ++i)
     z[i] = world->plant->w[PCVCC_W_NOISE + i] > 0 ? normal(world->rng) : 0.0;
   if (sense(world, z, reading, odo_next, work)) return 1;
   memcpy(world->odo, odo_next, sizeof world->odo);
@@ -87,10 +87,10 @@ int pcvcc_world_read(pcvcc_world *world, double *q_meas, double *seq, pcvcc_work
   return 0;
 }
 
-int pcvcc_world_advance(pcvcc_world *world, const double *u, pcvcc_work *work) {
-  double q_next[PCVCC_STEP_IN_Q_SIZE], v_next[PCVCC_STEP_OUT_OMEGA_SIZE];
+int pcvcc_world_advance(pcvcc_world *world, const double *u, pcvcc_sim_work *work) {
+  double q_next[PCVCC_NQ], v_next[PCVCC_N_OMEGA];
   int rc;
-  pcvcc_clear_ports(work);
+  pcvcc_sim_clear_ports(work);
   work->arg[PCVCC_PLANT_IN_Q] = world->q;
   work->arg[PCVCC_PLANT_IN_V] = world->v;
   work->arg[PCVCC_PLANT_IN_U] = u;
@@ -103,10 +103,27 @@ int pcvcc_world_advance(pcvcc_world *world, const double *u, pcvcc_work *work) {
   return rc;
 }
 
-int pcvcc_world_measure(const double *q, double *r, double *s_l, pcvcc_work *work) {
-  pcvcc_clear_ports(work);
+int pcvcc_world_measure(const double *q, double *r, double *s_l, pcvcc_sim_work *work) {
+  pcvcc_sim_clear_ports(work);
   work->arg[PCVCC_MEASURE_IN_Q] = q;
   work->res[PCVCC_MEASURE_OUT_R] = r;
   work->res[PCVCC_MEASURE_OUT_S_L] = s_l;
   return pcvcc_measure(work->arg, work->res, work->iw, work->w, 0);
+}
+
+int pcvcc_log_row_of(casadi_real t, const casadi_real *q, const casadi_real *s, const casadi_real *omega, const casadi_real *r,
+                     const casadi_real *r_p, const casadi_real *s_l, const casadi_real *active, casadi_real fault, casadi_real *row,
+                     pcvcc_sim_work *work) {
+  pcvcc_sim_clear_ports(work);
+  work->arg[PCVCC_LOG_IN_T] = &t;
+  work->arg[PCVCC_LOG_IN_Q] = q;
+  work->arg[PCVCC_LOG_IN_S] = s;
+  work->arg[PCVCC_LOG_IN_OMEGA] = omega;
+  work->arg[PCVCC_LOG_IN_R] = r;
+  work->arg[PCVCC_LOG_IN_R_P] = r_p;
+  work->arg[PCVCC_LOG_IN_SL] = s_l;
+  work->arg[PCVCC_LOG_IN_ACTIVE] = active;
+  work->arg[PCVCC_LOG_IN_FAULT] = &fault;
+  work->res[PCVCC_LOG_OUT_ROW] = row;
+  return pcvcc_log_row(work->arg, work->res, work->iw, work->w, 0);
 }

@@ -58,7 +58,7 @@ def _parser() -> argparse.ArgumentParser:
     chk.add_argument("--samples", type=int, default=50)
     _add_config(chk)
 
-    gen = sub.add_parser("generate", help="generate a config's C: controller, plant, paths, config header")
+    gen = sub.add_parser("generate", help="generate a config's C: controller, plant, paths, their headers")
     gen.add_argument("--out", type=Path, default=None,
                      help="folder of model folders (default: generated/ for the shipped default config, "
                           "build/generated/ for any other)")
@@ -160,7 +160,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _exit_status(summary: dict) -> int:
     """0, or EXIT_STOPPED when the run ended with the robot stopped by a fault (said on stderr)."""
-    from pcvcc.controller.step import FAULT_BITS, STOPPING_FAULTS
+    from pcvcc.controller.faults import FAULT_BITS, STOPPING_FAULTS
 
     final = summary["final_fault"]
     if not final & STOPPING_FAULTS:

@@ -22,7 +22,7 @@ from pcvcc.backends.setup import setup_task
 from pcvcc.codegen.build import build
 from pcvcc.codegen.generate import generate
 from pcvcc.config import load_config
-from pcvcc.controller.step import FAULT_TRACKING
+from pcvcc.controller.faults import FAULT_TRACKING
 from pcvcc.runs.metrics import run_metrics
 from pcvcc.runs.model_check import hand_in_base
 from pcvcc.runs.prerun import prerun

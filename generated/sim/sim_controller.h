@@ -35,7 +35,7 @@ const casadi_int* sim_step_tracking_sparsity_in(casadi_int i);
 const casadi_int* sim_step_tracking_sparsity_out(casadi_int i);
 int sim_step_tracking_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int sim_step_tracking_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define sim_step_tracking_SZ_ARG 9
+#define sim_step_tracking_SZ_ARG 11
 #define sim_step_tracking_SZ_RES 8
 #define sim_step_tracking_SZ_IW 0
 #define sim_step_tracking_SZ_W 0
@@ -53,10 +53,46 @@ const casadi_int* sim_step_adjust_sparsity_in(casadi_int i);
 const casadi_int* sim_step_adjust_sparsity_out(casadi_int i);
 int sim_step_adjust_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int sim_step_adjust_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define sim_step_adjust_SZ_ARG 9
+#define sim_step_adjust_SZ_ARG 11
 #define sim_step_adjust_SZ_RES 8
 #define sim_step_adjust_SZ_IW 0
 #define sim_step_adjust_SZ_W 0
+int sim_check_params(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int sim_check_params_checkout(void);
+void sim_check_params_release(int mem);
+void sim_check_params_incref(void);
+void sim_check_params_decref(void);
+casadi_int sim_check_params_n_in(void);
+casadi_int sim_check_params_n_out(void);
+casadi_real sim_check_params_default_in(casadi_int i);
+const char* sim_check_params_name_in(casadi_int i);
+const char* sim_check_params_name_out(casadi_int i);
+const casadi_int* sim_check_params_sparsity_in(casadi_int i);
+const casadi_int* sim_check_params_sparsity_out(casadi_int i);
+int sim_check_params_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int sim_check_params_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define sim_check_params_SZ_ARG 1
+#define sim_check_params_SZ_RES 1
+#define sim_check_params_SZ_IW 0
+#define sim_check_params_SZ_W 0
+int sim_check_memory(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int sim_check_memory_checkout(void);
+void sim_check_memory_release(int mem);
+void sim_check_memory_incref(void);
+void sim_check_memory_decref(void);
+casadi_int sim_check_memory_n_in(void);
+casadi_int sim_check_memory_n_out(void);
+casadi_real sim_check_memory_default_in(casadi_int i);
+const char* sim_check_memory_name_in(casadi_int i);
+const char* sim_check_memory_name_out(casadi_int i);
+const casadi_int* sim_check_memory_sparsity_in(casadi_int i);
+const casadi_int* sim_check_memory_sparsity_out(casadi_int i);
+int sim_check_memory_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int sim_check_memory_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define sim_check_memory_SZ_ARG 2
+#define sim_check_memory_SZ_RES 2
+#define sim_check_memory_SZ_IW 0
+#define sim_check_memory_SZ_W 0
 void sim_controller_casadi_version(int* major, int* minor, int* patch);
 int sim_controller_casadi_int_size(void);
 int sim_controller_casadi_real_size(void);

@@ -91,7 +91,7 @@ CASADI_SYMBOL_EXPORT int sim_paths_casadi_real_size(void) { return (int) sizeof(
 static const casadi_int casadi_s0[3] = {1, 1, 1};
 static const casadi_int casadi_s1[3] = {6, 1, 1};
 
-/* sim_path_ok_straight:(t)->(r_p[6],dr_p[6]) */
+/* sim_path_ok_straight:(t)->(r_p[6],dr_p[6],ddr_p[6]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -99,7 +99,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
-  casadi_real a72, a73;
+  casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
+  casadi_real a84, a85, a86, a87, a88, a89, a90, a91, a92, a93, a94, a95;
   a00=7.7512525106104257e-01;
   a01=1.4142135623730953e-01;
   a02=-1.7661236310000002e-02;
@@ -284,110 +285,253 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=(a10*a60);
   a08=(2.*a09);
   a08=(a08*a60);
-  a09=(a09*a08);
-  a10=(a10+a09);
-  a05=(a05*a10);
-  a13=(a13*a08);
+  a07=(a09*a08);
+  a10=(a10+a07);
+  a07=(a05*a10);
+  a04=(a13*a08);
   a12=(a12*a60);
-  a13=(a13-a12);
+  a04=(a04-a12);
+  a12=(a11*a04);
+  a07=(a07+a12);
+  a12=(a03*a07);
+  a06=(a16*a12);
+  a00=(a19*a06);
+  a17=(a15*a12);
+  a18=(a02*a17);
+  a00=(a00-a18);
+  a18=(a21*a07);
+  a73=(a23*a18);
+  a74=(a26*a73);
+  a75=(a22*a18);
+  a76=(a20*a75);
+  a74=(a74-a76);
+  a00=(a00+a74);
+  a74=(a27*a07);
+  a76=(a29*a74);
+  a77=(a32*a76);
+  a78=(a28*a74);
+  a79=(a25*a78);
+  a77=(a77-a79);
+  a00=(a00+a77);
+  a77=(a33*a07);
+  a79=(a35*a77);
+  a80=(a38*a79);
+  a81=(a34*a77);
+  a82=(a31*a81);
+  a80=(a80-a82);
+  a00=(a00+a80);
+  a80=(a39*a07);
+  a82=(a41*a80);
+  a83=(a44*a82);
+  a84=(a40*a80);
+  a85=(a37*a84);
+  a83=(a83-a85);
+  a00=(a00+a83);
+  a83=(a45*a07);
+  a85=(a47*a83);
+  a86=(a50*a85);
+  a87=(a46*a83);
+  a88=(a43*a87);
+  a86=(a86-a88);
+  a00=(a00+a86);
+  a86=(a51*a07);
+  a88=(a53*a86);
+  a89=(a56*a88);
+  a90=(a52*a86);
+  a91=(a49*a90);
+  a89=(a89-a91);
+  a00=(a00+a89);
+  a07=(a57*a07);
+  a89=(a58*a07);
+  a91=(a61*a89);
+  a92=(a14*a07);
+  a93=(a55*a92);
+  a91=(a91-a93);
+  a00=(a00+a91);
+  a91=(a01*a00);
+  if (res[1]!=0) res[1][0]=a91;
+  a93=(a64*a06);
+  a94=(a63*a17);
+  a93=(a93-a94);
+  a94=(a66*a73);
+  a95=(a65*a75);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a67*a76);
+  a95=(a24*a78);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a68*a79);
+  a95=(a30*a81);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a69*a82);
+  a95=(a36*a84);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a70*a85);
+  a95=(a42*a87);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a71*a88);
+  a95=(a48*a90);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a72*a89);
+  a95=(a54*a92);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a93=(a62*a93);
+  a93=(-a93);
+  if (res[1]!=0) res[1][1]=a93;
+  a00=(a59*a00);
+  if (res[1]!=0) res[1][2]=a00;
+  if (res[1]!=0) res[1][3]=a91;
+  if (res[1]!=0) res[1][4]=a93;
+  if (res[1]!=0) res[1][5]=a00;
+  a00=(a10*a04);
+  a93=(a60*a08);
+  a08=(a08*a60);
+  a91=(2.*a60);
+  a60=(a60*a91);
+  a09=(a09*a60);
+  a08=(a08+a09);
+  a93=(a93+a08);
+  a05=(a05*a93);
+  a00=(a00+a05);
+  a04=(a04*a10);
+  a13=(a13*a60);
   a11=(a11*a13);
-  a05=(a05+a11);
-  a03=(a03*a05);
+  a04=(a04+a11);
+  a00=(a00+a04);
+  a03=(a03*a00);
   a16=(a16*a03);
+  a17=(a12*a17);
+  a16=(a16-a17);
   a19=(a19*a16);
+  a12=(a12*a06);
   a15=(a15*a03);
-  a02=(a02*a15);
+  a12=(a12+a15);
+  a02=(a02*a12);
   a19=(a19-a02);
-  a21=(a21*a05);
+  a21=(a21*a00);
   a23=(a23*a21);
+  a75=(a18*a75);
+  a23=(a23-a75);
   a26=(a26*a23);
+  a18=(a18*a73);
   a22=(a22*a21);
-  a20=(a20*a22);
+  a18=(a18+a22);
+  a20=(a20*a18);
   a26=(a26-a20);
   a19=(a19+a26);
-  a27=(a27*a05);
+  a27=(a27*a00);
   a29=(a29*a27);
+  a78=(a74*a78);
+  a29=(a29-a78);
   a32=(a32*a29);
+  a74=(a74*a76);
   a28=(a28*a27);
-  a25=(a25*a28);
+  a74=(a74+a28);
+  a25=(a25*a74);
   a32=(a32-a25);
   a19=(a19+a32);
-  a33=(a33*a05);
+  a33=(a33*a00);
   a35=(a35*a33);
+  a81=(a77*a81);
+  a35=(a35-a81);
   a38=(a38*a35);
+  a77=(a77*a79);
   a34=(a34*a33);
-  a31=(a31*a34);
+  a77=(a77+a34);
+  a31=(a31*a77);
   a38=(a38-a31);
   a19=(a19+a38);
-  a39=(a39*a05);
+  a39=(a39*a00);
   a41=(a41*a39);
+  a84=(a80*a84);
+  a41=(a41-a84);
   a44=(a44*a41);
+  a80=(a80*a82);
   a40=(a40*a39);
-  a37=(a37*a40);
+  a80=(a80+a40);
+  a37=(a37*a80);
   a44=(a44-a37);
   a19=(a19+a44);
-  a45=(a45*a05);
+  a45=(a45*a00);
   a47=(a47*a45);
+  a87=(a83*a87);
+  a47=(a47-a87);
   a50=(a50*a47);
+  a83=(a83*a85);
   a46=(a46*a45);
-  a43=(a43*a46);
+  a83=(a83+a46);
+  a43=(a43*a83);
   a50=(a50-a43);
   a19=(a19+a50);
-  a51=(a51*a05);
+  a51=(a51*a00);
   a53=(a53*a51);
+  a90=(a86*a90);
+  a53=(a53-a90);
   a56=(a56*a53);
+  a86=(a86*a88);
   a52=(a52*a51);
-  a49=(a49*a52);
+  a86=(a86+a52);
+  a49=(a49*a86);
   a56=(a56-a49);
   a19=(a19+a56);
-  a57=(a57*a05);
+  a57=(a57*a00);
   a58=(a58*a57);
+  a92=(a07*a92);
+  a58=(a58-a92);
   a61=(a61*a58);
+  a07=(a07*a89);
   a14=(a14*a57);
-  a55=(a55*a14);
+  a07=(a07+a14);
+  a55=(a55*a07);
   a61=(a61-a55);
   a19=(a19+a61);
   a01=(a01*a19);
-  if (res[1]!=0) res[1][0]=a01;
+  if (res[2]!=0) res[2][0]=a01;
   a64=(a64*a16);
-  a63=(a63*a15);
+  a63=(a63*a12);
   a64=(a64-a63);
   a66=(a66*a23);
-  a65=(a65*a22);
+  a65=(a65*a18);
   a66=(a66-a65);
   a64=(a64+a66);
   a67=(a67*a29);
-  a24=(a24*a28);
+  a24=(a24*a74);
   a67=(a67-a24);
   a64=(a64+a67);
   a68=(a68*a35);
-  a30=(a30*a34);
+  a30=(a30*a77);
   a68=(a68-a30);
   a64=(a64+a68);
   a69=(a69*a41);
-  a36=(a36*a40);
+  a36=(a36*a80);
   a69=(a69-a36);
   a64=(a64+a69);
   a70=(a70*a47);
-  a42=(a42*a46);
+  a42=(a42*a83);
   a70=(a70-a42);
   a64=(a64+a70);
   a71=(a71*a53);
-  a48=(a48*a52);
+  a48=(a48*a86);
   a71=(a71-a48);
   a64=(a64+a71);
   a72=(a72*a58);
-  a54=(a54*a14);
+  a54=(a54*a07);
   a72=(a72-a54);
   a64=(a64+a72);
   a62=(a62*a64);
   a62=(-a62);
-  if (res[1]!=0) res[1][1]=a62;
+  if (res[2]!=0) res[2][1]=a62;
   a59=(a59*a19);
-  if (res[1]!=0) res[1][2]=a59;
-  if (res[1]!=0) res[1][3]=a01;
-  if (res[1]!=0) res[1][4]=a62;
-  if (res[1]!=0) res[1][5]=a59;
+  if (res[2]!=0) res[2][2]=a59;
+  if (res[2]!=0) res[2][3]=a01;
+  if (res[2]!=0) res[2][4]=a62;
+  if (res[2]!=0) res[2][5]=a59;
   return 0;
 }
 
@@ -410,7 +554,7 @@ CASADI_SYMBOL_EXPORT void sim_path_ok_straight_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int sim_path_ok_straight_n_in(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_int sim_path_ok_straight_n_out(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int sim_path_ok_straight_n_out(void) { return 3;}
 
 CASADI_SYMBOL_EXPORT casadi_real sim_path_ok_straight_default_in(casadi_int i) {
   switch (i) {
@@ -429,6 +573,7 @@ CASADI_SYMBOL_EXPORT const char* sim_path_ok_straight_name_out(casadi_int i) {
   switch (i) {
     case 0: return "r_p";
     case 1: return "dr_p";
+    case 2: return "ddr_p";
     default: return 0;
   }
 }
@@ -444,13 +589,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* sim_path_ok_straight_sparsity_out(casadi_
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s1;
+    case 2: return casadi_s1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT int sim_path_ok_straight_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
-  if (sz_res) *sz_res = 2;
+  if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -458,13 +604,13 @@ CASADI_SYMBOL_EXPORT int sim_path_ok_straight_work(casadi_int *sz_arg, casadi_in
 
 CASADI_SYMBOL_EXPORT int sim_path_ok_straight_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* sim_path_ok_spin:(t)->(r_p[6],dr_p[6]) */
+/* sim_path_ok_spin:(t)->(r_p[6],dr_p[6],ddr_p[6]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -472,7 +618,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
-  casadi_real a72, a73;
+  casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
+  casadi_real a84, a85, a86, a87, a88, a89, a90, a91, a92, a93, a94, a95;
   a00=7.7512525106104257e-01;
   a01=1.4142135623730953e-01;
   a02=-1.7661236310000002e-02;
@@ -657,110 +804,253 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=(a10*a60);
   a08=(2.*a09);
   a08=(a08*a60);
-  a09=(a09*a08);
-  a10=(a10+a09);
-  a05=(a05*a10);
-  a13=(a13*a08);
+  a07=(a09*a08);
+  a10=(a10+a07);
+  a07=(a05*a10);
+  a04=(a13*a08);
   a12=(a12*a60);
-  a13=(a13-a12);
+  a04=(a04-a12);
+  a12=(a11*a04);
+  a07=(a07+a12);
+  a12=(a03*a07);
+  a06=(a16*a12);
+  a00=(a19*a06);
+  a17=(a15*a12);
+  a18=(a02*a17);
+  a00=(a00-a18);
+  a18=(a21*a07);
+  a73=(a23*a18);
+  a74=(a26*a73);
+  a75=(a22*a18);
+  a76=(a20*a75);
+  a74=(a74-a76);
+  a00=(a00+a74);
+  a74=(a27*a07);
+  a76=(a29*a74);
+  a77=(a32*a76);
+  a78=(a28*a74);
+  a79=(a25*a78);
+  a77=(a77-a79);
+  a00=(a00+a77);
+  a77=(a33*a07);
+  a79=(a35*a77);
+  a80=(a38*a79);
+  a81=(a34*a77);
+  a82=(a31*a81);
+  a80=(a80-a82);
+  a00=(a00+a80);
+  a80=(a39*a07);
+  a82=(a41*a80);
+  a83=(a44*a82);
+  a84=(a40*a80);
+  a85=(a37*a84);
+  a83=(a83-a85);
+  a00=(a00+a83);
+  a83=(a45*a07);
+  a85=(a47*a83);
+  a86=(a50*a85);
+  a87=(a46*a83);
+  a88=(a43*a87);
+  a86=(a86-a88);
+  a00=(a00+a86);
+  a86=(a51*a07);
+  a88=(a53*a86);
+  a89=(a56*a88);
+  a90=(a52*a86);
+  a91=(a49*a90);
+  a89=(a89-a91);
+  a00=(a00+a89);
+  a07=(a57*a07);
+  a89=(a58*a07);
+  a91=(a61*a89);
+  a92=(a14*a07);
+  a93=(a55*a92);
+  a91=(a91-a93);
+  a00=(a00+a91);
+  a91=(a01*a00);
+  if (res[1]!=0) res[1][0]=a91;
+  a93=(a64*a06);
+  a94=(a63*a17);
+  a93=(a93-a94);
+  a94=(a66*a73);
+  a95=(a65*a75);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a67*a76);
+  a95=(a24*a78);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a68*a79);
+  a95=(a30*a81);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a69*a82);
+  a95=(a36*a84);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a70*a85);
+  a95=(a42*a87);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a71*a88);
+  a95=(a48*a90);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a72*a89);
+  a95=(a54*a92);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a93=(a62*a93);
+  a93=(-a93);
+  if (res[1]!=0) res[1][1]=a93;
+  a00=(a59*a00);
+  if (res[1]!=0) res[1][2]=a00;
+  if (res[1]!=0) res[1][3]=a91;
+  if (res[1]!=0) res[1][4]=a93;
+  if (res[1]!=0) res[1][5]=a00;
+  a00=(a10*a04);
+  a93=(a60*a08);
+  a08=(a08*a60);
+  a91=(2.*a60);
+  a60=(a60*a91);
+  a09=(a09*a60);
+  a08=(a08+a09);
+  a93=(a93+a08);
+  a05=(a05*a93);
+  a00=(a00+a05);
+  a04=(a04*a10);
+  a13=(a13*a60);
   a11=(a11*a13);
-  a05=(a05+a11);
-  a03=(a03*a05);
+  a04=(a04+a11);
+  a00=(a00+a04);
+  a03=(a03*a00);
   a16=(a16*a03);
+  a17=(a12*a17);
+  a16=(a16-a17);
   a19=(a19*a16);
+  a12=(a12*a06);
   a15=(a15*a03);
-  a02=(a02*a15);
+  a12=(a12+a15);
+  a02=(a02*a12);
   a19=(a19-a02);
-  a21=(a21*a05);
+  a21=(a21*a00);
   a23=(a23*a21);
+  a75=(a18*a75);
+  a23=(a23-a75);
   a26=(a26*a23);
+  a18=(a18*a73);
   a22=(a22*a21);
-  a20=(a20*a22);
+  a18=(a18+a22);
+  a20=(a20*a18);
   a26=(a26-a20);
   a19=(a19+a26);
-  a27=(a27*a05);
+  a27=(a27*a00);
   a29=(a29*a27);
+  a78=(a74*a78);
+  a29=(a29-a78);
   a32=(a32*a29);
+  a74=(a74*a76);
   a28=(a28*a27);
-  a25=(a25*a28);
+  a74=(a74+a28);
+  a25=(a25*a74);
   a32=(a32-a25);
   a19=(a19+a32);
-  a33=(a33*a05);
+  a33=(a33*a00);
   a35=(a35*a33);
+  a81=(a77*a81);
+  a35=(a35-a81);
   a38=(a38*a35);
+  a77=(a77*a79);
   a34=(a34*a33);
-  a31=(a31*a34);
+  a77=(a77+a34);
+  a31=(a31*a77);
   a38=(a38-a31);
   a19=(a19+a38);
-  a39=(a39*a05);
+  a39=(a39*a00);
   a41=(a41*a39);
+  a84=(a80*a84);
+  a41=(a41-a84);
   a44=(a44*a41);
+  a80=(a80*a82);
   a40=(a40*a39);
-  a37=(a37*a40);
+  a80=(a80+a40);
+  a37=(a37*a80);
   a44=(a44-a37);
   a19=(a19+a44);
-  a45=(a45*a05);
+  a45=(a45*a00);
   a47=(a47*a45);
+  a87=(a83*a87);
+  a47=(a47-a87);
   a50=(a50*a47);
+  a83=(a83*a85);
   a46=(a46*a45);
-  a43=(a43*a46);
+  a83=(a83+a46);
+  a43=(a43*a83);
   a50=(a50-a43);
   a19=(a19+a50);
-  a51=(a51*a05);
+  a51=(a51*a00);
   a53=(a53*a51);
+  a90=(a86*a90);
+  a53=(a53-a90);
   a56=(a56*a53);
+  a86=(a86*a88);
   a52=(a52*a51);
-  a49=(a49*a52);
+  a86=(a86+a52);
+  a49=(a49*a86);
   a56=(a56-a49);
   a19=(a19+a56);
-  a57=(a57*a05);
+  a57=(a57*a00);
   a58=(a58*a57);
+  a92=(a07*a92);
+  a58=(a58-a92);
   a61=(a61*a58);
+  a07=(a07*a89);
   a14=(a14*a57);
-  a55=(a55*a14);
+  a07=(a07+a14);
+  a55=(a55*a07);
   a61=(a61-a55);
   a19=(a19+a61);
   a01=(a01*a19);
-  if (res[1]!=0) res[1][0]=a01;
+  if (res[2]!=0) res[2][0]=a01;
   a64=(a64*a16);
-  a63=(a63*a15);
+  a63=(a63*a12);
   a64=(a64-a63);
   a66=(a66*a23);
-  a65=(a65*a22);
+  a65=(a65*a18);
   a66=(a66-a65);
   a64=(a64+a66);
   a67=(a67*a29);
-  a24=(a24*a28);
+  a24=(a24*a74);
   a67=(a67-a24);
   a64=(a64+a67);
   a68=(a68*a35);
-  a30=(a30*a34);
+  a30=(a30*a77);
   a68=(a68-a30);
   a64=(a64+a68);
   a69=(a69*a41);
-  a36=(a36*a40);
+  a36=(a36*a80);
   a69=(a69-a36);
   a64=(a64+a69);
   a70=(a70*a47);
-  a42=(a42*a46);
+  a42=(a42*a83);
   a70=(a70-a42);
   a64=(a64+a70);
   a71=(a71*a53);
-  a48=(a48*a52);
+  a48=(a48*a86);
   a71=(a71-a48);
   a64=(a64+a71);
   a72=(a72*a58);
-  a54=(a54*a14);
+  a54=(a54*a07);
   a72=(a72-a54);
   a64=(a64+a72);
   a62=(a62*a64);
   a62=(-a62);
-  if (res[1]!=0) res[1][1]=a62;
+  if (res[2]!=0) res[2][1]=a62;
   a59=(a59*a19);
-  if (res[1]!=0) res[1][2]=a59;
-  if (res[1]!=0) res[1][3]=a01;
-  if (res[1]!=0) res[1][4]=a62;
-  if (res[1]!=0) res[1][5]=a59;
+  if (res[2]!=0) res[2][2]=a59;
+  if (res[2]!=0) res[2][3]=a01;
+  if (res[2]!=0) res[2][4]=a62;
+  if (res[2]!=0) res[2][5]=a59;
   return 0;
 }
 
@@ -783,7 +1073,7 @@ CASADI_SYMBOL_EXPORT void sim_path_ok_spin_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int sim_path_ok_spin_n_in(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_int sim_path_ok_spin_n_out(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int sim_path_ok_spin_n_out(void) { return 3;}
 
 CASADI_SYMBOL_EXPORT casadi_real sim_path_ok_spin_default_in(casadi_int i) {
   switch (i) {
@@ -802,6 +1092,7 @@ CASADI_SYMBOL_EXPORT const char* sim_path_ok_spin_name_out(casadi_int i) {
   switch (i) {
     case 0: return "r_p";
     case 1: return "dr_p";
+    case 2: return "ddr_p";
     default: return 0;
   }
 }
@@ -817,13 +1108,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* sim_path_ok_spin_sparsity_out(casadi_int 
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s1;
+    case 2: return casadi_s1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT int sim_path_ok_spin_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
-  if (sz_res) *sz_res = 2;
+  if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -831,13 +1123,13 @@ CASADI_SYMBOL_EXPORT int sim_path_ok_spin_work(casadi_int *sz_arg, casadi_int* s
 
 CASADI_SYMBOL_EXPORT int sim_path_ok_spin_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* sim_path_adjust:(t)->(r_p[6],dr_p[6]) */
+/* sim_path_adjust:(t)->(r_p[6],dr_p[6],ddr_p[6]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   a0=7.7512525106104257e-01;
@@ -857,6 +1149,12 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][3]=a1;
   if (res[1]!=0) res[1][4]=a1;
   if (res[1]!=0) res[1][5]=a1;
+  if (res[2]!=0) res[2][0]=a1;
+  if (res[2]!=0) res[2][1]=a1;
+  if (res[2]!=0) res[2][2]=a1;
+  if (res[2]!=0) res[2][3]=a1;
+  if (res[2]!=0) res[2][4]=a1;
+  if (res[2]!=0) res[2][5]=a1;
   return 0;
 }
 
@@ -879,7 +1177,7 @@ CASADI_SYMBOL_EXPORT void sim_path_adjust_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int sim_path_adjust_n_in(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_int sim_path_adjust_n_out(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int sim_path_adjust_n_out(void) { return 3;}
 
 CASADI_SYMBOL_EXPORT casadi_real sim_path_adjust_default_in(casadi_int i) {
   switch (i) {
@@ -898,6 +1196,7 @@ CASADI_SYMBOL_EXPORT const char* sim_path_adjust_name_out(casadi_int i) {
   switch (i) {
     case 0: return "r_p";
     case 1: return "dr_p";
+    case 2: return "ddr_p";
     default: return 0;
   }
 }
@@ -913,13 +1212,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* sim_path_adjust_sparsity_out(casadi_int i
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s1;
+    case 2: return casadi_s1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT int sim_path_adjust_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
-  if (sz_res) *sz_res = 2;
+  if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -927,13 +1227,13 @@ CASADI_SYMBOL_EXPORT int sim_path_adjust_work(casadi_int *sz_arg, casadi_int* sz
 
 CASADI_SYMBOL_EXPORT int sim_path_adjust_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* sim_path_adjust_rho0:(t)->(r_p[6],dr_p[6]) */
+/* sim_path_adjust_rho0:(t)->(r_p[6],dr_p[6],ddr_p[6]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   a0=7.7512525106104257e-01;
@@ -953,6 +1253,12 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][3]=a1;
   if (res[1]!=0) res[1][4]=a1;
   if (res[1]!=0) res[1][5]=a1;
+  if (res[2]!=0) res[2][0]=a1;
+  if (res[2]!=0) res[2][1]=a1;
+  if (res[2]!=0) res[2][2]=a1;
+  if (res[2]!=0) res[2][3]=a1;
+  if (res[2]!=0) res[2][4]=a1;
+  if (res[2]!=0) res[2][5]=a1;
   return 0;
 }
 
@@ -975,7 +1281,7 @@ CASADI_SYMBOL_EXPORT void sim_path_adjust_rho0_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int sim_path_adjust_rho0_n_in(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_int sim_path_adjust_rho0_n_out(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int sim_path_adjust_rho0_n_out(void) { return 3;}
 
 CASADI_SYMBOL_EXPORT casadi_real sim_path_adjust_rho0_default_in(casadi_int i) {
   switch (i) {
@@ -994,6 +1300,7 @@ CASADI_SYMBOL_EXPORT const char* sim_path_adjust_rho0_name_out(casadi_int i) {
   switch (i) {
     case 0: return "r_p";
     case 1: return "dr_p";
+    case 2: return "ddr_p";
     default: return 0;
   }
 }
@@ -1009,13 +1316,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* sim_path_adjust_rho0_sparsity_out(casadi_
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s1;
+    case 2: return casadi_s1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT int sim_path_adjust_rho0_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
-  if (sz_res) *sz_res = 2;
+  if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -1023,17 +1331,18 @@ CASADI_SYMBOL_EXPORT int sim_path_adjust_rho0_work(casadi_int *sz_arg, casadi_in
 
 CASADI_SYMBOL_EXPORT int sim_path_adjust_rho0_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* sim_path_hexagon:(t)->(r_p[6],dr_p[6]) */
+/* sim_path_hexagon:(t)->(r_p[6],dr_p[6],ddr_p[6]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
-  casadi_real a24, a25, a26, a27, a28, a29, a30;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38;
   a00=2.0200916001380834e-01;
   a01=-9.6592480153123195e-01;
   a02=4.0729758020556395e-01;
@@ -1060,133 +1369,224 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=(a06+a16);
   a17=(a05*a06);
   a18=cos(a17);
-  a18=(a04*a18);
-  a18=(a03-a18);
-  a18=(a02*a18);
-  a19=cos(a06);
-  a20=(a18*a19);
-  a21=(a01*a20);
-  a21=(a00+a21);
-  a22=1.4566446485332338e-03;
+  a19=(a04*a18);
+  a19=(a03-a19);
+  a19=(a02*a19);
+  a20=cos(a06);
+  a21=(a19*a20);
+  a22=(a01*a21);
+  a22=(a00+a22);
+  a23=1.4566446485332338e-03;
   a06=sin(a06);
-  a23=(a18*a06);
-  a24=(a22*a23);
+  a24=(a19*a06);
+  a25=(a23*a24);
+  a22=(a22+a25);
+  if (res[0]!=0) res[0][0]=a22;
+  a22=-5.0347230165454193e-01;
+  a25=-2.5882212330329618e-01;
+  a26=(a25*a21);
+  a26=(a22+a26);
+  a27=-3.0349104066079297e-03;
+  a28=(a27*a24);
+  a26=(a26+a28);
+  if (res[0]!=0) res[0][1]=a26;
+  a26=9.1841831024169429e-01;
+  a28=6.2151075920616379e-04;
+  a21=(a28*a21);
+  a21=(a26+a21);
+  a29=9.9999433373654267e-01;
+  a24=(a29*a24);
   a21=(a21+a24);
-  if (res[0]!=0) res[0][0]=a21;
-  a21=-5.0347230165454193e-01;
-  a24=-2.5882212330329618e-01;
-  a25=(a24*a20);
-  a25=(a21+a25);
-  a26=-3.0349104066079297e-03;
-  a27=(a26*a23);
-  a25=(a25+a27);
-  if (res[0]!=0) res[0][1]=a25;
-  a25=9.1841831024169429e-01;
-  a27=6.2151075920616379e-04;
-  a20=(a27*a20);
-  a20=(a25+a20);
-  a28=9.9999433373654267e-01;
-  a23=(a28*a23);
-  a20=(a20+a23);
-  if (res[0]!=0) res[0][2]=a20;
-  a20=4.7123889803846897e+00;
-  a20=(a20+a16);
-  a16=(a05*a20);
-  a23=cos(a16);
-  a04=(a04*a23);
+  if (res[0]!=0) res[0][2]=a21;
+  a21=4.7123889803846897e+00;
+  a21=(a21+a16);
+  a16=(a05*a21);
+  a24=cos(a16);
+  a04=(a04*a24);
   a04=(a03-a04);
   a02=(a02*a04);
-  a04=cos(a20);
-  a23=(a02*a04);
-  a29=(a01*a23);
-  a00=(a00+a29);
-  a20=sin(a20);
-  a29=(a02*a20);
-  a30=(a22*a29);
-  a00=(a00+a30);
+  a04=cos(a21);
+  a30=(a02*a04);
+  a31=(a01*a30);
+  a00=(a00+a31);
+  a21=sin(a21);
+  a31=(a02*a21);
+  a32=(a23*a31);
+  a00=(a00+a32);
   if (res[0]!=0) res[0][3]=a00;
-  a00=(a24*a23);
-  a21=(a21+a00);
-  a00=(a26*a29);
-  a21=(a21+a00);
-  if (res[0]!=0) res[0][4]=a21;
-  a23=(a27*a23);
-  a25=(a25+a23);
-  a29=(a28*a29);
-  a25=(a25+a29);
-  if (res[0]!=0) res[0][5]=a25;
-  a25=1.0182439505139099e-02;
+  a00=(a25*a30);
+  a22=(a22+a00);
+  a00=(a27*a31);
+  a22=(a22+a00);
+  if (res[0]!=0) res[0][4]=a22;
+  a30=(a28*a30);
+  a26=(a26+a30);
+  a31=(a29*a31);
+  a26=(a26+a31);
+  if (res[0]!=0) res[0][5]=a26;
+  a26=1.0182439505139099e-02;
   a17=sin(a17);
-  a29=1.8849555921538759e+01;
-  a23=(a11<=a03);
+  a31=1.8849555921538759e+01;
+  a30=(a11<=a03);
   a03=(a03<=a11);
-  a03=(a23+a03);
-  a23=(a23/a03);
+  a03=(a30+a03);
+  a30=(a30/a03);
   a03=1.0000000000000001e-01;
   a11=(a10<=a08);
   a08=(a08<=a10);
   a08=(a11+a08);
   a11=(a11/a08);
   a03=(a03*a11);
-  a23=(a23*a03);
-  a13=(a13*a23);
+  a30=(a30*a03);
+  a13=(a13*a30);
   a03=(2.*a12);
-  a03=(a03*a23);
-  a12=(a12*a03);
-  a13=(a13+a12);
-  a09=(a09*a13);
-  a05=(a05*a03);
-  a15=(a15*a23);
-  a05=(a05-a15);
-  a14=(a14*a05);
-  a09=(a09+a14);
-  a29=(a29*a09);
-  a17=(a17*a29);
-  a17=(a25*a17);
-  a14=(a19*a17);
-  a07=(a07*a09);
-  a09=(a06*a07);
-  a09=(a18*a09);
-  a14=(a14-a09);
-  a09=(a01*a14);
-  a06=(a06*a17);
-  a19=(a19*a07);
-  a18=(a18*a19);
-  a06=(a06+a18);
-  a18=(a22*a06);
-  a09=(a09+a18);
-  if (res[1]!=0) res[1][0]=a09;
-  a09=(a24*a14);
-  a18=(a26*a06);
-  a09=(a09+a18);
-  if (res[1]!=0) res[1][1]=a09;
-  a14=(a27*a14);
-  a06=(a28*a06);
-  a14=(a14+a06);
-  if (res[1]!=0) res[1][2]=a14;
+  a03=(a03*a30);
+  a11=(a12*a03);
+  a13=(a13+a11);
+  a11=(a09*a13);
+  a08=(a05*a03);
+  a15=(a15*a30);
+  a08=(a08-a15);
+  a15=(a14*a08);
+  a11=(a11+a15);
+  a15=(a31*a11);
+  a10=(a17*a15);
+  a10=(a26*a10);
+  a22=(a20*a10);
+  a11=(a07*a11);
+  a00=(a06*a11);
+  a32=(a19*a00);
+  a22=(a22-a32);
+  a32=(a01*a22);
+  a33=(a06*a10);
+  a34=(a20*a11);
+  a35=(a19*a34);
+  a33=(a33+a35);
+  a35=(a23*a33);
+  a32=(a32+a35);
+  if (res[1]!=0) res[1][0]=a32;
+  a32=(a25*a22);
+  a35=(a27*a33);
+  a32=(a32+a35);
+  if (res[1]!=0) res[1][1]=a32;
+  a22=(a28*a22);
+  a33=(a29*a33);
+  a22=(a22+a33);
+  if (res[1]!=0) res[1][2]=a22;
   a16=sin(a16);
-  a16=(a16*a29);
-  a25=(a25*a16);
-  a16=(a04*a25);
-  a29=(a20*a07);
-  a29=(a02*a29);
-  a16=(a16-a29);
-  a01=(a01*a16);
-  a20=(a20*a25);
+  a22=(a16*a15);
+  a22=(a26*a22);
+  a33=(a04*a22);
+  a32=(a21*a11);
+  a35=(a02*a32);
+  a33=(a33-a35);
+  a35=(a01*a33);
+  a36=(a21*a22);
+  a37=(a04*a11);
+  a38=(a02*a37);
+  a36=(a36+a38);
+  a38=(a23*a36);
+  a35=(a35+a38);
+  if (res[1]!=0) res[1][3]=a35;
+  a35=(a25*a33);
+  a38=(a27*a36);
+  a35=(a35+a38);
+  if (res[1]!=0) res[1][4]=a35;
+  a33=(a28*a33);
+  a36=(a29*a36);
+  a33=(a33+a36);
+  if (res[1]!=0) res[1][5]=a33;
+  a18=(a18*a15);
+  a18=(a15*a18);
+  a33=(a13*a08);
+  a36=(a30*a03);
+  a03=(a03*a30);
+  a35=(2.*a30);
+  a30=(a30*a35);
+  a12=(a12*a30);
+  a03=(a03+a12);
+  a36=(a36+a03);
+  a09=(a09*a36);
+  a33=(a33+a09);
+  a08=(a08*a13);
+  a05=(a05*a30);
+  a14=(a14*a05);
+  a08=(a08+a14);
+  a33=(a33+a08);
+  a31=(a31*a33);
+  a17=(a17*a31);
+  a18=(a18+a17);
+  a18=(a26*a18);
+  a17=(a20*a18);
+  a08=(a10*a00);
+  a17=(a17-a08);
+  a08=(a00*a10);
+  a14=(a11*a34);
+  a07=(a07*a33);
+  a33=(a06*a07);
+  a14=(a14+a33);
+  a14=(a19*a14);
+  a08=(a08+a14);
+  a17=(a17-a08);
+  a08=(a01*a17);
+  a14=(a10*a34);
+  a06=(a06*a18);
+  a14=(a14+a06);
+  a34=(a34*a10);
+  a20=(a20*a07);
+  a00=(a11*a00);
+  a20=(a20-a00);
+  a19=(a19*a20);
+  a34=(a34+a19);
+  a14=(a14+a34);
+  a34=(a23*a14);
+  a08=(a08+a34);
+  if (res[2]!=0) res[2][0]=a08;
+  a08=(a25*a17);
+  a34=(a27*a14);
+  a08=(a08+a34);
+  if (res[2]!=0) res[2][1]=a08;
+  a17=(a28*a17);
+  a14=(a29*a14);
+  a17=(a17+a14);
+  if (res[2]!=0) res[2][2]=a17;
+  a24=(a24*a15);
+  a15=(a15*a24);
+  a16=(a16*a31);
+  a15=(a15+a16);
+  a26=(a26*a15);
+  a15=(a04*a26);
+  a16=(a22*a32);
+  a15=(a15-a16);
+  a16=(a32*a22);
+  a31=(a11*a37);
+  a24=(a21*a07);
+  a31=(a31+a24);
+  a31=(a02*a31);
+  a16=(a16+a31);
+  a15=(a15-a16);
+  a01=(a01*a15);
+  a16=(a22*a37);
+  a21=(a21*a26);
+  a16=(a16+a21);
+  a37=(a37*a22);
   a04=(a04*a07);
+  a11=(a11*a32);
+  a04=(a04-a11);
   a02=(a02*a04);
-  a20=(a20+a02);
-  a22=(a22*a20);
-  a01=(a01+a22);
-  if (res[1]!=0) res[1][3]=a01;
-  a24=(a24*a16);
-  a26=(a26*a20);
-  a24=(a24+a26);
-  if (res[1]!=0) res[1][4]=a24;
+  a37=(a37+a02);
+  a16=(a16+a37);
+  a23=(a23*a16);
+  a01=(a01+a23);
+  if (res[2]!=0) res[2][3]=a01;
+  a25=(a25*a15);
   a27=(a27*a16);
-  a28=(a28*a20);
-  a27=(a27+a28);
-  if (res[1]!=0) res[1][5]=a27;
+  a25=(a25+a27);
+  if (res[2]!=0) res[2][4]=a25;
+  a28=(a28*a15);
+  a29=(a29*a16);
+  a28=(a28+a29);
+  if (res[2]!=0) res[2][5]=a28;
   return 0;
 }
 
@@ -1209,7 +1609,7 @@ CASADI_SYMBOL_EXPORT void sim_path_hexagon_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int sim_path_hexagon_n_in(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_int sim_path_hexagon_n_out(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int sim_path_hexagon_n_out(void) { return 3;}
 
 CASADI_SYMBOL_EXPORT casadi_real sim_path_hexagon_default_in(casadi_int i) {
   switch (i) {
@@ -1228,6 +1628,7 @@ CASADI_SYMBOL_EXPORT const char* sim_path_hexagon_name_out(casadi_int i) {
   switch (i) {
     case 0: return "r_p";
     case 1: return "dr_p";
+    case 2: return "ddr_p";
     default: return 0;
   }
 }
@@ -1243,13 +1644,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* sim_path_hexagon_sparsity_out(casadi_int 
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s1;
+    case 2: return casadi_s1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT int sim_path_hexagon_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
-  if (sz_res) *sz_res = 2;
+  if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -1257,13 +1659,13 @@ CASADI_SYMBOL_EXPORT int sim_path_hexagon_work(casadi_int *sz_arg, casadi_int* s
 
 CASADI_SYMBOL_EXPORT int sim_path_hexagon_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
-/* sim_path_soak:(t)->(r_p[6],dr_p[6]) */
+/* sim_path_soak:(t)->(r_p[6],dr_p[6],ddr_p[6]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -1271,7 +1673,8 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
-  casadi_real a72, a73, a74;
+  casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
+  casadi_real a84, a85, a86, a87, a88, a89, a90, a91, a92, a93, a94, a95;
   a00=7.7512525106104257e-01;
   a01=1.4142135623730953e-01;
   a02=-1.7661236310000002e-02;
@@ -1463,110 +1866,253 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a11*a61);
   a09=(2.*a10);
   a09=(a09*a61);
-  a10=(a10*a09);
-  a11=(a11+a10);
-  a07=(a07*a11);
-  a14=(a14*a09);
+  a06=(a10*a09);
+  a11=(a11+a06);
+  a06=(a07*a11);
+  a08=(a14*a09);
   a13=(a13*a61);
-  a14=(a14-a13);
+  a08=(a08-a13);
+  a13=(a12*a08);
+  a06=(a06+a13);
+  a13=(a03*a06);
+  a04=(a17*a13);
+  a05=(a20*a04);
+  a00=(a16*a13);
+  a18=(a02*a00);
+  a05=(a05-a18);
+  a18=(a22*a06);
+  a19=(a24*a18);
+  a74=(a27*a19);
+  a75=(a23*a18);
+  a76=(a21*a75);
+  a74=(a74-a76);
+  a05=(a05+a74);
+  a74=(a28*a06);
+  a76=(a30*a74);
+  a77=(a33*a76);
+  a78=(a29*a74);
+  a79=(a26*a78);
+  a77=(a77-a79);
+  a05=(a05+a77);
+  a77=(a34*a06);
+  a79=(a36*a77);
+  a80=(a39*a79);
+  a81=(a35*a77);
+  a82=(a32*a81);
+  a80=(a80-a82);
+  a05=(a05+a80);
+  a80=(a40*a06);
+  a82=(a42*a80);
+  a83=(a45*a82);
+  a84=(a41*a80);
+  a85=(a38*a84);
+  a83=(a83-a85);
+  a05=(a05+a83);
+  a83=(a46*a06);
+  a85=(a48*a83);
+  a86=(a51*a85);
+  a87=(a47*a83);
+  a88=(a44*a87);
+  a86=(a86-a88);
+  a05=(a05+a86);
+  a86=(a52*a06);
+  a88=(a54*a86);
+  a89=(a57*a88);
+  a90=(a53*a86);
+  a91=(a50*a90);
+  a89=(a89-a91);
+  a05=(a05+a89);
+  a06=(a58*a06);
+  a89=(a59*a06);
+  a91=(a62*a89);
+  a92=(a15*a06);
+  a93=(a56*a92);
+  a91=(a91-a93);
+  a05=(a05+a91);
+  a91=(a01*a05);
+  if (res[1]!=0) res[1][0]=a91;
+  a93=(a65*a04);
+  a94=(a64*a00);
+  a93=(a93-a94);
+  a94=(a67*a19);
+  a95=(a66*a75);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a68*a76);
+  a95=(a25*a78);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a69*a79);
+  a95=(a31*a81);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a70*a82);
+  a95=(a37*a84);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a71*a85);
+  a95=(a43*a87);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a72*a88);
+  a95=(a49*a90);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a94=(a73*a89);
+  a95=(a55*a92);
+  a94=(a94-a95);
+  a93=(a93+a94);
+  a93=(a63*a93);
+  a93=(-a93);
+  if (res[1]!=0) res[1][1]=a93;
+  a05=(a60*a05);
+  if (res[1]!=0) res[1][2]=a05;
+  if (res[1]!=0) res[1][3]=a91;
+  if (res[1]!=0) res[1][4]=a93;
+  if (res[1]!=0) res[1][5]=a05;
+  a05=(a11*a08);
+  a93=(a61*a09);
+  a09=(a09*a61);
+  a91=(2.*a61);
+  a61=(a61*a91);
+  a10=(a10*a61);
+  a09=(a09+a10);
+  a93=(a93+a09);
+  a07=(a07*a93);
+  a05=(a05+a07);
+  a08=(a08*a11);
+  a14=(a14*a61);
   a12=(a12*a14);
-  a07=(a07+a12);
-  a03=(a03*a07);
+  a08=(a08+a12);
+  a05=(a05+a08);
+  a03=(a03*a05);
   a17=(a17*a03);
+  a00=(a13*a00);
+  a17=(a17-a00);
   a20=(a20*a17);
+  a13=(a13*a04);
   a16=(a16*a03);
-  a02=(a02*a16);
+  a13=(a13+a16);
+  a02=(a02*a13);
   a20=(a20-a02);
-  a22=(a22*a07);
+  a22=(a22*a05);
   a24=(a24*a22);
+  a75=(a18*a75);
+  a24=(a24-a75);
   a27=(a27*a24);
+  a18=(a18*a19);
   a23=(a23*a22);
-  a21=(a21*a23);
+  a18=(a18+a23);
+  a21=(a21*a18);
   a27=(a27-a21);
   a20=(a20+a27);
-  a28=(a28*a07);
+  a28=(a28*a05);
   a30=(a30*a28);
+  a78=(a74*a78);
+  a30=(a30-a78);
   a33=(a33*a30);
+  a74=(a74*a76);
   a29=(a29*a28);
-  a26=(a26*a29);
+  a74=(a74+a29);
+  a26=(a26*a74);
   a33=(a33-a26);
   a20=(a20+a33);
-  a34=(a34*a07);
+  a34=(a34*a05);
   a36=(a36*a34);
+  a81=(a77*a81);
+  a36=(a36-a81);
   a39=(a39*a36);
+  a77=(a77*a79);
   a35=(a35*a34);
-  a32=(a32*a35);
+  a77=(a77+a35);
+  a32=(a32*a77);
   a39=(a39-a32);
   a20=(a20+a39);
-  a40=(a40*a07);
+  a40=(a40*a05);
   a42=(a42*a40);
+  a84=(a80*a84);
+  a42=(a42-a84);
   a45=(a45*a42);
+  a80=(a80*a82);
   a41=(a41*a40);
-  a38=(a38*a41);
+  a80=(a80+a41);
+  a38=(a38*a80);
   a45=(a45-a38);
   a20=(a20+a45);
-  a46=(a46*a07);
+  a46=(a46*a05);
   a48=(a48*a46);
+  a87=(a83*a87);
+  a48=(a48-a87);
   a51=(a51*a48);
+  a83=(a83*a85);
   a47=(a47*a46);
-  a44=(a44*a47);
+  a83=(a83+a47);
+  a44=(a44*a83);
   a51=(a51-a44);
   a20=(a20+a51);
-  a52=(a52*a07);
+  a52=(a52*a05);
   a54=(a54*a52);
+  a90=(a86*a90);
+  a54=(a54-a90);
   a57=(a57*a54);
+  a86=(a86*a88);
   a53=(a53*a52);
-  a50=(a50*a53);
+  a86=(a86+a53);
+  a50=(a50*a86);
   a57=(a57-a50);
   a20=(a20+a57);
-  a58=(a58*a07);
+  a58=(a58*a05);
   a59=(a59*a58);
+  a92=(a06*a92);
+  a59=(a59-a92);
   a62=(a62*a59);
+  a06=(a06*a89);
   a15=(a15*a58);
-  a56=(a56*a15);
+  a06=(a06+a15);
+  a56=(a56*a06);
   a62=(a62-a56);
   a20=(a20+a62);
   a01=(a01*a20);
-  if (res[1]!=0) res[1][0]=a01;
+  if (res[2]!=0) res[2][0]=a01;
   a65=(a65*a17);
-  a64=(a64*a16);
+  a64=(a64*a13);
   a65=(a65-a64);
   a67=(a67*a24);
-  a66=(a66*a23);
+  a66=(a66*a18);
   a67=(a67-a66);
   a65=(a65+a67);
   a68=(a68*a30);
-  a25=(a25*a29);
+  a25=(a25*a74);
   a68=(a68-a25);
   a65=(a65+a68);
   a69=(a69*a36);
-  a31=(a31*a35);
+  a31=(a31*a77);
   a69=(a69-a31);
   a65=(a65+a69);
   a70=(a70*a42);
-  a37=(a37*a41);
+  a37=(a37*a80);
   a70=(a70-a37);
   a65=(a65+a70);
   a71=(a71*a48);
-  a43=(a43*a47);
+  a43=(a43*a83);
   a71=(a71-a43);
   a65=(a65+a71);
   a72=(a72*a54);
-  a49=(a49*a53);
+  a49=(a49*a86);
   a72=(a72-a49);
   a65=(a65+a72);
   a73=(a73*a59);
-  a55=(a55*a15);
+  a55=(a55*a06);
   a73=(a73-a55);
   a65=(a65+a73);
   a63=(a63*a65);
   a63=(-a63);
-  if (res[1]!=0) res[1][1]=a63;
+  if (res[2]!=0) res[2][1]=a63;
   a60=(a60*a20);
-  if (res[1]!=0) res[1][2]=a60;
-  if (res[1]!=0) res[1][3]=a01;
-  if (res[1]!=0) res[1][4]=a63;
-  if (res[1]!=0) res[1][5]=a60;
+  if (res[2]!=0) res[2][2]=a60;
+  if (res[2]!=0) res[2][3]=a01;
+  if (res[2]!=0) res[2][4]=a63;
+  if (res[2]!=0) res[2][5]=a60;
   return 0;
 }
 
@@ -1589,7 +2135,7 @@ CASADI_SYMBOL_EXPORT void sim_path_soak_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int sim_path_soak_n_in(void) { return 1;}
 
-CASADI_SYMBOL_EXPORT casadi_int sim_path_soak_n_out(void) { return 2;}
+CASADI_SYMBOL_EXPORT casadi_int sim_path_soak_n_out(void) { return 3;}
 
 CASADI_SYMBOL_EXPORT casadi_real sim_path_soak_default_in(casadi_int i) {
   switch (i) {
@@ -1608,6 +2154,7 @@ CASADI_SYMBOL_EXPORT const char* sim_path_soak_name_out(casadi_int i) {
   switch (i) {
     case 0: return "r_p";
     case 1: return "dr_p";
+    case 2: return "ddr_p";
     default: return 0;
   }
 }
@@ -1623,13 +2170,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* sim_path_soak_sparsity_out(casadi_int i) 
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s1;
+    case 2: return casadi_s1;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT int sim_path_soak_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
-  if (sz_res) *sz_res = 2;
+  if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -1637,7 +2185,7 @@ CASADI_SYMBOL_EXPORT int sim_path_soak_work(casadi_int *sz_arg, casadi_int* sz_r
 
 CASADI_SYMBOL_EXPORT int sim_path_soak_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -36,7 +36,7 @@ const casadi_int* sim_path_ok_straight_sparsity_out(casadi_int i);
 int sim_path_ok_straight_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int sim_path_ok_straight_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define sim_path_ok_straight_SZ_ARG 1
-#define sim_path_ok_straight_SZ_RES 2
+#define sim_path_ok_straight_SZ_RES 3
 #define sim_path_ok_straight_SZ_IW 0
 #define sim_path_ok_straight_SZ_W 0
 int sim_path_ok_spin(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -54,7 +54,7 @@ const casadi_int* sim_path_ok_spin_sparsity_out(casadi_int i);
 int sim_path_ok_spin_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int sim_path_ok_spin_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define sim_path_ok_spin_SZ_ARG 1
-#define sim_path_ok_spin_SZ_RES 2
+#define sim_path_ok_spin_SZ_RES 3
 #define sim_path_ok_spin_SZ_IW 0
 #define sim_path_ok_spin_SZ_W 0
 int sim_path_adjust(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -72,7 +72,7 @@ const casadi_int* sim_path_adjust_sparsity_out(casadi_int i);
 int sim_path_adjust_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int sim_path_adjust_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define sim_path_adjust_SZ_ARG 1
-#define sim_path_adjust_SZ_RES 2
+#define sim_path_adjust_SZ_RES 3
 #define sim_path_adjust_SZ_IW 0
 #define sim_path_adjust_SZ_W 0
 int sim_path_adjust_rho0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -90,7 +90,7 @@ const casadi_int* sim_path_adjust_rho0_sparsity_out(casadi_int i);
 int sim_path_adjust_rho0_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int sim_path_adjust_rho0_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define sim_path_adjust_rho0_SZ_ARG 1
-#define sim_path_adjust_rho0_SZ_RES 2
+#define sim_path_adjust_rho0_SZ_RES 3
 #define sim_path_adjust_rho0_SZ_IW 0
 #define sim_path_adjust_rho0_SZ_W 0
 int sim_path_hexagon(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -108,7 +108,7 @@ const casadi_int* sim_path_hexagon_sparsity_out(casadi_int i);
 int sim_path_hexagon_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int sim_path_hexagon_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define sim_path_hexagon_SZ_ARG 1
-#define sim_path_hexagon_SZ_RES 2
+#define sim_path_hexagon_SZ_RES 3
 #define sim_path_hexagon_SZ_IW 0
 #define sim_path_hexagon_SZ_W 0
 int sim_path_soak(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -126,7 +126,7 @@ const casadi_int* sim_path_soak_sparsity_out(casadi_int i);
 int sim_path_soak_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int sim_path_soak_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define sim_path_soak_SZ_ARG 1
-#define sim_path_soak_SZ_RES 2
+#define sim_path_soak_SZ_RES 3
 #define sim_path_soak_SZ_IW 0
 #define sim_path_soak_SZ_W 0
 void sim_paths_casadi_version(int* major, int* minor, int* patch);

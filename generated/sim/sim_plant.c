@@ -35,6 +35,7 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
@@ -43,6 +44,8 @@ extern "C" {
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s5 CASADI_PREFIX(s5)
+#define casadi_s6 CASADI_PREFIX(s6)
+#define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -95,6 +98,8 @@ static const casadi_int casadi_s2[3] = {64, 1, 1};
 static const casadi_int casadi_s3[3] = {3, 1, 1};
 static const casadi_int casadi_s4[3] = {2, 1, 1};
 static const casadi_int casadi_s5[3] = {6, 1, 1};
+static const casadi_int casadi_s6[3] = {1, 1, 1};
+static const casadi_int casadi_s7[3] = {68, 1, 1};
 
 /* sim_plant_step:(q[17],v[14],u[14],w[64])->(q_next[17],v_next[14]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -2633,6 +2638,252 @@ CASADI_SYMBOL_EXPORT int sim_measure_work(casadi_int *sz_arg, casadi_int* sz_res
 CASADI_SYMBOL_EXPORT int sim_measure_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* sim_log_row:(t,q[17],s[6],omega[14],r[6],r_p[6],sl[2],active[14],fault)->(row[68]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  a00=arg[0]? arg[0][0] : 0;
+  if (res[0]!=0) res[0][0]=a00;
+  a00=arg[1]? arg[1][0] : 0;
+  if (res[0]!=0) res[0][1]=a00;
+  a00=arg[1]? arg[1][1] : 0;
+  if (res[0]!=0) res[0][2]=a00;
+  a00=arg[1]? arg[1][2] : 0;
+  if (res[0]!=0) res[0][3]=a00;
+  a00=arg[1]? arg[1][3] : 0;
+  if (res[0]!=0) res[0][4]=a00;
+  a00=arg[1]? arg[1][4] : 0;
+  if (res[0]!=0) res[0][5]=a00;
+  a00=arg[1]? arg[1][5] : 0;
+  if (res[0]!=0) res[0][6]=a00;
+  a00=arg[1]? arg[1][6] : 0;
+  if (res[0]!=0) res[0][7]=a00;
+  a00=arg[1]? arg[1][7] : 0;
+  if (res[0]!=0) res[0][8]=a00;
+  a00=arg[1]? arg[1][8] : 0;
+  if (res[0]!=0) res[0][9]=a00;
+  a00=arg[1]? arg[1][9] : 0;
+  if (res[0]!=0) res[0][10]=a00;
+  a00=arg[1]? arg[1][10] : 0;
+  if (res[0]!=0) res[0][11]=a00;
+  a00=arg[1]? arg[1][11] : 0;
+  if (res[0]!=0) res[0][12]=a00;
+  a00=arg[1]? arg[1][12] : 0;
+  if (res[0]!=0) res[0][13]=a00;
+  a00=arg[1]? arg[1][13] : 0;
+  if (res[0]!=0) res[0][14]=a00;
+  a00=arg[1]? arg[1][14] : 0;
+  if (res[0]!=0) res[0][15]=a00;
+  a00=arg[1]? arg[1][15] : 0;
+  if (res[0]!=0) res[0][16]=a00;
+  a00=arg[1]? arg[1][16] : 0;
+  if (res[0]!=0) res[0][17]=a00;
+  a00=arg[2]? arg[2][0] : 0;
+  if (res[0]!=0) res[0][18]=a00;
+  a00=arg[2]? arg[2][1] : 0;
+  if (res[0]!=0) res[0][19]=a00;
+  a00=arg[2]? arg[2][2] : 0;
+  if (res[0]!=0) res[0][20]=a00;
+  a00=arg[2]? arg[2][3] : 0;
+  if (res[0]!=0) res[0][21]=a00;
+  a00=arg[2]? arg[2][4] : 0;
+  if (res[0]!=0) res[0][22]=a00;
+  a00=arg[2]? arg[2][5] : 0;
+  if (res[0]!=0) res[0][23]=a00;
+  a00=arg[3]? arg[3][0] : 0;
+  if (res[0]!=0) res[0][24]=a00;
+  a00=arg[3]? arg[3][1] : 0;
+  if (res[0]!=0) res[0][25]=a00;
+  a00=arg[3]? arg[3][2] : 0;
+  if (res[0]!=0) res[0][26]=a00;
+  a00=arg[3]? arg[3][3] : 0;
+  if (res[0]!=0) res[0][27]=a00;
+  a00=arg[3]? arg[3][4] : 0;
+  if (res[0]!=0) res[0][28]=a00;
+  a00=arg[3]? arg[3][5] : 0;
+  if (res[0]!=0) res[0][29]=a00;
+  a00=arg[3]? arg[3][6] : 0;
+  if (res[0]!=0) res[0][30]=a00;
+  a00=arg[3]? arg[3][7] : 0;
+  if (res[0]!=0) res[0][31]=a00;
+  a00=arg[3]? arg[3][8] : 0;
+  if (res[0]!=0) res[0][32]=a00;
+  a00=arg[3]? arg[3][9] : 0;
+  if (res[0]!=0) res[0][33]=a00;
+  a00=arg[3]? arg[3][10] : 0;
+  if (res[0]!=0) res[0][34]=a00;
+  a00=arg[3]? arg[3][11] : 0;
+  if (res[0]!=0) res[0][35]=a00;
+  a00=arg[3]? arg[3][12] : 0;
+  if (res[0]!=0) res[0][36]=a00;
+  a00=arg[3]? arg[3][13] : 0;
+  if (res[0]!=0) res[0][37]=a00;
+  a00=arg[4]? arg[4][0] : 0;
+  if (res[0]!=0) res[0][38]=a00;
+  a01=arg[4]? arg[4][1] : 0;
+  if (res[0]!=0) res[0][39]=a01;
+  a02=arg[4]? arg[4][2] : 0;
+  if (res[0]!=0) res[0][40]=a02;
+  a03=arg[4]? arg[4][3] : 0;
+  if (res[0]!=0) res[0][41]=a03;
+  a04=arg[4]? arg[4][4] : 0;
+  if (res[0]!=0) res[0][42]=a04;
+  a05=arg[4]? arg[4][5] : 0;
+  if (res[0]!=0) res[0][43]=a05;
+  a06=arg[5]? arg[5][0] : 0;
+  if (res[0]!=0) res[0][44]=a06;
+  a07=arg[5]? arg[5][1] : 0;
+  if (res[0]!=0) res[0][45]=a07;
+  a08=arg[5]? arg[5][2] : 0;
+  if (res[0]!=0) res[0][46]=a08;
+  a09=arg[5]? arg[5][3] : 0;
+  if (res[0]!=0) res[0][47]=a09;
+  a10=arg[5]? arg[5][4] : 0;
+  if (res[0]!=0) res[0][48]=a10;
+  a11=arg[5]? arg[5][5] : 0;
+  if (res[0]!=0) res[0][49]=a11;
+  a06=(a06-a00);
+  a06=casadi_sq(a06);
+  a07=(a07-a01);
+  a07=casadi_sq(a07);
+  a06=(a06+a07);
+  a08=(a08-a02);
+  a08=casadi_sq(a08);
+  a06=(a06+a08);
+  a09=(a09-a03);
+  a09=casadi_sq(a09);
+  a06=(a06+a09);
+  a10=(a10-a04);
+  a10=casadi_sq(a10);
+  a06=(a06+a10);
+  a11=(a11-a05);
+  a11=casadi_sq(a11);
+  a06=(a06+a11);
+  a06=sqrt(a06);
+  if (res[0]!=0) res[0][50]=a06;
+  a06=arg[6]? arg[6][0] : 0;
+  if (res[0]!=0) res[0][51]=a06;
+  a06=arg[6]? arg[6][1] : 0;
+  if (res[0]!=0) res[0][52]=a06;
+  a06=arg[7]? arg[7][0] : 0;
+  if (res[0]!=0) res[0][53]=a06;
+  a06=arg[7]? arg[7][1] : 0;
+  if (res[0]!=0) res[0][54]=a06;
+  a06=arg[7]? arg[7][2] : 0;
+  if (res[0]!=0) res[0][55]=a06;
+  a06=arg[7]? arg[7][3] : 0;
+  if (res[0]!=0) res[0][56]=a06;
+  a06=arg[7]? arg[7][4] : 0;
+  if (res[0]!=0) res[0][57]=a06;
+  a06=arg[7]? arg[7][5] : 0;
+  if (res[0]!=0) res[0][58]=a06;
+  a06=arg[7]? arg[7][6] : 0;
+  if (res[0]!=0) res[0][59]=a06;
+  a06=arg[7]? arg[7][7] : 0;
+  if (res[0]!=0) res[0][60]=a06;
+  a06=arg[7]? arg[7][8] : 0;
+  if (res[0]!=0) res[0][61]=a06;
+  a06=arg[7]? arg[7][9] : 0;
+  if (res[0]!=0) res[0][62]=a06;
+  a06=arg[7]? arg[7][10] : 0;
+  if (res[0]!=0) res[0][63]=a06;
+  a06=arg[7]? arg[7][11] : 0;
+  if (res[0]!=0) res[0][64]=a06;
+  a06=arg[7]? arg[7][12] : 0;
+  if (res[0]!=0) res[0][65]=a06;
+  a06=arg[7]? arg[7][13] : 0;
+  if (res[0]!=0) res[0][66]=a06;
+  a06=arg[8]? arg[8][0] : 0;
+  if (res[0]!=0) res[0][67]=a06;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int sim_log_row(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f3(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int sim_log_row_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void sim_log_row_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void sim_log_row_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void sim_log_row_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int sim_log_row_n_in(void) { return 9;}
+
+CASADI_SYMBOL_EXPORT casadi_int sim_log_row_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real sim_log_row_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* sim_log_row_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "t";
+    case 1: return "q";
+    case 2: return "s";
+    case 3: return "omega";
+    case 4: return "r";
+    case 5: return "r_p";
+    case 6: return "sl";
+    case 7: return "active";
+    case 8: return "fault";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* sim_log_row_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "row";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* sim_log_row_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s6;
+    case 1: return casadi_s0;
+    case 2: return casadi_s5;
+    case 3: return casadi_s1;
+    case 4: return casadi_s5;
+    case 5: return casadi_s5;
+    case 6: return casadi_s4;
+    case 7: return casadi_s1;
+    case 8: return casadi_s6;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* sim_log_row_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s7;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int sim_log_row_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 9;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int sim_log_row_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 9*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

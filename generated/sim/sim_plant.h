@@ -75,6 +75,24 @@ int sim_measure_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
 #define sim_measure_SZ_RES 2
 #define sim_measure_SZ_IW 0
 #define sim_measure_SZ_W 0
+int sim_log_row(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int sim_log_row_checkout(void);
+void sim_log_row_release(int mem);
+void sim_log_row_incref(void);
+void sim_log_row_decref(void);
+casadi_int sim_log_row_n_in(void);
+casadi_int sim_log_row_n_out(void);
+casadi_real sim_log_row_default_in(casadi_int i);
+const char* sim_log_row_name_in(casadi_int i);
+const char* sim_log_row_name_out(casadi_int i);
+const casadi_int* sim_log_row_sparsity_in(casadi_int i);
+const casadi_int* sim_log_row_sparsity_out(casadi_int i);
+int sim_log_row_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int sim_log_row_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define sim_log_row_SZ_ARG 9
+#define sim_log_row_SZ_RES 1
+#define sim_log_row_SZ_IW 0
+#define sim_log_row_SZ_W 0
 void sim_plant_casadi_version(int* major, int* minor, int* patch);
 int sim_plant_casadi_int_size(void);
 int sim_plant_casadi_real_size(void);

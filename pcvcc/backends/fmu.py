@@ -42,7 +42,7 @@ from pcvcc.tasks.log import RunLog, log_row
 from pcvcc.tasks.plant import Plant
 
 ON_FAULT = {"continue": 0, "end": 1}
-OUTPUT_HOLD = {"instant": 0, "step": 1}
+OUTPUT_HOLD = {"instant": 0, "step": 1, "point": 2}
 
 
 def prepare_fmu(setup: TaskSetup, *, generated_root: Path | None = None, fmu_path: Path | None = None,

@@ -18,6 +18,7 @@ from typing import Callable
 import numpy as np
 
 from pcvcc.backends.setup import TaskSetup, hold_periods
+from pcvcc.controller.ports import step_call
 from pcvcc.physics.worlds import make_world
 from pcvcc.tasks.log import RunLog, log_row
 from pcvcc.tasks.plant import Plant
@@ -46,9 +47,10 @@ def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int 
         t = n * hold * h
         q_meas, seq = world.read()
         q = world.q
-        r_p, dr_p = (np.asarray(v).ravel() for v in setup.path(t))
-        omega, s_next, mem, fault, _, active, _, _ = (
-            np.asarray(v).ravel() for v in setup.step(t, q_meas, s, r_p, dr_p, setup.params, seq, hold, mem))
+        r_p, dr_p, ddr_p = (np.asarray(v).ravel() for v in setup.path(t))
+        out = step_call(setup.step, t=t, q=q_meas, seq=seq, r_p=r_p, dr_p=dr_p, ddr_p=ddr_p, p=setup.params,
+                        hold=hold, s=s, mem=mem)
+        omega, s_next, mem, fault, active = (out[k] for k in ("omega", "s_next", "mem_next", "fault", "active"))
         r, s_l = world.truth(plant)
         rows.append(log_row(t, q, s, omega, r, r_p, s_l, active, fault))
         if n < n_comm:

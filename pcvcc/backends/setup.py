@@ -10,7 +10,8 @@ import numpy as np
 
 from pcvcc.config.schema import IDEAL, MUJOCO, Config, PlantSpec, Task
 from pcvcc.controller.memory import memory_layout
-from pcvcc.controller.params import task_parameters
+from pcvcc.controller.param_check import refused_entries
+from pcvcc.controller.params import ParamLayout, param_ranges, task_parameters
 from pcvcc.controller.step import config_step
 from pcvcc.errors import ConfigError
 from pcvcc.tasks.paths import path_function
@@ -83,10 +84,33 @@ def setup_task(config: Config, task_name: str, *, scheme: str = "pcvcc", rate_hz
     model = robot_for(config)
     q0 = initial_configuration(config, task.initial)
     r0 = np.asarray(model.r(q0)).ravel()
-    return TaskSetup(config=config, task=task, scheme=scheme, plant=spec, q0=q0, r0=r0,
-                     params=task_parameters(config, task, scheme=scheme, settings=spec.controller),
+    params = task_parameters(config, task, scheme=scheme, settings=spec.controller)
+    check_parameters(config, params, f"task {task_name!r} on plant {plant!r}")
+    return TaskSetup(config=config, task=task, scheme=scheme, plant=spec, q0=q0, r0=r0, params=params,
                      path=path_function(task.path, task.duration, r0),
                      step=config_step(config, model, task.solver))
+
+
+def check_parameters(config: Config, params: np.ndarray, what: str) -> None:
+    """Refuse a parameter vector the generated check refuses (the step assumes them valid), naming
+    each refused entry and its range.
+
+    Raises:
+        ConfigError: one line per refused field.
+    """
+    bad = refused_entries(config, params)
+    if not bad:
+        return
+    layout = ParamLayout.for_arms(config.m)
+    ranges = param_ranges(config.max_delay_periods)
+    lines = []
+    for f in layout.fields:
+        idx = [i - f.offset for i in bad if f.offset <= i < f.offset + f.size]
+        if idx:
+            entries = "" if f.size == 1 else f" entries {', '.join(str(i + 1) for i in idx)}"
+            values = ", ".join(f"{params[f.offset + i]:.6g}" for i in idx)
+            lines.append(f"{f.name}{entries} = {values} (allowed: {ranges[f.name].words()})")
+    raise ConfigError(f"{what}: the controller parameters are refused: " + "; ".join(lines), value=bad)
 
 
 def hold_periods(hold: int | None) -> int:

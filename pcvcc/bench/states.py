@@ -5,9 +5,10 @@ what a controller sees: the previous period's problem). They come from one Pytho
 of the task (`run_python`), whose wall time is also a whole-task measurement. A full bench uses
 every instant of the task; a quick one a seeded window of consecutive instants.
 
-The step's inputs at each state are the run's: t, q, s, r_p, dr_p, p from the log and the path
-(the ideal plant: the measurement is the true q), the sensor's sequence counter seq = k + 1 (a
-fresh measurement every period, as run_python feeds it), hold = 1, and the step's memory mem,
+The step's inputs at each state are the run's: t, q, s, r_p, dr_p, ddr_p, p from the log and the
+path (the ideal plant: the measurement is the true q), the sensor's sequence counter seq = k + 1
+(a fresh measurement every period, as run_python feeds it), age -1 (the configured delay),
+hold = 1, and the step's memory mem,
 which the log does not keep: it is replayed by running the step over the rows in order, each
 row's mem_next the next row's mem. The step's omega there must then be the logged one, which is
 checked.
@@ -122,7 +123,8 @@ def _evaluate(step, inputs: list[np.ndarray]) -> dict[str, np.ndarray]:
 
 def _replayed_inputs(step, core: dict, n_rows: int, initial_memory) -> dict:
     """seq, hold and mem along the whole run (see the module docstring)."""
-    extra = dict(seq=np.arange(1, n_rows + 1, dtype=float)[:, None], hold=np.ones((n_rows, 1)))
+    extra = dict(seq=np.arange(1, n_rows + 1, dtype=float)[:, None], hold=np.ones((n_rows, 1)),
+                 age=-np.ones((n_rows, 1)), ddr_p=core["ddr_p"])
     mem = np.empty((n_rows, initial_memory.size))
     mem[0] = initial_memory
     rows = _in_order(step, dict(core, mem=mem, **extra))
@@ -153,10 +155,10 @@ def sample_states(config: Config, *, window: int | None = None, seed: int = 6) -
         start = int(np.random.default_rng(seed).integers(0, n_rows - window + 1))
         rows = np.arange(start, start + window)
     t_all = log.col("t")
-    r_p_all, dr_p_all = (np.asarray(v).T for v in setup.path.map(n_rows)(t_all[None, :]))
+    r_p_all, dr_p_all, ddr_p_all = (np.asarray(v).T for v in setup.path.map(n_rows)(t_all[None, :]))
     q_cols = [log.columns.index(c) for c in log.columns[1:6 + 2 * config.m]]
     q_all = log.data[:, q_cols]
-    core = dict(t=t_all[:, None], q=q_all, s=log.block("s"), r_p=r_p_all, dr_p=dr_p_all,
+    core = dict(t=t_all[:, None], q=q_all, s=log.block("s"), r_p=r_p_all, dr_p=dr_p_all, ddr_p=ddr_p_all,
                 p=np.broadcast_to(setup.params, (n_rows, len(setup.params))))
     extra = _replayed_inputs(setup.step, core, n_rows, setup.initial_memory())
     states = BenchStates(setup=setup, log=log, python_wall_s=wall, rows=rows, t=t_all[rows], q=q_all[rows],

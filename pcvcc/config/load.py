@@ -30,7 +30,9 @@ from pcvcc.model.urdf import ArmInfo, inspect_arm
 
 _TOP_LEVEL = {"name", "platform", "arms", "bounds", "codegen", "controller", "faults", "gains", "initial", "monitors",
               "plants", "prerun", "tasks"}
-_CONTROLLER_SETTINGS = {"delay_periods", "lag_s", "gain_pose", "gain_wheels", "gain_joints"}
+_CONTROLLER_SETTINGS = {"delay_periods", "lag_s", "encoder_rad", "joint_noise_rad", "pose_noise", "base_pose", "slip",
+                        "servo_droop", "speed_accuracy", "latency_margin_periods", "lag_margin", "gain_pose",
+                        "gain_wheels", "gain_joints"}
 _PLANT = {"description", "delay_periods", "lag_s", "velocity_limit", "encoder_rad", "joint_noise_rad", "pose_noise",
           "slip", "base_pose", "seed", "controller", "kind", "mujoco"}
 # a MuJoCo plant's physics, and the length of each of its vectors
@@ -252,16 +254,19 @@ def _read_gain(rd: FieldReader, table: dict, key: str, where: str, default: floa
     return gain
 
 
-def _told_lag(rd: FieldReader, table: dict, where: str, n_omega: int, base: tuple[float, ...]) -> tuple[float, ...]:
-    """The servo lags the law is told: a scalar for every channel, 2 + 2m entries, or
-    { wheels = s, joints = s } (one for both wheels, one for every joint: what `pcvcc identify`
-    writes, so that a config extending this one with an arm of another m still loads)."""
-    value = table.get("lag_s")
+def _told_lag(rd: FieldReader, table: dict, where: str, n_omega: int, base: tuple[float, ...],
+              key: str = "lag_s") -> tuple[float, ...]:
+    """A per-servo value the law is told (the servo lags [s], their droop [rad/s]): a scalar for
+    every channel, 2 + 2m entries, or { wheels = x, joints = x } (one for both wheels, one for
+    every joint: what `pcvcc identify` writes, so that a config extending this one with an arm of
+    another m still loads)."""
+    value = table.get(key)
     if not isinstance(value, dict):
-        return _per_channel(rd, table, "lag_s", where, n_omega, base, nonneg=True)
-    rd.unknown(value, f"{where}.lag_s", {"wheels", "joints"})
-    wheels = rd.number(value, "wheels", f"{where}.lag_s", nonneg=True)
-    joints = rd.number(value, "joints", f"{where}.lag_s", nonneg=True)
+        return _per_channel(rd, table, key, where, n_omega, base if base else MISSING, nonneg=True) \
+            if (key in table or base) else ()
+    rd.unknown(value, f"{where}.{key}", {"wheels", "joints"})
+    wheels = rd.number(value, "wheels", f"{where}.{key}", nonneg=True)
+    joints = rd.number(value, "joints", f"{where}.{key}", nonneg=True)
     return (wheels,) * 2 + (joints,) * (n_omega - 2)
 
 
@@ -273,10 +278,35 @@ def _read_controller(rd: FieldReader, table: dict, where: str, n_omega: int, max
     if delay > max_delay:
         rd.fail(f"{where}.delay_periods", f"is {delay}, but the step is generated for at most "
                                           f"controller.max_delay_periods = {max_delay}")
+    noise = rd.vector(table, "pose_noise", where, default=base.pose_noise)
+    if noise and (len(noise) != 3 or min(noise) < 0):
+        rd.fail(f"{where}.pose_noise", f"needs 3 entries >= 0 (x_sp, y_sp [m], mu [rad]), got {list(noise)}")
+    slip = rd.number(table, "slip", where, default=base.slip, nonneg=True)
+    if slip >= 1:
+        rd.fail(f"{where}.slip", f"must be < 1 (a share of the wheel rates), got {slip!r}")
+    base_pose = rd.string(table, "base_pose", where, default=base.base_pose, choices=BASE_POSE_SOURCES)
+    if base_pose == "odometry" and noise and any(v > 0 for v in noise):
+        rd.fail(f"{where}.pose_noise", "is a localiser's noise, but base_pose = \"odometry\" reads the pose from "
+                                       "the wheels: give one or the other")
     return ControllerSettings(
         delay_periods=delay,
         lag_s=_told_lag(rd, table, where, n_omega, base.lag_s),
+        encoder_rad=rd.number(table, "encoder_rad", where, default=base.encoder_rad, nonneg=True),
+        joint_noise_rad=rd.number(table, "joint_noise_rad", where, default=base.joint_noise_rad, nonneg=True),
+        pose_noise=tuple(noise) if len(noise) == 3 else base.pose_noise, base_pose=base_pose, slip=slip,
+        servo_droop=_told_lag(rd, table, where, n_omega, base.servo_droop, key="servo_droop"),
+        speed_accuracy=rd.number(table, "speed_accuracy", where, default=base.speed_accuracy, positive=True),
+        latency_margin_periods=rd.count(table, "latency_margin_periods", where, default=base.latency_margin_periods,
+                                        minimum=0),
+        lag_margin=_at_least_one(rd, table, "lag_margin", where, base.lag_margin),
         **{k: _read_gain(rd, table, k, where, getattr(base, k)) for k in ("gain_pose", "gain_wheels", "gain_joints")})
+
+
+def _at_least_one(rd: FieldReader, table: dict, key: str, where: str, default: float) -> float:
+    value = rd.number(table, key, where, default=default, positive=True)
+    if value == value and value < 1:
+        rd.fail(f"{where}.{key}", f"must be >= 1 (a factor the servos may be slower than told), got {value!r}")
+    return value
 
 
 def _read_mujoco(rd: FieldReader, table: dict, where: str, period: float) -> MujocoSpec:

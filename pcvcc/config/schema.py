@@ -105,16 +105,27 @@ class Task:
 
 @dataclass(frozen=True)
 class ControllerSettings:
-    """What the law is told about the robot it drives: how old a measurement is when it arrives,
-    how its servos lag, and how far to trust each measurement (the step's estimator gains).
+    """What the law is told about the robot it drives, in datasheet units: how old a reading is
+    when it arrives, how its servos lag and sag, how its encoders and localiser err. The
+    estimator's gains are designed from them (pcvcc.controller.kalman); the gain_* keys only
+    override that design.
 
-    The defaults are the paper's law: a fresh, exact measurement every period and servos that
-    follow their command at once.
+    The defaults are the paper's law: a fresh, exact reading every period and servos that follow
+    their command at once.
     """
 
-    delay_periods: int = 0                 # a measurement's age on arrival [periods]
+    delay_periods: int = 0                 # a measurement's age on arrival, when not given with it [periods]
     lag_s: tuple[float, ...] = ()          # each servo's first-order time constant [s] (2 + 2m; () = none)
-    gain_pose: float | None = None         # estimator gain of x_sp, y_sp, mu (1: trust fully; None: the rule)
+    encoder_rad: float = 0.0               # wheel and joint encoder resolution [rad] (0 = exact)
+    joint_noise_rad: float = 0.0           # Gaussian noise on each joint reading [rad]
+    pose_noise: tuple[float, ...] = (0.0, 0.0, 0.0)  # the localiser's noise on x_sp, y_sp [m] and mu [rad]
+    base_pose: str = "true"                # the pose from a localiser ("true") or the wheels' odometry
+    slip: float = 0.0                      # the platform may fall short of its wheel rates by this share [-]
+    servo_droop: tuple[float, ...] = ()    # each servo's largest speed shortfall under load [rad/s] (() = none)
+    speed_accuracy: float = 1e-4           # a servo's speed error, a share of its velocity bound [-]
+    latency_margin_periods: int = 1        # the reading may be this many periods later than told [periods] ...
+    lag_margin: float = 2.0                # ... and the servos this many times slower (the robustness rule's guard)
+    gain_pose: float | None = None         # estimator gain override of x_sp, y_sp, mu (None: designed)
     gain_wheels: float | None = None       # ... of the wheel angles
     gain_joints: float | None = None       # ... of the joint angles
 
@@ -128,6 +139,9 @@ class Monitors:
     oscillation_step: float = 0.3          # a change of a command this large counts [rad/s] ...
     oscillation_window_s: float = 0.05     # ... and this many reversals of such changes ...
     oscillation_reversals: float = 2.0     # ... within this window flag an oscillation [s]
+    innovation_sigmas: float = 6.0         # a reading this many spreads off the estimate, smoothed over ...
+    innovation_window_s: float = 0.05      # ... this window, stops the robot [s]
+    recovery_step: float = 0.1             # after a stop a command changes by at most this per period [rad/s]
 
 
 KINEMATIC = "kinematic"   # the world pcvcc writes itself (pcvcc.tasks.world), in Python and in C

@@ -9,11 +9,16 @@ from __future__ import annotations
 import casadi as ca
 
 
-def ldl(A: ca.SX) -> tuple[list[list[ca.SX]], list[ca.SX]]:
+def ldl(A: ca.SX, floor: ca.SX | None = None) -> tuple[list[list[ca.SX]], list[ca.SX]]:
     """LDL' factorisation of a symmetric positive definite matrix (lower triangle is read).
 
     The column before scaling, U[i][j] = L[i][j] d[j], is kept, so every update term
     L[i][k] d[k] L[j][k] is one product L[i][k] U[j][k] instead of two (exact in meaning).
+
+    With a `floor`, every pivot is raised to at least floor as it is computed (a modified LDL'):
+    the factor is then that of A + E for a diagonal E >= 0, zero when no pivot was below the
+    floor, so that a nearly singular A is solved damped and a sound one exactly, with one
+    factorisation. `pivots_below` tells which case it was.
 
     A reciprocal per pivot (v * (1 / d) instead of v / d, 61 divisions instead of 104 in the
     tracking step) was measured and left out: CasADi's on-the-fly simplification then no longer
@@ -22,16 +27,21 @@ def ldl(A: ca.SX) -> tuple[list[list[ca.SX]], list[ca.SX]]:
     against 5878).
 
     Returns:
-        (L, d): unit lower-triangular factor as nested lists (L[i][j], j < i) and the diagonal d.
+        (L, d): unit lower-triangular factor as nested lists (L[i][j], j < i) and the diagonal d
+        (with a floor: the raised pivots; the raw ones are in d.raw).
     """
     n = A.shape[0]
     L: list[list[ca.SX]] = [[ca.SX(0)] * n for _ in range(n)]
     U: list[list[ca.SX]] = [[ca.SX(0)] * n for _ in range(n)]
     d: list[ca.SX] = [ca.SX(0)] * n
+    raw: list[ca.SX] = [ca.SX(0)] * n
     for j in range(n):
         dj = A[j, j]
         for k in range(j):
             dj = dj - L[j][k] * U[j][k]
+        raw[j] = dj
+        if floor is not None:
+            dj = ca.fmax(dj, floor)
         d[j] = dj
         for i in range(j + 1, n):
             v = A[i, j]
@@ -39,7 +49,21 @@ def ldl(A: ca.SX) -> tuple[list[list[ca.SX]], list[ca.SX]]:
                 v = v - L[i][k] * U[j][k]
             U[i][j] = v
             L[i][j] = v / dj
-    return L, d
+    return L, _Pivots(d, raw)
+
+
+class _Pivots(list):
+    """The pivots an LDL' used, with the raw ones (before a floor raised them) as .raw."""
+
+    def __init__(self, used: list, raw: list):
+        super().__init__(used)
+        self.raw = raw
+
+
+def pivots_below(factor: tuple[list[list[ca.SX]], list[ca.SX]], floor: ca.SX) -> ca.SX:
+    """1 when a raw pivot of a floored factorisation was below `floor`: the matrix is then nearly
+    singular by that measure (a NaN pivot is not counted: the law's finiteness check stops it)."""
+    return any_of([dj < floor for dj in factor[1].raw])
 
 
 def ldl_solve(factor: tuple[list[list[ca.SX]], list[ca.SX]], b: ca.SX) -> ca.SX:
@@ -80,3 +104,44 @@ def gram(K: ca.SX) -> ca.SX:
 def clamp(x: ca.SX, lo: ca.SX, hi: ca.SX) -> ca.SX:
     """Projection onto the box [lo, hi] (the activation P of Eq. 27)."""
     return ca.fmin(ca.fmax(x, lo), hi)
+
+
+def all_of(conditions: list) -> ca.SX:
+    """The logical and of 0/1 flags, as their product (exact; a compiled comparison costs a
+    Cortex-M4F four instructions, a product one)."""
+    out = conditions[0]
+    for c in conditions[1:]:
+        out = out * c
+    return out
+
+
+def any_of(conditions: list) -> ca.SX:
+    """The logical or of 0/1 flags: their sum above 0 (one comparison for all of them)."""
+    return sum(conditions[1:], conditions[0]) > 0 if len(conditions) > 1 else conditions[0]
+
+
+def flag_not(c: ca.SX) -> ca.SX:
+    """1 - c of a 0/1 flag."""
+    return 1 - c
+
+
+def blend(c: ca.SX, a: ca.SX, b: ca.SX) -> ca.SX:
+    """a where the 0/1 flag c is 1, else b, exactly: c a + (1 - c) b, for finite a and b only (a
+    NaN in the branch not taken would still reach the result; use ca.if_else there)."""
+    return c * a + (1 - c) * b
+
+
+_DBL_MAX = 1.7976931348623157e308
+
+
+def finite(x: ca.SX) -> ca.SX:
+    """1 where x is finite, 0 for NaN or +-inf: |x| <= DBL_MAX is false for both (NaN compares
+    false; a float build's DBL_MAX becomes FLT_MAX, codegen/emit.py). A clamp is no check: C's
+    fmin/fmax return the other operand when one is NaN."""
+    return ca.fabs(x) <= _DBL_MAX
+
+
+def within(limit: float, *parts: ca.SX) -> ca.SX:
+    """1 when every entry of every part is finite and within `limit` in magnitude: sum |x| <= limit
+    is false for a NaN, an infinity and a huge entry alike, and a sum of magnitudes cannot cancel."""
+    return sum(ca.sum1(ca.fabs(ca.vec(x))) for x in parts) <= limit

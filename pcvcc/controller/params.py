@@ -1,62 +1,121 @@
-"""The controller's parameter vector: every gain, b, the targets and the bounds, in one layout.
+"""The controller's parameter vector: every gain, b, the targets, the bounds, what the law is told
+about its sensors and servos, and the monitors' thresholds, in one layout, each field with the
+range it must lie in.
 
-The step takes them as one input vector so that tuning needs no regeneration. The layout is
-defined here once; the generated header, the FMU's variables and the Python backend all read it.
+The step takes them as one input vector so that tuning needs no regeneration, and it assumes them
+valid: they are checked when they are set (pcvcc.controller.param_check, generated as
+<name>_check_params), not every period. The layout and the ranges are defined here once; the
+generated header, the FMU's variables (min/max), the check and the Python backend all read them.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from pcvcc.config.schema import Config, ControllerSettings, Task
+from pcvcc.controller.faults import INPUT_LIMIT
+from pcvcc.controller.kalman import estimator_design
 from pcvcc.layout import Layout
-from pcvcc.controller.robust_gain import robust_gain
 from pcvcc.tasks.schemes import SCHEMES
 
-__all__ = ["CONTROLLER_SETTINGS", "COUNTS", "ParamLayout", "controller_values", "entry_labels",
-           "task_parameters"]
+__all__ = ["CONTROLLER_SETTINGS", "COUNTS", "ParamLayout", "Range", "UNBOUNDED_LIMIT", "controller_values",
+           "entry_labels", "task_parameters"]
 
-# name, size ("m" = joints of one arm, "n" = 2 + 2m controlled velocities), unit, description
-_FIELDS: tuple[tuple[str, str, str, str], ...] = (
-    ("zeta", "1", "1/s", "position-error feedback gain of the DNN (Eq. 27)"),
-    ("sigma", "1", "1/s", "convergence coefficient of the auxiliary state s (Eq. 26)"),
-    ("alpha", "1", "1", "criterion weight (Eq. 21); 0 gives the min-norm baseline"),
-    ("rho", "1", "s", "time shift of g(t) = exp(t - rho) (Eq. 14)"),
-    ("lambda1", "1", "1/s", "mount-point convergence gain (Eq. 14)"),
-    ("lambda2", "1", "1/s", "wheel-mode convergence gain (Eq. 15)"),
-    ("lambda3", "1", "1/s", "joint convergence gain (Eqs. 16, 17)"),
-    ("b", "1", "1", "wheel mode: b < 0 keeps the heading, b > 0 turns on the spot (Eq. 15)"),
-    ("x_p", "1", "m", "target x of the left mount point s_l (Eq. 13)"),
-    ("y_p", "1", "m", "target y of the left mount point s_l (Eq. 13)"),
-    ("theta_lp", "m", "rad", "target joint angles of the left arm (Eq. 16)"),
-    ("theta_rp", "m", "rad", "target joint angles of the right arm (Eq. 17)"),
-    ("omega_min", "n", "rad/s", "lower velocity bounds, wheels then joints (Eq. 12)"),
-    ("omega_max", "n", "rad/s", "upper velocity bounds, wheels then joints (Eq. 12)"),
-    ("theta_min", "2m", "rad", "lower joint position limits (URDF), left arm then right arm"),
-    ("theta_max", "2m", "rad", "upper joint position limits (URDF), left arm then right arm"),
-    ("kkt_floor", "1", "m2", "KK' eigenvalue below which K counts as near singular (damped solve)"),
-    ("stale_periods", "1", "1", "periods without a fresh measurement before the robot stops"),
+# A continuous joint has no position limits (theta_min/theta_max = -+inf in the config), but the
+# parameters must be finite and bounded. So p carries them as -+UNBOUNDED_LIMIT: so far out that
+# the step's joint-limit cut (limit - theta) / h never binds (the cut's ends are clamped into the
+# velocity bounds anyway). 1e30, not more: a float build holds it, and its cut stays finite there
+# (1e30 / 1e-3 s = 1e33 < FLT_MAX = 3.4e38).
+UNBOUNDED_LIMIT = 1e30  # [rad]
+# The largest gain, bound or target the check lets through: with the inputs bounded by INPUT_LIMIT
+# (pcvcc.controller.faults), no product in the step can overflow, in float either.
+BIG = 1e9
+
+
+@dataclass(frozen=True)
+class Range:
+    """The values a parameter's entries may take: lo <= x <= hi (strict where `open_lo`/`open_hi`),
+    whole numbers where `count`. Every field's range is finite."""
+
+    lo: float
+    hi: float
+    open_lo: bool = False
+    open_hi: bool = False
+    count: bool = False
+
+    def words(self) -> str:
+        """The range as a message says it: "[0, 1e+09]", "(0, 1]", "0 .. 2 (a whole number)"."""
+        if self.count:
+            return f"{self.lo:g} .. {self.hi:g} (a whole number)"
+        return f"{'(' if self.open_lo else '['}{self.lo:g}, {self.hi:g}{')' if self.open_hi else ']'}"
+
+
+GAIN = Range(0.0, BIG)
+FREE = Range(-BIG, BIG)
+POSITIVE = Range(0.0, BIG, open_lo=True)
+FRACTION = Range(0.0, 1.0, open_lo=True)           # (0, 1]
+BELOW_ONE = Range(0.0, 1.0, open_hi=True)          # [0, 1): a lag factor (the command divides by 1 - w)
+MAX_DELAY = -1.0  # placeholder: ctl_delay's upper end is the config's max_delay_periods
+
+# name, size ("m" = joints of one arm, "n" = 2 + 2m controlled velocities, "nq" = 5 + 2m
+# configuration entries), unit, description, range
+_FIELDS: tuple[tuple[str, str, str, str, Range], ...] = (
+    ("zeta", "1", "1/s", "position-error feedback gain of the DNN (Eq. 27)", GAIN),
+    ("sigma", "1", "1/s", "convergence coefficient of the auxiliary state s (Eq. 26)", GAIN),
+    ("alpha", "1", "1", "criterion weight (Eq. 21); 0 gives the min-norm baseline", GAIN),
+    ("rho", "1", "s", "time shift of g(t) = exp(t - rho) (Eq. 14)", FREE),
+    ("lambda1", "1", "1/s", "mount-point convergence gain (Eq. 14)", GAIN),
+    ("lambda2", "1", "1/s", "wheel-mode convergence gain (Eq. 15)", GAIN),
+    ("lambda3", "1", "1/s", "joint convergence gain (Eqs. 16, 17)", GAIN),
+    ("b", "1", "1", "wheel mode: b < 0 keeps the heading, b > 0 turns on the spot (Eq. 15); not 0", FREE),
+    ("x_p", "1", "m", "target x of the left mount point s_l (Eq. 13)", FREE),
+    ("y_p", "1", "m", "target y of the left mount point s_l (Eq. 13)", FREE),
+    ("theta_lp", "m", "rad", "target joint angles of the left arm (Eq. 16)", FREE),
+    ("theta_rp", "m", "rad", "target joint angles of the right arm (Eq. 17)", FREE),
+    ("omega_min", "n", "rad/s", "lower velocity bounds, wheels then joints (Eq. 12)", Range(-BIG, 0.0)),
+    ("omega_max", "n", "rad/s", "upper velocity bounds, wheels then joints (Eq. 12)", Range(0.0, BIG)),
+    ("theta_min", "2m", "rad", "lower joint position limits (URDF), left arm then right arm; <= theta_max",
+     Range(-UNBOUNDED_LIMIT, UNBOUNDED_LIMIT)),
+    ("theta_max", "2m", "rad", "upper joint position limits (URDF), left arm then right arm",
+     Range(-UNBOUNDED_LIMIT, UNBOUNDED_LIMIT)),
+    ("kkt_floor", "1", "m2", "a pivot of KK''s LDL' below this counts as near singular, and is raised to it (damped)",
+     POSITIVE),
+    ("stale_periods", "1", "1", "periods without a fresh reading before the robot stops", Range(1, BIG, count=True)),
+    ("cycle_s", "1", "s", "the task's cycle: g(t) restarts every cycle_s seconds (0: one cycle, the paper's g)",
+     Range(0.0, BIG)),
     # what the law is told (the controller settings; a plant scenario replaces this block)
-    ("ctl_delay", "1", "1", "a measurement's age on arrival, predicted over [periods] (0 .. max_delay_periods)"),
-    ("gain_pose", "1", "1", "estimator gain of the platform pose x_sp, y_sp, mu (1: trust the sensor fully)"),
-    ("gain_wheels", "1", "1", "estimator gain of the wheel angles (1: trust the encoders fully)"),
-    ("gain_joints", "1", "1", "estimator gain of the joint angles (1: trust the encoders fully)"),
-    ("lag_decay", "n", "1", "exp(-h/tau) of each servo's expected first-order lag tau (0: no lag)"),
-    ("lag_avg", "n", "1", "(tau/h)(1 - exp(-h/tau)): the start velocity's share in a period's average"),
-    ("lag_weight", "n", "1", "the start velocity's weight in the command, u = (omega - w v)/(1 - w)"),
+    ("ctl_delay", "1", "1", "a reading's age on arrival when the step is not told it [periods]",
+     Range(0, MAX_DELAY, count=True)),
+    ("gain_x", "nq", "1", "estimator gain of each entry of q: the steady-state Kalman gain (1: trust the reading fully)",
+     FRACTION),
+    ("gain_b", "n", "1/s", "estimator gain of each servo's rate bias (its sag): its Kalman gain", Range(0.0, 1e6)),
+    ("bias_max", "n", "rad/s", "the largest rate bias the estimator takes: a stalled servo cannot wind it up",
+     Range(0.0, BIG)),
+    ("innov_sigma", "nq", "", "the expected spread of each entry's innovation (reading less prediction) [m, rad]",
+     POSITIVE),
+    ("settle_readings", "1", "1", "readings averaged before the robot first moves", Range(1, BIG, count=True)),
+    ("lag_decay", "n", "1", "exp(-h/tau) of each servo's expected first-order lag tau (0: no lag)", BELOW_ONE),
+    ("lag_avg", "n", "1", "(tau/h)(1 - exp(-h/tau)): the start velocity's share in a period's average", BELOW_ONE),
+    ("lag_lead", "n", "1", "the command's lead on a lagging servo, u = omega + lead (omega - v)", Range(0.0, BIG)),
     # monitors
-    ("track_lost_m", "1", "m", "tracking error above which tracking counts as lost ..."),
-    ("track_lost_periods", "1", "1", "... for this many periods: the robot stops"),
-    ("osc_step", "1", "rad/s", "a command change this large counts for the oscillation monitor"),
-    ("osc_rate", "1", "1", "smoothing of the oscillation score: h / window"),
-    ("osc_threshold", "1", "1", "oscillation score (reversals per period) above which the robot stops"),
+    ("track_lost_m", "1", "m", "tracking error above which tracking counts as lost ...", POSITIVE),
+    ("track_lost_periods", "1", "1", "... for this many periods: the robot stops", Range(1, BIG, count=True)),
+    ("osc_step", "1", "rad/s", "a command change this large counts for the oscillation monitor", POSITIVE),
+    ("osc_rate", "1", "1", "smoothing of the oscillation score: h / window", FRACTION),
+    ("osc_threshold", "1", "1", "oscillation score (reversals per period) above which the robot stops", POSITIVE),
+    ("innov_rate", "1", "1", "smoothing of the innovation score: h / window", FRACTION),
+    ("innov_threshold", "1", "1", "innovation score (squared innovation over its spread) above which the robot stops",
+     POSITIVE),
+    ("ramp_step", "1", "rad/s", "after a stop, each command changes by at most this per period ...", POSITIVE),
+    ("ramp_periods", "1", "1", "... for this many periods", Range(1, BIG, count=True)),
 )
-CONTROLLER_SETTINGS = ("ctl_delay", "lag_weight")  # the first and last field of that block
+CONTROLLER_SETTINGS = ("ctl_delay", "lag_lead")  # the first and last field of that block
 # The fields that are whole numbers of periods (p carries them as doubles, the step compares them
 # with counters): Integer variables of the FMU, each with its smallest allowed value.
-COUNTS = {"stale_periods": 1, "ctl_delay": 0, "track_lost_periods": 1}
+COUNTS = {name: int(rng.lo) for name, _, _, _, rng in _FIELDS if rng.count}
 
 
 def entry_labels(m: int) -> dict[str, tuple[str, ...]]:
@@ -65,8 +124,9 @@ def entry_labels(m: int) -> dict[str, tuple[str, ...]]:
     descriptions of the FMU's variables."""
     joints = tuple(f"joint {i + 1}" for i in range(m))
     both = tuple(f"{arm} arm joint {i + 1}" for arm in ("left", "right") for i in range(m))
-    by_key = {"1": ("",), "m": joints, "2m": both, "n": ("left wheel", "right wheel") + both}
-    return {name: by_key[size] for name, size, _, _ in _FIELDS}
+    wheels = ("left wheel", "right wheel")
+    by_key = {"1": ("",), "m": joints, "2m": both, "n": wheels + both, "nq": ("x_sp", "y_sp", "mu") + wheels + both}
+    return {name: by_key[size] for name, size, _, _, _ in _FIELDS}
 
 
 class ParamLayout(Layout):
@@ -74,28 +134,29 @@ class ParamLayout(Layout):
 
     @classmethod
     def for_arms(cls, m: int) -> "ParamLayout":
-        return cls(Layout.of(_FIELDS, {"1": 1, "m": m, "2m": 2 * m, "n": 2 + 2 * m}).fields)
+        return cls(Layout.of([f[:4] for f in _FIELDS], {"1": 1, "m": m, "2m": 2 * m, "n": 2 + 2 * m,
+                                                        "nq": 5 + 2 * m}).fields)
 
     @property
     def controller_settings(self) -> tuple[int, int]:
-        """(offset, size) of what the law is told (delay, estimator gains, lag): the block a plant
+        """(offset, size) of what the law is told (delay, estimator, lag): the block a plant
         scenario replaces (the generated plant table holds one per plant)."""
         return self.span(*CONTROLLER_SETTINGS)
 
 
-# A continuous joint has no position limits (theta_min/theta_max = -+inf in the config), but the
-# step treats a parameter vector that is not finite as a fault. So p carries them as
-# -+UNBOUNDED_LIMIT: finite, and so far out that the step's joint-limit cut (limit - theta) / h
-# never binds (the cut's ends are clamped into the velocity bounds anyway). 1e30, not more: a
-# float build holds it, and its cut stays finite there (1e30 / 1e-3 s = 1e33 < FLT_MAX = 3.4e38).
-UNBOUNDED_LIMIT = 1e30  # [rad]
+def param_ranges(max_delay: int) -> dict[str, Range]:
+    """Each field's range, ctl_delay's upper end the generated history's length."""
+    out = {}
+    for name, _, _, _, rng in _FIELDS:
+        out[name] = Range(rng.lo, float(max_delay), count=True) if rng.hi == MAX_DELAY else rng
+    return out
 
 
-def controller_values(config: Config, settings: ControllerSettings) -> dict[str, float | np.ndarray]:
-    """The controller-settings block of p for `settings` at the config's period: the delay, the
-    estimator gains ("auto": pcvcc.controller.robust_gain's rule) and the lag model's factors.
+def _lag_factors(lag: np.ndarray, h: float) -> dict[str, np.ndarray]:
+    """The lag model's factors at period h (README, "Commands for lagging servos").
 
-    The command of a lagging servo that starts a period at v is u = (omega - w v)/(1 - w). With
+    The command of a lagging servo that starts a period at v is u = (omega - w v)/(1 - w),
+    = omega + lead (omega - v) with lead = w/(1 - w). With
     w = exp(-h/tau) the servo ends the period at omega; with w = (tau/h)(1 - exp(-h/tau)) its
     average over the period is omega, which tracks best but rings: the servo ends far past omega
     and the next command swings back (an alternating mode at -0.93 per period for tau = 5 h, which
@@ -103,16 +164,23 @@ def controller_values(config: Config, settings: ControllerSettings) -> dict[str,
     for any tau, and most of the average's accuracy stays (ok-straight, 5 ms lag: 2.0e-6 m, against
     1.5e-6 for the average and 2.5e-6 for the end velocity).
     """
-    h = config.period
-    lag = np.asarray(settings.lag_s or (0.0,) * config.n_omega, dtype=float)
-    auto = robust_gain(settings.delay_periods, float(lag.max(initial=0.0)), h)
     decay = np.array([math.exp(-h / tau) if tau > 0 else 0.0 for tau in lag])
     # (tau/h)(1 - exp(-h/tau)) = -(tau/h) expm1(-h/tau), accurate for tau >> h too
     avg = np.array([-(tau / h) * math.expm1(-h / tau) if tau > 0 else 0.0 for tau in lag])
-    gain = lambda g: auto if g is None else g  # noqa: E731
-    return dict(ctl_delay=float(settings.delay_periods), gain_pose=gain(settings.gain_pose),
-                gain_wheels=gain(settings.gain_wheels), gain_joints=gain(settings.gain_joints),
-                lag_decay=decay, lag_avg=avg, lag_weight=(decay + avg) / 2)
+    weight = (decay + avg) / 2
+    return dict(lag_decay=decay, lag_avg=avg, lag_lead=weight / (1 - weight))
+
+
+def controller_values(config: Config, settings: ControllerSettings) -> dict[str, float | np.ndarray]:
+    """The controller-settings block of p for `settings` at the config's period: the delay, the
+    estimator's gains designed from the sensors' specs (pcvcc.controller.kalman) and the lag
+    model's factors."""
+    h = config.period
+    lag = np.asarray(settings.lag_s or (0.0,) * config.n_omega, dtype=float)
+    design = estimator_design(config, settings)
+    return dict(ctl_delay=float(settings.delay_periods), gain_x=design.gain_x, gain_b=design.gain_b,
+                bias_max=design.bias_max, innov_sigma=design.innov_sigma,
+                settle_readings=float(design.settle_readings), **_lag_factors(lag, h))
 
 
 def task_parameters(config: Config, task: Task, *, scheme: str = "pcvcc",
@@ -134,8 +202,16 @@ def task_parameters(config: Config, task: Task, *, scheme: str = "pcvcc",
         theta_min=np.maximum(config.theta_min, -UNBOUNDED_LIMIT),
         theta_max=np.minimum(config.theta_max, UNBOUNDED_LIMIT),
         kkt_floor=config.kkt_floor, stale_periods=float(config.stale_periods),
+        cycle_s=task.path.period if task.path.period > 0 else 0.0,
         track_lost_m=mo.track_lost_m, track_lost_periods=float(max(1, round(mo.track_lost_s / h))),
         osc_step=mo.oscillation_step, osc_rate=min(1.0, h / mo.oscillation_window_s),
         osc_threshold=mo.oscillation_reversals * h / mo.oscillation_window_s,
+        innov_rate=min(1.0, h / mo.innovation_window_s), innov_threshold=mo.innovation_sigmas ** 2,
+        ramp_step=mo.recovery_step,
+        ramp_periods=float(math.ceil(max(hi - lo for lo, hi in zip(config.omega_min, config.omega_max))
+                                     / mo.recovery_step) + 1),
         **controller_values(config, settings or config.controller))
     return ParamLayout.for_arms(config.m).pack(values)
+
+
+assert INPUT_LIMIT * BIG < 3.4e38  # no product of an input and a parameter overflows a float

@@ -56,19 +56,29 @@ def spectral_radius(c: float, gain: float, told_delay: int, delay: int, tau: flo
     return float(max(abs(np.linalg.eigvals(a))))
 
 
-def robust_gain(delay_periods: int, lag_s: float, h: float) -> float:
+def robust_gain(delay_periods: int, lag_s: float, h: float, latency_margin: int = 1, lag_margin: float = 2.0) -> float:
     """The estimator gain the rule picks for a step told `delay_periods` and a servo lag of
-    `lag_s` [s] (the largest of the configured channels), at period h [s]."""
+    `lag_s` [s] (the largest of the configured channels), at period h [s], guarding a plant up to
+    `latency_margin` periods later than told and servos up to `lag_margin` times as slow (the
+    defaults: one period, twice as slow). No margin, or nothing told: 1 (the readings are
+    trusted, the paper's law)."""
     if delay_periods == 0 and lag_s == 0:
         return 1.0
-    worst = {gain: worst_radius(gain, delay_periods, lag_s / h) for gain in CANDIDATES}
+    if latency_margin <= 0 and lag_margin <= 1.0:
+        return 1.0
+    worst = {gain: worst_radius(gain, delay_periods, lag_s / h, latency_margin, lag_margin) for gain in CANDIDATES}
     best = min(worst.values())
     return max(gain for gain, radius in worst.items() if radius <= best + SLACK)
 
 
-def worst_radius(gain: float, delay_periods: int, tau: float) -> float:
+def worst_radius(gain: float, delay_periods: int, tau: float, latency_margin: int = 1,
+                 lag_margin: float = 2.0) -> float:
     """The largest spectral radius of the loops the rule guards against, over COVERED_C: the
-    plant one period later than told, and its servo twice as slow (tau in periods)."""
-    return max(max(spectral_radius(c, gain, delay_periods, delay_periods + 1, tau, tau),
-                   spectral_radius(c, gain, delay_periods, delay_periods, 2 * tau, tau))
-               for c in COVERED_C)
+    plant `latency_margin` periods later than told, and its servo `lag_margin` times as slow
+    (tau in periods)."""
+    loops = []
+    if latency_margin > 0:
+        loops.append((delay_periods + latency_margin, tau))
+    if lag_margin > 1.0:
+        loops.append((delay_periods, lag_margin * tau))
+    return max(spectral_radius(c, gain, delay_periods, delay, tau_true, tau) for c in COVERED_C for delay, tau_true in loops)

@@ -21,11 +21,13 @@ import numpy as np
 from pcvcc.backends.setup import TaskSetup
 from pcvcc.bench.states import sample_states
 from pcvcc.config.schema import SOLVERS, Config
+from pcvcc.controller.ports import MEMORY_PORTS, STEP_IN
 from pcvcc.errors import PcvccError
 
 MAGIC_STATES, MAGIC_OUTPUTS, MAGIC_LOG = 0x53564350, 0x4F564350, 0x4C564350
-# the step's inputs the programs fill (pcvcc_step_in), in the files' order; memory follows
-FED = ("t", "q", "r_p", "dr_p", "p", "seq", "hold")
+# the step's inputs the programs fill: pcvcc_step_in's members (every input but the parameters and
+# the memory, in port order), then p; the memory follows (pcvcc_memory)
+FED = tuple(p.name for p in STEP_IN if p.name != "p" and p.name not in MEMORY_PORTS) + ("p",)
 DTYPES = {"double": np.dtype("<f8"), "float": np.dtype("<f4")}
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from pcvcc.config.schema import Task
-from pcvcc.controller.step import FAULT_BITS
+from pcvcc.controller.faults import FAULT_BITS
 from pcvcc.tasks.log import RunLog
 
 # Table 2 of the paper, PCVCC row and VOA [5] row: the figures to beat.

@@ -20,7 +20,7 @@ import numpy as np
 from pcvcc.backends.setup import setup_task
 from pcvcc.config import load_config
 from pcvcc.config.schema import KINEMATIC, Config
-from pcvcc.controller.step import FAULT_BITS, FAULT_OSCILLATION
+from pcvcc.controller.faults import FAULT_BITS, FAULT_OSCILLATION
 from pcvcc.errors import ConfigError
 from pcvcc.files import write_json
 

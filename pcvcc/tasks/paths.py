@@ -1,4 +1,4 @@
-"""The tasks' desired end-effector paths r_p(t), r_p'(t), symbolic in t.
+"""The tasks' desired end-effector paths r_p(t), r_p'(t), r_p''(t), symbolic in t.
 
 The paper gives neither the "OK" curve nor the curved hexagon as equations, so they are designed
 here: closed, smooth, rest-to-rest (a minimum-jerk time law gives zero velocity and acceleration
@@ -104,7 +104,8 @@ def hexagon_point(phi: ca.SX, spec: PathSpec, radius: float) -> ca.SX:
 
 
 def path_function(spec: PathSpec, duration: float, r0: np.ndarray, name: str = "path") -> ca.Function:
-    """Function t -> (r_p, dr_p), both 6 entries [m, m/s], starting at the hands' positions r0."""
+    """Function t -> (r_p, dr_p, ddr_p), each 6 entries [m, m/s, m/s^2], starting at the hands'
+    positions r0 (ddr_p: the step aims at the path's point at the end of each period)."""
     t = ca.SX.sym("t")
     if spec.period > 0:
         # a closed, rest-to-rest stroke repeated: smooth across the seams (min-jerk ends at rest)
@@ -134,4 +135,5 @@ def path_function(spec: PathSpec, duration: float, r0: np.ndarray, name: str = "
     else:
         raise ValueError(f"unknown path kind {spec.kind!r}")
     dr_p = ca.jacobian(r_p, t)
-    return ca.Function(name, [t], [r_p, dr_p], ["t"], ["r_p", "dr_p"])
+    ddr_p = ca.jacobian(dr_p, t)
+    return ca.Function(name, [t], [r_p, dr_p, ddr_p], ["t"], ["r_p", "dr_p", "ddr_p"])

@@ -24,7 +24,7 @@ def test_missing_generated_code_says_to_run_generate(tmp_path):
 def test_a_compile_error_raises_build_error_with_the_compilers_message(c_model, tmp_path):
     broken = tmp_path / "sim"
     shutil.copytree(c_model.report.out_dir, broken)
-    with open(broken / "sim_config.h", "a") as fh:
+    with open(broken / "sim_interface.h", "a") as fh:
         fh.write("#error deliberately broken\n")
     with pytest.raises(BuildError, match=r"(?s)failed: make \(exit status \d+\).*deliberately broken"):
         build(broken, tmp_path / "build", name="sim")

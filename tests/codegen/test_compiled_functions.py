@@ -22,8 +22,9 @@ N_SAMPLES = 1000
 TOL = 1e-12
 SEED = 20240604
 
-NAMES = ["sim_step_tracking", "sim_step_adjust", "sim_plant_step", "sim_sense", "sim_measure", "sim_path_ok_straight",
-         "sim_path_ok_spin", "sim_path_adjust", "sim_path_adjust_rho0", "sim_path_hexagon", "sim_path_soak"]
+NAMES = ["sim_step_tracking", "sim_step_adjust", "sim_check_params", "sim_check_memory", "sim_plant_step", "sim_sense",
+         "sim_measure", "sim_log_row", "sim_path_ok_straight", "sim_path_ok_spin", "sim_path_adjust",
+         "sim_path_adjust_rho0", "sim_path_hexagon", "sim_path_soak"]
 
 
 @pytest.fixture(scope="module")
@@ -72,16 +73,19 @@ class Sampler:
         near the measured q."""
         rng, n = self.rng, len(q)
         layout = memory_layout(self.config.m, self.config.max_delay_periods)
-        drawn = dict(readings=rng.integers(0, 300, n), last_seq=rng.integers(0, 3, n), age=rng.integers(0, 15, n),
-                     lost=rng.integers(0, 300, n), osc=rng.uniform(0, 0.1, (n, self.config.n_omega)),
+        c, nq = self.config, q.shape[1]
+        hist = layout.field("q_hist").size // nq
+        drawn = dict(readings=rng.integers(0, 300, n), last_seq=rng.integers(0, 3, n), stale=rng.integers(0, 15, n),
+                     t_prev=rng.uniform(-0.5, 10.5, n), bias=rng.normal(0, 1e-3, (n, c.n_omega)),
+                     v_est=rng.uniform(c.omega_min, c.omega_max, (n, c.n_omega)),
+                     q_est=q + rng.normal(0, 1e-3, q.shape),
+                     q_hist=np.tile(q, hist) + rng.normal(0, 1e-3, (n, nq * hist)),
+                     u_prev=rng.uniform(c.omega_min, c.omega_max, (n, c.n_omega)), ramping=rng.integers(0, 3, n),
+                     lost=rng.integers(0, 300, n), osc=rng.uniform(0, 0.1, (n, c.n_omega)),
+                     du_last=rng.uniform(-1, 1, (n, c.n_omega)), innov=rng.uniform(0, 50, n),
                      lost_latched=rng.integers(0, 2, n) * (rng.uniform(size=n) < 0.1),
                      osc_latched=rng.integers(0, 2, n) * (rng.uniform(size=n) < 0.1),
-                     u_prev=rng.uniform(self.config.omega_min, self.config.omega_max, (n, self.config.n_omega)),
-                     du_last=rng.uniform(-1, 1, (n, self.config.n_omega)),
-                     v_est=rng.uniform(self.config.omega_min, self.config.omega_max, (n, self.config.n_omega)),
-                     q_est=q + rng.normal(0, 1e-3, q.shape),
-                     q_hist=np.tile(q, self.config.max_delay_periods) + rng.normal(0, 1e-3, (n, q.shape[1]
-                                                                                               * self.config.max_delay_periods)))
+                     innov_latched=rng.integers(0, 2, n) * (rng.uniform(size=n) < 0.1))
         return np.array([layout.pack({k: v[i] for k, v in drawn.items()}) for i in range(n)])
 
     def inputs(self, f, n: int) -> list[np.ndarray]:
@@ -99,8 +103,15 @@ class Sampler:
             elif name == "r_p":
                 r = np.asarray(self.robot.r.map(n)(drawn["q"].T)).T
                 drawn[name] = r + rng.normal(0, 0.01, (n, size))
-            elif name == "dr_p":
+            elif name in ("dr_p", "ddr_p"):
                 drawn[name] = rng.uniform(-0.5, 0.5, (n, size))
+            elif name == "age":
+                # unknown (the configured delay), or told: fresh, one or two periods old, too old
+                drawn[name] = rng.choice([-1.0, 0.0, 1.0, 2.0, 5.0], (n, 1))
+            elif name in ("active", "sl", "r"):
+                drawn[name] = rng.uniform(-1, 1, (n, size))
+            elif name == "fault":
+                drawn[name] = rng.integers(0, 256, (n, 1)).astype(float)
             elif name == "p":
                 drawn[name] = self.p(n)
             elif name == "omega":

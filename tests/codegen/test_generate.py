@@ -18,7 +18,7 @@ from pcvcc.cli import main
 from pcvcc.codegen.load import CompiledFunction, load_library
 from pcvcc.codegen import emit, functions
 from pcvcc.codegen.generate import file_names, generate
-from pcvcc.codegen.header import MODEL_HEADER
+from pcvcc.codegen.header import MODEL_HEADER, SIM_HEADER
 from pcvcc.controller.params import ParamLayout, task_parameters
 from pcvcc.errors import BuildError
 from pcvcc.tasks.robots import initial_configuration
@@ -60,10 +60,11 @@ def test_check_names_the_stale_missing_and_extra_files(c_model, tmp_path, capsys
 def test_file_set_is_fixed_and_named_after_the_config(c_model):
     assert sorted(c_model.report.files) == file_names("sim") == sorted(
         p.name for p in c_model.report.out_dir.iterdir())
-    # every file is named after the config but the entry header, whose one fixed name lets the
-    # hand-written runtime compile against any model; it includes the model's config header
-    assert all(name.startswith("sim_") for name in c_model.report.files if name != MODEL_HEADER)
-    assert '#include "sim_config.h"' in (c_model.report.out_dir / MODEL_HEADER).read_text().splitlines()
+    # every file is named after the config but the two entry headers, whose fixed names let the
+    # hand-written runtime compile against any model; they include the model's headers
+    assert all(name.startswith("sim_") for name in c_model.report.files if name not in (MODEL_HEADER, SIM_HEADER))
+    assert '#include "sim_interface.h"' in (c_model.report.out_dir / MODEL_HEADER).read_text().splitlines()
+    assert '#include "sim_simulation.h"' in (c_model.report.out_dir / SIM_HEADER).read_text().splitlines()
 
 
 def test_every_generated_file_opens_with_the_do_not_edit_banner(c_model):
@@ -80,7 +81,8 @@ def test_symbols_carry_the_config_name(c_model):
     header = (c_model.report.out_dir / "sim_controller.h").read_text()
     assert "int sim_step_tracking(" in header and "int sim_step_adjust(" in header
     assert set(c_model.report.functions) == {
-        "sim_step_tracking", "sim_step_adjust", "sim_plant_step", "sim_sense", "sim_measure",
+        "sim_step_tracking", "sim_step_adjust", "sim_check_params", "sim_check_memory", "sim_plant_step",
+        "sim_sense", "sim_measure", "sim_log_row",
         *(f"sim_path_{t.replace('-', '_')}"
           for t in ("ok-straight", "ok-spin", "adjust", "adjust-rho0", "hexagon", "soak"))}
 
@@ -102,13 +104,13 @@ def test_header_task_table_and_layout_are_the_python_values(config, c_model, tmp
     layout = ParamLayout.for_arms(config.m)
     prog = tmp_path / "dump.c"
     prog.write_text(
-        '#include <stdio.h>\n#include "sim_config.h"\nint main(void) {\n  int i, j, s;\n'
-        '  printf("%d %d %d %.17g\\n", PCVCC_SIM_NQ, PCVCC_SIM_NP, PCVCC_SIM_P_OMEGA_MAX, PCVCC_SIM_PERIOD);\n'
-        '  for (i = 0; i < PCVCC_SIM_N_TASKS; ++i) {\n'
-        '    printf("%s %ld %s", sim_tasks[i].name, sim_tasks[i].steps, sim_tasks[i].path_name);\n'
-        '    for (j = 0; j < PCVCC_SIM_NQ; ++j) printf(" %.17g", sim_tasks[i].q0[j]);\n'
-        '    for (s = 0; s < PCVCC_SIM_N_SCHEMES; ++s)\n'
-        '      for (j = 0; j < PCVCC_SIM_NP; ++j) printf(" %.17g", sim_tasks[i].p[s][j]);\n'
+        '#include <stdio.h>\n#include "pcvcc_sim.h"\nint main(void) {\n  int i, j, s;\n'
+        '  printf("%d %d %d %.17g\\n", PCVCC_NQ, PCVCC_NP, PCVCC_P_OMEGA_MAX, PCVCC_PERIOD);\n'
+        '  for (i = 0; i < PCVCC_N_TASKS; ++i) {\n'
+        '    printf("%s %ld %s", pcvcc_tasks[i].name, pcvcc_tasks[i].steps, pcvcc_tasks[i].path_name);\n'
+        '    for (j = 0; j < PCVCC_NQ; ++j) printf(" %.17g", pcvcc_tasks[i].q0[j]);\n'
+        '    for (s = 0; s < PCVCC_N_SCHEMES; ++s)\n'
+        '      for (j = 0; j < PCVCC_NP; ++j) printf(" %.17g", pcvcc_tasks[i].p[s][j]);\n'
         '    printf("\\n");\n  }\n  return 0;\n}\n')
     exe = tmp_path / "dump"
     subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{c_model.report.out_dir}",

@@ -11,8 +11,10 @@ import pytest
 from pcvcc.backends.setup import setup_task
 from pcvcc.controller import robust_gain
 from pcvcc.controller.memory import memory_layout
+from pcvcc.controller.faults import FAULT_OSCILLATION, FAULT_TRACKING
 from pcvcc.controller.params import ParamLayout, task_parameters
-from pcvcc.controller.step import FAULT_OSCILLATION, FAULT_TRACKING, controller_step
+from pcvcc.controller.ports import step_call
+from pcvcc.controller.step import controller_step
 from pcvcc.tasks.plant import Plant
 from pcvcc.tasks.robots import initial_configuration
 from pcvcc.tasks.world import World
@@ -46,10 +48,11 @@ def test_the_estimate_is_the_true_configuration_when_the_law_is_told_the_plant(c
     worst = 0.0
     for k in range(1500):
         t = k * setup.h
-        q_meas, seq = world.read()
-        r_p, dr_p = (_arr(v) for v in setup.path(t))
-        omega, s, mem, fault, _, _, r_est, _ = (_arr(v) for v in setup.step(t, q_meas, s, r_p, dr_p, setup.params,
-                                                                             seq, 1, mem))
+        q_meas, seq = world.read()[:2]
+        r_p, dr_p, ddr_p = (_arr(v) for v in setup.path(t))
+        out = step_call(setup.step, t=t, q=q_meas, seq=seq, r_p=r_p, dr_p=dr_p, ddr_p=ddr_p, p=setup.params, s=s,
+                        mem=mem)
+        omega, s, mem, fault, r_est = (out[n] for n in ("omega", "s_next", "mem_next", "fault", "r"))
         assert fault[0] == 0
         worst = max(worst, float(np.max(np.abs(r_est - truth.measure(world.q)))))
         world.advance(omega, setup.h)
@@ -65,10 +68,11 @@ def test_a_command_held_k_periods_is_the_step_designed_for_k_h(config, robot, la
     dr_p = np.array([0.01, 0.0, -0.01, 0.0, 0.01, 0.0])
     for k in (2, 10, 16):
         long = controller_step(robot, layout, k * 1e-3)
-        held = step(0.5, q, np.zeros(6), r_p, dr_p, p, 1.0, float(k), _zero_memory(config))
-        once = long(0.5, q, np.zeros(6), r_p, dr_p, p, 1.0, 1.0, _zero_memory(config))
-        for name, a, b in zip(step.name_out(), held, once):
-            np.testing.assert_allclose(_arr(a), _arr(b), rtol=1e-9, atol=1e-15, err_msg=f"{name}, hold {k}")
+        inputs = dict(t=0.5, q=q, seq=1.0, r_p=r_p, dr_p=dr_p, p=p, s=np.zeros(6), mem=_zero_memory(config))
+        held = step_call(step, hold=float(k), **inputs)
+        once = step_call(long, hold=1.0, **inputs)
+        for name in step.name_out():
+            np.testing.assert_allclose(held[name], once[name], rtol=1e-9, atol=1e-15, err_msg=f"{name}, hold {k}")
 
 
 def test_tracking_lost_stops_the_robot_and_stays_latched(config, robot, layout, step):
@@ -81,13 +85,22 @@ def test_tracking_lost_stops_the_robot_and_stays_latched(config, robot, layout, 
     s, mem = np.zeros(6), _zero_memory(config)
     codes = []
     for k in range(periods + 5):
-        omega, s, mem, fault = (_arr(v) for v in step(k * 1e-3, q, s, far, np.zeros(6), p, k + 1, 1, mem)[:4])
+        out = step_call(step, t=k * 1e-3, q=q, seq=k + 1, r_p=far, dr_p=np.zeros(6), p=p, s=s, mem=mem)
+        omega, s, mem, fault = (out[n] for n in ("omega", "s_next", "mem_next", "fault"))
         codes.append(int(fault[0]))
     assert all(c & FAULT_TRACKING == 0 for c in codes[:periods - 1])
     assert codes[periods - 1] & FAULT_TRACKING and np.all(omega == 0)
     # back on the path, still stopped: a wheelchair that left its path does not carry on
-    omega, s, mem, fault = (_arr(v) for v in step(1.0, q, s, r, np.zeros(6), p, 10**6, 1, mem)[:4])
-    assert int(fault[0]) & FAULT_TRACKING and np.all(omega == 0)
+    out = step_call(step, t=1.0, q=q, seq=10**6, r_p=r, dr_p=np.zeros(6), p=p, s=s, mem=mem)
+    assert int(out["fault"][0]) & FAULT_TRACKING and np.all(out["omega"] == 0)
+    # and whatever the readings: huge, or not finite, the latch holds
+    for bad in (1e308, np.inf, np.nan, -1e300):
+        q_bad = q.copy()
+        q_bad[6] = bad
+        out = step_call(step, t=1.001, q=q_bad, seq=10**6 + 1, r_p=r, dr_p=np.zeros(6), p=p, s=s,
+                        mem=out["mem_next"])
+        assert int(out["fault"][0]) & FAULT_TRACKING and np.all(out["omega"] == 0), bad
+        assert np.all(np.isfinite(out["mem_next"])), bad
 
 
 def test_a_command_flipping_back_and_forth_is_an_oscillation_and_one_swing_is_not(config, robot, layout, step):
@@ -97,11 +110,16 @@ def test_a_command_flipping_back_and_forth_is_an_oscillation_and_one_swing_is_no
     r = _arr(robot.r(q))
     kick = np.array([3e-3, 0, 0, 0, 0, 0])
 
+    plant = Plant(config)
+
     def run(targets):
-        s, mem, codes = np.zeros(6), _zero_memory(config), []
+        """The robot moving as commanded (the readings agree with the step's model)."""
+        s, mem, codes, q_k = np.zeros(6), _zero_memory(config), [], q.copy()
         for k, target in enumerate(targets):
-            omega, s, mem, fault = (_arr(v) for v in step(k * 1e-3, q, s, target, np.zeros(6), p, k + 1, 1, mem)[:4])
-            codes.append(int(fault[0]))
+            out = step_call(step, t=k * 1e-3, q=q_k, seq=k + 1, r_p=target, dr_p=np.zeros(6), p=p, s=s, mem=mem)
+            s, mem = out["s_next"], out["mem_next"]
+            codes.append(int(out["fault"][0]))
+            q_k = plant.advance(q_k, out["omega"], 1e-3)
         return codes
 
     # one swing out and back: the command jumps, then returns; no oscillation
@@ -113,21 +131,25 @@ def test_a_command_flipping_back_and_forth_is_an_oscillation_and_one_swing_is_no
 
 
 def test_a_noisy_start_is_averaged_before_the_robot_moves(config):
-    """With gain G the step holds still until the running mean of the readings reaches G."""
+    """The step holds still until it has averaged settle_readings readings (the running mean from
+    an unknown start, pcvcc.controller.kalman), then moves."""
     setup = setup_task(config, "ok-straight", plant="base-noise")
-    gain = setup.plant.controller.gain_pose
+    layout = ParamLayout.for_arms(config.m)
+    settle = int(setup.params[layout.field("settle_readings").offset])
+    assert settle > 1   # the localiser's noise makes the design wait
     world = World(setup.config, setup.plant, setup.q0)
     s, mem = np.zeros(6), setup.initial_memory()
     moved = []
-    for k in range(int(1 / gain) + 3):
-        q_meas, seq = world.read()
-        r_p, dr_p = (_arr(v) for v in setup.path(k * setup.h))
-        omega, s, mem, fault = (_arr(v) for v in setup.step(k * setup.h, q_meas, s, r_p, dr_p, setup.params, seq, 1,
-                                                             mem)[:4])
-        assert fault[0] == 0
+    for k in range(settle + 3):
+        q_meas, seq = world.read()[:2]
+        r_p, dr_p, ddr_p = (_arr(v) for v in setup.path(k * setup.h))
+        out = step_call(setup.step, t=k * setup.h, q=q_meas, seq=seq, r_p=r_p, dr_p=dr_p, ddr_p=ddr_p,
+                        p=setup.params, s=s, mem=mem)
+        omega, s, mem = out["omega"], out["s_next"], out["mem_next"]
+        assert out["fault"][0] == 0
         moved.append(bool(np.any(omega != 0)))
         world.advance(omega, setup.h)
-    assert not any(moved[:int(1 / gain) - 1]) and all(moved[int(1 / gain):])
+    assert not any(moved[:settle - 1]) and all(moved[settle:])
 
 
 def test_the_rule_keeps_the_papers_law_when_told_nothing_and_guards_a_told_delay():
@@ -143,15 +165,25 @@ def test_the_rule_keeps_the_papers_law_when_told_nothing_and_guards_a_told_delay
         assert all(radii[g] > min(radii.values()) + robust_gain.SLACK for g in radii if g > gain)  # ... largest
 
 
-def test_auto_gains_follow_the_rule_and_explicit_ones_are_kept(config, layout):
+def test_the_gains_are_designed_from_the_specs_and_overrides_are_kept(config, layout):
     task = config.task("ok-straight")
+    gain_x = layout.field("gain_x")
+    # the paper's law: exact sensors, nothing told: every gain 1, no bias learned, no lag
+    p = task_parameters(config, task)
+    assert np.all(p[gain_x.offset:gain_x.offset + gain_x.size] == 1.0)
+    assert not np.any(p[layout.field("gain_b").offset:][:config.n_omega])
+    assert not np.any(p[layout.field("lag_lead").offset:][:config.n_omega])
+    # a told delay caps the gain at the rule's
     told = dataclasses.replace(config.controller, delay_periods=1)
     p = task_parameters(config, task, settings=told)
-    assert p[layout.field("gain_joints").offset] == robust_gain.robust_gain(1, 0.0, config.period)
+    assert np.all(p[gain_x.offset:gain_x.offset + gain_x.size] == robust_gain.robust_gain(1, 0.0, config.period))
     assert p[layout.field("ctl_delay").offset] == 1.0
-    p = task_parameters(config, task, settings=dataclasses.replace(told, gain_joints=0.25))
-    assert p[layout.field("gain_joints").offset] == 0.25
-    # the paper's law: nothing told, every gain 1, no lag
-    p = task_parameters(config, task)
-    assert all(p[layout.field(k).offset] == 1.0 for k in ("gain_pose", "gain_wheels", "gain_joints"))
-    assert not np.any(p[layout.field("lag_weight").offset:][:config.n_omega])
+    # encoders: the joints' gains fall with the resolution, the pose's stay 1
+    coarse = dataclasses.replace(config.controller, encoder_rad=2 * np.pi / 2 ** 12)
+    fine = dataclasses.replace(config.controller, encoder_rad=2 * np.pi / 2 ** 17)
+    g12 = task_parameters(config, task, settings=coarse)[gain_x.offset:gain_x.offset + gain_x.size]
+    g17 = task_parameters(config, task, settings=fine)[gain_x.offset:gain_x.offset + gain_x.size]
+    assert np.all(g12[:3] == 1.0) and np.all(g12[3:] < g17[3:]) and np.all(g17[3:] < 1.0)
+    # an override is kept as it is
+    p = task_parameters(config, task, settings=dataclasses.replace(coarse, gain_joints=0.25))
+    assert np.all(p[gain_x.offset + 5:gain_x.offset + gain_x.size] == 0.25)

@@ -9,6 +9,7 @@ import pytest
 from pcvcc.controller.dnn import dnn_rhs
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout, task_parameters
+from pcvcc.controller.ports import STEP_INPUTS, STEP_OUTPUTS, step_call
 from pcvcc.controller.step import controller_step
 from pcvcc.tasks.robots import initial_configuration
 from pcvcc.runs.model_check import random_state
@@ -30,8 +31,10 @@ def _memory(config):
 
 
 def _healthy(step, t, q, s, r_p, dr_p, p):
-    """One call with a fresh measurement (seq 1 after the zero memory), the command held one period."""
-    return step(t, q, s, r_p, dr_p, p, 1.0, 1.0, np.zeros(step.size1_in(step.index_in("mem"))))
+    """One call with a fresh measurement (seq 1 after the zero memory), the command held one period:
+    the outputs by name."""
+    return step_call(step, t=t, q=q, s=s, r_p=r_p, dr_p=dr_p, p=p, seq=1.0,
+                     mem=np.zeros(step.size1_in(step.index_in("mem"))))
 
 
 def _inside_bounds_state(config, robot, rng):
@@ -47,10 +50,11 @@ def _inside_bounds_state(config, robot, rng):
 
 def test_step_has_named_inputs_and_outputs(config, robot, layout):
     step = controller_step(robot, layout, 1e-3)
-    assert step.name_in() == ["t", "q", "s", "r_p", "dr_p", "p", "seq", "hold", "mem"]
-    assert step.name_out() == ["omega", "s_next", "mem_next", "fault", "track_err", "active", "r", "s_l"]
-    assert step.size_in(5) == (layout.size, 1)
-    assert step.size_in(8) == step.size_out(2) == (memory_layout(config.m, config.max_delay_periods).size, 1)
+    assert step.name_in() == STEP_INPUTS == ["t", "q", "age", "seq", "r_p", "dr_p", "ddr_p", "p", "hold", "s", "mem"]
+    assert step.name_out() == STEP_OUTPUTS == ["omega", "s_next", "mem_next", "fault", "track_err", "active", "r", "s_l"]
+    assert step.size_in(step.index_in("p")) == (layout.size, 1)
+    assert step.size_in(step.index_in("mem")) == step.size_out(step.index_out("mem_next")) == (
+        memory_layout(config.m, config.max_delay_periods).size, 1)
 
 
 def test_equilibrium_of_eq_27_is_kept_exactly(config, robot, layout):
@@ -67,15 +71,16 @@ def test_equilibrium_of_eq_27_is_kept_exactly(config, robot, layout):
         s = np.linalg.solve(K @ K.T, dr_p)
         r = _arr(robot.r(q))
         out = _healthy(step, 5.0, q, s, r, dr_p, p)
-        np.testing.assert_allclose(_arr(out[1]), s, rtol=1e-12, atol=1e-14 * np.abs(s).max())
-        assert float(out[4]) == 0.0 and float(out[3]) == 0.0   # no error, no fault
+        np.testing.assert_allclose(out["s_next"], s, rtol=1e-12, atol=1e-14 * np.abs(s).max())
+        # no fault; the estimate is the reading to a rounding (q_prior + (q - q_prior)), so r of it is r_p to one
+        assert float(out["fault"][0]) == 0.0 and float(out["track_err"][0]) < 1e-14
     # with the criterion at rest too, omega is Eq. 27's omega to rounding
     q = initial_configuration(config, task.initial)
     K = np.asarray(robot.K(q))
     dr_p = np.array([0.01, -0.02, 0.005, 0.0, 0.01, -0.01])
     s = np.linalg.solve(K @ K.T, dr_p)
     r = _arr(robot.r(q))
-    omega_h = _arr(_healthy(step, 0.0, q, s, r, dr_p, p)[0])
+    omega_h = _healthy(step, 0.0, q, s, r, dr_p, p)["omega"]
     omega_c, ds = (_arr(v) for v in rhs(0.0, q, s, r, dr_p, p))
     np.testing.assert_allclose(omega_h, omega_c, rtol=1e-12, atol=1e-15)
     assert np.max(np.abs(ds)) < 1e-12
@@ -96,8 +101,8 @@ def test_step_tends_to_the_continuous_dnn_as_h_goes_to_zero(config, robot, layou
     # the feedback's implicit factor (I + h zeta KK')^-1 is near I only once h zeta eig << 1
     for h in (1e-6, 1e-7, 1e-8, 1e-9):
         out = _healthy(controller_step(robot, layout, h, solver), t, q, s, r_p, dr_p, p)
-        e_w = np.max(np.abs(_arr(out[0]) - omega_c)) / np.max(np.abs(omega_c))
-        e_s = np.max(np.abs((_arr(out[1]) - s) / h - ds_c)) / np.max(np.abs(ds_c))
+        e_w = np.max(np.abs(out["omega"] - omega_c)) / np.max(np.abs(omega_c))
+        e_s = np.max(np.abs((out["s_next"] - s) / h - ds_c)) / np.max(np.abs(ds_c))
         errs.append(max(e_w, e_s))
     assert errs[-1] < 1e-3
     for a, b in zip(errs, errs[1:]):
@@ -118,7 +123,8 @@ def test_sampled_loop_at_1khz_with_paper_gains_is_stable_from_a_1cm_error(config
     errs = []
     mem = _memory(config)
     for k in range(400):
-        omega, s, mem, fault, err = (_arr(v) for v in step(k * h, q, s, r_p, np.zeros(6), p, k + 1, 1, mem)[:5])
+        out = step_call(step, t=k * h, q=q, seq=k + 1, r_p=r_p, dr_p=np.zeros(6), p=p, s=s, mem=mem)
+        omega, s, mem, fault, err = (out[n] for n in ("omega", "s_next", "mem_next", "fault", "track_err"))
         assert fault[0] == 0
         errs.append(float(err[0]))
         assert np.all(np.abs(omega) <= 1.5 + 1e-12) and np.all(np.isfinite(s))
@@ -150,7 +156,7 @@ def test_min_norm_scheme_is_the_same_step_with_kappa_zero(config, robot, layout)
     K = np.asarray(robot.K(q))
     dr_p = np.array([0.02, 0.01, -0.01, 0.0, 0.02, 0.01])
     s = np.linalg.solve(K @ K.T, dr_p)
-    omega = _arr(_healthy(step, 9.0, q, s, _arr(robot.r(q)), dr_p, p)[0])
+    omega = _healthy(step, 9.0, q, s, _arr(robot.r(q)), dr_p, p)["omega"]
     np.testing.assert_allclose(omega, np.linalg.pinv(K) @ dr_p, rtol=1e-10, atol=1e-14)
 
 
@@ -161,7 +167,7 @@ def test_active_output_flags_the_clamped_entries(config, robot, layout):
     q = initial_configuration(config, task.initial)
     r = _arr(robot.r(q))
     out = _healthy(step, 0.0, q, np.zeros(6), r + np.array([0.5, 0, 0, 0, 0, 0]), np.zeros(6), p)
-    omega, active = _arr(out[0]), _arr(out[5])
+    omega, active = out["omega"], out["active"]
     assert np.any(active != 0)
     bound = np.array(config.omega_max)   # 1.5 rad/s, the Sawyer's j1 1.328 (its URDF limit)
     np.testing.assert_array_equal(np.abs(omega[active != 0]), bound[active != 0])

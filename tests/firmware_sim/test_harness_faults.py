@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from pcvcc.config import load_config
-from pcvcc.controller.step import FAULT_INPUT, FAULT_STALE
+from pcvcc.controller.faults import FAULT_INPUT, FAULT_STALE
 from pcvcc.tasks.log import RunLog
 from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import setup_task

@@ -27,7 +27,7 @@ from pcvcc.backends.setup import hold_periods, setup_task
 from pcvcc.cli import main
 from pcvcc.codegen import fmu as fmu_module
 from pcvcc.codegen.load import CompiledFunction, load_library
-from pcvcc.controller.step import FAULT_OSCILLATION, FAULT_TRACKING, STOPPING_FAULTS
+from pcvcc.controller.faults import FAULT_OSCILLATION, FAULT_TRACKING, STOPPING_FAULTS
 from pcvcc.errors import ConfigError
 from pcvcc.runs.metrics import run_metrics
 from pcvcc.tasks.log import RunLog, log_columns

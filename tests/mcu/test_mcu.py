@@ -16,7 +16,7 @@ from pcvcc.cli import main
 from pcvcc.codegen import cross
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout
-from pcvcc.controller.step import FAULT_INPUT, FAULT_PARAM, FAULT_SINGULAR, FAULT_STALE
+from pcvcc.controller.faults import FAULT_INPUT, FAULT_PARAM, FAULT_SINGULAR, FAULT_STALE
 from pcvcc.mcu import qemu, records
 
 TARGETS = ("cortex-m7", "cortex-m4f")

@@ -15,7 +15,7 @@ from pcvcc.backends.c import run_c
 from pcvcc.backends.setup import setup_task
 from pcvcc.cli import EXIT_STOPPED, main
 from pcvcc.codegen import build as build_module
-from pcvcc.controller.step import FAULT_OSCILLATION
+from pcvcc.controller.faults import FAULT_OSCILLATION
 from pcvcc.runs.metrics import PAPER_PCVCC, TABLE2_KEYS, run_metrics
 from pcvcc.runs.robustness import KEYS, run_robustness
 

@@ -1,0 +1,122 @@
+"""The estimator: the configuration now, from a reading that may be late, noisy or missing.
+
+The paper has a perfect plant; a robot's reading arrives some periods old, its encoders are
+quantised, its localiser noisy, its servos lag and sag. The step keeps an estimate of the
+configuration and, per channel, of the rate its model gets wrong (a bias: servo sag, platform
+slip), and does two things each period:
+
+* the predictor: the estimate of the previous call is carried over the time that really passed
+  since then (t - t_prev: a jittery loop is predicted with the time it took) by what the servos
+  did with the last command through the lag model v' = (u - v)/tau, plus the learned bias; the
+  platform moves along the arc of its wheels (pcvcc.tasks.world.arc_pose, the odometry's formula);
+* the correction: a fresh reading (its `seq` changed) taken `age` periods ago (the input; the
+  configured delay when it says -1) is compared with the estimate of the call it was taken at,
+  and its innovation corrects the estimate now, the history (so that the correction is counted
+  once) and each servo's bias, by the steady-state Kalman gains of pcvcc.controller.kalman. Until
+  the estimate has settled, a gain of 1/n at the n-th reading (the running mean, a Kalman gain
+  from an unknown start) takes over.
+
+Exact, fresh readings give gain 1: the estimate is the reading, the paper's law.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from pcvcc.controller import linalg
+from pcvcc.controller.faults import INPUT_LIMIT
+from pcvcc.controller.memory import READINGS_CAP
+from pcvcc.tasks.world import CASADI, arc_pose
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What the estimator hands on (SX expressions).
+
+    Attributes:
+        ok: 1 when its inputs (t, q, age, seq, hold) are finite and within INPUT_LIMIT.
+        fresh: 1 when the reading is fresh and usable (its age within the history).
+        periods: how long this command will be held [periods] (the input `hold`, 1 when unusable).
+        q_now: the configuration now (nq).
+        v_now: the servos' velocities now by the lag model (n) [rad/s].
+        bias: the servos' learned rate shortfalls (n) [rad/s], after this reading.
+        settled: 1 once the running mean has taken in settle_readings readings.
+        innov: the largest squared innovation over its expected spread (0 without a fresh reading).
+        memory: the estimator's fields of the next memory (readings, last_seq, stale, t_prev,
+            bias, v_est, q_est, q_hist).
+    """
+
+    ok: ca.SX
+    fresh: ca.SX
+    periods: ca.SX
+    q_now: ca.SX
+    v_now: ca.SX
+    bias: ca.SX
+    settled: ca.SX
+    innov: ca.SX
+    memory: dict
+
+
+def predict(q_est: ca.SX, v_est: ca.SX, u_prev: ca.SX, bias: ca.SX, P: dict, platform, dt: ca.SX,
+            one_period: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """The configuration and servo velocities dt later, the command u_prev held (the predictor).
+
+    Over one period the servo's velocity is u + (v - u) e^(-t/tau), so its displacement is
+    u dt + (v - u) lag_avg dt; a period of another length than h (a long hold) is taken as
+    settled (the lag is a few periods at most). The servo's learned bias (sag) adds its rate; the
+    platform moves along the arc of its wheels' displacements (exact for constant rates).
+    """
+    gap = one_period * (v_est - u_prev)
+    disp = (u_prev + bias + gap * P["lag_avg"]) * dt
+    pose = arc_pose(q_est, disp[0], disp[1], platform, CASADI)
+    return ca.vertcat(pose, q_est[3:] + disp), u_prev + gap * P["lag_decay"]
+
+
+def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: dict, M: dict, platform,
+             h: float, max_delay: int) -> Estimate:
+    """The estimator's stage of the step (module docstring).
+
+    Args:
+        t [s], q_meas (nq), age [periods], seq, hold [periods]: the step's inputs.
+        P: the parameters, unpacked; M: the memory, unpacked.
+        platform: the platform's geometry; h: the control period [s].
+        max_delay: the longest age the history covers [periods].
+    """
+    ok = linalg.within(INPUT_LIMIT, t, q_meas, age, seq, hold)
+    periods = ca.if_else(ok * (hold >= 1), hold, 1)   # (hold may be NaN: a select, not a blend)
+    # the time since the previous call, when it is one: the nominal hold otherwise (the first call)
+    elapsed = t - M["t_prev"]
+    dt_ok = ok * (M["readings"] > 0) * (elapsed > 0) * (elapsed <= 2 * periods * h)
+    dt = ca.if_else(dt_ok, elapsed, periods * h)
+    q_prior, v_now = predict(M["q_est"], M["v_est"], M["u_prev"], M["bias"], P, platform, dt, dt < 1.5 * h)
+
+    # the estimate at the call the reading was taken at: now, the previous call, or older
+    nq = q_prior.shape[0]
+    hist = [M["q_hist"][j * nq:(j + 1) * nq] for j in range(max(0, max_delay - 1))]
+    at = [q_prior, M["q_est"]][:max_delay + 1] + hist
+    a = ca.if_else(age >= 0, age, P["ctl_delay"])
+    is_age = [a == d for d in range(len(at))]
+    then = at[0] - sum(((at[0] - at[d]) * is_age[d] for d in range(1, len(at))), ca.SX.zeros(nq))
+    fresh = ok * (seq != M["last_seq"]) * linalg.any_of(is_age)
+    innovation = ca.if_else(ok, q_meas, 0) - then   # (q may be NaN: nothing of it enters unchecked)
+
+    n = M["readings"] + fresh
+    settled = n >= P["settle_readings"]
+    g = fresh * ca.fmax(P["gain_x"], 1 / ca.fmax(n, 1))
+    shift = g * innovation
+    q_now = q_prior + shift
+    # each servo's shortfall, learned from its own channel's innovation (wheels and joints)
+    bias = linalg.clamp(M["bias"] + (fresh * P["gain_b"]) * innovation[3:], -P["bias_max"], P["bias_max"])
+    z = innovation / P["innov_sigma"]
+    # scored once the estimate had settled before this reading (the first ones have no prior)
+    innov = (fresh * (M["readings"] >= P["settle_readings"])) * ca.mmax(z * z)
+    memory = dict(
+        readings=ca.fmin(n, READINGS_CAP), last_seq=ca.if_else(ok, seq, M["last_seq"]),
+        stale=(1 - fresh) * (M["stale"] + periods), t_prev=ca.if_else(ok, t, M["t_prev"]),
+        bias=bias, v_est=v_now, q_est=q_now,
+        q_hist=ca.vertcat(*([M["q_est"]] + hist)[:len(hist)]) + ca.repmat(shift, len(hist), 1)
+        if hist else ca.SX(0, 1))
+    return Estimate(ok=ok, fresh=fresh, periods=periods, q_now=q_now, v_now=v_now, bias=bias, settled=settled,
+                    innov=innov, memory=memory)

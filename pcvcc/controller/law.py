@@ -1,0 +1,118 @@
+"""The law: the paper's DNN (Eq. 27, tracking; Eq. 37, state adjustment) sampled at a period H.
+
+Both linear parts are discretised backward-Euler (implicitly), sharing nothing with forward
+Euler's stability limit H zeta eig(KK') < 2, which the paper's gains break by a factor of 5 to 70
+at 1 kHz:
+
+    s+    = (I + H sigma KK')^-1 (s + H sigma r_p')            backward Euler of Eq. 26's s'
+    fb    = zeta K' (I + H zeta KK')^-1 e_end                 e+ = (I + H zeta KK')^-1 e
+    omega = P(fb + K' s+ + kappa)                             Eq. 27
+
+with e_end the error predicted for the end of the period given the compensation's known deficit:
+the path's point there, r_p + H r_p' + H^2/2 r_p'' (the step aims at where the path will be, not
+at its first-order extrapolation), less r + H KK' s+. At the equilibrium of Eq. 27 (r = r_p,
+KK's = r_p', r_p'' = 0) fb = 0 and s+ = s exactly; as H -> 0 every term tends to Eq. 27's. The
+criterion's rates get the same treatment (pcvcc.controller.criterion.criterion_gains), and g(t)
+restarts every cycle_s seconds for a task that repeats (soak: every cycle is shaped as the first).
+H is the period times the input `hold`: a command that will be held for k periods (an FMU's long
+communication step) is designed for k h.
+
+Joint velocities are cut so that no joint passes its URDF limit within the period, and omega
+never leaves [omega_min, omega_max].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from pcvcc.controller import criterion, linalg
+from pcvcc.controller.faults import INPUT_LIMIT
+
+
+@dataclass(frozen=True)
+class LawOut:
+    """What the law hands on (SX expressions).
+
+    Attributes:
+        omega: the velocity wanted over the period, inside its box (n) [rad/s].
+        lo, hi: the box this period (n) [rad/s].
+        s_new: the auxiliary state after the period (6).
+        err: |r_p - r| of the estimate [m] (0 where it is not finite).
+        r, s_l: the hands' points (6) and the left mount point (3) of the estimate [m].
+        singular: 1 when a pivot of KK''s LDL' fell below kkt_floor (then raised: a damped solve).
+        path_ok: 1 when the path inputs are finite and within the input limit.
+        ok: 1 when the law's results are finite.
+    """
+
+    omega: ca.SX
+    lo: ca.SX
+    hi: ca.SX
+    s_new: ca.SX
+    err: ca.SX
+    r: ca.SX
+    s_l: ca.SX
+    singular: ca.SX
+    path_ok: ca.SX
+    ok: ca.SX
+
+
+def velocity_bounds(q: ca.SX, P: dict, m: int, H: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """omega's box this period: the configured bounds, with the joints' cut so that theta + H omega
+    stays inside [theta_min, theta_max] (the paper bounds only velocities). Both ends are clamped
+    into the configured box, so lo <= hi and omega never leaves it, even from outside a limit."""
+    lo, hi = P["omega_min"], P["omega_max"]
+    theta = q[5:5 + 2 * m]
+    j_lo = linalg.clamp((P["theta_min"] - theta) / H, lo[2:], hi[2:])
+    j_hi = linalg.clamp((P["theta_max"] - theta) / H, lo[2:], hi[2:])
+    return ca.vertcat(lo[0:2], j_lo), ca.vertcat(hi[0:2], j_hi)
+
+
+def cycle_time(t: ca.SX, P: dict, h: float) -> ca.SX:
+    """The time within the task's cycle: t, or t modulo cycle_s when the task repeats (by floor:
+    a tenth of fmod's instructions on a Cortex-M4F)."""
+    cycle = ca.fmax(P["cycle_s"], h)
+    return ca.if_else(P["cycle_s"] > 0, t - cycle * ca.floor(t / cycle), t)
+
+
+def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_p: ca.SX, P: dict, model,
+        h: float, H: ca.SX) -> LawOut:
+    """The sampled Eq. 27 ("tracking") or Eq. 37 ("adjust") at the estimate q (module docstring).
+
+    Args:
+        t [s], s (6), r_p (6) [m], dr_p (6) [m/s], ddr_p (6) [m/s^2]: the step's inputs.
+        q: the estimate of the configuration now (nq).
+        P: the parameters, unpacked.
+        model: the robot's RobotModel.
+        h: the control period [s]; H: the period this command is designed for [s].
+    """
+    m = model.m
+    r, K, s_l, C2 = model.kinematics(q)
+    A = linalg.gram(K)
+    eye = ca.SX.eye(6)
+    # K^+ = K'(KK')^-1 (Eq. 21) from one LDL' of KK' whose pivots are raised to kkt_floor: a sound
+    # K is solved exactly, a nearly singular one damped, and a raised pivot is the singular test
+    factor = linalg.ldl(A, P["kkt_floor"])
+    singular = linalg.pivots_below(factor, P["kkt_floor"])
+    I = criterion.criterion_vector(cycle_time(t, P, h), q, s_l, P, m, H)   # Eq. 18
+    L = criterion.least_squares_L(C2, P["b"], I)                             # Eq. 20
+    e = r_p - r
+    hs = H * P["sigma"]
+    if solver == "tracking":
+        s_new = linalg.spd_solve(eye + hs * A, s + hs * dr_p)
+        # r_p' - KK's+ is (s+ - s) / (H sigma) by the line above: the compensation's deficit; the
+        # path's curvature over the period is H^2/2 r_p''
+        e_end = e + (s_new - s) / P["sigma"] + (H * H / 2) * ddr_p
+        # one K' product for all three terms: fb + K's+ + kappa = K'(...) + alpha L (Eqs. 21, 27)
+        inner = (P["zeta"] * linalg.spd_solve(eye + H * P["zeta"] * A, e_end) + s_new
+                 - P["alpha"] * linalg.ldl_solve(factor, K @ L))
+        u = K.T @ inner + P["alpha"] * L
+    else:
+        s_new = linalg.spd_solve(eye + hs * A, s)                            # Eq. 37's s' = -sigma KK's
+        u = K.T @ s_new + P["alpha"] * L
+    lo, hi = velocity_bounds(q, P, m, H)
+    err = ca.norm_2(e)
+    return LawOut(omega=linalg.clamp(u, lo, hi), lo=lo, hi=hi, s_new=s_new,
+                  err=ca.if_else(linalg.finite(err), err, 0), r=r, s_l=s_l, singular=singular,
+                  path_ok=linalg.within(INPUT_LIMIT, r_p, dr_p, ddr_p), ok=linalg.finite(ca.sum1(u) + ca.sum1(s_new)))

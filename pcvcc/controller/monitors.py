@@ -1,0 +1,84 @@
+"""The monitors and the fault decision: whether the law's command reaches the servos.
+
+* Inputs: a reading or path input that is not finite or beyond INPUT_LIMIT stops the robot for
+  that period (FAULT_INPUT), and nothing of it enters the memory.
+* Stale: no fresh reading for stale_periods periods stops it (FAULT_STALE).
+* Overflow: a law whose results are not finite stops it (FAULT_OVERFLOW); the memory, which only
+  the estimator's checked values and the servos' commands enter, stays finite, latches included.
+* Tracking lost (tracking solver): the estimate's |r_p - r| above track_lost_m for
+  track_lost_periods periods: FAULT_TRACKING, latched.
+* Oscillation: a command whose large changes (osc_step) reverse at a rate (smoothed by osc_rate)
+  above osc_threshold: a limit cycle or chatter, FAULT_OSCILLATION, latched.
+* Innovation: what the estimate hides. Each fresh reading's innovation against the estimate for
+  its instant, over the spread the sensors' specs explain (pcvcc.controller.kalman), squared,
+  the largest entry smoothed by innov_rate: above innov_threshold the readings disagree with the
+  model (slip the estimate trails, a wrong delay, a stuck sensor): FAULT_INNOVATION, latched. For
+  the localiser that is the pose against the odometry-propagated one.
+A latch only ever sets: a latched stop stays stopped whatever the inputs. The monitors count only
+while the law runs (a stop's jump of the commands is no oscillation).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from pcvcc.controller import faults, linalg
+
+
+@dataclass(frozen=True)
+class Decision:
+    """Whether the command runs, the fault code and the monitors' next memory (SX)."""
+
+    run: ca.SX
+    fault: ca.SX
+    memory: dict
+
+
+def decide(solver: str, *, inputs_ok: ca.SX, law_ok: ca.SX, settled: ca.SX, stale: ca.SX, singular: ca.SX,
+           err: ca.SX, u: ca.SX, innov: ca.SX, fresh: ca.SX, periods: ca.SX, P: dict, M: dict) -> Decision:
+    """The fault decision and the monitors' update (module docstring).
+
+    Args:
+        inputs_ok: every input within its limit; law_ok: the law's results finite;
+        settled: the estimate has settled; stale: periods since the last fresh reading, after this one;
+        singular: KK' near singular; err: the tracking error [m]; u: the shaped command (n);
+        innov: the largest squared normalised innovation of this reading; fresh: the reading is fresh;
+        periods: how long this command is held; P, M: the parameters and memory, unpacked.
+    """
+    # every flag below is 0 or 1: products and sums are exact, and a compiled comparison costs a
+    # Cortex-M4F four instructions where a product costs one
+    is_stale = inputs_ok * (stale >= P["stale_periods"])
+    healthy = inputs_ok * (1 - is_stale) * law_ok * settled
+    if solver == "tracking":
+        # periods above the threshold while the law runs, back to 0 below it (held while stopped)
+        above = err > P["track_lost_m"]
+        lost = linalg.blend(healthy, above * (M["lost"] + periods), M["lost"])
+    else:
+        lost = M["lost"] * 0   # no end-effector task, no tracking to lose
+    du = u - M["u_prev"]
+    big = ca.fabs(du) > P["osc_step"]
+    # per command: one swing out and back is a reversal, a limit cycle reverses again and again.
+    # du_last holds the last large change, so du du_last < -osc_step |du_last| is a large change
+    # against it (|du| > osc_step and the opposite sign) with one comparison
+    reversal = du * M["du_last"] + P["osc_step"] * ca.fabs(M["du_last"]) < 0
+    # a score moves only while the law runs (rate 0 otherwise: the score stays exactly)
+    osc = M["osc"] + (healthy * P["osc_rate"]) * (reversal - M["osc"])
+    # only its sign and size against osc_step are read: the blend's rounding is harmless
+    du_last = M["du_last"] + (healthy * big) * (du - M["du_last"])
+    score = M["innov"] + (healthy * fresh * P["innov_rate"]) * (innov - M["innov"])
+    lost_latched = linalg.any_of([M["lost_latched"], healthy * (lost >= P["track_lost_periods"])])
+    osc_latched = linalg.any_of([M["osc_latched"], healthy * (ca.mmax(osc) > P["osc_threshold"])])
+    innov_latched = linalg.any_of([M["innov_latched"], healthy * (score > P["innov_threshold"])])
+    run = healthy * (1 - lost_latched) * (1 - osc_latched) * (1 - innov_latched)
+    fault = (faults.FAULT_INPUT * (1 - inputs_ok)
+             + faults.FAULT_SINGULAR * inputs_ok * singular
+             + faults.FAULT_STALE * is_stale
+             + faults.FAULT_OVERFLOW * inputs_ok * (1 - law_ok)
+             + faults.FAULT_TRACKING * lost_latched
+             + faults.FAULT_OSCILLATION * osc_latched
+             + faults.FAULT_INNOVATION * innov_latched)
+    memory = dict(lost=lost, osc=osc, du_last=du_last, innov=score, lost_latched=lost_latched,
+                  osc_latched=osc_latched, innov_latched=innov_latched)
+    return Decision(run=run, fault=fault, memory=memory)
