@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
+import numpy as np
+
 
 class PcvccError(Exception):
     """Base of every error pcvcc raises on purpose.
@@ -34,3 +36,17 @@ class ModelError(PcvccError):
 
 class BuildError(PcvccError):
     """A compiler or toolchain step failed or is missing."""
+
+
+POINT_RESOLUTION = 1e-6   # a micrometre: finer than any hand target or reach figure means [m]
+
+
+def point_text(values: Sequence[float], resolution: float = POINT_RESOLUTION) -> str:
+    """A point for a message, each coordinate rounded to `resolution` [m]: a solver's 1e-10 m of
+    noise prints as 0, never as -1.0231e-10 (which would differ from machine to machine)."""
+    decimals = max(0, -int(np.floor(np.log10(resolution))))
+    out = []
+    for v in values:
+        text = f"{round(float(v) / resolution) * resolution + 0.0:.{decimals}f}".rstrip("0").rstrip(".")
+        out.append("0" if text in ("", "-0") else text)
+    return "[" + ", ".join(out) + "]"

@@ -302,8 +302,13 @@ def test_a_hand_target_reached_only_at_full_stretch_is_an_error(tmp_path, robots
                                          "hand_r = [0.45, 0.5, 0.05]\n")
     problems = _problems(path)
     assert len(problems) == 1, problems
-    assert problems[0].startswith("initial.hand_l: [0.947187, -1.0231e-10, 0.312162] m is reached by the left arm "
-                              "(panda.urdf, 'panda_link0' to 'panda_hand_tcp') only at a singular pose")
+    head, sep, _ = problems[0].partition(" m is reached by the left arm (panda.urdf, 'panda_link0' to "
+                                         "'panda_hand_tcp') only at a singular pose")
+    assert sep and head.startswith("initial.hand_l: [")
+    # the point is the IK's, whose last digits differ between machines: the message rounds it to
+    # the micrometre (its ~1e-10 m y prints as 0), and the test compares it with that tolerance
+    printed = [float(v) for v in head.removeprefix("initial.hand_l: [").removesuffix("]").split(", ")]
+    assert np.allclose(printed, edge, rtol=0, atol=1e-6) and "e-" not in head and printed[1] == 0.0
 
 
 def test_a_seed_is_the_preferred_posture_of_the_hand_targets_and_is_checked_once(tmp_path, robots):

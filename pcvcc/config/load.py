@@ -24,7 +24,7 @@ from pcvcc.config.schema import (BASE_POSE_SOURCES, IDEAL, INTEGRATORS, KINEMATI
                                  PRECISIONS, SOLVERS, Arm, Config, ControllerSettings, Gains, Initial, Monitors,
                                  MujocoSpec, PathSpec, PlantSpec, Platform, Target, Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, read_toml_with_origins, resolve_path
-from pcvcc.errors import ModelError
+from pcvcc.errors import ModelError, point_text
 from pcvcc.model.ik import REACH_TOL, solve_hand
 from pcvcc.model.urdf import ArmInfo, inspect_arm
 
@@ -408,12 +408,12 @@ def _solved(rd: FieldReader, where: str, side: str, arm: Arm, info: ArmInfo, han
     if sol.reached:
         return tuple(float(v) for v in sol.theta)
     arm_text = f"the {side} arm ({Path(arm.urdf).name}, '{info.base}' to '{info.frame}')"
-    target = "[" + ", ".join(f"{v:g}" for v in hand) + "] m"
+    target = point_text(hand) + " m"
     if sol.distance <= 10 * REACH_TOL:
         rd.fail(where, f"{target} is reached by {arm_text} only at a singular pose (smallest eigenvalue of "
                        f"J J' {sol.min_eig:.2g} m^2, below faults.kkt_floor = {kkt_floor:g}); move it inward")
     else:
-        nearest = "[" + ", ".join(f"{v:.3f}" for v in sol.point) + "]"
+        nearest = point_text(sol.point, resolution=1e-3)
         rd.fail(where, f"{target} is out of reach of {arm_text} by {sol.distance:.3g} m "
                        f"(nearest reachable point {nearest} m)")
     return ()
