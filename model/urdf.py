@@ -18,10 +18,13 @@ Angles are in rad, lengths in m, velocities in rad/s.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import math
+import os
 import re
+import sys
 import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -30,7 +33,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from pcvcc.errors import ModelError
+from pcvcc.errors import ModelError, one_line
 
 # Quarter turns, exact. ROS files write pi/2 with 11 digits (1.57079632679, 4.9e-12 off), pi as
 # 3.14159265359, some with 9 (1.570796327, 2.1e-10 off): each URDF rpy angle within
@@ -44,6 +47,13 @@ from pcvcc.errors import ModelError
 QUARTER_TURN_TOL = 1e-9
 SNAP_TOL = 1e-15
 _RPY = re.compile(r"""(\brpy\s*=\s*)(["'])([^"']*)\2""")
+
+# Arm.frame_type's words and the Pinocchio frame types each accepts, in order of preference (a
+# joint locked off the chain becomes a fixed joint's frame in the reduced model)
+FRAME_TYPES = {"": (pin.FrameType.BODY, pin.FrameType.JOINT, pin.FrameType.FIXED_JOINT, pin.FrameType.OP_FRAME,
+                    pin.FrameType.SENSOR),
+               "link": (pin.FrameType.BODY,),
+               "joint": (pin.FrameType.JOINT, pin.FrameType.FIXED_JOINT)}
 
 # Pinocchio shortnames of joints whose configuration is one angle.
 _REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
@@ -69,6 +79,9 @@ class Arm:
     Attributes:
         urdf: the URDF file, unedited.
         frame: the frame (link or joint name) whose origin is the end-effector point.
+        frame_type: which kind of frame `frame` names, when a link and a joint share the name
+            (published URDFs do this: a gripper's stator link and the joint that carries it):
+            "link", "joint", or "" (the default) for the link when there is one (FRAME_TYPES).
         base: the link the arm's chain starts at; its frame is the arm's base frame ("": the
             URDF's root link).
         lock: (joint, value) pairs: joints off the chain held at these values [rad or m]; every
@@ -80,6 +93,7 @@ class Arm:
     urdf: Path
     frame: str
     base: str = ""
+    frame_type: str = ""
     lock: tuple[tuple[str, float], ...] = ()
     mount_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
@@ -159,11 +173,21 @@ def arm_model(arm: Arm) -> ArmModel:
     if not urdf.is_file():
         raise ModelError(f"URDF file not found: {urdf}", value=str(urdf))
     digest = hashlib.sha256(urdf.read_bytes()).hexdigest()
-    return _arm_model(str(urdf.resolve()), digest, arm.frame, arm.base, tuple(sorted(arm.lock)))
+    if arm.frame_type not in FRAME_TYPES:
+        raise ModelError(f"frame_type '{arm.frame_type}' is not a kind of frame", value=arm.frame_type,
+                         allowed=[k for k in FRAME_TYPES if k])
+    try:
+        return _arm_model(str(urdf.resolve()), digest, arm.frame, arm.frame_type, arm.base, tuple(sorted(arm.lock)))
+    except ModelError:
+        raise
+    except Exception as e:   # Pinocchio's own checks (ValueError, RuntimeError, ...): one line naming the file
+        raise ModelError(f"cannot use URDF {urdf}: {one_line(e)}", value=str(urdf)) from e
 
 
 def snapped_angle(angle: float) -> float:
     """`angle` [rad], or the multiple of pi/2 it is within QUARTER_TURN_TOL of."""
+    if not math.isfinite(angle):
+        return float(angle)   # left to Pinocchio's parser (and _check_geometry) to refuse
     k = round(angle / (math.pi / 2))
     return k * (math.pi / 2) if abs(angle - k * (math.pi / 2)) < QUARTER_TURN_TOL else float(angle)
 
@@ -198,21 +222,32 @@ def snapped_placement(M: pin.SE3) -> pin.SE3:
 
 
 @functools.lru_cache(maxsize=32)
-def _arm_model(urdf_path: str, digest: str, frame: str, base: str, lock: tuple[tuple[str, float], ...]) -> ArmModel:
+def _arm_model(urdf_path: str, digest: str, frame: str, frame_type: str, base: str,
+               lock: tuple[tuple[str, float], ...]) -> ArmModel:
     """arm_model's work; `digest` (the file's SHA-256) keys the cache on the URDF's content."""
     urdf = Path(urdf_path)
-    try:
-        full = pin.buildModelFromXML(snapped_rpy(urdf.read_text(errors="replace")))
-    except Exception as e:  # Pinocchio raises ValueError or RuntimeError depending on the fault.
-        raise ModelError(f"cannot parse URDF {urdf}: {e}", value=str(urdf)) from e
-    if not full.existFrame(frame):
-        names = [f.name for f in full.frames if f.name != "universe"]
-        raise ModelError(f"frame '{frame}' is not in {urdf}", value=frame, allowed=names)
+    with _stderr_captured() as said:
+        try:
+            full = pin.buildModelFromXML(snapped_rpy(urdf.read_text(errors="replace")))
+        except Exception as e:  # Pinocchio raises ValueError or RuntimeError depending on the fault.
+            error = e
+        else:
+            error = None
+    # urdfdom writes what is wrong to stderr, several lines each; its first says it best
+    complaints = [ln.strip().removeprefix("Error:").strip() for ln in said() if ln.strip().startswith("Error:")]
+    if error is not None:
+        raise ModelError(f"cannot parse URDF {urdf}: {complaints[0] if complaints else one_line(error)}",
+                         value=str(urdf)) from error
+    if complaints:   # parsed all the same, the faulty element skipped (an inertial, say): one line says so
+        print(f"pcvcc: note: URDF {urdf}: {complaints[0]} (the parser skipped it)", file=sys.stderr)
+    tip = _frame_id(full, frame, frame_type, urdf)
 
     urdf_types = _urdf_joint_types(urdf)
-    base_name = base or _root_link(full)
+    _check_limits(full, urdf)
+    base_name = base or _root_link(full, urdf)
     base_joint = _link_joint(full, base_name, urdf)
-    chain = _chain(full, base_joint, full.frames[full.getFrameId(frame)].parentJoint, base_name, frame, urdf)
+    chain = _chain(full, base_joint, full.frames[tip].parentJoint, base_name, frame, urdf)
+    _check_geometry(full, chain, urdf)
     for j in chain:
         name, short = full.names[j], full.joints[j].shortname()
         if short not in _REVOLUTE and short not in _UNBOUNDED:
@@ -228,7 +263,7 @@ def _arm_model(urdf_path: str, digest: str, frame: str, base: str, lock: tuple[t
     q_ref, locked = _reference_configuration(full, chain, locked_ids, dict(lock), urdf)
     reduced = pin.buildReducedModel(full, locked_ids, q_ref)
     model = _rebased_revolute_chain(reduced, base_name)
-    frame_id = model.getFrameId(frame)
+    frame_id = _frame_id(model, frame, frame_type, urdf)
     if model.nq != len(chain) or model.nv != len(chain):
         raise ModelError(f"reducing {urdf} to the chain from '{base_name}' to '{frame}' left {model.nq} "
                          f"coordinates for {len(chain)} joints", value=frame)
@@ -240,9 +275,88 @@ def _arm_model(urdf_path: str, digest: str, frame: str, base: str, lock: tuple[t
     return ArmModel(model=model, frame_id=frame_id, info=info)
 
 
-def _root_link(model: pin.Model) -> str:
+@contextlib.contextmanager
+def _stderr_captured():
+    """Collect what C++ code writes to file descriptor 2 meanwhile (urdfdom's parse errors), so
+    that it reaches the user inside one error line instead of as loose lines; yields a function
+    returning those lines."""
+    lines: list[str] = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield lambda: lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            lines.extend(tmp.read().decode(errors="replace").splitlines())
+
+
+def _frame_id(model: pin.Model, name: str, frame_type: str, urdf: Path) -> int:
+    """The index of the frame `name` of a kind `frame_type` accepts (FRAME_TYPES), the first kind
+    in its order of preference when several frames share the name."""
+    named = [i for i, f in enumerate(model.frames) if f.name == name]
+    for kind in FRAME_TYPES[frame_type]:
+        found = [i for i in named if model.frames[i].type == kind]
+        if found:
+            return found[0]
+    if named:
+        kinds = ", ".join(str(model.frames[i].type).rsplit(".", 1)[-1].lower() for i in named)
+        raise ModelError(f"frame '{name}' in {urdf} is not a {frame_type} (it is: {kinds})", value=name)
+    names = sorted({f.name for f in model.frames if f.name != "universe"})
+    raise ModelError(f"frame '{name}' is not in {urdf}", value=name, allowed=names)
+
+
+def _check_limits(model: pin.Model, urdf: Path) -> None:
+    """Every one-coordinate joint's limits are numbers, lower <= upper, and its velocity limit is
+    not negative: NaN or inverted limits would reach the IK, the step and the C as they are."""
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        if jm.nq != 1:
+            continue
+        lo, hi = float(model.lowerPositionLimit[jm.idx_q]), float(model.upperPositionLimit[jm.idx_q])
+        vel = float(model.velocityLimit[jm.idx_v])
+        name = model.names[j]
+        if math.isnan(lo) or math.isnan(hi) or lo > hi:
+            raise ModelError(f"joint '{name}' in {urdf} has position limits [{lo:g}, {hi:g}]: they must be numbers "
+                             "with lower <= upper", value=name)
+        if math.isnan(vel) or vel < 0:
+            raise ModelError(f"joint '{name}' in {urdf} has velocity limit {vel:g}: it must be a number >= 0",
+                             value=name)
+
+
+def _check_geometry(model: pin.Model, chain: list[int], urdf: Path) -> None:
+    """Every placement and inertial is finite and every chain joint turns about an axis (urdfdom
+    lets a NaN origin or a zero axis through; the kinematics would carry them into the C, the
+    inertials into the MuJoCo plant)."""
+    for j in range(1, model.njoints):
+        M = model.jointPlacements[j]
+        if not (np.all(np.isfinite(M.translation)) and np.all(np.isfinite(M.rotation))):
+            raise ModelError(f"joint '{model.names[j]}' in {urdf} has an origin that is not finite", value=model.names[j])
+        I = model.inertias[j]
+        if not (math.isfinite(I.mass) and np.all(np.isfinite(I.lever)) and np.all(np.isfinite(I.inertia))):
+            raise ModelError(f"a link moved by joint '{model.names[j]}' in {urdf} has an inertial that is not finite "
+                             "(mass, origin or inertia)", value=model.names[j])
+    for f in model.frames:
+        if not (np.all(np.isfinite(f.placement.translation)) and np.all(np.isfinite(f.placement.rotation))):
+            raise ModelError(f"frame '{f.name}' in {urdf} has an origin that is not finite", value=f.name)
+    for j in chain:
+        jm = model.joints[j]
+        if jm.shortname() in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
+            axis = np.asarray(jm.extract().axis)
+            if not (np.all(np.isfinite(axis)) and np.linalg.norm(axis) > 0):
+                raise ModelError(f"joint '{model.names[j]}' in {urdf} has axis {axis.tolist()}: it needs a direction",
+                                 value=model.names[j])
+
+
+def _root_link(model: pin.Model, urdf: Path) -> str:
     """The URDF's root link: the body frame hung directly from the universe frame."""
-    return next(f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentFrame == 0)
+    root = next((f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentFrame == 0), None)
+    if root is None:
+        raise ModelError(f"{urdf} has no root link", value=str(urdf))
+    return root
 
 
 def _link_joint(model: pin.Model, link: str, urdf: Path) -> int:

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+import functools
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -50,3 +51,27 @@ def point_text(values: Sequence[float], resolution: float = POINT_RESOLUTION) ->
         text = f"{round(float(v) / resolution) * resolution + 0.0:.{decimals}f}".rstrip("0").rstrip(".")
         out.append("0" if text in ("", "-0") else text)
     return "[" + ", ".join(out) + "]"
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception's text on one line (a library's may span several)."""
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def reported_as(kind: type[PcvccError], subject: Callable[..., str]) -> Callable:
+    """A decorator: any exception of the wrapped call that is not a PcvccError (a library's
+    ValueError, an OSError, ...) is raised as one `kind` line, "<subject(*args)>: <type>: <text>",
+    so that it reaches the user naming the file instead of as a traceback."""
+
+    def wrap(fn: Callable) -> Callable:
+        @functools.wraps(fn)
+        def call(*args, **kwargs):
+            try:
+                return fn(*args, **kwargs)
+            except PcvccError:
+                raise
+            except Exception as e:
+                raise kind(f"{subject(*args, **kwargs)}: {type(e).__name__}: {one_line(e)}") from e
+        return call
+
+    return wrap

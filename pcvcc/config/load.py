@@ -24,9 +24,9 @@ from pcvcc.config.schema import (BASE_POSE_SOURCES, IDEAL, INTEGRATORS, KINEMATI
                                  PRECISIONS, SOLVERS, Arm, Config, ControllerSettings, Gains, Initial, Monitors,
                                  MujocoSpec, PathSpec, PlantSpec, Platform, Target, Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, read_toml_with_origins, resolve_path
-from pcvcc.errors import ModelError, point_text
+from pcvcc.errors import ConfigError, ModelError, point_text, reported_as
 from pcvcc.model.ik import REACH_TOL, solve_hand
-from pcvcc.model.urdf import ArmInfo, inspect_arm
+from pcvcc.model.urdf import FRAME_TYPES, ArmInfo, inspect_arm
 
 _TOP_LEVEL = {"name", "platform", "arms", "bounds", "codegen", "controller", "faults", "gains", "initial", "monitors",
               "plants", "prerun", "tasks"}
@@ -38,7 +38,7 @@ _MUJOCO_VECTORS = {"chassis_size": 3, "chassis_center": 3, "caster_x": None}
 # what a MuJoCo plant takes from its physics rather than from the world's formula
 _KINEMATIC_ONLY = ("lag_s", "slip")
 _PLATFORM = {"a", "r_w", "x_l", "y_l", "x_r", "y_r", "z_m"}
-_ARM = {"urdf", "frame", "base", "lock", "mount_rpy"}
+_ARM = {"urdf", "frame", "frame_type", "base", "lock", "mount_rpy"}
 _INITIAL = {"theta_l", "theta_r", "hand_l", "hand_r", "seed_l", "seed_r", "mu", "x_sl", "y_sl"}
 _PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period", "scale"}
 _SHARED_GAINS = ("zeta", "sigma", "alpha", "rho")
@@ -65,6 +65,7 @@ class _Structure:
     tasks: dict                 # the [tasks] table
 
 
+@reported_as(ConfigError, lambda source=DEFAULT_CONFIG: f"cannot load config {source}")
 def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     """Load, resolve and validate a config.
 
@@ -147,6 +148,8 @@ def _read_arm(rd: FieldReader, at: dict, where: str, folder: Path) -> Arm:
     urdf = rd.string(at, "urdf", where)
     frame = rd.string(at, "frame", where)
     base = rd.string(at, "base", where) if "base" in at else default_of(Arm, "base")
+    frame_type = rd.string(at, "frame_type", where, choices=tuple(k for k in FRAME_TYPES if k)) \
+        if "frame_type" in at else default_of(Arm, "frame_type")
     lock_t = at.get("lock", {})
     lock: list[tuple[str, float]] = []
     if isinstance(lock_t, dict):
@@ -156,7 +159,7 @@ def _read_arm(rd: FieldReader, at: dict, where: str, folder: Path) -> Arm:
     rpy = rd.vector(at, "mount_rpy", where, default=default_of(Arm, "mount_rpy"))
     if rpy and len(rpy) != 3:
         rd.fail(f"{where}.mount_rpy", f"has {len(rpy)} entries, needs 3 (roll, pitch, yaw [rad])")
-    return Arm(urdf=resolve_path(urdf, folder) if urdf else Path(), frame=frame, base=base,
+    return Arm(urdf=resolve_path(urdf, folder) if urdf else Path(), frame=frame, base=base, frame_type=frame_type,
                lock=tuple(sorted(lock)), mount_rpy=tuple(rpy) if len(rpy) == 3 else default_of(Arm, "mount_rpy"))
 
 
