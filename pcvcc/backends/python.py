@@ -25,19 +25,21 @@ from pcvcc.tasks.plant import Plant
 Progress = Callable[[int, int], None]
 
 
-def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int = 1) -> RunLog:
+def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int = 1,
+               steps: int | None = None) -> RunLog:
     """Run the task closed loop (see the module docstring).
 
     Args:
         setup: the resolved task.
         progress: called as progress(n, total) now and then.
         hold: the periods each command is held (>= 1).
+        steps: run only the first `steps` periods (default: the whole task).
     """
     hold = hold_periods(hold)
     plant = Plant(setup.config)
     world = make_world(setup.config, setup.plant, setup.q0)
     h = setup.h
-    n_comm = setup.steps // hold
+    n_comm = (setup.steps if steps is None else steps) // hold
     every = max(1, 500 // hold)
     s = np.zeros(6)
     mem = setup.initial_memory()

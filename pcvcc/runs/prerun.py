@@ -2,18 +2,23 @@
 
 A path the robot cannot follow (a point out of reach, a pose where K loses rank, a joint driven
 into its limit) does not make a run fail by itself: the controller holds omega on its bounds
-for thousands of periods and leaves centimetres of error. So before a run the path is followed
-kinematically, at config.prerun_rate_hz: each period, omega = K^+ (r_p(t + h) - r) / h, the
-minimum-norm rates that land on the next path point, cut to the velocity bounds and so that no
-joint passes its limit (as the step cuts them), integrated by the plant's own formula. Along the
-way it measures the tracking error, the smallest eigenvalue of KK' and each joint's distance to
-its limits. The path is refused, with the reason, when the error exceeds config.prerun_max_err,
-when KK' drops below faults.kkt_floor (the step would flag K as near singular), or when a joint
-reaches a limit. A task without a path (the adjust solver) is refused when a joint target lies
-outside the joint's limits. A path that repeats (path.period > 0) is checked over one period.
+for thousands of periods and leaves centimetres of error. So before a run the task is run on the
+exact kinematic plant (the ideal plant) at config.prerun_rate_hz, by the task's own controller
+step: its scheme (pcvcc's null-space criterion or min-norm), its gains and its cuts at the
+velocity bounds and the joint limits, the step generated for the pre-run's period. A minimum-norm
+follower would not see what the task's criterion does: on a TIAGo arm it drives a joint into its
+limit where min-norm tracks to 4e-7 m. Along the way the pre-run measures the tracking error (on
+the true state), the smallest eigenvalue of KK' and each joint's distance to its limits. The
+path is refused, with the reason, when the error exceeds config.prerun_max_err, when KK' drops
+below faults.kkt_floor (the step would flag K as near singular), when a joint reaches a limit, or
+when the step stops the robot (its tracking or oscillation monitor, say). A task without a path
+(the adjust solver) is refused when a joint target lies outside the joint's limits. A path that
+repeats (path.period > 0) is checked over one period.
 
-This is a check of the kinematics, not a prediction of the run's figures: the real controller
-moves the platform and the null space differently, and only tracks far better than 1 mm.
+The pre-run samples ten times more coarsely than a 1 kHz run, so its error is larger than the
+run's (about 1e-5 m where the run tracks to 1e-6 m) and its verdict is about the path and the
+law's use of the null space, not a forecast of the run's figures; a run that ends off the path
+says so with its own exit code (pcvcc.cli, EXIT_OFF_PATH).
 """
 
 from __future__ import annotations
@@ -22,12 +27,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pcvcc.config.schema import Config, Task
+from pcvcc.backends.python import run_python
+from pcvcc.backends.setup import setup_task
+from pcvcc.config.schema import IDEAL, Config, Task
+from pcvcc.controller.step import FAULT_BITS, FAULT_WORDS, STOPPING_FAULTS
 from pcvcc.errors import PcvccError
 from pcvcc.model.urdf import inspect_arm
-from pcvcc.tasks.paths import path_function
-from pcvcc.tasks.robots import initial_configuration, robot_for
-from pcvcc.tasks.plant import Plant
+from pcvcc.tasks.robots import robot_for
 
 _LIMIT_TOUCH = 1e-9   # a joint this close to a limit has reached it [rad]
 
@@ -72,7 +78,8 @@ class PreRun:
         if not self.steps:
             return head
         margin = "no joint limits" if not np.isfinite(self.min_margin) else \
-            f"nearest joint limit {self.min_margin:.3g} rad ({self.margin_joint}, t = {self.t_min_margin:.2f} s)"
+            f"nearest joint limit {self.min_margin if self.min_margin > _LIMIT_TOUCH else 0:.3g} rad " \
+            f"({self.margin_joint}, t = {self.t_min_margin:.2f} s)"
         return (f"{head} (pre-run of {self.checked:g} s: max |r_p - r| {self.max_err:.2e} m at t = "
                 f"{self.t_max_err:.2f} s, min eig KK' {self.min_eig:.3g} m^2 at t = {self.t_min_eig:.2f} s, {margin})")
 
@@ -85,8 +92,15 @@ class PreRun:
                     steps=self.steps)
 
 
-def prerun(config: Config, task: Task | str) -> PreRun:
-    """Follow `task`'s path kinematically (see the module docstring) and say whether it can be."""
+def prerun(config: Config, task: Task | str, scheme: str = "pcvcc") -> PreRun:
+    """Run `task` by its own step on the exact plant (see the module docstring) and say whether
+    its path can be followed.
+
+    Args:
+        config: the robot.
+        task: the task or its name (a task of `config`).
+        scheme: the run's scheme ("pcvcc" or "min-norm").
+    """
     task = config.task(task) if isinstance(task, str) else task
     names = [f"{side} '{n}'" for side, arm in (("left", config.left), ("right", config.right))
              for n in inspect_arm(arm).joint_names]
@@ -97,80 +111,74 @@ def prerun(config: Config, task: Task | str) -> PreRun:
                for n, v, a, b in zip(names, target, lo, hi) if not a <= v <= b]
         return PreRun(task=task.name, reasons=tuple(out))
 
-    model = robot_for(config)
-    q = initial_configuration(config, task.initial)
-    r0 = np.asarray(model.r(q)).ravel()
-    path = path_function(task.path, task.duration, r0)
-    h = 1.0 / config.prerun_rate_hz
+    setup = setup_task(config, task.name, scheme=scheme, rate_hz=config.prerun_rate_hz, plant=IDEAL)
+    h = setup.h
     checked = min(task.duration, task.path.period) if task.path.period > 0 else task.duration
     steps = max(1, int(round(checked / h)))
-    w_lo, w_hi = np.array(config.omega_min), np.array(config.omega_max)
+    log = run_python(setup, steps=min(steps, setup.steps))
+    model = robot_for(config)
     m2 = 2 * config.m
-    rates = ["left wheel", "right wheel"] + names
-    st = dict(max_err=0.0, t_max_err=0.0, min_eig=np.inf, t_min_eig=0.0, min_margin=np.inf, margin_joint="",
-              t_min_margin=0.0)
+    t = log.col("t")
+    q = log.data[:, 1:1 + 5 + m2]
+    err = log.col("track_err")            # |r_p - r| of the true state
+    theta = q[:, 5:]
+    margins = np.minimum(theta - lo, hi - theta)
+    eigs = np.array([_min_eig(np.asarray(model.kinematics(qk)[1])) for qk in q])
+    k_err, k_eig = int(np.argmax(err)), int(np.argmin(eigs))
+    k_margin, j_margin = np.unravel_index(int(np.argmin(margins)), margins.shape) if m2 else (0, 0)
+    st = dict(max_err=float(err[k_err]), t_max_err=float(t[k_err]), min_eig=float(eigs[k_eig]),
+              t_min_eig=float(t[k_eig]), min_margin=float(margins[k_margin, j_margin]) if m2 else np.inf,
+              margin_joint=names[j_margin] if m2 else "", t_min_margin=float(t[k_margin]))
     reasons: list[str] = []
-    cut: list[str] = []           # what limited the rates in the last period
-    cause: list[str] = []         # ... in the period before the largest error
-    eig_at_err = np.inf           # KK''s smallest eigenvalue there
-    r_next = np.asarray(path(0.0)[0]).ravel()
-    plant = Plant(config)   # the exact plant
-    for k in range(steps + 1):
-        t = k * h
-        r_p = r_next
-        r, K = (np.asarray(v) for v in model.kinematics(q)[0:2])
-        r = r.ravel()
-        if not (np.all(np.isfinite(r_p)) and np.all(np.isfinite(K))):
-            reasons.append(f"the path or the kinematics is not finite at t = {t:.2f} s")
-            break
-        err = float(np.linalg.norm(r_p - r))
-        A = K @ K.T
-        eig = float(np.linalg.eigvalsh(A)[0])
-        if err > st["max_err"]:
-            st.update(max_err=err, t_max_err=t)
-            cause, eig_at_err = cut, eig
-        if eig < st["min_eig"]:
-            st.update(min_eig=eig, t_min_eig=t)
-        theta = q[5:5 + m2]
-        margins = np.minimum(theta - lo, hi - theta)
-        j = int(np.argmin(margins))
-        if margins[j] < st["min_margin"]:
-            st.update(min_margin=float(margins[j]), margin_joint=names[j], t_min_margin=t)
-        if k == steps:
-            break
-        r_next = np.asarray(path(t + h)[0]).ravel()
-        # minimum-norm rates onto the next path point; the tiny ridge only keeps a singular K finite
-        wanted = K.T @ np.linalg.solve(A + 1e-12 * np.eye(6), (r_next - r) / h)
-        j_lo = np.clip((lo - theta) / h, w_lo[2:], w_hi[2:])
-        j_hi = np.clip((hi - theta) / h, w_lo[2:], w_hi[2:])
-        b_lo, b_hi = np.r_[w_lo[:2], j_lo], np.r_[w_hi[:2], j_hi]
-        omega = np.clip(wanted, b_lo, b_hi)
-        at_limit = (b_lo > w_lo) | (b_hi < w_hi)
-        cut = [f"{rates[i]} at its {'position limit' if at_limit[i] else 'velocity bound'}"
-               for i in np.flatnonzero((wanted < b_lo - 1e-12) | (wanted > b_hi + 1e-12))]
-        q = plant.advance(q, omega, h)
-
+    if not np.all(np.isfinite(log.data)):
+        reasons.append(f"the run is not finite from t = {t[np.flatnonzero(~np.isfinite(log.data).all(axis=1))[0]]:.2f} s")
+    stops = np.flatnonzero(log.col("fault").astype(np.int64) & STOPPING_FAULTS)
     if st["max_err"] > config.prerun_max_err:
-        why = (f"held back by {', '.join(cause[:4])}" + (f" and {len(cause) - 4} more" if len(cause) > 4 else "")
-               if cause else "out of the arms' reach")
+        cause = (f"the robot stopped since t = {t[stops[0]]:.2f} s" if len(stops) and stops[0] < k_err
+                 else _held_back(log, config, names, max(k_err - 1, 0)))
         reasons.append(f"the hands cannot follow the path: {st['max_err']:.3g} m from it at "
-                       f"t = {st['t_max_err']:.2f} s (prerun.max_err = {config.prerun_max_err:g} m), {why}, "
-                       f"smallest eigenvalue of KK' {eig_at_err:.2g} m^2 there")
+                       f"t = {st['t_max_err']:.2f} s (prerun.max_err = {config.prerun_max_err:g} m), {cause}, "
+                       f"smallest eigenvalue of KK' {eigs[k_err]:.2g} m^2 there")
     if st["min_eig"] < config.kkt_floor:
         reasons.append(f"it passes a singular pose: the smallest eigenvalue of KK' is {st['min_eig']:.2g} m^2 at "
                        f"t = {st['t_min_eig']:.2f} s (faults.kkt_floor = {config.kkt_floor:g} m^2)")
     if st["min_margin"] <= _LIMIT_TOUCH:
         reasons.append(f"joint {st['margin_joint']} reaches its limit at t = {st['t_min_margin']:.2f} s")
+    if len(stops):
+        code = int(log.col("fault")[stops[0]])
+        words = ", ".join(FAULT_WORDS[name] for name, bit in FAULT_BITS.items() if code & bit)
+        reasons.append(f"the {scheme} step stops the robot at t = {t[stops[0]]:.2f} s (fault code {code}: {words})")
     return PreRun(task=task.name, reasons=tuple(reasons), checked=checked, steps=steps, **st)
 
 
-def check_path(config: Config, task: Task | str) -> PreRun:
-    """The pre-run of `task`, raised as PathRefused when the path is refused.
+def _min_eig(K: np.ndarray) -> float:
+    """The smallest eigenvalue of KK' [m^2]."""
+    return float(np.linalg.eigvalsh(K @ K.T)[0])
+
+
+def _held_back(log, config: Config, names: list[str], k: int) -> str:
+    """What held the rates back in row k: the channels on their bounds, each at a velocity bound
+    or at a joint's position limit (its rate cut so that the joint stops on the limit)."""
+    rates = ["left wheel", "right wheel"] + names
+    active = np.flatnonzero(log.block("active")[k])
+    if not len(active):
+        return "no rate on its bound (out of the arms' reach)"
+    theta = log.data[k, 6:6 + 2 * config.m]
+    h = 1.0 / config.prerun_rate_hz
+    omega = log.block("omega")[k]
+    at_limit = lambda i: i >= 2 and min(theta[i - 2] - config.theta_min[i - 2],   # noqa: E731
+                                        config.theta_max[i - 2] - theta[i - 2]) <= h * abs(omega[i]) + _LIMIT_TOUCH
+    cut = [f"{rates[i]} at its {'position limit' if at_limit(i) else 'velocity bound'}" for i in active]
+    return f"held back by {', '.join(cut[:4])}" + (f" and {len(cut) - 4} more" if len(cut) > 4 else "")
+
+
+def check_path(config: Config, task: Task | str, scheme: str = "pcvcc") -> PreRun:
+    """The pre-run of `task` by `scheme`, raised as PathRefused when the path is refused.
 
     Raises:
         PathRefused: naming the task and every reason.
     """
-    report = prerun(config, task)
+    report = prerun(config, task, scheme)
     if not report.ok:
         raise PathRefused(f"task '{report.task}' refused before the run: {'; '.join(report.reasons)} "
                           "(pcvcc run --no-prerun runs it anyway)", value=report.task)

@@ -17,7 +17,10 @@ def test_every_task_of_the_default_config_passes(config):
         if task.path.kind == "none":
             assert report.steps == 0
             continue
-        assert report.max_err < 1e-4 and report.min_eig > 10 * config.kkt_floor and report.min_margin > 0.5
+        # the task's own step at the pre-run's 100 Hz: its sampling error (1.2e-4 m on the "OK",
+        # ~h^2: 1.5e-6 m at 1 kHz), a fifth of the refusal threshold
+        assert report.max_err < 0.2 * config.prerun_max_err and report.min_eig > 10 * config.kkt_floor
+        assert report.min_margin > 0.5
         # a repeating path (the hour-long soak) is followed over one period
         assert report.checked == (task.path.period or task.duration)
 
@@ -45,3 +48,41 @@ def test_run_task_refuses_before_writing_anything_unless_told_not_to_check(arm_c
 def test_check_path_returns_the_report_of_a_path_that_passes(config):
     report = check_path(config, "hexagon")
     assert report.ok and "hexagon: ok (pre-run of 10 s" in report.text()
+
+
+def _published(tmp_path, robots, name: str, text: str):
+    path = tmp_path / f"{name}.toml"
+    path.write_text(f'name = "{name}"\nextends = "pcvcc:sim.toml"\n' + text.format(robots=robots))
+    return load_config(path)
+
+
+_TIAGO = """arms.left = {{ urdf = "{robots}/tiago_description/robots/tiago.urdf", base = "torso_lift_link", frame = "arm_tool_link" }}
+arms.right = {{ urdf = "{robots}/tiago_description/robots/tiago.urdf", base = "torso_lift_link", frame = "arm_tool_link" }}
+initial = {{ hand_l = [0.5, 0.0, 0.3], hand_r = [0.5, 0.0, 0.3] }}
+tasks.hexagon.initial = {{ hand_l = [0.4, -0.4, 0.35], hand_r = [0.4, 0.6, 0.0] }}
+"""
+_UR10 = """arms.left = {{ urdf = "{robots}/ur_description/urdf/ur10_robot.urdf", frame = "ee_link" }}
+arms.right = {{ urdf = "{robots}/ur_description/urdf/ur10_robot.urdf", frame = "ee_link" }}
+initial = {{ hand_l = [0.5, 0.0, 0.3], hand_r = [0.5, 0.0, 0.3] }}
+"""
+
+
+def test_the_pre_run_follows_the_tasks_own_scheme(tmp_path, robots):
+    """TIAGo's hexagon (issue 22): min-norm follows it (and the old minimum-norm pre-run passed
+    it), but pcvcc's criterion drives arm_4_joint into its lower limit and the run ended 1 cm off
+    the path with exit 0. The pre-run by the task's own step sees that and refuses it."""
+    cfg = _published(tmp_path, robots, "tiago", _TIAGO)
+    assert prerun(cfg, "hexagon", "min-norm").ok
+    report = prerun(cfg, "hexagon", "pcvcc")
+    assert not report.ok and report.max_err > cfg.prerun_max_err
+    assert "joint left 'arm_4_joint' reaches its limit" in "; ".join(report.reasons)
+    with pytest.raises(PathRefused, match="task 'hexagon' refused before the run: the hands cannot follow the path"):
+        check_path(cfg, "hexagon", "pcvcc")
+
+
+def test_a_start_that_loses_tracking_is_refused_before_the_run(tmp_path, robots):
+    """A UR10 inheriting the Sawyer's hexagon start angles: the run lost tracking at 4.6 s (0.59 m,
+    exit 3) after the old pre-run passed; now the pre-run's own step stops there and refuses."""
+    cfg = _published(tmp_path, robots, "ur10", _UR10)
+    report = prerun(cfg, "hexagon")
+    assert not report.ok and any("step stops the robot" in r and "tracking lost" in r for r in report.reasons)
