@@ -12,6 +12,12 @@ from pcvcc.errors import PcvccError
 
 BACKENDS = ("python", "c", "fmu")
 EXIT_STOPPED = 3  # the run ended with the robot stopped by a fault: tracking lost, oscillation, ...
+EXIT_OFF_PATH = 4  # the run did not follow its path to the config's accuracy (run.max_err)
+EXIT_CODES = ("exit status: 0 done; 1 a check failed (check-model, generate --check); 2 bad input (config, "
+              "arguments, a build, a path the pre-run refused); 3 a run ended with the robot stopped by a fault "
+              "(tracking lost, oscillation, stale sensor, ...); 4 a run that did not follow its path to the config's "
+              "accuracy (max |r_p - r| on the true state above run.max_err, default prerun.max_err = 1 mm), whatever "
+              "the monitors did")
 
 
 def _add_config(p: argparse.ArgumentParser) -> None:
@@ -21,13 +27,10 @@ def _add_config(p: argparse.ArgumentParser) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="pcvcc", description=__doc__,
-                                 epilog="exit status: 0 done; 1 a check failed (check-model, generate --check); "
-                                        "2 bad input (config, arguments, a build); 3 a run ended with the robot "
-                                        "stopped by a fault (tracking lost, oscillation, stale sensor, ...)")
+    ap = argparse.ArgumentParser(prog="pcvcc", description=__doc__, epilog=EXIT_CODES)
     sub = ap.add_subparsers(dest="command", required=True)
 
-    run = sub.add_parser("run", help="run a task closed-loop and print its Table 2 figures")
+    run = sub.add_parser("run", help="run a task closed-loop and print its Table 2 figures", epilog=EXIT_CODES)
     run.add_argument("task", nargs="?", help="task name (see --list)")
     run.add_argument("--list", action="store_true", help="list the tasks and exit")
     run.add_argument("--backend", default="python", choices=BACKENDS)
@@ -159,16 +162,22 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _exit_status(summary: dict) -> int:
-    """0, or EXIT_STOPPED when the run ended with the robot stopped by a fault (said on stderr)."""
+    """0; EXIT_STOPPED when the run ended with the robot stopped by a fault; else EXIT_OFF_PATH
+    when it did not follow its path to the config's accuracy (each said in one line on stderr)."""
     from pcvcc.controller.step import FAULT_BITS, STOPPING_FAULTS
 
     final = summary["final_fault"]
-    if not final & STOPPING_FAULTS:
-        return 0
-    names = ", ".join(name for name, bit in FAULT_BITS.items() if final & bit)
-    print(f"pcvcc: the run ended with the robot stopped (fault code {final}: {names}); "
-          f"fault periods per bit: {summary['fault_periods']}", file=sys.stderr)
-    return EXIT_STOPPED
+    status = 0
+    if final & STOPPING_FAULTS:
+        names = ", ".join(name for name, bit in FAULT_BITS.items() if final & bit)
+        print(f"pcvcc: the run ended with the robot stopped (fault code {final}: {names}); "
+              f"fault periods per bit: {summary['fault_periods']}", file=sys.stderr)
+        status = EXIT_STOPPED
+    if not summary.get("path_followed", True):
+        print(f"pcvcc: the path was not followed: max |r_p - r| {summary['max_track_err']:.3g} m on the true state, "
+              f"above run.max_err = {summary['max_err_allowed']:g} m", file=sys.stderr)
+        status = status or EXIT_OFF_PATH
+    return status
 
 
 def _cmd_check_model(args: argparse.Namespace) -> int:

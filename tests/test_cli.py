@@ -65,3 +65,28 @@ def test_check_model_reports_the_route_and_passes():
     done = _run("check-model", "--samples", "10")
     assert done.returncode == 0, done.stderr
     assert "symbolic kinematics via" in done.stdout and "FAIL" not in done.stdout
+
+
+def test_a_run_off_its_path_by_more_than_the_configured_accuracy_exits_4_in_one_line(tmp_path):
+    """At 100 Hz the "OK" is tracked to about 1.2e-4 m, with no fault: exit 0 under the default
+    1 mm, exit 4 when the config asks for 1e-5 m (the monitors, which want 1 cm, see nothing)."""
+    strict = tmp_path / "strict.toml"
+    strict.write_text('name = "strict"\nextends = "pcvcc:sim.toml"\n[run]\nmax_err = 1e-5\n')
+    done = _run("run", "ok-straight", "--rate", "100", "--json", "--no-plots", "--no-prerun", "--config",
+                str(strict), "--out", str(tmp_path))
+    assert done.returncode == 4, done.stderr
+    obj = json.loads(done.stdout)
+    assert obj["final_fault"] == 0 and not obj["path_followed"] and obj["max_err_allowed"] == 1e-5
+    line = [ln for ln in done.stderr.splitlines() if "path was not followed" in ln]
+    assert len(line) == 1 and f"max |r_p - r| {obj['max_track_err']:.3g} m on the true state" in line[0]
+    assert "above run.max_err = 1e-05 m" in line[0]
+    assert 1e-5 < obj["max_track_err"] < 1e-3
+    done = _run("run", "ok-straight", "--rate", "100", "--json", "--no-plots", "--no-prerun", "--out", str(tmp_path))
+    assert done.returncode == 0 and json.loads(done.stdout)["path_followed"], done.stderr
+
+
+def test_the_exit_codes_are_in_run_help():
+    done = _run("run", "--help")
+    assert done.returncode == 0
+    text = " ".join(done.stdout.split())
+    assert "3 a run ended with the robot stopped by a fault" in text and "4 a run that did not follow its path" in text

@@ -29,7 +29,7 @@ from pcvcc.model.ik import REACH_TOL, solve_hand
 from pcvcc.model.urdf import FRAME_TYPES, ArmInfo, inspect_arm
 
 _TOP_LEVEL = {"name", "platform", "arms", "bounds", "codegen", "controller", "faults", "gains", "initial", "monitors",
-              "plants", "prerun", "tasks"}
+              "plants", "prerun", "run", "tasks"}
 _CONTROLLER_SETTINGS = {"delay_periods", "lag_s", "gain_pose", "gain_wheels", "gain_joints"}
 _PLANT = {"description", "delay_periods", "lag_s", "velocity_limit", "encoder_rad", "joint_noise_rad", "pose_noise",
           "slip", "base_pose", "seed", "controller", "kind", "mujoco"}
@@ -83,6 +83,7 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     rd = FieldReader(text, path, origins)
     st = _read_structure(rd, data, arm_dirs, path.parent)
     prerun = _read_prerun(rd, data)
+    prerun.update(_read_run(rd, data, prerun["prerun_max_err"]))
     rd.finish()  # the structure must be sound before the arms are inspected
     infos = _inspect_arms(rd, st.arms)
     m = infos["left"].nq
@@ -170,6 +171,16 @@ def _read_prerun(rd: FieldReader, data: dict) -> dict[str, float]:
                                          positive=True),
                 prerun_max_err=rd.number(pt, "max_err", "prerun", default=default_of(Config, "prerun_max_err"),
                                          positive=True))
+
+
+def _read_run(rd: FieldReader, data: dict, prerun_max_err: float) -> dict[str, float]:
+    """The [run] table: the accuracy a run must follow its path to (default: the pre-run's) and
+    how much of a long run its log keeps."""
+    rt = rd.table(data, "run", "", {"max_err", "log_full_s", "log_rate_hz"}, required=False)
+    return dict(run_max_err=rd.number(rt, "max_err", "run", default=prerun_max_err, positive=True),
+                log_full_s=rd.number(rt, "log_full_s", "run", default=default_of(Config, "log_full_s"), positive=True),
+                log_rate_hz=rd.number(rt, "log_rate_hz", "run", default=default_of(Config, "log_rate_hz"),
+                                      positive=True))
 
 
 def _gain_sign(key: str) -> dict[str, bool]:

@@ -223,6 +223,9 @@ class Config:
     monitors: Monitors = Monitors()
     prerun_rate_hz: float = 100.0       # rate of the kinematic pre-run that checks a path before a run [Hz]
     prerun_max_err: float = 1e-3        # a path the pre-run follows worse than this is refused [m]
+    run_max_err: float = 1e-3           # a run whose max |r_p - r| exceeds this did not follow its path [m]
+    log_full_s: float = 60.0            # a run's log keeps every period for this long [s] ...
+    log_rate_hz: float = 10.0           # ... and this many rows a second after it (the metrics see every period)
     tasks: dict[str, Task] = field(default_factory=dict)
     plants: dict[str, PlantSpec] = field(default_factory=dict)
     precision: str = "double"           # the generated C's real type: "double" or "float" (PRECISIONS)

@@ -97,6 +97,9 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     summary = run_metrics(log, setup.task)
     summary.update(steps=setup.steps, rate_hz=1.0 / setup.h, backend=backend, scheme=scheme,
                    task=task_name, config=config.name, plant=plant, final_fault=int(log.col("fault")[-1]))
+    if setup.task.solver == "tracking":   # on the true state: the log holds it, whatever the law was told
+        summary.update(max_err_allowed=config.run_max_err,
+                       path_followed=bool(summary["max_track_err"] <= config.run_max_err))
     if "c_timing" in log.meta:
         summary["c_timing"] = log.meta["c_timing"]
     if hold != 1:
