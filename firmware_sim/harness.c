@@ -36,6 +36,7 @@ typedef struct {
   long steps;          /* periods to run: rows k = 0..steps */
   int realtime;        /* pace every period on CLOCK_MONOTONIC */
   const char *out;     /* log CSV; "-" is stdout */
+  int binary;          /* the log as raw doubles instead of CSV */
   const char *timing;  /* timing JSON, or NULL */
   long log_every;      /* write every n-th row (and the last): long soak runs */
   int stop_on_fault;   /* end the run at the first fault, exit EXIT_FAULT */
@@ -79,7 +80,7 @@ typedef struct {
 static void usage(FILE *fp, const char *prog) {
   fprintf(fp,
           "usage: %s --task NAME [--scheme pcvcc|min-norm] [--plant NAME] [--out FILE] [--timing FILE]\n"
-          "       %*s [--steps N] [--realtime] [--log-every N] [--stop-on-fault]\n"
+          "       %*s [--steps N] [--realtime] [--log-every N] [--binary] [--stop-on-fault]\n"
           "       %*s [--inject-nan T:INPUT:I] [--freeze T:N]\n"
           "       %s --list | --help\n"
           "Runs a task of model '%s' closed loop at %g Hz and writes its log as CSV.\n"
@@ -92,6 +93,8 @@ static void usage(FILE *fp, const char *prog) {
           "  --steps N        run only the first N periods (default: the task's duration)\n"
           "  --realtime       pace each period on the monotonic clock and count missed deadlines\n"
           "  --log-every N    write every N-th row of the log (and the last; default 1)\n"
+          "  --binary         write the log as raw doubles in the host's byte order, the rows one\n"
+          "                   after another, no header (a reader that follows a pipe)\n"
           "  --stop-on-fault  end the run at the first fault (exit 3), the log written up to it\n"
           "  --inject-nan T:INPUT:I  the step's INPUT (q, s, r_p or dr_p) gets a NaN at entry I\n"
           "                   for the one period at time T [s]\n"
@@ -183,6 +186,7 @@ static int parse_args(int argc, char **argv, Settings *st) {
   st->steps = -1;
   st->realtime = 0;
   st->out = "-";
+  st->binary = 0;
   st->timing = NULL;
   st->log_every = 1;
   st->stop_on_fault = 0;
@@ -202,6 +206,8 @@ static int parse_args(int argc, char **argv, Settings *st) {
       return 0;
     } else if (strcmp(a, "--realtime") == 0) {
       st->realtime = 1;
+    } else if (strcmp(a, "--binary") == 0) {
+      st->binary = 1;
     } else if (strcmp(a, "--stop-on-fault") == 0) {
       st->stop_on_fault = 1;
     } else if (strcmp(a, "--log-every") == 0 || strcmp(a, "--inject-nan") == 0 || strcmp(a, "--freeze") == 0) {
@@ -315,24 +321,43 @@ static double distance(const double *a, const double *b, int n) {
   return sqrt(sum);
 }
 
-static void put(FILE *fp, const double *v, int n) {
-  int i;
-  for (i = 0; i < n; ++i) fprintf(fp, ",%.17g", v[i]);
+/* Appends n values to the row at *at. */
+static void put(double *row, int *at, const double *v, int n) {
+  memcpy(row + *at, v, (size_t)n * sizeof *v);
+  *at += n;
 }
 
-/* One log row, in log_columns(m) order: t, q, s, omega, r, r_p, |r_p - r|, x_sl, y_sl, active, fault. */
-static void log_row(FILE *fp, const Workspace *ws, const Outputs *out) {
-  fprintf(fp, "%.17g", ws->t);
-  put(fp, ws->world.q, PCVCC_STEP_IN_Q_SIZE);
-  put(fp, ws->mem.s, PCVCC_STEP_IN_S_SIZE);
-  put(fp, out->step.omega, PCVCC_STEP_OUT_OMEGA_SIZE);
-  put(fp, ws->r, PCVCC_MEASURE_OUT_R_SIZE);
-  put(fp, ws->r_p, PCVCC_PATH_OUT_R_P_SIZE);
-  put(fp, &out->track_err, 1);
-  put(fp, ws->s_l, 2);
-  put(fp, out->step.active, PCVCC_STEP_OUT_ACTIVE_SIZE);
-  put(fp, &out->step.fault, 1);
+/* One log row, in log_columns(m) order: t, q, s, omega, r, r_p, |r_p - r|, x_sl, y_sl, active, fault.
+   What the row holds is decided here; how it is written, by write_row. */
+static void fill_row(double row[PCVCC_LOG_N_COLUMNS], const Workspace *ws, const Outputs *out) {
+  int at = 0;
+  put(row, &at, &ws->t, 1);
+  put(row, &at, ws->world.q, PCVCC_STEP_IN_Q_SIZE);
+  put(row, &at, ws->mem.s, PCVCC_STEP_IN_S_SIZE);
+  put(row, &at, out->step.omega, PCVCC_STEP_OUT_OMEGA_SIZE);
+  put(row, &at, ws->r, PCVCC_MEASURE_OUT_R_SIZE);
+  put(row, &at, ws->r_p, PCVCC_PATH_OUT_R_P_SIZE);
+  put(row, &at, &out->track_err, 1);
+  put(row, &at, ws->s_l, 2);
+  put(row, &at, out->step.active, PCVCC_STEP_OUT_ACTIVE_SIZE);
+  put(row, &at, &out->step.fault, 1);
+}
+
+/* A row as CSV (17 significant digits: every double read back exactly) or as raw doubles. */
+static void write_row(FILE *fp, const double row[PCVCC_LOG_N_COLUMNS], int binary) {
+  int i;
+  if (binary) {
+    fwrite(row, sizeof row[0], PCVCC_LOG_N_COLUMNS, fp);
+    return;
+  }
+  for (i = 0; i < PCVCC_LOG_N_COLUMNS; ++i) fprintf(fp, i ? ",%.17g" : "%.17g", row[i]);
   fputc('\n', fp);
+}
+
+static void log_row(FILE *fp, const Workspace *ws, const Outputs *out, int binary) {
+  double row[PCVCC_LOG_N_COLUMNS];
+  fill_row(row, ws, out);
+  write_row(fp, row, binary);
 }
 
 static int write_timing(const Settings *st, const Outputs *out, pcvcc_stats s) {
@@ -380,7 +405,7 @@ static int run(const Settings *st, Workspace *ws, Outputs *out, FILE *log) {
   out->missed = 0;
   out->fault_periods = 0;
   out->fault_events = 0;
-  fprintf(log, "%s\n", PCVCC_LOG_HEADER);
+  if (!st->binary) fprintf(log, "%s\n", PCVCC_LOG_HEADER);
   for (k = 0; k <= st->steps; ++k) {
     int code;
     ws->t = (double)k * PCVCC_PERIOD;
@@ -396,7 +421,7 @@ static int run(const Settings *st, Workspace *ws, Outputs *out, FILE *log) {
     code = (int)out->step.fault;
     if (code) out->fault_periods++;
     if (code != last_fault) report_fault(out, ws->t, k, code, last_fault);
-    if (k % st->log_every == 0 || k == st->steps || (code && st->stop_on_fault)) log_row(log, ws, out);
+    if (k % st->log_every == 0 || k == st->steps || (code && st->stop_on_fault)) log_row(log, ws, out, st->binary);
     if (code && st->stop_on_fault) {
       fprintf(stderr, "%s: --stop-on-fault: stopped at t = %.6f s with fault code %d; the log up to it is written\n",
               PCVCC_MODEL_NAME, ws->t, code);

@@ -53,6 +53,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     run.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
+    run.add_argument("--csv", action="store_true",
+                     help="write the per-period log as log.csv instead of the compact log.npz")
     run.add_argument("--no-prerun", action="store_true",
                      help="skip the kinematic pre-run that refuses a path the robot cannot follow")
     _add_config(run)
@@ -150,7 +152,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                       out_dir=args.out, plots=not args.no_plots, comm_step=args.comm_step, hold=args.hold,
                       output_hold=args.output_hold,
                       fmi=args.fmi, plant=args.plant,
-                      check=not args.no_prerun)
+                      check=not args.no_prerun, csv=args.csv)
     if "stopped" in result.summary:
         print(f"pcvcc: the FMU stopped the run: {result.summary['stopped']}", file=sys.stderr)
     if args.json:

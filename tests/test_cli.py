@@ -34,7 +34,7 @@ def test_json_prints_exactly_one_object_with_the_required_keys_and_progress_on_s
     assert obj["steps"] == 2500 and obj["rate_hz"] == 250.0 and obj["task"] == "adjust"
     assert obj["fault_bits"] == obj["final_fault"] == 0 and set(obj["fault_periods"].values()) == {0}
     assert "100%" in done.stderr
-    assert (tmp_path / "sim" / "adjust-pcvcc-python" / "log.csv").is_file()
+    assert (tmp_path / "sim" / "adjust-pcvcc-python" / "log.npz").is_file()
 
 
 def test_unknown_task_is_an_error_listing_the_valid_ones_and_writes_nothing(tmp_path):

@@ -91,7 +91,7 @@ def test_normal_install_generates_builds_runs_the_c_backend_and_exports_the_fmu(
     assert done.returncode == 0, done.stderr
     summary = json.loads(done.stdout)
     assert summary["backend"] == "c" and summary["max_track_err"] < 1.5e-6
-    assert (work / "results" / "sim" / "ok-straight-pcvcc-c" / "log.csv").is_file()
+    assert (work / "results" / "sim" / "ok-straight-pcvcc-c" / "log.npz").is_file()
     done = _pcvcc(installed, work, "fmu", "--out", str(work / "out" / "sim.fmu"))
     assert done.returncode == 0, done.stderr
     with zipfile.ZipFile(work / "out" / "sim.fmu") as zf:

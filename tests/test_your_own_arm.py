@@ -143,9 +143,10 @@ def test_a_path_out_of_the_workspace_is_refused_before_the_run(arm_configs, tmp_
     assert "it passes a singular pose" in done.stderr
     assert not (tmp_path / "res").exists()
     # the same path at its own size, from a reachable start, runs
-    ok = prerun(load_config(_config_with(tmp_path, arm_configs, "panda",
-                                         "tasks.ok-straight.path = { tilt_deg = 90.0 }\n")), "ok-straight")
-    assert ok.ok and ok.max_err < 1e-4
+    own = load_config(_config_with(tmp_path, arm_configs, "panda", "tasks.ok-straight.path = { tilt_deg = 90.0 }\n"))
+    ok = prerun(own, "ok-straight")
+    # the task's own step at the pre-run's 100 Hz: its sampling error, a fifth of the threshold
+    assert ok.ok and ok.max_err < 0.2 * own.prerun_max_err
 
 
 def test_the_refused_path_run_anyway_ends_stopped_by_the_tracking_monitor(arm_configs, tmp_path):

@@ -1,7 +1,7 @@
 """The C backend: a task run by the generated controller in the firmware harness.
 
 generate (only files whose bytes change are rewritten) -> build (make, incremental) -> run the
-harness -> read its CSV into a RunLog with the Python backend's columns and row semantics.
+harness (its binary rows taken from a pipe as they come) -> a RunLog with the Python backend's columns and row semantics.
 
 Where the C lives: the shipped default config at its own rate is the committed generated/sim/;
 any other config, or another --rate (a new model "<name>_<rate>hz", since the steps are generated
@@ -11,6 +11,7 @@ for one period), is generated into build/generated/<name>/. The build goes to bu
 from __future__ import annotations
 
 import json
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -24,8 +25,9 @@ from pcvcc.config.schema import KINEMATIC
 from pcvcc.codegen.generate import default_generated_root, generate
 from pcvcc.errors import ConfigError, PcvccError
 from pcvcc.locations import checkout_root
-from pcvcc.tools import run_tool
-from pcvcc.tasks.log import RunLog
+from pcvcc.tasks.log import LogBuilder, RunLog, log_columns
+
+_PIPE_CHUNK_ROWS = 1000   # rows read from the harness at a time: a progress update every second of a 1 kHz task
 
 
 def generate_for(setup: TaskSetup, generated_root: Path | None = None) -> tuple[Path, str]:
@@ -111,25 +113,61 @@ def run_c(setup: TaskSetup, *, progress: Progress | None = None, steps: int | No
                           "harness's world is the kinematic one: run it with --backend python or fmu",
                           value=setup.plant.name)
     n_steps = setup.steps if steps is None else steps
-    if progress is not None:
-        progress(0, n_steps)
     if built is None:
         _, result = prepare(setup, generated_root=generated_root, build_root=build_root)
     else:
         check_task_data(built.gen_dir / f"{built.name}_resolved.json", setup)
         result = built
+    if progress is not None:
+        progress(0, n_steps)
+    config = setup.config
+    rows = LogBuilder(config.m, setup.h, config.log_full_s, config.log_rate_hz)
     with tempfile.TemporaryDirectory(prefix="pcvcc-c-run-") as tmp:
-        log_path, timing_path = Path(tmp) / "log.csv", Path(tmp) / "timing.json"
+        timing_path = Path(tmp) / "timing.json"
         cmd = [str(result.harness), "--task", setup.task.name, "--scheme", setup.scheme, "--plant", setup.plant.name,
-               "--out", str(log_path), "--timing", str(timing_path)]
+               "--out", "-", "--binary", "--timing", str(timing_path)]
         if steps is not None:
             cmd += ["--steps", str(steps)]
-        done = run_tool(cmd, f"the C harness failed: {' '.join(cmd)}")
-        log = RunLog.read_csv(log_path, setup.config.m)
+        stderr = _stream_rows(cmd, len(log_columns(config.m)), rows,
+                              None if progress is None else lambda k: progress(min(k, n_steps), n_steps))
         timing = json.loads(timing_path.read_text())
     if progress is not None:
         progress(n_steps, n_steps)
-        sys.stderr.write(done.stderr)  # the harness's timing line, for whoever watches the run
-    log.meta = dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / setup.h, backend="c",
-                    plant=setup.plant.name, model=result.name, harness=str(result.harness), c_timing=timing)
-    return log
+        sys.stderr.write(stderr)  # the harness's timing line, for whoever watches the run
+    return rows.log(dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / setup.h, backend="c",
+                         plant=setup.plant.name, model=result.name, harness=str(result.harness), c_timing=timing))
+
+
+def _stream_rows(cmd: list[str], n_columns: int, rows: LogBuilder, progress) -> str:
+    """Run the harness, taking its binary log rows from the pipe as they come (a one-hour run's
+    rows never sit in a file or in memory all at once) and calling progress(rows so far).
+
+    Returns:
+        What the harness wrote on stderr.
+
+    Raises:
+        PcvccError: it could not run or failed (with its error output).
+    """
+    row_bytes = n_columns * np.dtype(np.float64).itemsize
+    with tempfile.TemporaryFile(mode="w+b") as err:
+        try:
+            proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err)
+        except OSError as exc:
+            raise PcvccError(f"the C harness failed: cannot run {cmd[0]}: {exc}", value=" ".join(cmd)) from exc
+        buffer, seen = b"", 0
+        with proc:
+            while chunk := proc.stdout.read(_PIPE_CHUNK_ROWS * row_bytes):
+                buffer += chunk
+                whole = len(buffer) // row_bytes * row_bytes
+                if whole:
+                    rows.add(np.frombuffer(buffer[:whole], dtype=np.float64).reshape(-1, n_columns))
+                    seen += whole // row_bytes
+                    buffer = buffer[whole:]
+                    if progress is not None:
+                        progress(seen)
+        err.seek(0)
+        stderr = err.read().decode(errors="replace")
+    if proc.returncode != 0 or buffer:
+        raise PcvccError(f"the C harness failed (exit status {proc.returncode}): {' '.join(cmd)}:\n{stderr.strip()}",
+                         value=" ".join(cmd))
+    return stderr

@@ -19,7 +19,7 @@ import numpy as np
 
 from pcvcc.backends.setup import TaskSetup, hold_periods
 from pcvcc.physics.worlds import make_world
-from pcvcc.tasks.log import RunLog, log_row
+from pcvcc.tasks.log import LogBuilder, RunLog, log_row
 from pcvcc.tasks.plant import Plant
 
 Progress = Callable[[int, int], None]
@@ -43,7 +43,7 @@ def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int 
     every = max(1, 500 // hold)
     s = np.zeros(6)
     mem = setup.initial_memory()
-    rows = []
+    rows = LogBuilder(setup.config.m, hold * h, setup.config.log_full_s, setup.config.log_rate_hz)
     for n in range(n_comm + 1):
         t = n * hold * h
         q_meas, seq = world.read()
@@ -52,7 +52,7 @@ def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int 
         omega, s_next, mem, fault, _, active, _, _ = (
             np.asarray(v).ravel() for v in setup.step(t, q_meas, s, r_p, dr_p, setup.params, seq, hold, mem))
         r, s_l = world.truth(plant)
-        rows.append(log_row(t, q, s, omega, r, r_p, s_l, active, fault))
+        rows.add(log_row(t, q, s, omega, r, r_p, s_l, active, fault))
         if n < n_comm:
             world.advance(omega, h, hold)
             s = s_next
@@ -61,4 +61,4 @@ def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int 
     meta = dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / h, backend="python", plant=setup.plant.name)
     if hold != 1:
         meta.update(hold=hold)
-    return RunLog(m=setup.config.m, data=np.array(rows), meta=meta)
+    return rows.log(meta)

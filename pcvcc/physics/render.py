@@ -26,8 +26,8 @@ FPS = 12
 SIZE = (360, 480)   # height, width [px]
 
 
-def render_animation(config_source: str, plant: str, log_csv: Path, out: Path, *, fps: int = FPS) -> tuple[bool, str]:
-    """Draw the run in `log_csv` into `out` (a GIF).
+def render_animation(config_source: str, plant: str, log_path: Path, out: Path, *, fps: int = FPS) -> tuple[bool, str]:
+    """Draw the run in `log_path` into `out` (a GIF).
 
     Returns:
         (done, message): whether the GIF was written, and one line saying which renderer drew
@@ -38,7 +38,7 @@ def render_animation(config_source: str, plant: str, log_csv: Path, out: Path, *
         env = dict(os.environ, MUJOCO_GL=gl)
         env.pop("PYOPENGL_PLATFORM", None)
         cmd = [sys.executable, "-m", "pcvcc.physics.render", "--config", config_source, "--plant", plant,
-               "--log", str(log_csv), "--out", str(out), "--fps", str(fps)]
+               "--log", str(log_path), "--out", str(out), "--fps", str(fps)]
         done = subprocess.run(cmd, env=env, capture_output=True, text=True)
         if done.returncode == 0:
             return True, f"animation drawn offscreen (MUJOCO_GL={gl}): {out}"
@@ -48,7 +48,7 @@ def render_animation(config_source: str, plant: str, log_csv: Path, out: Path, *
                    "packages libegl1 libegl-mesa0 (or libosmesa6); the figures are written")
 
 
-def _frames(config_source: str, plant: str, log_csv: Path, fps: int):
+def _frames(config_source: str, plant: str, log_path: Path, fps: int):
     import mujoco
 
     from pcvcc.config import load_config
@@ -57,23 +57,24 @@ def _frames(config_source: str, plant: str, log_csv: Path, fps: int):
 
     config = load_config(config_source)
     spec = config.plant(plant)
-    log = RunLog.read_csv(log_csv, config.m)
+    log = RunLog.read(log_path, config.m)
     scene = scene_for(config, spec)
     model, data = scene.model, mujoco.MjData(scene.model)
     t, q_all = log.col("t"), log.data[:, 1:1 + config.nq]
     r, r_p = log.block("r"), log.block("r_p")
-    step = max(1, int(round(1.0 / (fps * (t[1] - t[0]))))) if len(t) > 1 else 1
+    # one frame every 1/fps s of the run (a long run's log is sparser after its first minute)
+    frames = np.unique(np.searchsorted(t, np.arange(t[0], t[-1] + 0.5 / fps, 1.0 / fps)).clip(0, len(t) - 1))
     renderer = mujoco.Renderer(model, *SIZE)
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.distance, cam.azimuth, cam.elevation = 2.8, 140.0, -24.0
     path_dots = r_p[:: max(1, len(r_p) // 120)]
-    for k in range(0, len(t), step):
+    for k in frames:
         scene.place(data, q_all[k])
         cam.lookat[:] = (q_all[k, 0] + 0.6 * np.cos(q_all[k, 2]), q_all[k, 1] + 0.6 * np.sin(q_all[k, 2]), 0.35)
         renderer.update_scene(data, camera=cam)
         scn = renderer.scene
-        trail = r[:k + 1:max(1, step // 2)]
+        trail = r[frames[frames <= k]]
         for points, rgba, size in ((path_dots[:, :3], (0, 0, 0, 1), 0.006), (path_dots[:, 3:], (0, 0, 0, 1), 0.006),
                                    (trail[:, :3], (0.1, 0.4, 1, 1), 0.004), (trail[:, 3:], (0.9, 0.2, 0.1, 1), 0.004)):
             for p in points:

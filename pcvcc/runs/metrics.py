@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from pcvcc.config.schema import Task
+from pcvcc.config.schema import IDEAL, KINEMATIC, PlantSpec, Task
 from pcvcc.controller.step import FAULT_BITS
-from pcvcc.tasks.log import RunLog
+from pcvcc.tasks.log import PeriodStats, RunLog
 
 # Table 2 of the paper, PCVCC row and VOA [5] row: the figures to beat.
 TABLE2_KEYS = ("x_sl_err", "y_sl_err", "max_abs_mu", "theta_l_err", "theta_r_err", "max_track_err")
@@ -16,43 +16,37 @@ PAPER_PCVCC = dict(zip(TABLE2_KEYS, (6.08e-6, 9.35e-5, 1.14e-2, 1.11e-4, 1.00e-4
 PAPER_VOA = dict(zip(TABLE2_KEYS, (2.14e-2, 7.24e-2, 3.04e-1, 1.59e-1, 1.63e-1, 6.23e-3)))
 
 
-def chatter_rms(omega: np.ndarray) -> float:
-    """The largest, over the channels, RMS of a command's change from one row to the next [rad/s]."""
-    if len(omega) < 2:
-        return 0.0
-    return float(np.sqrt(np.mean(np.diff(omega, axis=0) ** 2, axis=0)).max())
-
-
-def fault_summary(fault: np.ndarray) -> tuple[int, dict[str, int]]:
-    """The fault bits a run ever raised (OR over its rows), and the rows each bit was set in."""
-    codes = fault.astype(np.int64)
-    return int(np.bitwise_or.reduce(codes)) if len(codes) else 0, \
-        {name: int(np.count_nonzero(codes & bit)) for name, bit in FAULT_BITS.items()}
+def paper_applies(task: Task, plant: PlantSpec) -> bool:
+    """Whether the paper's Table 2 figures were measured on this kind of run: the "OK" tasks on
+    the kinematic plant (the paper simulates no sensors, no servos, no contact)."""
+    return task.path.kind == "ok" and plant.kind == KINEMATIC and plant.name == IDEAL
 
 
 def run_metrics(log: RunLog, task: Task) -> dict[str, float]:
     """The figures of one run, read at the last logged instant T. The log holds the true state
-    (whatever the controller was told), so every figure is on the true state."""
+    (whatever the controller was told), so every figure is on the true state; the maxima, shares
+    and counts are over every period (log.stats where the log keeps only some rows)."""
     tg = task.target
     theta_l, theta_r = log.block("theta_l"), log.block("theta_r")
-    track = log.col("track_err")
+    st = log.stats if log.stats is not None else PeriodStats.of(log)
     x_sp, y_sp = log.col("x_sp"), log.col("y_sp")
-    bits, per_bit = fault_summary(log.col("fault"))
     return dict(
         x_sl_err=float(abs(log.col("x_sl")[-1] - tg.x_p)),
         y_sl_err=float(abs(log.col("y_sl")[-1] - tg.y_p)),
-        max_abs_mu=float(np.max(np.abs(log.col("mu")))),
+        max_abs_mu=st.max_abs_mu,
         theta_l_err=float(np.linalg.norm(theta_l[-1] - np.asarray(tg.theta_lp))),
         theta_r_err=float(np.linalg.norm(theta_r[-1] - np.asarray(tg.theta_rp))),
-        max_track_err=float(np.max(track)),
-        final_track_err=float(track[-1]),
-        max_abs_omega=float(np.max(np.abs(log.block("omega")))),
-        max_sp_travel=float(np.max(np.hypot(x_sp - x_sp[0], y_sp - y_sp[0]))),
+        max_track_err=st.max_track_err,
+        t_max_track_err=st.t_max_track_err,
+        final_track_err=float(log.col("track_err")[-1]),
+        max_abs_omega=st.max_abs_omega,
+        max_sp_travel=st.max_sp_travel,
         final_sp_offset=float(np.hypot(x_sp[-1] - x_sp[0], y_sp[-1] - y_sp[0])),
         final_mu=float(log.col("mu")[-1]),
-        chatter_rms=chatter_rms(log.block("omega")),
-        bound_share=float(np.mean(np.any(log.block("active") != 0, axis=1))),
-        fault_bits=bits, fault_periods=per_bit,
+        chatter_rms=st.chatter_rms,
+        bound_share=st.bound_rows / max(st.rows, 1),
+        fault_bits=st.fault_bits,
+        fault_periods={name: int(st.bit_periods[int(bit).bit_length() - 1]) for name, bit in FAULT_BITS.items()},
     )
 
 

@@ -10,14 +10,31 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
+
 from pcvcc.files import atomic_path  # noqa: E402
+from pcvcc.model.urdf import inspect_arm  # noqa: E402
+from pcvcc.runs.metrics import PAPER_PCVCC, paper_applies  # noqa: E402
 from pcvcc.tasks.log import RunLog  # noqa: E402
 from pcvcc.tasks.plant import Plant  # noqa: E402
 
 _ROBOT_SNAPSHOTS = 4
+_DEPTH_AXIS = 0.7   # an axis within 45 degrees of the line of sight is seen edge on
+_TICKS = 4          # ticks per axis of a close-up 3D view (more print over each other)
+_FLOOR = 1e-16      # the log axis's floor [m]: an error of 0 is drawn there
+_SETTLE_SHARE = 0.01  # the first 1 % of a run is left out of the log axis's lower limit
+_DPI = 90           # a 10 s run's figures in about 400 KB, its folder under 3 MB
 
 
-def save_png(fig, path: Path, dpi: int = 110) -> Path:
+def made_by(log: RunLog, setup) -> str:
+    """What made a figure, for its title: task, scheme, plant, backend and rate."""
+    backend = log.meta.get("backend", "?")
+    return (f"{setup.task.name} ({setup.scheme}): {setup.plant.name} plant ({setup.plant.kind}), {backend} backend, "
+            f"{1.0 / setup.h:g} Hz")
+
+
+def save_png(fig, path: Path, dpi: int = _DPI) -> Path:
     """Write `fig` to `path` (its folder made, the file replaced whole) and close it."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:
@@ -42,6 +59,13 @@ def _face_the_path(ax, pts: np.ndarray) -> None:
         normal = -normal   # the same side for every path: from behind and above the robot
     ax.view_init(elev=np.degrees(np.arcsin(np.clip(normal[2], -1, 1))),
                  azim=np.degrees(np.arctan2(normal[1], normal[0])))
+    # the axis the camera looks along is foreshortened to a sliver: its ticks would print over
+    # each other and measure nothing of a path seen face on
+    depth = int(np.argmax(np.abs(normal)))
+    if abs(normal[depth]) > _DEPTH_AXIS:
+        axis = (ax.xaxis, ax.yaxis, ax.zaxis)[depth]
+        axis.set_ticklabels([])
+        axis.set_label_text(axis.get_label_text() + " (depth)")
 
 
 def _paths3d(log: RunLog, setup, folder: Path) -> None:
@@ -82,34 +106,61 @@ def _paths3d(log: RunLog, setup, folder: Path) -> None:
             a.plot(*r_p[:, sl_].T, "k--", lw=1.0, label="desired r_p")
         a.plot(*r[:, sl_].T, color=color, lw=1.5, alpha=0.8, label=f"{side} hand r")
         a.plot(*r[:1, sl_].T, "ko", ms=4, label="start")
-        _face_the_path(a, np.vstack([r_p[:, sl_], r[:, sl_]]) if setup.task.path.kind != "none" else r[:, sl_])
         a.set_xlabel("X [m]")
         a.set_ylabel("Y [m]")
         a.set_zlabel("Z [m]")
+        for axis in (a.xaxis, a.yaxis, a.zaxis):
+            axis.set_major_locator(MaxNLocator(_TICKS))
+        _face_the_path(a, np.vstack([r_p[:, sl_], r[:, sl_]]) if setup.task.path.kind != "none" else r[:, sl_])
         a.set_title(f"{side} hand path", fontsize=10)
         a.legend(fontsize=8)
-    fig.suptitle(f"{setup.task.name}: {setup.task.description}", fontsize=11)
+        a.tick_params(labelsize=7)
+    fig.suptitle(f"{made_by(log, setup)}: {setup.task.description}", fontsize=11)
     fig.tight_layout()
     save_png(fig, folder / "paths3d.png")
 
 
 def _errors(log: RunLog, setup, folder: Path) -> None:
+    """Fig. 6c-d and 11a: the error's components and its norm, on a log axis that starts at the
+    run's own error level (the t = 0 sample sits on the path, 1e-16 m), with the lines the norm is
+    judged by: the accuracy a run must keep (run.max_err: exit 4 above it), the tracking monitor's
+    threshold, and the paper's figure where it was measured (the "OK" on the kinematic plant)."""
     t = log.col("t")
-    err = log.block("r") - log.block("r_p")
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.2))
-    names = ["eps_lX", "eps_lY", "eps_lZ", "eps_rX", "eps_rY", "eps_rZ"]
-    for i, name in enumerate(names):
-        a1.plot(t, err[:, i], lw=1.0, label=name, ls="-" if i < 3 else "--")
-    a1.set_xlabel("t [s]")
-    a1.set_ylabel("r - r_p [m]")
-    a1.set_title("end-effector error components (Fig. 6c-d)")
-    a1.legend(ncol=2, fontsize=8)
-    a1.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
-    a2.semilogy(t, np.maximum(log.col("track_err"), 1e-16), lw=1.0)
-    a2.set_xlabel("t [s]")
-    a2.set_ylabel("||r_p - r|| [m]")
-    a2.set_title("tracking error norm (Fig. 11a)")
-    a2.grid(True, which="both", alpha=0.3)
+    cfg = setup.config
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.4))
+    if setup.task.path.kind == "none":
+        for a in (a1, a2):
+            a.text(0.5, 0.5, "(no path: a state-adjustment task)", ha="center", va="center", transform=a.transAxes)
+            a.set_axis_off()
+    else:
+        err = log.block("r") - log.block("r_p")
+        names = ["eps_lX", "eps_lY", "eps_lZ", "eps_rX", "eps_rY", "eps_rZ"]
+        for i, name in enumerate(names):
+            a1.plot(t, err[:, i], lw=1.0, label=name, ls="-" if i < 3 else "--")
+        a1.set_xlabel("t [s]")
+        a1.set_ylabel("r - r_p [m]")
+        a1.set_title("end-effector error components (Fig. 6c-d)", fontsize=10)
+        a1.legend(ncol=2, fontsize=8)
+        a1.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+        track = log.col("track_err")
+        a2.semilogy(t, np.maximum(track, _FLOOR), lw=1.0, color="k", label="||r_p - r||")
+        lines = [(cfg.monitors.track_lost_m, "tab:red", f"tracking monitor {cfg.monitors.track_lost_m:g} m"),
+                 (cfg.run_max_err, "tab:orange", f"run.max_err {cfg.run_max_err:g} m (exit 4 above)")]
+        if paper_applies(setup.task, setup.plant):
+            lines.append((PAPER_PCVCC["max_track_err"], "tab:blue",
+                          f"paper, Table 2: {PAPER_PCVCC['max_track_err']:.3g} m"))
+        for y, color, label in lines:
+            a2.axhline(y, color=color, ls="--", lw=1.0, label=label)
+        settled = track[t >= t[0] + _SETTLE_SHARE * (t[-1] - t[0])]
+        low = np.percentile(settled[settled > 0], 1) if np.any(settled > 0) else _FLOOR
+        top = 3 * max(track.max(), *(y for y, _, _ in lines))   # the highest line inside, not on the frame
+        a2.set_ylim(10 ** np.floor(np.log10(max(low, _FLOOR))), top)
+        a2.set_xlabel("t [s]")
+        a2.set_ylabel("||r_p - r|| [m]")
+        a2.set_title("tracking error norm (Fig. 11a)", fontsize=10)
+        a2.grid(True, which="both", alpha=0.3)
+        a2.legend(fontsize=7, loc="upper right")
+    fig.suptitle(made_by(log, setup), fontsize=11)
     fig.tight_layout()
     save_png(fig, folder / "errors.png")
 
@@ -146,45 +197,52 @@ def _platform(log: RunLog, setup, folder: Path) -> None:
     ax[1, 1].legend(fontsize=8)
     for a in (ax[0, 0], ax[0, 1], ax[1, 0]):
         a.set_xlabel("t [s]")
+    fig.suptitle(made_by(log, setup), fontsize=11)
     fig.tight_layout()
     save_png(fig, folder / "platform.png")
 
 
 def _joints(log: RunLog, setup, folder: Path) -> None:
+    """Fig. 6g-h: each arm's joint rates and angles, labelled with the URDF's joint names; one
+    legend entry per kind of line (targets, limits, bounds), the legends beside the plots so that
+    no bound line hides behind one."""
     t = log.col("t")
     m = log.m
     om = log.block("omega")
     cfg = setup.config
     tg = setup.task.target
-    fig, ax = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
-    for side, col in ((0, "left"), (1, "right")):
+    fig, ax = plt.subplots(2, 2, figsize=(14, 7.5), sharex=True)
+    for side, (col, arm) in enumerate((("left", cfg.left), ("right", cfg.right))):
+        names = inspect_arm(arm).joint_names
         vel = om[:, 2 + side * m:2 + (side + 1) * m]
         ang = log.block("theta_l" if side == 0 else "theta_r")
         target = tg.theta_lp if side == 0 else tg.theta_rp
         lower = cfg.theta_min[side * m:(side + 1) * m]
         upper = cfg.theta_max[side * m:(side + 1) * m]
-        drawn = False
         for j in range(m):
-            ax[0, side].plot(t, vel[:, j], lw=1.0, label=f"theta_{j + 1}'")
-            line, = ax[1, side].plot(t, ang[:, j], lw=1.0, label=f"theta_{j + 1}")
+            line, = ax[0, side].plot(t, vel[:, j], lw=1.0, label=names[j])
+            ax[1, side].plot(t, ang[:, j], lw=1.0, color=line.get_color(), label=names[j])
             ax[1, side].axhline(target[j], color=line.get_color(), ls=":", lw=0.8)
             for limit in (lower[j], upper[j]):   # a continuous joint has none
                 if np.isfinite(limit):
-                    ax[1, side].axhline(limit, color=line.get_color(), ls="--", lw=0.7, alpha=0.7,
-                                        label=None if drawn else "URDF limits")
-                    drawn = True
+                    ax[1, side].axhline(limit, color=line.get_color(), ls="--", lw=0.7, alpha=0.7)
         # every distinct bound (a URDF's velocity limits may differ per joint)
         joints = slice(2 + side * m, 2 + (side + 1) * m)
-        bounds = sorted(set(cfg.omega_min[joints] + cfg.omega_max[joints]))
-        for k, b in enumerate(bounds):
-            ax[0, side].axhline(b, color="k", ls="--", lw=0.8, label="bounds" if k == 0 else None)
-        ax[0, side].set_title(f"{col} arm joint velocities (Fig. 6g)")
+        for b in sorted(set(cfg.omega_min[joints] + cfg.omega_max[joints])):
+            ax[0, side].axhline(b, color="k", ls="--", lw=0.8)
+        kinds = [Line2D([], [], color="k", ls="--", lw=0.8, label="velocity bounds")]
+        ax[0, side].set_title(f"{col} arm joint velocities (Fig. 6g)", fontsize=10)
         ax[0, side].set_ylabel("[rad/s]")
-        ax[1, side].set_title(f"{col} arm joint angles, targets dotted, limits dashed (Fig. 6h)")
+        ax[1, side].set_title(f"{col} arm joint angles (Fig. 6h)", fontsize=10)
         ax[1, side].set_ylabel("[rad]")
         ax[1, side].set_xlabel("t [s]")
-        ax[0, side].legend(ncol=4, fontsize=7)
-        ax[1, side].legend(ncol=3, fontsize=7)
+        handles, _ = ax[0, side].get_legend_handles_labels()
+        ax[0, side].legend(handles=handles + kinds, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        shown = [Line2D([], [], color="0.3", ls=":", lw=0.8, label="target"),
+                 Line2D([], [], color="0.3", ls="--", lw=0.7, label="URDF limits")]
+        handles, _ = ax[1, side].get_legend_handles_labels()
+        ax[1, side].legend(handles=handles + shown, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.suptitle(made_by(log, setup), fontsize=11)
     fig.tight_layout()
     save_png(fig, folder / "joints.png")
 

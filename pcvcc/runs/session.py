@@ -35,8 +35,9 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
              rate_hz: float | None = None, out_dir: Path = Path("results"), plots: bool = True,
              progress: bool = True, comm_step: float | None = None, hold: int | None = None, fmi: int = 2,
              output_hold: str | None = None, plant: str = IDEAL, check: bool = True,
-             built: BuildResult | None = None) -> RunResult:
-    """Run `task_name` on `backend` against `plant` and write log.csv, results.json and the figures
+             built: BuildResult | None = None, csv: bool = False) -> RunResult:
+    """Run `task_name` on `backend` against `plant` and write log.npz (pcvcc.tasks.log's compact
+    format; log.csv with `csv`), results.json and the figures
     into <out_dir>/<config name>/<task>-<scheme>-<backend>/, with "-<plant>" for a plant other
     than ideal, "-hold<k>" for a hold of k > 1 periods, "-comm<S>s" for a communication step and
     "-fmi3" for the FMI 3.0 FMU. A MuJoCo plant's run is also drawn as animation.gif
@@ -117,7 +118,11 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
                                             + (f"-comm{comm_step:g}s" if comm_step is not None else "")
                                             + ("-fmi3" if fmi == 3 else "")
                                             + (f"-{output_hold}" if output_hold is not None else ""))
-    log.write_csv(folder / "log.csv")
+    log_path = folder / ("log.csv" if csv else "log.npz")
+    for stale in (folder / "log.csv", folder / "log.npz"):   # a rerun in the other format replaces the old log
+        if stale != log_path:
+            stale.unlink(missing_ok=True)
+    (log.write_csv if csv else log.write)(log_path)
     write_json(folder / "results.json", summary)
     if plots:
         from pcvcc.runs.plots import write_figures
@@ -128,7 +133,7 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
 
             if progress:
                 print(f"pcvcc: drawing {folder / 'animation.gif'} (MuJoCo offscreen, about 10 s)", file=sys.stderr)
-            drawn, message = render_animation(config.source, plant, folder / "log.csv", folder / "animation.gif")
+            drawn, message = render_animation(config.source, plant, log_path, folder / "animation.gif")
             print(f"pcvcc: {message}", file=sys.stderr)
             summary["animation"] = str(folder / "animation.gif") if drawn else None
             write_json(folder / "results.json", summary)

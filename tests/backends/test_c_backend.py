@@ -24,7 +24,7 @@ def test_run_backend_c_prints_and_writes_the_python_backends_summary(config, c_m
     printed = json.loads(capsys.readouterr().out)
     folder = tmp_path / config.name / "ok-straight-pcvcc-c"
     assert json.loads((folder / "results.json").read_text()) == printed
-    log = RunLog.read_csv(folder / "log.csv", config.m)
+    log = RunLog.read(folder / "log.npz")
     assert {k: printed[k] for k in run_metrics(log, config.task("ok-straight"))} == run_metrics(
         log, config.task("ok-straight"))
     assert (printed["backend"], printed["steps"], printed["rate_hz"]) == ("c", 10000, 1000.0)

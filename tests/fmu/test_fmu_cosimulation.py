@@ -216,7 +216,7 @@ def test_run_backend_fmu_with_a_comm_step_and_fmi_3_writes_the_usual_summary(con
     assert (printed["backend"], printed["comm_step_s"], printed["fmi"]) == ("fmu", 0.016, 3)
     assert printed["output_hold"] == "step" and printed["final_fault"] == 0   # 16 whole periods, this master holds
     assert printed["fmu"]["guid"] == fmu3_model.guid
-    assert RunLog.read_csv(folder / "log.csv", config.m).data.shape == (626, len(log_columns(config.m)))
+    assert RunLog.read(folder / "log.npz").data.shape == (626, len(log_columns(config.m)))
 
 
 @pytest.mark.parametrize("args, text", [

@@ -32,3 +32,45 @@ def test_joint_figure_draws_the_limits_and_the_bounds(arm_configs, tmp_path, mon
         assert len(limits) == 6 and limits <= _horizontal_levels(ax)   # joints 2, 3, 5: two each
     for side, ax in ((0, vel_l), (1, vel_r)):
         assert {round(v, 12) for v in cfg.omega_max[2:2 + m] + cfg.omega_min[2:2 + m]} <= _horizontal_levels(ax)
+
+
+def _figures(monkeypatch):
+    figures = {}
+    monkeypatch.setattr(plots, "save_png", lambda fig, path, dpi=110: figures.__setitem__(path.name, fig))
+    return figures
+
+
+def test_every_figure_says_what_made_it_and_the_joints_by_their_urdf_names(config, tmp_path, monkeypatch):
+    setup = setup_task(config, "ok-straight", rate_hz=100.0)
+    log = run_python(setup)
+    figures = _figures(monkeypatch)
+    plots.write_figures(log, setup, tmp_path)
+    assert set(figures) == {"paths3d.png", "errors.png", "platform.png", "joints.png"}
+    for fig in figures.values():
+        assert "ideal plant (kinematic), python backend, 100 Hz" in fig._suptitle.get_text()
+    vel_l, _, ang_l, _ = figures["joints.png"].axes
+    labels = [t.get_text() for t in ang_l.get_legend().get_texts()]
+    assert labels == ["j0", "j1", "j2", "j3", "j4", "j5", "target", "URDF limits"]   # one entry per kind
+    assert [t.get_text() for t in vel_l.get_legend().get_texts()][-1] == "velocity bounds"
+    # the legends stand beside the plots: no bound line can hide behind one
+    assert all(ax.get_legend().get_bbox_to_anchor().x0 >= ax.get_window_extent().x1 - 1
+               for ax in figures["joints.png"].axes)
+    norm = figures["errors.png"].axes[1]
+    lo, hi = norm.get_ylim()
+    assert lo > 1e-12 and lo < log.col("track_err")[1:].min() * 10   # not the t = 0 sample's 1e-16
+    assert {1e-2, 1e-3, 3.25e-6} <= _horizontal_levels(norm) and hi > 1e-2   # monitor, run.max_err, paper
+
+
+def test_a_task_without_a_path_draws_no_tracking_error_and_no_paper_line(config, tmp_path, monkeypatch):
+    setup = setup_task(config, "adjust", rate_hz=100.0)
+    log = run_python(setup)
+    figures = _figures(monkeypatch)
+    plots._errors(log, setup, tmp_path)
+    assert all(not ax.get_lines() for ax in figures["errors.png"].axes)
+    assert "(no path" in figures["errors.png"].axes[0].texts[0].get_text()
+
+
+def test_a_runs_figures_take_under_half_a_megabyte(config, tmp_path):
+    setup = setup_task(config, "hexagon", rate_hz=100.0)
+    paths = plots.write_figures(run_python(setup), setup, tmp_path)
+    assert sum(p.stat().st_size for p in paths) < 500_000
