@@ -466,11 +466,15 @@ int main(int argc, char **argv) {
   if (pcvcc_finish_file(log, settings.out, tmp, rc == 0 || rc == EXIT_FAULT) != 0) return 1;
   if (rc != 0) return rc;
   s = pcvcc_stats_of(outputs.call_ns, outputs.calls);
+  /* an unpaced run's slowest calls are the OS preempting the process, not the step: the
+     p99.9 (nearest rank; call_ns is sorted now) says what the step itself costs at worst */
   fprintf(stderr,
-          "%s: %s (%s), %ld controller calls: min %.3f us, median %.3f us, p99 %.3f us, max %.3f us; "
-          "%s\n",
+          "%s: %s (%s), %ld controller calls: min %.3f us, median %.3f us, p99 %.3f us, p99.9 %.3f us, "
+          "max %.3f us%s; %s\n",
           PCVCC_MODEL_NAME, settings.task->name, pcvcc_scheme_names[settings.scheme], outputs.calls,
-          1e-3 * (double)s.min, 1e-3 * (double)s.median, 1e-3 * (double)s.p99, 1e-3 * (double)s.max,
+          1e-3 * (double)s.min, 1e-3 * (double)s.median, 1e-3 * (double)s.p99,
+          1e-3 * (double)outputs.call_ns[outputs.calls > 0 ? (outputs.calls * 999 + 999) / 1000 - 1 : 0],
+          1e-3 * (double)s.max, settings.realtime ? "" : " (unpaced: the max is the OS preempting the run, not the step)",
           settings.realtime ? (outputs.missed ? "DEADLINES MISSED (see --timing)" : "no missed deadlines")
                             : "not paced");
   if (settings.realtime && outputs.missed)

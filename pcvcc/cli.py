@@ -53,6 +53,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     run.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
+    run.add_argument("--wide", action="store_true", help="print every figure of the run (the table is wider than "
+                                                         "120 columns then)")
     run.add_argument("--csv", action="store_true",
                      help="write the per-period log as log.csv instead of the compact log.npz")
     run.add_argument("--no-prerun", action="store_true",
@@ -158,7 +160,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result.summary, sort_keys=True))
     else:
-        print(result.table())
+        print(result.table(wide=args.wide))
         print(f"log and figures: {result.folder}")
     return _exit_status(result.summary)
 

@@ -50,11 +50,44 @@ def run_metrics(log: RunLog, task: Task) -> dict[str, float]:
     )
 
 
-def format_table(rows: list[tuple[str, dict[str, float]]]) -> str:
-    """Table 2's six columns, one line per (label, metrics)."""
-    width = max(len(label) for label, _ in rows) + 2
-    head = "".ljust(width) + "  ".join(h.rjust(22) for h in TABLE2_HEADERS)
-    lines = [head]
-    for label, mt in rows:
-        lines.append(label.ljust(width) + "  ".join(f"{mt[k]:22.3e}" for k in TABLE2_KEYS))
+# the terminal table's columns: (key, header, unit); WIDE_KEYS are added with --wide
+TABLE_COLUMNS = (("x_sl_err", "|x_sl-x_p|", "[m]"), ("y_sl_err", "|y_sl-y_p|", "[m]"), ("max_abs_mu", "max|mu|", "[rad]"),
+                 ("theta_l_err", "|th_l-th_lp|", "[rad]"), ("theta_r_err", "|th_r-th_rp|", "[rad]"),
+                 ("max_track_err", "max|r_p-r|", "[m]"))
+WIDE_COLUMNS = (("final_track_err", "|r_p-r|(T)", "[m]"), ("max_abs_omega", "max|omega|", "[rad/s]"),
+                ("chatter_rms", "chatter", "[rad/s]"), ("max_sp_travel", "s_p travel", "[m]"),
+                ("bound_share", "on bounds", "[-]"))
+NO_PATH = "(no path)"
+_CELL = 13   # characters per figure column
+
+
+def _cell(metrics: dict, key: str, tracking: bool) -> str:
+    if key not in metrics:
+        return ""
+    if not tracking and "track" in key:
+        return NO_PATH
+    return f"{metrics[key]:.3e}"
+
+
+def faults_text(metrics: dict) -> str:
+    """The fault bits a run raised, and the periods of each ("0": none)."""
+    periods = metrics.get("fault_periods")
+    if periods is None:
+        return ""
+    raised = {name: n for name, n in periods.items() if n}
+    return ", ".join(f"{name} {n}" for name, n in raised.items()) if raised else "0"
+
+
+def format_table(rows: list[tuple[str, dict, bool]], *, wide: bool = False) -> str:
+    """Table 2's six columns (with `wide`, the rest of the figures too) and the faults, one line
+    per (label, metrics, whether the task has a path); 'T' is the last instant. Without `wide`
+    it fits 120 columns."""
+    columns = TABLE_COLUMNS + (WIDE_COLUMNS if wide else ())
+    width = max(len(label) for label, _, _ in rows) + 2
+    head = "".ljust(width) + "".join(h.rjust(_CELL) for _, h, _ in columns) + "  faults"
+    units = "".ljust(width) + "".join(u.rjust(_CELL) for _, _, u in columns)
+    lines = [head, units]
+    for label, mt, tracking in rows:
+        cells = "".join(_cell(mt, k, tracking).rjust(_CELL) for k, _, _ in columns)
+        lines.append((label.ljust(width) + cells + "  " + faults_text(mt)).rstrip())
     return "\n".join(lines)

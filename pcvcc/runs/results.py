@@ -1,11 +1,13 @@
-"""The README's results table: every task and the min-norm baseline next to the paper's Table 2."""
+"""The README's results table: every task and the min-norm baseline, the paper's Table 2 beside
+the task it was measured on."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from pcvcc.config.schema import Config
-from pcvcc.runs.metrics import PAPER_PCVCC, PAPER_VOA, TABLE2_HEADERS, TABLE2_KEYS
+from pcvcc.runs.metrics import NO_PATH, PAPER_PCVCC, PAPER_VOA, TABLE2_HEADERS, TABLE2_KEYS, faults_text
 from pcvcc.runs.session import run_task
 
 # (task, scheme) rows of the table, in the paper's order
@@ -16,19 +18,29 @@ EXTRA = (("final_track_err", "|r_p-r|(T) [m]"), ("max_abs_omega", "max|omega| [r
 
 
 def results_markdown(config: Config, *, backend: str = "python", out_dir: Path = Path("results"),
-                     rate_hz: float | None = None) -> str:
-    """Run every row and return the markdown table (paper rows first)."""
-    head = [h.replace("|", "\\|") for h in ["run", *TABLE2_HEADERS, *(h for _, h in EXTRA)]]
+                     rate_hz: float | None = None, say=None) -> str:
+    """Run every row and return the markdown table: each row labelled with its plant and
+    backend, the paper's Table 2 rows right after the rows of the tasks they were measured on
+    (the "OK" on the kinematic plant), "(no path)" for a task without one, and the faults.
+    `say` (default: stderr) gets one "k of n" line per row as it starts."""
+    say = say or (lambda text: print(text, file=sys.stderr, flush=True))
+    head = [h.replace("|", "\\|") for h in ["run", *TABLE2_HEADERS, *(h for _, h in EXTRA), "faults"]]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for label, figs in (("paper: PCVCC, Table 2", PAPER_PCVCC), ("paper: VOA [5], Table 2", PAPER_VOA)):
-        lines.append("| " + " | ".join([label] + [f"{figs[k]:.2e}" for k in TABLE2_KEYS] + [""] * len(EXTRA)) + " |")
-    for task, scheme in ROWS:
-        if task not in config.tasks:
-            continue
+    rows = [(task, scheme) for task, scheme in ROWS if task in config.tasks]
+    paper_shown = False
+    for k, (task, scheme) in enumerate(rows, 1):
+        say(f"pcvcc results: {k} of {len(rows)}: {task} ({scheme}, {backend} backend)")
         res = run_task(config, task, backend=backend, scheme=scheme, rate_hz=rate_hz, out_dir=out_dir)
         sm = res.summary
-        tracking = config.task(task).solver == "tracking"
-        cell = lambda k: f"{sm[k]:.2e}" if tracking or "track" not in k else "(no path)"  # noqa: E731
-        cells = [f"`{task}` {scheme}"] + [cell(k) for k in TABLE2_KEYS] + [cell(k) for k, _ in EXTRA]
+        cell = lambda key: f"{sm[key]:.2e}" if res.tracking or "track" not in key else NO_PATH  # noqa: E731
+        cells = ([f"`{task}` {scheme}, {sm['plant']} plant, {backend}"] + [cell(key) for key in TABLE2_KEYS]
+                 + [cell(key) for key, _ in EXTRA] + [faults_text(sm)])
         lines.append("| " + " | ".join(cells) + " |")
+        next_task = rows[k][0] if k < len(rows) else None
+        if res.paper and not paper_shown and next_task != task:   # after the task's last row
+            for label, figs in (("paper: PCVCC, Table 2 (its \"OK\")", PAPER_PCVCC),
+                                ("paper: VOA [5], Table 2 (its \"OK\")", PAPER_VOA)):
+                lines.append("| " + " | ".join([label] + [f"{figs[key]:.2e}" for key in TABLE2_KEYS]
+                                               + [""] * (len(EXTRA) + 1)) + " |")
+            paper_shown = True
     return "\n".join(lines)

@@ -83,7 +83,7 @@ def run_robustness(config: Config, *, backend: str = "python", jobs: int | None 
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         for scenario in pool.map(_run_one, work):
             done.append(scenario)
-            say(f"{len(done)}/{len(names)} {scenario.name}: max |r_p - r| {scenario.figures['max_track_err']:.2e} m, "
+            say(f"{len(done)} of {len(names)} done, {scenario.name}: max |r_p - r| {scenario.figures['max_track_err']:.2e} m, "
                 f"fault bits {scenario.figures['fault_bits']}")
     return done
 

@@ -13,7 +13,7 @@ from pcvcc.config.schema import IDEAL, MUJOCO, Config
 from pcvcc.errors import ConfigError
 from pcvcc.files import write_json
 from pcvcc.progress import ProgressBar
-from pcvcc.runs.metrics import PAPER_PCVCC, PAPER_VOA, format_table, run_metrics
+from pcvcc.runs.metrics import PAPER_PCVCC, PAPER_VOA, format_table, paper_applies, run_metrics
 from pcvcc.runs.prerun import check_path
 from pcvcc.tasks.log import RunLog
 
@@ -23,12 +23,21 @@ class RunResult:
     summary: dict
     log: RunLog
     folder: Path
+    tracking: bool = True    # the task has a path (not state adjustment)
+    paper: bool = False      # the paper's Table 2 was measured on this kind of run
 
-    def table(self) -> str:
-        label = f"{self.summary['task']} {self.summary['scheme']} ({self.summary['backend']}, " \
-                f"{self.summary['rate_hz']:g} Hz)"
-        return format_table([(label, self.summary), ("paper PCVCC (Table 2)", PAPER_PCVCC),
-                             ("paper VOA [5] (Table 2)", PAPER_VOA)])
+    def title(self) -> str:
+        """What ran: task, scheme, plant, backend, rate."""
+        sm = self.summary
+        return f"{sm['task']} ({sm['scheme']}): {sm['plant']} plant, {sm['backend']} backend, {sm['rate_hz']:g} Hz"
+
+    def table(self, wide: bool = False) -> str:
+        """The run's figures under its title; the paper's Table 2 rows beside it where they were
+        measured (paper_applies)."""
+        rows = [("this run", self.summary, self.tracking)]
+        if self.paper:
+            rows += [("paper PCVCC (Table 2)", PAPER_PCVCC, True), ("paper VOA [5] (Table 2)", PAPER_VOA, True)]
+        return self.title() + "\n" + format_table(rows, wide=wide)
 
 
 def run_task(config: Config, task_name: str, *, backend: str = "python", scheme: str = "pcvcc",
@@ -137,4 +146,5 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
             print(f"pcvcc: {message}", file=sys.stderr)
             summary["animation"] = str(folder / "animation.gif") if drawn else None
             write_json(folder / "results.json", summary)
-    return RunResult(summary=summary, log=log, folder=folder)
+    return RunResult(summary=summary, log=log, folder=folder, tracking=setup.task.solver == "tracking",
+                     paper=paper_applies(setup.task, setup.plant))
