@@ -21,7 +21,10 @@ install: $(STAMP)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	# setuptools ends every editable install of a package-dir layout with an InformationOnly note
+	# ("Editable installation ... folders with the same name as your package"): nothing is wrong,
+	# and a quiet install should look like one (every other warning still shows)
+	PYTHONWARNINGS="ignore:Editable installation" $(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
 demo: $(STAMP) renderer

@@ -102,7 +102,9 @@ def _helper_binary() -> Path:
         if target.is_file():
             return target
         _check_headers(tc)
-        print("pcvcc: building the Pinocchio-CasADi helper (first use, about a minute)...", file=sys.stderr)
+        # measured: 72 s on an idle 2-core machine, 246 s on one at a load of 3.3 (README)
+        print("pcvcc: building the Pinocchio-CasADi helper (first use: 72 s measured on an idle 2-core machine, "
+              "4 min on a busy one; cached after)...", file=sys.stderr)
         with atomic_path(target, mode=0o755) as tmp:
             _run(_compile_command(tc, tmp), "compiling the Pinocchio-CasADi helper failed")
     return target

@@ -13,10 +13,12 @@ class ProgressBar:
         self.label = label
         self.stream = stream or sys.stderr
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.start = time.monotonic()
+        self.start: float | None = None   # the first call's time: a build before the run is not its time
         self._last_quarter = -1
 
     def __call__(self, k: int, total: int) -> None:
+        if self.start is None:
+            self.start = time.monotonic()
         frac = k / total if total else 1.0
         elapsed = time.monotonic() - self.start
         if self.tty:

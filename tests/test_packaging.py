@@ -31,7 +31,15 @@ def wheel(tmp_path_factory) -> Path:
     proc = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out), str(src)],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+    (out / "pip-output.txt").write_text(proc.stdout + proc.stderr)
     return next(out.glob("pcvcc-*.whl"))
+
+
+def test_pip_wheel_is_quiet_the_package_list_matching_the_tree(wheel):
+    """A folder missing from [tool.setuptools] packages made setuptools print ~130 lines of
+    BuildBackendWarning, which makes a good install look broken."""
+    said = (wheel.parent / "pip-output.txt").read_text()
+    assert "Warning" not in said, said
 
 
 @pytest.fixture(scope="module")
