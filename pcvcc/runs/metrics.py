@@ -17,9 +17,10 @@ PAPER_VOA = dict(zip(TABLE2_KEYS, (2.14e-2, 7.24e-2, 3.04e-1, 1.59e-1, 1.63e-1, 
 
 
 def paper_applies(task: Task, plant: PlantSpec) -> bool:
-    """Whether the paper's Table 2 figures were measured on this kind of run: the "OK" tasks on
-    the kinematic plant (the paper simulates no sensors, no servos, no contact)."""
-    return task.path.kind == "ok" and plant.kind == KINEMATIC and plant.name == IDEAL
+    """Whether the paper's Table 2 figures were measured on this kind of run: an "OK" task (one
+    stroke, not a repeated one) on the ideal plant (the paper simulates no sensors, no servos, no
+    contact)."""
+    return task.path.kind == "ok" and task.path.period == 0 and plant.kind == KINEMATIC and plant.name == IDEAL
 
 
 def run_metrics(log: RunLog, task: Task) -> dict[str, float]:
