@@ -25,6 +25,8 @@ def test_run_backend_c_prints_and_writes_the_python_backends_summary(config, c_m
     folder = tmp_path / config.name / "ok-straight-pcvcc-c"
     assert json.loads((folder / "results.json").read_text()) == printed
     log = RunLog.read(folder / "log.npz")
+    # with the figures' half a megabyte (tests/runs/test_plots.py), a 10 s run's folder stays under 3 MB
+    assert (folder / "log.npz").stat().st_size < 2_500_000
     assert {k: printed[k] for k in run_metrics(log, config.task("ok-straight"))} == run_metrics(
         log, config.task("ok-straight"))
     assert (printed["backend"], printed["steps"], printed["rate_hz"]) == ("c", 10000, 1000.0)
