@@ -51,12 +51,12 @@ class TaskRun:
 
 
 def c_harness_task(states: BenchStates, model: BenchModel) -> TaskRun:
-    """The whole task in the C harness, as `pcvcc run --backend c` runs it (log CSV written)."""
+    """The whole task in the C harness, as `pcvcc run --backend c` runs it (every row through the pipe)."""
     t0 = time.perf_counter()
     log = run_c(states.setup, built=model.build)  # generated and built by c_step.prepare: not timed
     wall = time.perf_counter() - t0
     return TaskRun("c", wall, float(log.col("track_err").max()),
-                   f"run_c ({model.build.harness.name}): {log.data.shape[0]} periods, full CSV log written",
+                   f"run_c ({model.build.harness.name}): {log.data.shape[0]} periods, every row read from the pipe",
                    step_ns=log.meta["c_timing"].get("step_ns"), log=log)
 
 

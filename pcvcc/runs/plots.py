@@ -127,7 +127,7 @@ def _errors(log: RunLog, setup, folder: Path) -> None:
     threshold, and the paper's figure where it was measured (the "OK" on the kinematic plant)."""
     t = log.col("t")
     cfg = setup.config
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.4))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13.5, 4.4))
     if setup.task.path.kind == "none":
         for a in (a1, a2):
             a.text(0.5, 0.5, "(no path: a state-adjustment task)", ha="center", va="center", transform=a.transAxes)
@@ -159,7 +159,7 @@ def _errors(log: RunLog, setup, folder: Path) -> None:
         a2.set_ylabel("||r_p - r|| [m]")
         a2.set_title("tracking error norm (Fig. 11a)", fontsize=10)
         a2.grid(True, which="both", alpha=0.3)
-        a2.legend(fontsize=7, loc="upper right")
+        a2.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))   # beside: no line hides behind it
     fig.suptitle(made_by(log, setup), fontsize=11)
     fig.tight_layout()
     save_png(fig, folder / "errors.png")
