@@ -32,6 +32,7 @@ typedef struct {
   long steps;          /* periods to run: rows k = 0..steps */
   int realtime;        /* pace every period on CLOCK_MONOTONIC */
   const char *out;     /* log CSV; "-" is stdout */
+  int binary;          /* the log as raw doubles instead of CSV */
   const char *timing;  /* timing JSON, or NULL */
   long log_every;      /* write every n-th row (and the last): long soak runs */
   int stop_on_fault;   /* end the run at the first fault, exit EXIT_FAULT */
@@ -76,7 +77,7 @@ typedef struct {
 static void usage(FILE *fp, const char *prog) {
   fprintf(fp,
           "usage: %s --task NAME [--scheme pcvcc|min-norm] [--plant NAME] [--out FILE] [--timing FILE]\n"
-          "       %*s [--steps N] [--realtime] [--log-every N] [--stop-on-fault]\n"
+          "       %*s [--steps N] [--realtime] [--log-every N] [--binary] [--stop-on-fault]\n"
           "       %*s [--inject-nan T:INPUT:I] [--freeze T:N]\n"
           "       %s --list | --help\n"
           "Runs a task of model '%s' closed loop at %g Hz and writes its log as CSV.\n"
@@ -89,6 +90,8 @@ static void usage(FILE *fp, const char *prog) {
           "  --steps N        run only the first N periods (default: the task's duration)\n"
           "  --realtime       pace each period on the monotonic clock and count missed deadlines\n"
           "  --log-every N    write every N-th row of the log (and the last; default 1)\n"
+          "  --binary         write the log as raw doubles in the host's byte order, the rows one\n"
+          "                   after another, no header (a reader that follows a pipe)\n"
           "  --stop-on-fault  end the run at the first fault (exit 3), the log written up to it\n"
           "  --inject-nan T:INPUT:I  the step's INPUT (q, s, r_p or dr_p) gets a NaN at entry I\n"
           "                   for the one period at time T [s]\n"
@@ -159,6 +162,7 @@ static int parse_args(int argc, char **argv, Settings *st) {
   st->steps = -1;
   st->realtime = 0;
   st->out = "-";
+  st->binary = 0;
   st->timing = NULL;
   st->log_every = 1;
   st->stop_on_fault = 0;
@@ -178,6 +182,8 @@ static int parse_args(int argc, char **argv, Settings *st) {
       return 0;
     } else if (strcmp(a, "--realtime") == 0) {
       st->realtime = 1;
+    } else if (strcmp(a, "--binary") == 0) {
+      st->binary = 1;
     } else if (strcmp(a, "--stop-on-fault") == 0) {
       st->stop_on_fault = 1;
     } else if (strcmp(a, "--log-every") == 0 || strcmp(a, "--inject-nan") == 0 || strcmp(a, "--freeze") == 0) {
@@ -282,14 +288,24 @@ static int advance_plant(Workspace *ws, const Outputs *out) {
   return rc;
 }
 
-/* One log row (the generated row writer's, in PCVCC_LOG_HEADER's order) as CSV. */
-static int log_row(FILE *fp, Workspace *ws, const Outputs *out) {
+/* A row as CSV (17 significant digits: every double read back exactly) or as raw doubles. */
+static void write_row(FILE *fp, const double row[PCVCC_LOG_N_COLUMNS], int binary) {
   int i;
+  if (binary) {
+    fwrite(row, sizeof row[0], PCVCC_LOG_N_COLUMNS, fp);
+    return;
+  }
+  for (i = 0; i < PCVCC_LOG_N_COLUMNS; ++i) fprintf(fp, i ? ",%.17g" : "%.17g", row[i]);
+  fputc('\n', fp);
+}
+
+/* One log row: what it holds is the generated row writer's (pcvcc/tasks/log.py's schema, in
+   PCVCC_LOG_HEADER's order); how it is written, write_row's. 0, or the writer's status. */
+static int log_row(FILE *fp, Workspace *ws, const Outputs *out, int binary) {
   if (pcvcc_log_row_of(ws->t, ws->world.q, ws->mem.s, out->step.omega, ws->r, ws->r_p, ws->s_l, out->step.active,
                        out->step.fault, ws->row, &ws->sim))
     return 1;
-  for (i = 0; i < PCVCC_LOG_N_COLUMNS; ++i) fprintf(fp, i ? ",%.17g" : "%.17g", ws->row[i]);
-  fputc('\n', fp);
+  write_row(fp, ws->row, binary);
   return 0;
 }
 
@@ -347,7 +363,7 @@ static int run(const Settings *st, Workspace *ws, Outputs *out, FILE *log) {
   out->missed = 0;
   out->fault_periods = 0;
   out->fault_events = 0;
-  fprintf(log, "%s\n", PCVCC_LOG_HEADER);
+  if (!st->binary) fprintf(log, "%s\n", PCVCC_LOG_HEADER);
   for (k = 0; k <= st->steps; ++k) {
     int code;
     ws->t = (double)k * PCVCC_PERIOD;
@@ -362,7 +378,8 @@ static int run(const Settings *st, Workspace *ws, Outputs *out, FILE *log) {
     code = (int)out->step.fault;
     if (code) out->fault_periods++;
     if (code != last_fault) report_fault(out, ws->t, k, code, last_fault);
-    if ((k % st->log_every == 0 || k == st->steps || (code && st->stop_on_fault)) && log_row(log, ws, out)) {
+    if ((k % st->log_every == 0 || k == st->steps || (code && st->stop_on_fault)) &&
+        log_row(log, ws, out, st->binary)) {
       fprintf(stderr, "error: the log row failed at k = %ld\n", k);
       return 1;
     }
@@ -410,11 +427,15 @@ int main(int argc, char **argv) {
   if (pcvcc_finish_file(log, settings.out, tmp, rc == 0 || rc == EXIT_FAULT) != 0) return 1;
   if (rc != 0) return rc;
   s = pcvcc_stats_of(outputs.call_ns, outputs.calls);
+  /* an unpaced run's slowest calls are the OS preempting the process, not the step: the
+     p99.9 (nearest rank; call_ns is sorted now) says what the step itself costs at worst */
   fprintf(stderr,
-          "%s: %s (%s), %ld controller calls: min %.3f us, median %.3f us, p99 %.3f us, max %.3f us; "
-          "%s\n",
+          "%s: %s (%s), %ld controller calls: min %.3f us, median %.3f us, p99 %.3f us, p99.9 %.3f us, "
+          "max %.3f us%s; %s\n",
           PCVCC_MODEL_NAME, settings.task->name, pcvcc_scheme_names[settings.scheme], outputs.calls,
-          1e-3 * (double)s.min, 1e-3 * (double)s.median, 1e-3 * (double)s.p99, 1e-3 * (double)s.max,
+          1e-3 * (double)s.min, 1e-3 * (double)s.median, 1e-3 * (double)s.p99,
+          1e-3 * (double)outputs.call_ns[outputs.calls > 0 ? (outputs.calls * 999 + 999) / 1000 - 1 : 0],
+          1e-3 * (double)s.max, settings.realtime ? "" : " (unpaced: the max is the OS preempting the run, not the step)",
           settings.realtime ? (outputs.missed ? "DEADLINES MISSED (see --timing)" : "no missed deadlines")
                             : "not paced");
   if (settings.realtime && outputs.missed)

@@ -31,7 +31,15 @@ def wheel(tmp_path_factory) -> Path:
     proc = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out), str(src)],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+    (out / "pip-output.txt").write_text(proc.stdout + proc.stderr)
     return next(out.glob("pcvcc-*.whl"))
+
+
+def test_pip_wheel_is_quiet_the_package_list_matching_the_tree(wheel):
+    """A folder missing from [tool.setuptools] packages made setuptools print ~130 lines of
+    BuildBackendWarning, which makes a good install look broken."""
+    said = (wheel.parent / "pip-output.txt").read_text()
+    assert "Warning" not in said, said
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +99,7 @@ def test_normal_install_generates_builds_runs_the_c_backend_and_exports_the_fmu(
     assert done.returncode == 0, done.stderr
     summary = json.loads(done.stdout)
     assert summary["backend"] == "c" and summary["max_track_err"] < 1.5e-6
-    assert (work / "results" / "sim" / "ok-straight-pcvcc-c" / "log.csv").is_file()
+    assert (work / "results" / "sim" / "ok-straight-pcvcc-c" / "log.npz").is_file()
     done = _pcvcc(installed, work, "fmu", "--out", str(work / "out" / "sim.fmu"))
     assert done.returncode == 0, done.stderr
     with zipfile.ZipFile(work / "out" / "sim.fmu") as zf:

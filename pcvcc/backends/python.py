@@ -20,29 +20,31 @@ import numpy as np
 from pcvcc.backends.setup import TaskSetup, hold_periods
 from pcvcc.controller.ports import step_call
 from pcvcc.physics.worlds import make_world
-from pcvcc.tasks.log import RunLog, log_row
+from pcvcc.tasks.log import LogBuilder, RunLog, log_row
 from pcvcc.tasks.plant import Plant
 
 Progress = Callable[[int, int], None]
 
 
-def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int = 1) -> RunLog:
+def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int = 1,
+               steps: int | None = None) -> RunLog:
     """Run the task closed loop (see the module docstring).
 
     Args:
         setup: the resolved task.
         progress: called as progress(n, total) now and then.
         hold: the periods each command is held (>= 1).
+        steps: run only the first `steps` periods (default: the whole task).
     """
     hold = hold_periods(hold)
     plant = Plant(setup.config)
     world = make_world(setup.config, setup.plant, setup.q0)
     h = setup.h
-    n_comm = setup.steps // hold
+    n_comm = (setup.steps if steps is None else steps) // hold
     every = max(1, 500 // hold)
     s = np.zeros(6)
     mem = setup.initial_memory()
-    rows = []
+    rows = LogBuilder(setup.config.m, hold * h, setup.config.log_full_s, setup.config.log_rate_hz)
     for n in range(n_comm + 1):
         t = n * hold * h
         q_meas, seq = world.read()
@@ -52,7 +54,7 @@ def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int 
                         hold=hold, s=s, mem=mem)
         omega, s_next, mem, fault, active = (out[k] for k in ("omega", "s_next", "mem_next", "fault", "active"))
         r, s_l = world.truth(plant)
-        rows.append(log_row(t, q, s, omega, r, r_p, s_l, active, fault))
+        rows.add(log_row(t, q, s, omega, r, r_p, s_l, active, fault))
         if n < n_comm:
             world.advance(omega, h, hold)
             s = s_next
@@ -61,4 +63,4 @@ def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int 
     meta = dict(task=setup.task.name, scheme=setup.scheme, rate_hz=1.0 / h, backend="python", plant=setup.plant.name)
     if hold != 1:
         meta.update(hold=hold)
-    return RunLog(m=setup.config.m, data=np.array(rows), meta=meta)
+    return rows.log(meta)

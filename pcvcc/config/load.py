@@ -24,12 +24,12 @@ from pcvcc.config.schema import (BASE_POSE_SOURCES, IDEAL, INTEGRATORS, KINEMATI
                                  PRECISIONS, SOLVERS, Arm, Config, ControllerSettings, Gains, Initial, Monitors,
                                  MujocoSpec, PathSpec, PlantSpec, Platform, Target, Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, read_toml_with_origins, resolve_path
-from pcvcc.errors import ModelError
+from pcvcc.errors import ConfigError, ModelError, point_text, reported_as
 from pcvcc.model.ik import REACH_TOL, solve_hand
-from pcvcc.model.urdf import ArmInfo, inspect_arm
+from pcvcc.model.urdf import FRAME_TYPES, ArmInfo, inspect_arm
 
 _TOP_LEVEL = {"name", "platform", "arms", "bounds", "codegen", "controller", "faults", "gains", "initial", "monitors",
-              "plants", "prerun", "tasks"}
+              "plants", "prerun", "run", "tasks"}
 _CONTROLLER_SETTINGS = {"delay_periods", "lag_s", "encoder_rad", "joint_noise_rad", "pose_noise", "base_pose", "slip",
                         "servo_droop", "speed_accuracy", "latency_margin_periods", "lag_margin", "gain_pose",
                         "gain_wheels", "gain_joints"}
@@ -40,7 +40,7 @@ _MUJOCO_VECTORS = {"chassis_size": 3, "chassis_center": 3, "caster_x": None}
 # what a MuJoCo plant takes from its physics rather than from the world's formula
 _KINEMATIC_ONLY = ("lag_s", "slip")
 _PLATFORM = {"a", "r_w", "x_l", "y_l", "x_r", "y_r", "z_m"}
-_ARM = {"urdf", "frame", "base", "lock", "mount_rpy"}
+_ARM = {"urdf", "frame", "frame_type", "base", "lock", "mount_rpy"}
 _INITIAL = {"theta_l", "theta_r", "hand_l", "hand_r", "seed_l", "seed_r", "mu", "x_sl", "y_sl"}
 _PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period", "scale"}
 _SHARED_GAINS = ("zeta", "sigma", "alpha", "rho")
@@ -67,6 +67,7 @@ class _Structure:
     tasks: dict                 # the [tasks] table
 
 
+@reported_as(ConfigError, lambda source=DEFAULT_CONFIG: f"cannot load config {source}")
 def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     """Load, resolve and validate a config.
 
@@ -84,6 +85,7 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     rd = FieldReader(text, path, origins)
     st = _read_structure(rd, data, arm_dirs, path.parent)
     prerun = _read_prerun(rd, data)
+    prerun.update(_read_run(rd, data, prerun["prerun_max_err"]))
     rd.finish()  # the structure must be sound before the arms are inspected
     infos = _inspect_arms(rd, st.arms)
     m = infos["left"].nq
@@ -149,6 +151,8 @@ def _read_arm(rd: FieldReader, at: dict, where: str, folder: Path) -> Arm:
     urdf = rd.string(at, "urdf", where)
     frame = rd.string(at, "frame", where)
     base = rd.string(at, "base", where) if "base" in at else default_of(Arm, "base")
+    frame_type = rd.string(at, "frame_type", where, choices=tuple(k for k in FRAME_TYPES if k)) \
+        if "frame_type" in at else default_of(Arm, "frame_type")
     lock_t = at.get("lock", {})
     lock: list[tuple[str, float]] = []
     if isinstance(lock_t, dict):
@@ -158,7 +162,7 @@ def _read_arm(rd: FieldReader, at: dict, where: str, folder: Path) -> Arm:
     rpy = rd.vector(at, "mount_rpy", where, default=default_of(Arm, "mount_rpy"))
     if rpy and len(rpy) != 3:
         rd.fail(f"{where}.mount_rpy", f"has {len(rpy)} entries, needs 3 (roll, pitch, yaw [rad])")
-    return Arm(urdf=resolve_path(urdf, folder) if urdf else Path(), frame=frame, base=base,
+    return Arm(urdf=resolve_path(urdf, folder) if urdf else Path(), frame=frame, base=base, frame_type=frame_type,
                lock=tuple(sorted(lock)), mount_rpy=tuple(rpy) if len(rpy) == 3 else default_of(Arm, "mount_rpy"))
 
 
@@ -169,6 +173,16 @@ def _read_prerun(rd: FieldReader, data: dict) -> dict[str, float]:
                                          positive=True),
                 prerun_max_err=rd.number(pt, "max_err", "prerun", default=default_of(Config, "prerun_max_err"),
                                          positive=True))
+
+
+def _read_run(rd: FieldReader, data: dict, prerun_max_err: float) -> dict[str, float]:
+    """The [run] table: the accuracy a run must follow its path to (default: the pre-run's) and
+    how much of a long run its log keeps."""
+    rt = rd.table(data, "run", "", {"max_err", "log_full_s", "log_rate_hz"}, required=False)
+    return dict(run_max_err=rd.number(rt, "max_err", "run", default=prerun_max_err, positive=True),
+                log_full_s=rd.number(rt, "log_full_s", "run", default=default_of(Config, "log_full_s"), positive=True),
+                log_rate_hz=rd.number(rt, "log_rate_hz", "run", default=default_of(Config, "log_rate_hz"),
+                                      positive=True))
 
 
 def _gain_sign(key: str) -> dict[str, bool]:
@@ -438,12 +452,12 @@ def _solved(rd: FieldReader, where: str, side: str, arm: Arm, info: ArmInfo, han
     if sol.reached:
         return tuple(float(v) for v in sol.theta)
     arm_text = f"the {side} arm ({Path(arm.urdf).name}, '{info.base}' to '{info.frame}')"
-    target = "[" + ", ".join(f"{v:g}" for v in hand) + "] m"
+    target = point_text(hand) + " m"
     if sol.distance <= 10 * REACH_TOL:
         rd.fail(where, f"{target} is reached by {arm_text} only at a singular pose (smallest eigenvalue of "
                        f"J J' {sol.min_eig:.2g} m^2, below faults.kkt_floor = {kkt_floor:g}); move it inward")
     else:
-        nearest = "[" + ", ".join(f"{v:.3f}" for v in sol.point) + "]"
+        nearest = point_text(sol.point, resolution=1e-3)
         rd.fail(where, f"{target} is out of reach of {arm_text} by {sol.distance:.3g} m "
                        f"(nearest reachable point {nearest} m)")
     return ()

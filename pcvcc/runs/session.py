@@ -13,7 +13,7 @@ from pcvcc.config.schema import IDEAL, MUJOCO, Config
 from pcvcc.errors import ConfigError
 from pcvcc.files import write_json
 from pcvcc.progress import ProgressBar
-from pcvcc.runs.metrics import PAPER_PCVCC, PAPER_VOA, format_table, run_metrics
+from pcvcc.runs.metrics import PAPER_PCVCC, PAPER_VOA, format_table, paper_applies, run_metrics
 from pcvcc.runs.prerun import check_path
 from pcvcc.tasks.log import RunLog
 
@@ -23,20 +23,30 @@ class RunResult:
     summary: dict
     log: RunLog
     folder: Path
+    tracking: bool = True    # the task has a path (not state adjustment)
+    paper: bool = False      # the paper's Table 2 was measured on this kind of run
 
-    def table(self) -> str:
-        label = f"{self.summary['task']} {self.summary['scheme']} ({self.summary['backend']}, " \
-                f"{self.summary['rate_hz']:g} Hz)"
-        return format_table([(label, self.summary), ("paper PCVCC (Table 2)", PAPER_PCVCC),
-                             ("paper VOA [5] (Table 2)", PAPER_VOA)])
+    def title(self) -> str:
+        """What ran: task, scheme, plant, backend, rate."""
+        sm = self.summary
+        return f"{sm['task']} ({sm['scheme']}): {sm['plant']} plant, {sm['backend']} backend, {sm['rate_hz']:g} Hz"
+
+    def table(self, wide: bool = False) -> str:
+        """The run's figures under its title; the paper's Table 2 rows beside it where they were
+        measured (paper_applies)."""
+        rows = [("this run", self.summary, self.tracking)]
+        if self.paper:
+            rows += [("paper PCVCC (Table 2)", PAPER_PCVCC, True), ("paper VOA [5] (Table 2)", PAPER_VOA, True)]
+        return self.title() + "\n" + format_table(rows, wide=wide)
 
 
 def run_task(config: Config, task_name: str, *, backend: str = "python", scheme: str = "pcvcc",
              rate_hz: float | None = None, out_dir: Path = Path("results"), plots: bool = True,
              progress: bool = True, comm_step: float | None = None, hold: int | None = None, fmi: int = 2,
              output_hold: str | None = None, plant: str = IDEAL, check: bool = True,
-             built: BuildResult | None = None) -> RunResult:
-    """Run `task_name` on `backend` against `plant` and write log.csv, results.json and the figures
+             built: BuildResult | None = None, csv: bool = False) -> RunResult:
+    """Run `task_name` on `backend` against `plant` and write log.npz (pcvcc.tasks.log's compact
+    format; log.csv with `csv`), results.json and the figures
     into <out_dir>/<config name>/<task>-<scheme>-<backend>/, with "-<plant>" for a plant other
     than ideal, "-hold<k>" for a hold of k > 1 periods, "-comm<S>s" for a communication step and
     "-fmi3" for the FMI 3.0 FMU. A MuJoCo plant's run is also drawn as animation.gif
@@ -82,7 +92,7 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
         from pcvcc.backends.fmu import communication_points
 
         communication_points(setup, comm_step)   # a bad step is refused before anything runs
-    checked = check_path(config, setup.task) if check else None
+    checked = check_path(config, setup.task, scheme) if check else None
     bar = ProgressBar(f"{task_name} ({backend})") if progress else None
     if backend == "python":
         log = run_python(setup, progress=bar, hold=hold)
@@ -97,6 +107,9 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     summary = run_metrics(log, setup.task)
     summary.update(steps=setup.steps, rate_hz=1.0 / setup.h, backend=backend, scheme=scheme,
                    task=task_name, config=config.name, plant=plant, final_fault=int(log.col("fault")[-1]))
+    if setup.task.solver == "tracking":   # on the true state: the log holds it, whatever the law was told
+        summary.update(max_err_allowed=config.run_max_err,
+                       path_followed=bool(summary["max_track_err"] <= config.run_max_err))
     if "c_timing" in log.meta:
         summary["c_timing"] = log.meta["c_timing"]
     if hold != 1:
@@ -114,7 +127,11 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
                                             + (f"-comm{comm_step:g}s" if comm_step is not None else "")
                                             + ("-fmi3" if fmi == 3 else "")
                                             + (f"-{output_hold}" if output_hold is not None else ""))
-    log.write_csv(folder / "log.csv")
+    log_path = folder / ("log.csv" if csv else "log.npz")
+    for stale in (folder / "log.csv", folder / "log.npz"):   # a rerun in the other format replaces the old log
+        if stale != log_path:
+            stale.unlink(missing_ok=True)
+    (log.write_csv if csv else log.write)(log_path)
     write_json(folder / "results.json", summary)
     if plots:
         from pcvcc.runs.plots import write_figures
@@ -125,8 +142,9 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
 
             if progress:
                 print(f"pcvcc: drawing {folder / 'animation.gif'} (MuJoCo offscreen, about 10 s)", file=sys.stderr)
-            drawn, message = render_animation(config.source, plant, folder / "log.csv", folder / "animation.gif")
+            drawn, message = render_animation(config.source, plant, log_path, folder / "animation.gif")
             print(f"pcvcc: {message}", file=sys.stderr)
             summary["animation"] = str(folder / "animation.gif") if drawn else None
             write_json(folder / "results.json", summary)
-    return RunResult(summary=summary, log=log, folder=folder)
+    return RunResult(summary=summary, log=log, folder=folder, tracking=setup.task.solver == "tracking",
+                     paper=paper_applies(setup.task, setup.plant))
