@@ -21,6 +21,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
+
 from pcvcc.codegen.fmu_layout import default_task
 
 WORD = 100  # wrap long initialisers near this column
@@ -35,6 +37,15 @@ def c_double(x: float) -> str:
         raise ValueError(f"cannot write {x!r} as a C constant")
     text = repr(x)
     return text if ("." in text or "e" in text) else text + ".0"
+
+
+def c_real(x: float, single: bool) -> str:
+    """A casadi_real literal: a double's (c_double), or in single precision the float nearest it
+    with an f suffix (what the generated C's constants are, codegen/emit.py)."""
+    if not single:
+        return c_double(x)
+    text = np.format_float_scientific(np.float32(x), unique=True, trim="0", exp_digits=2)
+    return f"{text}f"
 
 
 def c_string(text: str) -> str:
@@ -201,9 +212,10 @@ def render_interface_header(resolved: dict[str, Any], first_line: str) -> str:
     _, task = default_task(resolved)
     out += ["", f"/* The config's parameters and start pose (its task {task['name']}'s): a firmware's starting point */",
             "static const casadi_real pcvcc_default_params[PCVCC_NP] = {"]
-    out += _wrap([c_double(v) for v in task["params"]["pcvcc"]], "  ")
+    single = gen["casadi_options"]["casadi_real"] == "float"
+    out += _wrap([c_real(v, single) for v in task["params"]["pcvcc"]], "  ")
     out += ["};", "static const casadi_real pcvcc_default_q[PCVCC_NQ] = {"]
-    out += _wrap([c_double(v) for v in task["q0"]], "  ")
+    out += _wrap([c_real(v, single) for v in task["q0"]], "  ")
     out += ["};"]
     out += ["", "/* Ports: each function's input and output indices and sizes */"]
     out += _ports(resolved, resolved["firmware_roles"])

@@ -41,7 +41,8 @@ class Estimate:
         periods: how long this command will be held [periods] (the input `hold`, 1 when unusable).
         q_now: the configuration now (nq).
         v_now: the servos' velocities now by the lag model (n) [rad/s].
-        bias: the servos' learned rate shortfalls (n) [rad/s], after this reading.
+        bias: each entry's learned rate shortfall (nq): the pose's slip [m/s, rad/s], the servos'
+            sag [rad/s], after this reading.
         settled: 1 once the running mean has taken in settle_readings readings.
         innov: the largest squared innovation over its expected spread (0 without a fresh reading).
         memory: the estimator's fields of the next memory (readings, last_seq, stale, t_prev,
@@ -65,13 +66,18 @@ def predict(q_est: ca.SX, v_est: ca.SX, u_prev: ca.SX, bias: ca.SX, P: dict, pla
 
     Over one period the servo's velocity is u + (v - u) e^(-t/tau), so its displacement is
     u dt + (v - u) lag_avg dt; a period of another length than h (a long hold) is taken as
-    settled (the lag is a few periods at most). The servo's learned bias (sag) adds its rate; the
-    platform moves along the arc of its wheels' displacements (exact for constant rates).
+    settled (the lag is a few periods at most). The servo follows the command plus its learned
+    bias (sag), u + b; the platform moves along the arc of its wheels' displacements (exact for
+    constant rates).
     """
-    gap = one_period * (v_est - u_prev)
-    disp = (u_prev + bias + gap * P["lag_avg"]) * dt
-    pose = arc_pose(q_est, disp[0], disp[1], platform, CASADI)
-    return ca.vertcat(pose, q_est[3:] + disp), u_prev + gap * P["lag_decay"]
+    # the servo follows the command plus its learned shortfall: that is what its velocity lags
+    # towards (and what the command's lead compares the wanted velocity with)
+    u_eff = u_prev + bias[3:]
+    gap = one_period * (v_est - u_eff)
+    disp = (u_eff + gap * P["lag_avg"]) * dt
+    # the platform along its wheels' arc, and the rate its pose falls short of that by (slip)
+    pose = arc_pose(q_est, disp[0], disp[1], platform, CASADI) + bias[0:3] * dt
+    return ca.vertcat(pose, q_est[3:] + disp), u_eff + gap * P["lag_decay"]
 
 
 def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: dict, M: dict, platform,
@@ -107,11 +113,13 @@ def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: di
     g = fresh * ca.fmax(P["gain_x"], 1 / ca.fmax(n, 1))
     shift = g * innovation
     q_now = q_prior + shift
-    # each servo's shortfall, learned from its own channel's innovation (wheels and joints)
-    bias = linalg.clamp(M["bias"] + (fresh * P["gain_b"]) * innovation[3:], -P["bias_max"], P["bias_max"])
+    # learned and scored once the estimate had settled before this reading (the first readings
+    # have no prior: their innovation is the start, not a servo's shortfall)
+    prior = fresh * (M["readings"] >= P["settle_readings"])
+    # each channel's shortfall (a servo's sag, the platform's slip), learned from its innovation
+    bias = linalg.clamp(M["bias"] + (prior * P["gain_b"]) * innovation, -P["bias_max"], P["bias_max"])
     z = innovation / P["innov_sigma"]
-    # scored once the estimate had settled before this reading (the first ones have no prior)
-    innov = (fresh * (M["readings"] >= P["settle_readings"])) * ca.mmax(z * z)
+    innov = prior * ca.mmax(z * z)
     memory = dict(
         readings=ca.fmin(n, READINGS_CAP), last_seq=ca.if_else(ok, seq, M["last_seq"]),
         stale=(1 - fresh) * (M["stale"] + periods), t_prev=ca.if_else(ok, t, M["t_prev"]),

@@ -61,7 +61,7 @@ class EstimatorDesign:
     Attributes:
         gain_x: the position gains (Kalman, capped by the robustness rule, or overridden).
         gain_b: the bias gains [1/s]: the bias moves by gain_b times the innovation.
-        bias_max: the largest bias each channel may learn [rad/s or m/s].
+        bias_max: the largest bias each entry may learn [rad/s or m/s].
         innov_sigma: the innovation's expected spread [m or rad].
         settle_readings: readings averaged before the robot first moves.
         noise: the reading's standard deviation per channel [m or rad] (for the README's table).
@@ -115,11 +115,13 @@ def _channel_specs(config: Config, s: ControllerSettings) -> tuple[np.ndarray, .
         wheel_var = s.encoder_rad ** 2 / 12
         var[0:3] = wheel_var * np.array([pf.r_w ** 2 / 2, pf.r_w ** 2 / 2, (pf.r_w / (2 * pf.a)) ** 2 * 2])
     rate = np.r_[v_max, v_max, turn_max, bound]                 # each entry's top rate [per s]
-    # the pose's rate is off by the speed error and, unmodelled, by the slip
-    speed_err = s.speed_accuracy * rate + np.r_[np.full(3, s.slip), np.zeros(2 + 2 * m)] * rate
+    speed_err = s.speed_accuracy * rate
     droop = np.r_[np.zeros(3), np.asarray(s.servo_droop or (0.0,) * config.n_omega, dtype=float)]
-    drift = droop * rate                                        # a sag's change [per s^2]
-    bias_max = 2 * droop
+    slip = np.r_[np.full(3, s.slip), np.zeros(2 + 2 * m)]
+    # a sag changes as the joint moves: at most droop x the velocity bound per second; a slip
+    # deficit with the platform's speed, from nothing to its largest in ACCEL_TIME
+    drift = droop * rate + slip * rate / ACCEL_TIME             # [per s^2]
+    bias_max = 2 * droop + slip * rate
     return var, speed_err, drift, bias_max, rate
 
 
@@ -150,5 +152,5 @@ def estimator_design(config: Config, settings: ControllerSettings) -> EstimatorD
             gain_x[where] = override
     # the robot moves once the running mean has taken in 1/K readings, or after SETTLE_MAX_S
     settle = int(min(math.ceil(1.0 / float(gain_x.min()) - 1e-9), max(1, round(SETTLE_MAX_S / h))))
-    return EstimatorDesign(gain_x=gain_x, gain_b=np.array(kb)[3:], bias_max=bias_max[3:],
+    return EstimatorDesign(gain_x=gain_x, gain_b=np.array(kb), bias_max=bias_max,
                            innov_sigma=np.maximum(np.array(sig), SIGMA_FLOOR), settle_readings=max(1, settle), noise=np.sqrt(var))

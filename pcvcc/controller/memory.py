@@ -15,7 +15,7 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     ("last_seq", "1", "1", "the sequence counter of the last reading"),
     ("stale", "1", "1", "periods since the reading was fresh"),
     ("t_prev", "1", "s", "the time of the previous call"),
-    ("bias", "n", "rad/s", "the estimated shortfall of each servo's rate (its sag under load)"),
+    ("bias", "nq", "", "each entry's estimated rate shortfall: the pose's slip [m/s, rad/s], the servos' sag [rad/s]"),
     ("v_est", "n", "rad/s", "the servos' velocities at the previous call, by the lag model"),
     ("q_est", "nq", "", "the estimate of the configuration at the previous call"),
     ("q_hist", "hist", "", "the estimates of the calls before it, newest first"),

@@ -91,8 +91,9 @@ _FIELDS: tuple[tuple[str, str, str, str, Range], ...] = (
      Range(0, MAX_DELAY, count=True)),
     ("gain_x", "nq", "1", "estimator gain of each entry of q: the steady-state Kalman gain (1: trust the reading fully)",
      FRACTION),
-    ("gain_b", "n", "1/s", "estimator gain of each servo's rate bias (its sag): its Kalman gain", Range(0.0, 1e6)),
-    ("bias_max", "n", "rad/s", "the largest rate bias the estimator takes: a stalled servo cannot wind it up",
+    ("gain_b", "nq", "1/s", "estimator gain of each entry's rate bias (a servo's sag, the platform's slip): its Kalman "
+     "gain", Range(0.0, 1e6)),
+    ("bias_max", "nq", "", "the largest rate bias the estimator takes [m/s, rad/s]: a stalled servo cannot wind it up",
      Range(0.0, BIG)),
     ("innov_sigma", "nq", "", "the expected spread of each entry's innovation (reading less prediction) [m, rad]",
      POSITIVE),

@@ -81,11 +81,11 @@ def _finish_function(solver: str, model, layout: ParamLayout, memory: Layout, na
         sym("omega", n), sym("lo", n), sym("hi", n), sym("s_new", 6), sym("err"), sym("r", 6), sym("s_l", 3),
         sym("singular"), sym("path_ok"), sym("law_ok"))
     ok, fresh, periods, v_now, bias, settled, innov, est_mem = (
-        sym("ok"), sym("fresh"), sym("periods"), sym("v_now", n), sym("bias", n), sym("settled"), sym("innov"),
+        sym("ok"), sym("fresh"), sym("periods"), sym("v_now", n), sym("bias", nq), sym("settled"), sym("innov"),
         sym("est_mem", est_size))
     s, p, mem = sym("s", 6), sym("p", layout.size), sym("mem", memory.size)
     P, M = layout.unpack(p), memory.unpack(mem)
-    cmd = command.shape(omega, lo, hi, v_now, bias, M["u_prev"], M["ramping"], P, periods == 1)
+    cmd = command.shape(omega, lo, hi, v_now, bias[3:], M["u_prev"], M["ramping"], P, periods == 1)
     E = dict(zip(_ESTIMATOR_FIELDS, ca.vertsplit(est_mem, _offsets(memory))))
     # the command where the law could run, else 0: a bad input or an overflow leaves it NaN, and
     # nothing of that may reach the monitors' memory or the servos (a select, not a product)
