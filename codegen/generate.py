@@ -295,7 +295,8 @@ def render(config: Config) -> tuple[dict[str, str], dict[str, Any]]:
     for file in FILE_ORDER:
         fns = [f for key, role in roles.items() if functions.ROLE_FILES[key] == file for f in role.functions.values()]
         stem = f"{name}_{file}"
-        c_text, h_text = emit.casadi_c(fns, stem, prefix=stem, precision=config.precision)
+        c_text, h_text = emit.casadi_c(fns, stem, prefix=stem, precision=config.precision,
+                                       connected=file == "controller")
         _work_from_c(resolved["functions"], [f.name() for f in fns], c_text)
         files[f"{stem}.c"] = emit.normalise(c_text, first)
         files[f"{stem}.h"] = emit.normalise(h_text, first, guard=f"PCVCC_{stem.upper()}_H")

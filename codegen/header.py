@@ -217,7 +217,8 @@ def render_interface_header(resolved: dict[str, Any], first_line: str) -> str:
     out += ["};", "static const casadi_real pcvcc_default_q[PCVCC_NQ] = {"]
     out += _wrap([c_real(v, single) for v in task["q0"]], "  ")
     out += ["};"]
-    out += ["", "/* Ports: each function's input and output indices and sizes */"]
+    out += ["", "/* Ports: each function's input and output indices and sizes. The controller's functions read and",
+            " * write every port: a caller connects them all (pcvcc_step_ports does), no NULL. */"]
     out += _ports(resolved, resolved["firmware_roles"])
     out += [""] + _step_structs(resolved)
 

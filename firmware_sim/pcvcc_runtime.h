@@ -27,15 +27,16 @@
 
 #define PCVCC_STATIC_ASSERT(name, cond) typedef char pcvcc_assert_##name[(cond) ? 1 : -1]
 
-/* Work memory of one generated call (CasADi's arg, res, iw, w), sized for the largest. */
+/* Work memory of one generated call (CasADi's arg, res, iw, w), sized for the largest. The
+ * controller's functions read and write every port: connect them all. */
 typedef struct {
-  const casadi_real *arg[PCVCC_MAX_SZ_ARG]; /* max sz_arg: input pointers, NULL reads as zeros */
-  casadi_real *res[PCVCC_MAX_SZ_RES];       /* max sz_res: output pointers, NULL is not written */
+  const casadi_real *arg[PCVCC_MAX_SZ_ARG]; /* max sz_arg: input pointers */
+  casadi_real *res[PCVCC_MAX_SZ_RES];       /* max sz_res: output pointers */
   casadi_int iw[PCVCC_MAX_SZ_IW];           /* max sz_iw */
   casadi_real w[PCVCC_MAX_SZ_W];            /* max sz_w */
 } pcvcc_work;
 
-/* Every port unconnected: inputs read as zeros, outputs are not written. */
+/* Every port unconnected (a call must then connect each of its ports). */
 void pcvcc_clear_ports(pcvcc_work *work);
 
 /* The memory a run starts from: zeros. */

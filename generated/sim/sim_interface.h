@@ -192,7 +192,8 @@ static const casadi_real pcvcc_default_q[PCVCC_NQ] = {
   -0.5, -0.5, 0.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
 };
 
-/* Ports: each function's input and output indices and sizes */
+/* Ports: each function's input and output indices and sizes. The controller's functions read and
+ * write every port: a caller connects them all (pcvcc_step_ports does), no NULL. */
 /* step: sim_step_tracking, sim_step_adjust */
 #define PCVCC_STEP_N_IN 11
 #define PCVCC_STEP_N_OUT 8
