@@ -90,7 +90,7 @@ def test_normal_install_generates_builds_runs_the_c_backend_and_exports_the_fmu(
     assert done.returncode == 0, done.stderr
     assert (work / "generated" / "sim" / "sim_controller.c").is_file()
     # the same bytes as the checkout's committed tree: generation does not depend on where pcvcc is
-    for name in ("sim_controller.c", "sim_config.h", "sim_resolved.json"):
+    for name in ("sim_controller.c", "sim_interface.h", "sim_simulation.h", "sim_resolved.json"):
         assert (work / "generated" / "sim" / name).read_bytes() == (ROOT / "generated" / "sim" / name).read_bytes()
     done = _pcvcc(installed, work, "build")
     assert done.returncode == 0, done.stderr

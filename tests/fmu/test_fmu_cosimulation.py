@@ -286,7 +286,10 @@ def test_simulate_fmu_with_path_inputs_from_a_csv_equals_the_compiled_step_loope
     s, mem = np.zeros(6), setup.initial_memory()
     expected = []
     for k in range(steps):
-        omega, s, mem, fault, err, *_ = step(t[k], setup.q0, s, r_p[k], dr_p[k], setup.params, k + 1, 1, mem)
+        # STEP_IN's order: t, q, age, seq, r_p, dr_p, ddr_p, p, hold, s, mem (age -1: a fresh reading;
+        # ddr_p 0: the FMU's input left alone)
+        omega, s, mem, fault, err, *_ = step(t[k], setup.q0, -1.0, k + 1, r_p[k], dr_p[k], np.zeros(6),
+                                             setup.params, 1, s, mem)
         expected.append(np.concatenate([omega, err, fault]))
     expected = np.array(expected)
     np.testing.assert_allclose(_vector(result, "omega", n)[1:], expected[:, :n], rtol=0, atol=1e-12)

@@ -151,7 +151,7 @@ def test_task_solver_on_fault_and_output_hold_are_enumerations_and_counts_are_in
     assert types["Task"] == [("inputs", 0)] + [(name, i + 1) for i, name in enumerate(config.tasks)]
     assert types["Solver"] == [("auto", 0), ("tracking", 1), ("adjust", 2)]
     assert types["OnFault"] == [("continue", 0), ("end", 1)]
-    assert types["OutputHold"] == [("instant", 0), ("step", 1)]
+    assert types["OutputHold"] == [("instant", 0), ("step", 1), ("point", 2)]
     for name, kind in (("task", "Task"), ("solver", "Solver"), ("on_fault", "OnFault"), ("output_hold", "OutputHold")):
         v = by_name[name]
         assert v.type == "Enumeration" and v.declaredType.name == kind and v.variability == "fixed", name
@@ -233,11 +233,15 @@ def test_sources_hold_every_listed_file_and_the_headers_but_no_fmi_headers(any_f
             build = zf.read("sources/buildDescription.xml").decode()
             listed = re.findall(r'<SourceFile name="([^"]+)"/>', build)
     wrapper = "fmu2.c" if any_fmu.fmi == 2 else "fmu3.c"
-    # the generated controller and paths, the runtime the harness uses too, the FMU core, the wrapper
-    assert listed == ["sim_controller.c", "sim_paths.c", "pcvcc_runtime.c", "pcvcc_fmu.c", wrapper]
+    # the generated controller and paths, the runtime and the task table the harness uses too, the
+    # FMU core, the wrapper
+    assert listed == ["sim_controller.c", "sim_paths.c", "pcvcc_runtime.c", "pcvcc_tasks.c", "pcvcc_fmu.c", wrapper]
     assert {f"sources/{f}" for f in listed} <= names
-    assert {"sources/sim_config.h", "sources/sim_controller.h", "sources/sim_paths.h", "sources/pcvcc_model.h",
-            "sources/pcvcc_runtime.h", "sources/pcvcc_fmu.h", "sources/pcvcc_fmu_config.h"} <= names
+    # the firmware's interface and the simulation's header both, but no longer one header holding both
+    assert {"sources/sim_interface.h", "sources/sim_simulation.h", "sources/sim_controller.h",
+            "sources/sim_paths.h", "sources/pcvcc_model.h", "sources/pcvcc_sim.h", "sources/pcvcc_runtime.h",
+            "sources/pcvcc_tasks.h", "sources/pcvcc_fmu.h", "sources/pcvcc_fmu_config.h"} <= names
+    assert "sources/sim_config.h" not in names
     assert not any("fmi2Functions" in n or "fmi3Functions" in n for n in names)
     platform = "linux64" if any_fmu.fmi == 2 else "x86_64-linux"
     assert f"binaries/{platform}/{any_fmu.model_identifier}.so" in names

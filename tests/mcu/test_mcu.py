@@ -16,7 +16,7 @@ from pcvcc.cli import main
 from pcvcc.codegen import cross
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout
-from pcvcc.controller.faults import FAULT_INPUT, FAULT_PARAM, FAULT_SINGULAR, FAULT_STALE
+from pcvcc.controller.faults import FAULT_INPUT, FAULT_SINGULAR, FAULT_STALE
 from pcvcc.mcu import qemu, records
 
 TARGETS = ("cortex-m7", "cortex-m4f")
@@ -134,8 +134,9 @@ def test_the_float_build_reports_the_same_faults_as_the_double_build(mcu_results
     stale = config.stale_periods
     memory = memory_layout(config.m, config.max_delay_periods)
     case(FAULT_STALE, seq=(0, 7.0), mem=(memory.field("last_seq").offset, 7.0))  # seq unchanged ...
-    cases[-1]["mem"][0, memory.field("age").offset] = stale - 1                  # ... for the stale_periods-th period
-    case(FAULT_PARAM, p=(layout.field("zeta").offset, -1.0))
+    cases[-1]["mem"][0, memory.field("stale").offset] = stale - 1                # ... for the stale_periods-th period
+    # (a refused parameter is the runtime's fault, raised when they are set: tests/fmu and the example
+    # firmware check it; the step programme checks them once, with the first state's)
     theta_max = layout.field("theta_max").offset
     case(0, q=(5, float(base["p"][0, theta_max]) + 0.4))  # a joint past its limit: stopped at it, no fault
     inputs = {k: np.vstack([c[k] for c in cases]) for k in base}
