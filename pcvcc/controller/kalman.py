@@ -77,7 +77,17 @@ class EstimatorDesign:
 
 def steady_state(h: float, q_x: float, q_b: float, r: float) -> tuple[float, float, float]:
     """(K_x, K_b, S): the steady-state Kalman gains of the channel model (module docstring) for
-    process variances q_x, q_b and reading variance r, and the innovation variance S."""
+    process variances q_x, q_b and reading variance r, and the innovation variance S.
+
+    With no bias drift (q_b = 0) the bias' variance only decays as 1/k (the recursion would take
+    10^5 steps), its gain to 0: the position is then a random walk read with noise, solved in
+    closed form. Otherwise the recursion is iterated to its steady state, which it reaches
+    geometrically (the generated parameters must come out the same on every machine: no LAPACK)."""
+    if r > 0 and q_b == 0:
+        # the prior variance P of x+ = x + w, y = x + v: P^2 - q_x P - q_x r = 0
+        prior = (q_x + math.sqrt(q_x * q_x + 4 * q_x * r)) / 2
+        S = prior + r
+        return float(min(1.0, prior / S)), 0.0, float(S)
     F = np.array([[1.0, h], [0.0, 1.0]])
     Q = np.diag([q_x, q_b])
     P = np.diag([q_x + r + 1e-300, q_b])

@@ -187,3 +187,17 @@ def test_the_gains_are_designed_from_the_specs_and_overrides_are_kept(config, la
     # an override is kept as it is
     p = task_parameters(config, task, settings=dataclasses.replace(coarse, gain_joints=0.25))
     assert np.all(p[gain_x.offset + 5:gain_x.offset + gain_x.size] == 0.25)
+
+
+@pytest.mark.parametrize("q_x, r", [(1e-14, 1e-10), (1e-12, 1e-14), (1e-10, 1e-10)])
+def test_the_closed_form_gain_without_bias_drift_is_the_riccati_recursions_steady_state(q_x, r):
+    from pcvcc.controller.kalman import steady_state
+    k_x, k_b, S = steady_state(1e-3, q_x, 0.0, r)
+    prior = q_x + r
+    for _ in range(10 ** 6):     # the scalar recursion of a random walk read with noise
+        new = prior - prior ** 2 / (prior + r) + q_x
+        if abs(new - prior) <= 1e-15 * prior:
+            break
+        prior = new
+    assert k_b == 0.0
+    assert k_x == pytest.approx(prior / (prior + r), rel=1e-9) and S == pytest.approx(prior + r, rel=1e-9)
