@@ -1,5 +1,5 @@
 """The tree is the dependency graph: every import of every module (function-level ones too) goes
-to its own layer or a lower one, as the README's layout table says, in one (absolute) style, and
+to its own layer or a lower one, as CONTRIBUTING.md's layer table says, in one (absolute) style, and
 no module imports itself back through any chain."""
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def layers() -> list[tuple[str, list[str]]]:
-    """(layer, module prefixes) from the README's layout table, lowest layer first."""
-    text = (ROOT / "README.md").read_text()
-    lines = text[text.index("## Layout"):].splitlines()
+    """(layer, module prefixes) from CONTRIBUTING.md's layer table, lowest layer first."""
+    text = (ROOT / "CONTRIBUTING.md").read_text()
+    lines = text[text.index("## Layers"):].splitlines()
     start = next(i for i, ln in enumerate(lines) if ln.startswith("|"))
     out = []
     for row in lines[start + 2:]:  # past the header and its separator
@@ -73,7 +73,7 @@ def test_the_readme_names_the_layers_and_every_module_has_one():
     table = layers()
     assert [layer for layer, _ in table][:3] == ["base", "model", "config"] and len(table) >= 8
     missing = [name for name in modules() if layer_of(name, table) is None]
-    assert not missing, f"modules in no layer of the README's layout table: {missing}"
+    assert not missing, f"modules in no layer of CONTRIBUTING.md's layer table: {missing}"
 
 
 def test_every_import_goes_to_its_own_layer_or_a_lower_one_in_one_style():
