@@ -109,7 +109,7 @@ def qp_closed_loop(states: BenchStates, qps: QPSet, solver_name: str | None) -> 
     wrong = failed = 0
     for i in range(states.n):
         t = states.t[0] + i * states.h
-        r_p, dr_p = (np.asarray(v).ravel() for v in setup.path(t))
+        r_p, dr_p = (np.asarray(v).ravel() for v in setup.path(t)[:2])
         err[i] = np.linalg.norm(r_p - plant.measure(q))
         if i + 1 == states.n:
             break

@@ -96,7 +96,7 @@ def _finish_function(solver: str, model, layout: ParamLayout, memory: Layout, na
     u_out = dec.run * u_sound
     ramping = linalg.blend(dec.run, ca.fmax(M["ramping"] - 1, 0), P["ramp_periods"])
     mem_next = memory.packed(dict(E, u_prev=u_out, ramping=ramping, **dec.memory))
-    outputs = [u_out, ca.if_else(dec.run, s_new, s), mem_next, dec.fault, err, dec.run * cmd.active, r, s_l]
+    outputs = [u_out, ca.if_else(dec.run, s_new, s), mem_next, dec.fault, err, ca.if_else(dec.run, cmd.active, 0), r, s_l]
     return ca.Function(name, [omega, lo, hi, s_new, err, r, s_l, singular, path_ok, law_ok,
                               ok, fresh, periods, v_now, bias, settled, innov, est_mem, s, p, mem], _dense(outputs),
                        ["omega_law", "lo", "hi", "s_new", "err", "r_law", "s_l_law", "singular", "path_ok", "law_ok",

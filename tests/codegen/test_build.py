@@ -12,6 +12,9 @@ from pcvcc.errors import BuildError
 
 
 def test_an_up_to_date_build_is_not_rebuilt(c_model):
+    # the session's build folder is shared (the bench builds its timing programs there with other
+    # make targets): bring it to this build's inputs first, then nothing may be rebuilt
+    build(c_model.report.out_dir, c_model.build.build_dir, name="sim")
     again = build(c_model.report.out_dir, c_model.build.build_dir, name="sim")
     assert not again.rebuilt and again.harness == c_model.build.harness
 

@@ -76,7 +76,7 @@ class Sampler:
         c, nq = self.config, q.shape[1]
         hist = layout.field("q_hist").size // nq
         drawn = dict(readings=rng.integers(0, 300, n), last_seq=rng.integers(0, 3, n), stale=rng.integers(0, 15, n),
-                     t_prev=rng.uniform(-0.5, 10.5, n), bias=rng.normal(0, 1e-3, (n, c.n_omega)),
+                     t_prev=rng.uniform(-0.5, 10.5, n), bias=rng.normal(0, 1e-3, (n, nq)),
                      v_est=rng.uniform(c.omega_min, c.omega_max, (n, c.n_omega)),
                      q_est=q + rng.normal(0, 1e-3, q.shape),
                      q_hist=np.tile(q, hist) + rng.normal(0, 1e-3, (n, nq * hist)),

@@ -32,8 +32,12 @@ def compiled(c_model):
 
 def _by_name(f, **inputs):
     """Call the compiled step by input name (defaults as pcvcc.controller.ports gives them)."""
-    args = [np.atleast_1d(np.asarray(inputs[p.name] if p.name in inputs else p.default, dtype=float))
-            for p in STEP_IN]
+    args = []
+    for port, size in zip(STEP_IN, f.sizes_in):
+        if port.name in inputs:
+            args.append(np.atleast_1d(np.asarray(inputs[port.name], dtype=float)))
+        else:   # a default is a scalar for every entry of its port
+            args.append(np.full(size, float(port.default)))
     return f(*args)
 
 

@@ -265,10 +265,14 @@ def nan_input_ends_the_run_with_on_fault_end(k: Case) -> None:
 
 @scenario
 def infinite_parameter(k: Case) -> None:
-    k.initialised()
-    k.set_real(["zeta"], [math.inf])
-    k.step(0.0)
+    k.initialised(task=1)
+    k.values["zeta_before"] = k.get_real(["zeta"])[0]
+    k.set_real(["zeta"], [math.inf])             # refused on set: the previous value is kept
+    k.set_real(["zeta"], [-1.0])
+    k.step(0.0, 0.01)
+    k.values["zeta_after"] = k.get_real(["zeta"])[0]
     k.values["fault"] = k.get_integer(["fault"])[0]
+    k.values["omega"] = k.get_real(OMEGA)
 
 
 @scenario

@@ -120,10 +120,14 @@ def test_with_on_fault_end_a_nan_ends_the_run_at_its_instant_as_fmi2_status_says
     assert "the FMU ended the run at a stopping fault" in _errors_with_messages(case, 1)[0]
 
 
-def test_an_infinite_parameter_stops_the_robot_too(calls):
+def test_a_parameter_set_out_of_range_after_initialisation_is_refused_and_the_old_value_kept(calls):
     case = calls["infinite_parameter"]
-    assert case["status"] == [WARNING, WARNING] and case["values"]["fault"] == 1
-    assert "zeta = inf is not finite" in case["messages"][0]
+    assert case["status"] == [ERROR, ERROR, OK]
+    errors = _errors_with_messages(case, 2)
+    assert "zeta" in errors[0] and "inf" in errors[0] and "zeta" in errors[1] and "-1" in errors[1]
+    v = case["values"]
+    # the next doStep runs with the old value: healthy, the robot moving along the task's path
+    assert v["zeta_after"] == v["zeta_before"] > 0 and v["fault"] == 0 and any(x != 0.0 for x in v["omega"])
 
 
 def test_rolling_back_after_an_ended_run_continues_healthy(calls):
@@ -232,7 +236,7 @@ def test_out_of_range_enumerations_and_counts_are_refused_with_the_allowed_value
     tasks = ", ".join(f"{i + 1} = {name}" for i, name in enumerate(config.tasks))
     assert errors[0] == f"fmi2SetInteger: task = 99 is not allowed (0 = inputs, {tasks})"
     assert errors[2] == "fmi2SetInteger: solver = 3 is not allowed (0 = auto, 1 = tracking, 2 = adjust)"
-    assert errors[3] == "fmi2SetInteger: stale_periods = 0 is not allowed (>= 1)"
+    assert errors[3] == "fmi2SetInteger: stale_periods = 0 is not allowed (1..1000000000)"
     assert errors[4] == f"fmi2SetInteger: ctl_delay = 99 is not allowed (0..{config.max_delay_periods})"
     assert case["values"]["stale_periods"] == 7
 

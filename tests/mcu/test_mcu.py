@@ -16,7 +16,7 @@ from pcvcc.cli import main
 from pcvcc.codegen import cross
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout
-from pcvcc.controller.faults import FAULT_INPUT, FAULT_SINGULAR, FAULT_STALE
+from pcvcc.controller.faults import FAULT_INPUT, FAULT_OVERFLOW, FAULT_SINGULAR, FAULT_STALE
 from pcvcc.mcu import qemu, records
 
 TARGETS = ("cortex-m7", "cortex-m4f")
@@ -129,7 +129,9 @@ def test_the_float_build_reports_the_same_faults_as_the_double_build(mcu_results
     case(FAULT_INPUT, q=(3, np.nan))
     case(FAULT_INPUT, r_p=(0, np.inf))            # as a float, DBL_MAX would let this pass as overflow
     case(FAULT_INPUT, dr_p=(2, -np.inf))
-    case(FAULT_INPUT, s=(1, np.inf))
+    # s is the step's own state (the runtime carries s_next back), not a reading: it is not
+    # checked each period, and an infinite s stops the robot as overflowed arithmetic
+    case(FAULT_OVERFLOW, s=(1, np.inf))
     case(FAULT_SINGULAR, p=(layout.field("kkt_floor").offset, 1e3))  # every eigenvalue below the floor
     stale = config.stale_periods
     memory = memory_layout(config.m, config.max_delay_periods)
@@ -138,7 +140,9 @@ def test_the_float_build_reports_the_same_faults_as_the_double_build(mcu_results
     # (a refused parameter is the runtime's fault, raised when they are set: tests/fmu and the example
     # firmware check it; the step programme checks them once, with the first state's)
     theta_max = layout.field("theta_max").offset
-    case(0, q=(5, float(base["p"][0, theta_max]) + 0.4))  # a joint past its limit: stopped at it, no fault
+    # a joint past its limit, the estimate with it (else the jump is an innovation): stopped at it, no fault
+    past = float(base["p"][0, theta_max]) + 0.4
+    case(0, q=(5, past), mem=(memory.field("q_est").offset + 5, past))
     inputs = {k: np.vstack([c[k] for c in cases]) for k in base}
     states = dataclasses.replace(mcu_states, periods=np.arange(len(cases)), inputs=inputs)
     faults, omega = {}, {}
