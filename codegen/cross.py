@@ -205,7 +205,7 @@ def cross_build(config: Config, target: str, root: Path | str | None = None) -> 
             write_text(stamp, digest + "\n")
         checks = _check(tgt, model.name, build_dir)
         functions = _function_table(build_dir / "obj" / f"{model.name}_controller.o", report.step)
-    programs = {p: build_dir / f"{p}.elf" for p in ("steps", "steps_trace", "loop")}
+    programs = {p: build_dir / f"{p}.elf" for p in ("steps", "steps_trace", "loop", "example")}
     programs["host_steps"] = build_dir / "host_steps"
     return CrossBuild(target=tgt, name=model.name, gen_dir=report.out_dir, build_dir=build_dir, programs=programs,
                       functions=functions, step=report.step, checks=checks, rebuilt=rebuilt)
@@ -223,7 +223,7 @@ def _build_all(tgt: Target, name: str, gen: Path, world_name: str, world_gen: Pa
     for part in ("controller", "paths"):
         _compile(cc, gen_flags, gen / f"{name}_{part}.c", obj / f"{name}_{part}.o", [])
     hand = ["pcvcc_runtime", "pcvcc_tasks", "mcu_steps", "mcu_loop", "mcu_board_qemu", "mcu_libm_none",
-            "mcu_libm_trace"]
+            "mcu_libm_trace", "mcu_example", "example_firmware"]
     for stem in hand:
         _compile(cc, base + ["-fstack-usage"], fw / f"{stem}.c", obj / f"{stem}.o", [gen, fw])
     # The simulated world of the closed loop, in double: the double model's plant, measurement
@@ -251,6 +251,8 @@ def _build_all(tgt: Target, name: str, gen: Path, world_name: str, world_gen: Pa
         "steps_trace": wrap + common + [str(obj / "mcu_steps.o"), str(obj / "mcu_libm_trace.o")],
         "loop": common + [str(obj / f"{name}_paths.o"), str(obj / "pcvcc_tasks.o"), str(obj / "mcu_loop.o"),
                           str(world)],
+        # the README's firmware example: the controller and the runtime, nothing of the simulation
+        "example": common + [str(obj / "mcu_example.o"), str(obj / "example_firmware.o")],
     }
     for prog, parts in programs.items():
         elf = build_dir / f"{prog}.elf"

@@ -90,7 +90,7 @@ int main(void) {
   for (k = 0; k < EXAMPLE_PERIODS; ++k) {
     read_sensors(&in, (casadi_real)((double)k * PCVCC_PERIOD), k);
     if (pcvcc_controller_step(&controller, &in, &out) != 0) return 2;
-    if (out.fault != 0 || !(out.track_err < 1e-6)) healthy = 0;
+    if (out.fault != 0 || !(out.track_err < (casadi_real)1e-6)) healthy = 0;
     apply_command(out.omega);
     wait_for_next_period();
   }

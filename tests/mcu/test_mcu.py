@@ -181,3 +181,12 @@ def test_a_missing_toolchain_is_one_line_naming_the_packages(monkeypatch):
 def test_an_unknown_target_is_refused(config, tmp_path):
     with pytest.raises(cross.BuildError, match="unknown target 'cortex-m0'.*cortex-m7"):
         cross.cross_build(config, "cortex-m0", tmp_path)
+
+
+def test_the_firmware_example_runs_on_the_emulated_m4f(mcu_results):
+    # built by the cross build with every warning an error, from the controller, the runtime and
+    # the board's startup; run_program raises unless it exits 0 (parameters taken, every period
+    # healthy, the hands held within 1 um)
+    b = mcu_results["cortex-m4f"].build
+    assert b.target.precision == "float"
+    qemu.run_program(b.target, b.programs["example"], [], timeout=120)
