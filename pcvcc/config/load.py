@@ -13,6 +13,7 @@ A problem with a value inherited through `extends` names the file it came from.
 
 from __future__ import annotations
 
+import csv
 import math
 import re
 from dataclasses import dataclass
@@ -20,10 +21,11 @@ from pathlib import Path
 from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader
-from pcvcc.config.schema import (BASE_POSE_SOURCES, IDEAL, INTEGRATORS, KINEMATIC, MUJOCO, PATH_KINDS, PLANT_KINDS,
-                                 PRECISIONS, SOLVERS, Arm, Config, ControllerSettings, Gains, Initial, Monitors,
-                                 MujocoSpec, PathSpec, PlantSpec, Platform, Target, Task, default_of)
-from pcvcc.config.source import DEFAULT_CONFIG, read_toml_with_origins, resolve_path
+from pcvcc.config.schema import (BASE_POSE_SOURCES, CSV_COLUMNS, IDEAL, INTEGRATORS, INTERPOLATIONS, KINEMATIC,
+                                 MUJOCO, PATH_KINDS, PLANT_KINDS, PRECISIONS, SOLVERS, Arm, Config, ControllerSettings,
+                                 Gains, Initial, Monitors, MujocoSpec, PathSpec, PlantSpec, Platform, Target, Task,
+                                 default_of)
+from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
 from pcvcc.errors import ConfigError, ModelError, point_text, reported_as
 from pcvcc.model.ik import REACH_TOL, solve_hand
 from pcvcc.model.urdf import FRAME_TYPES, ArmInfo, inspect_arm
@@ -42,7 +44,12 @@ _KINEMATIC_ONLY = ("lag_s", "slip")
 _PLATFORM = {"a", "r_w", "x_l", "y_l", "x_r", "y_r", "z_m"}
 _ARM = {"urdf", "frame", "frame_type", "base", "lock", "mount_rpy"}
 _INITIAL = {"theta_l", "theta_r", "hand_l", "hand_r", "seed_l", "seed_r", "mu", "x_sl", "y_sl"}
-_PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period", "scale"}
+_PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period", "scale", "interp", "l", "r", "file"}
+# the keys of each path kind besides kind and scale: a key of another kind is refused (the paper's
+# shapes share their parameters, as they always have)
+_SHAPE_KEYS = {"width", "height", "tilt_deg", "bulge", "yaw_deg", "period"}
+_PATH_KEYS = {"ok": _SHAPE_KEYS, "hexagon": _SHAPE_KEYS, "none": _SHAPE_KEYS, "waypoints": {"interp", "l", "r"},
+              "csv": {"file"}}
 _SHARED_GAINS = ("zeta", "sigma", "alpha", "rho")
 _SIDES = (("left", "l"), ("right", "r"))
 
@@ -514,17 +521,7 @@ def _read_tasks(rd: FieldReader, st: _Structure, m: int, infos: dict[str, ArmInf
             rd.fail(where, "must be a table")
             continue
         rd.unknown(tt, where, {"description", "solver", "duration", "path", "gains", "target", "initial"})
-        pth = rd.table(tt, "path", where, _PATH)
-        pw = f"{where}.path"
-        path_spec = PathSpec(
-            kind=rd.string(pth, "kind", pw, choices=PATH_KINDS),
-            width=rd.number(pth, "width", pw, default=default_of(PathSpec, "width"), positive=True),
-            height=rd.number(pth, "height", pw, default=default_of(PathSpec, "height"), positive=True),
-            tilt_deg=rd.number(pth, "tilt_deg", pw, default=default_of(PathSpec, "tilt_deg")),
-            bulge=rd.number(pth, "bulge", pw, default=default_of(PathSpec, "bulge"), nonneg=True),
-            yaw_deg=rd.number(pth, "yaw_deg", pw, default=default_of(PathSpec, "yaw_deg")),
-            period=rd.number(pth, "period", pw, default=default_of(PathSpec, "period"), nonneg=True),
-            scale=rd.number(pth, "scale", pw, default=default_of(PathSpec, "scale"), positive=True))
+        path_spec = _read_path(rd, rd.table(tt, "path", where, _PATH), f"{where}.path")
         gt = rd.table(tt, "gains", where, set(_SHARED_GAINS) | {"lambda1", "lambda2", "lambda3", "b"})
         gw = f"{where}.gains"
         gains = Gains(**{k: rd.number(gt, k, gw, default=st.gains.get(k, MISSING), **_gain_sign(k))
@@ -542,5 +539,126 @@ def _read_tasks(rd: FieldReader, st: _Structure, m: int, infos: dict[str, ArmInf
             duration=rd.number(tt, "duration", where, positive=True),
             path=path_spec, gains=gains, target=target, initial=initial)
         if path_spec.kind == "none" and tasks[tname].solver == "tracking":
-            rd.fail(where, "solver 'tracking' needs a path (path.kind 'ok' or 'hexagon')")
+            rd.fail(where, "solver 'tracking' needs a path (path.kind 'ok', 'hexagon', 'waypoints' or 'csv')")
     return tasks
+
+
+def _read_path(rd: FieldReader, pth: dict, pw: str) -> PathSpec:
+    """A task's path table: the paper's shapes by their parameters, or the user's own from
+    waypoints or a recorded CSV file (_read_waypoints, _read_csv)."""
+    kind = rd.string(pth, "kind", pw, choices=PATH_KINDS)
+    if kind in _PATH_KEYS:
+        for key in sorted(set(pth) - _PATH_KEYS[kind] - {"kind", "scale"}):
+            rd.fail(f"{pw}.{key}", f"does not apply to a {kind!r} path (its keys: "
+                                   f"{', '.join(sorted(_PATH_KEYS[kind] | {'kind', 'scale'}))})")
+    kw: dict[str, Any] = {}
+    if kind == "waypoints":
+        kw["interp"] = rd.string(pth, "interp", pw, default=default_of(PathSpec, "interp"), choices=INTERPOLATIONS)
+        for x in ("l", "r"):
+            kw[x] = _read_waypoints(rd, pth, x, pw)
+    elif kind == "csv":
+        kw["interp"] = "spline"
+        kw["file"] = rd.string(pth, "file", pw)
+        if kw["file"]:
+            kw["l"], kw["r"] = _read_csv(rd, kw["file"], f"{pw}.file")
+    return PathSpec(
+        kind=kind,
+        width=rd.number(pth, "width", pw, default=default_of(PathSpec, "width"), positive=True),
+        height=rd.number(pth, "height", pw, default=default_of(PathSpec, "height"), positive=True),
+        tilt_deg=rd.number(pth, "tilt_deg", pw, default=default_of(PathSpec, "tilt_deg")),
+        bulge=rd.number(pth, "bulge", pw, default=default_of(PathSpec, "bulge"), nonneg=True),
+        yaw_deg=rd.number(pth, "yaw_deg", pw, default=default_of(PathSpec, "yaw_deg")),
+        period=rd.number(pth, "period", pw, default=default_of(PathSpec, "period"), nonneg=True),
+        scale=rd.number(pth, "scale", pw, default=default_of(PathSpec, "scale"), positive=True), **kw)
+
+
+def _path_rows_problem(rows: list[tuple[float, ...]], name: str) -> str | None:
+    """What is wrong with a hand's rows (t, x, y, z) beyond their shape, naming the row with
+    `name(i)`: the first must be t = 0 at offset 0, and t must increase."""
+    if rows[0] != (0.0, 0.0, 0.0, 0.0):
+        return f"{name(0)} is {list(rows[0])}; the first must be [0, 0, 0, 0] (t = 0 s, offset 0 m from the start)"
+    for i in range(1, len(rows)):
+        if not rows[i][0] > rows[i - 1][0]:
+            return f"{name(i)} at t = {rows[i][0]:g} s is not after {name(i - 1)} at t = {rows[i - 1][0]:g} s " \
+                   "(t must increase)"
+    return None
+
+
+def _read_waypoints(rd: FieldReader, pth: dict, x: str, pw: str) -> tuple[tuple[float, ...], ...]:
+    """One hand's waypoints [[t, x, y, z], ...]: t [s] increasing from 0, offsets [m] from the
+    hand's start in the world frame, the first 0."""
+    where = f"{pw}.{x}"
+    value = pth.get(x, MISSING)
+    hand = "left" if x == "l" else "right"
+    if value is MISSING:
+        rd.fail(where, f"missing: the {hand} hand's waypoints [[t, x, y, z], ...] (give both hands', "
+                       "[[0, 0, 0, 0]] for a hand that stays still)")
+        return ()
+    if not isinstance(value, list) or not value:
+        rd.fail(where, f"must be a list of waypoints [t, x, y, z], got {value!r}")
+        return ()
+    rows = []
+    for i, row in enumerate(value):
+        if not (isinstance(row, list) and len(row) == 4 and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in row)):
+            rd.fail(where, f"waypoint {i + 1} must be 4 finite numbers [t [s], x, y, z [m]], got {row!r}")
+            return ()
+        rows.append(tuple(float(v) for v in row))
+    problem = _path_rows_problem(rows, lambda i: f"waypoint {i + 1}")
+    if problem:
+        rd.fail(where, problem)
+        return ()
+    return tuple(rows)
+
+
+def _read_csv(rd: FieldReader, text: str, where: str) -> tuple[tuple[tuple[float, ...], ...], ...]:
+    """A recorded path: a CSV file with a header naming the columns t, l_x, l_y, l_z, r_x, r_y,
+    r_z (in any order, others ignored), one row per sample, relative to the config file that
+    names it. Returns both hands' rows (t, x, y, z); () after reporting the first problem, which
+    names the file and its line."""
+    origin = rd.origin(where) or rd.path
+    path = resolve_path(text, origin.parent if origin is not None else Path.cwd())
+    name = display_name(path)
+    if not path.is_file():
+        rd.fail(where, f"file not found: {path}")
+        return (), ()
+    try:
+        with open(path, newline="") as fh:
+            lines = list(csv.reader(fh))
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        rd.fail(where, f"{name} cannot be read as CSV: {' '.join(str(exc).split())}")
+        return (), ()
+    header = [c.strip() for c in lines[0]] if lines else []
+    missing = [c for c in CSV_COLUMNS if c not in header]
+    if missing:
+        rd.fail(where, f"{name} line 1: the header has no column {', '.join(missing)} (needs "
+                       f"{', '.join(CSV_COLUMNS)})")
+        return (), ()
+    cols = [header.index(c) for c in CSV_COLUMNS]
+    data = []
+    for n, line in enumerate(lines[1:], start=2):
+        if not any(cell.strip() for cell in line):
+            continue   # a blank line (a trailing newline, say)
+        row = []
+        for c, j in zip(CSV_COLUMNS, cols):
+            cell = line[j].strip() if j < len(line) else ""
+            try:
+                v = float(cell)
+            except ValueError:
+                v = math.nan
+            if not math.isfinite(v):
+                rd.fail(where, f"{name} line {n}: {c} = {cell!r} is not a finite number")
+                return (), ()
+            row.append(v)
+        data.append((n, tuple(row)))
+    if len(data) < 2:
+        rd.fail(where, f"{name} has {len(data)} row{'s' * (len(data) != 1)} of samples, needs at least 2 "
+                       "(t = 0 and a later one)")
+        return (), ()
+    hands = tuple(tuple((row[0],) + row[k:k + 3] for _, row in data) for k in (1, 4))
+    for hand in hands:
+        problem = _path_rows_problem(list(hand), lambda i: f"line {data[i][0]}")
+        if problem:
+            rd.fail(where, f"{name} {problem}")
+            return (), ()
+    return hands

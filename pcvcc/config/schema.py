@@ -16,12 +16,16 @@ from pcvcc.errors import ConfigError
 from pcvcc.model.platform import Platform
 from pcvcc.model.urdf import Arm
 
-__all__ = ["Arm", "BASE_POSE_SOURCES", "Config", "ControllerSettings", "Gains", "IDEAL", "INTEGRATORS", "Initial",
-           "KINEMATIC", "MUJOCO", "Monitors", "MujocoSpec", "PATH_KINDS", "PLANT_KINDS", "PRECISIONS", "PathSpec",
-           "PlantSpec", "Platform", "SOLVERS", "Target", "Task", "default_of"]
+__all__ = ["Arm", "BASE_POSE_SOURCES", "CSV_COLUMNS", "Config", "ControllerSettings", "Gains", "IDEAL", "INTEGRATORS",
+           "INTERPOLATIONS", "Initial", "KINEMATIC", "MUJOCO", "Monitors", "MujocoSpec", "PATH_KINDS", "PLANT_KINDS",
+           "PRECISIONS", "PathSpec", "PlantSpec", "Platform", "SOLVERS", "Target", "Task", "default_of"]
 
 SOLVERS = ("tracking", "adjust")      # Eq. 27 and Eq. 37
-PATH_KINDS = ("ok", "hexagon", "none")
+PATH_KINDS = ("ok", "hexagon", "none", "waypoints", "csv")
+# How a path of the user's own (waypoints, a recorded file) runs between its points: minimum-jerk
+# segments that rest at each waypoint, or a C2 cubic spline through them that does not stop.
+INTERPOLATIONS = ("min-jerk", "spline")
+CSV_COLUMNS = ("t", "l_x", "l_y", "l_z", "r_x", "r_y", "r_z")   # a recorded path's file
 # The C's floating-point type: "double" (host, Cortex-M7's fpv5-d16) or "float" (single-precision
 # FPUs such as the Cortex-M4F's fpv4-sp-d16). A float model is its own model ("<name>_f32").
 PRECISIONS = ("double", "float")
@@ -87,6 +91,10 @@ class PathSpec:
     yaw_deg: float = 0.0      # hexagon: plane turned about the vertical; 0 faces forward [deg]
     period: float = 0.0       # > 0: the path repeats with this period (soak runs) [s]
     scale: float = 1.0        # each hand's path, as an offset from its start, times this [-]
+    interp: str = "min-jerk"  # waypoints and csv: INTERPOLATIONS (a csv path is always a spline)
+    l: tuple[tuple[float, ...], ...] = ()   # waypoints and csv: the left hand's rows (t [s], x, y, z [m]),
+    r: tuple[tuple[float, ...], ...] = ()   # offsets from its start in the world frame; the right hand's
+    file: str = ""            # csv: the recorded file as the config names it (its rows are l and r)
 
 
 @dataclass(frozen=True)

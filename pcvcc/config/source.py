@@ -42,7 +42,10 @@ def _merge(base: dict, over: dict) -> dict:
     for key, value in over.items():
         if key in ALTERNATIVES and ALTERNATIVES[key] not in over:   # both in one file: load reports it
             out.pop(ALTERNATIVES[key], None)
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
+        # a path that names its kind is a new path: nothing of the inherited one (another kind's
+        # waypoints, say) carries over
+        replaces = key == "path" and isinstance(value, dict) and "kind" in value
+        if isinstance(value, dict) and isinstance(out.get(key), dict) and not replaces:
             out[key] = _merge(out[key], value)
         else:
             out[key] = value

@@ -33,6 +33,7 @@ from pcvcc.config.schema import IDEAL, Config, Task
 from pcvcc.controller.faults import FAULT_BITS, FAULT_WORDS, STOPPING_FAULTS
 from pcvcc.errors import PcvccError
 from pcvcc.model.urdf import inspect_arm
+from pcvcc.tasks.paths import segment_text
 from pcvcc.tasks.robots import robot_for
 
 _LIMIT_TOUCH = 1e-9   # a joint this close to a limit has reached it [rad]
@@ -138,7 +139,7 @@ def prerun(config: Config, task: Task | str, scheme: str = "pcvcc") -> PreRun:
                  else _held_back(log, config, names, max(k_err - 1, 0)))
         reasons.append(f"the hands cannot follow the path: {st['max_err']:.3g} m from it at "
                        f"t = {st['t_max_err']:.2f} s (prerun.max_err = {config.prerun_max_err:g} m), {cause}, "
-                       f"smallest eigenvalue of KK' {eigs[k_err]:.2g} m^2 there")
+                       f"smallest eigenvalue of KK' {eigs[k_err]:.2g} m^2 there{_where_it_left(log, task, config)}")
     if st["min_eig"] < config.kkt_floor:
         reasons.append(f"it passes a singular pose: the smallest eigenvalue of KK' is {st['min_eig']:.2g} m^2 at "
                        f"t = {st['t_min_eig']:.2f} s (faults.kkt_floor = {config.kkt_floor:g} m^2)")
@@ -149,6 +150,20 @@ def prerun(config: Config, task: Task | str, scheme: str = "pcvcc") -> PreRun:
         words = ", ".join(FAULT_WORDS[name] for name, bit in FAULT_BITS.items() if code & bit)
         reasons.append(f"the {scheme} step stops the robot at t = {t[stops[0]]:.2f} s (fault code {code}: {words})")
     return PreRun(task=task.name, reasons=tuple(reasons), checked=checked, steps=steps, **st)
+
+
+def _where_it_left(log, task: Task, config: Config) -> str:
+    """Where the hand that first left the path by more than prerun.max_err was on a path of the
+    user's own: the segment it could not follow (", first left ... in the left hand's segment from
+    t = 1 s to t = 1.1 s ..."); "" for the paper's paths."""
+    gap = np.abs(log.block("r_p") - log.block("r"))
+    per_hand = np.stack([np.linalg.norm(gap[:, 0:3], axis=1), np.linalg.norm(gap[:, 3:6], axis=1)], axis=1)
+    k = int(np.flatnonzero(per_hand.max(axis=1) > config.prerun_max_err)[0])
+    hand = int(np.argmax(per_hand[k]))
+    # the period that ended in row k is the one the hand fell behind in
+    t = float(log.col("t")[max(k - 1, 0)])
+    where = segment_text(task.path, hand, t)
+    return f"; it first left the path at t = {log.col('t')[k]:.2f} s, {where}" if where else ""
 
 
 def _min_eig(K: np.ndarray) -> float:
