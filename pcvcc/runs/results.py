@@ -1,5 +1,5 @@
 """The README's results table: every task and the min-norm baseline, the paper's Table 2 beside
-the task it was measured on."""
+the task it was measured on, then the config's own tasks (paths from waypoints or a file)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from pcvcc.config.schema import Config
+from pcvcc.tasks.paths import OWN_PATH_KINDS
 from pcvcc.runs.metrics import NO_PATH, PAPER_PCVCC, PAPER_VOA, TABLE2_HEADERS, TABLE2_KEYS, faults_text
 from pcvcc.runs.session import run_task
 
@@ -27,6 +28,8 @@ def results_markdown(config: Config, *, backend: str = "python", out_dir: Path =
     head = [h.replace("|", "\\|") for h in ["run", *TABLE2_HEADERS, *(h for _, h in EXTRA), "faults"]]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     rows = [(task, scheme) for task, scheme in ROWS if task in config.tasks]
+    # then the config's own tasks (waypoints, a recorded file), by pcvcc
+    rows += [(name, "pcvcc") for name, task in config.tasks.items() if task.path.kind in OWN_PATH_KINDS]
     paper_shown = False
     for k, (task, scheme) in enumerate(rows, 1):
         say(f"pcvcc results: {k} of {len(rows)}: {task} ({scheme}, {backend} backend)")
