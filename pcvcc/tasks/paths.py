@@ -251,7 +251,8 @@ def _own_path(t: ca.SX, spec: PathSpec, r0: np.ndarray, name: str) -> ca.Functio
         dr_p = ca.jacobian(r_p, t)
         ddr_p = ca.jacobian(dr_p, t)
     else:
-        parts = [spline_path(t, rows) for rows in hands]
+        still = (ca.SX.zeros(3),) * 3   # a hand with its start as its only point stays there
+        parts = [spline_path(t, rows) if len(rows) > 1 else still for rows in hands]
         r_p = ca.DM(r0) + spec.scale * ca.vertcat(parts[0][0], parts[1][0])
         dr_p, ddr_p = (spec.scale * ca.vertcat(parts[0][j], parts[1][j]) for j in (1, 2))
     return ca.Function(name, [t], [r_p, dr_p, ddr_p], ["t"], ["r_p", "dr_p", "ddr_p"])

@@ -143,6 +143,16 @@ def test_the_spline_is_c2_through_its_points_and_rests_at_both_ends():
         assert np.abs(np.asarray(g(knots[k])[1]).ravel()[:3]).max() < 1e-12   # t / T rounds next to 1
 
 
+@pytest.mark.parametrize("interp", ["min-jerk", "spline"])
+def test_a_hand_whose_only_waypoint_is_its_start_stays_there(interp):
+    spec = PathSpec(kind="waypoints", interp=interp, l=ROWS[:1], r=ROWS)
+    f = path_function(spec, 9.0, np.ones(6))
+    for t in (0.0, 2.0, 9.5):
+        r_p, dr_p, ddr_p = (np.asarray(v).ravel() for v in f(t))
+        assert r_p[:3].tolist() == [1.0] * 3 and not np.any(dr_p[:3]) and not np.any(ddr_p[:3])
+    assert np.asarray(f(2.0)[0]).ravel()[3] > 1.1   # the other hand moves
+
+
 def _carry_variant(tmp_path, text: str, csv: str | None = None):
     if csv is not None:
         (tmp_path / "rec.csv").write_text(csv)
@@ -187,6 +197,7 @@ GOOD = [[0, 0, 0, 0, 0, 0, 0], [0.5, 0.01, 0, 0, 0.01, 0, 0], [1.0, 0.02, 0, 0, 
     (_csv([GOOD[0], GOOD[2], GOOD[1]]),
      "rec.csv line 4 at t = 0.5 s is not after line 3 at t = 1 s (t must increase)"),
     (_csv(GOOD[:1]), "rec.csv has 1 row of samples, needs at least 2"),
+    (_csv(GOOD[1:]), "rec.csv line 2 is [0.5, 0.01, 0.0, 0.0]; the first must be [0, 0, 0, 0]"),
 ])
 def test_a_malformed_csv_is_one_line_naming_the_file_and_row_and_exit_2(tmp_path, capsys, csv, message):
     cfg = _carry_variant(tmp_path, '[tasks.carry]\npath = { kind = "csv", file = "rec.csv" }\n', csv)
