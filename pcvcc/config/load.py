@@ -623,7 +623,7 @@ def _read_csv(rd: FieldReader, text: str, where: str) -> tuple[tuple[tuple[float
         rd.fail(where, f"file not found: {path}")
         return (), ()
     try:
-        with open(path, newline="") as fh:
+        with open(path, newline="", encoding="utf-8-sig") as fh:   # a spreadsheet's BOM is no column name
             lines = list(csv.reader(fh))
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
         rd.fail(where, f"{name} cannot be read as CSV: {' '.join(str(exc).split())}")

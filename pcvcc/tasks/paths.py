@@ -5,6 +5,10 @@ here: closed, smooth, rest-to-rest (a minimum-jerk time law gives zero velocity 
 at both ends), and small enough to stay inside the arms' reach. Shapes are expressed in a
 plane seen from behind the robot: horizontal axis e_h (the robot's right, -y) and an "up" axis
 e_v in the plane.
+
+A user's own path (kinds "waypoints" and "csv") is each hand's rows (t, offset from its start in
+the world frame), joined by minimum-jerk segments or a clamped C2 cubic spline: symbolic in t as
+well, so that it becomes the same generated C as the paper's paths in every backend.
 """
 
 from __future__ import annotations

@@ -11,6 +11,7 @@ first second.
 from __future__ import annotations
 
 import dataclasses
+import zipfile
 
 import numpy as np
 import pytest
@@ -85,6 +86,9 @@ def test_the_carry_runs_the_same_in_c_python_and_the_fmu_to_the_bit(carry, carry
     np.testing.assert_allclose(c.data[:, logged], py.data[:, logged], rtol=0, atol=4.5e-16)
     # the task by its name in the FMU's task enumeration, from the same generated C
     fmu = export_fmu(gen_root / carry.name, tmp_path / "carry.fmu", name=carry.name)
+    with zipfile.ZipFile(fmu.path) as zf:
+        xml = zf.read("modelDescription.xml").decode()
+    assert '<Item name="carry" value="7"' in xml and '<Item name="carry-csv" value="8"' in xml
     log = run_fmu(setup, prepared=(gen_root / carry.name, fmu))
     assert log.data.tobytes() == py.data.tobytes()
     assert np.ptp(py.col("r_p[1]")) > 0.01   # it moved: 4 cm in its first second
