@@ -79,7 +79,7 @@ def test_the_carry_runs_the_same_in_c_python_and_the_fmu_to_the_bit(carry, carry
     assert c.data.shape == py.data.shape == (1001, py.data.shape[1])
     # state, commands, the path, faults: to the bit. The logged hand points r (and |r_p - r|) are
     # each side's own forward kinematics of the same q (the C's generated measurement, Python's
-    # plant), 1 ulp apart for the paper's tasks too
+    # plant), an ulp or two apart (2.3e-16 m), for the paper's tasks too
     logged = [j for j, name in enumerate(log_columns(carry.m)) if name.startswith("r[") or name == "track_err"]
     rest = np.setdiff1d(np.arange(py.data.shape[1]), logged)
     assert c.data[:, rest].tobytes() == py.data[:, rest].tobytes()
@@ -177,6 +177,14 @@ def test_bad_waypoints_are_one_line_naming_the_key(tmp_path, paths, message):
     with pytest.raises(ConfigError, match=r"^invalid config .*:\n  [^\n]*$") as err:
         load_config(_carry_variant(tmp_path, f"[tasks.carry.path]\n{paths}\n"))
     assert message in str(err.value)
+
+
+def test_a_path_that_names_its_kind_replaces_the_inherited_one_and_one_that_does_not_amends_it(tmp_path):
+    rec = _csv(GOOD)
+    cfg = load_config(_carry_variant(tmp_path, '[tasks.carry]\npath = { kind = "csv", file = "rec.csv" }\n'
+                                               '[tasks.carry-csv.path]\nscale = 0.5\n', rec))
+    assert cfg.task("carry").path.l == tuple(tuple(float(v) for v in row[:4]) for row in GOOD)
+    assert cfg.task("carry-csv").path.scale == 0.5 and len(cfg.task("carry-csv").path.l) == 901
 
 
 def test_a_hand_missing_is_one_line_naming_the_key(tmp_path):
