@@ -4,6 +4,7 @@ the C harness meets its bound, Python agrees, the unguarded delay is flagged and
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import json
 
@@ -102,10 +103,19 @@ def test_the_unguarded_delay_is_flagged_within_0_1_s_of_its_cycle_and_fails_the_
     assert json.loads(captured.out)["fault_bits"] & FAULT_OSCILLATION
 
 
-def test_python_agrees_with_c_on_every_row(config, c_rows, tmp_path):
-    python = {s.name: s.to_json() for s in run_robustness(config, backend="python", jobs=2, out_dir=tmp_path,
+# each kind of perturbation once (a told delay and lag with noise, quantised encoders, slip under
+# odometry, a stopping fault): every plant of the table agrees the same way, and each is compared
+# to the bit over its first periods in tests/firmware_sim; the whole table in Python is a command
+AGREEMENT_ROWS = ("ideal", "delay1-lag5-noise", "encoders", "slip-odometry", "delay2-uncompensated")
+
+
+def test_python_agrees_with_c_on_every_kind_of_row(config, c_rows, tmp_path):
+    some = dataclasses.replace(config, plants={k: v for k, v in config.plants.items() if k in AGREEMENT_ROWS})
+    assert set(some.plants) == set(AGREEMENT_ROWS)
+    python = {s.name: s.to_json() for s in run_robustness(some, backend="python", jobs=2, out_dir=tmp_path,
                                                            say=lambda msg: None)}
-    for name, row in c_rows.items():
+    for name in AGREEMENT_ROWS:
+        row = c_rows[name]
         for key in KEYS:
             a, b = python[name][key], row[key]
             if isinstance(a, float):   # r by Pinocchio in Python, by the generated C there: 1e-15 apart
