@@ -332,3 +332,12 @@ def test_an_unusable_arm_is_an_error_naming_its_table(tmp_path, robots):
                             f'lock = {{ panda_joint4 = -1.0 }} }}\n')
     with pytest.raises(ModelError, match=r"^arms\.right: lock: joint 'panda_joint4' is on the arm's chain"):
         load_config(path)
+
+
+def test_a_missing_extends_file_is_named_as_the_extends_of_its_config(tmp_path):
+    child = tmp_path / "child.toml"
+    child.write_text('extends = "nowhere.toml"\n')
+    with pytest.raises(ConfigError) as info:
+        load_config(child)
+    message = str(info.value)
+    assert "\n" not in message and str(tmp_path / "nowhere.toml") in message and f"the extends of {child}" in message

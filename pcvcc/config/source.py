@@ -70,7 +70,8 @@ def read_toml_with_origins(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dic
         ConfigError: a file is missing, not TOML, or the chain loops.
     """
     if not path.is_file():
-        raise ConfigError(f"config file not found: {path}", value=str(path))
+        where = f" (the extends of {seen[-1]})" if seen else ""
+        raise ConfigError(f"config file not found: {path}{where}", value=str(path))
     if path in seen:
         raise ConfigError(f"config extends itself: {' -> '.join(map(str, seen + (path,)))}")
     try:
