@@ -196,3 +196,36 @@ def test_the_resolved_config_is_strict_json_even_with_unbounded_joints(arm_c, na
 
     data = json.loads(text, parse_constant=refuse)
     assert ("-inf" in data["config"]["theta_min"]) == (name == "kinova")
+
+
+# Two published arms on the hexagon that they cannot follow from the starts they are given (issue
+# 22): a UR10 with only top-level hand targets (the hexagon's start angles are the Sawyer's, which
+# fit its six joints), and TIAGo's arm from its torso with the hand targets a user tried. Neither
+# may run 1 cm off its path with exit 0: the pre-run, with the task's own step, refuses both.
+OFF_PATH = {
+    "ur10": """name = "ur10"
+extends = "pcvcc:sim.toml"
+arms.left = {{ urdf = "{robots}/ur_description/urdf/ur10_robot.urdf", frame = "tool0" }}
+arms.right = {{ urdf = "{robots}/ur_description/urdf/ur10_robot.urdf", frame = "tool0" }}
+initial = {{ hand_l = [0.6, 0.0, 0.3], hand_r = [0.6, 0.0, 0.3] }}
+""",
+    "tiago": """name = "tiago"
+extends = "pcvcc:sim.toml"
+arms.left = {{ urdf = "{robots}/tiago_description/robots/tiago.urdf", base = "torso_lift_link", frame = "arm_tool_link" }}
+arms.right = {{ urdf = "{robots}/tiago_description/robots/tiago.urdf", base = "torso_lift_link", frame = "arm_tool_link" }}
+initial = {{ hand_l = [0.5, 0.0, 0.3], hand_r = [0.5, 0.0, 0.3] }}
+tasks.hexagon.initial = {{ hand_l = [0.4, -0.4, 0.35], hand_r = [0.4, 0.6, 0.0] }}
+""",
+}
+
+
+@pytest.mark.parametrize("name", sorted(OFF_PATH))
+def test_a_hexagon_the_arm_cannot_follow_is_refused_before_the_run(robots, tmp_path, name):
+    path = tmp_path / f"{name}.toml"
+    path.write_text(OFF_PATH[name].format(robots=robots))
+    done = _pcvcc("run", "hexagon", "--config", str(path), "--backend", "c", "--no-plots", "--json",
+                  "--out", str(tmp_path / "results"))
+    err = done.stderr.strip().splitlines()
+    assert done.returncode == 2, done.stderr
+    assert any("task 'hexagon' refused before the run: the hands cannot follow the path" in line for line in err)
+    assert not (tmp_path / "results").exists() or not any((tmp_path / "results").rglob("log.npz"))
