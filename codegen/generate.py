@@ -206,7 +206,11 @@ def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
     labels = entry_labels(config.m)
     first = next(iter(config.tasks.values()))
     # the C world is the kinematic one: a MuJoCo plant runs in Python only (pcvcc.physics)
-    plants = [dict(name=pname, description=spec.description, delay=spec.delay_periods, seed=spec.seed,
+    plants = [dict(name=pname, description=spec.description, age_min=spec.ages[0], age_max=spec.ages[1],
+                   age_known=int(spec.age_known), dropout_every=spec.dropout.every if spec.dropout else 0,
+                   dropout_min=spec.dropout.periods[0] if spec.dropout else 0,
+                   dropout_max=spec.dropout.periods[1] if spec.dropout else 0, jitter=spec.period_jitter,
+                   seed=spec.seed,
                    world=[float(v) for v in world_parameters(config, spec)],
                    controller=[float(v) for v in task_parameters(config, first, settings=spec.controller)
                                [ctl_offset:ctl_offset + ctl_size]])

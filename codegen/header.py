@@ -331,7 +331,7 @@ def render_simulation_header(resolved: dict[str, Any], first_line: str) -> str:
             " * w is each plant's data vector (pcvcc/tasks/world.py), ctl what the law is told: it replaces the",
             " * block of p at PCVCC_P_CTL. */",
             _define("PCVCC_N_PLANTS", str(len(plants))),
-            _define("PCVCC_MAX_PLANT_DELAY", str(max(pl["delay"] for pl in plants)), "longest measurement delay [periods]"),
+            _define("PCVCC_MAX_PLANT_DELAY", str(max(pl["age_max"] for pl in plants)), "oldest reading delivered [periods]"),
             _define("PCVCC_N_W", str(n_w), "a plant's data vector w")]
     for f in world:
         out.append(_define(f"PCVCC_W_{f['name'].upper()}", str(f["offset"]), f"[{f['unit']}] {f['description']}"))
@@ -340,15 +340,21 @@ def render_simulation_header(resolved: dict[str, Any], first_line: str) -> str:
             "typedef struct {",
             "  const char *name;",
             "  const char *description;",
-            "  int delay;                     /* the reading is this many periods old */",
-            "  unsigned long long seed;       /* of the noise generator */",
+            "  int age_min, age_max;          /* each reading is a..b periods old (uniform; a = b: a fixed delay) */",
+            "  int age_known;                 /* 1: the step is given each reading's age (else -1) */",
+            "  int dropout_every;             /* readings go missing about every this many periods (0: never) ... */",
+            "  int dropout_min, dropout_max;  /* ... for a..b periods */",
+            "  double jitter;                 /* each period's true duration is uniform in (1 +- this) h */",
+            "  unsigned long long seed;       /* of the random generator (pcvcc/tasks/noise.py) */",
             "  double w[PCVCC_N_W];           /* the plant's data */",
             "  double ctl[PCVCC_P_CTL_SIZE];  /* what the law is told: p's block at PCVCC_P_CTL */",
             "} pcvcc_plant_spec;",
             "",
             "static const pcvcc_plant_spec pcvcc_plants[PCVCC_N_PLANTS] = {"]
     for pl in plants:
-        out.append(f"  {{ {c_string(pl['name'])}, {c_string(pl['description'])}, {pl['delay']}, {pl['seed']}ULL,")
+        out.append(f"  {{ {c_string(pl['name'])}, {c_string(pl['description'])}, {pl['age_min']}, {pl['age_max']}, "
+                   f"{pl['age_known']}, {pl['dropout_every']}, {pl['dropout_min']}, {pl['dropout_max']}, "
+                   f"{c_double(pl['jitter'])}, {pl['seed']}ULL,")
         out.append("    { /* w */")
         out += _wrap([c_double(v) for v in pl["world"]], "      ")
         out.append("    },")

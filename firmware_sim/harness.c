@@ -1,6 +1,6 @@
 /* Firmware-in-the-loop harness: one task of a generated model, closed loop, at its fixed period.
  *
- * Every period k = 0..N (t = k h) it reads the world (the plant of --plant: its sensors and delay
+ * Every period k = 0..N (t = k h, or the sum of a jittery plant's true periods) it reads the world (the plant of --plant: its sensors and delay
  * line), evaluates the task's desired path, calls the controller step and logs one row of the
  * true state; between periods the world's servos hold omega over h. This is
  * run_python (pcvcc/backends/python.py) statement for statement, so that the two logs compare entry
@@ -50,6 +50,7 @@ typedef struct {
   double p[PCVCC_NP];                         /* np: the task's parameters, told the plant's settings */
   double q_meas[PCVCC_NQ];                    /* nq: configuration as the sensor reports it */
   double seq;                                 /* 1: the measurement's sequence counter */
+  double age;                                 /* 1: its age [periods] as the plant tells it (-1: unknown) */
   pcvcc_memory mem;                           /* the controller's memory (s, mem) */
   pcvcc_memory mem_in;                        /* ... as passed to the step (fault injection) */
   pcvcc_step_in in;                           /* the step's inputs this period */
@@ -247,17 +248,19 @@ static int desired_path(const Settings *st, Workspace *ws) {
  * the injected NaN. */
 static int sense(const Settings *st, Workspace *ws, long k) {
   const int frozen = st->freeze_k >= 0 && k >= st->freeze_k && k < st->freeze_k + st->freeze_n;
-  double q_meas[PCVCC_NQ], seq;
-  if (pcvcc_world_read(&ws->world, q_meas, &seq, &ws->sim)) return 1;
+  double q_meas[PCVCC_NQ], seq, age;
+  if (pcvcc_world_read(&ws->world, q_meas, &seq, &age, &ws->sim)) return 1;
   if (!frozen) {
     memcpy(ws->q_meas, q_meas, sizeof ws->q_meas);
     ws->seq = seq; /* the memory starts at zeros: the first fresh seq is 1 */
+    ws->age = age;
   }
   ws->mem_in = ws->mem;
   pcvcc_step_in_defaults(&ws->in);
   ws->in.t = ws->t;
   memcpy(ws->in.q, ws->q_meas, sizeof ws->in.q);
   ws->in.seq = ws->seq;
+  ws->in.age = ws->age;
   memcpy(ws->in.r_p, ws->r_p, sizeof ws->in.r_p);
   memcpy(ws->in.dr_p, ws->dr_p, sizeof ws->in.dr_p);
   memcpy(ws->in.ddr_p, ws->ddr_p, sizeof ws->in.ddr_p);
@@ -355,6 +358,7 @@ static int run(const Settings *st, Workspace *ws, Outputs *out, FILE *log) {
   }
   pcvcc_memory_reset(&ws->mem);
   ws->seq = 0.0;
+  ws->age = -1.0;
   if (pcvcc_world_reset(&ws->world, st->plant, st->task->q0, &ws->sim)) {
     fprintf(stderr, "error: the generated sensor failed at the start\n");
     return 1;
@@ -366,7 +370,7 @@ static int run(const Settings *st, Workspace *ws, Outputs *out, FILE *log) {
   if (!st->binary) fprintf(log, "%s\n", PCVCC_LOG_HEADER);
   for (k = 0; k <= st->steps; ++k) {
     int code;
-    ws->t = (double)k * PCVCC_PERIOD;
+    ws->t = ws->world.t; /* k h, or the sum of the jittered periods: the controller reads the true time */
     if (pcvcc_world_measure(ws->world.q, ws->r, ws->s_l, &ws->sim) || desired_path(st, ws) || sense(st, ws, k)) {
       fprintf(stderr, "error: a generated function failed at k = %ld (t = %g s)\n", k, ws->t);
       return 1;

@@ -144,12 +144,17 @@ def test_bounds_must_straddle_zero(tmp_path):
 def test_the_default_config_ships_the_plants_and_the_papers_law(config):
     assert list(config.plants)[0] == "ideal"
     for name in ("delay1", "delay2", "lag5", "delay1-lag5", "encoders", "base-noise", "delay1-lag5-noise",
-                 "delay2-as-1", "delay2-uncompensated", "slip-odometry"):
+                 "delay2-as-1", "delay2-uncompensated", "slip-odometry", "age1-2-known", "age1-2-unknown", "dropout",
+                 "jitter", "accel-limit"):
         assert name in config.plants, name
     ctl = config.controller
     assert ctl.delay_periods == 0 and not any(ctl.lag_s) and ctl.gain_joints is None   # auto: the paper's law
     assert config.plant("delay1").controller.delay_periods == 1
     assert config.plant("delay2-uncompensated").controller == config.controller   # told nothing
+    known = config.plant("age1-2-known")
+    assert known.ages == (1, 2) and known.age_known and not config.plant("age1-2-unknown").age_known
+    assert config.plant("delay2").ages == (2, 2) and config.plant("dropout").dropout.periods == (3, 10)
+    assert config.plant("jitter").period_jitter == 0.1 and config.plant("accel-limit").accel_limit == (2.0,) * 14
 
 
 @pytest.mark.parametrize("text,match", [
@@ -160,6 +165,21 @@ def test_the_default_config_ships_the_plants_and_the_papers_law(config):
     ('[plants.x]\nlag_s = [0.005, 0.005]\n', r"plants\.x\.lag_s: has 2 entries, needs 1 or 2 \+ 2m = 14"),
     ('[plants.x]\ncontroller = { delay_periods = 3 }\n', r"plants\.x\.controller\.delay_periods: is 3, but the step is "
                                                         r"generated for at most controller\.max_delay_periods = 2"),
+    ('[plants.x]\nage_periods = [2, 1]\n', r"plants\.x\.age_periods: needs \[a, b\], whole numbers of periods "
+                                           r"0 <= a <= b, got \[2\.0, 1\.0\]"),
+    ('[plants.x]\nage_periods = [0.5, 1]\n', r"plants\.x\.age_periods: needs \[a, b\]"),
+    ('[plants.x]\nage_periods = [1, 2]\ndelay_periods = 1\n', r"plants\.x\.age_periods: and delay_periods both say"),
+    ('[plants.x]\nage_periods = [1, 3]\nage_known = true\n', r"plants\.x\.age_known: tells the step ages of up to 3 "
+                                                           r"periods, but it is generated for at most"),
+    ('[plants.x]\nage_known = "yes"\n', r"plants\.x\.age_known: must be true or false"),
+    ('[plants.x]\ndropout = { every = 10, periods = [3, 10] }\n', r"plants\.x\.dropout\.every: is 10, but a dropout "
+                                                               r"lasts up to 10 periods: every must be at least 11"),
+    ('[plants.x]\ndropout = { every = 33, periods = [0, 3] }\n', r"plants\.x\.dropout\.periods: needs \[a, b\]"),
+    ('[plants.x]\ndropout = { every = 33, period = [1, 3] }\n', r"plants\.x\.dropout\.period: unknown key"),
+    ('[plants.x]\nperiod_jitter = 1.0\n', r"plants\.x\.period_jitter: must be < 1"),
+    ('[plants.x]\nperiod_jitter = -0.1\n', r"plants\.x\.period_jitter: must be >= 0"),
+    ('[plants.x]\naccel_limit = -1.0\n', r"plants\.x\.accel_limit: must be >= 0"),
+    ('[plants.x]\nkind = "mujoco"\nperiod_jitter = 0.1\n', r"plants\.x\.period_jitter: is the kinematic world's"),
     ('[controller]\ngain_pose = 1.5\n', r"controller\.gain_pose: must be in \(0, 1\] or \"auto\""),
     ('[controller]\ndelay_periods = -1\n', r"controller\.delay_periods: must be >= 0"),
     ('[monitors]\ntrack_lost_m = 0\n', r"monitors\.track_lost_m: must be > 0"),

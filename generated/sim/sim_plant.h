@@ -35,7 +35,7 @@ const casadi_int* sim_plant_step_sparsity_in(casadi_int i);
 const casadi_int* sim_plant_step_sparsity_out(casadi_int i);
 int sim_plant_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int sim_plant_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define sim_plant_step_SZ_ARG 4
+#define sim_plant_step_SZ_ARG 5
 #define sim_plant_step_SZ_RES 2
 #define sim_plant_step_SZ_IW 0
 #define sim_plant_step_SZ_W 0

@@ -141,6 +141,9 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
         The log, one row per communication point; meta["fmu"] holds the FMU's path and GUID,
         meta["stopped"] the message of a run the FMU ended.
     """
+    if setup.plant.period_jitter > 0:
+        raise ConfigError(f"plant {setup.plant.name!r} jitters its periods (period_jitter), but the FMU steps on "
+                          "its own sample clock: run it with --backend python or c", value=setup.plant.name)
     if on_fault not in ON_FAULT:
         raise ConfigError(f"unknown on_fault {on_fault!r}", value=on_fault, allowed=tuple(ON_FAULT))
     if comm_points is not None:
@@ -188,7 +191,7 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
             tail = float(points[-1] - points[-2]) if output_hold == "step" else h
             for n, t_n in enumerate(points):
                 if k_read != k_world:   # the sensor samples once per period
-                    q_meas, seq = world.read()
+                    q_meas, seq, age = world.read()
                     k_read = k_world
                 q = world.q
                 # the plant is sampled: between its instants a row holds the last instant's state and path
@@ -196,6 +199,7 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
                 s = slave.get("s", 6)   # the state the step at t_n starts from
                 slave.set("q", q_meas)
                 slave.set("seq", seq)
+                slave.set("age", age)
                 last = n + 1 == len(points)
                 slave.do_step(float(t_n), tail if last else float(points[n + 1] - t_n))
                 omega = slave.get("omega", n_omega)

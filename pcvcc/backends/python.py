@@ -2,7 +2,8 @@
 
 One loop serves a command held for `hold` periods (1: the harness's loop, one row per period;
 k > 1: a controller that steps every k periods, its command designed for the k h it is held). At
-each step t_n = n hold h (n = 0 .. steps // hold) the world (pcvcc.tasks.world: the run's plant,
+each step t_n = n hold h (n = 0 .. steps // hold; with a jittery plant the sum of the true
+periods: world.t) the world (pcvcc.tasks.world: the run's plant,
 its sensors and delay line) is read; the controller step runs once, told that its command will
 be held for `hold` periods (the step's input `hold`); the world holds that command over
 [t_n, t_n + hold h], period by period. One log row per step: the true q, r and s_l at t_n
@@ -46,11 +47,11 @@ def run_python(setup: TaskSetup, *, progress: Progress | None = None, hold: int 
     mem = setup.initial_memory()
     rows = LogBuilder(setup.config.m, hold * h, setup.config.log_full_s, setup.config.log_rate_hz)
     for n in range(n_comm + 1):
-        t = n * hold * h
-        q_meas, seq = world.read()
+        t = world.t   # n hold h, or the sum of jittered periods: the controller reads the true time
+        q_meas, seq, age = world.read()
         q = world.q
         r_p, dr_p, ddr_p = (np.asarray(v).ravel() for v in setup.path(t))
-        out = step_call(setup.step, t=t, q=q_meas, seq=seq, r_p=r_p, dr_p=dr_p, ddr_p=ddr_p, p=setup.params,
+        out = step_call(setup.step, t=t, q=q_meas, age=age, seq=seq, r_p=r_p, dr_p=dr_p, ddr_p=ddr_p, p=setup.params,
                         hold=hold, s=s, mem=mem)
         omega, s_next, mem, fault, active = (out[k] for k in ("omega", "s_next", "mem_next", "fault", "active"))
         r, s_l = world.truth(plant)

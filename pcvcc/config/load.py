@@ -21,8 +21,8 @@ from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader
 from pcvcc.config.schema import (BASE_POSE_SOURCES, IDEAL, INTEGRATORS, KINEMATIC, MUJOCO, PATH_KINDS, PLANT_KINDS,
-                                 PRECISIONS, SOLVERS, Arm, Config, ControllerSettings, Gains, Initial, Monitors,
-                                 MujocoSpec, PathSpec, PlantSpec, Platform, Target, Task, default_of)
+                                 PRECISIONS, SOLVERS, Arm, Config, ControllerSettings, Dropout, Gains, Initial,
+                                 Monitors, MujocoSpec, PathSpec, PlantSpec, Platform, Target, Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, read_toml_with_origins, resolve_path
 from pcvcc.errors import ConfigError, ModelError, point_text, reported_as
 from pcvcc.model.ik import REACH_TOL, solve_hand
@@ -34,11 +34,12 @@ _CONTROLLER_SETTINGS = {"delay_periods", "lag_s", "encoder_rad", "joint_noise_ra
                         "servo_droop", "speed_accuracy", "latency_margin_periods", "lag_margin", "gain_pose",
                         "gain_wheels", "gain_joints"}
 _PLANT = {"description", "delay_periods", "lag_s", "velocity_limit", "encoder_rad", "joint_noise_rad", "pose_noise",
-          "slip", "base_pose", "seed", "controller", "kind", "mujoco"}
+          "slip", "base_pose", "seed", "controller", "kind", "mujoco", "age_periods", "age_known", "dropout",
+          "period_jitter", "accel_limit"}
 # a MuJoCo plant's physics, and the length of each of its vectors
 _MUJOCO_VECTORS = {"chassis_size": 3, "chassis_center": 3, "caster_x": None}
 # what a MuJoCo plant takes from its physics rather than from the world's formula
-_KINEMATIC_ONLY = ("lag_s", "slip")
+_KINEMATIC_ONLY = ("lag_s", "slip", "period_jitter", "accel_limit")
 _PLATFORM = {"a", "r_w", "x_l", "y_l", "x_r", "y_r", "z_m"}
 _ARM = {"urdf", "frame", "frame_type", "base", "lock", "mount_rpy"}
 _INITIAL = {"theta_l", "theta_r", "hand_l", "hand_r", "seed_l", "seed_r", "mu", "x_sl", "y_sl"}
@@ -383,9 +384,22 @@ def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: Contr
         elif "mujoco" in pt:
             rd.fail(f"{where}.mujoco", f"is the physics of a MuJoCo plant; this plant's kind is {kind!r} "
                                        "(set kind = \"mujoco\")")
+        delay = rd.count(pt, "delay_periods", where, default=0, minimum=0)
+        ages = _read_ages(rd, pt, where, delay)
+        age_known = pt.get("age_known", default_of(PlantSpec, "age_known"))
+        if not isinstance(age_known, bool):
+            rd.fail(f"{where}.age_known", f"must be true or false, got {age_known!r}")
+            age_known = False
+        if age_known and max(ages or (delay,)) > max_delay:
+            rd.fail(f"{where}.age_known", f"tells the step ages of up to {max(ages or (delay,))} periods, but it is "
+                                          f"generated for at most controller.max_delay_periods = {max_delay}")
+        jitter = rd.number(pt, "period_jitter", where, default=default_of(PlantSpec, "period_jitter"), nonneg=True)
+        if jitter >= 1:
+            rd.fail(f"{where}.period_jitter", f"must be < 1 (a share of the period), got {jitter!r}")
         plants[pname] = PlantSpec(
             name=pname, description=rd.string(pt, "description", where, default=pname),
-            delay_periods=rd.count(pt, "delay_periods", where, default=0, minimum=0),
+            delay_periods=delay, age_periods=ages, age_known=age_known, dropout=_read_dropout(rd, pt, where),
+            period_jitter=jitter, accel_limit=_told_lag(rd, pt, where, n_omega, (), key="accel_limit"),
             lag_s=per_channel("lag_s"), velocity_limit=per_channel("velocity_limit"),
             encoder_rad=rd.number(pt, "encoder_rad", where, default=default_of(PlantSpec, "encoder_rad"), nonneg=True),
             joint_noise_rad=rd.number(pt, "joint_noise_rad", where, default=default_of(PlantSpec, "joint_noise_rad"),
@@ -397,6 +411,39 @@ def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: Contr
             controller=_read_controller(rd, ctl_t, f"{where}.controller", n_omega, max_delay, controller),
             kind=kind, mujoco=physics)
     return plants
+
+
+def _read_ages(rd: FieldReader, pt: dict, where: str, delay: int) -> tuple[int, ...]:
+    """A plant's `age_periods = [a, b]`: whole numbers 0 <= a <= b (() when not given)."""
+    if "age_periods" not in pt:
+        return ()
+    if "delay_periods" in pt:
+        rd.fail(f"{where}.age_periods", "and delay_periods both say how old a reading is: give one")
+    vec = rd.vector(pt, "age_periods", where)
+    if vec and (len(vec) != 2 or not all(v.is_integer() and v >= 0 for v in vec) or vec[0] > vec[1]):
+        rd.fail(f"{where}.age_periods", f"needs [a, b], whole numbers of periods 0 <= a <= b, got {list(vec)}")
+        return ()
+    return tuple(int(v) for v in vec)
+
+
+def _read_dropout(rd: FieldReader, pt: dict, where: str) -> Dropout | None:
+    """A plant's `dropout = { every = N, periods = [a, b] }`: 1 <= a <= b, N >= b + 1."""
+    if "dropout" not in pt:
+        return None
+    dt = rd.table(pt, "dropout", where, {"every", "periods"})
+    dw = f"{where}.dropout"
+    every = rd.count(dt, "every", dw)
+    vec = rd.vector(dt, "periods", dw)
+    if vec and (len(vec) != 2 or not all(v.is_integer() and v >= 1 for v in vec) or vec[0] > vec[1]):
+        rd.fail(f"{dw}.periods", f"needs [a, b], whole numbers of periods 1 <= a <= b, got {list(vec)}")
+        return None
+    if not vec:
+        return None
+    if every < vec[1] + 1:
+        rd.fail(f"{dw}.every", f"is {every}, but a dropout lasts up to {int(vec[1])} periods: every must be at "
+                               f"least {int(vec[1]) + 1} (a fresh reading between dropouts)")
+        return None
+    return Dropout(every=every, periods=(int(vec[0]), int(vec[1])))
 
 
 def _read_initial(rd: FieldReader, table: dict, where: str, m: int, st: _Structure, infos: dict[str, ArmInfo],

@@ -16,7 +16,7 @@ from pcvcc.errors import ConfigError
 from pcvcc.model.platform import Platform
 from pcvcc.model.urdf import Arm
 
-__all__ = ["Arm", "BASE_POSE_SOURCES", "Config", "ControllerSettings", "Gains", "IDEAL", "INTEGRATORS", "Initial",
+__all__ = ["Arm", "BASE_POSE_SOURCES", "Config", "ControllerSettings", "Dropout", "Gains", "IDEAL", "INTEGRATORS", "Initial",
            "KINEMATIC", "MUJOCO", "Monitors", "MujocoSpec", "PATH_KINDS", "PLANT_KINDS", "PRECISIONS", "PathSpec",
            "PlantSpec", "Platform", "SOLVERS", "Target", "Task", "default_of"]
 
@@ -184,6 +184,17 @@ class MujocoSpec:
 
 
 @dataclass(frozen=True)
+class Dropout:
+    """Readings that go missing (a plant's `dropout = { every = N, periods = [a, b] }`): a dropout
+    starts on average every N periods (from one start to the next uniform in b + 1 .. 2N - b - 1
+    periods) and lasts a..b periods, during which the old reading is delivered again, its seq
+    unchanged (pcvcc.tasks.world.Sensors)."""
+
+    every: int                             # mean periods from the start of one dropout to the next [periods]
+    periods: tuple[int, int]               # each lasts from a to b periods [periods]
+
+
+@dataclass(frozen=True)
 class PlantSpec:
     """A plant the controller can be run against: the robot as the sensors and motors make it.
 
@@ -206,9 +217,19 @@ class PlantSpec:
     slip: float = 0.0                      # the platform moves with (1 - slip) of its wheel rates [-]
     base_pose: str = "true"                # "true" (a localiser) or "odometry" (from the wheel encoders)
     seed: int = 1                          # of the noise generator
+    age_periods: tuple[int, ...] = ()      # each reading's age drawn from a..b periods (() = delay_periods) [periods]
+    age_known: bool = False                # the step is given each reading's age (its input `age`; else -1)
+    dropout: Dropout | None = None         # readings missing for a while now and then (None: never)
+    period_jitter: float = 0.0             # each control period's true duration is uniform in (1 +- this) h [-]
+    accel_limit: tuple[float, ...] = ()    # each servo's largest |d omega / dt| [rad/s^2] (() or 0 = none)
     controller: ControllerSettings = ControllerSettings()
     kind: str = KINEMATIC                  # PLANT_KINDS: how the robot moves
     mujoco: MujocoSpec | None = None       # the physics of a "mujoco" plant
+
+    @property
+    def ages(self) -> tuple[int, int]:
+        """The shortest and longest age of a reading [periods]: age_periods, or the fixed delay."""
+        return (self.age_periods[0], self.age_periods[1]) if self.age_periods else (self.delay_periods,) * 2
 
 
 BASE_POSE_SOURCES = ("true", "odometry")

@@ -48,9 +48,10 @@ class MujocoWorld:
         self.scene.place(self.data, np.asarray(q0, dtype=float))
         self.q = np.array(q0, dtype=float)
         self.sensors = Sensors(config, plant, q0)
+        self.periods, self.t = 0, 0.0   # the periods advanced and the time now [s]
         self._limit = np.asarray(plant.velocity_limit or (NO_LIMIT,) * config.n_omega, dtype=float)
 
-    def read(self) -> tuple[np.ndarray, int]:
+    def read(self) -> tuple[np.ndarray, int, float]:
         """A reading of the simulated state now, as the controller gets it (Sensors.read)."""
         return self.sensors.read(self.q)
 
@@ -64,6 +65,8 @@ class MujocoWorld:
         for _ in range(periods):
             mujoco.mj_step(scene.model, data, nstep=scene.substeps)
             self.q = scene.configuration(data, self.q[2])
+            self.periods += 1
+            self.t = self.periods * h
         # mj_step leaves the sites where they were before its last integration: place them at the
         # new qpos (kinematics only; the next step recomputes everything from qpos and qvel)
         mujoco.mj_kinematics(scene.model, data)

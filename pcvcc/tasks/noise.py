@@ -1,8 +1,12 @@
-"""The noise of a simulated sensor: one specified generator that the Python world and the C
+"""The randomness of a simulated plant: one specified generator that the Python world and the C
 world (firmware_sim/pcvcc_world.c) both implement, so that a seed gives the same run in both.
 
-xoshiro256** (Blackman and Vigna) seeded by four splitmix64 outputs of the seed; a normal deviate
-by Box-Muller from two uniforms u1, u2 = (next >> 11) 2^-53: z = sqrt(-2 ln(1 - u1)) cos(2 pi u2).
+xoshiro256** (Blackman and Vigna), its four words the splitmix64 outputs of the seed: stream 0
+(the sensors' noise) takes outputs 1-4, stream 1 (the readings' ages and dropouts) 5-8, stream 2
+(the periods' jitter) 9-12, so that a plant's events do not shift its noise. From one output x:
+- a uniform in [0, 1): u = (x >> 11) 2^-53;
+- a whole number in a..b: a + ((x >> 32) (b - a + 1)) >> 32 (integer arithmetic, exact in both);
+- a normal deviate, by Box-Muller from two uniforms u1, u2: z = sqrt(-2 ln(1 - u1)) cos(2 pi u2).
 Python's math.sqrt, log and cos are the C library's, which the C world calls too.
 """
 
@@ -13,21 +17,23 @@ import math
 _MASK = (1 << 64) - 1
 TWO_PI = 6.283185307179586
 _UNIT = 2.0 ** -53
+NOISE, EVENTS, JITTER = 0, 1, 2   # the streams of a plant's seed
 
 
 def _rotl(x: int, k: int) -> int:
     return ((x << k) | (x >> (64 - k))) & _MASK
 
 
-class Normal:
-    """A stream of standard normal deviates.
+class Random:
+    """One stream of a seed.
 
     Args:
         seed: any whole number >= 0 (the plant's `seed`).
+        stream: which four splitmix64 outputs seed it (NOISE, EVENTS, JITTER).
     """
 
-    def __init__(self, seed: int):
-        state, words = seed & _MASK, []
+    def __init__(self, seed: int, stream: int = NOISE):
+        state, words = (seed + 4 * stream * 0x9E3779B97F4A7C15) & _MASK, []
         for _ in range(4):   # splitmix64
             state = (state + 0x9E3779B97F4A7C15) & _MASK
             z = state
@@ -48,7 +54,26 @@ class Normal:
         s[3] = _rotl(s[3], 45)
         return result
 
-    def __call__(self) -> float:
-        u1 = (self._next() >> 11) * _UNIT
-        u2 = (self._next() >> 11) * _UNIT
+    def uniform(self) -> float:
+        """A uniform deviate in [0, 1)."""
+        return (self._next() >> 11) * _UNIT
+
+    def integer(self, a: int, b: int) -> int:
+        """A whole number uniform in a..b (a <= b)."""
+        return a + (((self._next() >> 32) * (b - a + 1)) >> 32)
+
+    def normal(self) -> float:
+        """A standard normal deviate."""
+        u1 = self.uniform()
+        u2 = self.uniform()
         return math.sqrt(-2.0 * math.log(1.0 - u1)) * math.cos(TWO_PI * u2)
+
+
+class Normal(Random):
+    """A stream of standard normal deviates (stream NOISE of `seed`)."""
+
+    def __init__(self, seed: int):
+        super().__init__(seed, NOISE)
+
+    def __call__(self) -> float:
+        return self.normal()

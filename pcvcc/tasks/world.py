@@ -3,7 +3,8 @@
 The formulas are written once (`servo_step`, `sense`), for numpy and for CasADi: the Python world
 evaluates them on numpy arrays, codegen emits their SX twins as the generated plant step and
 sensor (the C world of firmware_sim/pcvcc_world.c calls those), so that Python and C agree to
-the bit. What only orchestrates (the delay line, the noise generator) is written in both.
+the bit. What only orchestrates (the delay line, ages, dropouts, jitter, the random generator) is
+written in both.
 
 - Servos: each channel's command is saturated at `velocity_limit`, and its velocity follows it
   with a first-order lag, v' = (u - v)/tau, integrated exactly: v(t) = u + (v0 - u) e^(-t/tau).
@@ -13,15 +14,21 @@ the bit. What only orchestrates (the delay line, the noise generator) is written
   noise; the pose (x_sp, y_sp, mu) is the true one plus Gaussian noise (a localiser) or is
   dead-reckoned from the wheel encoders along arcs (`base_pose = "odometry"`, which no slip can
   be seen in).
+- Servo acceleration: with `accel_limit` a servo's velocity changes by at most accel_limit x the
+  time since the period began (its lag response's slope capped).
 - Delay: the reading the controller gets in period k was taken in period k - delay (the first
-  reading until then), with its own sequence counter.
+  reading until then), with its own sequence counter; with `age_periods = [a, b]` the delay of
+  each period is drawn from a..b (told to the step as its input `age` when `age_known`); with
+  `dropout` the readings go missing now and then (the old one delivered again, seq unchanged).
+- Jitter: with `period_jitter` each control period's true duration varies (World.advance); the
+  controller reads the true time.
 
 Every metric of a run is computed on the true state, never on the readings.
 """
 
 from __future__ import annotations
 
-from collections import deque
+import math
 from types import SimpleNamespace
 
 import casadi as ca
@@ -30,7 +37,7 @@ import numpy as np
 from pcvcc.config.schema import Config, PlantSpec
 from pcvcc.layout import Layout
 from pcvcc.model.platform import Platform
-from pcvcc.tasks.noise import Normal
+from pcvcc.tasks.noise import EVENTS, JITTER, Normal, Random
 
 PLANT_SUBSTEPS = 4  # RK4 steps per control period
 NO_LIMIT = 1e300   # the velocity limit of a servo that does not saturate [rad/s]
@@ -39,6 +46,7 @@ NO_LIMIT = 1e300   # the velocity limit of a servo that does not saturate [rad/s
 _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     ("lag_half", "n", "1", "each servo's lag decay over half an RK4 substep, exp(-h / (2 substeps tau)); 0: none"),
     ("vel_limit", "n", "rad/s", "each servo's velocity saturation (1e300: none)"),
+    ("accel", "n", "rad/s2", "each servo's acceleration limit (0: none)"),
     ("slip", "1", "1", "the platform moves with (1 - slip) of its wheel rates"),
     ("enc_res", "nq", "rad", "encoder resolution of each entry of q (0: exact)"),
     ("noise", "nq", "", "standard deviation of the Gaussian noise on each entry of q [m or rad]"),
@@ -77,7 +85,7 @@ def world_parameters(config: Config, plant: PlantSpec) -> np.ndarray:
     noise = np.r_[plant.pose_noise, np.zeros(2), np.full(nq - 5, plant.joint_noise_rad)]
     return world_layout(config.m).pack(dict(
         lag_half=[np.exp(-dt_half / tau) if tau > 0 else 0.0 for tau in lag],
-        vel_limit=plant.velocity_limit or (NO_LIMIT,) * n, slip=plant.slip, enc_res=enc, noise=noise,
+        vel_limit=plant.velocity_limit or (NO_LIMIT,) * n, accel=plant.accel_limit or (0.0,) * n, slip=plant.slip, enc_res=enc, noise=noise,
         odometry=1.0 if plant.base_pose == "odometry" else 0.0))
 
 
@@ -106,18 +114,29 @@ def servo_step(q, v, u, w: dict, h: float, pf: Platform, ops=NUMPY, substeps: in
     decay = ops.where(lag > 0, 1.0, 0.0)
     gap = v - u
     dt = h / substeps
-    for _ in range(substeps):
-        v0 = u + gap * decay
+    accel = w["accel"]
+    limited = accel > 0
+
+    def at(decay, elapsed):
+        """The servo's velocity `elapsed` seconds into the period: the lag's response, changed from
+        v by at most accel elapsed (an acceleration limit: the response's slope is capped at accel,
+        and once the capped ramp meets the response the servo follows it, slower than accel)."""
+        free = u + gap * decay
+        reach = accel * elapsed
+        return ops.where(limited, v + ops.clamp(free - v, -reach, reach), free)
+
+    for i in range(substeps):
+        v0 = at(decay, i * dt)
         decay = decay * lag
-        v1 = u + gap * decay
+        v1 = at(decay, i * dt + dt / 2)
         decay = decay * lag
-        v2 = u + gap * decay
+        v2 = at(decay, (i + 1) * dt)
         k1 = _rates(q, v0, pf, w["slip"], ops)
         k2 = _rates(q + dt / 2 * k1, v1, pf, w["slip"], ops)
         k3 = _rates(q + dt / 2 * k2, v1, pf, w["slip"], ops)
         k4 = _rates(q + dt * k3, v2, pf, w["slip"], ops)
         q = q + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return q, u + gap * decay
+    return q, at(decay, h)
 
 
 def sense(q, z, odo, phi_prev, w: dict, pf: Platform, ops=NUMPY):
@@ -141,12 +160,13 @@ def sense(q, z, odo, phi_prev, w: dict, pf: Platform, ops=NUMPY):
 
 
 def servo_function(config: Config, name: str) -> ca.Function:
-    """servo_step as an SX Function name(q, v, u, w) -> (q_next, v_next), at the config's period."""
+    """servo_step as an SX Function name(q, v, u, w, h) -> (q_next, v_next), over a period of h
+    seconds (the config's, or a jittered one: Jitter)."""
     layout = world_layout(config.m)
     q, v, u = ca.SX.sym("q", config.nq), ca.SX.sym("v", config.n_omega), ca.SX.sym("u", config.n_omega)
-    w = ca.SX.sym("w", layout.size)
-    q_next, v_next = servo_step(q, v, u, layout.unpack(w), config.period, config.platform, CASADI)
-    return ca.Function(name, [q, v, u, w], [q_next, v_next], ["q", "v", "u", "w"], ["q_next", "v_next"])
+    w, h = ca.SX.sym("w", layout.size), ca.SX.sym("h")
+    q_next, v_next = servo_step(q, v, u, layout.unpack(w), h, config.platform, CASADI)
+    return ca.Function(name, [q, v, u, w, h], [q_next, v_next], ["q", "v", "u", "w", "h"], ["q_next", "v_next"])
 
 
 def sense_function(config: Config, name: str) -> ca.Function:
@@ -162,8 +182,8 @@ def sense_function(config: Config, name: str) -> ca.Function:
 
 class Sensors:
     """A plant's sensors and delay line: readings of whatever moves the robot (this module's
-    World, or the MuJoCo plant of pcvcc.physics), with the plant's encoders, noise, odometry and
-    delay on top.
+    World, or the MuJoCo plant of pcvcc.physics), with the plant's encoders, noise, odometry,
+    ages and dropouts on top.
 
     Args:
         config: the robot (at the run's rate).
@@ -172,32 +192,73 @@ class Sensors:
     """
 
     def __init__(self, config: Config, plant: PlantSpec, q0: np.ndarray):
-        self.config = config
+        self.config, self.plant = config, plant
         self.w = world_layout(config.m).unpack(world_parameters(config, plant))
         q0 = np.asarray(q0, dtype=float)
         self.odo = q0[0:3].copy()   # odometry starts at the true pose, from the first wheel reading
         self.phi_prev = sense(q0, np.zeros(config.nq), self.odo, q0[3:5], self.w, config.platform)[0][3:5]
         self.normal = Normal(plant.seed)
-        self.readings: deque[tuple[np.ndarray, int]] = deque(maxlen=plant.delay_periods + 1)
+        self.events = Random(plant.seed, EVENTS)
+        self.ages = plant.ages
+        self.ring: list[np.ndarray | None] = [None] * (self.ages[1] + 1)   # reading n in slot (n - 1) % size
         self.taken = 0
+        self.last: tuple[np.ndarray, int] | None = None   # the reading delivered last and its number
+        self.dropout_left = 0
+        drop = plant.dropout
+        self.dropout_next = self._interval() if drop else -1   # the period the next dropout starts in
 
-    def read(self, q: np.ndarray) -> tuple[np.ndarray, int]:
-        """Take a reading of the true configuration q now and deliver the one `delay` readings
-        old (the first until then): (q_meas, seq), seq counting readings from 1. The noise
-        generator draws one deviate per entry with noise, in q's order, every reading."""
+    def _interval(self) -> int:
+        """Periods from one dropout's start to the next: uniform in b + 1 .. 2N - b - 1 (mean N)."""
+        drop = self.plant.dropout
+        return self.events.integer(drop.periods[1] + 1, 2 * drop.every - drop.periods[1] - 1)
+
+    def read(self, q: np.ndarray) -> tuple[np.ndarray, int, float]:
+        """Take a reading of the true configuration q now and deliver one: (q_meas, seq, age).
+
+        In period k (k = taken - 1) the sensor reads q (the noise generator draws one deviate per
+        entry with noise, in q's order); then, from the events' stream, a dropout that starts now
+        draws its length (a..b) and the interval to the next start, and a plant of varying age
+        draws this period's (a..b of age_periods). The reading delivered is the one taken `age`
+        periods ago (the first until then, never one older than the last delivered: a sensor does
+        not go back in time); during a dropout the last delivered again. seq is the delivered
+        reading's number (from 1); age its age now [periods] when the plant tells it
+        (age_known), else -1 (the step's "unknown").
+        """
         z = np.array([self.normal() if s > 0 else 0.0 for s in self.w["noise"]])
         q_meas, self.odo = sense(q, z, self.odo, self.phi_prev, self.w, self.config.platform)
         self.phi_prev = q_meas[3:5]
+        period = self.taken
         self.taken += 1
-        self.readings.append((q_meas, self.taken))
-        return self.readings[0]
+        self.ring[(self.taken - 1) % len(self.ring)] = q_meas
+        drop = self.plant.dropout
+        if drop and period == self.dropout_next:
+            self.dropout_left = self.events.integer(drop.periods[0], drop.periods[1])
+            self.dropout_next += self._interval()
+        missing = self.dropout_left > 0
+        if missing:
+            self.dropout_left -= 1
+        lo, hi = self.ages
+        age = self.events.integer(lo, hi) if hi > lo else lo
+        number = max(self.taken - age, 1)
+        if self.last is not None and (missing or number < self.last[1]):
+            number = self.last[1]
+            delivered = self.last[0]
+        else:
+            delivered = self.ring[(number - 1) % len(self.ring)]
+        self.last = (delivered, number)
+        return delivered, number, float(self.taken - number) if self.plant.age_known else -1.0
 
 
 class World:
     """One run's plant: the true state, the servos, the sensors and the delay line.
 
-    The interface every world offers the backends: `q` (the true configuration), `read()`,
-    `advance(u, h, periods)` and `truth(plant)`.
+    The interface every world offers the backends: `q` (the true configuration), `t` (the true
+    time now [s]), `read()`, `advance(u, h, periods)` and `truth(plant)`.
+
+    With `period_jitter = f` each period's true duration is h (1 + f (2 u - 1)), u uniform in
+    [0, 1) from the jitter stream, one draw per period; the servos' lag decay over it is the
+    nominal one to the power of its share of h (exp(-h_k / tau) in the data's terms), computed
+    here (math.pow, the C library's pow, as the C world).
 
     Args:
         config: the robot (at the run's rate).
@@ -211,15 +272,28 @@ class World:
         self.w = self.sensors.w
         self.q = np.array(q0, dtype=float)
         self.v = np.zeros(config.n_omega)
+        self.periods = 0
+        self.t = 0.0
+        self.jitter = Random(plant.seed, JITTER) if plant.period_jitter > 0 else None
 
-    def read(self) -> tuple[np.ndarray, int]:
+    def read(self) -> tuple[np.ndarray, int, float]:
         """A reading of the true state now, as the controller gets it (Sensors.read)."""
         return self.sensors.read(self.q)
 
     def advance(self, u: np.ndarray, h: float, periods: int = 1) -> None:
-        """Hold the command u for `periods` control periods of h seconds, period by period."""
+        """Hold the command u for `periods` control periods of h seconds (each jittered), period by
+        period."""
         for _ in range(periods):
-            self.q, self.v = servo_step(self.q, self.v, u, self.w, h, self.config.platform)
+            self.periods += 1
+            if self.jitter is None:
+                self.q, self.v = servo_step(self.q, self.v, u, self.w, h, self.config.platform)
+                self.t = self.periods * h
+                continue
+            h_k = h * (1.0 + self.plant.period_jitter * (2.0 * self.jitter.uniform() - 1.0))
+            share = h_k / h
+            w = dict(self.w, lag_half=np.array([math.pow(lag, share) for lag in self.w["lag_half"]]))
+            self.q, self.v = servo_step(self.q, self.v, u, w, h_k, self.config.platform)
+            self.t += h_k
 
     def truth(self, plant) -> tuple[np.ndarray, np.ndarray]:
         """Both hand points (6) and s_l (3) in the world, true [m]: the kinematic model's at the
