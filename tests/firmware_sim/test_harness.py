@@ -34,6 +34,23 @@ def test_whole_ok_straight_run_equals_the_python_backend_at_every_step(config, c
     assert c.meta["backend"] == "c" and c.meta["c_timing"]["calls"] == 10001
 
 
+@pytest.mark.parametrize("plant", ["age1-2-known", "age1-2-unknown", "dropout", "jitter", "accel-limit"])
+def test_on_the_plants_of_what_robots_do_the_harness_equals_the_python_backend_bit_for_bit(config, c_model, plant):
+    # 600 periods: ages of 1 and 2, a dozen dropouts, jittered periods, servos ramping from rest
+    setup = setup_task(config, "ok-straight", plant=plant)
+    c = run_c(setup, steps=600, generated_root=c_model.generated_root, build_root=c_model.build_root)
+    py = run_python(setup, steps=600)
+    assert c.data.shape == py.data.shape == (601, len(log_columns(config.m)))
+    for j, name in enumerate(log_columns(config.m)):
+        if name.startswith("r[") or name == "track_err":   # the true r: Pinocchio's in Python, the generated C's
+            np.testing.assert_allclose(c.data[:, j], py.data[:, j], rtol=0, atol=1e-15, err_msg=name)
+        else:   # the same world, the same random draws, the same step: to the bit
+            assert c.data[:, j].tobytes() == py.data[:, j].tobytes(), name
+    if plant == "jitter":   # the controller read the true, jittered time
+        steps = np.diff(c.col("t")) / config.period
+        assert np.all(np.abs(steps - 1) <= 0.1) and steps.std() > 0.03
+
+
 def test_log_csv_has_the_python_header_and_one_row_per_period(c_model, tmp_path, config):
     out = tmp_path / "log.csv"
     done = _harness(c_model, "--task", "hexagon", "--scheme", "min-norm", "--steps", "25", "--out", str(out))

@@ -74,6 +74,22 @@ def test_on_a_late_lagging_noisy_plant_the_fmu_equals_the_python_backend_bit_for
     assert log.data.tobytes() == run_python(noisy).data.tobytes()
 
 
+@pytest.mark.parametrize("plant", ["age1-2-known", "dropout"])
+def test_readings_of_varying_age_and_dropouts_through_the_fmu_equal_the_python_backend_bit_for_bit(
+        config, c_model, fmu_model, plant):
+    # the master sets each reading's age (the FMU's input `age`) and repeats a missing one's seq
+    setup = setup_task(config, "ok-straight", plant=plant)
+    log = run_fmu(setup, comm_points=np.arange(401) * H, generated_root=c_model.generated_root,
+                  fmu_path=fmu_model.path)
+    assert log.data.tobytes() == run_python(setup, steps=400).data.tobytes()
+
+
+def test_a_jittery_plant_is_refused_by_the_fmu_backend(config, c_model, fmu_model):
+    with pytest.raises(ConfigError, match="jitters its periods .* --backend python or c"):
+        run_fmu(setup_task(config, "ok-straight", plant="jitter"), generated_root=c_model.generated_root,
+                fmu_path=fmu_model.path)
+
+
 def test_the_fmi3_fmu_equals_the_fmi2_fmu_bit_for_bit_at_1khz(setup, c_model, fmu3_model, fmi2_1khz):
     fmi3 = run_fmu(setup, fmi=3, generated_root=c_model.generated_root, fmu_path=fmu3_model.path)
     assert fmi3.meta["fmi"] == 3 and fmi3.meta["fmu"]["guid"] == fmu3_model.guid

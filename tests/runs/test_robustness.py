@@ -30,6 +30,9 @@ MUST = {
     "base-noise": (1e-3, 0.05, None, 0.6),
     "delay1-lag5-noise": (2e-4, 0.05, 0.01, None),
     "delay2-as-1": (1e-3, None, 0.01, None),
+    # issue 20: a reading 1 or 2 periods old at random, its age told; periods of (1 +- 0.1) h
+    "age1-2-known": (2e-6, None, None, None),
+    "jitter": (2e-5, None, None, None),
 }
 
 
@@ -74,6 +77,14 @@ def test_the_ideal_plant_still_beats_every_table_2_figure(config, c_model):
     figures = run_metrics(log, config.task("ok-straight"))
     for key in TABLE2_KEYS:
         assert figures[key] < PAPER_PCVCC[key], key
+
+
+def test_readings_missing_for_3_to_10_periods_every_33_stop_nothing_for_oscillation(c_rows):
+    row = c_rows["dropout"]
+    # the longest dropouts are stale stops (faults.stale_periods = 10), not latched: the command
+    # ramps back, and nothing counts as an oscillation
+    assert row["fault_periods"]["oscillation"] == 0 and not row["fault_bits"] & FAULT_OSCILLATION, row
+    assert row["max_track_err"] <= 1e-3, row
 
 
 def test_slip_under_odometry_is_not_seen_and_not_flagged(c_rows):
