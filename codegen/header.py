@@ -331,7 +331,8 @@ def render_simulation_header(resolved: dict[str, Any], first_line: str) -> str:
             " * w is each plant's data vector (pcvcc/tasks/world.py), ctl what the law is told: it replaces the",
             " * block of p at PCVCC_P_CTL. */",
             _define("PCVCC_N_PLANTS", str(len(plants))),
-            _define("PCVCC_MAX_PLANT_DELAY", str(max(pl["age_max"] for pl in plants)), "oldest reading delivered [periods]"),
+            _define("PCVCC_MAX_PLANT_DELAY", str(max(pl["age_max"] for pl in plants)),
+                    "oldest reading delivered [periods]"),
             _define("PCVCC_N_W", str(n_w), "a plant's data vector w")]
     for f in world:
         out.append(_define(f"PCVCC_W_{f['name'].upper()}", str(f["offset"]), f"[{f['unit']}] {f['description']}"))

@@ -1,8 +1,9 @@
 /* Firmware-in-the-loop harness: one task of a generated model, closed loop, at its fixed period.
  *
- * Every period k = 0..N (t = k h, or the sum of a jittery plant's true periods) it reads the world (the plant of --plant: its sensors and delay
- * line), evaluates the task's desired path, calls the controller step and logs one row of the
- * true state; between periods the world's servos hold omega over h. This is
+ * Every period k = 0..N (t = k h, or the sum of a jittery plant's true periods) it reads the
+ * world (the plant of --plant: its sensors and delay line), evaluates the task's desired path,
+ * calls the controller step and logs one row of the true state; between periods the world's
+ * servos hold omega over h (a jittery plant's true period). This is
  * run_python (pcvcc/backends/python.py) statement for statement, so that the two logs compare entry
  * by entry. All the maths is generated; the wiring of the generated functions is the runtime's
  * (pcvcc_runtime.h, pcvcc_world.h), which includes the model's generated pcvcc_model.h. This
