@@ -76,7 +76,7 @@ class Sampler:
         c, nq = self.config, q.shape[1]
         hist = layout.field("q_hist").size // nq
         drawn = dict(readings=rng.integers(0, 300, n), last_seq=rng.integers(0, 3, n), stale=rng.integers(0, 15, n),
-                     t_prev=rng.uniform(-0.5, 10.5, n), bias=rng.normal(0, 1e-3, (n, c.n_omega)),
+                     t_prev=rng.uniform(-0.5, 10.5, n), bias=rng.normal(0, 1e-3, (n, nq)),
                      v_est=rng.uniform(c.omega_min, c.omega_max, (n, c.n_omega)),
                      q_est=q + rng.normal(0, 1e-3, q.shape),
                      q_hist=np.tile(q, hist) + rng.normal(0, 1e-3, (n, nq * hist)),
@@ -129,6 +129,8 @@ class Sampler:
                 plants = list(self.config.plants.values())
                 drawn[name] = np.array([world.world_parameters(self.config, plants[rng.integers(len(plants))])
                                         for _ in range(n)])
+            elif name == "h":   # the plant's period: the config's, jittered
+                drawn[name] = self.config.period * rng.uniform(0.7, 1.3, (n, 1))
             elif name == "z":
                 drawn[name] = rng.normal(0, 1, (n, size))
             elif name == "odo":
@@ -179,8 +181,9 @@ def test_compiled_plant_step_and_sensor_equal_the_python_world_on_every_plant(co
         spec = list(config.plants.values())[k % len(config.plants)]
         w = world.world_parameters(config, spec)
         v, u = (rng.uniform(config.omega_min, config.omega_max) for _ in range(2))
-        want_q, want_v = world.servo_step(q, v, u, layout.unpack(w), config.period, config.platform)
-        got_q, got_v = plant_step(q, v, u, w)
+        h = config.period * (1.0 if k % 2 else rng.uniform(0.7, 1.3))   # a period of the config, or jittered
+        want_q, want_v = world.servo_step(q, v, u, layout.unpack(w), h, config.platform)
+        got_q, got_v = plant_step(q, v, u, w, h)
         z, odo, phi = rng.normal(0, 1, q.size), q[:3] + rng.normal(0, 0.01, 3), q[3:5] + rng.normal(0, 0.01, 2)
         want_meas, want_odo = world.sense(q, z, odo, phi, layout.unpack(w), config.platform)
         got_meas, got_odo = sense(q, z, odo, phi, w)
@@ -190,7 +193,8 @@ def test_compiled_plant_step_and_sensor_equal_the_python_world_on_every_plant(co
     # the ideal plant is the Python plant's motion
     ideal = Plant(config)
     for q, u in zip(qs[:50], rng.uniform(config.omega_min, config.omega_max, (50, config.n_omega))):
-        np.testing.assert_array_equal(plant_step(q, u, u, world.world_parameters(config, config.plant("ideal")))[0],
+        np.testing.assert_array_equal(plant_step(q, u, u, world.world_parameters(config, config.plant("ideal")),
+                                                 config.period)[0],
                                       ideal.advance(q, u, config.period))
 
 
