@@ -379,8 +379,10 @@ def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: Contr
                                                 required=False), f"{where}.mujoco", period)
             for key in _KINEMATIC_ONLY:
                 if key in pt:
-                    rd.fail(f"{where}.{key}", f"is the kinematic world's; a MuJoCo plant's servos and wheels are "
-                                              f"its physics (what the law is told goes in {where}.controller)")
+                    why = ("a MuJoCo plant steps whole periods of its physics" if key == "period_jitter" else
+                           "a MuJoCo plant's servos and wheels are its physics")
+                    rd.fail(f"{where}.{key}", f"is the kinematic world's; {why} (what the law is told goes in "
+                                              f"{where}.controller)")
         elif "mujoco" in pt:
             rd.fail(f"{where}.mujoco", f"is the physics of a MuJoCo plant; this plant's kind is {kind!r} "
                                        "(set kind = \"mujoco\")")
