@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from pcvcc.backends.c import run_c
+from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import setup_task
 from pcvcc.codegen.build import build
 from pcvcc.codegen.generate import generate
@@ -119,7 +120,8 @@ def test_joint_angles_inherited_outside_the_urdf_limits_are_an_error_before_the_
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert "initial.theta_l (from pcvcc:sim.toml): joint 'j2s6s200_joint_2' = -0.67 rad is outside its range " \
            "[0.820305, 5.46288]" in done.stderr
-    assert "tasks.hexagon.initial.theta_r (from pcvcc:sim.toml)" in done.stderr
+    # the hexagon's angles are the Sawyer's: another arm starts that task from its hand targets
+    assert "tasks.hexagon.initial.theta_r" not in done.stderr
     assert not (tmp_path / "res").exists()
 
 
@@ -198,31 +200,47 @@ def test_the_resolved_config_is_strict_json_even_with_unbounded_joints(arm_c, na
     assert ("-inf" in data["config"]["theta_min"]) == (name == "kinova")
 
 
-# Two published arms on the hexagon that they cannot follow from the starts they are given (issue
-# 22): a UR10 with only top-level hand targets (the hexagon's start angles are the Sawyer's, which
-# fit its six joints), and TIAGo's arm from its torso with the hand targets a user tried. Neither
-# may run 1 cm off its path with exit 0: the pre-run, with the task's own step, refuses both.
-OFF_PATH = {
+# Published arms with only top-level hand targets (issue 22): every task they do not override
+# starts where it should for them, the hexagon from sim.toml's hand targets (its angles are the
+# Sawyer's). A 7-joint Panda and a 6-joint UR10 run it; TIAGo's arm from its torso, with the hand
+# targets a user tried, cannot follow it and is refused before the run (never 1 cm off, exit 0).
+TOP_LEVEL_ONLY = {
+    "panda": """name = "panda_top"
+extends = "pcvcc:sim.toml"
+arms.left = {{ urdf = "{robots}/panda_description/urdf/panda.urdf", frame = "panda_hand_tcp" }}
+arms.right = {{ urdf = "{robots}/panda_description/urdf/panda.urdf", frame = "panda_hand_tcp" }}
+initial = {{ hand_l = [0.5, 0.0, 0.3], hand_r = [0.5, 0.0, 0.3] }}
+""",
     "ur10": """name = "ur10"
 extends = "pcvcc:sim.toml"
 arms.left = {{ urdf = "{robots}/ur_description/urdf/ur10_robot.urdf", frame = "tool0" }}
 arms.right = {{ urdf = "{robots}/ur_description/urdf/ur10_robot.urdf", frame = "tool0" }}
 initial = {{ hand_l = [0.6, 0.0, 0.3], hand_r = [0.6, 0.0, 0.3] }}
 """,
-    "tiago": """name = "tiago"
+}
+TIAGO = """name = "tiago"
 extends = "pcvcc:sim.toml"
 arms.left = {{ urdf = "{robots}/tiago_description/robots/tiago.urdf", base = "torso_lift_link", frame = "arm_tool_link" }}
 arms.right = {{ urdf = "{robots}/tiago_description/robots/tiago.urdf", base = "torso_lift_link", frame = "arm_tool_link" }}
 initial = {{ hand_l = [0.5, 0.0, 0.3], hand_r = [0.5, 0.0, 0.3] }}
 tasks.hexagon.initial = {{ hand_l = [0.4, -0.4, 0.35], hand_r = [0.4, 0.6, 0.0] }}
-""",
-}
+"""
 
 
-@pytest.mark.parametrize("name", sorted(OFF_PATH))
-def test_a_hexagon_the_arm_cannot_follow_is_refused_before_the_run(robots, tmp_path, name):
+@pytest.mark.parametrize("name, task", [("panda", "ok-straight"), ("panda", "hexagon"), ("ur10", "hexagon")])
+def test_an_arm_with_only_top_level_hand_targets_runs_the_tasks_it_inherits(robots, tmp_path, name, task):
     path = tmp_path / f"{name}.toml"
-    path.write_text(OFF_PATH[name].format(robots=robots))
+    path.write_text(TOP_LEVEL_ONLY[name].format(robots=robots))
+    config = load_config(path)
+    assert len(config.task("hexagon").initial.theta_l) == config.m
+    log = run_python(setup_task(config, task))
+    figures = run_metrics(log, config.task(task))
+    assert figures["fault_bits"] == 0 and figures["max_track_err"] <= 3e-6, figures
+
+
+def test_a_hexagon_the_arm_cannot_follow_is_refused_before_the_run(robots, tmp_path):
+    path = tmp_path / "tiago.toml"
+    path.write_text(TIAGO.format(robots=robots))
     done = _pcvcc("run", "hexagon", "--config", str(path), "--backend", "c", "--no-plots", "--json",
                   "--out", str(tmp_path / "results"))
     err = done.stderr.strip().splitlines()

@@ -468,10 +468,18 @@ def _read_initial(rd: FieldReader, table: dict, where: str, m: int, st: _Structu
     for side, x in _SIDES:
         theta_key, hand_key, seed_key = f"theta_{x}", f"hand_{x}", f"seed_{x}"
         poses[hand_key] = ()
+        use_hand = hand_key in table
         if theta_key in table and hand_key in table:
-            rd.fail(where, f"gives both {theta_key} and {hand_key}; give one start per arm")
-            poses[theta_key] = ()
-        elif hand_key in table:
+            # A task's start may give both, in the file that declares the arms (sim.toml): the
+            # angles are for those arms, the hand target for any other arm that inherits the task
+            # (angles written for a Sawyer mean nothing on another arm; a point in front of it does)
+            theta_file, arm_file = rd.origin(f"{where}.{theta_key}"), rd.origin(f"arms.{side}.urdf")
+            if base is None or rd.origin(f"{where}.{hand_key}") != theta_file:
+                rd.fail(where, f"gives both {theta_key} and {hand_key}; give one start per arm")
+                poses[theta_key] = ()
+                continue
+            use_hand = theta_file != arm_file
+        if use_hand:
             seed = None   # the preferred posture: this table's seed, else the top level's
             for seed_table, seed_where in ((table, where), (base_table or {}, "initial")):
                 if seed_key in seed_table:
