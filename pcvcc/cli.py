@@ -94,6 +94,31 @@ def _parser() -> argparse.ArgumentParser:
                      help="folder of the runs, the JSON and the figure (default: %(default)s)")
     _add_config(rob)
 
+    camp = sub.add_parser("campaign", help="run a grid of sensor specs x seeds (the config's [campaign] table, or "
+                                            "these options) on dask.distributed with the C backend; print the table, "
+                                            "write campaign.json and campaign.png", epilog=EXIT_CODES)
+    camp.add_argument("--task", default=None, help="the task (default: campaign.task, else ok-straight)")
+    camp.add_argument("--encoder-bits", type=_numbers, default=None, metavar="B,B,...",
+                      help="encoder resolutions in bits, encoder_rad = 2 pi / 2^B (0: exact; default: campaign.encoder_bits)")
+    camp.add_argument("--pose-noise", type=_numbers, default=None, metavar="N,N,...",
+                      help="localiser noise levels on x_sp, y_sp [m] and mu [rad] (default: campaign.pose_noise)")
+    camp.add_argument("--delay-periods", type=_numbers, default=None, metavar="D,D,...",
+                      help="measurement delays [periods] (default: campaign.delay_periods)")
+    camp.add_argument("--lag-s", type=_numbers, default=None, metavar="TAU,TAU,...",
+                      help="servo lags [s] (default: campaign.lag_s)")
+    camp.add_argument("--seeds", type=_numbers, default=None, metavar="N",
+                      help="seeds 1 .. N, or a list S,S,... (default: campaign.seeds, else 1)")
+    camp.add_argument("--steps", type=_numbers, default=None, metavar="N",
+                      help="run only each task's first N periods (default: campaign.steps, else the whole task)")
+    camp.add_argument("--workers", type=int, default=None, metavar="N",
+                      help="worker processes of the LocalCluster (default: 2)")
+    camp.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                      help="an existing dask scheduler (tcp://host:8786) instead of a LocalCluster")
+    camp.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
+    camp.add_argument("--out", type=Path, default=Path("results") / "campaign",
+                      help="folder of campaign.json and campaign.png (default: %(default)s)")
+    _add_config(camp)
+
     ident = sub.add_parser("identify", help="step-respond a MuJoCo plant's servos, fit time constant and droop, and "
                                             "write the time constants as what the law is told (the plant's "
                                             "controller.lag_s in the config file)")
@@ -236,6 +261,32 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     return robustness_command(args.config, args.backend, args.jobs, args.json, args.out)
 
 
+def _numbers(text: str):
+    """A command-line number or comma-separated list of them; what does not parse is kept as
+    text, for the campaign's reader to name (with the option) in its one-line error."""
+    def one(item: str):
+        for kind in (int, float):
+            try:
+                return kind(item)
+            except ValueError:
+                pass
+        return item
+    items = [one(item.strip()) for item in text.split(",")]
+    return items[0] if len(items) == 1 else items
+
+
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from pcvcc.runs.campaign import DEFAULT_WORKERS, campaign_command
+
+    if args.workers is not None and (args.workers < 1 or args.scheduler):
+        raise PcvccError(f"--workers needs a whole number >= 1 and no --scheduler (an existing cluster has its own), "
+                         f"got {args.workers}", value=args.workers)
+    overrides = {key: getattr(args, key) for key in ("task", "encoder_bits", "pose_noise", "delay_periods", "lag_s",
+                                                     "seeds", "steps")}
+    return campaign_command(args.config, overrides, args.workers or DEFAULT_WORKERS, args.scheduler, args.json,
+                            args.out)
+
+
 def _cmd_identify(args: argparse.Namespace) -> int:
     from pcvcc.runs.identify import identify_command
 
@@ -262,7 +313,7 @@ def main(argv: list[str] | None = None) -> int:
         return {"run": _cmd_run, "check-model": _cmd_check_model, "generate": _cmd_generate,
                 "build": _cmd_build, "results": _cmd_results, "bench": _cmd_bench,
                 "fmu": _cmd_fmu, "robustness": _cmd_robustness, "mcu": _cmd_mcu,
-                "identify": _cmd_identify}[args.command](args)
+                "identify": _cmd_identify, "campaign": _cmd_campaign}[args.command](args)
     except PcvccError as exc:
         print(f"pcvcc: error: {exc}", file=sys.stderr)
         return 2

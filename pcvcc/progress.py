@@ -9,8 +9,9 @@ import time
 class ProgressBar:
     """A one-line bar on a terminal; a few plain lines otherwise (CI logs)."""
 
-    def __init__(self, label: str, stream=None):
+    def __init__(self, label: str, stream=None, unit: str = "steps"):
         self.label = label
+        self.unit = unit  # what k counts, for the plain lines
         self.stream = stream or sys.stderr
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
         self.start: float | None = None   # the first call's time: a build before the run is not its time
@@ -31,5 +32,5 @@ class ProgressBar:
             quarter = int(4 * frac)
             if quarter != self._last_quarter:
                 self._last_quarter = quarter
-                self.stream.write(f"{self.label}: {100 * frac:3.0f}% ({k}/{total} steps, {elapsed:.1f} s)\n")
+                self.stream.write(f"{self.label}: {100 * frac:3.0f}% ({k}/{total} {self.unit}, {elapsed:.1f} s)\n")
                 self.stream.flush()

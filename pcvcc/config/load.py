@@ -22,7 +22,7 @@ from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader
 from pcvcc.config.schema import (BASE_POSE_SOURCES, CSV_COLUMNS, IDEAL, INTEGRATORS, INTERPOLATIONS, KINEMATIC,
-                                 MUJOCO, PATH_KINDS, PLANT_KINDS, PRECISIONS, SOLVERS, Arm, Config, ControllerSettings,
+                                 MUJOCO, PATH_KINDS, PLANT_KINDS, PRECISIONS, SOLVERS, Arm, Campaign, Config, ControllerSettings,
                                  Gains, Initial, Monitors, MujocoSpec, PathSpec, PlantSpec, Platform, Target, Task,
                                  default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
@@ -30,8 +30,8 @@ from pcvcc.errors import ConfigError, ModelError, point_text, reported_as
 from pcvcc.model.ik import REACH_TOL, solve_hand
 from pcvcc.model.urdf import FRAME_TYPES, ArmInfo, inspect_arm
 
-_TOP_LEVEL = {"name", "platform", "arms", "bounds", "codegen", "controller", "faults", "gains", "initial", "monitors",
-              "plants", "prerun", "run", "tasks"}
+_TOP_LEVEL = {"name", "platform", "arms", "bounds", "campaign", "codegen", "controller", "faults", "gains", "initial",
+              "monitors", "plants", "prerun", "run", "tasks"}
 _CONTROLLER_SETTINGS = {"delay_periods", "lag_s", "encoder_rad", "joint_noise_rad", "pose_noise", "base_pose", "slip",
                         "servo_droop", "speed_accuracy", "latency_margin_periods", "lag_margin", "gain_pose",
                         "gain_wheels", "gain_joints"}
@@ -662,3 +662,79 @@ def _read_csv(rd: FieldReader, text: str, where: str) -> tuple[tuple[tuple[float
             rd.fail(where, f"{name} {problem}")
             return (), ()
     return hands
+
+
+# the grid's axes: (whole numbers, smallest, largest (None: no limit), what the entries are)
+_ENCODER_BITS_MAX = 52   # a double's mantissa: 2 pi / 2^bits is no finer past it
+_CAMPAIGN_AXES = {"encoder_bits": (True, 0, _ENCODER_BITS_MAX, "encoder resolutions in bits (0 = exact)"),
+                  "pose_noise": (False, 0.0, None, "localiser noise levels [m and rad]"),
+                  "delay_periods": (True, 0, None, "delays [periods]"),
+                  "lag_s": (False, 0.0, None, "servo lags [s]")}
+_CAMPAIGN = set(_CAMPAIGN_AXES) | {"task", "seeds", "steps"}
+
+
+def load_campaign(config: Config, overrides: dict[str, Any] | None = None) -> Campaign:
+    """The sensor campaign of `config`: its file's [campaign] table (through `extends`), each key
+    of `overrides` (the command line's --KEY options, None for one not given) replacing the file's.
+
+    Raises:
+        ConfigError: one line naming every invalid key (the table's, or the option's) and value.
+    """
+    data, _, origins = read_toml_with_origins(resolve_path(config.source, Path.cwd()))
+    rd = FieldReader(config.source, resolve_path(config.source, Path.cwd()), origins)
+    table = rd.table(data, "campaign", "", _CAMPAIGN, required=False)
+    given = {k: v for k, v in (overrides or {}).items() if v is not None}
+    values = {**table, **given}
+    where = {k: (f"--{k.replace('_', '-')}" if k in given else f"campaign.{k}") for k in _CAMPAIGN}
+    task = values.get("task", default_of(Campaign, "task"))
+    if not isinstance(task, str) or task not in config.tasks:
+        rd.fail(where["task"], f"unknown task {task!r} (allowed: {', '.join(sorted(config.tasks))})")
+    axes = {}
+    for key, (whole, lo, hi, what) in _CAMPAIGN_AXES.items():
+        if key == "delay_periods":   # what the law is told must fit the step's history
+            hi = config.max_delay_periods
+        axes[key] = _grid_axis(rd, values, key, where[key], whole, lo, hi, what)
+    if config.controller.base_pose == "odometry" and any(v > 0 for v in axes["pose_noise"] or ()):
+        rd.fail(where["pose_noise"], "is a localiser's noise, but controller.base_pose = \"odometry\" reads the "
+                                     "pose from the wheels")
+    seeds = values.get("seeds", 1)
+    if isinstance(seeds, int) and not isinstance(seeds, bool):
+        if seeds < 1:
+            rd.fail(where["seeds"], f"must be a whole number >= 1 (seeds 1 .. N) or a list of seeds, got {seeds!r}")
+        seeds = tuple(range(1, max(seeds, 1) + 1))
+    else:
+        seeds = _grid_axis(rd, values, "seeds", where["seeds"], True, 0, None,
+                           "seeds (or a whole number N >= 1: seeds 1 .. N)") or (1,)
+    steps = values.get("steps")
+    if steps is not None:
+        periods = config.periods(task) if task in config.tasks else None
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1 or (periods and steps > periods):
+            rd.fail(where["steps"], f"must be a whole number of periods from 1 to the task's "
+                                    f"{periods or 'periods'}, got {steps!r}")
+    if rd.problems:   # one line, each problem naming its key (campaign.KEY) or option (--KEY)
+        raise ConfigError(f"invalid campaign in {config.source}: {'; '.join(rd.problems)}", value=rd.problems)
+    return Campaign(task=task, seeds=tuple(seeds), steps=steps, **axes)
+
+
+def _grid_axis(rd: FieldReader, values: dict, key: str, where: str, whole: bool, lo: float, hi: float | None,
+               what: str) -> tuple | None:
+    """One axis of the grid: a number or a non-empty list of distinct ones in [lo, hi] (whole
+    numbers where `whole`); None when it is not given."""
+    if key not in values:
+        return None
+    raw = values[key]
+    entries = raw if isinstance(raw, (list, tuple)) else [raw]
+
+    def fits(v: Any) -> bool:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            return False
+        if whole and not float(v).is_integer():
+            return False
+        return lo <= v and (hi is None or v <= hi)
+
+    limits = f">= {lo}" if hi is None else f"from {lo} to {hi}"
+    if not entries or not all(fits(v) for v in entries) or len(set(entries)) != len(entries):
+        rd.fail(where, f"must be {what}: a {'whole ' if whole else ''}number or a non-empty list of distinct ones, "
+                       f"each {limits}; got {raw!r}")
+        return None
+    return tuple(int(v) if whole else float(v) for v in entries)

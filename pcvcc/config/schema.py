@@ -16,7 +16,7 @@ from pcvcc.errors import ConfigError
 from pcvcc.model.platform import Platform
 from pcvcc.model.urdf import Arm
 
-__all__ = ["Arm", "BASE_POSE_SOURCES", "CSV_COLUMNS", "Config", "ControllerSettings", "Gains", "IDEAL", "INTEGRATORS",
+__all__ = ["Arm", "BASE_POSE_SOURCES", "CSV_COLUMNS", "Campaign", "Config", "ControllerSettings", "Gains", "IDEAL", "INTEGRATORS",
            "INTERPOLATIONS", "Initial", "KINEMATIC", "MUJOCO", "Monitors", "MujocoSpec", "PATH_KINDS", "PLANT_KINDS",
            "PRECISIONS", "PathSpec", "PlantSpec", "Platform", "SOLVERS", "Target", "Task", "default_of"]
 
@@ -320,3 +320,19 @@ class Config:
             return obj
 
         return plain(asdict(self))
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """A grid of sensor specifications x seeds (`pcvcc campaign`; the config's [campaign] table
+    or the command line), each point one kinematic plant with those sensors whose law is told
+    the same specs. An axis that is None is not varied: the ideal plant's truth and the config's
+    [controller] for what the law is told."""
+
+    task: str = "ok-straight"
+    encoder_bits: tuple[int, ...] | None = None      # wheel and joint encoders: 2 pi / 2^bits [rad] (0 = exact)
+    pose_noise: tuple[float, ...] | None = None      # the localiser's noise on x_sp, y_sp [m] and mu [rad], each
+    delay_periods: tuple[int, ...] | None = None     # a reading's age on arrival [periods]
+    lag_s: tuple[float, ...] | None = None           # every servo's first-order time constant [s]
+    seeds: tuple[int, ...] = (1,)                    # of the noise generator (`seeds = N`: 1 .. N)
+    steps: int | None = None                         # run only the first N periods (None: the whole task)

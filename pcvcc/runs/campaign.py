@@ -1,0 +1,310 @@
+"""`pcvcc campaign`: a grid of sensor specifications x seeds on dask.distributed, as a table, a
+JSON object and a figure (the true tracking error and the chatter against encoder bits and
+localiser noise, faults marked).
+
+Each grid point is one kinematic plant: encoders of 2 pi / 2^bits rad, a localiser with the
+same noise on x_sp, y_sp [m] and mu [rad], a delay and a servo lag, one noise seed; its law is
+told the same specs (the plant's `controller` settings, as the shipped plants in sim.toml: the
+estimator is designed from the datasheet). The generated C holds its plants in a table
+(`--plant NAME`), so the grid's plants are added to a copy of the config named
+"<name>_campaign", generated and built once before any run; the workers only run the harness
+(a worker that does not see the build, on another machine, builds it once there). Every figure
+is on the true state (pcvcc.runs.metrics).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from pcvcc.backends.setup import check_parameters, setup_task
+from pcvcc.codegen.build import BuildResult
+from pcvcc.config.schema import IDEAL, Campaign, Config, PlantSpec
+from pcvcc.controller.faults import FAULT_BITS, STOPPING_FAULTS
+from pcvcc.controller.params import task_parameters
+from pcvcc.errors import ConfigError, one_line
+from pcvcc.files import write_json
+from pcvcc.progress import ProgressBar
+
+DEFAULT_WORKERS = 2
+# each row's figures, as pcvcc.runs.metrics names them
+FIGURES = ("max_track_err", "final_track_err", "chatter_rms", "max_abs_omega", "bound_share", "fault_bits",
+           "fault_periods")
+SPEC = ("encoder_bits", "encoder_rad", "pose_noise", "delay_periods", "lag_s")
+KEYS = ("plant", *SPEC, "seed", *FIGURES, "final_fault", "stopped", "steps")
+
+
+@dataclass(frozen=True)
+class Point:
+    """One grid point: its sensors (None: the axis is not varied) and its seed."""
+
+    encoder_bits: int | None
+    pose_noise: float | None
+    delay_periods: int | None
+    lag_s: float | None
+    seed: int
+
+    @property
+    def encoder_rad(self) -> float:
+        """The encoders' resolution [rad]: 2 pi / 2^bits (0: exact)."""
+        return 2 * math.pi / 2 ** self.encoder_bits if self.encoder_bits else 0.0
+
+    @property
+    def name(self) -> str:
+        """The plant's name in the generated table: what varies, then the seed."""
+        parts = [f"{tag}{value:g}" for tag, value in (("b", self.encoder_bits), ("n", self.pose_noise),
+                                                      ("d", self.delay_periods), ("l", self.lag_s))
+                 if value is not None]
+        return "-".join(["campaign", *parts, f"s{self.seed}"])
+
+    def plant(self, config: Config) -> PlantSpec:
+        """This point's kinematic plant, its law told the same specs over the config's [controller]
+        (as load_config builds a [plants.NAME] table whose `controller` repeats its sensor keys)."""
+        n = config.n_omega
+        told: dict = {}
+        truth: dict = dict(seed=self.seed)
+        if self.encoder_bits is not None:
+            truth["encoder_rad"] = told["encoder_rad"] = self.encoder_rad
+        if self.pose_noise is not None:
+            truth["pose_noise"] = told["pose_noise"] = (self.pose_noise,) * 3
+        if self.delay_periods is not None:
+            truth["delay_periods"] = told["delay_periods"] = self.delay_periods
+        if self.lag_s is not None:
+            told["lag_s"] = (self.lag_s,) * n
+            truth["lag_s"] = told["lag_s"] if self.lag_s > 0 else ()   # () = servos that follow at once
+        spec = ", ".join(f"{k} = {v:g}" for k, v in (("encoder bits", self.encoder_bits),
+                                                     ("localiser noise", self.pose_noise),
+                                                     ("delay", self.delay_periods), ("lag [s]", self.lag_s))
+                         if v is not None)
+        return PlantSpec(name=self.name, description=f"campaign: {spec or 'ideal sensors'}, seed {self.seed}; "
+                                                     "the law is told", **truth,
+                         controller=dataclasses.replace(config.controller, **told))
+
+    def to_json(self) -> dict:
+        """The plant's truth at this point (an axis not varied is the ideal plant's)."""
+        return dict(encoder_bits=self.encoder_bits or 0, encoder_rad=self.encoder_rad,
+                    pose_noise=self.pose_noise or 0.0, delay_periods=self.delay_periods or 0,
+                    lag_s=self.lag_s or 0.0, seed=self.seed)
+
+
+def grid(campaign: Campaign) -> list[Point]:
+    """Every point of the campaign, seeds innermost."""
+    axes = [campaign.encoder_bits, campaign.pose_noise, campaign.delay_periods, campaign.lag_s]
+    return [Point(*values) for values in itertools.product(*[axis or (None,) for axis in axes], campaign.seeds)]
+
+
+def campaign_config(config: Config, points: list[Point]) -> Config:
+    """`config` with the grid's plants (and `ideal`) as its plant table, named "<name>_campaign":
+    another model than the config's own (generated into build/generated/, never generated/).
+
+    Raises:
+        ConfigError: a point's parameters are ones the step refuses (naming the point).
+    """
+    plants = {IDEAL: config.plant(IDEAL)}
+    first = next(iter(config.tasks.values()))
+    for point in points:
+        plant = point.plant(config)
+        check_parameters(config, task_parameters(config, first, settings=plant.controller), f"campaign point {point.name}")
+        plants[plant.name] = plant
+    return dataclasses.replace(config, name=f"{config.name}_campaign", plants=plants)
+
+
+def _run_point(config: Config, task: str, name: str, built: BuildResult, steps: int | None) -> dict:
+    """One grid point in the C harness, on a worker: its figures on the true state."""
+    from pcvcc.backends.c import prepare, run_c
+    from pcvcc.runs.metrics import run_metrics
+
+    setup = setup_task(config, task, plant=name)
+    if not built.harness.is_file():   # a worker on another machine: its own build, once (locked, by digest)
+        _, built = prepare(setup)
+    log = run_c(setup, built=built, steps=steps)
+    figures = run_metrics(log, setup.task)
+    final = int(log.col("fault")[-1])
+    return dict(plant=name, **{k: figures[k] for k in FIGURES}, final_fault=final,
+                stopped=bool(final & STOPPING_FAULTS), steps=setup.steps if steps is None else steps)
+
+
+def _client(workers: int, scheduler: str | None):
+    """A dask client: of a LocalCluster of `workers` processes, or of the scheduler at `scheduler`.
+
+    Returns:
+        The client and the cluster to close (None for an existing one).
+    """
+    import logging
+
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="10s"), None
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ConfigError(f"--scheduler {scheduler}: cannot reach a dask scheduler there ({one_line(exc)})",
+                              value=scheduler) from exc
+    # one thread per worker: each run is one harness process, and the runs' order must not matter
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+
+def run_campaign(config: Config, campaign: Campaign, *, workers: int = DEFAULT_WORKERS, scheduler: str | None = None,
+                 generated_root: Path | None = None, build_root: Path | None = None, progress: bool = True,
+                 say=None) -> list[dict]:
+    """Run every point of `campaign` on dask.distributed with the C backend.
+
+    Args:
+        config: the robot (its plant table is not used: the grid is the campaign's).
+        campaign: the grid, the task and the run length.
+        workers: the LocalCluster's worker processes (without `scheduler`).
+        scheduler: the address of an existing dask scheduler ("tcp://host:8786"); its workers
+            must have pcvcc installed.
+        generated_root, build_root: where the campaign's model is generated and built
+            (pcvcc.backends.c.prepare's defaults: build/generated/ and build/).
+        progress: a bar on stderr, one step per finished run.
+
+    Returns:
+        One row per grid point (KEYS), in grid order.
+    """
+    from dask.distributed import as_completed
+
+    from pcvcc.backends.c import prepare
+
+    say = say or (lambda msg: print(f"pcvcc campaign: {msg}", file=sys.stderr, flush=True))
+    points = grid(campaign)
+    cfg = campaign_config(config, points)
+    say(f"generating and building the C harness of {len(points)} plants ({cfg.name})")
+    _, built = prepare(setup_task(cfg, campaign.task), generated_root=generated_root, build_root=build_root)
+    client, cluster = _client(workers, scheduler)
+    try:
+        say(f"{len(points)} runs of {campaign.task} on {len(client.scheduler_info()['workers'])} dask workers "
+            f"({client.scheduler.address})")
+        shared = client.scatter(cfg, broadcast=True)
+        futures = {client.submit(_run_point, shared, campaign.task, p.name, built, campaign.steps, pure=False): p
+                   for p in points}
+        bar = ProgressBar("campaign", unit="runs") if progress else None
+        rows: dict[str, dict] = {}
+        if bar is not None:
+            bar(0, len(points))
+        for future in as_completed(futures):
+            point = futures[future]
+            rows[point.name] = {**future.result(), **point.to_json()}
+            if bar is not None:
+                bar(len(rows), len(points))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return [{k: rows[p.name][k] for k in KEYS} for p in points]
+
+
+def _faults(row: dict) -> str:
+    return ", ".join(name for name, bit in FAULT_BITS.items() if row["fault_bits"] & bit)
+
+
+def specs(rows: list[dict]) -> list[dict]:
+    """The rows grouped by sensor spec (over seeds): worst and mean error, worst chatter, and the
+    seeds whose run raised a fault and ended stopped."""
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault(tuple(row[k] for k in SPEC), []).append(row)
+    out = []
+    for key, members in groups.items():
+        errs = [r["max_track_err"] for r in members]
+        out.append(dict(zip(SPEC, key), seeds=len(members), max_track_err=max(errs),
+                        mean_max_track_err=sum(errs) / len(errs),
+                        chatter_rms=max(r["chatter_rms"] for r in members),
+                        faulted=sum(1 for r in members if r["fault_bits"]),
+                        stopped=sum(1 for r in members if r["stopped"]),
+                        faults=", ".join(sorted({f for r in members for f in _faults(r).split(", ") if f}))))
+    return out
+
+
+def table(rows: list[dict]) -> str:
+    """The campaign as a markdown table, one line per sensor spec (its seeds' worst figures)."""
+    head = ["encoder bits", "pose_noise [m, rad]", "delay [periods]", "lag [s]", "seeds",
+            "max\\|r_p-r\\| worst [m]", "mean [m]", "chatter_rms worst [rad/s]", "faulted / stopped", "fault bits"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for s in specs(rows):
+        lines.append(f"| {s['encoder_bits'] or 'exact'} | {s['pose_noise']:g} | {s['delay_periods']} | "
+                     f"{s['lag_s']:g} | {s['seeds']} | {s['max_track_err']:.2e} | {s['mean_max_track_err']:.2e} | "
+                     f"{s['chatter_rms']:.4f} | {s['faulted']} / {s['stopped']} | {s['faults'] or '-'} |")
+    return "\n".join(lines)
+
+
+def write_figure(rows: list[dict], path: Path, title: str) -> Path:
+    """The error and the chatter of every run against encoder bits (one line per other spec) and
+    against localiser noise (one line per encoder resolution, delay and lag); a run that raised
+    a fault is a red cross, one that ended stopped a filled one."""
+    from pcvcc.runs.plots import plt, save_png  # matplotlib only when a figure is drawn
+
+    fig, axes = plt.subplots(2, 2, figsize=(13, 9), squeeze=False)
+    colours = plt.get_cmap("tab10")
+    for row_axes, axis, other in ((axes[0], "encoder_bits", ("pose_noise", "delay_periods", "lag_s")),
+                                  (axes[1], "pose_noise", ("encoder_bits", "delay_periods", "lag_s"))):
+        values = sorted({r[axis] for r in rows})
+        at = {v: i for i, v in enumerate(values)}   # categorical: exact encoders and zero noise have a place
+        series: dict[tuple, list[dict]] = {}
+        for r in rows:
+            series.setdefault(tuple(r[k] for k in other), []).append(r)
+        for col, (key, label) in enumerate((("max_track_err", "max |r_p - r| (true) [m]"),
+                                            ("chatter_rms", "chatter_rms [rad/s]"))):
+            ax = row_axes[col]
+            for i, (spec, members) in enumerate(sorted(series.items())):
+                colour = colours(i % 10)
+                worst = {}
+                for r in members:
+                    worst[r[axis]] = max(worst.get(r[axis], 0.0), r[key])
+                xs = sorted(worst)
+                name = ", ".join(f"{k} {v:g}" for k, v in zip(other, spec))
+                ax.semilogy([at[x] for x in xs], [max(worst[x], 1e-16) for x in xs], "-", color=colour, lw=1.0,
+                            label=name)
+                for r in members:
+                    bad = bool(r["fault_bits"])
+                    ax.plot(at[r[axis]], max(r[key], 1e-16), "X" if bad else "o", ms=9 if bad else 4,
+                            color=("red" if r["stopped"] else "none") if bad else colour,
+                            markeredgecolor="red" if bad else colour)
+            ax.set_xticks(range(len(values)))
+            ax.set_xticklabels([("exact" if v == 0 else f"{v:g}") for v in values])
+            ax.set_xlabel("encoder resolution [bits]" if axis == "encoder_bits" else "localiser noise [m and rad]")
+            ax.set_ylabel(label)
+            ax.grid(True, which="both", alpha=0.3)
+            if col == 0:
+                ax.legend(fontsize=7, title="worst over seeds; crosses: a fault (filled: stopped)",
+                          title_fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return save_png(fig, path, dpi=100)
+
+
+def campaign_command(config_source: str, overrides: dict, workers: int, scheduler: str | None, as_json: bool,
+                     out: Path) -> int:
+    """The body of `pcvcc campaign`: run, print, write campaign.json and campaign.png. Exit 0
+    when every run ran (faults are figures of the campaign, as in `pcvcc robustness`)."""
+    from pcvcc.config import load_config
+    from pcvcc.config.load import load_campaign
+
+    config = load_config(config_source)
+    campaign = load_campaign(config, overrides)
+    rows = run_campaign(config, campaign, workers=workers, scheduler=scheduler)
+    figure = out / "campaign.png"
+    obj = dict(config=config.name, task=campaign.task, backend="c", steps=rows[0]["steps"],
+               grid={k: getattr(campaign, k) for k in ("encoder_bits", "pose_noise", "delay_periods", "lag_s", "seeds")},
+               points=rows, specs=specs(rows), figure=str(figure))
+    write_json(out / "campaign.json", obj)
+    write_figure(rows, figure, f"{config.name}: {campaign.task}, C backend, {len(rows)} runs; the law told each "
+                               "plant's sensor specs")
+    faulted = [r for r in rows if r["fault_bits"]]
+    if faulted:
+        print(f"pcvcc campaign: {len(faulted)} of {len(rows)} runs raised a fault "
+              f"({sum(r['stopped'] for r in faulted)} ended stopped): see the table's fault bits", file=sys.stderr)
+    if as_json:
+        import json
+
+        print(json.dumps(obj, sort_keys=True))
+    else:
+        print(table(rows))
+        print(f"figure: {figure}")
+    return 0
