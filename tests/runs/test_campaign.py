@@ -1,0 +1,115 @@
+"""`pcvcc campaign` (issue 20): a small grid of sensor specs x seeds on a 2-worker dask
+LocalCluster with the C backend; each row is the run of that plant alone, bit for bit, as a
+[plants.NAME] table of the same datasheet specs runs through `pcvcc run --backend c`."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+
+import pytest
+
+from pcvcc.backends import c as c_backend
+from pcvcc.cli import EXIT_OFF_PATH, EXIT_STOPPED, main
+from pcvcc.codegen import build as build_module
+from pcvcc.config.schema import Campaign
+from pcvcc.runs.campaign import FIGURES, KEYS, grid, run_campaign
+
+BITS = (12, 16)
+NOISE = 1e-4
+SEEDS = (1, 2)
+CAMPAIGN = Campaign(task="ok-straight", encoder_bits=BITS, pose_noise=(NOISE,), seeds=SEEDS)
+
+
+@pytest.fixture(scope="module")
+def roots(tmp_path_factory):
+    """The campaign's and the reference's generated C and builds, away from the checkout's."""
+    root = tmp_path_factory.mktemp("campaign-c")
+    return root / "generated", root / "build"
+
+
+@pytest.fixture()
+def c_roots(roots, monkeypatch):
+    """The CLI's C backend pointed at `roots` (it generates and builds in the client process)."""
+    monkeypatch.setattr(c_backend, "default_generated_root", lambda cfg: roots[0])
+    monkeypatch.setattr(build_module, "default_build_dir", lambda name: roots[1] / name)
+    return roots
+
+
+@pytest.fixture(scope="module")
+def rows(config, roots):
+    """The campaign on an existing 2-worker cluster, reached by its address (--scheduler)."""
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        return run_campaign(config, CAMPAIGN, scheduler=cluster.scheduler_address, generated_root=roots[0],
+                            build_root=roots[1], progress=False, say=lambda msg: None)
+
+
+def test_one_row_per_grid_point_with_the_required_keys_in_grid_order(rows):
+    assert [(r["encoder_bits"], r["pose_noise"], r["seed"]) for r in rows] == \
+        [(b, NOISE, s) for b in BITS for s in SEEDS]
+    assert [r["plant"] for r in rows] == [p.name for p in grid(CAMPAIGN)]
+    for r in rows:
+        assert tuple(r) == KEYS
+        assert r["encoder_rad"] == 2 * math.pi / 2 ** r["encoder_bits"]
+        assert r["steps"] == 10000 and r["max_track_err"] > 0 and r["chatter_rms"] > 0
+
+
+def test_the_seed_reaches_the_plant_s_noise(rows):
+    by = {(r["encoder_bits"], r["seed"]): r for r in rows}
+    for bits in BITS:
+        assert by[bits, 1]["max_track_err"] != by[bits, 2]["max_track_err"]
+
+
+@pytest.mark.parametrize("bits,seed", [(12, 2), (16, 1)])
+def test_each_row_is_that_plant_run_alone_through_pcvcc_run_bit_for_bit(rows, c_roots, tmp_path, capsys, bits, seed):
+    # the same datasheet specs as a config's plant table says them (the law told the same)
+    rad = repr(2 * math.pi / 2 ** bits)
+    cfg = tmp_path / "ref.toml"
+    cfg.write_text(f'name = "camp_ref"\nextends = "pcvcc:sim.toml"\n[plants.sensors]\nencoder_rad = {rad}\n'
+                   f"pose_noise = [{NOISE!r}, {NOISE!r}, {NOISE!r}]\nseed = {seed}\n"
+                   f"controller = {{ encoder_rad = {rad}, pose_noise = [{NOISE!r}, {NOISE!r}, {NOISE!r}] }}\n")
+    code = main(["run", "ok-straight", "--backend", "c", "--plant", "sensors", "--config", str(cfg), "--json",
+                 "--no-plots", "--no-prerun", "--out", str(tmp_path / "res")])
+    alone = json.loads(capsys.readouterr().out)
+    row = next(r for r in rows if r["encoder_bits"] == bits and r["seed"] == seed)
+    assert {k: alone[k] for k in FIGURES} == {k: row[k] for k in FIGURES}
+    assert alone["final_fault"] == row["final_fault"] and alone["steps"] == row["steps"]
+    assert code == (EXIT_STOPPED if row["stopped"] else EXIT_OFF_PATH if row["max_track_err"] > 1e-3 else 0)
+
+
+def test_json_prints_one_object_and_writes_the_json_and_the_figure(c_roots, tmp_path):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(["campaign", "--encoder-bits", ",".join(map(str, BITS)), "--pose-noise", repr(NOISE),
+                     "--seeds", "1", "--steps", "500", "--workers", "2", "--json", "--out", str(tmp_path)])
+    assert code == 0, err.getvalue()
+    obj = json.loads(out.getvalue())
+    assert json.loads((tmp_path / "campaign.json").read_text()) == obj
+    assert (tmp_path / "campaign.png").stat().st_size > 10_000
+    assert obj["task"] == "ok-straight" and obj["backend"] == "c" and obj["steps"] == 500
+    assert [(p["encoder_bits"], p["seed"], p["steps"]) for p in obj["points"]] == [(b, 1, 500) for b in BITS]
+    assert [s["seeds"] for s in obj["specs"]] == [1, 1]
+    assert "campaign: 100% (2/2 runs" in err.getvalue()
+
+
+@pytest.mark.parametrize("table,args,named", [
+    ("encoder_bits = [12, \"x\"]", [], "campaign.encoder_bits"),
+    ("encoder_bits = [12, 12]", [], "campaign.encoder_bits"),
+    ("pose_noise = -1e-4", [], "campaign.pose_noise"),
+    ("bits = [12]", [], "campaign.bits: unknown key"),
+    ("task = \"figure-eight\"", [], "campaign.task: unknown task 'figure-eight'"),
+    ("seeds = 0", [], "campaign.seeds"),
+    ("encoder_bits = [12]", ["--delay-periods", "3"], "--delay-periods"),
+    ("encoder_bits = [12]", ["--steps", "0"], "--steps"),
+])
+def test_a_bad_campaign_is_one_line_naming_the_key_before_anything_runs(tmp_path, capsys, table, args, named):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(f'name = "bad"\nextends = "pcvcc:sim.toml"\n[campaign]\n{table}\n')
+    code = main(["campaign", "--config", str(cfg), "--out", str(tmp_path / "res"), *args])
+    err = capsys.readouterr().err
+    assert code == 2 and named in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "res").exists()
