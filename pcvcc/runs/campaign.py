@@ -175,10 +175,10 @@ def run_campaign(config: Config, campaign: Campaign, *, workers: int = DEFAULT_W
     say = say or (lambda msg: print(f"pcvcc campaign: {msg}", file=sys.stderr, flush=True))
     points = grid(campaign)
     cfg = campaign_config(config, points)
-    say(f"generating and building the C harness of {len(points)} plants ({cfg.name})")
-    _, built = prepare(setup_task(cfg, campaign.task), generated_root=generated_root, build_root=build_root)
-    client, cluster = _client(workers, scheduler)
+    client, cluster = _client(workers, scheduler)   # an unreachable scheduler is refused before the build
     try:
+        say(f"generating and building the C harness of {len(points)} plants ({cfg.name})")
+        _, built = prepare(setup_task(cfg, campaign.task), generated_root=generated_root, build_root=build_root)
         say(f"{len(points)} runs of {campaign.task} on {len(client.scheduler_info()['workers'])} dask workers "
             f"({client.scheduler.address})")
         shared = client.scatter(cfg, broadcast=True)

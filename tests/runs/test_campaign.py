@@ -5,6 +5,7 @@ LocalCluster with the C backend; each row is the run of that plant alone, bit fo
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import json
 import math
@@ -14,8 +15,9 @@ import pytest
 from pcvcc.backends import c as c_backend
 from pcvcc.cli import EXIT_OFF_PATH, EXIT_STOPPED, main
 from pcvcc.codegen import build as build_module
+from pcvcc.config import load_config
 from pcvcc.config.schema import Campaign
-from pcvcc.runs.campaign import FIGURES, KEYS, grid, run_campaign
+from pcvcc.runs.campaign import FIGURES, KEYS, Point, grid, run_campaign
 
 BITS = (12, 16)
 NOISE = 1e-4
@@ -113,3 +115,21 @@ def test_a_bad_campaign_is_one_line_naming_the_key_before_anything_runs(tmp_path
     err = capsys.readouterr().err
     assert code == 2 and named in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "res").exists()
+
+
+@pytest.mark.parametrize("point,table", [
+    (Point(12, 1e-4, None, None, 2), "encoder_rad = {rad}\npose_noise = [1e-4, 1e-4, 1e-4]\nseed = 2\n"
+                                     "controller = {{ encoder_rad = {rad}, pose_noise = [1e-4, 1e-4, 1e-4] }}"),
+    (Point(None, None, 1, 0.005, 1), "delay_periods = 1\nlag_s = 0.005\ncontroller = { delay_periods = 1, lag_s = 0.005 }"),
+    (Point(20, 0.0, 2, 0.0, 3), "encoder_rad = {rad}\npose_noise = [0.0, 0.0, 0.0]\ndelay_periods = 2\nseed = 3\n"
+                                "controller = {{ encoder_rad = {rad}, pose_noise = [0.0, 0.0, 0.0], delay_periods = 2, "
+                                "lag_s = 0.0 }}"),
+])
+def test_a_grid_point_is_the_plant_a_plants_table_of_the_same_specs_loads(config, tmp_path, point, table):
+    rad = repr(point.encoder_rad)
+    cfg = tmp_path / "ref.toml"
+    cfg.write_text(f'name = "camp_ref"\nextends = "pcvcc:sim.toml"\n[plants.sensors]\n'
+                   + (table.format(rad=rad) if "{rad}" in table else table) + "\n")
+    loaded = load_config(cfg).plants["sensors"]
+    made = point.plant(config)
+    assert dataclasses.replace(made, name="sensors", description=loaded.description) == loaded
