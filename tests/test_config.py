@@ -250,12 +250,29 @@ def test_start_angles_outside_the_urdf_limits_are_one_error_per_field_naming_eve
         "outside its range [-2.9761, 2.9761] (URDF limits, rad)"]
 
 
+def test_the_hexagons_sawyer_angles_give_way_to_its_hand_targets_on_another_arm(tmp_path, robots):
+    # a 7-DOF arm with top-level hand targets only: sim.toml's hexagon gives 6 Sawyer angles per arm
+    # and hand targets; the angles are for sim.toml's own arms, so this arm starts from the targets
+    cfg = load_config(_arm_config(tmp_path, robots, "[initial]\nhand_l = [0.5, 0.0, 0.3]\nhand_r = [0.5, 0.0, 0.3]\n"))
+    start = cfg.task("hexagon").initial
+    assert cfg.m == 7 and len(start.theta_l) == len(start.theta_r) == 7
+    assert start.hand_l == (0.45, -0.5, 0.55) and start.hand_r == (0.45, 0.5, 0.05)
+    # the Sawyer itself keeps the paper's angles
+    sawyer = load_config().task("hexagon").initial
+    assert sawyer.theta_l == (-1.14, -1.47, -0.44, 0.95, 0.06, 0.45) and sawyer.hand_l == ()
+
+
 def test_inherited_fields_of_the_wrong_size_name_the_file_they_came_from(tmp_path, robots):
-    # a 7-DOF arm: the hexagon's own start, 6 angles per arm, comes from the shipped file
+    # a 7-DOF arm's config whose parent gives ok-spin a start of 6 angles per arm
+    parent = tmp_path / "parent.toml"
+    parent.write_text('extends = "pcvcc:sim.toml"\n[tasks.ok-spin.initial]\ntheta_l = [0.0, -0.67, 0.0, 1.3, 0.0, 0.5]\n'
+                      'theta_r = [0.0, -0.67, 0.0, 1.3, 0.0, 0.5]\n')
     path = _arm_config(tmp_path, robots, "[initial]\nhand_l = [0.5, 0.0, 0.3]\nhand_r = [0.5, 0.0, 0.3]\n")
+    path.write_text(path.read_text().replace('extends = "pcvcc:sim.toml"', f'extends = "{parent}"'))
+    assert f'extends = "{parent}"' in path.read_text()
     assert _problems(path) == [
-        "tasks.hexagon.initial.theta_l (from pcvcc:sim.toml): has 6 entries, the arms have m = 7 joints",
-        "tasks.hexagon.initial.theta_r (from pcvcc:sim.toml): has 6 entries, the arms have m = 7 joints"]
+        f"tasks.ok-spin.initial.theta_l (from {parent}): has 6 entries, the arms have m = 7 joints",
+        f"tasks.ok-spin.initial.theta_r (from {parent}): has 6 entries, the arms have m = 7 joints"]
 
 
 def test_arms_of_different_m_are_one_error_and_nothing_else(tmp_path, robots):
