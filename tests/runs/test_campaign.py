@@ -133,3 +133,11 @@ def test_a_grid_point_is_the_plant_a_plants_table_of_the_same_specs_loads(config
     loaded = load_config(cfg).plants["sensors"]
     made = point.plant(config)
     assert dataclasses.replace(made, name="sensors", description=loaded.description) == loaded
+
+
+def test_the_grid_meets_issue_20s_bounds(rows):
+    # the law designed from the datasheet alone, no gain_*: no fault, little chatter; 12-bit
+    # encoders within 1.5 mm, and a 1e-4 localiser within 9e-5 m even with 16-bit encoders on top
+    for r in rows:
+        assert r["fault_bits"] == 0 and r["chatter_rms"] <= 0.05, r
+        assert r["max_track_err"] <= {12: 1.5e-3, 16: 9e-5}[r["encoder_bits"]], r
