@@ -116,8 +116,13 @@ def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: di
     # learned and scored once the estimate had settled before this reading (the first readings
     # have no prior: their innovation is the start, not a servo's shortfall)
     prior = fresh * (M["readings"] >= P["settle_readings"])
-    # each channel's shortfall (a servo's sag, the platform's slip), learned from its innovation
-    bias = linalg.clamp(M["bias"] + (prior * P["gain_b"]) * innovation, -P["bias_max"], P["bias_max"])
+    # each channel's shortfall (a servo's sag, the platform's slip), learned from its innovation:
+    # at first as the running mean of the scored readings' rates (gain 1/(k dt) at the k-th, the
+    # Kalman gain of a bias the start knows nothing of: a sag is learned within a period instead
+    # of the steady-state gain's 1/gain_b), then by the steady-state gain
+    k = ca.fmax(M["readings"] - P["settle_readings"] + 1, 1)
+    gain_b = ca.fmax(P["gain_b"], (P["gain_b"] > 0) / (k * dt))
+    bias = linalg.clamp(M["bias"] + (prior * gain_b) * innovation, -P["bias_max"], P["bias_max"])
     z = innovation / P["innov_sigma"]
     innov = prior * ca.mmax(z * z)
     memory = dict(
