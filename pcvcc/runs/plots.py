@@ -247,9 +247,48 @@ def _joints(log: RunLog, setup, folder: Path) -> None:
     save_png(fig, folder / "joints.png")
 
 
+def cycle_ends(log: RunLog, period: float) -> np.ndarray:
+    """The log's rows at the end of each whole cycle of a repeating path (t = k period, k >= 1)."""
+    t = log.col("t")
+    k = np.arange(1, int(np.floor(t[-1] / period + 1e-9)) + 1)
+    rows = np.searchsorted(t, k * period - 1e-9)
+    return rows[(rows < len(t)) & (np.abs(t[np.minimum(rows, len(t) - 1)] - k * period) < 1e-6)]
+
+
+def _cycles(log: RunLog, setup, folder: Path) -> bool:
+    """A repeating task: where each cycle ends, against where it should (its start's targets), on
+    a log axis: the mount point, the heading and the joints, cycle after cycle."""
+    period = setup.task.path.period
+    rows = cycle_ends(log, period) if period > 0 else np.array([], dtype=int)
+    if len(rows) < 2:
+        return False
+    t, tg, m = log.col("t")[rows], setup.task.target, log.m
+    curves = {"|x_sl - x_p| [m]": np.abs(log.col("x_sl")[rows] - tg.x_p),
+              "|y_sl - y_p| [m]": np.abs(log.col("y_sl")[rows] - tg.y_p),
+              "|mu| [rad]": np.abs(log.col("mu")[rows]),
+              "|theta_l - theta_lp| [rad]": np.linalg.norm(log.block("theta_l")[rows] - np.asarray(tg.theta_lp), axis=1),
+              "|theta_r - theta_rp| [rad]": np.linalg.norm(log.block("theta_r")[rows] - np.asarray(tg.theta_rp), axis=1)}
+    fig, ax = plt.subplots(figsize=(10, 5))
+    for label, y in curves.items():
+        ax.semilogy(t, np.maximum(y, _FLOOR), lw=1.2, label=label)
+    ax.set_xlabel("t [s] (the end of each cycle)")
+    ax.set_ylabel("off its start at the cycle's end")
+    ax.set_title(f"every {period:g} s cycle's end, {len(rows)} cycles", fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.suptitle(made_by(log, setup), fontsize=11)
+    fig.tight_layout()
+    save_png(fig, folder / "cycles.png")
+    return True
+
+
 def write_figures(log: RunLog, setup, folder: Path) -> list[Path]:
-    """Write paths3d.png, errors.png, platform.png and joints.png into `folder`."""
+    """Write paths3d.png, errors.png, platform.png and joints.png into `folder`, and cycles.png
+    for a task that repeats."""
     folder.mkdir(parents=True, exist_ok=True)
     for fn in (_paths3d, _errors, _platform, _joints):
         fn(log, setup, folder)
-    return [folder / n for n in ("paths3d.png", "errors.png", "platform.png", "joints.png")]
+    names = ["paths3d.png", "errors.png", "platform.png", "joints.png"]
+    if _cycles(log, setup, folder):
+        names.append("cycles.png")
+    return [folder / n for n in names]

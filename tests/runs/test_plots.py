@@ -74,3 +74,16 @@ def test_a_runs_figures_take_under_half_a_megabyte(config, tmp_path):
     setup = setup_task(config, "hexagon", rate_hz=100.0)
     paths = plots.write_figures(run_python(setup), setup, tmp_path)
     assert sum(p.stat().st_size for p in paths) < 500_000
+
+
+def test_the_cycle_ends_of_a_repeating_path_are_its_whole_periods():
+    from pcvcc.runs.plots import cycle_ends
+
+    class Log:   # a log of 25 s at 10 rows a second, after its first second at 1 kHz
+        t = np.r_[np.arange(0, 1000) * 1e-3, np.arange(10, 251) * 0.1]
+
+        def col(self, name):
+            return self.t
+
+    rows = cycle_ends(Log(), 10.0)
+    assert list(np.round(Log.t[rows], 9)) == [10.0, 20.0]
