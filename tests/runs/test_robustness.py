@@ -34,6 +34,8 @@ MUST = {
     # issue 20: a reading 1 or 2 periods old at random, its age told; periods of (1 +- 0.1) h
     "age1-2-known": (2e-6, None, None, None),
     "jitter": (2e-5, None, None, None),
+    # issue 20: a platform that slips 30 % under a 1e-4 localiser, both told: tracked within 1 mm
+    "slip-localiser": (1e-3, 0.05, None, None),
 }
 
 
