@@ -39,6 +39,7 @@ from pcvcc.controller.params import COUNTS, ParamLayout
 from pcvcc.errors import ConfigError, PcvccError
 from pcvcc.physics.worlds import make_world
 from pcvcc.tasks.log import RunLog, log_row
+from pcvcc.tasks.noise import JITTER, Random
 from pcvcc.tasks.plant import Plant
 
 ON_FAULT = {"continue": 0, "end": 1}
@@ -79,6 +80,18 @@ def communication_points(setup: TaskSetup, comm_step: float | None = None) -> np
     n = int(np.floor(end / comm_step + TIME_TOLERANCE * h / comm_step))
     points = np.arange(n + 1) * comm_step
     return points if end - points[-1] <= TIME_TOLERANCE * h else np.append(points, end)
+
+
+def jittered_points(setup: TaskSetup) -> np.ndarray:
+    """The instants a jittery plant's periods end at (pcvcc.tasks.world.World.advance draws them
+    from the same stream, in the same order and arithmetic): the master steps the FMU there, each
+    doStep one period of its true length."""
+    jitter, f, h = Random(setup.plant.seed, JITTER), setup.plant.period_jitter, setup.h
+    points, t = [0.0], 0.0
+    for _ in range(setup.steps):
+        t += h * (1.0 + f * (2.0 * jitter.uniform() - 1.0))
+        points.append(t)
+    return np.array(points)
 
 
 def output_hold_for(setup: TaskSetup, points: np.ndarray) -> str:
@@ -141,12 +154,17 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
         The log, one row per communication point; meta["fmu"] holds the FMU's path and GUID,
         meta["stopped"] the message of a run the FMU ended.
     """
-    if setup.plant.period_jitter > 0:
-        raise ConfigError(f"plant {setup.plant.name!r} jitters its periods (period_jitter), but the FMU steps on "
-                          "its own sample clock: run it with --backend python or c", value=setup.plant.name)
+    jittery = setup.plant.period_jitter > 0
+    if jittery and (comm_step is not None or comm_points is not None or output_hold not in (None, "point")):
+        raise ConfigError(f"plant {setup.plant.name!r} jitters its periods (period_jitter): its periods are the "
+                          "communication steps (output_hold = point); give no --comm-step or --output-hold",
+                          value=setup.plant.name)
     if on_fault not in ON_FAULT:
         raise ConfigError(f"unknown on_fault {on_fault!r}", value=on_fault, allowed=tuple(ON_FAULT))
-    if comm_points is not None:
+    if jittery:
+        # a master loop that jitters: one doStep per true period, the FMU stepping at each point
+        points, output_hold = jittered_points(setup), "point"
+    elif comm_points is not None:
         points = np.asarray(comm_points, dtype=float)
         if points.ndim != 1 or len(points) < 2 or points[0] != 0.0 or not np.all(np.diff(points) > 0):
             raise ConfigError("communication points must increase from 0", value=list(points[:3]))
@@ -195,7 +213,7 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
                     k_read = k_world
                 q = world.q
                 # the plant is sampled: between its instants a row holds the last instant's state and path
-                r_p = np.asarray(setup.path(k_world * h)[0]).ravel()
+                r_p = np.asarray(setup.path(world.t if jittery else k_world * h)[0]).ravel()
                 s = slave.get("s", 6)   # the state the step at t_n starts from
                 slave.set("q", q_meas)
                 slave.set("seq", seq)
@@ -209,7 +227,10 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
                 if slave.ended:
                     stopped = messages.lines[-1][2] if messages.lines else "the FMU ended the run"
                     break
-                if not last:   # every period that ends by the next point, the command held
+                if not last and jittery:   # the period that ends at the next point, of its true length
+                    world.advance(omega, h, 1)
+                    k_world += 1
+                elif not last:   # every period that ends by the next point, the command held
                     while (k_world + 1) * h <= points[n + 1] + tol:
                         world.advance(omega, h, 1)
                         k_world += 1

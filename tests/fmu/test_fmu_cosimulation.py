@@ -84,11 +84,16 @@ def test_readings_of_varying_age_and_dropouts_through_the_fmu_equal_the_python_b
     assert log.data.tobytes() == run_python(setup, steps=400).data.tobytes()
 
 
-def test_a_jittery_plant_is_refused_by_the_fmu_backend(config, c_model, fmu_model):
-    with pytest.raises(ConfigError, match="jitters its periods .* --backend python or c"):
-        run_fmu(setup_task(config, "ok-straight", plant="jitter"), generated_root=c_model.generated_root,
-                fmu_path=fmu_model.path)
-
+def test_a_jittery_plant_runs_through_the_fmu_as_in_python_to_the_bit(config, c_model, fmu_model, first_second):
+    # the master steps the FMU at the plant's true instants (output_hold = point), one doStep per
+    # jittered period: the step gets the same t, readings and memory as the Python backend's
+    jittery = first_second(config, "ok-straight", "jitter")
+    log = run_fmu(jittery, generated_root=c_model.generated_root, fmu_path=fmu_model.path)
+    python = run_python(jittery)
+    assert log.meta["output_hold"] == "point" and len(np.unique(np.round(np.diff(log.col("t")), 12))) > 100
+    assert log.data.tobytes() == python.data.tobytes()
+    with pytest.raises(ConfigError, match="jitters its periods"):
+        run_fmu(jittery, comm_step=0.01, generated_root=c_model.generated_root, fmu_path=fmu_model.path)
 
 def test_the_fmi3_fmu_equals_the_fmi2_fmu_bit_for_bit_at_1khz(setup, c_model, fmu3_model, fmi2_1khz):
     fmi3 = run_fmu(setup, fmi=3, generated_root=c_model.generated_root, fmu_path=fmu3_model.path)
