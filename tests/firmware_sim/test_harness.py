@@ -34,7 +34,7 @@ def test_whole_ok_straight_run_equals_the_python_backend_at_every_step(config, c
     assert c.meta["backend"] == "c" and c.meta["c_timing"]["calls"] == 10001
 
 
-@pytest.mark.parametrize("plant", ["age1-2-known", "age1-2-unknown", "dropout", "jitter", "accel-limit"])
+@pytest.mark.parametrize("plant", ["age1-2-known", "age1-2-unknown", "dropout", "jitter", "accel-limit", "slip-localiser"])
 def test_on_the_plants_of_what_robots_do_the_harness_equals_the_python_backend_bit_for_bit(config, c_model, plant):
     # 600 periods: ages of 1 and 2, a dozen dropouts, jittered periods, servos ramping from rest
     setup = setup_task(config, "ok-straight", plant=plant)

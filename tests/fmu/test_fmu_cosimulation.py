@@ -74,10 +74,10 @@ def test_on_a_late_lagging_noisy_plant_the_fmu_equals_the_python_backend_bit_for
     assert log.data.tobytes() == run_python(noisy).data.tobytes()
 
 
-@pytest.mark.parametrize("plant", ["age1-2-known", "dropout"])
-def test_readings_of_varying_age_and_dropouts_through_the_fmu_equal_the_python_backend_bit_for_bit(
-        config, c_model, fmu_model, plant):
-    # the master sets each reading's age (the FMU's input `age`) and repeats a missing one's seq
+@pytest.mark.parametrize("plant", ["age1-2-known", "dropout", "accel-limit", "slip-localiser"])
+def test_issue_20s_plants_through_the_fmu_equal_the_python_backend_bit_for_bit(config, c_model, fmu_model, plant):
+    # the master sets each reading's age (the FMU's input `age`) and repeats a missing one's seq;
+    # the Python world's servo limit and slip close the loop as in the Python backend
     setup = setup_task(config, "ok-straight", plant=plant)
     log = run_fmu(setup, comm_points=np.arange(401) * H, generated_root=c_model.generated_root,
                   fmu_path=fmu_model.path)
