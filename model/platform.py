@@ -6,7 +6,7 @@ The platform frame has its origin at the axle midpoint s_p, X_s forward and the 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -17,23 +17,19 @@ from pcvcc.model.urdf import snapped, snapped_angle
 
 @dataclass(frozen=True)
 class Platform:
-    """Differential-drive platform geometry (Table 1, Fig. 2) [m].
+    """Differential-drive platform geometry (Table 1, Fig. 2) [m]: the config's [platform] table.
 
-    Attributes:
-        a: half axle length, s_p to each drive wheel.
-        r_w: drive-wheel radius.
-        x_l, y_l: left arm mount s_l = (x_l, +y_l, z_m) in the platform frame.
-        x_r, y_r: right arm mount s_r = (x_r, -y_r, z_m).
-        z_m: mount height above the axle plane (not given by the paper).
+    Each field's metadata is what the config's reader (pcvcc.config.fields.read_fields) checks:
+    its unit, its check ("positive") and what it is. Plain dicts, since this layer knows no config.
     """
 
-    a: float
-    r_w: float
-    x_l: float
-    y_l: float
-    x_r: float
-    y_r: float
-    z_m: float
+    a: float = field(metadata=dict(unit="m", check="positive", doc="half axle length, s_p to each drive wheel"))
+    r_w: float = field(metadata=dict(unit="m", check="positive", doc="drive-wheel radius"))
+    x_l: float = field(metadata=dict(unit="m", doc="left arm mount s_l = (x_l, +y_l, z_m) in the platform frame"))
+    y_l: float = field(metadata=dict(unit="m", doc="see x_l"))
+    x_r: float = field(metadata=dict(unit="m", doc="right arm mount s_r = (x_r, -y_r, z_m)"))
+    y_r: float = field(metadata=dict(unit="m", doc="see x_r"))
+    z_m: float = field(metadata=dict(unit="m", doc="mount height above the axle plane (not given by the paper)"))
 
 
 def rotation(mu: ca.SX) -> ca.SX:

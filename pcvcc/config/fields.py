@@ -3,7 +3,9 @@ together, each naming the field, its value and what is allowed."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -125,8 +127,91 @@ class FieldReader:
             self.fail(path, f"got {value!r} (allowed: {', '.join(choices)})")
         return value
 
+    def boolean(self, data: dict, key: str, where: str, *, default: Any = MISSING) -> bool:
+        path = f"{where}.{key}"
+        value = data.get(key, default)
+        if value is MISSING:
+            self.fail(path, "missing value")
+            return False
+        if not isinstance(value, bool):
+            self.fail(path, f"must be true or false, got {value!r}")
+            return False
+        return value
+
     def finish(self) -> None:
         """Raise every problem collected so far as one ConfigError."""
         if self.problems:
             lines = "\n  ".join(self.problems)
             raise ConfigError(f"invalid config {self.source}:\n  {lines}", value=self.problems)
+
+
+# A field's type (as schema.py writes it) and the reader of its values
+_BY_TYPE = {"float": "number", "int": "count", "str": "string", "bool": "boolean", "tuple[float, ...]": "vector"}
+_SIGN = {"positive": "> 0", "nonneg": ">= 0"}
+
+Special = Callable[[FieldReader, dict, str, str, Any], Any]
+
+
+def keys(cls: type, skip: Iterable[str] = ()) -> set[str]:
+    """The config keys of dataclass `cls`: its fields (less `skip`, those the table's name or
+    another table gives)."""
+    return {f.name for f in dataclasses.fields(cls)} - set(skip)
+
+
+def read_fields(rd: FieldReader, table: dict, where: str, cls: type, base: Any = None, skip: Iterable[str] = (),
+                special: dict[str, Special] | None = None) -> dict[str, Any]:
+    """Every field of dataclass `cls` (less `skip`) read from `table` as its declaration says, in
+    declaration order; a key not given takes `base`'s value when there is a base (a plant's
+    controller settings over [controller]), else the field's default (a field without one must
+    be given). Returns the values by field name.
+
+    A field's metadata (schema.py's `spec`) says how it is read:
+        check: "positive" or "nonneg" (a vector's every entry; an int's smallest value 1 or 0),
+            "nonzero" (a number whose sign is used);
+        below, at_least: (bound, why): the number must be < bound, or >= bound, for this reason;
+        choices: the strings allowed; size: a vector's length;
+        kind: a reader of `special`, called (rd, table, key, where, default), for a value no
+            type reads alone (per-channel vectors, estimator gains).
+    The type picks the reader otherwise: float, int, str, bool, tuple[float, ...].
+    """
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        if f.name in skip:
+            continue
+        meta, key = f.metadata, f.name
+        if base is not None:
+            default = getattr(base, key)
+        elif f.default is not dataclasses.MISSING:
+            default = f.default
+        else:
+            default = MISSING
+        check = meta.get("check")
+        if "kind" in meta:
+            out[key] = (special or {})[meta["kind"]](rd, table, key, where, default)
+            continue
+        reader = _BY_TYPE.get(f.type)
+        if reader == "number":
+            value = rd.number(table, key, where, default=default, **({check: True} if check else {}))
+            bound = meta.get("below")
+            if bound is not None and value >= bound[0]:
+                rd.fail(f"{where}.{key}", f"must be < {bound[0]} ({bound[1]}), got {value!r}")
+            bound = meta.get("at_least")
+            if bound is not None and value == value and value < bound[0]:
+                rd.fail(f"{where}.{key}", f"must be >= {bound[0]} ({bound[1]}), got {value!r}")
+        elif reader == "count":
+            value = rd.count(table, key, where, default=default, minimum=1 if check == "positive" else 0)
+        elif reader == "string":
+            value = rd.string(table, key, where, default=default, choices=meta.get("choices"))
+        elif reader == "boolean":
+            value = rd.boolean(table, key, where, default=default)
+        elif reader == "vector":
+            value = rd.vector(table, key, where, default=default)
+            size = meta.get("size")
+            if size is not None and value and len(value) != size:
+                rd.fail(f"{where}.{key}", f"has {len(value)} entries, needs {size}")
+            if check in _SIGN and any(not (v > 0 if check == "positive" else v >= 0) for v in value):
+                rd.fail(f"{where}.{key}", f"must be {_SIGN[check]}, got {list(value)}")
+        else:
+            raise TypeError(f"{cls.__name__}.{key}: no reader for type {f.type!r} (give its metadata a kind)")
+        out[key] = value
+    return out

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pcvcc.config.fields import MISSING, FieldReader
+from pcvcc.config.fields import MISSING, FieldReader, keys, read_fields
 from pcvcc.config.schema import (BASE_POSE_SOURCES, CSV_COLUMNS, IDEAL, INTEGRATORS, INTERPOLATIONS, KINEMATIC,
                                  MUJOCO, PATH_KINDS, PLANT_KINDS, PRECISIONS, SOLVERS, Arm, Campaign, Config,
                                  ControllerSettings, Dropout, Gains, Initial, Monitors, MujocoSpec, PathSpec, PlantSpec,
@@ -42,7 +42,6 @@ _PLANT = {"description", "delay_periods", "lag_s", "velocity_limit", "encoder_ra
 _MUJOCO_VECTORS = {"chassis_size": 3, "chassis_center": 3, "caster_x": None}
 # what a MuJoCo plant takes from its physics rather than from the world's formula
 _KINEMATIC_ONLY = ("lag_s", "slip", "period_jitter", "accel_limit")
-_PLATFORM = {"a", "r_w", "x_l", "y_l", "x_r", "y_r", "z_m"}
 _ARM = {"urdf", "frame", "frame_type", "base", "lock", "mount_rpy"}
 _INITIAL = {"theta_l", "theta_r", "hand_l", "hand_r", "seed_l", "seed_r", "mu", "x_sl", "y_sl"}
 _PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period", "scale", "interp", "l", "r", "file"}
@@ -124,11 +123,7 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
     if name and not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name):
         rd.fail("name", f"must be a C identifier fragment (letters, digits, _), got {name!r}")
 
-    pt = rd.table(data, "platform", "", _PLATFORM)
-    platform = Platform(
-        a=rd.number(pt, "a", "platform", positive=True),
-        r_w=rd.number(pt, "r_w", "platform", positive=True),
-        **{k: rd.number(pt, k, "platform") for k in ("x_l", "y_l", "x_r", "y_r", "z_m")})
+    platform = Platform(**read_fields(rd, rd.table(data, "platform", "", keys(Platform)), "platform", Platform))
 
     arms_t = rd.table(data, "arms", "", {"left", "right"})
     arms = {side: _read_arm(rd, rd.table(arms_t, side, "arms", _ARM), f"arms.{side}", arm_dirs.get(side, config_dir))
