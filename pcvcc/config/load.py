@@ -1,7 +1,7 @@
 """load_config: a TOML file (and its `extends` chain) to one resolved, checked Config.
 
 Three jobs, in order, each collecting every problem it finds before anything runs:
-1. structure: the tables and scalar fields (`_read_structure`, `_read_monitors`);
+1. structure: the tables and scalar fields (`_read_structure`; a flat table's fields by `read_fields`);
 2. the arms: each URDF inspected for its chain's joints and limits, which fixes m
    (`_inspect_arms`); arms of different m stop here, since every later size would be wrong too;
 3. what depends on m: the velocity bounds, capped by the URDFs' (`_read_bounds`), what the law is
@@ -139,7 +139,8 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
         stale_periods=rd.count(ft, "stale_periods", "faults", default=default_of(Config, "stale_periods")),
         max_delay_periods=rd.count(ct, "max_delay_periods", "controller",
                                    default=default_of(Config, "max_delay_periods"), minimum=0),
-        monitors=_read_monitors(rd, rd.table(data, "monitors", "", set(Monitors.__dataclass_fields__), required=False)),
+        monitors=Monitors(**read_fields(rd, rd.table(data, "monitors", "", keys(Monitors), required=False), "monitors",
+                                        Monitors)),
         controller={k: v for k, v in ct.items() if k in _CONTROLLER_SETTINGS},
         plants=data.get("plants", {}),
         gains={k: rd.number(gt, k, "gains", default=default_of(Gains, k), **_gain_sign(k)) for k in _SHARED_GAINS},
@@ -251,13 +252,6 @@ def _read_bounds(rd: FieldReader, bt: dict, n_omega: int,
         omega_max = tuple(min(v, c) for v, c in zip(omega_max, cap))
         omega_min = tuple(max(v, -c) for v, c in zip(omega_min, cap))
     return omega_min, omega_max
-
-
-def _read_monitors(rd: FieldReader, mt: dict) -> Monitors:
-    """The [monitors] table: thresholds of the tracking-lost and oscillation faults."""
-    kw = {k: rd.number(mt, k, "monitors", default=default_of(Monitors, k), positive=True)
-          for k in Monitors.__dataclass_fields__}
-    return Monitors(**kw)
 
 
 def _read_gain(rd: FieldReader, table: dict, key: str, where: str, default: float | None) -> float | None:

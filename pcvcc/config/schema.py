@@ -19,7 +19,7 @@ from pcvcc.model.urdf import Arm
 __all__ = ["Arm", "BASE_POSE_SOURCES", "CSV_COLUMNS", "Campaign", "Config", "ControllerSettings", "Dropout", "Gains",
            "IDEAL", "INTEGRATORS", "INTERPOLATIONS", "Initial", "KINEMATIC", "MUJOCO", "Monitors", "MujocoSpec",
            "PATH_KINDS", "PLANT_KINDS", "PRECISIONS", "PathSpec", "PlantSpec", "Platform", "SOLVERS", "Target", "Task",
-           "default_of"]
+           "default_of", "spec"]
 
 SOLVERS = ("tracking", "adjust")      # Eq. 27 and Eq. 37
 PATH_KINDS = ("ok", "hexagon", "none", "waypoints", "csv")
@@ -40,6 +40,13 @@ def default_of(cls: type, name: str) -> Any:
     if f.default_factory is not dataclasses.MISSING:
         return f.default_factory()
     raise KeyError(f"{cls.__name__}.{name} has no default")
+
+
+def spec(unit: str = "", check: str | None = None, doc: str = "", **rules: Any) -> dict[str, Any]:
+    """A config field's metadata, `field(default=..., metadata=spec(...))`: its unit, its check and
+    what it is, beside its declaration; pcvcc.config.fields.read_fields reads the field by them
+    (its docstring lists the checks and rules)."""
+    return dict(unit=unit, check=check, doc=doc, **rules)
 
 
 @dataclass(frozen=True)
@@ -143,14 +150,21 @@ class ControllerSettings:
 class Monitors:
     """The step's monitors (each stops the robot and latches its fault bit)."""
 
-    track_lost_m: float = 0.01             # tracking counts as lost above this |r_p - r| [m] ...
-    track_lost_s: float = 0.2              # ... held this long [s]
-    oscillation_step: float = 0.3          # a change of a command this large counts [rad/s] ...
-    oscillation_window_s: float = 0.05     # ... and this many reversals of such changes ...
-    oscillation_reversals: float = 2.0     # ... within this window flag an oscillation [s]
-    innovation_sigmas: float = 6.0         # a reading this many spreads off the estimate, smoothed over ...
-    innovation_window_s: float = 0.05      # ... this window, stops the robot [s]
-    recovery_step: float = 0.1             # after a stop a command changes by at most this per period [rad/s]
+    track_lost_m: float = field(default=0.01, metadata=spec(
+        "m", "positive", "tracking counts as lost above this |r_p - r| ..."))
+    track_lost_s: float = field(default=0.2, metadata=spec("s", "positive", "... held this long"))
+    oscillation_step: float = field(default=0.3, metadata=spec(
+        "rad/s", "positive", "a change of a command this large counts ..."))
+    oscillation_window_s: float = field(default=0.05, metadata=spec(
+        "s", "positive", "... and oscillation_reversals reversals of such changes within this window flag "
+                         "an oscillation"))
+    oscillation_reversals: float = field(default=2.0, metadata=spec(
+        "-", "positive", "reversals within oscillation_window_s that flag an oscillation"))
+    innovation_sigmas: float = field(default=6.0, metadata=spec(
+        "-", "positive", "a reading this many spreads off the estimate, smoothed over ..."))
+    innovation_window_s: float = field(default=0.05, metadata=spec("s", "positive", "... this window, stops the robot"))
+    recovery_step: float = field(default=0.1, metadata=spec(
+        "rad/s", "positive", "after a stop a command changes by at most this per period"))
 
 
 KINEMATIC = "kinematic"   # the world pcvcc writes itself (pcvcc.tasks.world), in Python and in C
