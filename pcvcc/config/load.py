@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader, keys, read_fields
-from pcvcc.config.schema import (BASE_POSE_SOURCES, CSV_COLUMNS, IDEAL, INTEGRATORS, INTERPOLATIONS, KINEMATIC,
+from pcvcc.config.schema import (BASE_POSE_SOURCES, CSV_COLUMNS, IDEAL, INTERPOLATIONS, KINEMATIC,
                                  MUJOCO, PATH_KINDS, PLANT_KINDS, PRECISIONS, SOLVERS, Arm, Campaign, Config,
                                  ControllerSettings, Dropout, Gains, Initial, Monitors, MujocoSpec, PathSpec, PlantSpec,
                                  Platform, Target, Task, default_of)
@@ -38,8 +38,6 @@ _CONTROLLER_SETTINGS = {"delay_periods", "lag_s", "encoder_rad", "joint_noise_ra
 _PLANT = {"description", "delay_periods", "lag_s", "velocity_limit", "encoder_rad", "joint_noise_rad", "pose_noise",
           "slip", "base_pose", "seed", "controller", "kind", "mujoco", "age_periods", "age_known", "dropout",
           "period_jitter", "accel_limit"}
-# a MuJoCo plant's physics, and the length of each of its vectors
-_MUJOCO_VECTORS = {"chassis_size": 3, "chassis_center": 3, "caster_x": None}
 # what a MuJoCo plant takes from its physics rather than from the world's formula
 _KINEMATIC_ONLY = ("lag_s", "slip", "period_jitter", "accel_limit")
 _ARM = {"urdf", "frame", "frame_type", "base", "lock", "mount_rpy"}
@@ -322,22 +320,8 @@ def _at_least_one(rd: FieldReader, table: dict, key: str, where: str, default: f
 
 def _read_mujoco(rd: FieldReader, table: dict, where: str, period: float) -> MujocoSpec:
     """A MuJoCo plant's `mujoco` table (its keys checked by the caller's rd.table): every physics
-    number, defaults from MujocoSpec."""
-    kw: dict[str, Any] = {}
-    for key in MujocoSpec.__dataclass_fields__:
-        if key == "integrator":
-            kw[key] = rd.string(table, key, where, default=default_of(MujocoSpec, key), choices=INTEGRATORS)
-        elif key in _MUJOCO_VECTORS:
-            vec = rd.vector(table, key, where, default=default_of(MujocoSpec, key))
-            size = _MUJOCO_VECTORS[key]
-            if size is not None and vec and len(vec) != size:
-                rd.fail(f"{where}.{key}", f"has {len(vec)} entries, needs {size}")
-            if key == "chassis_size" and any(v <= 0 for v in vec):
-                rd.fail(f"{where}.{key}", f"must be > 0, got {list(vec)}")
-            kw[key] = vec
-        else:
-            kw[key] = rd.number(table, key, where, default=default_of(MujocoSpec, key),
-                                **({"nonneg": True} if key.endswith("armature") else {"positive": True}))
+    number as MujocoSpec declares it, and a timestep that divides the control period."""
+    kw = read_fields(rd, table, where, MujocoSpec)
     spec = MujocoSpec(**kw)
     if kw["timestep"] > 0 and spec.substeps(period) is None:
         rd.fail(f"{where}.timestep", f"{kw['timestep']!r} s does not divide the control period {period:g} s "
@@ -371,8 +355,8 @@ def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: Contr
         kind = rd.string(pt, "kind", where, default=KINEMATIC, choices=PLANT_KINDS)
         physics = None
         if kind == MUJOCO:
-            physics = _read_mujoco(rd, rd.table(pt, "mujoco", where, set(MujocoSpec.__dataclass_fields__),
-                                                required=False), f"{where}.mujoco", period)
+            physics = _read_mujoco(rd, rd.table(pt, "mujoco", where, keys(MujocoSpec), required=False),
+                                   f"{where}.mujoco", period)
             for key in _KINEMATIC_ONLY:
                 if key in pt:
                     why = ("a MuJoCo plant steps whole periods of its physics" if key == "period_jitter" else

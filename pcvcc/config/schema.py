@@ -182,22 +182,31 @@ class MujocoSpec:
     floor is at z = -r_w, so that a wheel standing on it has its axle at z = 0.
     """
 
-    timestep: float = 2e-4                 # physics step; a whole number of them per control period [s]
-    integrator: str = "implicitfast"       # MuJoCo's integrator (INTEGRATORS)
-    chassis_mass: float = 100.0            # the platform without its wheels (arm bases included) [kg]
-    chassis_size: tuple[float, ...] = (1.3, 1.1, 0.3)      # its box, full lengths along X, Y, Z [m]
-    chassis_center: tuple[float, ...] = (0.0, 0.0, 0.25)   # the box's centre = centre of mass [m]
-    wheel_mass: float = 5.0                # each drive wheel [kg] (a solid disc of radius r_w)
-    wheel_width: float = 0.08              # [m]
-    caster_radius: float = 0.05            # ball casters on the centre line [m]
-    caster_x: tuple[float, ...] = (0.6, -0.6)   # their positions along X [m]
-    floor_friction: float = 1.0            # sliding friction of the wheels on the floor [-]
-    wheel_kv: float = 400.0                # wheel velocity servo gain: torque = kv (u - phi') [N m s/rad]
-    wheel_effort: float = 80.0             # its torque limit [N m]
-    wheel_armature: float = 0.05           # the motor's reflected rotor inertia [kg m^2]
-    joint_kv_per_effort: float = 20.0      # joint servo gain kv = this x the URDF effort limit [s/rad]
-    joint_armature: float = 0.1            # each joint's reflected rotor inertia [kg m^2]
-    contact_timeconst: float = 0.002       # contact stiffness as MuJoCo's solref time constant [s]
+    timestep: float = field(default=2e-4, metadata=spec(
+        "s", "positive", "physics step; a whole number of them per control period"))
+    integrator: str = field(default="implicitfast", metadata=spec(doc="MuJoCo's integrator", choices=INTEGRATORS))
+    chassis_mass: float = field(default=100.0, metadata=spec(
+        "kg", "positive", "the platform without its wheels (arm bases included)"))
+    chassis_size: tuple[float, ...] = field(default=(1.3, 1.1, 0.3), metadata=spec(
+        "m", "positive", "its box, full lengths along X, Y, Z", size=3))
+    chassis_center: tuple[float, ...] = field(default=(0.0, 0.0, 0.25), metadata=spec(
+        "m", doc="the box's centre = centre of mass", size=3))
+    wheel_mass: float = field(default=5.0, metadata=spec("kg", "positive", "each drive wheel (a solid disc of radius r_w)"))
+    wheel_width: float = field(default=0.08, metadata=spec("m", "positive"))
+    caster_radius: float = field(default=0.05, metadata=spec("m", "positive", "ball casters on the centre line"))
+    caster_x: tuple[float, ...] = field(default=(0.6, -0.6), metadata=spec("m", doc="their positions along X"))
+    floor_friction: float = field(default=1.0, metadata=spec(
+        "-", "positive", "sliding friction of the wheels on the floor"))
+    wheel_kv: float = field(default=400.0, metadata=spec(
+        "N m s/rad", "positive", "wheel velocity servo gain: torque = kv (u - phi')"))
+    wheel_effort: float = field(default=80.0, metadata=spec("N m", "positive", "its torque limit"))
+    wheel_armature: float = field(default=0.05, metadata=spec(
+        "kg m^2", "nonneg", "the motor's reflected rotor inertia"))
+    joint_kv_per_effort: float = field(default=20.0, metadata=spec(
+        "s/rad", "positive", "joint servo gain kv = this x the URDF effort limit"))
+    joint_armature: float = field(default=0.1, metadata=spec("kg m^2", "nonneg", "each joint's reflected rotor inertia"))
+    contact_timeconst: float = field(default=0.002, metadata=spec(
+        "s", "positive", "contact stiffness as MuJoCo's solref time constant"))
 
     def substeps(self, period: float) -> int | None:
         """Physics steps per control period of `period` seconds; None when the timestep does not
