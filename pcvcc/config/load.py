@@ -32,9 +32,6 @@ from pcvcc.model.urdf import FRAME_TYPES, ArmInfo, inspect_arm
 
 _TOP_LEVEL = {"name", "platform", "arms", "bounds", "campaign", "codegen", "controller", "faults", "gains", "initial",
               "monitors", "plants", "prerun", "run", "tasks"}
-_CONTROLLER_SETTINGS = {"delay_periods", "lag_s", "encoder_rad", "joint_noise_rad", "pose_noise", "base_pose", "slip",
-                        "servo_droop", "speed_accuracy", "latency_margin_periods", "lag_margin", "gain_pose",
-                        "gain_wheels", "gain_joints"}
 _PLANT = {"description", "delay_periods", "lag_s", "velocity_limit", "encoder_rad", "joint_noise_rad", "pose_noise",
           "slip", "base_pose", "seed", "controller", "kind", "mujoco", "age_periods", "age_known", "dropout",
           "period_jitter", "accel_limit"}
@@ -127,7 +124,7 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
     arms = {side: _read_arm(rd, rd.table(arms_t, side, "arms", _ARM), f"arms.{side}", arm_dirs.get(side, config_dir))
             for side in ("left", "right")}
 
-    ct = rd.table(data, "controller", "", {"rate_hz", "max_delay_periods"} | _CONTROLLER_SETTINGS, required=False)
+    ct = rd.table(data, "controller", "", {"rate_hz", "max_delay_periods"} | keys(ControllerSettings), required=False)
     ft = rd.table(data, "faults", "", {"kkt_floor", "stale_periods"}, required=False)
     gt = rd.table(data, "gains", "", set(_SHARED_GAINS), required=False)
     return _Structure(
@@ -139,7 +136,7 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
                                    default=default_of(Config, "max_delay_periods"), minimum=0),
         monitors=Monitors(**read_fields(rd, rd.table(data, "monitors", "", keys(Monitors), required=False), "monitors",
                                         Monitors)),
-        controller={k: v for k, v in ct.items() if k in _CONTROLLER_SETTINGS},
+        controller={k: v for k, v in ct.items() if k in keys(ControllerSettings)},
         plants=data.get("plants", {}),
         gains={k: rd.number(gt, k, "gains", default=default_of(Gains, k), **_gain_sign(k)) for k in _SHARED_GAINS},
         initial=rd.table(data, "initial", "", _INITIAL),
@@ -279,43 +276,39 @@ def _told_lag(rd: FieldReader, table: dict, where: str, n_omega: int, base: tupl
     return (wheels,) * 2 + (joints,) * (n_omega - 2)
 
 
+def _channel_readers(n_omega: int) -> dict[str, Any]:
+    """The readers of the fields whose metadata names a kind (read_fields' `special`), for 2 + 2m
+    = n_omega channels."""
+    return {"per_channel": lambda rd, table, key, where, default: (   # () = none: no lag, no saturation
+                _per_channel(rd, table, key, where, n_omega, nonneg=True) if key in table else ()),
+            "per_servo": lambda rd, table, key, where, default: _told_lag(rd, table, where, n_omega, default, key),
+            "pose_noise": _read_pose_noise, "gain": _read_gain}
+
+
+def _read_pose_noise(rd: FieldReader, table: dict, key: str, where: str, default: Any) -> tuple[float, ...]:
+    """The localiser's noise: 3 entries >= 0 (x_sp, y_sp [m], mu [rad])."""
+    noise = rd.vector(table, key, where, default=default)
+    if noise and (len(noise) != 3 or min(noise) < 0):
+        rd.fail(f"{where}.{key}", f"needs 3 entries >= 0 (x_sp, y_sp [m], mu [rad]), got {list(noise)}")
+    return noise
+
+
 def _read_controller(rd: FieldReader, table: dict, where: str, n_omega: int, max_delay: int,
                      base: ControllerSettings | None = None) -> ControllerSettings:
-    """What the law is told ([controller], or a plant's `controller` table over `base`)."""
+    """What the law is told ([controller], or a plant's `controller` table over `base`): each
+    field as ControllerSettings declares it, then what concerns two fields or the step."""
     base = base or ControllerSettings(lag_s=(0.0,) * n_omega)
-    delay = rd.count(table, "delay_periods", where, default=base.delay_periods, minimum=0)
-    if delay > max_delay:
-        rd.fail(f"{where}.delay_periods", f"is {delay}, but the step is generated for at most "
+    kw = read_fields(rd, table, where, ControllerSettings, base=base, special=_channel_readers(n_omega))
+    if kw["delay_periods"] > max_delay:
+        rd.fail(f"{where}.delay_periods", f"is {kw['delay_periods']}, but the step is generated for at most "
                                           f"controller.max_delay_periods = {max_delay}")
-    noise = rd.vector(table, "pose_noise", where, default=base.pose_noise)
-    if noise and (len(noise) != 3 or min(noise) < 0):
-        rd.fail(f"{where}.pose_noise", f"needs 3 entries >= 0 (x_sp, y_sp [m], mu [rad]), got {list(noise)}")
-    slip = rd.number(table, "slip", where, default=base.slip, nonneg=True)
-    if slip >= 1:
-        rd.fail(f"{where}.slip", f"must be < 1 (a share of the wheel rates), got {slip!r}")
-    base_pose = rd.string(table, "base_pose", where, default=base.base_pose, choices=BASE_POSE_SOURCES)
-    if base_pose == "odometry" and noise and any(v > 0 for v in noise):
+    noise = kw["pose_noise"]
+    if kw["base_pose"] == "odometry" and noise and any(v > 0 for v in noise):
         rd.fail(f"{where}.pose_noise", "is a localiser's noise, but base_pose = \"odometry\" reads the pose from "
                                        "the wheels: give one or the other")
-    return ControllerSettings(
-        delay_periods=delay,
-        lag_s=_told_lag(rd, table, where, n_omega, base.lag_s),
-        encoder_rad=rd.number(table, "encoder_rad", where, default=base.encoder_rad, nonneg=True),
-        joint_noise_rad=rd.number(table, "joint_noise_rad", where, default=base.joint_noise_rad, nonneg=True),
-        pose_noise=tuple(noise) if len(noise) == 3 else base.pose_noise, base_pose=base_pose, slip=slip,
-        servo_droop=_told_lag(rd, table, where, n_omega, base.servo_droop, key="servo_droop"),
-        speed_accuracy=rd.number(table, "speed_accuracy", where, default=base.speed_accuracy, positive=True),
-        latency_margin_periods=rd.count(table, "latency_margin_periods", where, default=base.latency_margin_periods,
-                                        minimum=0),
-        lag_margin=_at_least_one(rd, table, "lag_margin", where, base.lag_margin),
-        **{k: _read_gain(rd, table, k, where, getattr(base, k)) for k in ("gain_pose", "gain_wheels", "gain_joints")})
-
-
-def _at_least_one(rd: FieldReader, table: dict, key: str, where: str, default: float) -> float:
-    value = rd.number(table, key, where, default=default, positive=True)
-    if value == value and value < 1:
-        rd.fail(f"{where}.{key}", f"must be >= 1 (a factor the servos may be slower than told), got {value!r}")
-    return value
+    if len(noise) != 3:   # reported here; the plants' controllers over this one are not told it again
+        kw["pose_noise"] = base.pose_noise
+    return ControllerSettings(**kw)
 
 
 def _read_mujoco(rd: FieldReader, table: dict, where: str, period: float) -> MujocoSpec:
@@ -343,7 +336,7 @@ def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: Contr
             rd.fail(where, "must be a table")
             continue
         rd.unknown(pt, where, _PLANT)
-        ctl_t = rd.table(pt, "controller", where, _CONTROLLER_SETTINGS, required=False)
+        ctl_t = rd.table(pt, "controller", where, keys(ControllerSettings), required=False)
         noise = rd.vector(pt, "pose_noise", where, default=default_of(PlantSpec, "pose_noise"))
         if noise and (len(noise) != 3 or min(noise) < 0):
             rd.fail(f"{where}.pose_noise", f"needs 3 entries >= 0 (x_sp, y_sp [m], mu [rad]), got {list(noise)}")

@@ -30,6 +30,7 @@ CSV_COLUMNS = ("t", "l_x", "l_y", "l_z", "r_x", "r_y", "r_z")   # a recorded pat
 # The C's floating-point type: "double" (host, Cortex-M7's fpv5-d16) or "float" (single-precision
 # FPUs such as the Cortex-M4F's fpv4-sp-d16). A float model is its own model ("<name>_f32").
 PRECISIONS = ("double", "float")
+BASE_POSE_SOURCES = ("true", "odometry")   # the pose from a localiser, or from the wheels' odometry
 
 
 def default_of(cls: type, name: str) -> Any:
@@ -130,20 +131,33 @@ class ControllerSettings:
     their command at once.
     """
 
-    delay_periods: int = 0                 # a measurement's age on arrival, when not given with it [periods]
-    lag_s: tuple[float, ...] = ()          # each servo's first-order time constant [s] (2 + 2m; () = none)
-    encoder_rad: float = 0.0               # wheel and joint encoder resolution [rad] (0 = exact)
-    joint_noise_rad: float = 0.0           # Gaussian noise on each joint reading [rad]
-    pose_noise: tuple[float, ...] = (0.0, 0.0, 0.0)  # the localiser's noise on x_sp, y_sp [m] and mu [rad]
-    base_pose: str = "true"                # the pose from a localiser ("true") or the wheels' odometry
-    slip: float = 0.0                      # the platform may fall short of its wheel rates by this share [-]
-    servo_droop: tuple[float, ...] = ()    # each servo's largest speed shortfall under load [rad/s] (() = none)
-    speed_accuracy: float = 1e-4           # a servo's speed error, a share of its velocity bound [-]
-    latency_margin_periods: int = 1        # the reading may be this many periods later than told [periods] ...
-    lag_margin: float = 2.0                # ... and the servos this many times slower (the robustness rule's guard)
-    gain_pose: float | None = None         # estimator gain override of x_sp, y_sp, mu (None: designed)
-    gain_wheels: float | None = None       # ... of the wheel angles
-    gain_joints: float | None = None       # ... of the joint angles
+    delay_periods: int = field(default=0, metadata=spec(
+        "periods", "nonneg", "a measurement's age on arrival, when not given with it"))
+    lag_s: tuple[float, ...] = field(default=(), metadata=spec(
+        "s", doc="each servo's first-order time constant (2 + 2m; () = none)", kind="per_servo"))
+    encoder_rad: float = field(default=0.0, metadata=spec(
+        "rad", "nonneg", "wheel and joint encoder resolution (0 = exact)"))
+    joint_noise_rad: float = field(default=0.0, metadata=spec("rad", "nonneg", "Gaussian noise on each joint reading"))
+    pose_noise: tuple[float, ...] = field(default=(0.0, 0.0, 0.0), metadata=spec(
+        "m, m, rad", doc="the localiser's noise on x_sp, y_sp and mu", kind="pose_noise"))
+    base_pose: str = field(default="true", metadata=spec(
+        doc="the pose from a localiser (\"true\") or the wheels' odometry", choices=BASE_POSE_SOURCES))
+    slip: float = field(default=0.0, metadata=spec(
+        "-", "nonneg", "the platform may fall short of its wheel rates by this share",
+        below=(1, "a share of the wheel rates")))
+    servo_droop: tuple[float, ...] = field(default=(), metadata=spec(
+        "rad/s", doc="each servo's largest speed shortfall under load (() = none)", kind="per_servo"))
+    speed_accuracy: float = field(default=1e-4, metadata=spec(
+        "-", "positive", "a servo's speed error, a share of its velocity bound"))
+    latency_margin_periods: int = field(default=1, metadata=spec(
+        "periods", "nonneg", "the reading may be this many periods later than told ..."))
+    lag_margin: float = field(default=2.0, metadata=spec(
+        "-", "positive", "... and the servos this many times slower (the robustness rule's guard)",
+        at_least=(1, "a factor the servos may be slower than told")))
+    gain_pose: float | None = field(default=None, metadata=spec(
+        "-", doc="estimator gain override of x_sp, y_sp, mu (None: designed)", kind="gain"))
+    gain_wheels: float | None = field(default=None, metadata=spec("-", doc="... of the wheel angles", kind="gain"))
+    gain_joints: float | None = field(default=None, metadata=spec("-", doc="... of the joint angles", kind="gain"))
 
 
 @dataclass(frozen=True)
@@ -264,7 +278,6 @@ class PlantSpec:
         return (self.age_periods[0], self.age_periods[1]) if self.age_periods else (self.delay_periods,) * 2
 
 
-BASE_POSE_SOURCES = ("true", "odometry")
 IDEAL = "ideal"  # the plant every config has: today's exact kinematic plant
 
 
