@@ -14,6 +14,7 @@ A problem with a value inherited through `extends` names the file it came from.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import re
 from dataclasses import dataclass
@@ -21,10 +22,9 @@ from pathlib import Path
 from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader, keys, read_fields
-from pcvcc.config.schema import (BASE_POSE_SOURCES, CSV_COLUMNS, IDEAL, INTERPOLATIONS, KINEMATIC,
-                                 MUJOCO, PATH_KINDS, PLANT_KINDS, PRECISIONS, SOLVERS, Arm, Campaign, Config,
-                                 ControllerSettings, Dropout, Gains, Initial, Monitors, MujocoSpec, PathSpec, PlantSpec,
-                                 Platform, Target, Task, default_of)
+from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, INTERPOLATIONS, MUJOCO, PATH_KINDS, PRECISIONS, SOLVERS, Arm,
+                                 Campaign, Config, ControllerSettings, Dropout, Gains, Initial, Monitors, MujocoSpec,
+                                 PathSpec, PlantSpec, Platform, Target, Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
 from pcvcc.errors import ConfigError, ModelError, point_text, reported_as
 from pcvcc.model.ik import REACH_TOL, solve_hand
@@ -32,11 +32,9 @@ from pcvcc.model.urdf import FRAME_TYPES, ArmInfo, inspect_arm
 
 _TOP_LEVEL = {"name", "platform", "arms", "bounds", "campaign", "codegen", "controller", "faults", "gains", "initial",
               "monitors", "plants", "prerun", "run", "tasks"}
-_PLANT = {"description", "delay_periods", "lag_s", "velocity_limit", "encoder_rad", "joint_noise_rad", "pose_noise",
-          "slip", "base_pose", "seed", "controller", "kind", "mujoco", "age_periods", "age_known", "dropout",
-          "period_jitter", "accel_limit"}
-# what a MuJoCo plant takes from its physics rather than from the world's formula
-_KINEMATIC_ONLY = ("lag_s", "slip", "period_jitter", "accel_limit")
+# a plant's fields read apart: its name is its table's, its description defaults to that name,
+# what the law is told lies over [controller], its physics are read for a MuJoCo plant only
+_PLANT_OWN = ("name", "description", "controller", "mujoco")
 _ARM = {"urdf", "frame", "frame_type", "base", "lock", "mount_rpy"}
 _INITIAL = {"theta_l", "theta_r", "hand_l", "hand_r", "seed_l", "seed_r", "mu", "x_sl", "y_sl"}
 _PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period", "scale", "interp", "l", "r", "file"}
@@ -328,6 +326,7 @@ def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: Contr
     if not isinstance(plants_t, dict):
         rd.fail("plants", f"must be a table of [plants.NAME] tables, got {plants_t!r}")
         plants_t = {}
+    special = {**_channel_readers(n_omega), "ages": _read_ages, "dropout": _read_dropout}
     plants = {IDEAL: PlantSpec(name=IDEAL, description="the exact kinematic plant: fresh, exact measurements; "
                                                        "servos that follow at once", controller=controller)}
     for pname, pt in plants_t.items():
@@ -335,62 +334,34 @@ def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: Contr
         if not isinstance(pt, dict):
             rd.fail(where, "must be a table")
             continue
-        rd.unknown(pt, where, _PLANT)
+        rd.unknown(pt, where, keys(PlantSpec, skip={"name"}))
         ctl_t = rd.table(pt, "controller", where, keys(ControllerSettings), required=False)
-        noise = rd.vector(pt, "pose_noise", where, default=default_of(PlantSpec, "pose_noise"))
-        if noise and (len(noise) != 3 or min(noise) < 0):
-            rd.fail(f"{where}.pose_noise", f"needs 3 entries >= 0 (x_sp, y_sp [m], mu [rad]), got {list(noise)}")
-        slip = rd.number(pt, "slip", where, default=default_of(PlantSpec, "slip"), nonneg=True)
-        if slip >= 1:
-            rd.fail(f"{where}.slip", f"must be < 1 (a share of the wheel rates), got {slip!r}")
-        per_channel = lambda key: (_per_channel(rd, pt, key, where, n_omega, nonneg=True)  # noqa: E731
-                                   if key in pt else ())  # () = none: no lag, no saturation
-        kind = rd.string(pt, "kind", where, default=KINEMATIC, choices=PLANT_KINDS)
+        kw = read_fields(rd, pt, where, PlantSpec, skip=_PLANT_OWN, special=special)
         physics = None
-        if kind == MUJOCO:
+        if kw["kind"] == MUJOCO:
             physics = _read_mujoco(rd, rd.table(pt, "mujoco", where, keys(MujocoSpec), required=False),
                                    f"{where}.mujoco", period)
-            for key in _KINEMATIC_ONLY:
-                if key in pt:
-                    why = ("a MuJoCo plant steps whole periods of its physics" if key == "period_jitter" else
-                           "a MuJoCo plant's servos and wheels are its physics")
-                    rd.fail(f"{where}.{key}", f"is the kinematic world's; {why} (what the law is told goes in "
-                                              f"{where}.controller)")
+            for f in dataclasses.fields(PlantSpec):
+                if "kinematic" in f.metadata and f.name in pt:
+                    rd.fail(f"{where}.{f.name}", f"is the kinematic world's; {f.metadata['kinematic']} (what the law "
+                                                 f"is told goes in {where}.controller)")
         elif "mujoco" in pt:
-            rd.fail(f"{where}.mujoco", f"is the physics of a MuJoCo plant; this plant's kind is {kind!r} "
+            rd.fail(f"{where}.mujoco", f"is the physics of a MuJoCo plant; this plant's kind is {kw['kind']!r} "
                                        "(set kind = \"mujoco\")")
-        delay = rd.count(pt, "delay_periods", where, default=0, minimum=0)
-        ages = _read_ages(rd, pt, where, delay)
-        age_known = pt.get("age_known", default_of(PlantSpec, "age_known"))
-        if not isinstance(age_known, bool):
-            rd.fail(f"{where}.age_known", f"must be true or false, got {age_known!r}")
-            age_known = False
-        if age_known and max(ages or (delay,)) > max_delay:
-            rd.fail(f"{where}.age_known", f"tells the step ages of up to {max(ages or (delay,))} periods, but it is "
+        oldest = max(kw["age_periods"] or (kw["delay_periods"],))
+        if kw["age_known"] and oldest > max_delay:
+            rd.fail(f"{where}.age_known", f"tells the step ages of up to {oldest} periods, but it is "
                                           f"generated for at most controller.max_delay_periods = {max_delay}")
-        jitter = rd.number(pt, "period_jitter", where, default=default_of(PlantSpec, "period_jitter"), nonneg=True)
-        if jitter >= 1:
-            rd.fail(f"{where}.period_jitter", f"must be < 1 (a share of the period), got {jitter!r}")
         plants[pname] = PlantSpec(
             name=pname, description=rd.string(pt, "description", where, default=pname),
-            delay_periods=delay, age_periods=ages, age_known=age_known, dropout=_read_dropout(rd, pt, where),
-            period_jitter=jitter, accel_limit=_told_lag(rd, pt, where, n_omega, (), key="accel_limit"),
-            lag_s=per_channel("lag_s"), velocity_limit=per_channel("velocity_limit"),
-            encoder_rad=rd.number(pt, "encoder_rad", where, default=default_of(PlantSpec, "encoder_rad"), nonneg=True),
-            joint_noise_rad=rd.number(pt, "joint_noise_rad", where, default=default_of(PlantSpec, "joint_noise_rad"),
-                                      nonneg=True),
-            pose_noise=noise, slip=slip,
-            base_pose=rd.string(pt, "base_pose", where, default=default_of(PlantSpec, "base_pose"),
-                                choices=BASE_POSE_SOURCES),
-            seed=rd.count(pt, "seed", where, default=default_of(PlantSpec, "seed"), minimum=0),
             controller=_read_controller(rd, ctl_t, f"{where}.controller", n_omega, max_delay, controller),
-            kind=kind, mujoco=physics)
+            mujoco=physics, **kw)
     return plants
 
 
-def _read_ages(rd: FieldReader, pt: dict, where: str, delay: int) -> tuple[int, ...]:
+def _read_ages(rd: FieldReader, pt: dict, key: str, where: str, default: Any) -> tuple[int, ...]:
     """A plant's `age_periods = [a, b]`: whole numbers 0 <= a <= b (() when not given)."""
-    if "age_periods" not in pt:
+    if key not in pt:
         return ()
     if "delay_periods" in pt:
         rd.fail(f"{where}.age_periods", "and delay_periods both say how old a reading is: give one")
@@ -401,9 +372,9 @@ def _read_ages(rd: FieldReader, pt: dict, where: str, delay: int) -> tuple[int, 
     return tuple(int(v) for v in vec)
 
 
-def _read_dropout(rd: FieldReader, pt: dict, where: str) -> Dropout | None:
+def _read_dropout(rd: FieldReader, pt: dict, key: str, where: str, default: Any) -> Dropout | None:
     """A plant's `dropout = { every = N, periods = [a, b] }`: 1 <= a <= b, N >= b + 1."""
-    if "dropout" not in pt:
+    if key not in pt:
         return None
     dt = rd.table(pt, "dropout", where, {"every", "periods"})
     dw = f"{where}.dropout"

@@ -244,7 +244,8 @@ class Dropout:
 class PlantSpec:
     """A plant the controller can be run against: the robot as the sensors and motors make it.
 
-    Attributes besides the defaults' comments:
+    Each field's metadata (spec) says its unit, check and meaning; a key that is `kinematic` is the
+    kinematic world's alone, the reason a MuJoCo plant refuses it. Besides:
         controller: what the law is told in this scenario (the config's [controller] settings
             with the plant's own `controller` table on top).
         kind: "kinematic" moves the robot by the world's formula (lag_s, velocity_limit and slip
@@ -253,23 +254,38 @@ class PlantSpec:
     """
 
     name: str
-    description: str = ""
-    delay_periods: int = 0                 # the measurement is this many periods old [periods]
-    lag_s: tuple[float, ...] = ()          # first-order servo lag per channel, v' = (u - v)/tau [s]
-    velocity_limit: tuple[float, ...] = () # servo velocity saturation per channel [rad/s] (() = none)
-    encoder_rad: float = 0.0               # wheel and joint encoder resolution [rad] (0 = exact)
-    joint_noise_rad: float = 0.0           # Gaussian noise on each joint angle [rad]
-    pose_noise: tuple[float, ...] = (0.0, 0.0, 0.0)  # Gaussian noise on x_sp, y_sp [m] and mu [rad]
-    slip: float = 0.0                      # the platform moves with (1 - slip) of its wheel rates [-]
-    base_pose: str = "true"                # "true" (a localiser) or "odometry" (from the wheel encoders)
-    seed: int = 1                          # of the noise generator
-    age_periods: tuple[int, ...] = ()      # each reading's age drawn from a..b periods (() = delay_periods) [periods]
-    age_known: bool = False                # the step is given each reading's age (its input `age`; else -1)
-    dropout: Dropout | None = None         # readings missing for a while now and then (None: never)
-    period_jitter: float = 0.0             # each control period's true duration is uniform in (1 +- this) h [-]
-    accel_limit: tuple[float, ...] = ()    # each servo's largest |d omega / dt| [rad/s^2] (() or 0 = none)
+    description: str = field(default="", metadata=spec(doc="what the plant stands for (default: its name)"))
+    delay_periods: int = field(default=0, metadata=spec("periods", "nonneg", "the measurement is this many periods old"))
+    lag_s: tuple[float, ...] = field(default=(), metadata=spec(
+        "s", doc="first-order servo lag per channel, v' = (u - v)/tau (() = none)", kind="per_channel",
+        kinematic="a MuJoCo plant's servos and wheels are its physics"))
+    velocity_limit: tuple[float, ...] = field(default=(), metadata=spec(
+        "rad/s", doc="servo velocity saturation per channel (() = none)", kind="per_channel"))
+    encoder_rad: float = field(default=0.0, metadata=spec(
+        "rad", "nonneg", "wheel and joint encoder resolution (0 = exact)"))
+    joint_noise_rad: float = field(default=0.0, metadata=spec("rad", "nonneg", "Gaussian noise on each joint angle"))
+    pose_noise: tuple[float, ...] = field(default=(0.0, 0.0, 0.0), metadata=spec(
+        "m, m, rad", doc="Gaussian noise on x_sp, y_sp and mu", kind="pose_noise"))
+    slip: float = field(default=0.0, metadata=spec(
+        "-", "nonneg", "the platform moves with (1 - slip) of its wheel rates", below=(1, "a share of the wheel rates"),
+        kinematic="a MuJoCo plant's servos and wheels are its physics"))
+    base_pose: str = field(default="true", metadata=spec(
+        doc="\"true\" (a localiser) or \"odometry\" (from the wheel encoders)", choices=BASE_POSE_SOURCES))
+    seed: int = field(default=1, metadata=spec(check="nonneg", doc="of the noise generator"))
+    age_periods: tuple[int, ...] = field(default=(), metadata=spec(
+        "periods", doc="each reading's age drawn from a..b periods (() = delay_periods)", kind="ages"))
+    age_known: bool = field(default=False, metadata=spec(
+        doc="the step is given each reading's age (its input `age`; else -1)"))
+    dropout: Dropout | None = field(default=None, metadata=spec(
+        doc="readings missing for a while now and then (None: never)", kind="dropout"))
+    period_jitter: float = field(default=0.0, metadata=spec(
+        "-", "nonneg", "each control period's true duration is uniform in (1 +- this) h",
+        below=(1, "a share of the period"), kinematic="a MuJoCo plant steps whole periods of its physics"))
+    accel_limit: tuple[float, ...] = field(default=(), metadata=spec(
+        "rad/s^2", doc="each servo's largest |d omega / dt| (() or 0 = none)", kind="per_servo",
+        kinematic="a MuJoCo plant's servos and wheels are its physics"))
     controller: ControllerSettings = ControllerSettings()
-    kind: str = KINEMATIC                  # PLANT_KINDS: how the robot moves
+    kind: str = field(default=KINEMATIC, metadata=spec(doc="how the robot moves", choices=PLANT_KINDS))
     mujoco: MujocoSpec | None = None       # the physics of a "mujoco" plant
 
     @property
