@@ -152,6 +152,12 @@ _SIGN = {"positive": "> 0", "nonneg": ">= 0"}
 Special = Callable[[FieldReader, dict, str, str, Any], Any]
 
 
+def shared(cls: type) -> set[str]:
+    """The fields of dataclass `cls` that have a default."""
+    return {f.name for f in dataclasses.fields(cls)
+            if f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING}
+
+
 def keys(cls: type, skip: Iterable[str] = ()) -> set[str]:
     """The config keys of dataclass `cls`: its fields (less `skip`, those the table's name or
     another table gives)."""
@@ -161,9 +167,10 @@ def keys(cls: type, skip: Iterable[str] = ()) -> set[str]:
 def read_fields(rd: FieldReader, table: dict, where: str, cls: type, base: Any = None, skip: Iterable[str] = (),
                 special: dict[str, Special] | None = None) -> dict[str, Any]:
     """Every field of dataclass `cls` (less `skip`) read from `table` as its declaration says, in
-    declaration order; a key not given takes `base`'s value when there is a base (a plant's
-    controller settings over [controller]), else the field's default (a field without one must
-    be given). Returns the values by field name.
+    declaration order; a key not given takes `base`'s value when there is a base (an instance: a
+    plant's controller settings over [controller]; or a dict, which may lack a key: a task's gains
+    over [gains]), else the field's default (a field without one must be given). Returns the
+    values by field name.
 
     A field's metadata (schema.py's `spec`) says how it is read:
         check: "positive" or "nonneg" (a vector's every entry; an int's smallest value 1 or 0),
@@ -179,7 +186,9 @@ def read_fields(rd: FieldReader, table: dict, where: str, cls: type, base: Any =
         if f.name in skip:
             continue
         meta, key = f.metadata, f.name
-        if base is not None:
+        if isinstance(base, dict):
+            default = base.get(key, MISSING)
+        elif base is not None:
             default = getattr(base, key)
         elif f.default is not dataclasses.MISSING:
             default = f.default

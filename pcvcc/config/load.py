@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pcvcc.config.fields import MISSING, FieldReader, keys, read_fields
+from pcvcc.config.fields import MISSING, FieldReader, keys, read_fields, shared
 from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, INTERPOLATIONS, MUJOCO, PATH_KINDS, PRECISIONS, SOLVERS, Arm,
                                  Campaign, Config, ControllerSettings, Dropout, Gains, Initial, Monitors, MujocoSpec,
                                  PathSpec, PlantSpec, Platform, Target, Task, default_of)
@@ -43,7 +43,6 @@ _PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period", "s
 _SHAPE_KEYS = {"width", "height", "tilt_deg", "bulge", "yaw_deg", "period"}
 _PATH_KEYS = {"ok": _SHAPE_KEYS, "hexagon": _SHAPE_KEYS, "none": _SHAPE_KEYS, "waypoints": {"interp", "l", "r"},
               "csv": {"file"}}
-_SHARED_GAINS = ("zeta", "sigma", "alpha", "rho")
 _SIDES = (("left", "l"), ("right", "r"))
 
 
@@ -124,7 +123,7 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
 
     ct = rd.table(data, "controller", "", {"rate_hz", "max_delay_periods"} | keys(ControllerSettings), required=False)
     ft = rd.table(data, "faults", "", {"kkt_floor", "stale_periods"}, required=False)
-    gt = rd.table(data, "gains", "", set(_SHARED_GAINS), required=False)
+    gt = rd.table(data, "gains", "", shared(Gains), required=False)
     return _Structure(
         name=name, platform=platform, arms=arms,
         rate_hz=rd.number(ct, "rate_hz", "controller", default=default_of(Config, "rate_hz"), positive=True),
@@ -136,7 +135,7 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
                                         Monitors)),
         controller={k: v for k, v in ct.items() if k in keys(ControllerSettings)},
         plants=data.get("plants", {}),
-        gains={k: rd.number(gt, k, "gains", default=default_of(Gains, k), **_gain_sign(k)) for k in _SHARED_GAINS},
+        gains=read_fields(rd, gt, "gains", Gains, skip=keys(Gains) - shared(Gains)),
         initial=rd.table(data, "initial", "", _INITIAL),
         bounds=rd.table(data, "bounds", "", {"omega_max", "omega_min"}),
         tasks=data.get("tasks", {}))
@@ -180,17 +179,6 @@ def _read_run(rd: FieldReader, data: dict, prerun_max_err: float) -> dict[str, f
                 log_full_s=rd.number(rt, "log_full_s", "run", default=default_of(Config, "log_full_s"), positive=True),
                 log_rate_hz=rd.number(rt, "log_rate_hz", "run", default=default_of(Config, "log_rate_hz"),
                                       positive=True))
-
-
-def _gain_sign(key: str) -> dict[str, bool]:
-    """What each gain must be: zeta and sigma > 0, alpha and the lambdas >= 0, b != 0, rho free."""
-    if key in ("zeta", "sigma"):
-        return dict(positive=True)
-    if key in ("alpha", "lambda1", "lambda2", "lambda3"):
-        return dict(nonneg=True)
-    if key == "b":
-        return dict(nonzero=True)
-    return {}
 
 
 def _inspect_arms(rd: FieldReader, arms: dict[str, Arm]) -> dict[str, ArmInfo]:
@@ -516,10 +504,8 @@ def _read_tasks(rd: FieldReader, st: _Structure, m: int, infos: dict[str, ArmInf
             continue
         rd.unknown(tt, where, {"description", "solver", "duration", "path", "gains", "target", "initial"})
         path_spec = _read_path(rd, rd.table(tt, "path", where, _PATH), f"{where}.path")
-        gt = rd.table(tt, "gains", where, set(_SHARED_GAINS) | {"lambda1", "lambda2", "lambda3", "b"})
-        gw = f"{where}.gains"
-        gains = Gains(**{k: rd.number(gt, k, gw, default=st.gains.get(k, MISSING), **_gain_sign(k))
-                         for k in ("lambda1", "lambda2", "lambda3", "b", *_SHARED_GAINS)})
+        gains = Gains(**read_fields(rd, rd.table(tt, "gains", where, keys(Gains)), f"{where}.gains", Gains,
+                                    base=st.gains))
         it = rd.table(tt, "initial", where, _INITIAL, required=False)
         initial = _read_initial(rd, it, f"{where}.initial", m, st, infos, base_initial, st.initial)
         tg = rd.table(tt, "target", where, {"x_p", "y_p", "theta_lp", "theta_rp"})

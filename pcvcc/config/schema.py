@@ -55,14 +55,16 @@ class Gains:
     """Every gain of Eqs. 14-27 for one task, named as in the paper. The four with defaults are
     shared by all tasks (the config's [gains] table); the criterion's are per task."""
 
-    lambda1: float             # mount-point convergence gain (Eq. 14) [1/s]
-    lambda2: float             # wheel-mode convergence gain (Eq. 15) [1/s]
-    lambda3: float             # joint convergence gain (Eqs. 16, 17) [1/s]
-    b: float                   # wheel mode: b < 0 keeps the heading, b > 0 turns on the spot [-]
-    zeta: float = 1e5          # position-error feedback gain of the DNN (Eq. 27) [1/s]
-    sigma: float = 1000.0      # convergence coefficient of the auxiliary state s (Eq. 26) [1/s]
-    alpha: float = 10.0        # criterion weight (Eq. 21) [-]
-    rho: float = 8.0           # time shift of g(t) = exp(t - rho) (Eq. 14) [s]
+    lambda1: float = field(metadata=spec("1/s", "nonneg", "mount-point convergence gain (Eq. 14)"))
+    lambda2: float = field(metadata=spec("1/s", "nonneg", "wheel-mode convergence gain (Eq. 15)"))
+    lambda3: float = field(metadata=spec("1/s", "nonneg", "joint convergence gain (Eqs. 16, 17)"))
+    b: float = field(metadata=spec("-", "nonzero", "wheel mode: b < 0 keeps the heading, b > 0 turns on the spot"))
+    zeta: float = field(default=1e5, metadata=spec(
+        "1/s", "positive", "position-error feedback gain of the DNN (Eq. 27)"))
+    sigma: float = field(default=1000.0, metadata=spec(
+        "1/s", "positive", "convergence coefficient of the auxiliary state s (Eq. 26)"))
+    alpha: float = field(default=10.0, metadata=spec("-", "nonneg", "criterion weight (Eq. 21)"))
+    rho: float = field(default=8.0, metadata=spec("s", doc="time shift of g(t) = exp(t - rho) (Eq. 14)"))
 
 
 @dataclass(frozen=True)
