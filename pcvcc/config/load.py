@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader, keys, read_fields, shared
-from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, INTERPOLATIONS, MUJOCO, PATH_KINDS, PRECISIONS, SOLVERS, Arm,
+from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, MUJOCO, PATH_KINDS, PRECISIONS, SOLVERS, Arm,
                                  Campaign, Config, ControllerSettings, Dropout, Gains, Initial, Monitors, MujocoSpec,
                                  PathSpec, PlantSpec, Platform, Target, Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
@@ -37,12 +37,6 @@ _TOP_LEVEL = {"name", "platform", "arms", "bounds", "campaign", "codegen", "cont
 _PLANT_OWN = ("name", "description", "controller", "mujoco")
 _ARM = {"urdf", "frame", "frame_type", "base", "lock", "mount_rpy"}
 _INITIAL = {"theta_l", "theta_r", "hand_l", "hand_r", "seed_l", "seed_r", "mu", "x_sl", "y_sl"}
-_PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period", "scale", "interp", "l", "r", "file"}
-# the keys of each path kind besides kind and scale: a key of another kind is refused (the paper's
-# shapes share their parameters, as they always have)
-_SHAPE_KEYS = {"width", "height", "tilt_deg", "bulge", "yaw_deg", "period"}
-_PATH_KEYS = {"ok": _SHAPE_KEYS, "hexagon": _SHAPE_KEYS, "none": _SHAPE_KEYS, "waypoints": {"interp", "l", "r"},
-              "csv": {"file"}}
 _SIDES = (("left", "l"), ("right", "r"))
 
 
@@ -503,7 +497,7 @@ def _read_tasks(rd: FieldReader, st: _Structure, m: int, infos: dict[str, ArmInf
             rd.fail(where, "must be a table")
             continue
         rd.unknown(tt, where, {"description", "solver", "duration", "path", "gains", "target", "initial"})
-        path_spec = _read_path(rd, rd.table(tt, "path", where, _PATH), f"{where}.path")
+        path_spec = _read_path(rd, rd.table(tt, "path", where, keys(PathSpec)), f"{where}.path")
         gains = Gains(**read_fields(rd, rd.table(tt, "gains", where, keys(Gains)), f"{where}.gains", Gains,
                                     base=st.gains))
         it = rd.table(tt, "initial", where, _INITIAL, required=False)
@@ -525,15 +519,19 @@ def _read_tasks(rd: FieldReader, st: _Structure, m: int, infos: dict[str, ArmInf
 
 def _read_path(rd: FieldReader, pth: dict, pw: str) -> PathSpec:
     """A task's path table: the paper's shapes by their parameters, or the user's own from
-    waypoints or a recorded CSV file (_read_waypoints, _read_csv)."""
-    kind = rd.string(pth, "kind", pw, choices=PATH_KINDS)
-    if kind in _PATH_KEYS:
-        for key in sorted(set(pth) - _PATH_KEYS[kind] - {"kind", "scale"}):
-            rd.fail(f"{pw}.{key}", f"does not apply to a {kind!r} path (its keys: "
-                                   f"{', '.join(sorted(_PATH_KEYS[kind] | {'kind', 'scale'}))})")
+    waypoints or a recorded CSV file (_read_waypoints, _read_csv). A key applies to the path kinds
+    its metadata's `paths` names (kind and scale to all)."""
+    def one(key: str) -> Any:   # a field read apart, since whether it applies depends on the kind
+        return read_fields(rd, pth, pw, PathSpec, skip=keys(PathSpec, skip={key}))[key]
+
+    kind = one("kind")
+    if kind in PATH_KINDS:
+        own = {f.name for f in dataclasses.fields(PathSpec) if kind in f.metadata.get("paths", PATH_KINDS)}
+        for key in sorted(set(pth) - own):
+            rd.fail(f"{pw}.{key}", f"does not apply to a {kind!r} path (its keys: {', '.join(sorted(own))})")
     kw: dict[str, Any] = {}
     if kind == "waypoints":
-        kw["interp"] = rd.string(pth, "interp", pw, default=default_of(PathSpec, "interp"), choices=INTERPOLATIONS)
+        kw["interp"] = one("interp")
         for x in ("l", "r"):
             kw[x] = _read_waypoints(rd, pth, x, pw)
     elif kind == "csv":
@@ -541,15 +539,7 @@ def _read_path(rd: FieldReader, pth: dict, pw: str) -> PathSpec:
         kw["file"] = rd.string(pth, "file", pw)
         if kw["file"]:
             kw["l"], kw["r"] = _read_csv(rd, kw["file"], f"{pw}.file")
-    return PathSpec(
-        kind=kind,
-        width=rd.number(pth, "width", pw, default=default_of(PathSpec, "width"), positive=True),
-        height=rd.number(pth, "height", pw, default=default_of(PathSpec, "height"), positive=True),
-        tilt_deg=rd.number(pth, "tilt_deg", pw, default=default_of(PathSpec, "tilt_deg")),
-        bulge=rd.number(pth, "bulge", pw, default=default_of(PathSpec, "bulge"), nonneg=True),
-        yaw_deg=rd.number(pth, "yaw_deg", pw, default=default_of(PathSpec, "yaw_deg")),
-        period=rd.number(pth, "period", pw, default=default_of(PathSpec, "period"), nonneg=True),
-        scale=rd.number(pth, "scale", pw, default=default_of(PathSpec, "scale"), positive=True), **kw)
+    return PathSpec(kind=kind, **kw, **read_fields(rd, pth, pw, PathSpec, skip={"kind", "interp", "l", "r", "file"}))
 
 
 def _path_rows_problem(rows: list[tuple[float, ...]], name: str) -> str | None:

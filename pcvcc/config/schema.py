@@ -18,7 +18,7 @@ from pcvcc.model.urdf import Arm
 
 __all__ = ["Arm", "BASE_POSE_SOURCES", "CSV_COLUMNS", "Campaign", "Config", "ControllerSettings", "Dropout", "Gains",
            "IDEAL", "INTEGRATORS", "INTERPOLATIONS", "Initial", "KINEMATIC", "MUJOCO", "Monitors", "MujocoSpec",
-           "PATH_KINDS", "PLANT_KINDS", "PRECISIONS", "PathSpec", "PlantSpec", "Platform", "SOLVERS", "Target", "Task",
+           "PATH_KINDS", "PLANT_KINDS", "PRECISIONS", "PathSpec", "PlantSpec", "Platform", "SHAPES", "SOLVERS", "Target", "Task",
            "default_of", "spec"]
 
 SOLVERS = ("tracking", "adjust")      # Eq. 27 and Eq. 37
@@ -26,6 +26,7 @@ PATH_KINDS = ("ok", "hexagon", "none", "waypoints", "csv")
 # How a path of the user's own (waypoints, a recorded file) runs between its points: minimum-jerk
 # segments that rest at each waypoint, or a C2 cubic spline through them that does not stop.
 INTERPOLATIONS = ("min-jerk", "spline")
+SHAPES = ("ok", "hexagon", "none")   # the paper's shapes, which share their parameters (as they always have)
 CSV_COLUMNS = ("t", "l_x", "l_y", "l_z", "r_x", "r_y", "r_z")   # a recorded path's file
 # The C's floating-point type: "double" (host, Cortex-M7's fpv5-d16) or "float" (single-precision
 # FPUs such as the Cortex-M4F's fpv4-sp-d16). A float model is its own model ("<name>_f32").
@@ -94,18 +95,29 @@ class Target:
 class PathSpec:
     """The desired end-effector path of a task: its kind and its shape parameters [m]."""
 
-    kind: str
-    width: float = 0.3        # "OK": letter box across [m]
-    height: float = 0.2       # "OK": letter box up the board [m]
-    tilt_deg: float = 45.0    # "OK": board tilt from the horizontal [deg]
-    bulge: float = 0.025      # hexagon: how far the vertices stand out of the circle [-]
-    yaw_deg: float = 0.0      # hexagon: plane turned about the vertical; 0 faces forward [deg]
-    period: float = 0.0       # > 0: the path repeats with this period (soak runs) [s]
-    scale: float = 1.0        # each hand's path, as an offset from its start, times this [-]
-    interp: str = "min-jerk"  # waypoints and csv: INTERPOLATIONS (a csv path is always a spline)
-    l: tuple[tuple[float, ...], ...] = ()   # waypoints and csv: the left hand's rows (t [s], x, y, z [m]),
-    r: tuple[tuple[float, ...], ...] = ()   # offsets from its start in the world frame; the right hand's
-    file: str = ""            # csv: the recorded file as the config names it (its rows are l and r)
+    kind: str = field(metadata=spec(doc="PATH_KINDS", choices=PATH_KINDS))
+    width: float = field(default=0.3, metadata=spec("m", "positive", "\"OK\": letter box across", paths=SHAPES))
+    height: float = field(default=0.2, metadata=spec("m", "positive", "\"OK\": letter box up the board", paths=SHAPES))
+    tilt_deg: float = field(default=45.0, metadata=spec(
+        "deg", doc="\"OK\": board tilt from the horizontal", paths=SHAPES))
+    bulge: float = field(default=0.025, metadata=spec(
+        "-", "nonneg", "hexagon: how far the vertices stand out of the circle", paths=SHAPES))
+    yaw_deg: float = field(default=0.0, metadata=spec(
+        "deg", doc="hexagon: plane turned about the vertical; 0 faces forward", paths=SHAPES))
+    period: float = field(default=0.0, metadata=spec(
+        "s", "nonneg", "> 0: the path repeats with this period (soak runs)", paths=SHAPES))
+    scale: float = field(default=1.0, metadata=spec(
+        "-", "positive", "each hand's path, as an offset from its start, times this"))
+    interp: str = field(default="min-jerk", metadata=spec(
+        doc="waypoints and csv: how the path runs between its points (a csv path is always a spline)",
+        choices=INTERPOLATIONS, paths=("waypoints",)))
+    l: tuple[tuple[float, ...], ...] = field(default=(), metadata=spec(
+        "s, m", doc="waypoints and csv: the left hand's rows (t, x, y, z), offsets from its start in the world "
+                    "frame", paths=("waypoints",)))
+    r: tuple[tuple[float, ...], ...] = field(default=(), metadata=spec(
+        "s, m", doc="the right hand's", paths=("waypoints",)))
+    file: str = field(default="", metadata=spec(
+        doc="csv: the recorded file as the config names it (its rows are l and r)", paths=("csv",)))
 
 
 @dataclass(frozen=True)
