@@ -159,20 +159,21 @@ def shared(cls: type) -> set[str]:
 
 
 def keys(cls: type, skip: Iterable[str] = ()) -> set[str]:
-    """The config keys of dataclass `cls`: its fields (less `skip`, those the table's name or
-    another table gives)."""
-    return {f.name for f in dataclasses.fields(cls)} - set(skip)
+    """The config keys of dataclass `cls`: its fields' (less the fields `skip` names: those the
+    table's name or another table gives)."""
+    return {f.metadata.get("key", f.name) for f in dataclasses.fields(cls) if f.name not in set(skip)}
 
 
 def read_fields(rd: FieldReader, table: dict, where: str, cls: type, base: Any = None, skip: Iterable[str] = (),
                 special: dict[str, Special] | None = None) -> dict[str, Any]:
     """Every field of dataclass `cls` (less `skip`) read from `table` as its declaration says, in
     declaration order; a key not given takes `base`'s value when there is a base (an instance: a
-    plant's controller settings over [controller]; or a dict, which may lack a key: a task's gains
-    over [gains]), else the field's default (a field without one must be given). Returns the
-    values by field name.
+    plant's controller settings over [controller]; or a dict by field name: a task's gains over
+    [gains]), else the field's default (a field without one must be given). Returns the values by
+    field name.
 
     A field's metadata (schema.py's `spec`) says how it is read:
+        key: the field's key in the table, when it is not the field's name;
         check: "positive" or "nonneg" (a vector's every entry; an int's smallest value 1 or 0),
             "nonzero" (a number whose sign is used);
         below, at_least: (bound, why): the number must be < bound, or >= bound, for this reason;
@@ -185,18 +186,18 @@ def read_fields(rd: FieldReader, table: dict, where: str, cls: type, base: Any =
     for f in dataclasses.fields(cls):
         if f.name in skip:
             continue
-        meta, key = f.metadata, f.name
-        if isinstance(base, dict):
-            default = base.get(key, MISSING)
-        elif base is not None:
-            default = getattr(base, key)
+        meta, key = f.metadata, f.metadata.get("key", f.name)
+        if isinstance(base, dict) and f.name in base:
+            default = base[f.name]
+        elif base is not None and not isinstance(base, dict):
+            default = getattr(base, f.name)
         elif f.default is not dataclasses.MISSING:
             default = f.default
         else:
             default = MISSING
         check = meta.get("check")
         if "kind" in meta:
-            out[key] = (special or {})[meta["kind"]](rd, table, key, where, default)
+            out[f.name] = (special or {})[meta["kind"]](rd, table, key, where, default)
             continue
         reader = _BY_TYPE.get(f.type)
         if reader == "number":
@@ -221,6 +222,6 @@ def read_fields(rd: FieldReader, table: dict, where: str, cls: type, base: Any =
             if check in _SIGN and any(not (v > 0 if check == "positive" else v >= 0) for v in value):
                 rd.fail(f"{where}.{key}", f"must be {_SIGN[check]}, got {list(value)}")
         else:
-            raise TypeError(f"{cls.__name__}.{key}: no reader for type {f.type!r} (give its metadata a kind)")
-        out[key] = value
+            raise TypeError(f"{cls.__name__}.{f.name}: no reader for type {f.type!r} (give its metadata a kind)")
+        out[f.name] = value
     return out

@@ -17,12 +17,13 @@ import csv
 import dataclasses
 import math
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader, keys, read_fields, shared
-from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, MUJOCO, PATH_KINDS, PRECISIONS, SOLVERS, Arm,
+from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, MUJOCO, PATH_KINDS, SOLVERS, Arm,
                                  Campaign, Config, ControllerSettings, Dropout, Gains, Initial, Monitors, MujocoSpec,
                                  PathSpec, PlantSpec, Platform, Target, Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
@@ -77,8 +78,9 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     data, arm_dirs, origins = read_toml_with_origins(path)
     rd = FieldReader(text, path, origins)
     st = _read_structure(rd, data, arm_dirs, path.parent)
-    prerun = _read_prerun(rd, data)
-    prerun.update(_read_run(rd, data, prerun["prerun_max_err"]))
+    prerun, _ = _config_table(rd, data, "prerun")   # how `pcvcc run` checks a task's path before it starts
+    # the accuracy a run must follow its path to (default: the pre-run's), how much of its log is kept
+    prerun.update(_config_table(rd, data, "run", base={"run_max_err": prerun["prerun_max_err"]})[0])
     rd.finish()  # the structure must be sound before the arms are inspected
     infos = _inspect_arms(rd, st.arms)
     m = infos["left"].nq
@@ -86,7 +88,7 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     controller = _read_controller(rd, st.controller, "controller", 2 + 2 * m, st.max_delay_periods)
     plants = _read_plants(rd, st.plants, 2 + 2 * m, controller, st.max_delay_periods, 1.0 / st.rate_hz)
     tasks = _read_tasks(rd, st, m, infos)
-    precision = _read_codegen(rd, data)
+    precision = _config_table(rd, data, "codegen")[0]["precision"]   # the C's precision
     rd.finish()
     return Config(name=st.name, source=text, platform=st.platform, left=st.arms["left"], right=st.arms["right"],
                   m=m, omega_min=omega_min, omega_max=omega_max, rate_hz=st.rate_hz,
@@ -97,10 +99,13 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
                   **prerun)
 
 
-def _read_codegen(rd: FieldReader, data: dict) -> str:
-    """The [codegen] table: the C's precision ("double" or "float")."""
-    ct = rd.table(data, "codegen", "", {"precision"}, required=False)
-    return rd.string(ct, "precision", "codegen", default=default_of(Config, "precision"), choices=PRECISIONS)
+def _config_table(rd: FieldReader, data: dict, table: str, base: dict | None = None,
+                  also: Iterable[str] = ()) -> tuple[dict[str, Any], dict]:
+    """The fields of Config that a top-level [table] holds (their metadata's `table`), read, and
+    the table itself (whose keys may also be `also`)."""
+    skip = {f.name for f in dataclasses.fields(Config) if f.metadata.get("table") != table}
+    tbl = rd.table(data, table, "", keys(Config, skip=skip) | set(also), required=False)
+    return read_fields(rd, tbl, table, Config, base=base, skip=skip), tbl
 
 
 def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], config_dir: Path) -> _Structure:
@@ -115,16 +120,11 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
     arms = {side: _read_arm(rd, rd.table(arms_t, side, "arms", _ARM), f"arms.{side}", arm_dirs.get(side, config_dir))
             for side in ("left", "right")}
 
-    ct = rd.table(data, "controller", "", {"rate_hz", "max_delay_periods"} | keys(ControllerSettings), required=False)
-    ft = rd.table(data, "faults", "", {"kkt_floor", "stale_periods"}, required=False)
+    told, ct = _config_table(rd, data, "controller", also=keys(ControllerSettings))
+    faults, _ = _config_table(rd, data, "faults")
     gt = rd.table(data, "gains", "", shared(Gains), required=False)
     return _Structure(
-        name=name, platform=platform, arms=arms,
-        rate_hz=rd.number(ct, "rate_hz", "controller", default=default_of(Config, "rate_hz"), positive=True),
-        kkt_floor=rd.number(ft, "kkt_floor", "faults", default=default_of(Config, "kkt_floor"), positive=True),
-        stale_periods=rd.count(ft, "stale_periods", "faults", default=default_of(Config, "stale_periods")),
-        max_delay_periods=rd.count(ct, "max_delay_periods", "controller",
-                                   default=default_of(Config, "max_delay_periods"), minimum=0),
+        name=name, platform=platform, arms=arms, **told, **faults,
         monitors=Monitors(**read_fields(rd, rd.table(data, "monitors", "", keys(Monitors), required=False), "monitors",
                                         Monitors)),
         controller={k: v for k, v in ct.items() if k in keys(ControllerSettings)},
@@ -154,25 +154,6 @@ def _read_arm(rd: FieldReader, at: dict, where: str, folder: Path) -> Arm:
         rd.fail(f"{where}.mount_rpy", f"has {len(rpy)} entries, needs 3 (roll, pitch, yaw [rad])")
     return Arm(urdf=resolve_path(urdf, folder) if urdf else Path(), frame=frame, base=base, frame_type=frame_type,
                lock=tuple(sorted(lock)), mount_rpy=tuple(rpy) if len(rpy) == 3 else default_of(Arm, "mount_rpy"))
-
-
-def _read_prerun(rd: FieldReader, data: dict) -> dict[str, float]:
-    """The [prerun] table: how `pcvcc run` checks a task's path before it starts."""
-    pt = rd.table(data, "prerun", "", {"rate_hz", "max_err"}, required=False)
-    return dict(prerun_rate_hz=rd.number(pt, "rate_hz", "prerun", default=default_of(Config, "prerun_rate_hz"),
-                                         positive=True),
-                prerun_max_err=rd.number(pt, "max_err", "prerun", default=default_of(Config, "prerun_max_err"),
-                                         positive=True))
-
-
-def _read_run(rd: FieldReader, data: dict, prerun_max_err: float) -> dict[str, float]:
-    """The [run] table: the accuracy a run must follow its path to (default: the pre-run's) and
-    how much of a long run its log keeps."""
-    rt = rd.table(data, "run", "", {"max_err", "log_full_s", "log_rate_hz"}, required=False)
-    return dict(run_max_err=rd.number(rt, "max_err", "run", default=prerun_max_err, positive=True),
-                log_full_s=rd.number(rt, "log_full_s", "run", default=default_of(Config, "log_full_s"), positive=True),
-                log_rate_hz=rd.number(rt, "log_rate_hz", "run", default=default_of(Config, "log_rate_hz"),
-                                      positive=True))
 
 
 def _inspect_arms(rd: FieldReader, arms: dict[str, Arm]) -> dict[str, ArmInfo]:

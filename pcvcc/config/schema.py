@@ -313,7 +313,8 @@ IDEAL = "ideal"  # the plant every config has: today's exact kinematic plant
 
 @dataclass(frozen=True)
 class Config:
-    """The whole, resolved configuration of one robot."""
+    """The whole, resolved configuration of one robot. A field whose metadata names a `table` is
+    that table's key (metadata `key`, when it is not the field's name) in the config file."""
 
     name: str
     source: str
@@ -323,22 +324,33 @@ class Config:
     m: int
     omega_min: tuple[float, ...]
     omega_max: tuple[float, ...]
-    rate_hz: float = 1000.0
+    rate_hz: float = field(default=1000.0, metadata=spec("Hz", "positive", "the control rate", table="controller"))
     theta_min: tuple[float, ...] = ()   # joint position limits from the URDFs, left then right [rad]
     theta_max: tuple[float, ...] = ()
-    kkt_floor: float = 1e-3             # KK' eigenvalue below which K counts as near singular [m^2]
-    stale_periods: int = 10             # periods without a fresh measurement before the robot stops
-    max_delay_periods: int = 2          # the longest delay the generated step can be told [periods]
+    kkt_floor: float = field(default=1e-3, metadata=spec(
+        "m^2", "positive", "KK' eigenvalue below which K counts as near singular", table="faults"))
+    stale_periods: int = field(default=10, metadata=spec(
+        "periods", "positive", "periods without a fresh measurement before the robot stops", table="faults"))
+    max_delay_periods: int = field(default=2, metadata=spec(
+        "periods", "nonneg", "the longest delay the generated step can be told", table="controller"))
     controller: ControllerSettings = ControllerSettings()
     monitors: Monitors = Monitors()
-    prerun_rate_hz: float = 100.0       # rate of the kinematic pre-run that checks a path before a run [Hz]
-    prerun_max_err: float = 1e-3        # a path the pre-run follows worse than this is refused [m]
-    run_max_err: float = 1e-3           # a run whose max |r_p - r| exceeds this did not follow its path [m]
-    log_full_s: float = 60.0            # a run's log keeps every period for this long [s] ...
-    log_rate_hz: float = 10.0           # ... and this many rows a second after it (the metrics see every period)
+    prerun_rate_hz: float = field(default=100.0, metadata=spec(
+        "Hz", "positive", "rate of the kinematic pre-run that checks a path before a run", table="prerun",
+        key="rate_hz"))
+    prerun_max_err: float = field(default=1e-3, metadata=spec(
+        "m", "positive", "a path the pre-run follows worse than this is refused", table="prerun", key="max_err"))
+    run_max_err: float = field(default=1e-3, metadata=spec(
+        "m", "positive", "a run whose max |r_p - r| exceeds this did not follow its path (default: prerun.max_err)",
+        table="run", key="max_err"))
+    log_full_s: float = field(default=60.0, metadata=spec(
+        "s", "positive", "a run's log keeps every period for this long ...", table="run"))
+    log_rate_hz: float = field(default=10.0, metadata=spec(
+        "Hz", "positive", "... and this many rows a second after it (the metrics see every period)", table="run"))
     tasks: dict[str, Task] = field(default_factory=dict)
     plants: dict[str, PlantSpec] = field(default_factory=dict)
-    precision: str = "double"           # the generated C's real type: "double" or "float" (PRECISIONS)
+    precision: str = field(default="double", metadata=spec(
+        doc="the generated C's real type", choices=PRECISIONS, table="codegen"))
 
     @property
     def n_omega(self) -> int:
