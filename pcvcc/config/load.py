@@ -615,15 +615,6 @@ def _read_csv(rd: FieldReader, text: str, where: str) -> tuple[tuple[tuple[float
     return hands
 
 
-# the grid's axes: (whole numbers, smallest, largest (None: no limit), what the entries are)
-_ENCODER_BITS_MAX = 52   # a double's mantissa: 2 pi / 2^bits is no finer past it
-_CAMPAIGN_AXES = {"encoder_bits": (True, 0, _ENCODER_BITS_MAX, "encoder resolutions in bits (0 = exact)"),
-                  "pose_noise": (False, 0.0, None, "localiser noise levels [m and rad]"),
-                  "delay_periods": (True, 0, None, "delays [periods]"),
-                  "lag_s": (False, 0.0, None, "servo lags [s]")}
-_CAMPAIGN = set(_CAMPAIGN_AXES) | {"task", "seeds", "steps"}
-
-
 def load_campaign(config: Config, overrides: dict[str, Any] | None = None) -> Campaign:
     """The sensor campaign of `config`: its file's [campaign] table (through `extends`), each key
     of `overrides` (the command line's --KEY options, None for one not given) replacing the file's.
@@ -633,18 +624,20 @@ def load_campaign(config: Config, overrides: dict[str, Any] | None = None) -> Ca
     """
     data, _, origins = read_toml_with_origins(resolve_path(config.source, Path.cwd()))
     rd = FieldReader(config.source, resolve_path(config.source, Path.cwd()), origins)
-    table = rd.table(data, "campaign", "", _CAMPAIGN, required=False)
+    table = rd.table(data, "campaign", "", keys(Campaign), required=False)
     given = {k: v for k, v in (overrides or {}).items() if v is not None}
     values = {**table, **given}
-    where = {k: (f"--{k.replace('_', '-')}" if k in given else f"campaign.{k}") for k in _CAMPAIGN}
+    where = {k: (f"--{k.replace('_', '-')}" if k in given else f"campaign.{k}") for k in keys(Campaign)}
     task = values.get("task", default_of(Campaign, "task"))
     if not isinstance(task, str) or task not in config.tasks:
         rd.fail(where["task"], f"unknown task {task!r} (allowed: {', '.join(sorted(config.tasks))})")
     axes = {}
-    for key, (whole, lo, hi, what) in _CAMPAIGN_AXES.items():
-        if key == "delay_periods":   # what the law is told must fit the step's history
-            hi = config.max_delay_periods
-        axes[key] = _grid_axis(rd, values, key, where[key], whole, lo, hi, what)
+    for f in dataclasses.fields(Campaign):
+        if "axis" in f.metadata:
+            whole, lo, hi, what = f.metadata["axis"]
+            if f.name == "delay_periods":   # what the law is told must fit the step's history
+                hi = config.max_delay_periods
+            axes[f.name] = _grid_axis(rd, values, f.name, where[f.name], whole, lo, hi, what)
     if config.controller.base_pose == "odometry" and any(v > 0 for v in axes["pose_noise"] or ()):
         rd.fail(where["pose_noise"], "is a localiser's noise, but controller.base_pose = \"odometry\" reads the "
                                      "pose from the wheels")

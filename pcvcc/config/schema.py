@@ -422,17 +422,29 @@ class Config:
         return plain(asdict(self))
 
 
+ENCODER_BITS_MAX = 52   # a double's mantissa: 2 pi / 2^bits is no finer past it
+
+
 @dataclass(frozen=True)
 class Campaign:
     """A grid of sensor specifications x seeds (`pcvcc campaign`; the config's [campaign] table
     or the command line), each point one kinematic plant with those sensors whose law is told
     the same specs. An axis that is None is not varied: the ideal plant's truth and the config's
-    [controller] for what the law is told."""
+    [controller] for what the law is told. An axis's metadata `axis` is (whole numbers, smallest,
+    largest (None: no limit), what its entries are)."""
 
     task: str = "ok-straight"
-    encoder_bits: tuple[int, ...] | None = None      # wheel and joint encoders: 2 pi / 2^bits [rad] (0 = exact)
-    pose_noise: tuple[float, ...] | None = None      # the localiser's noise on x_sp, y_sp [m] and mu [rad], each
-    delay_periods: tuple[int, ...] | None = None     # a reading's age on arrival [periods]
-    lag_s: tuple[float, ...] | None = None           # every servo's first-order time constant [s]
+    encoder_bits: tuple[int, ...] | None = field(default=None, metadata=spec(
+        "bits", doc="wheel and joint encoders: 2 pi / 2^bits [rad] (0 = exact); at most a double's mantissa, past "
+                    "which 2 pi / 2^bits is no finer", axis=(True, 0, ENCODER_BITS_MAX,
+                                                            "encoder resolutions in bits (0 = exact)")))
+    pose_noise: tuple[float, ...] | None = field(default=None, metadata=spec(
+        "m, m, rad", doc="the localiser's noise on x_sp, y_sp and mu, each",
+        axis=(False, 0.0, None, "localiser noise levels [m and rad]")))
+    delay_periods: tuple[int, ...] | None = field(default=None, metadata=spec(
+        "periods", doc="a reading's age on arrival (at most controller.max_delay_periods: what the law is told must "
+                       "fit the step's history)", axis=(True, 0, None, "delays [periods]")))
+    lag_s: tuple[float, ...] | None = field(default=None, metadata=spec(
+        "s", doc="every servo's first-order time constant", axis=(False, 0.0, None, "servo lags [s]")))
     seeds: tuple[int, ...] = (1,)                    # of the noise generator (`seeds = N`: 1 .. N)
     steps: int | None = None                         # run only the first N periods (None: the whole task)
