@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader, keys, read_fields, shared
-from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, MUJOCO, PATH_KINDS, SOLVERS, Arm,
+from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, MUJOCO, PATH_KINDS, Arm,
                                  Campaign, Config, ControllerSettings, Dropout, Gains, Initial, Monitors, MujocoSpec,
                                  PathSpec, PlantSpec, Platform, Target, Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
@@ -36,8 +36,8 @@ _TOP_LEVEL = {"name", "platform", "arms", "bounds", "campaign", "codegen", "cont
 # a plant's fields read apart: its name is its table's, its description defaults to that name,
 # what the law is told lies over [controller], its physics are read for a MuJoCo plant only
 _PLANT_OWN = ("name", "description", "controller", "mujoco")
-_ARM = {"urdf", "frame", "frame_type", "base", "lock", "mount_rpy"}
-_INITIAL = {"theta_l", "theta_r", "hand_l", "hand_r", "seed_l", "seed_r", "mu", "x_sl", "y_sl"}
+# a start's keys: Initial's fields and the postures the hand targets' solutions prefer
+_INITIAL = keys(Initial) | {"seed_l", "seed_r"}
 _SIDES = (("left", "l"), ("right", "r"))
 
 
@@ -117,7 +117,7 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
     platform = Platform(**read_fields(rd, rd.table(data, "platform", "", keys(Platform)), "platform", Platform))
 
     arms_t = rd.table(data, "arms", "", {"left", "right"})
-    arms = {side: _read_arm(rd, rd.table(arms_t, side, "arms", _ARM), f"arms.{side}", arm_dirs.get(side, config_dir))
+    arms = {side: _read_arm(rd, rd.table(arms_t, side, "arms", keys(Arm)), f"arms.{side}", arm_dirs.get(side, config_dir))
             for side in ("left", "right")}
 
     told, ct = _config_table(rd, data, "controller", also=keys(ControllerSettings))
@@ -339,9 +339,9 @@ def _read_dropout(rd: FieldReader, pt: dict, key: str, where: str, default: Any)
     """A plant's `dropout = { every = N, periods = [a, b] }`: 1 <= a <= b, N >= b + 1."""
     if key not in pt:
         return None
-    dt = rd.table(pt, "dropout", where, {"every", "periods"})
+    dt = rd.table(pt, "dropout", where, keys(Dropout))
     dw = f"{where}.dropout"
-    every = rd.count(dt, "every", dw)
+    every = read_fields(rd, dt, dw, Dropout, skip={"periods"})["every"]
     vec = rd.vector(dt, "periods", dw)
     if vec and (len(vec) != 2 or not all(v.is_integer() and v >= 1 for v in vec) or vec[0] > vec[1]):
         rd.fail(f"{dw}.periods", f"needs [a, b], whole numbers of periods 1 <= a <= b, got {list(vec)}")
@@ -398,7 +398,7 @@ def _read_initial(rd: FieldReader, table: dict, where: str, m: int, st: _Structu
             poses[theta_key] = ()
         else:
             poses[theta_key], poses[hand_key] = dflt(theta_key), dflt(hand_key)
-    return Initial(**poses, **{k: rd.number(table, k, where, default=dflt(k)) for k in ("mu", "x_sl", "y_sl")})
+    return Initial(**poses, **read_fields(rd, table, where, Initial, base=base, skip=poses))   # mu, x_sl, y_sl
 
 
 def _point(rd: FieldReader, table: dict, key: str, where: str) -> tuple[float, ...]:
@@ -477,22 +477,21 @@ def _read_tasks(rd: FieldReader, st: _Structure, m: int, infos: dict[str, ArmInf
         if not isinstance(tt, dict):
             rd.fail(where, "must be a table")
             continue
-        rd.unknown(tt, where, {"description", "solver", "duration", "path", "gains", "target", "initial"})
+        rd.unknown(tt, where, keys(Task, skip={"name"}))
         path_spec = _read_path(rd, rd.table(tt, "path", where, keys(PathSpec)), f"{where}.path")
         gains = Gains(**read_fields(rd, rd.table(tt, "gains", where, keys(Gains)), f"{where}.gains", Gains,
                                     base=st.gains))
         it = rd.table(tt, "initial", where, _INITIAL, required=False)
         initial = _read_initial(rd, it, f"{where}.initial", m, st, infos, base_initial, st.initial)
-        tg = rd.table(tt, "target", where, {"x_p", "y_p", "theta_lp", "theta_rp"})
+        tg = rd.table(tt, "target", where, keys(Target))
         tw = f"{where}.target"
-        target = Target(x_p=rd.number(tg, "x_p", tw), y_p=rd.number(tg, "y_p", tw),
+        target = Target(**read_fields(rd, tg, tw, Target, skip={"theta_lp", "theta_rp"}),
                         theta_lp=_target_joints(rd, tg, "theta_lp", tw, m, initial.theta_l),
                         theta_rp=_target_joints(rd, tg, "theta_rp", tw, m, initial.theta_r))
+        description = rd.string(tt, "description", where, default=tname)
         tasks[tname] = Task(
-            name=tname, description=rd.string(tt, "description", where, default=tname),
-            solver=rd.string(tt, "solver", where, choices=SOLVERS),
-            duration=rd.number(tt, "duration", where, positive=True),
-            path=path_spec, gains=gains, target=target, initial=initial)
+            name=tname, description=description, path=path_spec, gains=gains, target=target, initial=initial,
+            **read_fields(rd, tt, where, Task, skip={"name", "description", "path", "gains", "target", "initial"}))
         if path_spec.kind == "none" and tasks[tname].solver == "tracking":
             rd.fail(where, "solver 'tracking' needs a path (path.kind 'ok', 'hexagon', 'waypoints' or 'csv')")
     return tasks

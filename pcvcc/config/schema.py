@@ -74,9 +74,9 @@ class Initial:
 
     theta_l: tuple[float, ...]   # [rad]
     theta_r: tuple[float, ...]   # [rad]
-    mu: float                    # heading [rad]
-    x_sl: float                  # left mount point in the world [m]
-    y_sl: float
+    mu: float = field(metadata=spec("rad", doc="heading"))
+    x_sl: float = field(metadata=spec("m", doc="left mount point in the world"))
+    y_sl: float = field(metadata=spec("m", doc="see x_sl"))
     hand_l: tuple[float, ...] = ()   # the hand target theta_l was solved for, in the arm's base frame [m]; () if given
     hand_r: tuple[float, ...] = ()
 
@@ -85,8 +85,8 @@ class Initial:
 class Target:
     """The criterion's targets: s_l's plane position and the joint angles (Eqs. 13, 16, 17)."""
 
-    x_p: float
-    y_p: float
+    x_p: float = field(metadata=spec("m", doc="s_l's target in the plane (Eq. 13)"))
+    y_p: float = field(metadata=spec("m", doc="see x_p"))
     theta_lp: tuple[float, ...]
     theta_rp: tuple[float, ...]
 
@@ -126,8 +126,8 @@ class Task:
 
     name: str
     description: str
-    solver: str
-    duration: float           # [s]
+    solver: str = field(metadata=spec(doc="Eq. 27 or Eq. 37", choices=SOLVERS))
+    duration: float = field(metadata=spec("s", "positive", "how long the task runs"))
     path: PathSpec
     gains: Gains
     target: Target
@@ -250,7 +250,7 @@ class Dropout:
     periods) and lasts a..b periods, during which the old reading is delivered again, its seq
     unchanged (pcvcc.tasks.world.Sensors)."""
 
-    every: int                             # mean periods from the start of one dropout to the next [periods]
+    every: int = field(metadata=spec("periods", "positive", "mean periods from the start of one dropout to the next"))
     periods: tuple[int, int]               # each lasts from a to b periods [periods]
 
 
