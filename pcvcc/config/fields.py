@@ -1,5 +1,7 @@
 """Reading a config's fields: every problem of a file is collected in one pass, then reported
-together, each naming the field, its value and what is allowed."""
+together, each naming the field, its value and what is allowed. A table whose dataclass declares
+its fields (schema.py: each one's unit, check and default beside it) is read by `read_fields`,
+its allowed keys being that dataclass's fields (`keys`)."""
 
 from __future__ import annotations
 
@@ -152,7 +154,7 @@ _SIGN = {"positive": "> 0", "nonneg": ">= 0"}
 Special = Callable[[FieldReader, dict, str, str, Any], Any]
 
 
-def shared(cls: type) -> set[str]:
+def defaulted(cls: type) -> set[str]:
     """The fields of dataclass `cls` that have a default."""
     return {f.name for f in dataclasses.fields(cls)
             if f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING}
@@ -174,8 +176,8 @@ def read_fields(rd: FieldReader, table: dict, where: str, cls: type, base: Any =
 
     A field's metadata (schema.py's `spec`) says how it is read:
         key: the field's key in the table, when it is not the field's name;
-        check: "positive" or "nonneg" (a vector's every entry; an int's smallest value 1 or 0),
-            "nonzero" (a number whose sign is used);
+        check: "positive" or "nonneg" (a vector's every entry; an int's smallest value is 1 or
+            else 0), "nonzero" (a number whose sign is used);
         below, at_least: (bound, why): the number must be < bound, or >= bound, for this reason;
         choices: the strings allowed; size: a vector's length;
         kind: a reader of `special`, called (rd, table, key, where, default), for a value no

@@ -22,15 +22,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pcvcc.config.fields import MISSING, FieldReader, keys, read_fields, shared
-from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, MUJOCO, PATH_KINDS, Arm,
-                                 Campaign, Config, ControllerSettings, Dropout, Gains, Initial, Monitors, MujocoSpec,
-                                 PathSpec, PlantSpec, Platform, Target, Task, default_of)
+from pcvcc.config.fields import MISSING, FieldReader, defaulted, keys, read_fields
+from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, MUJOCO, PATH_KINDS, Arm, Campaign, Config, ControllerSettings,
+                                 Dropout, Gains, Initial, Monitors, MujocoSpec, PathSpec, PlantSpec, Platform, Target,
+                                 Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
 from pcvcc.errors import ConfigError, ModelError, point_text, reported_as
 from pcvcc.model.ik import REACH_TOL, solve_hand
 from pcvcc.model.urdf import FRAME_TYPES, ArmInfo, inspect_arm
 
+# the file's own layout: its top-level tables are not one dataclass's fields ([arms] holds Config's
+# left and right, [bounds] its omega_min and omega_max, [gains] and [initial] the tasks' defaults,
+# [campaign] another command's)
 _TOP_LEVEL = {"name", "platform", "arms", "bounds", "campaign", "codegen", "controller", "faults", "gains", "initial",
               "monitors", "plants", "prerun", "run", "tasks"}
 # a plant's fields read apart: its name is its table's, its description defaults to that name,
@@ -117,19 +120,19 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
     platform = Platform(**read_fields(rd, rd.table(data, "platform", "", keys(Platform)), "platform", Platform))
 
     arms_t = rd.table(data, "arms", "", {"left", "right"})
-    arms = {side: _read_arm(rd, rd.table(arms_t, side, "arms", keys(Arm)), f"arms.{side}", arm_dirs.get(side, config_dir))
-            for side in ("left", "right")}
+    arms = {side: _read_arm(rd, rd.table(arms_t, side, "arms", keys(Arm)), f"arms.{side}",
+                            arm_dirs.get(side, config_dir)) for side in ("left", "right")}
 
     told, ct = _config_table(rd, data, "controller", also=keys(ControllerSettings))
     faults, _ = _config_table(rd, data, "faults")
-    gt = rd.table(data, "gains", "", shared(Gains), required=False)
+    gt = rd.table(data, "gains", "", defaulted(Gains), required=False)
     return _Structure(
         name=name, platform=platform, arms=arms, **told, **faults,
         monitors=Monitors(**read_fields(rd, rd.table(data, "monitors", "", keys(Monitors), required=False), "monitors",
                                         Monitors)),
         controller={k: v for k, v in ct.items() if k in keys(ControllerSettings)},
         plants=data.get("plants", {}),
-        gains=read_fields(rd, gt, "gains", Gains, skip=keys(Gains) - shared(Gains)),
+        gains=read_fields(rd, gt, "gains", Gains, skip=keys(Gains) - defaulted(Gains)),
         initial=rd.table(data, "initial", "", _INITIAL),
         bounds=rd.table(data, "bounds", "", {"omega_max", "omega_min"}),
         tasks=data.get("tasks", {}))

@@ -1,7 +1,9 @@
 """The one typed configuration: what a config file says, every default resolved.
 
-Each default is written once, as the field's default here; the loader (pcvcc.config.load) reads
-them from these classes. Platform and Arm are the model layer's own types (pcvcc.model).
+Each field is declared once, here: its default, and in its metadata (`spec`) its unit, its check
+and what it is; the loader (pcvcc.config.load) reads a table's keys, defaults and checks from
+these classes (pcvcc.config.fields.read_fields). Platform and Arm are the model layer's own types
+(pcvcc.model); Platform's metadata is written as plain dicts, since that layer knows no config.
 """
 
 from __future__ import annotations
@@ -16,10 +18,10 @@ from pcvcc.errors import ConfigError
 from pcvcc.model.platform import Platform
 from pcvcc.model.urdf import Arm
 
-__all__ = ["Arm", "BASE_POSE_SOURCES", "CSV_COLUMNS", "Campaign", "Config", "ControllerSettings", "Dropout", "Gains",
-           "IDEAL", "INTEGRATORS", "INTERPOLATIONS", "Initial", "KINEMATIC", "MUJOCO", "Monitors", "MujocoSpec",
-           "PATH_KINDS", "PLANT_KINDS", "PRECISIONS", "PathSpec", "PlantSpec", "Platform", "SHAPES", "SOLVERS", "Target", "Task",
-           "default_of", "spec"]
+__all__ = ["Arm", "BASE_POSE_SOURCES", "CSV_COLUMNS", "Campaign", "Config", "ControllerSettings", "Dropout",
+           "ENCODER_BITS_MAX", "Gains", "IDEAL", "INTEGRATORS", "INTERPOLATIONS", "Initial", "KINEMATIC", "MUJOCO",
+           "Monitors", "MujocoSpec", "PATH_KINDS", "PLANT_KINDS", "PRECISIONS", "PathSpec", "PlantSpec", "Platform",
+           "SHAPES", "SOLVERS", "Target", "Task", "default_of", "spec"]
 
 SOLVERS = ("tracking", "adjust")      # Eq. 27 and Eq. 37
 PATH_KINDS = ("ok", "hexagon", "none", "waypoints", "csv")
@@ -219,7 +221,8 @@ class MujocoSpec:
         "m", "positive", "its box, full lengths along X, Y, Z", size=3))
     chassis_center: tuple[float, ...] = field(default=(0.0, 0.0, 0.25), metadata=spec(
         "m", doc="the box's centre = centre of mass", size=3))
-    wheel_mass: float = field(default=5.0, metadata=spec("kg", "positive", "each drive wheel (a solid disc of radius r_w)"))
+    wheel_mass: float = field(default=5.0, metadata=spec(
+        "kg", "positive", "each drive wheel (a solid disc of radius r_w)"))
     wheel_width: float = field(default=0.08, metadata=spec("m", "positive"))
     caster_radius: float = field(default=0.05, metadata=spec("m", "positive", "ball casters on the centre line"))
     caster_x: tuple[float, ...] = field(default=(0.6, -0.6), metadata=spec("m", doc="their positions along X"))
@@ -232,7 +235,8 @@ class MujocoSpec:
         "kg m^2", "nonneg", "the motor's reflected rotor inertia"))
     joint_kv_per_effort: float = field(default=20.0, metadata=spec(
         "s/rad", "positive", "joint servo gain kv = this x the URDF effort limit"))
-    joint_armature: float = field(default=0.1, metadata=spec("kg m^2", "nonneg", "each joint's reflected rotor inertia"))
+    joint_armature: float = field(default=0.1, metadata=spec(
+        "kg m^2", "nonneg", "each joint's reflected rotor inertia"))
     contact_timeconst: float = field(default=0.002, metadata=spec(
         "s", "positive", "contact stiffness as MuJoCo's solref time constant"))
 
@@ -269,7 +273,8 @@ class PlantSpec:
 
     name: str
     description: str = field(default="", metadata=spec(doc="what the plant stands for (default: its name)"))
-    delay_periods: int = field(default=0, metadata=spec("periods", "nonneg", "the measurement is this many periods old"))
+    delay_periods: int = field(default=0, metadata=spec(
+        "periods", "nonneg", "the measurement is this many periods old"))
     lag_s: tuple[float, ...] = field(default=(), metadata=spec(
         "s", doc="first-order servo lag per channel, v' = (u - v)/tau (() = none)", kind="per_channel",
         kinematic="a MuJoCo plant's servos and wheels are its physics"))
