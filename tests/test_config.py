@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
+import re
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
@@ -9,6 +12,9 @@ import pytest
 import numpy as np
 
 from pcvcc.config import load_config
+from pcvcc.config.fields import FieldReader, keys, read_fields
+from pcvcc.config.schema import (Campaign, Config, ControllerSettings, Dropout, Gains, Initial, Monitors, MujocoSpec,
+                                 PathSpec, PlantSpec, Platform, Target, Task, spec)
 from pcvcc.errors import ConfigError, ModelError
 
 
@@ -378,3 +384,40 @@ def test_a_missing_extends_file_is_named_as_the_extends_of_its_config(tmp_path):
         load_config(child)
     message = str(info.value)
     assert "\n" not in message and str(tmp_path / "nowhere.toml") in message and f"the extends of {child}" in message
+
+
+@dataclass(frozen=True)
+class _Declared:
+    n: int = field(default=2, metadata=spec("periods", "positive", "a count"))
+    x: float = field(default=0.5, metadata=spec("-", "nonneg", "a share", below=(1, "a share of something")))
+    v: tuple[float, ...] = field(default=(1.0, 2.0), metadata=spec("m", "positive", "a pair", size=2))
+    s: str = field(default="a", metadata=spec(doc="a choice", choices=("a", "b")))
+    t: float = field(default=1.0, metadata=spec("s", doc="a time", key="time"))
+
+
+def test_a_declared_field_is_read_with_its_check_its_default_or_the_bases_value():
+    rd = FieldReader("t.toml")
+    assert read_fields(rd, {}, "tbl", _Declared) == dict(n=2, x=0.5, v=(1.0, 2.0), s="a", t=1.0)
+    base = _Declared(n=5, x=0.25, v=(3.0, 4.0), s="b", t=2.0)
+    assert read_fields(rd, {"n": 7, "time": 3}, "tbl", _Declared, base=base) == dict(n=7, x=0.25, v=(3.0, 4.0), s="b",
+                                                                                    t=3.0)
+    assert keys(_Declared) == {"n", "x", "v", "s", "time"} and not rd.problems
+    read_fields(rd, {"n": 0, "x": 1.5, "v": [1, -1, 2], "s": "c", "time": "x"}, "tbl", _Declared)
+    assert rd.problems == ["tbl.n: must be >= 1, got 0", "tbl.x: must be < 1 (a share of something), got 1.5",
+                           "tbl.v: has 3 entries, needs 2", "tbl.v: must be > 0, got [1.0, -1.0, 2.0]",
+                           "tbl.s: got 'c' (allowed: a, b)", "tbl.time: must be a finite number, got 'x'"]
+
+
+# every dataclass whose fields are a config table's keys
+_DECLARED = (Platform, Monitors, MujocoSpec, ControllerSettings, PlantSpec, Gains, PathSpec, Campaign, Config, Task,
+             Target, Initial, Dropout)
+
+
+def test_every_declared_key_says_what_it_is_and_the_user_docs_name_it():
+    root = Path(__file__).resolve().parent.parent
+    docs = (root / "README.md").read_text() + (root / "pcvcc/configs/sim.toml").read_text()
+    declared = [(cls.__name__, f.metadata.get("key", f.name), f.metadata) for cls in _DECLARED
+                for f in dataclasses.fields(cls) if f.metadata]
+    assert len(declared) > 100
+    assert [(c, k) for c, k, meta in declared if not meta.get("doc")] == []
+    assert [(c, k) for c, k, _ in declared if not re.search(rf"\b{re.escape(k)}\b", docs)] == []

@@ -223,7 +223,7 @@ class MujocoSpec:
         "m", doc="the box's centre = centre of mass", size=3))
     wheel_mass: float = field(default=5.0, metadata=spec(
         "kg", "positive", "each drive wheel (a solid disc of radius r_w)"))
-    wheel_width: float = field(default=0.08, metadata=spec("m", "positive"))
+    wheel_width: float = field(default=0.08, metadata=spec("m", "positive", "each drive wheel's width"))
     caster_radius: float = field(default=0.05, metadata=spec("m", "positive", "ball casters on the centre line"))
     caster_x: tuple[float, ...] = field(default=(0.6, -0.6), metadata=spec("m", doc="their positions along X"))
     floor_friction: float = field(default=1.0, metadata=spec(
