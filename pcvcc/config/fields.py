@@ -163,7 +163,8 @@ def defaulted(cls: type) -> set[str]:
 def keys(cls: type, skip: Iterable[str] = ()) -> set[str]:
     """The config keys of dataclass `cls`: its fields' (less the fields `skip` names: those the
     table's name or another table gives)."""
-    return {f.metadata.get("key", f.name) for f in dataclasses.fields(cls) if f.name not in set(skip)}
+    skip = set(skip)
+    return {f.metadata.get("key", f.name) for f in dataclasses.fields(cls) if f.name not in skip}
 
 
 def read_fields(rd: FieldReader, table: dict, where: str, cls: type, base: Any = None, skip: Iterable[str] = (),
@@ -185,6 +186,7 @@ def read_fields(rd: FieldReader, table: dict, where: str, cls: type, base: Any =
     The type picks the reader otherwise: float, int, str, bool, tuple[float, ...].
     """
     out: dict[str, Any] = {}
+    skip = set(skip)
     for f in dataclasses.fields(cls):
         if f.name in skip:
             continue
