@@ -1,7 +1,7 @@
 """load_config: a TOML file (and its `extends` chain) to one resolved, checked Config.
 
 Three jobs, in order, each collecting every problem it finds before anything runs:
-1. structure: the tables and scalar fields (`_read_structure`, `_read_monitors`);
+1. structure: the tables and scalar fields (`_read_structure`; a flat table's fields by `read_fields`);
 2. the arms: each URDF inspected for its chain's joints and limits, which fixes m
    (`_inspect_arms`); arms of different m stop here, since every later size would be wrong too;
 3. what depends on m: the velocity bounds, capped by the URDFs' (`_read_bounds`), what the law is
@@ -14,44 +14,33 @@ A problem with a value inherited through `extends` names the file it came from.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pcvcc.config.fields import MISSING, FieldReader
-from pcvcc.config.schema import (BASE_POSE_SOURCES, CSV_COLUMNS, IDEAL, INTEGRATORS, INTERPOLATIONS, KINEMATIC,
-                                 MUJOCO, PATH_KINDS, PLANT_KINDS, PRECISIONS, SOLVERS, Arm, Campaign, Config,
-                                 ControllerSettings, Dropout, Gains, Initial, Monitors, MujocoSpec, PathSpec, PlantSpec,
-                                 Platform, Target, Task, default_of)
+from pcvcc.config.fields import MISSING, FieldReader, defaulted, keys, read_fields
+from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, MUJOCO, PATH_KINDS, Arm, Campaign, Config, ControllerSettings,
+                                 Dropout, Gains, Initial, Monitors, MujocoSpec, PathSpec, PlantSpec, Platform, Target,
+                                 Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
 from pcvcc.errors import ConfigError, ModelError, point_text, reported_as
 from pcvcc.model.ik import REACH_TOL, solve_hand
 from pcvcc.model.urdf import FRAME_TYPES, ArmInfo, inspect_arm
 
+# the file's own layout: its top-level tables are not one dataclass's fields ([arms] holds Config's
+# left and right, [bounds] its omega_min and omega_max, [gains] and [initial] the tasks' defaults,
+# [campaign] another command's)
 _TOP_LEVEL = {"name", "platform", "arms", "bounds", "campaign", "codegen", "controller", "faults", "gains", "initial",
               "monitors", "plants", "prerun", "run", "tasks"}
-_CONTROLLER_SETTINGS = {"delay_periods", "lag_s", "encoder_rad", "joint_noise_rad", "pose_noise", "base_pose", "slip",
-                        "servo_droop", "speed_accuracy", "latency_margin_periods", "lag_margin", "gain_pose",
-                        "gain_wheels", "gain_joints"}
-_PLANT = {"description", "delay_periods", "lag_s", "velocity_limit", "encoder_rad", "joint_noise_rad", "pose_noise",
-          "slip", "base_pose", "seed", "controller", "kind", "mujoco", "age_periods", "age_known", "dropout",
-          "period_jitter", "accel_limit"}
-# a MuJoCo plant's physics, and the length of each of its vectors
-_MUJOCO_VECTORS = {"chassis_size": 3, "chassis_center": 3, "caster_x": None}
-# what a MuJoCo plant takes from its physics rather than from the world's formula
-_KINEMATIC_ONLY = ("lag_s", "slip", "period_jitter", "accel_limit")
-_PLATFORM = {"a", "r_w", "x_l", "y_l", "x_r", "y_r", "z_m"}
-_ARM = {"urdf", "frame", "frame_type", "base", "lock", "mount_rpy"}
-_INITIAL = {"theta_l", "theta_r", "hand_l", "hand_r", "seed_l", "seed_r", "mu", "x_sl", "y_sl"}
-_PATH = {"kind", "width", "height", "tilt_deg", "bulge", "yaw_deg", "period", "scale", "interp", "l", "r", "file"}
-# the keys of each path kind besides kind and scale: a key of another kind is refused (the paper's
-# shapes share their parameters, as they always have)
-_SHAPE_KEYS = {"width", "height", "tilt_deg", "bulge", "yaw_deg", "period"}
-_PATH_KEYS = {"ok": _SHAPE_KEYS, "hexagon": _SHAPE_KEYS, "none": _SHAPE_KEYS, "waypoints": {"interp", "l", "r"},
-              "csv": {"file"}}
-_SHARED_GAINS = ("zeta", "sigma", "alpha", "rho")
+# a plant's fields read apart: its name is its table's, its description defaults to that name,
+# what the law is told lies over [controller], its physics are read for a MuJoCo plant only
+_PLANT_OWN = ("name", "description", "controller", "mujoco")
+# a start's keys: Initial's fields and the postures the hand targets' solutions prefer
+_INITIAL = keys(Initial) | {"seed_l", "seed_r"}
 _SIDES = (("left", "l"), ("right", "r"))
 
 
@@ -92,8 +81,9 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     data, arm_dirs, origins = read_toml_with_origins(path)
     rd = FieldReader(text, path, origins)
     st = _read_structure(rd, data, arm_dirs, path.parent)
-    prerun = _read_prerun(rd, data)
-    prerun.update(_read_run(rd, data, prerun["prerun_max_err"]))
+    prerun, _ = _config_table(rd, data, "prerun")   # how `pcvcc run` checks a task's path before it starts
+    # the accuracy a run must follow its path to (default: the pre-run's), how much of its log is kept
+    prerun.update(_config_table(rd, data, "run", base={"run_max_err": prerun["prerun_max_err"]})[0])
     rd.finish()  # the structure must be sound before the arms are inspected
     infos = _inspect_arms(rd, st.arms)
     m = infos["left"].nq
@@ -101,7 +91,7 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
     controller = _read_controller(rd, st.controller, "controller", 2 + 2 * m, st.max_delay_periods)
     plants = _read_plants(rd, st.plants, 2 + 2 * m, controller, st.max_delay_periods, 1.0 / st.rate_hz)
     tasks = _read_tasks(rd, st, m, infos)
-    precision = _read_codegen(rd, data)
+    precision = _config_table(rd, data, "codegen")[0]["precision"]   # the C's precision
     rd.finish()
     return Config(name=st.name, source=text, platform=st.platform, left=st.arms["left"], right=st.arms["right"],
                   m=m, omega_min=omega_min, omega_max=omega_max, rate_hz=st.rate_hz,
@@ -112,10 +102,13 @@ def load_config(source: str | Path = DEFAULT_CONFIG) -> Config:
                   **prerun)
 
 
-def _read_codegen(rd: FieldReader, data: dict) -> str:
-    """The [codegen] table: the C's precision ("double" or "float")."""
-    ct = rd.table(data, "codegen", "", {"precision"}, required=False)
-    return rd.string(ct, "precision", "codegen", default=default_of(Config, "precision"), choices=PRECISIONS)
+def _config_table(rd: FieldReader, data: dict, table: str, base: dict | None = None,
+                  also: Iterable[str] = ()) -> tuple[dict[str, Any], dict]:
+    """The fields of Config that a top-level [table] holds (their metadata's `table`), read, and
+    the table itself (whose keys may also be `also`)."""
+    skip = {f.name for f in dataclasses.fields(Config) if f.metadata.get("table") != table}
+    tbl = rd.table(data, table, "", keys(Config, skip=skip) | set(also), required=False)
+    return read_fields(rd, tbl, table, Config, base=base, skip=skip), tbl
 
 
 def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], config_dir: Path) -> _Structure:
@@ -124,30 +117,22 @@ def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], conf
     if name and not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name):
         rd.fail("name", f"must be a C identifier fragment (letters, digits, _), got {name!r}")
 
-    pt = rd.table(data, "platform", "", _PLATFORM)
-    platform = Platform(
-        a=rd.number(pt, "a", "platform", positive=True),
-        r_w=rd.number(pt, "r_w", "platform", positive=True),
-        **{k: rd.number(pt, k, "platform") for k in ("x_l", "y_l", "x_r", "y_r", "z_m")})
+    platform = Platform(**read_fields(rd, rd.table(data, "platform", "", keys(Platform)), "platform", Platform))
 
     arms_t = rd.table(data, "arms", "", {"left", "right"})
-    arms = {side: _read_arm(rd, rd.table(arms_t, side, "arms", _ARM), f"arms.{side}", arm_dirs.get(side, config_dir))
-            for side in ("left", "right")}
+    arms = {side: _read_arm(rd, rd.table(arms_t, side, "arms", keys(Arm)), f"arms.{side}",
+                            arm_dirs.get(side, config_dir)) for side in ("left", "right")}
 
-    ct = rd.table(data, "controller", "", {"rate_hz", "max_delay_periods"} | _CONTROLLER_SETTINGS, required=False)
-    ft = rd.table(data, "faults", "", {"kkt_floor", "stale_periods"}, required=False)
-    gt = rd.table(data, "gains", "", set(_SHARED_GAINS), required=False)
+    told, ct = _config_table(rd, data, "controller", also=keys(ControllerSettings))
+    faults, _ = _config_table(rd, data, "faults")
+    gt = rd.table(data, "gains", "", defaulted(Gains), required=False)
     return _Structure(
-        name=name, platform=platform, arms=arms,
-        rate_hz=rd.number(ct, "rate_hz", "controller", default=default_of(Config, "rate_hz"), positive=True),
-        kkt_floor=rd.number(ft, "kkt_floor", "faults", default=default_of(Config, "kkt_floor"), positive=True),
-        stale_periods=rd.count(ft, "stale_periods", "faults", default=default_of(Config, "stale_periods")),
-        max_delay_periods=rd.count(ct, "max_delay_periods", "controller",
-                                   default=default_of(Config, "max_delay_periods"), minimum=0),
-        monitors=_read_monitors(rd, rd.table(data, "monitors", "", set(Monitors.__dataclass_fields__), required=False)),
-        controller={k: v for k, v in ct.items() if k in _CONTROLLER_SETTINGS},
+        name=name, platform=platform, arms=arms, **told, **faults,
+        monitors=Monitors(**read_fields(rd, rd.table(data, "monitors", "", keys(Monitors), required=False), "monitors",
+                                        Monitors)),
+        controller={k: v for k, v in ct.items() if k in keys(ControllerSettings)},
         plants=data.get("plants", {}),
-        gains={k: rd.number(gt, k, "gains", default=default_of(Gains, k), **_gain_sign(k)) for k in _SHARED_GAINS},
+        gains=read_fields(rd, gt, "gains", Gains, skip=keys(Gains) - defaulted(Gains)),
         initial=rd.table(data, "initial", "", _INITIAL),
         bounds=rd.table(data, "bounds", "", {"omega_max", "omega_min"}),
         tasks=data.get("tasks", {}))
@@ -172,36 +157,6 @@ def _read_arm(rd: FieldReader, at: dict, where: str, folder: Path) -> Arm:
         rd.fail(f"{where}.mount_rpy", f"has {len(rpy)} entries, needs 3 (roll, pitch, yaw [rad])")
     return Arm(urdf=resolve_path(urdf, folder) if urdf else Path(), frame=frame, base=base, frame_type=frame_type,
                lock=tuple(sorted(lock)), mount_rpy=tuple(rpy) if len(rpy) == 3 else default_of(Arm, "mount_rpy"))
-
-
-def _read_prerun(rd: FieldReader, data: dict) -> dict[str, float]:
-    """The [prerun] table: how `pcvcc run` checks a task's path before it starts."""
-    pt = rd.table(data, "prerun", "", {"rate_hz", "max_err"}, required=False)
-    return dict(prerun_rate_hz=rd.number(pt, "rate_hz", "prerun", default=default_of(Config, "prerun_rate_hz"),
-                                         positive=True),
-                prerun_max_err=rd.number(pt, "max_err", "prerun", default=default_of(Config, "prerun_max_err"),
-                                         positive=True))
-
-
-def _read_run(rd: FieldReader, data: dict, prerun_max_err: float) -> dict[str, float]:
-    """The [run] table: the accuracy a run must follow its path to (default: the pre-run's) and
-    how much of a long run its log keeps."""
-    rt = rd.table(data, "run", "", {"max_err", "log_full_s", "log_rate_hz"}, required=False)
-    return dict(run_max_err=rd.number(rt, "max_err", "run", default=prerun_max_err, positive=True),
-                log_full_s=rd.number(rt, "log_full_s", "run", default=default_of(Config, "log_full_s"), positive=True),
-                log_rate_hz=rd.number(rt, "log_rate_hz", "run", default=default_of(Config, "log_rate_hz"),
-                                      positive=True))
-
-
-def _gain_sign(key: str) -> dict[str, bool]:
-    """What each gain must be: zeta and sigma > 0, alpha and the lambdas >= 0, b != 0, rho free."""
-    if key in ("zeta", "sigma"):
-        return dict(positive=True)
-    if key in ("alpha", "lambda1", "lambda2", "lambda3"):
-        return dict(nonneg=True)
-    if key == "b":
-        return dict(nonzero=True)
-    return {}
 
 
 def _inspect_arms(rd: FieldReader, arms: dict[str, Arm]) -> dict[str, ArmInfo]:
@@ -258,13 +213,6 @@ def _read_bounds(rd: FieldReader, bt: dict, n_omega: int,
     return omega_min, omega_max
 
 
-def _read_monitors(rd: FieldReader, mt: dict) -> Monitors:
-    """The [monitors] table: thresholds of the tracking-lost and oscillation faults."""
-    kw = {k: rd.number(mt, k, "monitors", default=default_of(Monitors, k), positive=True)
-          for k in Monitors.__dataclass_fields__}
-    return Monitors(**kw)
-
-
 def _read_gain(rd: FieldReader, table: dict, key: str, where: str, default: float | None) -> float | None:
     """An estimator gain in (0, 1], or "auto" (None) for the README's robustness rule."""
     value = table.get(key, "auto" if default is None else default)
@@ -292,63 +240,45 @@ def _told_lag(rd: FieldReader, table: dict, where: str, n_omega: int, base: tupl
     return (wheels,) * 2 + (joints,) * (n_omega - 2)
 
 
+def _channel_readers(n_omega: int) -> dict[str, Any]:
+    """The readers of the fields whose metadata names a kind (read_fields' `special`), for 2 + 2m
+    = n_omega channels."""
+    return {"per_channel": lambda rd, table, key, where, default: (   # () = none: no lag, no saturation
+                _per_channel(rd, table, key, where, n_omega, nonneg=True) if key in table else ()),
+            "per_servo": lambda rd, table, key, where, default: _told_lag(rd, table, where, n_omega, default, key),
+            "pose_noise": _read_pose_noise, "gain": _read_gain}
+
+
+def _read_pose_noise(rd: FieldReader, table: dict, key: str, where: str, default: Any) -> tuple[float, ...]:
+    """The localiser's noise: 3 entries >= 0 (x_sp, y_sp [m], mu [rad])."""
+    noise = rd.vector(table, key, where, default=default)
+    if noise and (len(noise) != 3 or min(noise) < 0):
+        rd.fail(f"{where}.{key}", f"needs 3 entries >= 0 (x_sp, y_sp [m], mu [rad]), got {list(noise)}")
+    return noise
+
+
 def _read_controller(rd: FieldReader, table: dict, where: str, n_omega: int, max_delay: int,
                      base: ControllerSettings | None = None) -> ControllerSettings:
-    """What the law is told ([controller], or a plant's `controller` table over `base`)."""
+    """What the law is told ([controller], or a plant's `controller` table over `base`): each
+    field as ControllerSettings declares it, then what concerns two fields or the step."""
     base = base or ControllerSettings(lag_s=(0.0,) * n_omega)
-    delay = rd.count(table, "delay_periods", where, default=base.delay_periods, minimum=0)
-    if delay > max_delay:
-        rd.fail(f"{where}.delay_periods", f"is {delay}, but the step is generated for at most "
+    kw = read_fields(rd, table, where, ControllerSettings, base=base, special=_channel_readers(n_omega))
+    if kw["delay_periods"] > max_delay:
+        rd.fail(f"{where}.delay_periods", f"is {kw['delay_periods']}, but the step is generated for at most "
                                           f"controller.max_delay_periods = {max_delay}")
-    noise = rd.vector(table, "pose_noise", where, default=base.pose_noise)
-    if noise and (len(noise) != 3 or min(noise) < 0):
-        rd.fail(f"{where}.pose_noise", f"needs 3 entries >= 0 (x_sp, y_sp [m], mu [rad]), got {list(noise)}")
-    slip = rd.number(table, "slip", where, default=base.slip, nonneg=True)
-    if slip >= 1:
-        rd.fail(f"{where}.slip", f"must be < 1 (a share of the wheel rates), got {slip!r}")
-    base_pose = rd.string(table, "base_pose", where, default=base.base_pose, choices=BASE_POSE_SOURCES)
-    if base_pose == "odometry" and noise and any(v > 0 for v in noise):
+    noise = kw["pose_noise"]
+    if kw["base_pose"] == "odometry" and noise and any(v > 0 for v in noise):
         rd.fail(f"{where}.pose_noise", "is a localiser's noise, but base_pose = \"odometry\" reads the pose from "
                                        "the wheels: give one or the other")
-    return ControllerSettings(
-        delay_periods=delay,
-        lag_s=_told_lag(rd, table, where, n_omega, base.lag_s),
-        encoder_rad=rd.number(table, "encoder_rad", where, default=base.encoder_rad, nonneg=True),
-        joint_noise_rad=rd.number(table, "joint_noise_rad", where, default=base.joint_noise_rad, nonneg=True),
-        pose_noise=tuple(noise) if len(noise) == 3 else base.pose_noise, base_pose=base_pose, slip=slip,
-        servo_droop=_told_lag(rd, table, where, n_omega, base.servo_droop, key="servo_droop"),
-        speed_accuracy=rd.number(table, "speed_accuracy", where, default=base.speed_accuracy, positive=True),
-        latency_margin_periods=rd.count(table, "latency_margin_periods", where, default=base.latency_margin_periods,
-                                        minimum=0),
-        lag_margin=_at_least_one(rd, table, "lag_margin", where, base.lag_margin),
-        **{k: _read_gain(rd, table, k, where, getattr(base, k)) for k in ("gain_pose", "gain_wheels", "gain_joints")})
-
-
-def _at_least_one(rd: FieldReader, table: dict, key: str, where: str, default: float) -> float:
-    value = rd.number(table, key, where, default=default, positive=True)
-    if value == value and value < 1:
-        rd.fail(f"{where}.{key}", f"must be >= 1 (a factor the servos may be slower than told), got {value!r}")
-    return value
+    if len(noise) != 3:   # reported here; the plants' controllers over this one are not told it again
+        kw["pose_noise"] = base.pose_noise
+    return ControllerSettings(**kw)
 
 
 def _read_mujoco(rd: FieldReader, table: dict, where: str, period: float) -> MujocoSpec:
     """A MuJoCo plant's `mujoco` table (its keys checked by the caller's rd.table): every physics
-    number, defaults from MujocoSpec."""
-    kw: dict[str, Any] = {}
-    for key in MujocoSpec.__dataclass_fields__:
-        if key == "integrator":
-            kw[key] = rd.string(table, key, where, default=default_of(MujocoSpec, key), choices=INTEGRATORS)
-        elif key in _MUJOCO_VECTORS:
-            vec = rd.vector(table, key, where, default=default_of(MujocoSpec, key))
-            size = _MUJOCO_VECTORS[key]
-            if size is not None and vec and len(vec) != size:
-                rd.fail(f"{where}.{key}", f"has {len(vec)} entries, needs {size}")
-            if key == "chassis_size" and any(v <= 0 for v in vec):
-                rd.fail(f"{where}.{key}", f"must be > 0, got {list(vec)}")
-            kw[key] = vec
-        else:
-            kw[key] = rd.number(table, key, where, default=default_of(MujocoSpec, key),
-                                **({"nonneg": True} if key.endswith("armature") else {"positive": True}))
+    number as MujocoSpec declares it, and a timestep that divides the control period."""
+    kw = read_fields(rd, table, where, MujocoSpec)
     spec = MujocoSpec(**kw)
     if kw["timestep"] > 0 and spec.substeps(period) is None:
         rd.fail(f"{where}.timestep", f"{kw['timestep']!r} s does not divide the control period {period:g} s "
@@ -362,6 +292,7 @@ def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: Contr
     if not isinstance(plants_t, dict):
         rd.fail("plants", f"must be a table of [plants.NAME] tables, got {plants_t!r}")
         plants_t = {}
+    special = {**_channel_readers(n_omega), "ages": _read_ages, "dropout": _read_dropout}
     plants = {IDEAL: PlantSpec(name=IDEAL, description="the exact kinematic plant: fresh, exact measurements; "
                                                        "servos that follow at once", controller=controller)}
     for pname, pt in plants_t.items():
@@ -369,62 +300,34 @@ def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: Contr
         if not isinstance(pt, dict):
             rd.fail(where, "must be a table")
             continue
-        rd.unknown(pt, where, _PLANT)
-        ctl_t = rd.table(pt, "controller", where, _CONTROLLER_SETTINGS, required=False)
-        noise = rd.vector(pt, "pose_noise", where, default=default_of(PlantSpec, "pose_noise"))
-        if noise and (len(noise) != 3 or min(noise) < 0):
-            rd.fail(f"{where}.pose_noise", f"needs 3 entries >= 0 (x_sp, y_sp [m], mu [rad]), got {list(noise)}")
-        slip = rd.number(pt, "slip", where, default=default_of(PlantSpec, "slip"), nonneg=True)
-        if slip >= 1:
-            rd.fail(f"{where}.slip", f"must be < 1 (a share of the wheel rates), got {slip!r}")
-        per_channel = lambda key: (_per_channel(rd, pt, key, where, n_omega, nonneg=True)  # noqa: E731
-                                   if key in pt else ())  # () = none: no lag, no saturation
-        kind = rd.string(pt, "kind", where, default=KINEMATIC, choices=PLANT_KINDS)
+        rd.unknown(pt, where, keys(PlantSpec, skip={"name"}))
+        ctl_t = rd.table(pt, "controller", where, keys(ControllerSettings), required=False)
+        kw = read_fields(rd, pt, where, PlantSpec, skip=_PLANT_OWN, special=special)
         physics = None
-        if kind == MUJOCO:
-            physics = _read_mujoco(rd, rd.table(pt, "mujoco", where, set(MujocoSpec.__dataclass_fields__),
-                                                required=False), f"{where}.mujoco", period)
-            for key in _KINEMATIC_ONLY:
-                if key in pt:
-                    why = ("a MuJoCo plant steps whole periods of its physics" if key == "period_jitter" else
-                           "a MuJoCo plant's servos and wheels are its physics")
-                    rd.fail(f"{where}.{key}", f"is the kinematic world's; {why} (what the law is told goes in "
-                                              f"{where}.controller)")
+        if kw["kind"] == MUJOCO:
+            physics = _read_mujoco(rd, rd.table(pt, "mujoco", where, keys(MujocoSpec), required=False),
+                                   f"{where}.mujoco", period)
+            for f in dataclasses.fields(PlantSpec):
+                if "kinematic" in f.metadata and f.name in pt:
+                    rd.fail(f"{where}.{f.name}", f"is the kinematic world's; {f.metadata['kinematic']} (what the law "
+                                                 f"is told goes in {where}.controller)")
         elif "mujoco" in pt:
-            rd.fail(f"{where}.mujoco", f"is the physics of a MuJoCo plant; this plant's kind is {kind!r} "
+            rd.fail(f"{where}.mujoco", f"is the physics of a MuJoCo plant; this plant's kind is {kw['kind']!r} "
                                        "(set kind = \"mujoco\")")
-        delay = rd.count(pt, "delay_periods", where, default=0, minimum=0)
-        ages = _read_ages(rd, pt, where, delay)
-        age_known = pt.get("age_known", default_of(PlantSpec, "age_known"))
-        if not isinstance(age_known, bool):
-            rd.fail(f"{where}.age_known", f"must be true or false, got {age_known!r}")
-            age_known = False
-        if age_known and max(ages or (delay,)) > max_delay:
-            rd.fail(f"{where}.age_known", f"tells the step ages of up to {max(ages or (delay,))} periods, but it is "
+        oldest = max(kw["age_periods"] or (kw["delay_periods"],))
+        if kw["age_known"] and oldest > max_delay:
+            rd.fail(f"{where}.age_known", f"tells the step ages of up to {oldest} periods, but it is "
                                           f"generated for at most controller.max_delay_periods = {max_delay}")
-        jitter = rd.number(pt, "period_jitter", where, default=default_of(PlantSpec, "period_jitter"), nonneg=True)
-        if jitter >= 1:
-            rd.fail(f"{where}.period_jitter", f"must be < 1 (a share of the period), got {jitter!r}")
         plants[pname] = PlantSpec(
             name=pname, description=rd.string(pt, "description", where, default=pname),
-            delay_periods=delay, age_periods=ages, age_known=age_known, dropout=_read_dropout(rd, pt, where),
-            period_jitter=jitter, accel_limit=_told_lag(rd, pt, where, n_omega, (), key="accel_limit"),
-            lag_s=per_channel("lag_s"), velocity_limit=per_channel("velocity_limit"),
-            encoder_rad=rd.number(pt, "encoder_rad", where, default=default_of(PlantSpec, "encoder_rad"), nonneg=True),
-            joint_noise_rad=rd.number(pt, "joint_noise_rad", where, default=default_of(PlantSpec, "joint_noise_rad"),
-                                      nonneg=True),
-            pose_noise=noise, slip=slip,
-            base_pose=rd.string(pt, "base_pose", where, default=default_of(PlantSpec, "base_pose"),
-                                choices=BASE_POSE_SOURCES),
-            seed=rd.count(pt, "seed", where, default=default_of(PlantSpec, "seed"), minimum=0),
             controller=_read_controller(rd, ctl_t, f"{where}.controller", n_omega, max_delay, controller),
-            kind=kind, mujoco=physics)
+            mujoco=physics, **kw)
     return plants
 
 
-def _read_ages(rd: FieldReader, pt: dict, where: str, delay: int) -> tuple[int, ...]:
+def _read_ages(rd: FieldReader, pt: dict, key: str, where: str, default: Any) -> tuple[int, ...]:
     """A plant's `age_periods = [a, b]`: whole numbers 0 <= a <= b (() when not given)."""
-    if "age_periods" not in pt:
+    if key not in pt:
         return ()
     if "delay_periods" in pt:
         rd.fail(f"{where}.age_periods", "and delay_periods both say how old a reading is: give one")
@@ -435,13 +338,13 @@ def _read_ages(rd: FieldReader, pt: dict, where: str, delay: int) -> tuple[int, 
     return tuple(int(v) for v in vec)
 
 
-def _read_dropout(rd: FieldReader, pt: dict, where: str) -> Dropout | None:
+def _read_dropout(rd: FieldReader, pt: dict, key: str, where: str, default: Any) -> Dropout | None:
     """A plant's `dropout = { every = N, periods = [a, b] }`: 1 <= a <= b, N >= b + 1."""
-    if "dropout" not in pt:
+    if key not in pt:
         return None
-    dt = rd.table(pt, "dropout", where, {"every", "periods"})
+    dt = rd.table(pt, "dropout", where, keys(Dropout))
     dw = f"{where}.dropout"
-    every = rd.count(dt, "every", dw)
+    every = read_fields(rd, dt, dw, Dropout, skip={"periods"})["every"]
     vec = rd.vector(dt, "periods", dw)
     if vec and (len(vec) != 2 or not all(v.is_integer() and v >= 1 for v in vec) or vec[0] > vec[1]):
         rd.fail(f"{dw}.periods", f"needs [a, b], whole numbers of periods 1 <= a <= b, got {list(vec)}")
@@ -498,7 +401,7 @@ def _read_initial(rd: FieldReader, table: dict, where: str, m: int, st: _Structu
             poses[theta_key] = ()
         else:
             poses[theta_key], poses[hand_key] = dflt(theta_key), dflt(hand_key)
-    return Initial(**poses, **{k: rd.number(table, k, where, default=dflt(k)) for k in ("mu", "x_sl", "y_sl")})
+    return Initial(**poses, **read_fields(rd, table, where, Initial, base=base, skip=poses))   # mu, x_sl, y_sl
 
 
 def _point(rd: FieldReader, table: dict, key: str, where: str) -> tuple[float, ...]:
@@ -577,24 +480,21 @@ def _read_tasks(rd: FieldReader, st: _Structure, m: int, infos: dict[str, ArmInf
         if not isinstance(tt, dict):
             rd.fail(where, "must be a table")
             continue
-        rd.unknown(tt, where, {"description", "solver", "duration", "path", "gains", "target", "initial"})
-        path_spec = _read_path(rd, rd.table(tt, "path", where, _PATH), f"{where}.path")
-        gt = rd.table(tt, "gains", where, set(_SHARED_GAINS) | {"lambda1", "lambda2", "lambda3", "b"})
-        gw = f"{where}.gains"
-        gains = Gains(**{k: rd.number(gt, k, gw, default=st.gains.get(k, MISSING), **_gain_sign(k))
-                         for k in ("lambda1", "lambda2", "lambda3", "b", *_SHARED_GAINS)})
+        rd.unknown(tt, where, keys(Task, skip={"name"}))
+        path_spec = _read_path(rd, rd.table(tt, "path", where, keys(PathSpec)), f"{where}.path")
+        gains = Gains(**read_fields(rd, rd.table(tt, "gains", where, keys(Gains)), f"{where}.gains", Gains,
+                                    base=st.gains))
         it = rd.table(tt, "initial", where, _INITIAL, required=False)
         initial = _read_initial(rd, it, f"{where}.initial", m, st, infos, base_initial, st.initial)
-        tg = rd.table(tt, "target", where, {"x_p", "y_p", "theta_lp", "theta_rp"})
+        tg = rd.table(tt, "target", where, keys(Target))
         tw = f"{where}.target"
-        target = Target(x_p=rd.number(tg, "x_p", tw), y_p=rd.number(tg, "y_p", tw),
+        target = Target(**read_fields(rd, tg, tw, Target, skip={"theta_lp", "theta_rp"}),
                         theta_lp=_target_joints(rd, tg, "theta_lp", tw, m, initial.theta_l),
                         theta_rp=_target_joints(rd, tg, "theta_rp", tw, m, initial.theta_r))
+        description = rd.string(tt, "description", where, default=tname)
         tasks[tname] = Task(
-            name=tname, description=rd.string(tt, "description", where, default=tname),
-            solver=rd.string(tt, "solver", where, choices=SOLVERS),
-            duration=rd.number(tt, "duration", where, positive=True),
-            path=path_spec, gains=gains, target=target, initial=initial)
+            name=tname, description=description, path=path_spec, gains=gains, target=target, initial=initial,
+            **read_fields(rd, tt, where, Task, skip={"name", "description", "path", "gains", "target", "initial"}))
         if path_spec.kind == "none" and tasks[tname].solver == "tracking":
             rd.fail(where, "solver 'tracking' needs a path (path.kind 'ok', 'hexagon', 'waypoints' or 'csv')")
     return tasks
@@ -602,15 +502,19 @@ def _read_tasks(rd: FieldReader, st: _Structure, m: int, infos: dict[str, ArmInf
 
 def _read_path(rd: FieldReader, pth: dict, pw: str) -> PathSpec:
     """A task's path table: the paper's shapes by their parameters, or the user's own from
-    waypoints or a recorded CSV file (_read_waypoints, _read_csv)."""
-    kind = rd.string(pth, "kind", pw, choices=PATH_KINDS)
-    if kind in _PATH_KEYS:
-        for key in sorted(set(pth) - _PATH_KEYS[kind] - {"kind", "scale"}):
-            rd.fail(f"{pw}.{key}", f"does not apply to a {kind!r} path (its keys: "
-                                   f"{', '.join(sorted(_PATH_KEYS[kind] | {'kind', 'scale'}))})")
+    waypoints or a recorded CSV file (_read_waypoints, _read_csv). A key applies to the path kinds
+    its metadata's `paths` names (kind and scale to all)."""
+    def one(key: str) -> Any:   # a field read apart, since whether it applies depends on the kind
+        return read_fields(rd, pth, pw, PathSpec, skip=keys(PathSpec, skip={key}))[key]
+
+    kind = one("kind")
+    if kind in PATH_KINDS:
+        own = {f.name for f in dataclasses.fields(PathSpec) if kind in f.metadata.get("paths", PATH_KINDS)}
+        for key in sorted(set(pth) - own):
+            rd.fail(f"{pw}.{key}", f"does not apply to a {kind!r} path (its keys: {', '.join(sorted(own))})")
     kw: dict[str, Any] = {}
     if kind == "waypoints":
-        kw["interp"] = rd.string(pth, "interp", pw, default=default_of(PathSpec, "interp"), choices=INTERPOLATIONS)
+        kw["interp"] = one("interp")
         for x in ("l", "r"):
             kw[x] = _read_waypoints(rd, pth, x, pw)
     elif kind == "csv":
@@ -618,15 +522,7 @@ def _read_path(rd: FieldReader, pth: dict, pw: str) -> PathSpec:
         kw["file"] = rd.string(pth, "file", pw)
         if kw["file"]:
             kw["l"], kw["r"] = _read_csv(rd, kw["file"], f"{pw}.file")
-    return PathSpec(
-        kind=kind,
-        width=rd.number(pth, "width", pw, default=default_of(PathSpec, "width"), positive=True),
-        height=rd.number(pth, "height", pw, default=default_of(PathSpec, "height"), positive=True),
-        tilt_deg=rd.number(pth, "tilt_deg", pw, default=default_of(PathSpec, "tilt_deg")),
-        bulge=rd.number(pth, "bulge", pw, default=default_of(PathSpec, "bulge"), nonneg=True),
-        yaw_deg=rd.number(pth, "yaw_deg", pw, default=default_of(PathSpec, "yaw_deg")),
-        period=rd.number(pth, "period", pw, default=default_of(PathSpec, "period"), nonneg=True),
-        scale=rd.number(pth, "scale", pw, default=default_of(PathSpec, "scale"), positive=True), **kw)
+    return PathSpec(kind=kind, **kw, **read_fields(rd, pth, pw, PathSpec, skip={"kind", "interp", "l", "r", "file"}))
 
 
 def _path_rows_problem(rows: list[tuple[float, ...]], name: str) -> str | None:
@@ -721,15 +617,6 @@ def _read_csv(rd: FieldReader, text: str, where: str) -> tuple[tuple[tuple[float
     return hands
 
 
-# the grid's axes: (whole numbers, smallest, largest (None: no limit), what the entries are)
-_ENCODER_BITS_MAX = 52   # a double's mantissa: 2 pi / 2^bits is no finer past it
-_CAMPAIGN_AXES = {"encoder_bits": (True, 0, _ENCODER_BITS_MAX, "encoder resolutions in bits (0 = exact)"),
-                  "pose_noise": (False, 0.0, None, "localiser noise levels [m and rad]"),
-                  "delay_periods": (True, 0, None, "delays [periods]"),
-                  "lag_s": (False, 0.0, None, "servo lags [s]")}
-_CAMPAIGN = set(_CAMPAIGN_AXES) | {"task", "seeds", "steps"}
-
-
 def load_campaign(config: Config, overrides: dict[str, Any] | None = None) -> Campaign:
     """The sensor campaign of `config`: its file's [campaign] table (through `extends`), each key
     of `overrides` (the command line's --KEY options, None for one not given) replacing the file's.
@@ -739,18 +626,20 @@ def load_campaign(config: Config, overrides: dict[str, Any] | None = None) -> Ca
     """
     data, _, origins = read_toml_with_origins(resolve_path(config.source, Path.cwd()))
     rd = FieldReader(config.source, resolve_path(config.source, Path.cwd()), origins)
-    table = rd.table(data, "campaign", "", _CAMPAIGN, required=False)
+    table = rd.table(data, "campaign", "", keys(Campaign), required=False)
     given = {k: v for k, v in (overrides or {}).items() if v is not None}
     values = {**table, **given}
-    where = {k: (f"--{k.replace('_', '-')}" if k in given else f"campaign.{k}") for k in _CAMPAIGN}
+    where = {k: (f"--{k.replace('_', '-')}" if k in given else f"campaign.{k}") for k in keys(Campaign)}
     task = values.get("task", default_of(Campaign, "task"))
     if not isinstance(task, str) or task not in config.tasks:
         rd.fail(where["task"], f"unknown task {task!r} (allowed: {', '.join(sorted(config.tasks))})")
     axes = {}
-    for key, (whole, lo, hi, what) in _CAMPAIGN_AXES.items():
-        if key == "delay_periods":   # what the law is told must fit the step's history
-            hi = config.max_delay_periods
-        axes[key] = _grid_axis(rd, values, key, where[key], whole, lo, hi, what)
+    for f in dataclasses.fields(Campaign):
+        if "axis" in f.metadata:
+            whole, lo, hi, what = f.metadata["axis"]
+            if f.name == "delay_periods":   # what the law is told must fit the step's history
+                hi = config.max_delay_periods
+            axes[f.name] = _grid_axis(rd, values, f.name, where[f.name], whole, lo, hi, what)
     if config.controller.base_pose == "odometry" and any(v > 0 for v in axes["pose_noise"] or ()):
         rd.fail(where["pose_noise"], "is a localiser's noise, but controller.base_pose = \"odometry\" reads the "
                                      "pose from the wheels")

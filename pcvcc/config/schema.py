@@ -1,7 +1,9 @@
 """The one typed configuration: what a config file says, every default resolved.
 
-Each default is written once, as the field's default here; the loader (pcvcc.config.load) reads
-them from these classes. Platform and Arm are the model layer's own types (pcvcc.model).
+Each field is declared once, here: its default, and in its metadata (`spec`) its unit, its check
+and what it is; the loader (pcvcc.config.load) reads a table's keys, defaults and checks from
+these classes (pcvcc.config.fields.read_fields). Platform and Arm are the model layer's own types
+(pcvcc.model); Platform's metadata is written as plain dicts, since that layer knows no config.
 """
 
 from __future__ import annotations
@@ -16,20 +18,22 @@ from pcvcc.errors import ConfigError
 from pcvcc.model.platform import Platform
 from pcvcc.model.urdf import Arm
 
-__all__ = ["Arm", "BASE_POSE_SOURCES", "CSV_COLUMNS", "Campaign", "Config", "ControllerSettings", "Dropout", "Gains",
-           "IDEAL", "INTEGRATORS", "INTERPOLATIONS", "Initial", "KINEMATIC", "MUJOCO", "Monitors", "MujocoSpec",
-           "PATH_KINDS", "PLANT_KINDS", "PRECISIONS", "PathSpec", "PlantSpec", "Platform", "SOLVERS", "Target", "Task",
-           "default_of"]
+__all__ = ["Arm", "BASE_POSE_SOURCES", "CSV_COLUMNS", "Campaign", "Config", "ControllerSettings", "Dropout",
+           "ENCODER_BITS_MAX", "Gains", "IDEAL", "INTEGRATORS", "INTERPOLATIONS", "Initial", "KINEMATIC", "MUJOCO",
+           "Monitors", "MujocoSpec", "PATH_KINDS", "PLANT_KINDS", "PRECISIONS", "PathSpec", "PlantSpec", "Platform",
+           "SHAPES", "SOLVERS", "Target", "Task", "default_of", "spec"]
 
 SOLVERS = ("tracking", "adjust")      # Eq. 27 and Eq. 37
 PATH_KINDS = ("ok", "hexagon", "none", "waypoints", "csv")
 # How a path of the user's own (waypoints, a recorded file) runs between its points: minimum-jerk
 # segments that rest at each waypoint, or a C2 cubic spline through them that does not stop.
 INTERPOLATIONS = ("min-jerk", "spline")
+SHAPES = ("ok", "hexagon", "none")   # the paper's shapes, which share their parameters (as they always have)
 CSV_COLUMNS = ("t", "l_x", "l_y", "l_z", "r_x", "r_y", "r_z")   # a recorded path's file
 # The C's floating-point type: "double" (host, Cortex-M7's fpv5-d16) or "float" (single-precision
 # FPUs such as the Cortex-M4F's fpv4-sp-d16). A float model is its own model ("<name>_f32").
 PRECISIONS = ("double", "float")
+BASE_POSE_SOURCES = ("true", "odometry")   # the pose from a localiser, or from the wheels' odometry
 
 
 def default_of(cls: type, name: str) -> Any:
@@ -42,19 +46,28 @@ def default_of(cls: type, name: str) -> Any:
     raise KeyError(f"{cls.__name__}.{name} has no default")
 
 
+def spec(unit: str = "", check: str | None = None, doc: str = "", **rules: Any) -> dict[str, Any]:
+    """A config field's metadata, `field(default=..., metadata=spec(...))`: its unit, its check and
+    what it is, beside its declaration; pcvcc.config.fields.read_fields reads the field by them
+    (its docstring lists the checks and rules)."""
+    return dict(unit=unit, check=check, doc=doc, **rules)
+
+
 @dataclass(frozen=True)
 class Gains:
     """Every gain of Eqs. 14-27 for one task, named as in the paper. The four with defaults are
     shared by all tasks (the config's [gains] table); the criterion's are per task."""
 
-    lambda1: float             # mount-point convergence gain (Eq. 14) [1/s]
-    lambda2: float             # wheel-mode convergence gain (Eq. 15) [1/s]
-    lambda3: float             # joint convergence gain (Eqs. 16, 17) [1/s]
-    b: float                   # wheel mode: b < 0 keeps the heading, b > 0 turns on the spot [-]
-    zeta: float = 1e5          # position-error feedback gain of the DNN (Eq. 27) [1/s]
-    sigma: float = 1000.0      # convergence coefficient of the auxiliary state s (Eq. 26) [1/s]
-    alpha: float = 10.0        # criterion weight (Eq. 21) [-]
-    rho: float = 8.0           # time shift of g(t) = exp(t - rho) (Eq. 14) [s]
+    lambda1: float = field(metadata=spec("1/s", "nonneg", "mount-point convergence gain (Eq. 14)"))
+    lambda2: float = field(metadata=spec("1/s", "nonneg", "wheel-mode convergence gain (Eq. 15)"))
+    lambda3: float = field(metadata=spec("1/s", "nonneg", "joint convergence gain (Eqs. 16, 17)"))
+    b: float = field(metadata=spec("-", "nonzero", "wheel mode: b < 0 keeps the heading, b > 0 turns on the spot"))
+    zeta: float = field(default=1e5, metadata=spec(
+        "1/s", "positive", "position-error feedback gain of the DNN (Eq. 27)"))
+    sigma: float = field(default=1000.0, metadata=spec(
+        "1/s", "positive", "convergence coefficient of the auxiliary state s (Eq. 26)"))
+    alpha: float = field(default=10.0, metadata=spec("-", "nonneg", "criterion weight (Eq. 21)"))
+    rho: float = field(default=8.0, metadata=spec("s", doc="time shift of g(t) = exp(t - rho) (Eq. 14)"))
 
 
 @dataclass(frozen=True)
@@ -63,9 +76,9 @@ class Initial:
 
     theta_l: tuple[float, ...]   # [rad]
     theta_r: tuple[float, ...]   # [rad]
-    mu: float                    # heading [rad]
-    x_sl: float                  # left mount point in the world [m]
-    y_sl: float
+    mu: float = field(metadata=spec("rad", doc="heading"))
+    x_sl: float = field(metadata=spec("m", doc="left mount point in the world"))
+    y_sl: float = field(metadata=spec("m", doc="see x_sl"))
     hand_l: tuple[float, ...] = ()   # the hand target theta_l was solved for, in the arm's base frame [m]; () if given
     hand_r: tuple[float, ...] = ()
 
@@ -74,8 +87,8 @@ class Initial:
 class Target:
     """The criterion's targets: s_l's plane position and the joint angles (Eqs. 13, 16, 17)."""
 
-    x_p: float
-    y_p: float
+    x_p: float = field(metadata=spec("m", doc="s_l's target in the plane (Eq. 13)"))
+    y_p: float = field(metadata=spec("m", doc="see x_p"))
     theta_lp: tuple[float, ...]
     theta_rp: tuple[float, ...]
 
@@ -84,18 +97,29 @@ class Target:
 class PathSpec:
     """The desired end-effector path of a task: its kind and its shape parameters [m]."""
 
-    kind: str
-    width: float = 0.3        # "OK": letter box across [m]
-    height: float = 0.2       # "OK": letter box up the board [m]
-    tilt_deg: float = 45.0    # "OK": board tilt from the horizontal [deg]
-    bulge: float = 0.025      # hexagon: how far the vertices stand out of the circle [-]
-    yaw_deg: float = 0.0      # hexagon: plane turned about the vertical; 0 faces forward [deg]
-    period: float = 0.0       # > 0: the path repeats with this period (soak runs) [s]
-    scale: float = 1.0        # each hand's path, as an offset from its start, times this [-]
-    interp: str = "min-jerk"  # waypoints and csv: INTERPOLATIONS (a csv path is always a spline)
-    l: tuple[tuple[float, ...], ...] = ()   # waypoints and csv: the left hand's rows (t [s], x, y, z [m]),
-    r: tuple[tuple[float, ...], ...] = ()   # offsets from its start in the world frame; the right hand's
-    file: str = ""            # csv: the recorded file as the config names it (its rows are l and r)
+    kind: str = field(metadata=spec(doc="PATH_KINDS", choices=PATH_KINDS))
+    width: float = field(default=0.3, metadata=spec("m", "positive", "\"OK\": letter box across", paths=SHAPES))
+    height: float = field(default=0.2, metadata=spec("m", "positive", "\"OK\": letter box up the board", paths=SHAPES))
+    tilt_deg: float = field(default=45.0, metadata=spec(
+        "deg", doc="\"OK\": board tilt from the horizontal", paths=SHAPES))
+    bulge: float = field(default=0.025, metadata=spec(
+        "-", "nonneg", "hexagon: how far the vertices stand out of the circle", paths=SHAPES))
+    yaw_deg: float = field(default=0.0, metadata=spec(
+        "deg", doc="hexagon: plane turned about the vertical; 0 faces forward", paths=SHAPES))
+    period: float = field(default=0.0, metadata=spec(
+        "s", "nonneg", "> 0: the path repeats with this period (soak runs)", paths=SHAPES))
+    scale: float = field(default=1.0, metadata=spec(
+        "-", "positive", "each hand's path, as an offset from its start, times this"))
+    interp: str = field(default="min-jerk", metadata=spec(
+        doc="waypoints and csv: how the path runs between its points (a csv path is always a spline)",
+        choices=INTERPOLATIONS, paths=("waypoints",)))
+    l: tuple[tuple[float, ...], ...] = field(default=(), metadata=spec(
+        "s, m", doc="waypoints and csv: the left hand's rows (t, x, y, z), offsets from its start in the world "
+                    "frame", paths=("waypoints",)))
+    r: tuple[tuple[float, ...], ...] = field(default=(), metadata=spec(
+        "s, m", doc="the right hand's", paths=("waypoints",)))
+    file: str = field(default="", metadata=spec(
+        doc="csv: the recorded file as the config names it (its rows are l and r)", paths=("csv",)))
 
 
 @dataclass(frozen=True)
@@ -104,8 +128,8 @@ class Task:
 
     name: str
     description: str
-    solver: str
-    duration: float           # [s]
+    solver: str = field(metadata=spec(doc="Eq. 27 or Eq. 37", choices=SOLVERS))
+    duration: float = field(metadata=spec("s", "positive", "how long the task runs"))
     path: PathSpec
     gains: Gains
     target: Target
@@ -123,34 +147,54 @@ class ControllerSettings:
     their command at once.
     """
 
-    delay_periods: int = 0                 # a measurement's age on arrival, when not given with it [periods]
-    lag_s: tuple[float, ...] = ()          # each servo's first-order time constant [s] (2 + 2m; () = none)
-    encoder_rad: float = 0.0               # wheel and joint encoder resolution [rad] (0 = exact)
-    joint_noise_rad: float = 0.0           # Gaussian noise on each joint reading [rad]
-    pose_noise: tuple[float, ...] = (0.0, 0.0, 0.0)  # the localiser's noise on x_sp, y_sp [m] and mu [rad]
-    base_pose: str = "true"                # the pose from a localiser ("true") or the wheels' odometry
-    slip: float = 0.0                      # the platform may fall short of its wheel rates by this share [-]
-    servo_droop: tuple[float, ...] = ()    # each servo's largest speed shortfall under load [rad/s] (() = none)
-    speed_accuracy: float = 1e-4           # a servo's speed error, a share of its velocity bound [-]
-    latency_margin_periods: int = 1        # the reading may be this many periods later than told [periods] ...
-    lag_margin: float = 2.0                # ... and the servos this many times slower (the robustness rule's guard)
-    gain_pose: float | None = None         # estimator gain override of x_sp, y_sp, mu (None: designed)
-    gain_wheels: float | None = None       # ... of the wheel angles
-    gain_joints: float | None = None       # ... of the joint angles
+    delay_periods: int = field(default=0, metadata=spec(
+        "periods", "nonneg", "a measurement's age on arrival, when not given with it"))
+    lag_s: tuple[float, ...] = field(default=(), metadata=spec(
+        "s", doc="each servo's first-order time constant (2 + 2m; () = none)", kind="per_servo"))
+    encoder_rad: float = field(default=0.0, metadata=spec(
+        "rad", "nonneg", "wheel and joint encoder resolution (0 = exact)"))
+    joint_noise_rad: float = field(default=0.0, metadata=spec("rad", "nonneg", "Gaussian noise on each joint reading"))
+    pose_noise: tuple[float, ...] = field(default=(0.0, 0.0, 0.0), metadata=spec(
+        "m, m, rad", doc="the localiser's noise on x_sp, y_sp and mu", kind="pose_noise"))
+    base_pose: str = field(default="true", metadata=spec(
+        doc="the pose from a localiser (\"true\") or the wheels' odometry", choices=BASE_POSE_SOURCES))
+    slip: float = field(default=0.0, metadata=spec(
+        "-", "nonneg", "the platform may fall short of its wheel rates by this share",
+        below=(1, "a share of the wheel rates")))
+    servo_droop: tuple[float, ...] = field(default=(), metadata=spec(
+        "rad/s", doc="each servo's largest speed shortfall under load (() = none)", kind="per_servo"))
+    speed_accuracy: float = field(default=1e-4, metadata=spec(
+        "-", "positive", "a servo's speed error, a share of its velocity bound"))
+    latency_margin_periods: int = field(default=1, metadata=spec(
+        "periods", "nonneg", "the reading may be this many periods later than told ..."))
+    lag_margin: float = field(default=2.0, metadata=spec(
+        "-", "positive", "... and the servos this many times slower (the robustness rule's guard)",
+        at_least=(1, "a factor the servos may be slower than told")))
+    gain_pose: float | None = field(default=None, metadata=spec(
+        "-", doc="estimator gain override of x_sp, y_sp, mu (None: designed)", kind="gain"))
+    gain_wheels: float | None = field(default=None, metadata=spec("-", doc="... of the wheel angles", kind="gain"))
+    gain_joints: float | None = field(default=None, metadata=spec("-", doc="... of the joint angles", kind="gain"))
 
 
 @dataclass(frozen=True)
 class Monitors:
     """The step's monitors (each stops the robot and latches its fault bit)."""
 
-    track_lost_m: float = 0.01             # tracking counts as lost above this |r_p - r| [m] ...
-    track_lost_s: float = 0.2              # ... held this long [s]
-    oscillation_step: float = 0.3          # a change of a command this large counts [rad/s] ...
-    oscillation_window_s: float = 0.05     # ... and this many reversals of such changes ...
-    oscillation_reversals: float = 2.0     # ... within this window flag an oscillation [s]
-    innovation_sigmas: float = 6.0         # a reading this many spreads off the estimate, smoothed over ...
-    innovation_window_s: float = 0.05      # ... this window, stops the robot [s]
-    recovery_step: float = 0.1             # after a stop a command changes by at most this per period [rad/s]
+    track_lost_m: float = field(default=0.01, metadata=spec(
+        "m", "positive", "tracking counts as lost above this |r_p - r| ..."))
+    track_lost_s: float = field(default=0.2, metadata=spec("s", "positive", "... held this long"))
+    oscillation_step: float = field(default=0.3, metadata=spec(
+        "rad/s", "positive", "a change of a command this large counts ..."))
+    oscillation_window_s: float = field(default=0.05, metadata=spec(
+        "s", "positive", "... and oscillation_reversals reversals of such changes within this window flag "
+                         "an oscillation"))
+    oscillation_reversals: float = field(default=2.0, metadata=spec(
+        "-", "positive", "reversals within oscillation_window_s that flag an oscillation"))
+    innovation_sigmas: float = field(default=6.0, metadata=spec(
+        "-", "positive", "a reading this many spreads off the estimate, smoothed over ..."))
+    innovation_window_s: float = field(default=0.05, metadata=spec("s", "positive", "... this window, stops the robot"))
+    recovery_step: float = field(default=0.1, metadata=spec(
+        "rad/s", "positive", "after a stop a command changes by at most this per period"))
 
 
 KINEMATIC = "kinematic"   # the world pcvcc writes itself (pcvcc.tasks.world), in Python and in C
@@ -168,22 +212,33 @@ class MujocoSpec:
     floor is at z = -r_w, so that a wheel standing on it has its axle at z = 0.
     """
 
-    timestep: float = 2e-4                 # physics step; a whole number of them per control period [s]
-    integrator: str = "implicitfast"       # MuJoCo's integrator (INTEGRATORS)
-    chassis_mass: float = 100.0            # the platform without its wheels (arm bases included) [kg]
-    chassis_size: tuple[float, ...] = (1.3, 1.1, 0.3)      # its box, full lengths along X, Y, Z [m]
-    chassis_center: tuple[float, ...] = (0.0, 0.0, 0.25)   # the box's centre = centre of mass [m]
-    wheel_mass: float = 5.0                # each drive wheel [kg] (a solid disc of radius r_w)
-    wheel_width: float = 0.08              # [m]
-    caster_radius: float = 0.05            # ball casters on the centre line [m]
-    caster_x: tuple[float, ...] = (0.6, -0.6)   # their positions along X [m]
-    floor_friction: float = 1.0            # sliding friction of the wheels on the floor [-]
-    wheel_kv: float = 400.0                # wheel velocity servo gain: torque = kv (u - phi') [N m s/rad]
-    wheel_effort: float = 80.0             # its torque limit [N m]
-    wheel_armature: float = 0.05           # the motor's reflected rotor inertia [kg m^2]
-    joint_kv_per_effort: float = 20.0      # joint servo gain kv = this x the URDF effort limit [s/rad]
-    joint_armature: float = 0.1            # each joint's reflected rotor inertia [kg m^2]
-    contact_timeconst: float = 0.002       # contact stiffness as MuJoCo's solref time constant [s]
+    timestep: float = field(default=2e-4, metadata=spec(
+        "s", "positive", "physics step; a whole number of them per control period"))
+    integrator: str = field(default="implicitfast", metadata=spec(doc="MuJoCo's integrator", choices=INTEGRATORS))
+    chassis_mass: float = field(default=100.0, metadata=spec(
+        "kg", "positive", "the platform without its wheels (arm bases included)"))
+    chassis_size: tuple[float, ...] = field(default=(1.3, 1.1, 0.3), metadata=spec(
+        "m", "positive", "its box, full lengths along X, Y, Z", size=3))
+    chassis_center: tuple[float, ...] = field(default=(0.0, 0.0, 0.25), metadata=spec(
+        "m", doc="the box's centre = centre of mass", size=3))
+    wheel_mass: float = field(default=5.0, metadata=spec(
+        "kg", "positive", "each drive wheel (a solid disc of radius r_w)"))
+    wheel_width: float = field(default=0.08, metadata=spec("m", "positive", "each drive wheel's width"))
+    caster_radius: float = field(default=0.05, metadata=spec("m", "positive", "ball casters on the centre line"))
+    caster_x: tuple[float, ...] = field(default=(0.6, -0.6), metadata=spec("m", doc="their positions along X"))
+    floor_friction: float = field(default=1.0, metadata=spec(
+        "-", "positive", "sliding friction of the wheels on the floor"))
+    wheel_kv: float = field(default=400.0, metadata=spec(
+        "N m s/rad", "positive", "wheel velocity servo gain: torque = kv (u - phi')"))
+    wheel_effort: float = field(default=80.0, metadata=spec("N m", "positive", "its torque limit"))
+    wheel_armature: float = field(default=0.05, metadata=spec(
+        "kg m^2", "nonneg", "the motor's reflected rotor inertia"))
+    joint_kv_per_effort: float = field(default=20.0, metadata=spec(
+        "s/rad", "positive", "joint servo gain kv = this x the URDF effort limit"))
+    joint_armature: float = field(default=0.1, metadata=spec(
+        "kg m^2", "nonneg", "each joint's reflected rotor inertia"))
+    contact_timeconst: float = field(default=0.002, metadata=spec(
+        "s", "positive", "contact stiffness as MuJoCo's solref time constant"))
 
     def substeps(self, period: float) -> int | None:
         """Physics steps per control period of `period` seconds; None when the timestep does not
@@ -199,7 +254,7 @@ class Dropout:
     periods) and lasts a..b periods, during which the old reading is delivered again, its seq
     unchanged (pcvcc.tasks.world.Sensors)."""
 
-    every: int                             # mean periods from the start of one dropout to the next [periods]
+    every: int = field(metadata=spec("periods", "positive", "mean periods from the start of one dropout to the next"))
     periods: tuple[int, int]               # each lasts from a to b periods [periods]
 
 
@@ -207,7 +262,8 @@ class Dropout:
 class PlantSpec:
     """A plant the controller can be run against: the robot as the sensors and motors make it.
 
-    Attributes besides the defaults' comments:
+    Each field's metadata (spec) says its unit, check and meaning; a key that is `kinematic` is the
+    kinematic world's alone, the reason a MuJoCo plant refuses it. Besides:
         controller: what the law is told in this scenario (the config's [controller] settings
             with the plant's own `controller` table on top).
         kind: "kinematic" moves the robot by the world's formula (lag_s, velocity_limit and slip
@@ -216,23 +272,39 @@ class PlantSpec:
     """
 
     name: str
-    description: str = ""
-    delay_periods: int = 0                 # the measurement is this many periods old [periods]
-    lag_s: tuple[float, ...] = ()          # first-order servo lag per channel, v' = (u - v)/tau [s]
-    velocity_limit: tuple[float, ...] = () # servo velocity saturation per channel [rad/s] (() = none)
-    encoder_rad: float = 0.0               # wheel and joint encoder resolution [rad] (0 = exact)
-    joint_noise_rad: float = 0.0           # Gaussian noise on each joint angle [rad]
-    pose_noise: tuple[float, ...] = (0.0, 0.0, 0.0)  # Gaussian noise on x_sp, y_sp [m] and mu [rad]
-    slip: float = 0.0                      # the platform moves with (1 - slip) of its wheel rates [-]
-    base_pose: str = "true"                # "true" (a localiser) or "odometry" (from the wheel encoders)
-    seed: int = 1                          # of the noise generator
-    age_periods: tuple[int, ...] = ()      # each reading's age drawn from a..b periods (() = delay_periods) [periods]
-    age_known: bool = False                # the step is given each reading's age (its input `age`; else -1)
-    dropout: Dropout | None = None         # readings missing for a while now and then (None: never)
-    period_jitter: float = 0.0             # each control period's true duration is uniform in (1 +- this) h [-]
-    accel_limit: tuple[float, ...] = ()    # each servo's largest |d omega / dt| [rad/s^2] (() or 0 = none)
+    description: str = field(default="", metadata=spec(doc="what the plant stands for (default: its name)"))
+    delay_periods: int = field(default=0, metadata=spec(
+        "periods", "nonneg", "the measurement is this many periods old"))
+    lag_s: tuple[float, ...] = field(default=(), metadata=spec(
+        "s", doc="first-order servo lag per channel, v' = (u - v)/tau (() = none)", kind="per_channel",
+        kinematic="a MuJoCo plant's servos and wheels are its physics"))
+    velocity_limit: tuple[float, ...] = field(default=(), metadata=spec(
+        "rad/s", doc="servo velocity saturation per channel (() = none)", kind="per_channel"))
+    encoder_rad: float = field(default=0.0, metadata=spec(
+        "rad", "nonneg", "wheel and joint encoder resolution (0 = exact)"))
+    joint_noise_rad: float = field(default=0.0, metadata=spec("rad", "nonneg", "Gaussian noise on each joint angle"))
+    pose_noise: tuple[float, ...] = field(default=(0.0, 0.0, 0.0), metadata=spec(
+        "m, m, rad", doc="Gaussian noise on x_sp, y_sp and mu", kind="pose_noise"))
+    slip: float = field(default=0.0, metadata=spec(
+        "-", "nonneg", "the platform moves with (1 - slip) of its wheel rates", below=(1, "a share of the wheel rates"),
+        kinematic="a MuJoCo plant's servos and wheels are its physics"))
+    base_pose: str = field(default="true", metadata=spec(
+        doc="\"true\" (a localiser) or \"odometry\" (from the wheel encoders)", choices=BASE_POSE_SOURCES))
+    seed: int = field(default=1, metadata=spec(check="nonneg", doc="of the noise generator"))
+    age_periods: tuple[int, ...] = field(default=(), metadata=spec(
+        "periods", doc="each reading's age drawn from a..b periods (() = delay_periods)", kind="ages"))
+    age_known: bool = field(default=False, metadata=spec(
+        doc="the step is given each reading's age (its input `age`; else -1)"))
+    dropout: Dropout | None = field(default=None, metadata=spec(
+        doc="readings missing for a while now and then (None: never)", kind="dropout"))
+    period_jitter: float = field(default=0.0, metadata=spec(
+        "-", "nonneg", "each control period's true duration is uniform in (1 +- this) h",
+        below=(1, "a share of the period"), kinematic="a MuJoCo plant steps whole periods of its physics"))
+    accel_limit: tuple[float, ...] = field(default=(), metadata=spec(
+        "rad/s^2", doc="each servo's largest |d omega / dt| (() or 0 = none)", kind="per_servo",
+        kinematic="a MuJoCo plant's servos and wheels are its physics"))
     controller: ControllerSettings = ControllerSettings()
-    kind: str = KINEMATIC                  # PLANT_KINDS: how the robot moves
+    kind: str = field(default=KINEMATIC, metadata=spec(doc="how the robot moves", choices=PLANT_KINDS))
     mujoco: MujocoSpec | None = None       # the physics of a "mujoco" plant
 
     @property
@@ -241,13 +313,13 @@ class PlantSpec:
         return (self.age_periods[0], self.age_periods[1]) if self.age_periods else (self.delay_periods,) * 2
 
 
-BASE_POSE_SOURCES = ("true", "odometry")
 IDEAL = "ideal"  # the plant every config has: today's exact kinematic plant
 
 
 @dataclass(frozen=True)
 class Config:
-    """The whole, resolved configuration of one robot."""
+    """The whole, resolved configuration of one robot. A field whose metadata names a `table` is
+    that table's key (metadata `key`, when it is not the field's name) in the config file."""
 
     name: str
     source: str
@@ -257,22 +329,33 @@ class Config:
     m: int
     omega_min: tuple[float, ...]
     omega_max: tuple[float, ...]
-    rate_hz: float = 1000.0
+    rate_hz: float = field(default=1000.0, metadata=spec("Hz", "positive", "the control rate", table="controller"))
     theta_min: tuple[float, ...] = ()   # joint position limits from the URDFs, left then right [rad]
     theta_max: tuple[float, ...] = ()
-    kkt_floor: float = 1e-3             # KK' eigenvalue below which K counts as near singular [m^2]
-    stale_periods: int = 10             # periods without a fresh measurement before the robot stops
-    max_delay_periods: int = 2          # the longest delay the generated step can be told [periods]
+    kkt_floor: float = field(default=1e-3, metadata=spec(
+        "m^2", "positive", "KK' eigenvalue below which K counts as near singular", table="faults"))
+    stale_periods: int = field(default=10, metadata=spec(
+        "periods", "positive", "periods without a fresh measurement before the robot stops", table="faults"))
+    max_delay_periods: int = field(default=2, metadata=spec(
+        "periods", "nonneg", "the longest delay the generated step can be told", table="controller"))
     controller: ControllerSettings = ControllerSettings()
     monitors: Monitors = Monitors()
-    prerun_rate_hz: float = 100.0       # rate of the kinematic pre-run that checks a path before a run [Hz]
-    prerun_max_err: float = 1e-3        # a path the pre-run follows worse than this is refused [m]
-    run_max_err: float = 1e-3           # a run whose max |r_p - r| exceeds this did not follow its path [m]
-    log_full_s: float = 60.0            # a run's log keeps every period for this long [s] ...
-    log_rate_hz: float = 10.0           # ... and this many rows a second after it (the metrics see every period)
+    prerun_rate_hz: float = field(default=100.0, metadata=spec(
+        "Hz", "positive", "rate of the kinematic pre-run that checks a path before a run", table="prerun",
+        key="rate_hz"))
+    prerun_max_err: float = field(default=1e-3, metadata=spec(
+        "m", "positive", "a path the pre-run follows worse than this is refused", table="prerun", key="max_err"))
+    run_max_err: float = field(default=1e-3, metadata=spec(
+        "m", "positive", "a run whose max |r_p - r| exceeds this did not follow its path (default: prerun.max_err)",
+        table="run", key="max_err"))
+    log_full_s: float = field(default=60.0, metadata=spec(
+        "s", "positive", "a run's log keeps every period for this long ...", table="run"))
+    log_rate_hz: float = field(default=10.0, metadata=spec(
+        "Hz", "positive", "... and this many rows a second after it (the metrics see every period)", table="run"))
     tasks: dict[str, Task] = field(default_factory=dict)
     plants: dict[str, PlantSpec] = field(default_factory=dict)
-    precision: str = "double"           # the generated C's real type: "double" or "float" (PRECISIONS)
+    precision: str = field(default="double", metadata=spec(
+        doc="the generated C's real type", choices=PRECISIONS, table="codegen"))
 
     @property
     def n_omega(self) -> int:
@@ -344,17 +427,29 @@ class Config:
         return plain(asdict(self))
 
 
+ENCODER_BITS_MAX = 52   # a double's mantissa: 2 pi / 2^bits is no finer past it
+
+
 @dataclass(frozen=True)
 class Campaign:
     """A grid of sensor specifications x seeds (`pcvcc campaign`; the config's [campaign] table
     or the command line), each point one kinematic plant with those sensors whose law is told
     the same specs. An axis that is None is not varied: the ideal plant's truth and the config's
-    [controller] for what the law is told."""
+    [controller] for what the law is told. An axis's metadata `axis` is (whole numbers, smallest,
+    largest (None: no limit), what its entries are)."""
 
     task: str = "ok-straight"
-    encoder_bits: tuple[int, ...] | None = None      # wheel and joint encoders: 2 pi / 2^bits [rad] (0 = exact)
-    pose_noise: tuple[float, ...] | None = None      # the localiser's noise on x_sp, y_sp [m] and mu [rad], each
-    delay_periods: tuple[int, ...] | None = None     # a reading's age on arrival [periods]
-    lag_s: tuple[float, ...] | None = None           # every servo's first-order time constant [s]
+    encoder_bits: tuple[int, ...] | None = field(default=None, metadata=spec(
+        "bits", doc="wheel and joint encoders: 2 pi / 2^bits [rad] (0 = exact); at most a double's mantissa, past "
+                    "which 2 pi / 2^bits is no finer", axis=(True, 0, ENCODER_BITS_MAX,
+                                                            "encoder resolutions in bits (0 = exact)")))
+    pose_noise: tuple[float, ...] | None = field(default=None, metadata=spec(
+        "m, m, rad", doc="the localiser's noise on x_sp, y_sp and mu, each",
+        axis=(False, 0.0, None, "localiser noise levels [m and rad]")))
+    delay_periods: tuple[int, ...] | None = field(default=None, metadata=spec(
+        "periods", doc="a reading's age on arrival (at most controller.max_delay_periods: what the law is told must "
+                       "fit the step's history)", axis=(True, 0, None, "delays [periods]")))
+    lag_s: tuple[float, ...] | None = field(default=None, metadata=spec(
+        "s", doc="every servo's first-order time constant", axis=(False, 0.0, None, "servo lags [s]")))
     seeds: tuple[int, ...] = (1,)                    # of the noise generator (`seeds = N`: 1 .. N)
     steps: int | None = None                         # run only the first N periods (None: the whole task)
