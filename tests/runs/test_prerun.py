@@ -81,8 +81,13 @@ def test_the_pre_run_follows_the_tasks_own_scheme(tmp_path, robots):
 
 
 def test_a_start_that_loses_tracking_is_refused_before_the_run(tmp_path, robots):
-    """A UR10 inheriting the Sawyer's hexagon start angles: the run lost tracking at 4.6 s (0.59 m,
-    exit 3) after the old pre-run passed; now the pre-run's own step stops there and refuses."""
-    cfg = _published(tmp_path, robots, "ur10", _UR10)
+    """A UR10 started on the hexagon at the Sawyer's angles (inherited they were, issue 22; now its
+    own file must say them, else the task's hand targets start it): the run lost tracking at 4.6 s
+    (0.59 m, exit 3) after the old pre-run passed; the pre-run's own step stops there and refuses."""
+    sawyer = load_config().task("hexagon").initial
+    angles = f"tasks.hexagon.initial = {{{{ theta_l = {list(sawyer.theta_l)}, theta_r = {list(sawyer.theta_r)} }}}}\n"
+    cfg = _published(tmp_path, robots, "ur10", _UR10 + angles)
+    assert cfg.task("hexagon").initial.theta_l == sawyer.theta_l
+    assert prerun(_published(tmp_path, robots, "ur10", _UR10), "hexagon").ok   # from the hand targets
     report = prerun(cfg, "hexagon")
     assert not report.ok and any("step stops the robot" in r and "tracking lost" in r for r in report.reasons)
