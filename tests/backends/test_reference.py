@@ -10,11 +10,13 @@ from pcvcc.backends.setup import setup_task
 
 
 def test_sampled_law_approaches_the_continuous_reference_as_the_rate_rises(config):
-    grid = np.linspace(0.0, 10.0, 201)          # common instants of every rate
+    # the first 2 s of the task (its busiest stretch of the "O"): the whole task at 4 kHz is 40 000
+    # Python steps, a command's job
+    grid = np.linspace(0.0, 2.0, 41)            # common instants of every rate
     diffs = {}
     for rate in (250.0, 1000.0, 4000.0):
         setup = setup_task(config, "ok-straight", rate_hz=rate)
-        log = run_python(setup)
+        log = run_python(setup, steps=int(round(2.0 * rate)))
         idx = np.searchsorted(log.col("t"), grid - 1e-9)
         q_sampled = log.data[idx, 1:1 + 5 + 2 * config.m]
         if rate == 250.0:
