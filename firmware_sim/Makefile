@@ -73,8 +73,10 @@ bench-qp: $(BENCH_QP)
 $(BENCH_STEP): $(BUILD_DIR)/bench_step.o $(RUNTIME_OBJ) $(HOST_OBJ) $(GEN_OBJ)
 	$(CC) $(OPT) -o $@ $^ -lm
 
+# CasADi's own qrqp runtime: its helpers (casadi_qp_setup, casadi_qr, ...) are external functions
+# without prototypes, which the one flag set's -Wmissing-prototypes refuses in our generated code
 $(BUILD_DIR)/bench_qrqp.o: $(QP_DIR)/bench_qrqp.c $(QP_DIR)/bench_qrqp.h | $(BUILD_DIR)
-	$(CC) $(GENERATED_CFLAGS) -Wno-unused-variable -Wno-unused-function -c $< -o $@
+	$(CC) $(GENERATED_CFLAGS) -Wno-unused-variable -Wno-unused-function -Wno-missing-prototypes -c $< -o $@
 
 $(BUILD_DIR)/bench_qp.o: $(FIRMWARE_DIR)/bench_qp.c $(QP_DIR)/bench_qrqp.h $(FIRMWARE_DIR)/pcvcc_host.h | $(BUILD_DIR)
 	$(CC) $(WARNINGS) $(OPT) -I$(QP_DIR) -I$(FIRMWARE_DIR) -c $< -o $@

@@ -26,3 +26,8 @@ def test_bench_quick_json_runs_and_has_the_required_keys(c_model, tmp_path, caps
     for need in ("generated step (C)", "step as a CasADi Function", "qrqp (Python)", "pink (both arms)",
                  "ok-straight 10 s, C harness", "ok-straight 10 s, Python backend"):
         assert need in names, f"no row {need!r} in {names}"
+    # every solver that needs nothing beyond casadi ran and answered (a build that fails is a row
+    # that says "did not work": it must not pass unseen)
+    for row in printed["rows"]:
+        if row["name"].startswith(("qrqp", "generated step", "step as")):
+            assert row["median_ns"] is not None and row["wrong"] == 0, row
