@@ -41,6 +41,7 @@ from pcvcc.physics.worlds import make_world
 from pcvcc.tasks.log import RunLog, log_row
 from pcvcc.tasks.noise import JITTER, Random
 from pcvcc.tasks.plant import Plant
+from pcvcc.tasks.world import jittered_period
 
 ON_FAULT = {"continue": 0, "end": 1}
 OUTPUT_HOLD = {"instant": 0, "step": 1, "point": 2}
@@ -89,7 +90,7 @@ def jittered_points(setup: TaskSetup) -> np.ndarray:
     jitter, f, h = Random(setup.plant.seed, JITTER), setup.plant.period_jitter, setup.h
     points, t = [0.0], 0.0
     for _ in range(setup.steps):
-        t += h * (1.0 + f * (2.0 * jitter.uniform() - 1.0))
+        t += jittered_period(h, f, jitter)
         points.append(t)
     return np.array(points)
 

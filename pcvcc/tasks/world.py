@@ -249,6 +249,12 @@ class Sensors:
         return delivered, number, float(self.taken - number) if self.plant.age_known else -1.0
 
 
+
+def jittered_period(h: float, jitter: float, stream: Random) -> float:
+    """A period's true length, uniform in (1 +- jitter) h: one draw of the plant's jitter stream
+    (the C world draws it the same way; the FMU backend's master steps at these instants)."""
+    return h * (1.0 + jitter * (2.0 * stream.uniform() - 1.0))
+
 class World:
     """One run's plant: the true state, the servos, the sensors and the delay line.
 
@@ -289,7 +295,7 @@ class World:
                 self.q, self.v = servo_step(self.q, self.v, u, self.w, h, self.config.platform)
                 self.t = self.periods * h
                 continue
-            h_k = h * (1.0 + self.plant.period_jitter * (2.0 * self.jitter.uniform() - 1.0))
+            h_k = jittered_period(h, self.plant.period_jitter, self.jitter)
             share = h_k / h
             w = dict(self.w, lag_half=np.array([math.pow(lag, share) for lag in self.w["lag_half"]]))
             self.q, self.v = servo_step(self.q, self.v, u, w, h_k, self.config.platform)
