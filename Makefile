@@ -1,5 +1,5 @@
 # The whole setup on a fresh machine is `make demo` or `make test`: each creates .venv,
-# installs pcvcc into it (editable, with the test extras) and then does its job. Both are
+# installs pcvcc into it (editable, with the test and docs extras) and then does its job. Both are
 # idempotent: the install reruns only when pyproject.toml changes.
 
 PYTHON ?= python3
@@ -14,7 +14,7 @@ MCU_PACKAGES := gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 # the same way when missing; elsewhere the animation is skipped with one line and the figures written.
 RENDER_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6
 
-.PHONY: demo test install clean mcu-toolchain renderer
+.PHONY: demo test docs install clean mcu-toolchain renderer
 
 install: $(STAMP)
 
@@ -24,7 +24,7 @@ $(STAMP): pyproject.toml
 	# setuptools ends every editable install of a package-dir layout with an InformationOnly note
 	# ("Editable installation ... folders with the same name as your package"): nothing is wrong,
 	# and a quiet install should look like one (every other warning still shows)
-	PYTHONWARNINGS="ignore:Editable installation" $(PY) -m pip install --quiet -e '.[test]'
+	PYTHONWARNINGS="ignore:Editable installation" $(PY) -m pip install --quiet -e '.[test,docs]'
 	touch $(STAMP)
 
 demo: $(STAMP) renderer
@@ -32,6 +32,13 @@ demo: $(STAMP) renderer
 
 test: $(STAMP) mcu-toolchain renderer
 	$(PY) -m pytest -q
+
+# the manual (docs/*.md, the API reference from the docstrings) as a site in build/site/; a
+# warning fails the build (mkdocs.yml: strict). NO_MKDOCS_2_WARNING: mkdocs-material's banner about
+# its successor, printed on every build, says nothing about this site
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
+	@echo "the docs are in build/site/ (open build/site/index.html)"
 
 renderer:
 	@if ldconfig -p 2>/dev/null | grep -q 'libEGL_mesa.so.0' || ldconfig -p 2>/dev/null | grep -q 'libOSMesa.so'; then :; \

@@ -415,7 +415,8 @@ _DECLARED = (Platform, Monitors, MujocoSpec, ControllerSettings, PlantSpec, Gain
 
 def test_every_declared_key_says_what_it_is_and_the_user_docs_name_it():
     root = Path(__file__).resolve().parent.parent
-    docs = (root / "README.md").read_text() + (root / "pcvcc/configs/sim.toml").read_text()
+    pages = [root / "README.md", *sorted((root / "docs").glob("*.md")), root / "pcvcc/configs/sim.toml"]
+    docs = "".join(page.read_text() for page in pages)
     declared = [(cls.__name__, f.metadata.get("key", f.name), f.metadata) for cls in _DECLARED
                 for f in dataclasses.fields(cls) if f.metadata]
     assert len(declared) > 100

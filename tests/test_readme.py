@@ -1,35 +1,173 @@
-"""The README's code blocks that claim to run as they are."""
+"""The README's and the manual's (docs/*.md) code blocks run as they are shown, and the manual
+builds as a site with no warning.
+
+- Every ```python block of README.md and docs/*.md runs, from the checkout root, with the venv's
+  Python. A block that reads a run's results (`results/sim/ok-straight-pcvcc-c/`) gets them from
+  one run of the demo's command first (its C build is the checkout's, cached like `make demo`'s).
+- Every ```sh block runs in a fresh `bash -e` from the checkout: no venv activated, no
+  VIRTUAL_ENV, no .venv/bin on PATH, so a line that needs the venv must say so
+  (`source .venv/bin/activate` or `.venv/bin/pcvcc`). The lines of LONG are shown but not run,
+  each for the reason given; every other line runs. ```text blocks are synopses, not commands.
+- `mkdocs build --strict` (the `docs` extra, which `make test` installs) builds the site.
+"""
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+VENV_BIN = Path(sys.executable).parent
+DEMO_RESULTS = "results/sim/ok-straight-pcvcc-c/"
+
+# Shell lines shown but not run (matched at the start of a line of a ```sh block), and why.
+LONG = {
+    "make test": "the test suite itself: it runs this test",
+    "pcvcc run ok-straight --backend c --config panda.toml":
+        "generates and compiles a new robot's C (about a minute on 2 cores); "
+        "tests/test_your_own_arm.py runs this Panda config in the C backend on the session's build",
+    "pcvcc run hexagon --backend c --config panda.toml": "the same Panda build as the line above",
+    "pcvcc run carry-csv --config pcvcc:carry.toml --backend c":
+        "compiles the recording's 27,000-line path C (some 20 s of gcc); tests/tasks/test_own_paths.py runs it",
+    "pcvcc results --config pcvcc:carry.toml":
+        "runs every task of the config in Python, about 2 min; tests/runs cover `pcvcc results`",
+    "pip install --quiet -e '.[bench]'": "downloads the benchmark's QP solvers from the package index",
+    "pcvcc bench --quick --json": "needs the bench extra of the line above; tests/bench runs the quick bench",
+}
+
+_FENCE = re.compile(r"^(?P<indent> *)```(?P<lang>[\w-]*)\n(?P<body>.*?)^(?P=indent)```", re.M | re.S)
 
 
-def _block(section: str, lang: str) -> str:
-    text = (ROOT / "README.md").read_text()
-    body = text[text.index(f"\n## {section}\n"):]
-    body = body[:body.index("\n## ", 1)]
-    found = re.search(rf"```{lang}\n(.*?)```", body, re.S)
-    assert found, f"no {lang} block in the README's {section!r}"
-    return found.group(1)
+def _blocks(lang: str) -> list[tuple[str, str]]:
+    """(page:n, text) of every fenced block of that language, dedented, in page order."""
+    out = []
+    for page in PAGES:
+        text = page.read_text()
+        found = [m for m in _FENCE.finditer(text) if m.group("lang") == lang]
+        for n, m in enumerate(found, 1):
+            indent = len(m.group("indent"))
+            body = "".join(line[indent:] for line in m.group("body").splitlines(keepends=True))
+            out.append((f"{page.relative_to(ROOT)}:{lang}{n}", body))
+    return out
 
 
-def test_the_python_api_block_runs_as_is_from_the_checkout_root():
-    done = subprocess.run([sys.executable, "-c", _block("Python API", "python")], cwd=ROOT, capture_output=True,
-                          text=True, timeout=600)
+def _fresh_env() -> dict[str, str]:
+    """The environment of a new shell that has not activated the venv."""
+    env = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "PYTHONPATH", "PYTHONHOME")}
+    keep = [p for p in env.get("PATH", "").split(os.pathsep) if p and Path(p).resolve() != VENV_BIN.resolve()]
+    env["PATH"] = os.pathsep.join(keep)
+    return env
+
+
+@pytest.fixture(scope="module")
+def demo_results():
+    """The results folder of `make demo`'s run (its command, without the figures)."""
+    done = subprocess.run([str(VENV_BIN / "pcvcc"), "run", "ok-straight", "--backend", "c", "--no-plots"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stderr
-    lines = dict(line.split(":", 1) for line in done.stdout.splitlines() if ":" in line)
-    assert "fault" in done.stdout and float(lines["max |r_p - r| [m]"]) < 3e-6
+    assert (ROOT / DEMO_RESULTS / "log.npz").is_file()
+
+
+# What each block's output must show, besides its exit status 0: (a string of the block, a check).
+def _max_err(stdout: str, label: str) -> float:
+    lines = dict(line.split(":", 1) for line in stdout.splitlines() if ":" in line)
+    return float(lines[label])
+
+
+CHECKS = {
+    "run_python(setup": lambda out: "fault" in out and _max_err(out, "max |r_p - r| [m]") < 3e-6,
+    "read_columns(": lambda out: re.search(r"^10001 periods, max track_err (\S+)", out, re.M) is not None
+    and float(re.search(r"max track_err (\S+)", out).group(1)) < 3e-6,
+}
+
+
+@pytest.mark.parametrize("name,block", _blocks("python"), ids=[n for n, _ in _blocks("python")])
+def test_every_python_block_runs_as_shown_from_the_checkout_root(name, block, request):
+    if DEMO_RESULTS in block:
+        request.getfixturevalue("demo_results")
+    done = subprocess.run([sys.executable, "-c", block], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, f"{name}:\n{done.stderr}"
+    checks = [check for marker, check in CHECKS.items() if marker in block]
+    assert checks, f"{name}: a block with nothing to check its output by; add it to CHECKS"
+    assert all(check(done.stdout) for check in checks), f"{name} printed:\n{done.stdout}"
+
+
+def _runnable(block: str) -> str:
+    return "".join(line for line in block.splitlines(keepends=True)
+                   if not any(line.lstrip().startswith(long) for long in LONG))
+
+
+def test_every_long_shell_line_is_still_shown():
+    shown = [line.strip() for _, block in _blocks("sh") for line in block.splitlines()]
+    assert [long for long in LONG if not any(line.startswith(long) for line in shown)] == []
+
+
+@pytest.mark.parametrize("name,block", _blocks("sh"), ids=[n for n, _ in _blocks("sh")])
+def test_every_quick_shell_line_runs_in_a_fresh_shell_from_the_checkout(name, block):
+    script = _runnable(block)
+    if not script.strip() or all(line.lstrip().startswith("#") for line in script.splitlines() if line.strip()):
+        pytest.skip(f"{name}: every line is in LONG (shown, not run)")
+    before = {p for p in ROOT.iterdir() if p.is_file()}
+    try:
+        done = subprocess.run(["bash", "-e", "-o", "pipefail", "-c", script], cwd=ROOT, env=_fresh_env(),
+                              capture_output=True, text=True, timeout=900, stdin=subprocess.DEVNULL)
+    finally:
+        for made in {p for p in ROOT.iterdir() if p.is_file()} - before:   # a config the block wrote
+            made.unlink()
+    assert done.returncode == 0, f"{name} ({script!r}):\n{done.stdout[-2000:]}\n{done.stderr[-2000:]}"
+
+
+def test_the_fresh_shell_has_no_venv_so_a_bare_pcvcc_line_would_fail():
+    done = subprocess.run(["bash", "-c", "command -v pcvcc; echo \"$VIRTUAL_ENV\""], cwd=ROOT, env=_fresh_env(),
+                          capture_output=True, text=True, timeout=60)
+    assert str(VENV_BIN) not in done.stdout and done.stdout.strip() == ""
 
 
 def test_the_firmware_block_uses_only_what_the_firmware_header_and_the_runtime_declare():
-    block = _block("Your firmware", "c")
-    runtime = (ROOT / "firmware_sim" / "pcvcc_runtime.h").read_text()
+    page = (ROOT / "docs" / "your-firmware.md").read_text()
+    block = re.search(r"```c\n(.*?)```", page, re.S).group(1)
+    runtime = next(ROOT.glob("firmware_sim/**/pcvcc_runtime.h")).read_text()
     interface = (ROOT / "generated" / "sim" / "sim_interface.h").read_text()
-    for name in set(re.findall(r"\b(pcvcc_\w+|PCVCC_\w+)\b", block)):
-        assert name in runtime or name in interface, name
+    names = set(re.findall(r"\b(pcvcc_\w+|PCVCC_\w+)\b", block))
+    assert len(names) > 5
+    assert [name for name in names if name not in runtime and name not in interface] == []
+
+
+def test_the_readme_is_a_landing_page_that_links_into_the_docs():
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 250
+    links = re.findall(r"\]\((docs/[\w./-]+?\.md)(?:#[\w-]+)?\)", text)
+    assert {Path(link).name for link in links} >= {"install.md", "your-arm.md", "theory.md", "results.md"}
+    assert [link for link in links if not (ROOT / link).is_file()] == []
+
+
+def test_the_docs_build_with_mkdocs_strict_and_hold_every_page_the_reference_and_the_maths(tmp_path):
+    try:
+        import mkdocs  # noqa: F401
+        import mkdocstrings  # noqa: F401
+    except ImportError as missing:
+        pytest.fail(f"the docs extra is not installed ({missing}): pip install -e '.[docs]' (make test does)")
+    site = tmp_path / "site"
+    env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
+    done = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(site)],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "WARNING" not in done.stderr, done.stderr
+    for page in sorted((ROOT / "docs").glob("*.md")):
+        html = site / ("index.html" if page.stem == "index" else f"{page.stem}/index.html")
+        assert html.is_file(), page.name
+    for package in ("config", "controller", "backends", "runs", "codegen", "model"):
+        html = (site / "reference" / package / "index.html").read_text()
+        assert f"pcvcc.{package}" in html and html.count("doc-heading") > 3, package
+    theory = (site / "theory" / "index.html").read_text()
+    assert theory.count('class="arithmatex"') > 10
+    for figure in sorted((ROOT / "docs").glob("*.png")):
+        assert (site / figure.name).is_file(), figure.name
+        assert any(f'src="../{figure.name}"' in p.read_text() or f'src="{figure.name}"' in p.read_text()
+                   for p in site.rglob("index.html")), f"{figure.name} is not shown on any page"

@@ -12,8 +12,8 @@ import casadi as ca
 def ldl(A: ca.SX, floor: ca.SX | None = None) -> tuple[list[list[ca.SX]], list[ca.SX]]:
     """LDL' factorisation of a symmetric positive definite matrix (lower triangle is read).
 
-    The column before scaling, U[i][j] = L[i][j] d[j], is kept, so every update term
-    L[i][k] d[k] L[j][k] is one product L[i][k] U[j][k] instead of two (exact in meaning).
+    The column before scaling, `U[i][j] = L[i][j] d[j]`, is kept, so every update term
+    `L[i][k] d[k] L[j][k]` is one product `L[i][k] U[j][k]` instead of two (exact in meaning).
 
     With a `floor`, every pivot is raised to at least floor as it is computed (a modified LDL'):
     the factor is then that of A + E for a diagonal E >= 0, zero when no pivot was below the
@@ -27,7 +27,7 @@ def ldl(A: ca.SX, floor: ca.SX | None = None) -> tuple[list[list[ca.SX]], list[c
     against 5878).
 
     Returns:
-        (L, d): unit lower-triangular factor as nested lists (L[i][j], j < i) and the diagonal d
+        (L, d): unit lower-triangular factor as nested lists (`L[i][j]`, j < i) and the diagonal d
         (with a floor: the raised pivots; the raw ones are in d.raw).
     """
     n = A.shape[0]

@@ -1,0 +1,56 @@
+# The manual as a site: `make docs` builds it into build/site/ (warnings are errors). The API
+# reference pages are generated from the package tree by docs/_hooks/pages.py, which also adds
+# any docs/*.md page the nav below does not list (into its section by PLACES, else under "More").
+site_name: pcvcc
+site_description: A code-generated velocity controller for double-arm mobile robots (PCVCC, DNN solver)
+docs_dir: docs
+site_dir: build/site
+strict: true
+exclude_docs: |
+  _hooks/
+nav:
+  - Home: index.md
+  - Install: install.md
+  - Command line and Python API: usage.md
+  - Your arm: your-arm.md
+  - Your task: your-task.md
+  - Your firmware: your-firmware.md
+  - FMU and system:
+      - The controller as an FMU: fmu.md
+  - Sensors and robustness:
+      - Plants, estimator, campaign: sensors.md
+  - Physics (MuJoCo):
+      - The robot in MuJoCo: physics.md
+  - Performance:
+      - Benchmarks and microcontrollers: benchmarks.md
+  - Theory: theory.md
+  - Results: results.md
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+hooks:
+  - docs/_hooks/pages.py
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          # the installed package's layout (model/ and codegen/ as pcvcc.model, pcvcc.codegen), laid
+          # out by the hook
+          paths: [build/api-src]
+          options:
+            show_source: false
+            show_root_heading: true
+            docstring_style: null
+markdown_extensions:
+  - tables
+  - attr_list
+  - admonition
+  - pymdownx.superfences
+  - pymdownx.arithmatex:
+      generic: true
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
