@@ -36,7 +36,7 @@ LONG = {
     "pcvcc run carry-csv --config pcvcc:carry.toml --backend c":
         "compiles the recording's 27,000-line path C (some 20 s of gcc); tests/tasks/test_own_paths.py runs it",
     "pcvcc results --config pcvcc:carry.toml":
-        "runs every task of the config in Python, about 2 min; tests/runs cover `pcvcc results`",
+        "runs every task of the config in Python, about 2 min; tests/runs/test_output.py checks the table on short runs",
     "pip install --quiet -e '.[bench]'": "downloads the benchmark's QP solvers from the package index",
     "pcvcc bench --quick --json": "needs the bench extra of the line above; tests/bench runs the quick bench",
 }
