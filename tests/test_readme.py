@@ -108,9 +108,17 @@ def test_every_long_shell_line_is_still_shown():
     assert [long for long in LONG if not any(line.startswith(long) for line in shown)] == []
 
 
-@pytest.mark.parametrize("name,block", _blocks("sh"), ids=[n for n, _ in _blocks("sh")])
-def test_every_quick_shell_line_runs_in_a_fresh_shell_from_the_checkout(name, block):
-    script = _runnable(block)
+def _shell_scripts() -> list[tuple[str, str]]:
+    """(names, the block's lines less LONG's) of every ```sh block; a block shown on several pages
+    (the README's and docs/install.md's quick start) runs once, under all its names."""
+    scripts: dict[str, list[str]] = {}
+    for name, block in _blocks("sh"):
+        scripts.setdefault(_runnable(block), []).append(name)
+    return [(" = ".join(names), script) for script, names in scripts.items()]
+
+
+@pytest.mark.parametrize("name,script", _shell_scripts(), ids=[n for n, _ in _shell_scripts()])
+def test_every_quick_shell_line_runs_in_a_fresh_shell_from_the_checkout(name, script):
     if not script.strip() or all(line.lstrip().startswith("#") for line in script.splitlines() if line.strip()):
         pytest.skip(f"{name}: every line is in LONG (shown, not run)")
     before = {p for p in ROOT.iterdir() if p.is_file()}
