@@ -6,6 +6,12 @@ site_description: A code-generated velocity controller for double-arm mobile rob
 docs_dir: docs
 site_dir: build/site
 strict: true
+# a link to a page or heading that does not exist is a warning, so an error under strict
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
 exclude_docs: |
   _hooks/
 nav:
