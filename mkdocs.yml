@@ -20,7 +20,8 @@ nav:
   - Command line and Python API: usage.md
   - Your arm: your-arm.md
   - Your task: your-task.md
-  - Your firmware: your-firmware.md
+  - Your firmware:
+      - The interface, the generated C, faults: your-firmware.md
   - FMU and system:
       - The controller as an FMU: fmu.md
   - Sensors and robustness:

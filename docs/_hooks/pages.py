@@ -25,7 +25,8 @@ API_PACKAGES = ("config", "controller", "backends", "runs", "codegen", "model")
 REFERENCE = "reference"
 # pages written beside the manual's, and the nav section (a list in mkdocs.yml) each belongs to
 PLACES = {"system.md": "FMU and system", "robustness.md": "Sensors and robustness",
-          "actuators.md": "Physics (MuJoCo)", "performance.md": "Performance"}
+          "actuators.md": "Physics (MuJoCo)", "performance.md": "Performance",
+          "generated-files.md": "Your firmware"}
 ROOT = Path(__file__).resolve().parents[2]
 SOURCE_TREE = ROOT / "build" / "api-src"
 
