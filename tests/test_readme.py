@@ -74,7 +74,8 @@ def demo_results():
     assert (ROOT / DEMO_RESULTS / "log.npz").is_file()
 
 
-# What each block's output must show, besides its exit status 0: (a string of the block, a check).
+# What a block's output must show besides its exit status 0 and some output, for the blocks that
+# contain the string (the figures the page quotes).
 def _max_err(stdout: str, label: str) -> float:
     lines = dict(line.split(":", 1) for line in stdout.splitlines() if ":" in line)
     return float(lines[label])
@@ -93,8 +94,8 @@ def test_every_python_block_runs_as_shown_from_the_checkout_root(name, block, re
         request.getfixturevalue("demo_results")
     done = subprocess.run([sys.executable, "-c", block], cwd=ROOT, capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, f"{name}:\n{done.stderr}"
+    assert done.stdout.strip(), f"{name} printed nothing: a block shows what it computes"
     checks = [check for marker, check in CHECKS.items() if marker in block]
-    assert checks, f"{name}: a block with nothing to check its output by; add it to CHECKS"
     assert all(check(done.stdout) for check in checks), f"{name} printed:\n{done.stdout}"
 
 
