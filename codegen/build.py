@@ -23,6 +23,7 @@ from pcvcc.locations import firmware_dir, work_root
 from pcvcc.tools import run_tool
 
 STAMP = ".inputs.sha256"
+C_INPUTS = (".c", ".h", ".ld", ".mk")
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,12 @@ def default_build_dir(name: str) -> Path:
 def files_in(*folders: Path) -> list[Path]:
     """The files directly in `folders`."""
     return [p for folder in folders for p in folder.iterdir() if p.is_file()]
+
+
+def firmware_inputs(fw: Path) -> list[Path]:
+    """The build inputs of firmware_sim/ (`fw`): its Makefile, flags.mk and the C, headers and
+    linker script of every product folder under it (not the READMEs or the package's __init__)."""
+    return sorted(p for p in fw.rglob("*") if p.is_file() and (p.name == "Makefile" or p.suffix in C_INPUTS))
 
 
 def input_digest(paths: list[Path], extra: list[str]) -> str:
@@ -129,7 +136,7 @@ def build(gen_dir: Path | str, build_dir: Path | str | None = None, *, name: str
     extra = [f"{k}={v}" for k, v in sorted((variables or {}).items())]
     with locked(build_dir):
         # CC and OPT: the Makefile's inputs from the environment
-        digest = input_digest(files_in(gen_dir, fw), [f"{var}={os.environ.get(var, '')}" for var in ("CC", "OPT")])
+        digest = input_digest(files_in(gen_dir) + firmware_inputs(fw), [f"{var}={os.environ.get(var, '')}" for var in ("CC", "OPT")])
         stamp = build_dir / STAMP
         rebuilt = not stamp_is(build_dir, digest)
         try:

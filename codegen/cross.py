@@ -1,7 +1,7 @@
 """Cross builds of a generated model for the Cortex-M targets, and the host twin that checks them.
 
 `cross_build` generates the model at the target's precision, compiles the generated C and the
-hand-written MCU programs (firmware_sim/mcu_*.c) with arm-none-eabi-gcc and newlib, links them
+hand-written MCU programs (firmware_sim/mcu/mcu_*.c, with the runtime of firmware_sim/runtime/) with arm-none-eabi-gcc and newlib, links them
 for QEMU's mps2 boards and checks what a firmware must not have:
 
 * warnings: firmware_sim/flags.mk's, every build's (`-std=c99 -Wall -Wextra -Werror -pedantic
@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pcvcc.codegen import flags
-from pcvcc.codegen.build import STAMP, default_build_dir, files_in, input_digest, locked, stamp_is
+from pcvcc.codegen.build import STAMP, default_build_dir, files_in, firmware_inputs, input_digest, locked, stamp_is
 from pcvcc.codegen.generate import generate
 from pcvcc.config.schema import Config
 from pcvcc.errors import BuildError
@@ -194,7 +194,7 @@ def cross_build(config: Config, target: str, root: Path | str | None = None) -> 
     cc, host_cc = _tool("arm-none-eabi-gcc"), os.environ.get("CC", "cc")
     with locked(build_dir):
         # this file too: its flags and link steps are the build's recipe, as the Makefile is the host's
-        inputs = files_in(report.out_dir, world_report.out_dir, fw) + [Path(__file__)]
+        inputs = files_in(report.out_dir, world_report.out_dir) + firmware_inputs(fw) + [Path(__file__)]
         digest = input_digest(inputs, [target, *tgt.cpu_flags, cc, host_cc, report.out_dir.name,
                                        world_report.out_dir.name])
         stamp = build_dir / STAMP
@@ -220,20 +220,23 @@ def _build_all(tgt: Target, name: str, gen: Path, world_name: str, world_gen: Pa
         d.mkdir(parents=True, exist_ok=True)
     base = [*tgt.cpu_flags, *WARNINGS, *OPT, *SECTIONS]
     gen_flags = base + list(GENERATED_EXTRA) + ["-fstack-usage"]
+    runtime, sim_world, mcu = fw / "runtime", fw / "world", fw / "mcu"
     for part in ("controller", "paths"):
         _compile(cc, gen_flags, gen / f"{name}_{part}.c", obj / f"{name}_{part}.o", [])
-    hand = ["pcvcc_runtime", "pcvcc_tasks", "mcu_steps", "mcu_loop", "mcu_board_qemu", "mcu_libm_none",
-            "mcu_libm_trace", "mcu_example", "example_firmware"]
-    for stem in hand:
-        _compile(cc, base + ["-fstack-usage"], fw / f"{stem}.c", obj / f"{stem}.o", [gen, fw])
+    hand = [runtime / "pcvcc_runtime.c", sim_world / "pcvcc_tasks.c", runtime / "example_firmware.c",
+            *(mcu / f"{stem}.c" for stem in ("mcu_steps", "mcu_loop", "mcu_board_qemu", "mcu_libm_none",
+                                             "mcu_libm_trace", "mcu_example"))]
+    for src in hand:
+        _compile(cc, base + ["-fstack-usage"], src, obj / f"{src.stem}.o", [gen, runtime, sim_world, mcu])
     # The simulated world of the closed loop, in double: the double model's plant, measurement
     # and paths behind mcu_world.h, linked into one object whose only global symbols are
     # mcu_world_*: its runtime copy (built against the double model) cannot clash with the
     # controller's.
     for part in ("plant", "paths"):
         _compile(cc, gen_flags, world_gen / f"{world_name}_{part}.c", world_obj / f"{world_name}_{part}.o", [])
-    for stem in ("pcvcc_runtime", "pcvcc_tasks", "pcvcc_world", "mcu_world"):
-        _compile(cc, base, fw / f"{stem}.c", world_obj / f"{stem}.o", [world_gen, fw])
+    for src in (runtime / "pcvcc_runtime.c", sim_world / "pcvcc_tasks.c", sim_world / "pcvcc_world.c",
+                mcu / "mcu_world.c"):
+        _compile(cc, base, src, world_obj / f"{src.stem}.o", [world_gen, runtime, sim_world, mcu])
     ld, objcopy = _tool("arm-none-eabi-ld"), _tool("arm-none-eabi-objcopy")
     world = build_dir / "world.o"
     run_tool([ld, "-r", "-o", str(world), *sorted(str(p) for p in world_obj.glob("*.o"))], "linking the world",
@@ -242,7 +245,7 @@ def _build_all(tgt: Target, name: str, gen: Path, world_name: str, world_gen: Pa
     run_tool([objcopy, *[f"--keep-global-symbol={s}" for s in keep], str(world)], "localising the world",
              error=BuildError)
 
-    link = [cc, *tgt.cpu_flags, "-nostartfiles", "-T", str(fw / "mcu_cortexm.ld"), "-Wl,--gc-sections"]
+    link = [cc, *tgt.cpu_flags, "-nostartfiles", "-T", str(mcu / "mcu_cortexm.ld"), "-Wl,--gc-sections"]
     libs = ["-lm", "-lc", "-lgcc"]
     common = [str(obj / f"{name}_controller.o"), str(obj / "pcvcc_runtime.o"), str(obj / "mcu_board_qemu.o")]
     wrap = [f"-Wl,--wrap={f}" for f in TRACED]
@@ -262,11 +265,11 @@ def _build_all(tgt: Target, name: str, gen: Path, world_name: str, world_gen: Pa
     # the host twin: the same program and generated code, with the target's maths replayed
     host_flags = [*WARNINGS, *OPT]
     _compile(host_cc, host_flags + list(GENERATED_EXTRA), gen / f"{name}_controller.c", host / "controller.o", [])
-    for stem in ("pcvcc_runtime", "mcu_steps", "mcu_board_host"):
-        _compile(host_cc, host_flags, fw / f"{stem}.c", host / f"{stem}.o", [gen, fw])
+    for src in (runtime / "pcvcc_runtime.c", mcu / "mcu_steps.c", mcu / "mcu_board_host.c"):
+        _compile(host_cc, host_flags, src, host / f"{src.stem}.o", [gen, runtime, mcu])
     # the replay shim uses the host's C library (qsort, fopen): gnu99 for sincos's declaration
-    _compile(host_cc, ["-std=gnu99", "-Wall", "-Wextra", "-Werror", *OPT], fw / "mcu_libm_replay.c",
-             host / "mcu_libm_replay.o", [fw])
+    _compile(host_cc, ["-std=gnu99", "-Wall", "-Wextra", "-Werror", *OPT], mcu / "mcu_libm_replay.c",
+             host / "mcu_libm_replay.o", [mcu])
     run_tool([host_cc, *OPT, *wrap, "-Wl,--wrap=sincos", "-Wl,--wrap=sincosf", *sorted(str(p) for p in host.glob("*.o")),
               "-lm", "-o", str(build_dir / "host_steps")], "linking host_steps failed", error=BuildError)
 

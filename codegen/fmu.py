@@ -5,8 +5,9 @@ The FMU holds:
 * ``modelDescription.xml``, rendered from the model's resolved JSON (codegen/fmu_xml.py);
 * ``documentation/index.html``: how to drive it and every variable (codegen/fmu_doc.py);
 * ``sources/``: the generated controller and paths, their headers, the rendered
-  ``pcvcc_fmu_config.h``, the hand-written runtime firmware_sim/pcvcc_runtime.{h,c} (the
-  harness's too), FMU core pcvcc_fmu.{h,c} and the version's wrapper fmu2.c or fmu3.c, listed in
+  ``pcvcc_fmu_config.h``, the hand-written runtime firmware_sim/runtime/pcvcc_runtime.{h,c}
+  (the harness's too), the tasks' paths firmware_sim/world/pcvcc_tasks.{h,c}, the FMU core
+  firmware_sim/fmu/pcvcc_fmu.{h,c} and the version's wrapper fmu2.c or fmu3.c, side by side, listed in
   <SourceFiles> (FMI 2.0) or sources/buildDescription.xml (FMI 3.0) so that `fmpy compile` (or any
   importer) rebuilds the binary from them; the FMI headers are not shipped: they belong to the
   importer's tool (fmpy's, at build time here);
@@ -97,7 +98,7 @@ def _sources(gen_dir: Path, resolved: dict, fmi: int) -> dict[str, bytes]:
     files: dict[str, bytes] = {}
     for fname in fmu_xml.source_files(resolved, fmi) + fmu_xml.header_files(resolved):
         if fname in fmu_xml.hand_written_files(fmi):
-            files[fname] = (firmware_dir() / fname).read_bytes()
+            files[fname] = (firmware_dir() / fmu_xml.hand_written_path(fname)).read_bytes()
         elif fname == fmu_header.CONFIG_HEADER:
             files[fname] = fmu_header.render_fmu_header(resolved, fmi).encode()
         else:

@@ -1,7 +1,7 @@
 """The FMU wrapper's pcvcc_fmu_config.h, rendered from the variable layout (codegen/fmu_layout.py).
 
 It is data only: the variable table as an X-macro list (one row per value reference, so the
-hand-written core firmware_sim/pcvcc_fmu.c expands it into its own table and no type crosses the
+hand-written core firmware_sim/fmu/pcvcc_fmu.c expands it into its own table and no type crosses the
 generated boundary), the GUID, the log categories and the enumeration values the core needs. It
 includes the model's simulation header (pcvcc_sim.h), whose task table holds the start values the XML's
 come from.
@@ -50,7 +50,7 @@ def render_fmu_header(resolved: dict[str, Any], fmi: int = 2) -> str:
 
     out = [f"/* {resolved['_generated']} */",
            f"/* {CONFIG_HEADER}: the FMI {fmi}.0 FMU's variables, GUID, log categories and enumeration values for",
-           " * the wrapper (firmware_sim/pcvcc_fmu.c), rendered with modelDescription.xml from",
+           " * the wrapper (firmware_sim/fmu/pcvcc_fmu.c), rendered with modelDescription.xml from",
            f" * {name}_resolved.json. Data only; it is included through pcvcc_fmu.h. */",
            "#ifndef PCVCC_FMU_CONFIG_H", "#define PCVCC_FMU_CONFIG_H", "",
            f"#include {c_string('pcvcc_sim.h')}", "",

@@ -99,7 +99,7 @@ class Variable:
         type: "Real", "Integer" or "Enumeration" (FMI 3.0: Float64, Int32, Enumeration).
         causality, variability: FMI attributes.
         description: what it is, distinct from every other variable's.
-        target: the wrapper's field behind it (FMU_F_<target> in firmware_sim/pcvcc_fmu.h).
+        target: the wrapper's field behind it (FMU_F_<target> in firmware_sim/fmu/pcvcc_fmu.h).
         offset: its first entry in that field.
         count: its entries (more than one only for an FMI 3.0 array).
         unit: its unit ("" for none).

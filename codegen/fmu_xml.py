@@ -2,7 +2,7 @@
 sources/buildDescription.xml, rendered from the variable layout (codegen/fmu_layout.py) alone.
 
 Same inputs, same bytes: no date, attributes in a fixed order. The capability flags say what the
-wrapper does (firmware_sim/pcvcc_fmu.h): any communication step size (the controller steps at
+wrapper does (firmware_sim/fmu/pcvcc_fmu.h): any communication step size (the controller steps at
 its own sample instants inside a doStep), no input interpolation, no output derivatives, FMU
 state get/set and serialisation, several instances per process.
 """
@@ -21,6 +21,8 @@ WRAPPERS = {2: "fmu2.c", 3: "fmu3.c"}
 # firmware_sim/'s runtime (the harness's too), its simulation side (the tasks' paths) and the FMU core
 CORE_SOURCES = ("pcvcc_runtime.c", "pcvcc_tasks.c", "pcvcc_fmu.c")
 CORE_HEADERS = ("pcvcc_runtime.h", "pcvcc_tasks.h", "pcvcc_fmu.h")
+# the firmware_sim/ folder (product) each of them comes from; sources/ holds them side by side
+PRODUCT_OF = {"pcvcc_runtime": "runtime", "pcvcc_tasks": "world", "pcvcc_fmu": "fmu", "fmu2": "fmu", "fmu3": "fmu"}
 BUILD_DESCRIPTION = "buildDescription.xml"
 
 
@@ -43,6 +45,11 @@ def header_files(resolved: dict[str, Any]) -> list[str]:
 def hand_written_files(fmi: int = 2) -> tuple[str, ...]:
     """The files of sources/ that come from firmware_sim/ as they are."""
     return (WRAPPERS[fmi], *CORE_SOURCES, *CORE_HEADERS)
+
+
+def hand_written_path(fname: str) -> str:
+    """Where a file of hand_written_files() lives under firmware_sim/: <product>/<fname>."""
+    return f"{PRODUCT_OF[fname.rsplit('.', 1)[0]]}/{fname}"
 
 
 def _number(x: float | int, kind: str) -> str:

@@ -327,7 +327,7 @@ def render_simulation_header(resolved: dict[str, Any], first_line: str) -> str:
 
     plants, world = resolved["plants"], resolved["world"]
     n_w = sum(f["size"] for f in world)
-    out += ["", "/* Plants: the config's plant table, for the harness's simulated world (firmware_sim/pcvcc_world.c).",
+    out += ["", "/* Plants: the config's plant table, for the harness's simulated world (firmware_sim/world/pcvcc_world.c).",
             " * w is each plant's data vector (pcvcc/tasks/world.py), ctl what the law is told: it replaces the",
             " * block of p at PCVCC_P_CTL. */",
             _define("PCVCC_N_PLANTS", str(len(plants))),

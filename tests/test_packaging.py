@@ -65,11 +65,14 @@ def test_wheel_maps_model_codegen_and_firmware_into_pcvcc_and_ships_data(wheel):
     for need in ("pcvcc/cli.py", "pcvcc/controller/step.py", "pcvcc/backends/python.py", "pcvcc/bench/__init__.py",
                  "pcvcc/model/robot.py", "pcvcc/model/urdf/sawyer6.urdf", "pcvcc/model/urdf/ur5.urdf",
                  "pcvcc/model/cpp/pinocchio_fk.cpp", "pcvcc/configs/sim.toml", "pcvcc/configs/experiment.toml",
-                 "pcvcc/codegen/__init__.py", "pcvcc/firmware_sim/Makefile", "pcvcc/firmware_sim/harness.c",
-                 "pcvcc/firmware_sim/fmu2.c", "pcvcc/firmware_sim/fmu3.c", "pcvcc/firmware_sim/pcvcc_fmu.c",
-                 "pcvcc/firmware_sim/pcvcc_fmu.h", "pcvcc/firmware_sim/pcvcc_runtime.c",
-                 "pcvcc/firmware_sim/pcvcc_runtime.h"):
+                 "pcvcc/codegen/__init__.py", "pcvcc/firmware_sim/Makefile", "pcvcc/firmware_sim/flags.mk"):
         assert need in names, need
+    # every file of firmware_sim/'s product folders ships, in its folder (the build reads them there)
+    shipped = {n.removeprefix("pcvcc/") for n in names if n.startswith("pcvcc/firmware_sim/")}
+    products = [str(p.relative_to(ROOT)) for p in (ROOT / "firmware_sim").glob("*/*")
+                if p.is_file() and p.parent.name != "__pycache__"]
+    assert "firmware_sim/runtime/pcvcc_runtime.c" in products and "firmware_sim/mcu/mcu_cortexm.ld" in products
+    assert sorted(set(products) - shipped) == []
 
 
 def test_normal_install_loads_config_and_sets_up_a_task(installed, tmp_path):

@@ -29,7 +29,7 @@ def test_the_python_api_block_runs_as_is_from_the_checkout_root():
 
 def test_the_firmware_block_uses_only_what_the_firmware_header_and_the_runtime_declare():
     block = _block("Your firmware", "c")
-    runtime = (ROOT / "firmware_sim" / "pcvcc_runtime.h").read_text()
+    runtime = (ROOT / "firmware_sim" / "runtime" / "pcvcc_runtime.h").read_text()
     interface = (ROOT / "generated" / "sim" / "sim_interface.h").read_text()
     for name in set(re.findall(r"\b(pcvcc_\w+|PCVCC_\w+)\b", block)):
         assert name in runtime or name in interface, name

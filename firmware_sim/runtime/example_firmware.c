@@ -12,8 +12,8 @@
  * EXAMPLE_PERIODS periods. Exit status: 0 when every period was healthy and the hands stayed
  * within 1 um; 1 when the parameters were refused; 2 otherwise.
  *
- * Build (host):  cc -std=c99 -Igenerated/sim -Ifirmware_sim firmware_sim/example_firmware.c \
- *                   firmware_sim/pcvcc_runtime.c generated/sim/sim_controller.c -lm
+ * Build (host):  cc -std=c99 -Igenerated/sim -Ifirmware_sim/runtime firmware_sim/runtime/example_firmware.c \
+ *                   firmware_sim/runtime/pcvcc_runtime.c generated/sim/sim_controller.c -lm
  */
 #include <math.h>
 #include <string.h>

@@ -469,7 +469,7 @@ static const pcvcc_task pcvcc_tasks[PCVCC_N_TASKS] = {
   },
 };
 
-/* Plants: the config's plant table, for the harness's simulated world (firmware_sim/pcvcc_world.c).
+/* Plants: the config's plant table, for the harness's simulated world (firmware_sim/world/pcvcc_world.c).
  * w is each plant's data vector (pcvcc/tasks/world.py), ctl what the law is told: it replaces the
  * block of p at PCVCC_P_CTL. */
 #define PCVCC_N_PLANTS 17

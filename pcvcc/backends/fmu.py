@@ -8,7 +8,7 @@ run's plant, sensors and delay line) is a sampled plant of period h, like the co
 read once per period and advances period by period, each period with the FMU's output as it was
 when the period began (a zero-order hold). At each communication point t_n the master sets the
 latest reading and its seq and calls doStep(t_n, t_{n+1} - t_n), inside which the FMU steps at its
-sample instants (firmware_sim/pcvcc_fmu.h); then the world advances over every period that ends
+sample instants (firmware_sim/fmu/pcvcc_fmu.h); then the world advances over every period that ends
 by t_{n+1}. With a communication point at every sample instant (the default, or sub-period steps
 that hit them) the run is the C harness's loop bit for bit. A master step of k > 1 whole periods
 sets the FMU's output_hold to "step" (this master holds each output over its step): the FMU

@@ -8,7 +8,7 @@ its sensors and delay line) is read; the controller step runs once, told that it
 be held for `hold` periods (the step's input `hold`); the world holds that command over
 [t_n, t_n + hold h], period by period. One log row per step: the true q, r and s_l at t_n
 (world.truth: a MuJoCo plant's are its own sites), s as the step got it, the step's omega,
-active and fault. firmware_sim/harness.c is this loop in C for hold = 1; firmware_sim/pcvcc_fmu.c's doStep with output_hold = step for any hold (with the
+active and fault. firmware_sim/harness/harness.c is this loop in C for hold = 1; firmware_sim/fmu/pcvcc_fmu.c's doStep with output_hold = step for any hold (with the
 default, instant, the FMU steps at its own sample instants, each held one period).
 """
 

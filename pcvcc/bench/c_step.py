@@ -2,8 +2,9 @@
 
 The config's C is generated into a private folder of the bench (the checkout's generated/ is
 left alone) and built by the product's own build (pcvcc.codegen.build, firmware_sim/Makefile's
-bench targets) like the harness: the same objects, the same flags. firmware_sim/bench_step.c times the tracking step per call over the states,
-firmware_sim/bench_qp.c the generated qrqp per solve over Eq. 12 at the same states. Where
+bench targets) like the harness: the same objects, the same flags. firmware_sim/bench/bench_step.c
+times the tracking step per call over the states, firmware_sim/bench/bench_qp.c the generated
+qrqp per solve over Eq. 12 at the same states. Where
 valgrind is installed, callgrind counts the instructions inside the timed function per call:
 unlike a time, that count is repeatable.
 """
@@ -51,7 +52,7 @@ class BenchModel:
 
     @property
     def bench_step(self) -> Path:
-        """The step timing program (firmware_sim/bench_step.c)."""
+        """The step timing program (firmware_sim/bench/bench_step.c)."""
         return self.build.program("bench_step")
 
 

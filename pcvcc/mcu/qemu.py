@@ -4,7 +4,7 @@ QEMU 7.2 as Debian ships it has no TCG plugins, so instructions are counted by t
 clock under QEMU's deterministic instruction counting: with `-icount shift=7` every guest
 instruction advances the virtual clock by 2^7 = 128 ns, and SysTick, clocked by the mps2
 boards' 25 MHz core clock, ticks every 40 ns: 3.2 ticks per instruction. The program reads
-SysTick just before and after the call (firmware_sim/mcu_board_qemu.c); the ticks of an empty
+SysTick just before and after the call (firmware_sim/mcu/mcu_board_qemu.c); the ticks of an empty
 measurement (the two reads) are subtracted, and the rest divided by 3.2 and rounded: the number
 of instructions the call retired, to +-1 (the phase of the tick against the instruction). It
 counts instructions, not cycles: the time estimate (pcvcc.mcu.report) states its CPI.

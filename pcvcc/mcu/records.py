@@ -8,7 +8,7 @@ replay's omega must equal the log's (checked), so the recorded inputs are exactl
 saw. Every `every`-th period is written for the target; the memory ports (every input X with an
 output X_next) follow the fed inputs in the files.
 
-File layouts: firmware_sim/mcu_steps.c's docstring.
+File layouts: firmware_sim/mcu/mcu_steps.c's docstring.
 """
 
 from __future__ import annotations
@@ -76,7 +76,7 @@ def record_states(config: Config, *, every: int = 50) -> StepStates:
     memory = memory_ports(step)
     unknown = [n for n in step.name_in() if n not in FED and n not in memory]
     if unknown:
-        raise PcvccError(f"the step takes {unknown}, which firmware_sim/mcu_steps.c and pcvcc/mcu/records.py do "
+        raise PcvccError(f"the step takes {unknown}, which firmware_sim/mcu/mcu_steps.c and pcvcc/mcu/records.py do "
                          f"not feed: teach them", value=unknown, allowed=FED + memory)
     return StepStates(setup=states.setup, periods=states.rows, inputs=dict(zip(step.name_in(), states.inputs())),
                       memory=memory, outputs=states.step_outputs())

@@ -4,7 +4,7 @@ Per target: code of each generated function, the step's stack (-fstack-usage of 
 chain, and painted: what the call through pcvcc_step really used, the maths library included),
 its work memory at the target's sizes, instructions per call (pcvcc.mcu.qemu), an estimated
 time at the target's stated clock and CPI, the outputs against the host twin (bit for bit: the
-host replays the target's maths results, see firmware_sim/mcu_libm.h), against CasADi's double
+host replays the target's maths results, see firmware_sim/mcu/mcu_libm.h), against CasADi's double
 step (the float build's rounding), and the ok-straight closed loop with the target's step and
 a double plant.
 """

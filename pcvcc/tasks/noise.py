@@ -1,5 +1,5 @@
 """The randomness of a simulated plant: one specified generator that the Python world and the C
-world (firmware_sim/pcvcc_world.c) both implement, so that a seed gives the same run in both.
+world (firmware_sim/world/pcvcc_world.c) both implement, so that a seed gives the same run in both.
 
 xoshiro256** (Blackman and Vigna), its four words the splitmix64 outputs of the seed: stream 0
 (the sensors' noise) takes outputs 1-4, stream 1 (the readings' ages and dropouts) 5-8, stream 2

@@ -2,7 +2,7 @@
 
 The formulas are written once (`servo_step`, `sense`), for numpy and for CasADi: the Python world
 evaluates them on numpy arrays, codegen emits their SX twins as the generated plant step and
-sensor (the C world of firmware_sim/pcvcc_world.c calls those), so that Python and C agree to
+sensor (the C world of firmware_sim/world/pcvcc_world.c calls those), so that Python and C agree to
 the bit. What only orchestrates (the delay line, ages, dropouts, jitter, the random generator) is
 written in both.
 

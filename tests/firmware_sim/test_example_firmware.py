@@ -1,6 +1,7 @@
-"""firmware_sim/example_firmware.c, the README's "Your firmware": it builds from the firmware
-header, the runtime and the generated controller alone, with every build's warnings as errors, and
-runs (on the host here; on the Cortex-M4F in QEMU in tests/mcu)."""
+"""firmware_sim/runtime/example_firmware.c, the README's "Your firmware": it builds from the firmware
+header, the runtime (firmware_sim/runtime/, the one folder a firmware copies) and the generated
+controller alone, with every build's warnings as errors, and runs (on the host here; on the
+Cortex-M4F in QEMU in tests/mcu)."""
 
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ def _cc() -> str:
 
 
 def test_the_example_builds_with_warnings_as_errors_and_runs_healthy(c_model, tmp_path):
-    cc, fw, gen = _cc(), firmware_dir(), c_model.report.out_dir
+    cc, fw, gen = _cc(), firmware_dir() / "runtime", c_model.report.out_dir
     strict = [*flags.warnings(), *flags.optimisation()]
     objects = []
     for src, extra in ((fw / "example_firmware.c", []), (fw / "pcvcc_runtime.c", []),
@@ -44,7 +45,7 @@ def test_the_example_builds_with_warnings_as_errors_and_runs_healthy(c_model, tm
 
 
 def test_no_header_the_example_includes_names_a_task_a_path_or_a_plant(c_model):
-    cc, fw, gen = _cc(), firmware_dir(), c_model.report.out_dir
+    cc, fw, gen = _cc(), firmware_dir() / "runtime", c_model.report.out_dir
     done = subprocess.run([cc, "-MM", f"-I{gen}", f"-I{fw}", str(fw / "example_firmware.c")],
                           capture_output=True, text=True, check=True)
     headers = [Path(h) for h in done.stdout.replace("\\\n", " ").split()[2:]]

@@ -1,4 +1,4 @@
-"""Tests of the C harness (firmware_sim/harness.c): the closed loop equals the Python backend,
+"""Tests of the C harness (firmware_sim/harness/harness.c): the closed loop equals the Python backend,
 memory is clean under valgrind, timing and pacing are reported, bad arguments are refused."""
 
 from __future__ import annotations
