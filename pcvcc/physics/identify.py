@@ -147,7 +147,7 @@ def identify_servos(config, plant, q0: np.ndarray, task: str = "") -> Identifica
 
     Each step starts from a fresh placement, so no channel's response depends on another's.
     """
-    from pcvcc.physics.world import scene_for
+    from pcvcc.physics.mujoco_world import scene_for
 
     scene = scene_for(config, plant)
     model, data = scene.model, mujoco.MjData(scene.model)

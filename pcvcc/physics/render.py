@@ -52,7 +52,7 @@ def _frames(config_source: str, plant: str, log_path: Path, fps: int):
     import mujoco
 
     from pcvcc.config import load_config
-    from pcvcc.physics.world import scene_for
+    from pcvcc.physics.mujoco_world import scene_for
     from pcvcc.tasks.log import RunLog
 
     config = load_config(config_source)

@@ -11,7 +11,7 @@ from pcvcc.tasks.world import World
 def make_world(config: Config, plant: PlantSpec, q0: np.ndarray):
     """A new run's world for `plant`: World or MujocoWorld (both: q, read, advance, truth)."""
     if plant.kind == MUJOCO:
-        from pcvcc.physics.world import MujocoWorld   # imports mujoco only for a MuJoCo plant
+        from pcvcc.physics.mujoco_world import MujocoWorld   # imports mujoco only for a MuJoCo plant
 
         return MujocoWorld(config, plant, q0)
     return World(config, plant, q0)

@@ -12,7 +12,7 @@ from pcvcc.config import load_config
 from pcvcc.config.schema import MujocoSpec
 from pcvcc.errors import ModelError
 from pcvcc.physics.scene import build_scene
-from pcvcc.physics.world import MujocoWorld
+from pcvcc.physics.mujoco_world import MujocoWorld
 from pcvcc.tasks.plant import Plant
 from pcvcc.tasks.robots import initial_configuration
 
