@@ -1,4 +1,4 @@
-"""`pcvcc identify`: a MuJoCo plant's servos by step response (pcvcc.physics.identify), the fit as
+"""`pcvcc identify`: a MuJoCo plant's servos by step response (pcvcc.physics.servo_fit), the fit as
 a table and a figure, and the time constants written as what the law is told.
 
 The lags go into the config file itself, as the plant's `[plants.NAME.controller]` table's
@@ -21,7 +21,7 @@ from pcvcc.config.schema import MUJOCO, Config
 from pcvcc.config.source import resolve_path
 from pcvcc.errors import ConfigError
 from pcvcc.files import atomic_path, write_json
-from pcvcc.physics.identify import Identification, identify_servos
+from pcvcc.physics.servo_fit import Identification, identify_servos
 from pcvcc.tasks.robots import initial_configuration
 
 TASK = "ok-straight"

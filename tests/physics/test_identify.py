@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pcvcc.cli import main
-from pcvcc.physics.identify import fit_first_order, identify_servos, step_response
+from pcvcc.physics.servo_fit import fit_first_order, identify_servos, step_response
 from pcvcc.runs.identify import lag_text, with_lag
 from pcvcc.tasks.robots import initial_configuration
 
