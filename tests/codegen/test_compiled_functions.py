@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pcvcc.codegen import functions
-from pcvcc.codegen.load import CompiledFunction, load_library
+from pcvcc.codegen.shared_library import CompiledFunction, load_library
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout, task_parameters
 from pcvcc.model.urdf import inspect_arm

@@ -15,7 +15,7 @@ import pytest
 
 from pcvcc import __version__
 from pcvcc.cli import main
-from pcvcc.codegen.load import CompiledFunction, load_library
+from pcvcc.codegen.shared_library import CompiledFunction, load_library
 from pcvcc.codegen import emit, functions
 from pcvcc.codegen.generate import file_names, generate
 from pcvcc.codegen.header import MODEL_HEADER, SIM_HEADER

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pcvcc.backends.setup import check_parameters
-from pcvcc.codegen.load import CompiledFunction, load_library
+from pcvcc.codegen.shared_library import CompiledFunction, load_library
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.param_check import check_functions, refused_entries
 from pcvcc.controller.params import ParamLayout, param_ranges, task_parameters

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
-from pcvcc.codegen.load import CompiledFunction, load_library
+from pcvcc.codegen.shared_library import CompiledFunction, load_library
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout, task_parameters
 from pcvcc.controller.faults import FAULT_INPUT, FAULT_SINGULAR, FAULT_STALE
