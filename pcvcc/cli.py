@@ -240,7 +240,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
 
 
 def _cmd_mcu(args: argparse.Namespace) -> int:
-    from pcvcc.mcu.report import run_mcu, table
+    from pcvcc.mcu.mcu_report import run_mcu, table
 
     report = run_mcu(load_config(args.config), [args.target] if args.target else None, args.root)
     print(json.dumps(report, sort_keys=True) if args.json else table(report))

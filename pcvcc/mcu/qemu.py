@@ -7,7 +7,7 @@ boards' 25 MHz core clock, ticks every 40 ns: 3.2 ticks per instruction. The pro
 SysTick just before and after the call (firmware_sim/mcu/mcu_board_qemu.c); the ticks of an empty
 measurement (the two reads) are subtracted, and the rest divided by 3.2 and rounded: the number
 of instructions the call retired, to +-1 (the phase of the tick against the instruction). It
-counts instructions, not cycles: the time estimate (pcvcc.mcu.report) states its CPI.
+counts instructions, not cycles: the time estimate (pcvcc.mcu.mcu_report) states its CPI.
 """
 
 from __future__ import annotations

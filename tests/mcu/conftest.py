@@ -9,7 +9,7 @@ import pytest
 
 from pcvcc.codegen.cross import missing_toolchain
 from pcvcc.mcu import records
-from pcvcc.mcu.report import run_target
+from pcvcc.mcu.mcu_report import run_target
 
 
 def _need_toolchain() -> None:
