@@ -63,7 +63,7 @@ def fmu_command(config_source: str, out: Path | None, fmi: int = 2) -> int:
         out: the .fmu to write (default: build/fmu/<name>.fmu, FMI 3.0 <name>-fmi3.fmu).
         fmi: the FMI version, 2 or 3.
     """
-    from pcvcc.codegen.fmu import export_fmu
+    from pcvcc.codegen.fmu_export import export_fmu
 
     config = load_config(config_source)
     gen_dir = _generated(config)

@@ -1,7 +1,7 @@
 """The FMU backend: the controller exported as an FMI 2.0 or 3.0 Co-Simulation FMU, co-simulated
 by fmpy (FMU2Slave or FMU3Slave, through pcvcc.backends.fmu_slave) against the Python plant.
 
-generate (only changed files are rewritten) -> export the FMU (codegen/fmu.py, rebuilt only
+generate (only changed files are rewritten) -> export the FMU (codegen/fmu_export.py, rebuilt only
 when an input changed) -> the master loop below, a Gauss-Seidel master with any communication
 points t_0 = 0 < t_1 < ... < t_N = T (default: every period). The world (pcvcc.tasks.world: the
 run's plant, sensors and delay line) is a sampled plant of period h, like the controller: it is
@@ -33,7 +33,7 @@ from pcvcc.backends.c import check_task_data, generate_for
 from pcvcc.backends.fmu_slave import FmuSlave
 from pcvcc.backends.python import Progress
 from pcvcc.backends.setup import TaskSetup
-from pcvcc.codegen.fmu import FmuResult, export_fmu
+from pcvcc.codegen.fmu_export import FmuResult, export_fmu
 from pcvcc.codegen.fmu_layout import TIME_TOLERANCE, fmu_guid
 from pcvcc.controller.params import COUNTS, ParamLayout
 from pcvcc.errors import ConfigError, PcvccError

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from pcvcc.codegen.fmu import FmuResult, export_fmu
+from pcvcc.codegen.fmu_export import FmuResult, export_fmu
 
 
 @pytest.fixture(scope="session")

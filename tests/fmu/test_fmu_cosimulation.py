@@ -25,7 +25,7 @@ from pcvcc.backends.fmu_slave import FmuSlave
 from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import hold_periods, setup_task
 from pcvcc.cli import main
-from pcvcc.codegen import fmu as fmu_module
+from pcvcc.codegen import fmu_export as fmu_module
 from pcvcc.codegen.shared_library import CompiledFunction, load_library
 from pcvcc.controller.faults import FAULT_OSCILLATION, FAULT_TRACKING, STOPPING_FAULTS
 from pcvcc.errors import ConfigError

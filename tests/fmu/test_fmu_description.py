@@ -20,7 +20,7 @@ from fmpy.validation import validate_fmu
 
 from pcvcc.cli import main
 from pcvcc.codegen import fmu_doc, fmu_header, fmu_layout, fmu_xml
-from pcvcc.codegen.fmu import export_fmu, fmi_headers_dir
+from pcvcc.codegen.fmu_export import export_fmu, fmi_headers_dir
 from pcvcc.controller.params import COUNTS, ParamLayout, task_parameters
 from pcvcc.controller.faults import FAULT_BITS, FAULT_WORDS, STOPPING_FAULTS
 from pcvcc.tasks.robots import initial_configuration

@@ -18,7 +18,7 @@ import pytest
 from fmpy import read_csv, read_model_description, simulate_fmu
 
 from pcvcc.backends.fmu_slave import FmuSlave
-from pcvcc.codegen.fmu import export_fmu
+from pcvcc.codegen.fmu_export import export_fmu
 from pcvcc.codegen.generate import generate
 from pcvcc.config import load_config
 

@@ -14,7 +14,7 @@ import pytest
 
 from fmpy import read_model_description
 
-from pcvcc.codegen.fmu import fmi_headers_dir
+from pcvcc.codegen.fmu_export import fmi_headers_dir
 
 
 def _listed_sources(fmu, sources: Path) -> list[Path]:

@@ -13,7 +13,7 @@ import pytest
 
 from fmpy import read_model_description
 
-from pcvcc.codegen.fmu import fmi_headers_dir
+from pcvcc.codegen.fmu_export import fmi_headers_dir
 
 CASES = 200
 STEP_TIMEOUT_S = 1.0   # every doStep returns within this; 20 of them and the process's start

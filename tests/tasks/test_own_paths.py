@@ -22,7 +22,7 @@ from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import setup_task
 from pcvcc.cli import main
 from pcvcc.codegen.build import build
-from pcvcc.codegen.fmu import export_fmu
+from pcvcc.codegen.fmu_export import export_fmu
 from pcvcc.codegen.generate import generate
 from pcvcc.config import load_config
 from pcvcc.config.schema import PathSpec
