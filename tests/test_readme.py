@@ -180,3 +180,20 @@ def test_the_docs_build_with_mkdocs_strict_and_hold_every_page_the_reference_and
         assert (site / figure.name).is_file(), figure.name
         assert any(f'src="../{figure.name}"' in p.read_text() or f'src="{figure.name}"' in p.read_text()
                    for p in site.rglob("index.html")), f"{figure.name} is not shown on any page"
+
+
+def test_every_file_of_the_checkout_the_pages_name_exists():
+    """A path in backticks that starts at a folder of the checkout (`firmware_sim/runtime/...`,
+    `pcvcc/controller/step.py`) names a file or folder that is there: a renamed module or a moved
+    C file shows here, not in a reader's shell. `{h,c}` stands for both files."""
+    tops = {p.name for p in ROOT.iterdir() if p.is_dir() and not p.name.startswith(".")} - {"build", "results"}
+    missing = []
+    for page in PAGES:
+        for token in re.findall(r"`([\w.-]+(?:/[\w.{},-]+)+)/?`", page.read_text()):
+            if token.split("/", 1)[0] not in tops or "<" in token:
+                continue
+            alternatives = re.fullmatch(r"(.*)\{([\w,]+)\}(.*)", token)
+            paths = ([alternatives[1] + part + alternatives[3] for part in alternatives[2].split(",")]
+                     if alternatives else [token])
+            missing += [f"{page.name}: {path}" for path in paths if not (ROOT / path).exists()]
+    assert missing == []
