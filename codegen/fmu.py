@@ -21,7 +21,6 @@ comment: an FMU whose comment is the digest of the inputs now is up to date and 
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import shutil
 import tempfile
@@ -30,6 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pcvcc.codegen import flags, fmu_doc, fmu_header, fmu_layout, fmu_xml
+from pcvcc.codegen.contract import Resolved
 from pcvcc.errors import BuildError
 from pcvcc.files import atomic_path
 from pcvcc.locations import firmware_dir, work_root
@@ -92,7 +92,7 @@ def default_fmu_path(name: str, fmi: int = 2) -> Path:
     return work_root() / "build" / "fmu" / (f"{name}.fmu" if fmi == 2 else f"{name}-fmi3.fmu")
 
 
-def _sources(gen_dir: Path, resolved: dict, fmi: int) -> dict[str, bytes]:
+def _sources(gen_dir: Path, resolved: Resolved, fmi: int) -> dict[str, bytes]:
     """sources/ of the FMU, by file name."""
     files: dict[str, bytes] = {}
     for fname in fmu_xml.source_files(resolved, fmi) + fmu_xml.header_files(resolved):
@@ -174,7 +174,7 @@ def export_fmu(gen_dir: Path | str, out: Path | str | None = None, *, name: str 
     if not resolved_path.is_file():
         raise BuildError(f"no generated code for model {name!r} in {gen_dir}: run `pcvcc generate` first",
                          value=str(gen_dir))
-    resolved = json.loads(resolved_path.read_text())
+    resolved = Resolved.load(resolved_path)
     out = Path(out).resolve() if out is not None else default_fmu_path(name, fmi)
     ident = fmu_layout.model_identifier(resolved)
     guid = fmu_layout.fmu_guid(resolved, fmi)

@@ -23,6 +23,7 @@ import uuid
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from pcvcc.codegen.contract import Resolved, Task
 from pcvcc.errors import ConfigError
 from pcvcc.layout import scalar_names
 
@@ -129,19 +130,15 @@ class Variable:
         return ACCESS[(self.causality, self.variability)]
 
 
-def model_identifier(resolved: dict[str, Any]) -> str:
+def model_identifier(resolved: Resolved) -> str:
     """The FMU's modelIdentifier (also the binary's name): "pcvcc_<model>"."""
-    return f"pcvcc_{resolved['model']['name']}"
+    return f"pcvcc_{resolved.model.name}"
 
 
-def default_task(resolved: dict[str, Any]) -> tuple[int, dict[str, Any]]:
+def default_task(resolved: Resolved) -> tuple[int, Task]:
     """The 1-based index and entry of the task whose start pose, parameters and duration are the
     FMU's defaults: ok-straight when the config has it, else the first task."""
-    tasks = resolved["tasks"]
-    for i, task in enumerate(tasks):
-        if task["name"] == DEFAULT_TASK:
-            return i + 1, task
-    return 1, tasks[0]
+    return resolved.default_task(DEFAULT_TASK)
 
 
 def check_fmi(fmi: int) -> None:
@@ -174,17 +171,17 @@ def _point_entries() -> list[str]:
     return [f"{hand} hand {axis}" for hand in ("left", "right") for axis in ("x", "y", "z")]
 
 
-def _port_size(resolved: dict[str, Any], role: str, kind: str, port: str) -> int:
-    return next(p["size"] for p in resolved["roles"][role][kind] if p["name"] == port)
+def _port_size(resolved: Resolved, role: str, kind: str, port: str) -> int:
+    return resolved.roles[role].port_size(kind, port)
 
 
-def fault_text(resolved: dict[str, Any]) -> str:
+def fault_text(resolved: Resolved) -> str:
     """The fault bits in words, which stop the robot and which latch."""
-    faults = resolved["faults"]
-    by_bit = sorted(faults["bits"].items(), key=lambda kv: kv[1])
-    named = ", ".join(f"{bit} {faults['words'][name]}" for name, bit in by_bit)
-    stopping = ", ".join(str(bit) for _, bit in by_bit if bit & faults["stopping"])
-    latched = " and ".join(str(bit) for _, bit in by_bit if bit & faults["latched"])
+    faults = resolved.faults
+    by_bit = faults.by_bit()
+    named = ", ".join(f"{bit} {faults.words[name]}" for name, bit in by_bit)
+    stopping = ", ".join(str(bit) for _, bit in by_bit if bit & faults.stopping)
+    latched = " and ".join(str(bit) for _, bit in by_bit if bit & faults.latched)
     return (f"{named}; the robot is stopped (omega = 0) while any of {stopping} is set, and {latched} latch "
             f"(it stays stopped)")
 
@@ -193,11 +190,11 @@ def fault_text(resolved: dict[str, Any]) -> str:
 # Types
 
 
-def fmu_types(resolved: dict[str, Any]) -> list[EnumType]:
+def fmu_types(resolved: Resolved) -> list[EnumType]:
     """The Enumeration types of the parameters task, solver, on_fault and output_hold."""
-    tasks = resolved["tasks"]
+    tasks = resolved.tasks
     task_items = [EnumItem("inputs", 0, "the desired path from the r_p and dr_p inputs")]
-    task_items += [EnumItem(t["name"], i + 1, f"the generated path of task {t['name']} ({t['description']}) "
+    task_items += [EnumItem(t.name, i + 1, f"the generated path of task {t.name} ({t.description}) "
                                                 f"from t = 0; r_p and dr_p are unused")
                    for i, t in enumerate(tasks)]
     return [
@@ -226,7 +223,7 @@ def fmu_types(resolved: dict[str, Any]) -> list[EnumType]:
     ]
 
 
-def _enum(resolved: dict[str, Any], name: str) -> EnumType:
+def _enum(resolved: Resolved, name: str) -> EnumType:
     return next(t for t in fmu_types(resolved) if t.name == name)
 
 
@@ -262,7 +259,7 @@ class _Builder:
                         start=tuple(starts) if starts is not None else (), **kw)
 
 
-def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
+def fmu_variables(resolved: Resolved, fmi: int = 2) -> list[Variable]:
     """The FMU's variables of the resolved model for FMI version `fmi`, in modelDescription order.
 
     Raises:
@@ -270,14 +267,14 @@ def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
             or step ports of other sizes than the layout assumes.
     """
     check_fmi(fmi)
-    model = resolved["model"]
-    m, nq, n = model["m"], model["nq"], model["n_omega"]
-    for port, size in (("q", nq), ("r_p", 6), ("dr_p", 6), ("p", model["np"]), ("s", 6)):
+    model = resolved.model
+    m, nq, n = model.m, model.nq, model.n_omega
+    for port, size in (("q", nq), ("r_p", 6), ("dr_p", 6), ("p", model.np), ("s", 6)):
         if _port_size(resolved, "step", "inputs", port) != size:
             raise ConfigError(f"the step's input {port!r} has {_port_size(resolved, 'step', 'inputs', port)} "
                               f"entries, the FMU layout {size}", value=port)
-    if sum(f["size"] for f in resolved["parameters"]) != model["np"]:
-        raise ConfigError(f"the parameter layout does not fill p ({model['np']} entries)", value=model["np"])
+    if sum(f.size for f in resolved.parameters) != model.np:
+        raise ConfigError(f"the parameter layout does not fill p ({model.np} entries)", value=model.np)
     _, task = default_task(resolved)
     b = _Builder(fmi)
     if fmi == 3:
@@ -291,7 +288,7 @@ def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
              entry_texts=[f"measured configuration: {name}, {text}" for name, _, text in q_entries],
              whole=(f"measured configuration q = (x_sp, y_sp [m], mu [rad], phi_l, phi_r [rad], left arm joints "
                     f"1..{m}, right arm joints 1..{m} [rad]); the entries differ in unit, so the array declares none"),
-             starts=list(task["q0"]))
+             starts=list(task.q0))
     b.scalar(name="age", type="Real", causality="input", variability="continuous", unit="", target="AGE", offset=0,
              start=(-1.0,),
              description=("the measurement's age when the master sets it, in periods: the controller predicts q over it "
@@ -302,7 +299,7 @@ def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
              entry_texts=[f"desired point, {p} (task = inputs; unused for a built-in path)" for p in points],
              whole="desired points of both hands, left x, y, z then right x, y, z (task = inputs; unused for a "
                    "built-in path); the start values hold the hands where q's start values put them",
-             starts=list(task["r0"]))
+             starts=list(task.r0))
     b.vector("dr_p", "DR_P", 0, type="Real", causality="input", variability="continuous", units=["m/s"] * 6,
              entry_texts=[f"desired point's rate, {p} (task = inputs; unused for a built-in path)" for p in points],
              whole="rates of the desired points, left x, y, z then right x, y, z (task = inputs; unused for a "
@@ -323,27 +320,26 @@ def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
                           "over its age, and one not fresh for stale_periods periods stops the robot (fault 4, "
                           "stale sensor). Count measurements from 1 and it is armed from the first"))
 
-    params = scalar_names((f["name"], f["size"]) for f in resolved["parameters"])
-    for f in resolved["parameters"]:
-        if f["unit"] and f["unit"] not in SI_UNITS:   # "": entries of mixed units (m and rad), none declared
-            raise ConfigError(f"parameter {f['name']} has unit {f['unit']!r}, which the FMU does not define",
-                              value=f["unit"], allowed=sorted(SI_UNITS))
-        names = params[f["offset"]:f["offset"] + f["size"]]
-        if f["count"] is not None:   # a whole number of periods: an Integer (p carries it as a double)
-            b.scalar(name=f["name"], type="Integer", causality="parameter", variability="tunable", target="P",
-                     offset=f["offset"], description=f"{f['description']} (a whole number of periods)",
-                     start=(int(task["params"]["pcvcc"][f["offset"]]),), min=f["count"]["min"],
-                     max=f["count"].get("max"))
+    params = scalar_names((f.name, f.size) for f in resolved.parameters)
+    p0 = task.params["pcvcc"]
+    for f in resolved.parameters:
+        if f.unit and f.unit not in SI_UNITS:   # "": entries of mixed units (m and rad), none declared
+            raise ConfigError(f"parameter {f.name} has unit {f.unit!r}, which the FMU does not define",
+                              value=f.unit, allowed=sorted(SI_UNITS))
+        names = params[f.offset:f.offset + f.size]
+        if f.count is not None:   # a whole number of periods: an Integer (p carries it as a double)
+            b.scalar(name=f.name, type="Integer", causality="parameter", variability="tunable", target="P",
+                     offset=f.offset, description=f"{f.description} (a whole number of periods)",
+                     start=(int(p0[f.offset]),), min=f.count.min, max=f.count.max)
             continue
-        entries = f["entries"]
-        allowed = f"; allowed {f['range']}, checked when set" if f["range"] else ""
-        whole = (f"{f['description']}{allowed}" if f["size"] == 1
-                 else f"{f['description']} ({f['size']} entries: {entries[0]}, ..., {entries[-1]}){allowed}")
-        b.vector(f["name"], "P", f["offset"], type="Real", causality="parameter", variability="tunable",
-                 units=[f["unit"]] * f["size"], entry_names=names,
-                 entry_texts=[whole if f["size"] == 1 else f"{f['description']}: {e}{allowed}" for e in entries],
-                 whole=whole, starts=task["params"]["pcvcc"][f["offset"]:f["offset"] + f["size"]],
-                 min=f["min"], max=f["max"])
+        entries = f.entries
+        allowed = f"; allowed {f.range}, checked when set" if f.range else ""
+        whole = (f"{f.description}{allowed}" if f.size == 1
+                 else f"{f.description} ({f.size} entries: {entries[0]}, ..., {entries[-1]}){allowed}")
+        b.vector(f.name, "P", f.offset, type="Real", causality="parameter", variability="tunable",
+                 units=[f.unit] * f.size, entry_names=names,
+                 entry_texts=[whole if f.size == 1 else f"{f.description}: {e}{allowed}" for e in entries],
+                 whole=whole, starts=list(p0[f.offset:f.offset + f.size]), min=f.min, max=f.max)
     for key, var, text in (("Task", "task", "desired path: inputs (the default) takes r_p and dr_p from the inputs; "
                                             "a task's name runs that task's generated path from t = 0, and r_p and "
                                             "dr_p are then unused"),
@@ -393,10 +389,11 @@ def outputs(variables: list[Variable]) -> list[Variable]:
     return [v for v in variables if v.causality == "output"]
 
 
-def fmu_guid(resolved: dict[str, Any], fmi: int = 2) -> str:
+def fmu_guid(resolved: Resolved, fmi: int = 2) -> str:
     """The FMU's GUID (FMI 3.0: instantiation token): an RFC 4122 name-based UUID (version 5) of a
-    digest of the resolved model and the variable layout, so the same inputs give the same GUID."""
-    data = dict(layout_version=LAYOUT_VERSION, fmi=fmi, resolved=resolved,
+    digest of the resolved model (its JSON data) and the variable layout, so the same inputs give
+    the same GUID."""
+    data = dict(layout_version=LAYOUT_VERSION, fmi=fmi, resolved=resolved.to_dict(),
                 variables=[asdict(v) for v in fmu_variables(resolved, fmi)])
     digest = hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
     return "{" + str(uuid.uuid5(_NAMESPACE, digest)) + "}"

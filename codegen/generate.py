@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from pcvcc import __version__
-from pcvcc.codegen import emit, functions
+from pcvcc.codegen import contract, emit, functions
 from pcvcc.codegen.header import (MODEL_HEADER, SIM_HEADER, render_entry_header, render_interface_header,
                                   render_simulation_header)
 from pcvcc.config import DEFAULT_CONFIG, load_config
@@ -157,100 +157,141 @@ def default_generated_root(config: Config) -> Path:
 # Rendering
 
 
-def _function_record(f: ca.Function, role: str, unit_file: str) -> dict[str, Any]:
-    """What a generated function is: its role, file and size. A staged step (an MX Function that
-    calls its stages) counts its stages' SX instructions and names them."""
+def _function_record(f: ca.Function, role: str, unit_file: str, work: dict[str, int]) -> contract.Function:
+    """What a generated function is: its role, file, size and work (`work`: its sz_* as its C
+    reports them). A staged step (an MX Function that calls its stages) counts its stages' SX
+    instructions and names them."""
     stages = functions.called_functions(f)
     ids = [g.instruction_id(k) for g in stages for k in range(g.n_instructions())]
-    rec = dict(role=role, file=unit_file, n_instructions=len(ids), n_nodes=sum(g.n_nodes() for g in stages),
-               n_operations=functions.operation_count(f), n_input_reads=ids.count(ca.OP_INPUT),
-               n_output_writes=ids.count(ca.OP_OUTPUT), n_constants=ids.count(ca.OP_CONST))
-    if not f.is_a("SXFunction"):
-        rec["stages"] = {g.name(): functions.operation_count(g) for g in stages}
-    return rec  # the work sizes come from the generated C (_work_from_c)
+    return contract.Function(
+        role=role, file=unit_file, n_instructions=len(ids), n_nodes=sum(g.n_nodes() for g in stages),
+        n_operations=functions.operation_count(f), n_input_reads=ids.count(ca.OP_INPUT),
+        n_output_writes=ids.count(ca.OP_OUTPUT), n_constants=ids.count(ca.OP_CONST), **work,
+        work_bytes=work_bytes(work),
+        stages=None if f.is_a("SXFunction") else {g.name(): functions.operation_count(g) for g in stages})
 
 
-def _step_ports(config: Config, n_params: int, n_memory: int) -> dict[str, Any]:
+def _step_ports(config: Config, n_params: int, n_memory: int) -> contract.StepPorts:
     """The step's port table (pcvcc.controller.ports) with sizes: what the structs are made of."""
     sizes = port_sizes(config.m, n_params, n_memory)
-    row = lambda p, memory: dict(name=p.name, size=sizes[p.size], unit=p.unit, description=p.description,  # noqa: E731
+
+    def row(p, memory: bool) -> contract.StepPort:
+        return contract.StepPort(name=p.name, size=sizes[p.size], unit=p.unit, description=p.description,
                                  memory=memory, default=p.default)
-    return dict(inputs=[row(p, p.name in MEMORY_PORTS) for p in STEP_IN],
-                outputs=[row(p, p.name.endswith("_next") and p.name[:-5] in MEMORY_PORTS) for p in STEP_OUT])
+
+    return contract.StepPorts(
+        inputs=tuple(row(p, p.name in MEMORY_PORTS) for p in STEP_IN),
+        outputs=tuple(row(p, p.name.endswith("_next") and p.name[:-5] in MEMORY_PORTS) for p in STEP_OUT))
 
 
-def resolve(config: Config, roles: dict[str, functions.Role]) -> dict[str, Any]:
-    """The fully resolved model as plain data: what the JSON holds and the header is rendered from."""
-    name = config.name
-    layout = ParamLayout.for_arms(config.m)
-    memory = memory_layout(config.m, config.max_delay_periods)
-    ranges = param_ranges(config.max_delay_periods)
+def _floats(values) -> tuple[float, ...]:
+    return tuple(float(v) for v in np.asarray(values).ravel())
+
+
+def _tasks(config: Config, roles: dict[str, functions.Role]) -> tuple[contract.Task, ...]:
+    """The task table: each task's start, length, parameters per scheme and path function."""
     idents = functions.task_identifiers(config)
-    fn_records = {}
+    model = robot_for(config)
+    out = []
+    for task_name, task in config.tasks.items():
+        q0 = initial_configuration(config, task.initial)
+        out.append(contract.Task(
+            name=task_name, description=task.description, solver=task.solver, duration=task.duration,
+            steps=config.periods(task), q0=_floats(q0),
+            # both hands' start points r(q0): where the task's path starts (and the FMU's path inputs)
+            r0=_floats(model.r(q0)),
+            params={s: _floats(task_parameters(config, task, scheme=s)) for s in SCHEMES},
+            path_function=roles["path"].functions[task_name].name(), ident=idents[task_name]))
+    return tuple(out)
+
+
+def _plants(config: Config, controller: tuple[int, int]) -> tuple[contract.Plant, ...]:
+    """The kinematic plants of the config's table (the C world is the kinematic one: a MuJoCo
+    plant runs in Python only, pcvcc.physics), with `controller` the block (offset, size) of p
+    that each plant's settings replace."""
+    offset, size = controller
+    first = next(iter(config.tasks.values()))
+    out = []
+    for pname, spec in config.plants.items():
+        if spec.kind != KINEMATIC:
+            continue
+        drop = spec.dropout
+        out.append(contract.Plant(
+            name=pname, description=spec.description, age_min=spec.ages[0], age_max=spec.ages[1],
+            age_known=int(spec.age_known), dropout_every=drop.every if drop else 0,
+            dropout_min=drop.periods[0] if drop else 0, dropout_max=drop.periods[1] if drop else 0,
+            jitter=spec.period_jitter, seed=spec.seed, world=_floats(world_parameters(config, spec)),
+            controller=_floats(task_parameters(config, first, settings=spec.controller)[offset:offset + size])))
+    return tuple(out)
+
+
+def _parameters(config: Config, layout: ParamLayout) -> tuple[contract.Parameter, ...]:
+    """Each field of p with what its entries are, its range, and for a count its smallest (and
+    largest) value."""
+    ranges = param_ranges(config.max_delay_periods)
+    labels = entry_labels(config.m)
+    return tuple(contract.Parameter(
+        **dataclasses.asdict(f), entries=tuple(labels[f.name]),
+        count=(contract.Count(min=COUNTS[f.name], max=int(ranges[f.name].hi)) if f.name in COUNTS else None),
+        range=ranges[f.name].words(), min=ranges[f.name].lo, max=ranges[f.name].hi,
+        open_min=ranges[f.name].open_lo, open_max=ranges[f.name].open_hi) for f in layout.fields)
+
+
+def _roles(roles: dict[str, functions.Role]) -> dict[str, contract.Role]:
+    ports = lambda ps: tuple(contract.Port(name=p.name, size=p.size) for p in ps)  # noqa: E731
+    return {key: contract.Role(functions={label: f.name() for label, f in role.functions.items()},
+                               inputs=ports(role.inputs), outputs=ports(role.outputs))
+            for key, role in roles.items()}
+
+
+def _function_records(config: Config, roles: dict[str, functions.Role],
+                      work: dict[str, dict[str, int]]) -> dict[str, contract.Function]:
+    records = {}
     for file in FILE_ORDER:
         for key in (k for k in roles if functions.ROLE_FILES[k] == file):
             for f in roles[key].functions.values():
-                fn_records[f.name()] = _function_record(f, key, f"{name}_{file}.c")
-    model = robot_for(config)
-    tasks = []
-    for task_name, task in config.tasks.items():
-        q0 = initial_configuration(config, task.initial)
-        tasks.append(dict(
-            name=task_name, description=task.description, solver=task.solver, duration=task.duration,
-            steps=config.periods(task), q0=[float(v) for v in q0],
-            # both hands' start points r(q0): where the task's path starts (and the FMU's path inputs)
-            r0=[float(v) for v in np.asarray(model.r(q0)).ravel()],
-            params={s: [float(v) for v in task_parameters(config, task, scheme=s)] for s in SCHEMES},
-            path_function=roles["path"].functions[task_name].name(), ident=idents[task_name]))
-    ctl_offset, ctl_size = layout.controller_settings
-    labels = entry_labels(config.m)
-    first = next(iter(config.tasks.values()))
-    # the C world is the kinematic one: a MuJoCo plant runs in Python only (pcvcc.physics)
-    plants = [dict(name=pname, description=spec.description, age_min=spec.ages[0], age_max=spec.ages[1],
-                   age_known=int(spec.age_known), dropout_every=spec.dropout.every if spec.dropout else 0,
-                   dropout_min=spec.dropout.periods[0] if spec.dropout else 0,
-                   dropout_max=spec.dropout.periods[1] if spec.dropout else 0, jitter=spec.period_jitter,
-                   seed=spec.seed,
-                   world=[float(v) for v in world_parameters(config, spec)],
-                   controller=[float(v) for v in task_parameters(config, first, settings=spec.controller)
-                               [ctl_offset:ctl_offset + ctl_size]])
-              for pname, spec in config.plants.items() if spec.kind == KINEMATIC]
+                records[f.name()] = _function_record(f, key, f"{config.name}_{file}.c", work[f.name()])
+    return records
+
+
+def _vector_fields(fields) -> tuple[contract.VectorField, ...]:
+    return tuple(contract.VectorField(**dataclasses.asdict(f)) for f in fields)
+
+
+def resolve(config: Config, roles: dict[str, functions.Role],
+            work: dict[str, dict[str, int]]) -> contract.Resolved:
+    """The fully resolved model (codegen/contract.py): what the JSON holds and the headers are
+    rendered from; `work` is each function's sz_* as its C reports them (_work_from_c)."""
+    name = config.name
+    layout = ParamLayout.for_arms(config.m)
+    memory = memory_layout(config.m, config.max_delay_periods)
     step = roles["step"]
-    ports = lambda ps: [dict(name=p.name, size=p.size) for p in ps]  # noqa: E731
-    resolved = dict(
+    return contract.Resolved(
         # JSON has no comments: the banner is the first key instead ("_" sorts before letters)
-        _generated=emit.banner(name, __version__),
-        generator=dict(pcvcc=__version__, casadi=ca.__version__, pinocchio=pin.__version__, fk_route=route(),
-                       casadi_options=emit.casadi_options(config.precision)),
+        generated=emit.banner(name, __version__),
+        generator=contract.Generator(pcvcc=__version__, casadi=ca.__version__, pinocchio=pin.__version__,
+                                     fk_route=route(), casadi_options=emit.casadi_options(config.precision)),
         config=portable_config(config),
-        model=dict(name=name, m=config.m, nq=step.inputs[[p.name for p in step.inputs].index("q")].size,
-                   n_omega=config.n_omega, np=layout.size, rate_hz=config.rate_hz, period_s=config.period,
-                   plant_substeps=PLANT_SUBSTEPS),
-        # each field with what its entries are, and for a count its smallest (and largest) value
-        parameters=[dict(dataclasses.asdict(f), entries=list(labels[f.name]),
-                         count=(dict(min=COUNTS[f.name], max=int(ranges[f.name].hi)) if f.name in COUNTS else None),
-                         range=ranges[f.name].words(),
-                         min=ranges[f.name].lo, max=ranges[f.name].hi, open_min=ranges[f.name].open_lo,
-                         open_max=ranges[f.name].open_hi)
-                    for f in layout.fields],
+        model=contract.Model(name=name, m=config.m, nq=step.inputs[[p.name for p in step.inputs].index("q")].size,
+                             n_omega=config.n_omega, np=layout.size, rate_hz=config.rate_hz, period_s=config.period,
+                             plant_substeps=PLANT_SUBSTEPS),
+        parameters=_parameters(config, layout),
         step_ports=_step_ports(config, layout.size, memory.size),
-        platform=dict(r_w=config.platform.r_w, a=config.platform.a),
-        controller_block=dict(offset=ctl_offset, size=ctl_size),
-        memory=[dataclasses.asdict(f) for f in memory.fields],
-        world=[dataclasses.asdict(f) for f in world_layout(config.m).fields],
-        plants=plants,
-        roles={key: dict(functions={label: f.name() for label, f in role.functions.items()},
-                         inputs=ports(role.inputs), outputs=ports(role.outputs))
-               for key, role in roles.items()},
-        functions=fn_records,
-        log=dict(columns=log_columns(config.m)),
-        faults=dict(bits=dict(FAULT_BITS), stopping=STOPPING_FAULTS, latched=MONITOR_FAULTS, words=dict(FAULT_WORDS)),
-        schemes=list(SCHEMES), solvers=list(SOLVERS), tasks=tasks,
-        firmware_roles=[k for k in roles if k in functions.FIRMWARE_ROLES],
-        simulation_roles=[k for k in roles if k not in functions.FIRMWARE_ROLES],
-        simulation_headers=[f"{name}_{file}.h" for file in FILE_ORDER if file != "controller"],
-        files=file_names(name))
-    return resolved
+        platform=contract.Platform(r_w=config.platform.r_w, a=config.platform.a),
+        controller_block=contract.Block(*layout.controller_settings),
+        memory=_vector_fields(memory.fields),
+        world=_vector_fields(world_layout(config.m).fields),
+        plants=_plants(config, layout.controller_settings),
+        roles=_roles(roles),
+        functions=_function_records(config, roles, work),
+        log=contract.Log(columns=tuple(log_columns(config.m))),
+        faults=contract.Faults(bits=dict(FAULT_BITS), stopping=STOPPING_FAULTS, latched=MONITOR_FAULTS,
+                               words=dict(FAULT_WORDS)),
+        schemes=tuple(SCHEMES), solvers=tuple(SOLVERS), tasks=_tasks(config, roles),
+        firmware_roles=tuple(k for k in roles if k in functions.FIRMWARE_ROLES),
+        simulation_roles=tuple(k for k in roles if k not in functions.FIRMWARE_ROLES),
+        simulation_headers=tuple(f"{name}_{file}.h" for file in FILE_ORDER if file != "controller"),
+        files=tuple(file_names(name)))
 
 
 def file_names(name: str) -> list[str]:
@@ -260,59 +301,61 @@ def file_names(name: str) -> list[str]:
                            f"{name}_resolved.json"])
 
 
-def _check_log_layout(resolved: dict[str, Any]) -> None:
+def _check_log_layout(resolved: contract.Resolved) -> None:
     """The generated row writer's row must have log_columns(m)'s entries, or the C backend's log
     would be misread."""
-    n = next(p["size"] for p in resolved["roles"]["log"]["outputs"] if p["name"] == "row")
-    if n != len(resolved["log"]["columns"]):
+    n = resolved.roles["log"].port_size("outputs", "row")
+    if n != len(resolved.log.columns):
         raise ConfigError(f"the generated log row has {n} entries but log_columns(m) has "
-                          f"{len(resolved['log']['columns'])}", value=n)
+                          f"{len(resolved.log.columns)}", value=n)
 
 
-def _work_from_c(records: dict[str, dict[str, Any]], names: list[str], c_text: str) -> None:
+def _work_from_c(names: list[str], c_text: str) -> dict[str, dict[str, int]]:
     """Each function's work sizes as its C reports them (`<name>_work`): with avoid_stack=False
     the temporaries are the C function's locals, so its w is smaller than the Function's sz_w
     (zero for straight-line SX), and the caller's work array need only be that large."""
+    out = {}
     for name in names:
         m = re.search(rf"int {name}_work\(.*?\{{(.*?)\n}}", c_text, re.DOTALL)
         sizes = dict(re.findall(r"if \((sz_\w+)\) \*\1 = (\d+);", m.group(1))) if m else {}
         if set(sizes) != {"sz_arg", "sz_res", "sz_iw", "sz_w"}:
             raise ConfigError(f"cannot read {name}_work's sizes from its generated C", value=name)
-        rec = records[name]
-        rec.update({k: int(v) for k, v in sizes.items()})
-        rec["work_bytes"] = work_bytes(rec)
+        out[name] = {k: int(sizes[k]) for k in ("sz_arg", "sz_res", "sz_iw", "sz_w")}
+    return out
 
 
-def render(config: Config) -> tuple[dict[str, str], dict[str, Any]]:
+def render(config: Config) -> tuple[dict[str, str], contract.Resolved]:
     """Every file of `config`'s set as text, checked, and the resolved data.
 
     Raises:
         ConfigError: a task or port name cannot be used in C, or the interfaces do not fit the harness.
         BuildError: CasADi's C breaks the firmware rules (see emit.check_c).
+        ContractError: a record of the contract is missing a field or holds a value of another type.
     """
     name = config.name
     roles = functions.model_roles(config)
-    resolved = resolve(config, roles)
-    _check_log_layout(resolved)
     first = emit.banner(name, __version__)
     files: dict[str, str] = {}
+    work: dict[str, dict[str, int]] = {}
     for file in FILE_ORDER:
         fns = [f for key, role in roles.items() if functions.ROLE_FILES[key] == file for f in role.functions.values()]
         stem = f"{name}_{file}"
         c_text, h_text = emit.casadi_c(fns, stem, prefix=stem, precision=config.precision,
                                        connected=file == "controller")
-        _work_from_c(resolved["functions"], [f.name() for f in fns], c_text)
+        work.update(_work_from_c([f.name() for f in fns], c_text))
         files[f"{stem}.c"] = emit.normalise(c_text, first)
         files[f"{stem}.h"] = emit.normalise(h_text, first, guard=f"PCVCC_{stem.upper()}_H")
+    resolved = resolve(config, roles, work)
+    _check_log_layout(resolved)
     files[f"{name}_interface.h"] = render_interface_header(resolved, first)
     files[f"{name}_simulation.h"] = render_simulation_header(resolved, first)
     files[MODEL_HEADER] = render_entry_header(resolved, first, "model")
     files[SIM_HEADER] = render_entry_header(resolved, first, "sim")
-    files[f"{name}_resolved.json"] = json.dumps(resolved, indent=2, sort_keys=True) + "\n"
+    files[f"{name}_resolved.json"] = resolved.to_json()
     for fname, text in files.items():
         if fname.endswith((".c", ".h")):
             emit.check_c(text, fname)
-    assert sorted(files) == resolved["files"]
+    assert sorted(files) == list(resolved.files)
     return files, resolved
 
 
@@ -334,8 +377,9 @@ def generate(config: Config, out_dir: Path | str) -> GenerateReport:
     folder = Path(out_dir).resolve() / config.name
     folder.mkdir(parents=True, exist_ok=True)
     written = tuple(fname for fname, text in files.items() if write_if_changed(folder / fname, text.encode()))
-    return GenerateReport(out_dir=folder, files=tuple(files), written=written, functions=resolved["functions"],
-                          step=resolved["roles"]["step"]["functions"]["tracking"])
+    return GenerateReport(out_dir=folder, files=tuple(files), written=written,
+                          functions={k: f.to_dict() for k, f in resolved.functions.items()},
+                          step=resolved.roles["step"].functions["tracking"])
 
 
 def _json_keys_differing(old: Path, new: Path) -> str:

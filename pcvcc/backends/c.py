@@ -21,6 +21,7 @@ import numpy as np
 from pcvcc.backends.python import Progress
 from pcvcc.backends.setup import TaskSetup
 from pcvcc.codegen.build import BuildResult, build
+from pcvcc.codegen.contract import Resolved
 from pcvcc.config.schema import KINEMATIC
 from pcvcc.codegen.generate import default_generated_root, generate
 from pcvcc.errors import ConfigError, PcvccError
@@ -71,20 +72,19 @@ def prepare(setup: TaskSetup, *, generated_root: Path | None = None,
 def check_task_data(resolved_json: Path, setup: TaskSetup) -> None:
     """The harness takes q0 and p from the generated task table (p's controller settings from
     the plant table); they must be the setup's."""
-    resolved = json.loads(resolved_json.read_text())
-    task = next((t for t in resolved["tasks"] if t["name"] == setup.task.name), None)
+    resolved = Resolved.load(resolved_json)
+    task = resolved.task(setup.task.name)
     # the generated plant table holds the kinematic plants (the C world's); a MuJoCo plant's
     # controller settings reach the step as p itself (the FMU's parameters), checked below
     kinematic = setup.plant.kind == KINEMATIC
-    plant = next((pl for pl in resolved["plants"] if pl["name"] == setup.plant.name), None)
+    plant = resolved.plant(setup.plant.name)
     if task is None or (kinematic and plant is None):
         raise PcvccError(f"task {setup.task.name!r} or plant {setup.plant.name!r} is not in {resolved_json}")
-    params = np.array(task["params"][setup.scheme])
-    block = slice(resolved["controller_block"]["offset"],
-                  resolved["controller_block"]["offset"] + resolved["controller_block"]["size"])
-    params[block] = plant["controller"] if kinematic else setup.params[block]
-    if not (np.array_equal(task["q0"], setup.q0) and np.array_equal(params, setup.params)
-            and task["steps"] == setup.config.periods(setup.task)):  # the whole task, whatever the run's length
+    params = np.array(task.params[setup.scheme])
+    block = slice(resolved.controller_block.offset, resolved.controller_block.offset + resolved.controller_block.size)
+    params[block] = plant.controller if kinematic else setup.params[block]
+    if not (np.array_equal(task.q0, setup.q0) and np.array_equal(params, setup.params)
+            and task.steps == setup.config.periods(setup.task)):  # the whole task, whatever the run's length
         raise PcvccError(f"the generated task table in {resolved_json} does not match task "
                          f"{setup.task.name!r} ({setup.scheme}): regenerate")
 

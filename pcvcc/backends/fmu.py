@@ -23,7 +23,6 @@ runs to the end with the robot stopped while the fault lasts, as the harness doe
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Sequence
 
@@ -33,6 +32,7 @@ from pcvcc.backends.c import check_task_data, generate_for
 from pcvcc.backends.fmu_slave import FmuSlave
 from pcvcc.backends.python import Progress
 from pcvcc.backends.setup import TaskSetup
+from pcvcc.codegen.contract import Resolved
 from pcvcc.codegen.fmu import FmuResult, export_fmu
 from pcvcc.codegen.fmu_layout import TIME_TOLERANCE, fmu_guid
 from pcvcc.controller.params import COUNTS, ParamLayout
@@ -183,8 +183,8 @@ def run_fmu(setup: TaskSetup, *, comm_step: float | None = None, comm_points: Se
         gen_dir, exported = prepare_fmu(setup, generated_root=generated_root, fmu_path=fmu_path, fmi=fmi)
     else:
         gen_dir, _ = generate_for(setup, generated_root)
-    resolved = json.loads((gen_dir / f"{gen_dir.name}_resolved.json").read_text())
-    task_index = 1 + [t["name"] for t in resolved["tasks"]].index(setup.task.name)
+    resolved = Resolved.load(gen_dir / f"{gen_dir.name}_resolved.json")
+    task_index = 1 + [t.name for t in resolved.tasks].index(setup.task.name)
     messages = _Messages()
     plant = Plant(setup.config)
     h, n_omega = setup.h, setup.config.n_omega

@@ -11,7 +11,6 @@ a double plant.
 
 from __future__ import annotations
 
-import json
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +18,7 @@ from typing import Callable
 
 import numpy as np
 
+from pcvcc.codegen.contract import Resolved
 from pcvcc.codegen.cross import TARGETS, CrossBuild, cross_build, default_cross_root
 from pcvcc.codegen.generate import work_bytes
 from pcvcc.config.schema import Config
@@ -66,9 +66,8 @@ def run_target(config: Config, target: str, states: records.StepStates, root: Pa
     say(f"{target}: ok-straight closed loop in QEMU")
     qemu.run_program(tgt, b.programs["loop"], ["ok-straight", str(work / "loop.bin")], timeout=900)
     loop = records.read_loop_log(work / "loop.bin")
-    resolved = json.loads((b.gen_dir / f"{b.name}_resolved.json").read_text())
-    fn = resolved["functions"][b.step]
-    work = work_bytes(fn, dict(pointer=POINTER_BYTES, casadi_int=POINTER_BYTES,
+    fn = Resolved.load(b.gen_dir / f"{b.name}_resolved.json").functions[b.step]
+    work = work_bytes(fn.to_dict(), dict(pointer=POINTER_BYTES, casadi_int=POINTER_BYTES,
                                casadi_real=records.DTYPES[prec].itemsize))
     median = float(np.median(ins))
     lo_us, hi_us = (median * c / tgt.clock_hz * 1e6 for c in tgt.cpi)

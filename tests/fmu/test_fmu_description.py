@@ -5,8 +5,7 @@ fmi3* exported, and an export that leaves nothing but the .fmu."""
 
 from __future__ import annotations
 
-import copy
-import json
+import dataclasses
 import re
 import subprocess
 import sys
@@ -20,14 +19,15 @@ from fmpy.validation import validate_fmu
 
 from pcvcc.cli import main
 from pcvcc.codegen import fmu_doc, fmu_header, fmu_layout, fmu_xml
+from pcvcc.codegen.contract import Resolved
 from pcvcc.codegen.fmu import export_fmu, fmi_headers_dir
 from pcvcc.controller.params import COUNTS, ParamLayout, task_parameters
 from pcvcc.controller.faults import FAULT_BITS, FAULT_WORDS, STOPPING_FAULTS
 from pcvcc.tasks.robots import initial_configuration
 
 
-def _resolved(c_model, config) -> dict:
-    return json.loads((c_model.generated_root / config.name / f"{config.name}_resolved.json").read_text())
+def _resolved(c_model, config) -> Resolved:
+    return Resolved.load(c_model.generated_root / config.name / f"{config.name}_resolved.json")
 
 
 def _md(fmu):
@@ -76,7 +76,7 @@ def test_model_description_header_and_documentation_are_rendered_byte_identical_
     resolved = _resolved(c_model, config)
     fmi = any_fmu.fmi
     first = fmu_xml.render_model_description(resolved, fmi)
-    assert fmu_xml.render_model_description(copy.deepcopy(resolved), fmi) == first
+    assert fmu_xml.render_model_description(_resolved(c_model, config), fmi) == first
     with zipfile.ZipFile(any_fmu.path) as zf:
         assert zf.read("modelDescription.xml").decode() == first
         assert zf.read("sources/pcvcc_fmu_config.h").decode() == fmu_header.render_fmu_header(resolved, fmi)
@@ -115,9 +115,10 @@ def test_guid_is_an_rfc_4122_uuid_hashed_from_the_resolved_data(c_model, config)
         guid = fmu_layout.fmu_guid(resolved, fmi)
         parsed = uuid.UUID(guid.strip("{}"))
         assert guid == "{" + str(parsed) + "}" and parsed.version == 5 and parsed.variant == uuid.RFC_4122
-        assert fmu_layout.fmu_guid(copy.deepcopy(resolved), fmi) == guid
-        changed = copy.deepcopy(resolved)
-        changed["tasks"][0]["params"]["pcvcc"][0] += 1.0
+        assert fmu_layout.fmu_guid(_resolved(c_model, config), fmi) == guid
+        task = resolved.tasks[0]
+        params = dict(task.params, pcvcc=(task.params["pcvcc"][0] + 1.0, *task.params["pcvcc"][1:]))
+        changed = dataclasses.replace(resolved, tasks=(dataclasses.replace(task, params=params), *resolved.tasks[1:]))
         assert fmu_layout.fmu_guid(changed, fmi) != guid
     assert fmu_layout.fmu_guid(resolved, 2) != fmu_layout.fmu_guid(resolved, 3)
 
