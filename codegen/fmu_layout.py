@@ -267,21 +267,34 @@ def fmu_variables(resolved: Resolved, fmi: int = 2) -> list[Variable]:
             or step ports of other sizes than the layout assumes.
     """
     check_fmi(fmi)
-    model = resolved.model
-    m, nq, n = model.m, model.nq, model.n_omega
-    for port, size in (("q", nq), ("r_p", 6), ("dr_p", 6), ("p", model.np), ("s", 6)):
-        if _port_size(resolved, "step", "inputs", port) != size:
-            raise ConfigError(f"the step's input {port!r} has {_port_size(resolved, 'step', 'inputs', port)} "
-                              f"entries, the FMU layout {size}", value=port)
-    if sum(f.size for f in resolved.parameters) != model.np:
-        raise ConfigError(f"the parameter layout does not fill p ({model.np} entries)", value=model.np)
+    _check_ports(resolved)
     _, task = default_task(resolved)
     b = _Builder(fmi)
     if fmi == 3:
         b.scalar(name="time", type="Real", causality="independent", variability="continuous", unit="s",
                  target="TIME", offset=0,
                  description="the FMU's time (the independent variable); the controller steps at t = k h")
+    _inputs(b, resolved.model.m, task)
+    _parameters(b, resolved, task)
+    _enumerations(b, resolved)
+    _outputs(b, resolved)
+    _check_unique(b.out)
+    return b.out
 
+
+def _check_ports(resolved: Resolved) -> None:
+    """The step's ports must have the sizes the layout assumes, and the parameters fill p."""
+    model = resolved.model
+    for port, size in (("q", model.nq), ("r_p", 6), ("dr_p", 6), ("p", model.np), ("s", 6)):
+        if _port_size(resolved, "step", "inputs", port) != size:
+            raise ConfigError(f"the step's input {port!r} has {_port_size(resolved, 'step', 'inputs', port)} "
+                              f"entries, the FMU layout {size}", value=port)
+    if sum(f.size for f in resolved.parameters) != model.np:
+        raise ConfigError(f"the parameter layout does not fill p ({model.np} entries)", value=model.np)
+
+
+def _inputs(b: _Builder, m: int, task: Task) -> None:
+    """The inputs: the measured q and its age, the desired path and the sequence counter."""
     q_entries = _q_entries(m)
     b.vector("q", "Q", 0, type="Real", causality="input", variability="continuous",
              units=[u for _, u, _ in q_entries],
@@ -320,6 +333,9 @@ def fmu_variables(resolved: Resolved, fmi: int = 2) -> list[Variable]:
                           "over its age, and one not fresh for stale_periods periods stops the robot (fault 4, "
                           "stale sensor). Count measurements from 1 and it is armed from the first"))
 
+
+def _parameters(b: _Builder, resolved: Resolved, task: Task) -> None:
+    """The entries of p, each field a tunable parameter (a count an Integer), the task's starts."""
     params = scalar_names((f.name, f.size) for f in resolved.parameters)
     p0 = task.params["pcvcc"]
     for f in resolved.parameters:
@@ -340,6 +356,10 @@ def fmu_variables(resolved: Resolved, fmi: int = 2) -> list[Variable]:
                  units=[f.unit] * f.size, entry_names=names,
                  entry_texts=[whole if f.size == 1 else f"{f.description}: {e}{allowed}" for e in entries],
                  whole=whole, starts=list(p0[f.offset:f.offset + f.size]), min=f.min, max=f.max)
+
+
+def _enumerations(b: _Builder, resolved: Resolved) -> None:
+    """The fixed parameters task, solver, on_fault and output_hold (Enumerations, fmu_types)."""
     for key, var, text in (("Task", "task", "desired path: inputs (the default) takes r_p and dr_p from the inputs; "
                                             "a task's name runs that task's generated path from t = 0, and r_p and "
                                             "dr_p are then unused"),
@@ -357,6 +377,10 @@ def fmu_variables(resolved: Resolved, fmi: int = 2) -> list[Variable]:
         b.scalar(name=var, type="Enumeration", causality="parameter", variability="fixed", target=var.upper(),
                  offset=0, declared_type=key, description=text, start=(0,), min=items[0].value, max=items[-1].value)
 
+
+def _outputs(b: _Builder, resolved: Resolved) -> None:
+    """The outputs omega, track_err, fault and active, and the local solver state s."""
+    m, n = resolved.model.m, resolved.model.n_omega
     b.vector("omega", "OMEGA", 0, type="Real", causality="output", variability="discrete", units=["rad/s"] * n,
              entry_texts=[f"commanded velocity, {e}: the last sample instant's, held until the next"
                           for e in _omega_entries(m)],
@@ -373,8 +397,6 @@ def fmu_variables(resolved: Resolved, fmi: int = 2) -> list[Variable]:
     b.vector("s", "S", 0, type="Real", causality="local", variability="discrete", units=["m/s"] * 6,
              entry_texts=[f"solver state s the next controller step starts from, entry {i + 1}" for i in range(6)],
              whole="solver state s (Eq. 26) the next controller step starts from")
-    _check_unique(b.out)
-    return b.out
 
 
 def _check_unique(variables: list[Variable]) -> None:

@@ -27,138 +27,50 @@ def _add_config(p: argparse.ArgumentParser) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
+    """The command line: each subcommand's arguments are declared beside the function that runs it
+    (`_declare_<command>`, which makes that function the subcommand's `command_function`)."""
     ap = argparse.ArgumentParser(prog="pcvcc", description=__doc__, epilog=EXIT_CODES)
     sub = ap.add_subparsers(dest="command", required=True)
-
-    run = sub.add_parser("run", help="run a task closed-loop and print its Table 2 figures", epilog=EXIT_CODES)
-    run.add_argument("task", nargs="?", help="task name (see --list)")
-    run.add_argument("--list", action="store_true", help="list the tasks and exit")
-    run.add_argument("--backend", default="python", choices=BACKENDS)
-    run.add_argument("--scheme", default="pcvcc", choices=("pcvcc", "min-norm"),
-                     help="pcvcc (default) or min-norm: the same step with kappa = 0")
-    run.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: the config's)")
-    run.add_argument("--plant", default="ideal", metavar="NAME",
-                     help="the plant of the config's plant table to run against (default: ideal; see --list)")
-    run.add_argument("--comm-step", type=float, default=None, metavar="SECONDS",
-                     help="the fmu backend's communication step [s], any positive value (default: one period); "
-                          "the FMU steps at its own sample instants inside each, or once per step (--output-hold)")
-    run.add_argument("--output-hold", default=None, choices=("instant", "step"),
-                     help="the FMU's output_hold: instant steps at every sample instant, step designs one command "
-                          "per doStep for its whole length (default: step for a communication step of k > 1 whole "
-                          "periods, which this master holds, else instant)")
-    run.add_argument("--hold", type=int, default=None, metavar="K",
-                     help="the python backend: step every K periods, each command designed for the K periods it "
-                          "is held (default: 1)")
-    run.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="the fmu backend's FMI version (default: 2)")
-    run.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    run.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
-    run.add_argument("--no-plots", action="store_true", help="skip the figures")
-    run.add_argument("--wide", action="store_true", help="print every figure of the run (the table is wider than "
-                                                         "120 columns then)")
-    run.add_argument("--csv", action="store_true",
-                     help="write the per-period log as log.csv instead of the compact log.npz")
-    run.add_argument("--no-prerun", action="store_true",
-                     help="skip the kinematic pre-run that refuses a path the robot cannot follow")
-    _add_config(run)
-
-    chk = sub.add_parser("check-model", help="compare the symbolic model with Pinocchio's numeric one")
-    chk.add_argument("--samples", type=int, default=50)
-    _add_config(chk)
-
-    gen = sub.add_parser("generate", help="generate a config's C: controller, plant, paths, their headers")
-    gen.add_argument("--out", type=Path, default=None,
-                     help="folder of model folders (default: generated/ for the shipped default config, "
-                          "build/generated/ for any other)")
-    gen.add_argument("--check", action="store_true",
-                     help="regenerate into a temporary folder; exit 1 naming the files that differ")
-    _add_config(gen)
-
-    bld = sub.add_parser("build", help="build a generated config's firmware harness and shared library "
-                                       "into build/<name>/ (or, with --target, its Cortex-M programs)")
-    bld.add_argument("--target", default=None, choices=("cortex-m7", "cortex-m4f"),
-                     help="cross-build for a Cortex-M target into build/mcu/<target>/ (cortex-m7: double, "
-                          "fpv5-d16; cortex-m4f: float, fpv4-sp-d16)")
-    _add_config(bld)
-
-    res = sub.add_parser("results", help="run every task and the baseline; print the README's markdown table")
-    res.add_argument("--backend", default="python", choices=BACKENDS)
-    res.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
-    _add_config(res)
-
-    rob = sub.add_parser("robustness", help="run every plant of the config on ok-straight in parallel; print the "
-                                            "table, write robustness.json and robustness.png")
-    rob.add_argument("--backend", default="python", choices=("python", "c"))
-    rob.add_argument("--jobs", type=int, default=None, help="processes at a time (default: one per CPU)")
-    rob.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    rob.add_argument("--out", type=Path, default=Path("results") / "robustness",
-                     help="folder of the runs, the JSON and the figure (default: %(default)s)")
-    _add_config(rob)
-
-    camp = sub.add_parser("campaign", help="run a grid of sensor specs x seeds (the config's [campaign] table, or "
-                                            "these options) on dask.distributed with the C backend; print the table, "
-                                            "write campaign.json and campaign.png", epilog=EXIT_CODES)
-    camp.add_argument("--task", default=None, help="the task (default: campaign.task, else ok-straight)")
-    camp.add_argument("--encoder-bits", type=_numbers, default=None, metavar="B,B,...",
-                      help="encoder resolutions in bits, encoder_rad = 2 pi / 2^B (0: exact; default: campaign.encoder_bits)")
-    camp.add_argument("--pose-noise", type=_numbers, default=None, metavar="N,N,...",
-                      help="localiser noise levels on x_sp, y_sp [m] and mu [rad] (default: campaign.pose_noise)")
-    camp.add_argument("--delay-periods", type=_numbers, default=None, metavar="D,D,...",
-                      help="measurement delays [periods] (default: campaign.delay_periods)")
-    camp.add_argument("--lag-s", type=_numbers, default=None, metavar="TAU,TAU,...",
-                      help="servo lags [s] (default: campaign.lag_s)")
-    camp.add_argument("--seeds", type=_numbers, default=None, metavar="N",
-                      help="seeds 1 .. N, or a list S,S,... (default: campaign.seeds, else 1)")
-    camp.add_argument("--steps", type=_numbers, default=None, metavar="N",
-                      help="run only each task's first N periods (default: campaign.steps, else the whole task)")
-    camp.add_argument("--workers", type=int, default=None, metavar="N",
-                      help="worker processes of the LocalCluster (default: 2)")
-    camp.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                      help="an existing dask scheduler (tcp://host:8786) instead of a LocalCluster")
-    camp.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
-    camp.add_argument("--out", type=Path, default=Path("results") / "campaign",
-                      help="folder of campaign.json and campaign.png (default: %(default)s)")
-    _add_config(camp)
-
-    ident = sub.add_parser("identify", help="step-respond a MuJoCo plant's servos, fit time constant and droop, and "
-                                            "write the time constants as what the law is told (the plant's "
-                                            "controller.lag_s in the config file)")
-    ident.add_argument("--plant", default="mujoco", metavar="NAME", help="a MuJoCo plant (default: %(default)s)")
-    ident.add_argument("--task", default="ok-straight", help="whose start pose the servos are stepped at "
-                                                             "(default: %(default)s)")
-    ident.add_argument("--check", action="store_true",
-                       help="write nothing; exit 1 when the config's lag_s differs from what the servos measure")
-    ident.add_argument("--no-write", action="store_true", help="print and draw the fit only")
-    ident.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    ident.add_argument("--out", type=Path, default=Path("results") / "identify",
-                       help="folder of the fit's JSON and figure (default: %(default)s)")
-    _add_config(ident)
-
-    fmu = sub.add_parser("fmu", help="export a config's controller as an FMI 2.0 or 3.0 Co-Simulation FMU")
-    fmu.add_argument("--out", type=Path, default=None,
-                     help="the .fmu to write (default: build/fmu/<name>.fmu, with --fmi 3 <name>-fmi3.fmu)")
-    fmu.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="FMI version (default: 2)")
-    _add_config(fmu)
-
-    mcu = sub.add_parser("mcu", help="build for the Cortex-M targets, run the step and the ok-straight loop in "
-                                     "QEMU, compare with the host; print a table (or --json)")
-    mcu.add_argument("--target", default=None, choices=("cortex-m7", "cortex-m4f"), help="one target (default: both)")
-    mcu.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
-    mcu.add_argument("--root", type=Path, default=None, help="the builds' folder (default: build/mcu in the checkout)")
-    _add_config(mcu)
-
-    bench = sub.add_parser("bench", help="time the generated step against QP solvers, pink and the backends, "
-                                         "on the same ok-straight states; print a table (or --json)")
-    bench.add_argument("--quick", action="store_true", help="a shorter run of the same measurements")
-    bench.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
-    bench.add_argument("--out", type=Path, default=None, help="also write the JSON to this file")
-    bench.add_argument("--build-dir", type=Path, default=None,
-                       help="the bench's generated/ and build/ folder (default: build/bench in the checkout)")
-    bench.add_argument("--seed", type=int, default=6, help="seed of the --quick window of states")
-    bench.add_argument("--k-e", type=float, default=None,
-                       help="[1/s] position-error gain in Eq. 12's right-hand side (default: 500)")
-    bench.add_argument("--no-kappa", action="store_true", help="Eq. 12 with kappa = 0 (min-norm)")
-    _add_config(bench)
+    for declare in (_declare_run, _declare_check_model, _declare_generate, _declare_build,
+                    _declare_results, _declare_robustness, _declare_campaign, _declare_identify,
+                    _declare_fmu, _declare_mcu, _declare_bench):
+        declare(sub)
     return ap
+
+
+def _declare_run(sub: argparse._SubParsersAction) -> None:
+    """`pcvcc run`'s arguments."""
+    p = sub.add_parser("run", help="run a task closed-loop and print its Table 2 figures", epilog=EXIT_CODES)
+    p.add_argument("task", nargs="?", help="task name (see --list)")
+    p.add_argument("--list", action="store_true", help="list the tasks and exit")
+    p.add_argument("--backend", default="python", choices=BACKENDS)
+    p.add_argument("--scheme", default="pcvcc", choices=("pcvcc", "min-norm"),
+                   help="pcvcc (default) or min-norm: the same step with kappa = 0")
+    p.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: the config's)")
+    p.add_argument("--plant", default="ideal", metavar="NAME",
+                   help="the plant of the config's plant table to run against (default: ideal; see --list)")
+    p.add_argument("--comm-step", type=float, default=None, metavar="SECONDS",
+                   help="the fmu backend's communication step [s], any positive value (default: one period); "
+                        "the FMU steps at its own sample instants inside each, or once per step (--output-hold)")
+    p.add_argument("--output-hold", default=None, choices=("instant", "step"),
+                   help="the FMU's output_hold: instant steps at every sample instant, step designs one command "
+                        "per doStep for its whole length (default: step for a communication step of k > 1 whole "
+                        "periods, which this master holds, else instant)")
+    p.add_argument("--hold", type=int, default=None, metavar="K",
+                   help="the python backend: step every K periods, each command designed for the K periods it "
+                        "is held (default: 1)")
+    p.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="the fmu backend's FMI version (default: 2)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--wide", action="store_true", help="print every figure of the run (the table is wider than "
+                                                       "120 columns then)")
+    p.add_argument("--csv", action="store_true",
+                   help="write the per-period log as log.csv instead of the compact log.npz")
+    p.add_argument("--no-prerun", action="store_true",
+                   help="skip the kinematic pre-run that refuses a path the robot cannot follow")
+    _add_config(p)
+    p.set_defaults(command_function=_cmd_run)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -209,6 +121,14 @@ def _exit_status(summary: dict) -> int:
     return status
 
 
+def _declare_check_model(sub: argparse._SubParsersAction) -> None:
+    """`pcvcc check-model`'s arguments."""
+    p = sub.add_parser("check-model", help="compare the symbolic model with Pinocchio's numeric one")
+    p.add_argument("--samples", type=int, default=50)
+    _add_config(p)
+    p.set_defaults(command_function=_cmd_check_model)
+
+
 def _cmd_check_model(args: argparse.Namespace) -> int:
     from pcvcc.runs.model_check import check_model
 
@@ -218,10 +138,31 @@ def _cmd_check_model(args: argparse.Namespace) -> int:
     return 0 if report.ok else 1
 
 
+def _declare_generate(sub: argparse._SubParsersAction) -> None:
+    """`pcvcc generate`'s arguments."""
+    p = sub.add_parser("generate", help="generate a config's C: controller, plant, paths, their headers")
+    p.add_argument("--out", type=Path, default=None,
+                   help="folder of model folders (default: generated/ for the shipped default config, "
+                        "build/generated/ for any other)")
+    p.add_argument("--check", action="store_true",
+                   help="regenerate into a temporary folder; exit 1 naming the files that differ")
+    _add_config(p)
+    p.set_defaults(command_function=_cmd_generate)
+
+
 def _cmd_generate(args: argparse.Namespace) -> int:
     from pcvcc.codegen.commands import generate_command
 
     return generate_command(args.config, args.out, args.check)
+
+
+def _declare_results(sub: argparse._SubParsersAction) -> None:
+    """`pcvcc results`'s arguments."""
+    p = sub.add_parser("results", help="run every task and the baseline; print the README's markdown table")
+    p.add_argument("--backend", default="python", choices=BACKENDS)
+    p.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
+    _add_config(p)
+    p.set_defaults(command_function=_cmd_results)
 
 
 def _cmd_results(args: argparse.Namespace) -> int:
@@ -229,6 +170,17 @@ def _cmd_results(args: argparse.Namespace) -> int:
 
     print(results_markdown(load_config(args.config), backend=args.backend, out_dir=args.out))
     return 0
+
+
+def _declare_build(sub: argparse._SubParsersAction) -> None:
+    """`pcvcc build`'s arguments."""
+    p = sub.add_parser("build", help="build a generated config's firmware harness and shared library "
+                                     "into build/<name>/ (or, with --target, its Cortex-M programs)")
+    p.add_argument("--target", default=None, choices=("cortex-m7", "cortex-m4f"),
+                   help="cross-build for a Cortex-M target into build/mcu/<target>/ (cortex-m7: double, "
+                        "fpv5-d16; cortex-m4f: float, fpv4-sp-d16)")
+    _add_config(p)
+    p.set_defaults(command_function=_cmd_build)
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
@@ -239,6 +191,17 @@ def _cmd_build(args: argparse.Namespace) -> int:
     return build_command(args.config)
 
 
+def _declare_mcu(sub: argparse._SubParsersAction) -> None:
+    """`pcvcc mcu`'s arguments."""
+    p = sub.add_parser("mcu", help="build for the Cortex-M targets, run the step and the ok-straight loop in "
+                                   "QEMU, compare with the host; print a table (or --json)")
+    p.add_argument("--target", default=None, choices=("cortex-m7", "cortex-m4f"), help="one target (default: both)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
+    p.add_argument("--root", type=Path, default=None, help="the builds' folder (default: build/mcu in the checkout)")
+    _add_config(p)
+    p.set_defaults(command_function=_cmd_mcu)
+
+
 def _cmd_mcu(args: argparse.Namespace) -> int:
     from pcvcc.mcu.report import run_mcu, table
 
@@ -247,10 +210,33 @@ def _cmd_mcu(args: argparse.Namespace) -> int:
     return 0
 
 
+def _declare_fmu(sub: argparse._SubParsersAction) -> None:
+    """`pcvcc fmu`'s arguments."""
+    p = sub.add_parser("fmu", help="export a config's controller as an FMI 2.0 or 3.0 Co-Simulation FMU")
+    p.add_argument("--out", type=Path, default=None,
+                   help="the .fmu to write (default: build/fmu/<name>.fmu, with --fmi 3 <name>-fmi3.fmu)")
+    p.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="FMI version (default: 2)")
+    _add_config(p)
+    p.set_defaults(command_function=_cmd_fmu)
+
+
 def _cmd_fmu(args: argparse.Namespace) -> int:
     from pcvcc.codegen.commands import fmu_command
 
     return fmu_command(args.config, args.out, args.fmi)
+
+
+def _declare_robustness(sub: argparse._SubParsersAction) -> None:
+    """`pcvcc robustness`'s arguments."""
+    p = sub.add_parser("robustness", help="run every plant of the config on ok-straight in parallel; print the "
+                                          "table, write robustness.json and robustness.png")
+    p.add_argument("--backend", default="python", choices=("python", "c"))
+    p.add_argument("--jobs", type=int, default=None, help="processes at a time (default: one per CPU)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--out", type=Path, default=Path("results") / "robustness",
+                   help="folder of the runs, the JSON and the figure (default: %(default)s)")
+    _add_config(p)
+    p.set_defaults(command_function=_cmd_robustness)
 
 
 def _cmd_robustness(args: argparse.Namespace) -> int:
@@ -275,6 +261,35 @@ def _numbers(text: str):
     return items[0] if len(items) == 1 else items
 
 
+def _declare_campaign(sub: argparse._SubParsersAction) -> None:
+    """`pcvcc campaign`'s arguments."""
+    p = sub.add_parser("campaign", help="run a grid of sensor specs x seeds (the config's [campaign] table, or "
+                                         "these options) on dask.distributed with the C backend; print the table, "
+                                         "write campaign.json and campaign.png", epilog=EXIT_CODES)
+    p.add_argument("--task", default=None, help="the task (default: campaign.task, else ok-straight)")
+    p.add_argument("--encoder-bits", type=_numbers, default=None, metavar="B,B,...",
+                   help="encoder resolutions in bits, encoder_rad = 2 pi / 2^B (0: exact; default: campaign.encoder_bits)")
+    p.add_argument("--pose-noise", type=_numbers, default=None, metavar="N,N,...",
+                   help="localiser noise levels on x_sp, y_sp [m] and mu [rad] (default: campaign.pose_noise)")
+    p.add_argument("--delay-periods", type=_numbers, default=None, metavar="D,D,...",
+                   help="measurement delays [periods] (default: campaign.delay_periods)")
+    p.add_argument("--lag-s", type=_numbers, default=None, metavar="TAU,TAU,...",
+                   help="servo lags [s] (default: campaign.lag_s)")
+    p.add_argument("--seeds", type=_numbers, default=None, metavar="N",
+                   help="seeds 1 .. N, or a list S,S,... (default: campaign.seeds, else 1)")
+    p.add_argument("--steps", type=_numbers, default=None, metavar="N",
+                   help="run only each task's first N periods (default: campaign.steps, else the whole task)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of the LocalCluster (default: 2)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="an existing dask scheduler (tcp://host:8786) instead of a LocalCluster")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
+    p.add_argument("--out", type=Path, default=Path("results") / "campaign",
+                   help="folder of campaign.json and campaign.png (default: %(default)s)")
+    _add_config(p)
+    p.set_defaults(command_function=_cmd_campaign)
+
+
 def _cmd_campaign(args: argparse.Namespace) -> int:
     from pcvcc.runs.campaign import DEFAULT_WORKERS, campaign_command
 
@@ -287,10 +302,45 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
                             args.out)
 
 
+def _declare_identify(sub: argparse._SubParsersAction) -> None:
+    """`pcvcc identify`'s arguments."""
+    p = sub.add_parser("identify", help="step-respond a MuJoCo plant's servos, fit time constant and droop, and "
+                                        "write the time constants as what the law is told (the plant's "
+                                        "controller.lag_s in the config file)")
+    p.add_argument("--plant", default="mujoco", metavar="NAME", help="a MuJoCo plant (default: %(default)s)")
+    p.add_argument("--task", default="ok-straight", help="whose start pose the servos are stepped at "
+                                                         "(default: %(default)s)")
+    p.add_argument("--check", action="store_true",
+                   help="write nothing; exit 1 when the config's lag_s differs from what the servos measure")
+    p.add_argument("--no-write", action="store_true", help="print and draw the fit only")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--out", type=Path, default=Path("results") / "identify",
+                   help="folder of the fit's JSON and figure (default: %(default)s)")
+    _add_config(p)
+    p.set_defaults(command_function=_cmd_identify)
+
+
 def _cmd_identify(args: argparse.Namespace) -> int:
     from pcvcc.runs.identify import identify_command
 
     return identify_command(args.config, args.plant, args.task, args.check, not args.no_write, args.json, args.out)
+
+
+def _declare_bench(sub: argparse._SubParsersAction) -> None:
+    """`pcvcc bench`'s arguments."""
+    p = sub.add_parser("bench", help="time the generated step against QP solvers, pink and the backends, "
+                                     "on the same ok-straight states; print a table (or --json)")
+    p.add_argument("--quick", action="store_true", help="a shorter run of the same measurements")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
+    p.add_argument("--out", type=Path, default=None, help="also write the JSON to this file")
+    p.add_argument("--build-dir", type=Path, default=None,
+                   help="the bench's generated/ and build/ folder (default: build/bench in the checkout)")
+    p.add_argument("--seed", type=int, default=6, help="seed of the --quick window of states")
+    p.add_argument("--k-e", type=float, default=None,
+                   help="[1/s] position-error gain in Eq. 12's right-hand side (default: 500)")
+    p.add_argument("--no-kappa", action="store_true", help="Eq. 12 with kappa = 0 (min-norm)")
+    _add_config(p)
+    p.set_defaults(command_function=_cmd_bench)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -310,10 +360,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"run": _cmd_run, "check-model": _cmd_check_model, "generate": _cmd_generate,
-                "build": _cmd_build, "results": _cmd_results, "bench": _cmd_bench,
-                "fmu": _cmd_fmu, "robustness": _cmd_robustness, "mcu": _cmd_mcu,
-                "identify": _cmd_identify, "campaign": _cmd_campaign}[args.command](args)
+        return args.command_function(args)
     except PcvccError as exc:
         print(f"pcvcc: error: {exc}", file=sys.stderr)
         return 2
