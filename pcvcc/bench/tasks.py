@@ -71,9 +71,9 @@ def fmu_task(states: BenchStates, model: BenchModel) -> TaskRun:
     """The FMU co-simulation: exported from the bench's generated folder (not timed), then run."""
     config = states.setup.config
     where = dict(generated_root=model.generated_root, fmu_path=model.build_root / "fmu" / f"{config.name}.fmu")
-    prepared = prepare_fmu(states.setup, **where)
+    fmu = prepare_fmu(states.setup, **where)
     t0 = time.perf_counter()
-    log = run_fmu(states.setup, prepared=prepared)
+    log = run_fmu(states.setup, fmu)
     wall = time.perf_counter() - t0
     return TaskRun("fmu", wall, float(log.col("track_err").max()),
                    f"run_fmu: {log.data.shape[0]} communication points (fmpy FMU2Slave, Python plant)", log=log)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pcvcc.backends.python import run_python
-from pcvcc.backends.setup import hold_periods, setup_task
+from pcvcc.backends.setup import TaskSetup, hold_periods, setup_task
 from pcvcc.codegen.build import BuildResult
 from pcvcc.config.schema import IDEAL, MUJOCO, Config
 from pcvcc.errors import ConfigError
@@ -71,6 +71,42 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
         ConfigError: an option the backend does not take.
     """
     setup = setup_task(config, task_name, scheme=scheme, rate_hz=rate_hz, plant=plant)
+    _check_backend_options(backend, comm_step=comm_step, hold=hold, fmi=fmi, built=built, output_hold=output_hold)
+    hold = hold_periods(hold)
+    if backend == "fmu":
+        from pcvcc.backends.fmu import communication_points
+
+        communication_points(setup, comm_step)   # a bad step is refused before anything runs
+    checked = check_path(config, setup.task, scheme) if check else None
+    bar = ProgressBar(f"{task_name} ({backend})") if progress else None
+    if backend == "python":
+        log = run_python(setup, progress=bar, hold=hold)
+    elif backend == "c":
+        from pcvcc.backends.c import run_c
+
+        log = run_c(setup, progress=bar, built=built)
+    else:
+        from pcvcc.backends.fmu import prepare_fmu, run_fmu
+
+        log = run_fmu(setup, prepare_fmu(setup, fmi=fmi), comm_step=comm_step, output_hold=output_hold,
+                      progress=bar)
+    summary = _summary(log, setup, config, backend=backend, hold=hold, fmi=fmi)
+    if checked is not None:
+        summary["prerun"] = checked.to_json()
+    # keyed by the config too, so that runs of two robots do not overwrite each other
+    folder = Path(out_dir) / config.name / (f"{task_name}-{scheme}-{backend}" + (f"-{plant}" if plant != IDEAL else "")
+                                            + (f"-hold{hold}" if hold != 1 else "")
+                                            + (f"-comm{comm_step:g}s" if comm_step is not None else "")
+                                            + ("-fmi3" if fmi == 3 else "")
+                                            + (f"-{output_hold}" if output_hold is not None else ""))
+    _write_run(folder, log, summary, setup, config, csv=csv, plots=plots, progress=progress)
+    return RunResult(summary=summary, log=log, folder=folder, tracking=setup.task.solver == "tracking",
+                     paper=paper_applies(setup.task, setup.plant))
+
+
+def _check_backend_options(backend: str, *, comm_step: float | None, hold: int | None, fmi: int,
+                           built: BuildResult | None, output_hold: str | None) -> None:
+    """Each option is one backend's: refuse it for another (ConfigError naming both)."""
     if backend not in ("python", "c", "fmu"):
         raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python", "c", "fmu"))
     if comm_step is not None and backend != "fmu":
@@ -87,26 +123,15 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     if output_hold is not None and backend != "fmu":
         raise ConfigError(f"--output-hold is the fmu backend's FMU parameter, not the {backend} backend's",
                           value=output_hold)
-    hold = hold_periods(hold)
-    if backend == "fmu":
-        from pcvcc.backends.fmu import communication_points
 
-        communication_points(setup, comm_step)   # a bad step is refused before anything runs
-    checked = check_path(config, setup.task, scheme) if check else None
-    bar = ProgressBar(f"{task_name} ({backend})") if progress else None
-    if backend == "python":
-        log = run_python(setup, progress=bar, hold=hold)
-    elif backend == "c":
-        from pcvcc.backends.c import run_c
 
-        log = run_c(setup, progress=bar, built=built)
-    else:
-        from pcvcc.backends.fmu import run_fmu
-
-        log = run_fmu(setup, comm_step=comm_step, fmi=fmi, output_hold=output_hold, progress=bar)
+def _summary(log: RunLog, setup: TaskSetup, config: Config, *, backend: str, hold: int, fmi: int) -> dict:
+    """results.json's figures of a run of `config` (the one asked for; another rate's model is
+    setup.config): the metrics (on the true state), what ran, and the backend's own entries."""
     summary = run_metrics(log, setup.task)
-    summary.update(steps=setup.steps, rate_hz=1.0 / setup.h, backend=backend, scheme=scheme,
-                   task=task_name, config=config.name, plant=plant, final_fault=int(log.col("fault")[-1]))
+    summary.update(steps=setup.steps, rate_hz=1.0 / setup.h, backend=backend, scheme=setup.scheme,
+                   task=setup.task.name, config=config.name, plant=setup.plant.name,
+                   final_fault=int(log.col("fault")[-1]))
     if setup.task.solver == "tracking":   # on the true state: the log holds it, whatever the law was told
         summary.update(max_err_allowed=config.run_max_err,
                        path_followed=bool(summary["max_track_err"] <= config.run_max_err))
@@ -119,32 +144,30 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
     for key in ("fmu", "stopped"):
         if key in log.meta:
             summary[key] = log.meta[key]
-    if checked is not None:
-        summary["prerun"] = checked.to_json()
-    # keyed by the config too, so that runs of two robots do not overwrite each other
-    folder = Path(out_dir) / config.name / (f"{task_name}-{scheme}-{backend}" + (f"-{plant}" if plant != IDEAL else "")
-                                            + (f"-hold{hold}" if hold != 1 else "")
-                                            + (f"-comm{comm_step:g}s" if comm_step is not None else "")
-                                            + ("-fmi3" if fmi == 3 else "")
-                                            + (f"-{output_hold}" if output_hold is not None else ""))
+    return summary
+
+
+def _write_run(folder: Path, log: RunLog, summary: dict, setup: TaskSetup, config: Config, *, csv: bool,
+               plots: bool, progress: bool) -> None:
+    """The run's log (log.npz, or log.csv with `csv`), results.json and figures into `folder`; a
+    MuJoCo plant's run also as animation.gif (its path recorded in `summary`)."""
     log_path = folder / ("log.csv" if csv else "log.npz")
     for stale in (folder / "log.csv", folder / "log.npz"):   # a rerun in the other format replaces the old log
         if stale != log_path:
             stale.unlink(missing_ok=True)
     (log.write_csv if csv else log.write)(log_path)
     write_json(folder / "results.json", summary)
-    if plots:
-        from pcvcc.runs.plots import write_figures
+    if not plots:
+        return
+    from pcvcc.runs.plots import write_figures
 
-        write_figures(log, setup, folder)
-        if setup.plant.kind == MUJOCO:
-            from pcvcc.physics.render import render_animation
+    write_figures(log, setup, folder)
+    if setup.plant.kind == MUJOCO:
+        from pcvcc.physics.render import render_animation
 
-            if progress:
-                print(f"pcvcc: drawing {folder / 'animation.gif'} (MuJoCo offscreen, about 10 s)", file=sys.stderr)
-            drawn, message = render_animation(config.source, plant, log_path, folder / "animation.gif")
-            print(f"pcvcc: {message}", file=sys.stderr)
-            summary["animation"] = str(folder / "animation.gif") if drawn else None
-            write_json(folder / "results.json", summary)
-    return RunResult(summary=summary, log=log, folder=folder, tracking=setup.task.solver == "tracking",
-                     paper=paper_applies(setup.task, setup.plant))
+        if progress:
+            print(f"pcvcc: drawing {folder / 'animation.gif'} (MuJoCo offscreen, about 10 s)", file=sys.stderr)
+        drawn, message = render_animation(config.source, setup.plant.name, log_path, folder / "animation.gif")
+        print(f"pcvcc: {message}", file=sys.stderr)
+        summary["animation"] = str(folder / "animation.gif") if drawn else None
+        write_json(folder / "results.json", summary)

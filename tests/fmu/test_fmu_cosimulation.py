@@ -20,7 +20,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from pcvcc.backends import c as c_backend
 from pcvcc.backends.c import run_c
-from pcvcc.backends.fmu import communication_points, run_fmu
+from pcvcc.backends.fmu import communication_points, given_fmu, prepare_fmu, run_fmu
 from pcvcc.backends.fmu_slave import FmuSlave
 from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import hold_periods, setup_task
@@ -36,6 +36,11 @@ TOL = 1e-9
 H = 1e-3
 
 
+def _exported(setup, c_model, model):
+    """The session's FMU `model` (fmu_model, fmu3_model) as a run names it, for `setup`'s model."""
+    return prepare_fmu(setup, generated_root=c_model.generated_root, fmu_path=model.path, fmi=model.fmi)
+
+
 @pytest.fixture(scope="module")
 def setup(config):
     return setup_task(config, "ok-straight")
@@ -48,7 +53,7 @@ def python_1khz(setup):
 
 @pytest.fixture(scope="module")
 def fmi2_1khz(setup, c_model, fmu_model):
-    return run_fmu(setup, generated_root=c_model.generated_root, fmu_path=fmu_model.path)
+    return run_fmu(setup, _exported(setup, c_model, fmu_model))
 
 
 def _assert_logs_equal(a: RunLog, b: RunLog, what: str, m: int) -> None:
@@ -70,7 +75,7 @@ def test_ok_straight_at_1khz_equals_the_c_harness_and_the_python_backend_at_ever
 def test_on_a_late_lagging_noisy_plant_the_fmu_equals_the_python_backend_bit_for_bit(config, c_model, fmu_model):
     # the reading repeats its seq while the delay line fills: seq armed from the first (start 0)
     noisy = setup_task(config, "ok-straight", plant="delay1-lag5-noise")
-    log = run_fmu(noisy, generated_root=c_model.generated_root, fmu_path=fmu_model.path)
+    log = run_fmu(noisy, _exported(noisy, c_model, fmu_model))
     assert log.data.tobytes() == run_python(noisy).data.tobytes()
 
 
@@ -79,8 +84,7 @@ def test_issue_20s_plants_through_the_fmu_equal_the_python_backend_bit_for_bit(c
     # the master sets each reading's age (the FMU's input `age`) and repeats a missing one's seq;
     # the Python world's servo limit and slip close the loop as in the Python backend
     setup = setup_task(config, "ok-straight", plant=plant)
-    log = run_fmu(setup, comm_points=np.arange(401) * H, generated_root=c_model.generated_root,
-                  fmu_path=fmu_model.path)
+    log = run_fmu(setup, _exported(setup, c_model, fmu_model), comm_points=np.arange(401) * H)
     assert log.data.tobytes() == run_python(setup, steps=400).data.tobytes()
 
 
@@ -88,15 +92,15 @@ def test_a_jittery_plant_runs_through_the_fmu_as_in_python_to_the_bit(config, c_
     # the master steps the FMU at the plant's true instants (output_hold = point), one doStep per
     # jittered period: the step gets the same t, readings and memory as the Python backend's
     jittery = first_second(config, "ok-straight", "jitter")
-    log = run_fmu(jittery, generated_root=c_model.generated_root, fmu_path=fmu_model.path)
+    log = run_fmu(jittery, _exported(jittery, c_model, fmu_model))
     python = run_python(jittery)
     assert log.meta["output_hold"] == "point" and len(np.unique(np.round(np.diff(log.col("t")), 12))) > 100
     assert log.data.tobytes() == python.data.tobytes()
     with pytest.raises(ConfigError, match="jitters its periods"):
-        run_fmu(jittery, comm_step=0.01, generated_root=c_model.generated_root, fmu_path=fmu_model.path)
+        run_fmu(jittery, _exported(jittery, c_model, fmu_model), comm_step=0.01)
 
 def test_the_fmi3_fmu_equals_the_fmi2_fmu_bit_for_bit_at_1khz(setup, c_model, fmu3_model, fmi2_1khz):
-    fmi3 = run_fmu(setup, fmi=3, generated_root=c_model.generated_root, fmu_path=fmu3_model.path)
+    fmi3 = run_fmu(setup, _exported(setup, c_model, fmu3_model))
     assert fmi3.meta["fmi"] == 3 and fmi3.meta["fmu"]["guid"] == fmu3_model.guid
     assert fmi3.data.shape == fmi2_1khz.data.shape and fmi3.data.tobytes() == fmi2_1khz.data.tobytes()
 
@@ -107,7 +111,7 @@ def _on_grid(t: np.ndarray) -> np.ndarray:
 
 def test_half_period_communication_steps_give_the_1khz_run_at_the_sample_instants(
         config, setup, c_model, fmu_model, python_1khz):
-    log = run_fmu(setup, comm_step=H / 2, generated_root=c_model.generated_root, fmu_path=fmu_model.path)
+    log = run_fmu(setup, _exported(setup, c_model, fmu_model), comm_step=H / 2)
     t = log.col("t")
     assert log.data.shape[0] == 20001 and log.meta["comm_step_s"] == H / 2
     assert log.data[_on_grid(t)].tobytes() == python_1khz.data.tobytes()
@@ -124,7 +128,7 @@ def test_irregular_sub_period_steps_that_hit_every_instant_give_the_1khz_run_the
         cuts = np.sort(rng.uniform(0.05, 0.95, rng.integers(0, 3)))
         points += list((k + cuts) * H) + [(k + 1) * H]
     points = np.array(points)
-    log = run_fmu(setup, comm_points=points, fmi=3, generated_root=c_model.generated_root, fmu_path=fmu3_model.path)
+    log = run_fmu(setup, _exported(setup, c_model, fmu3_model), comm_points=points)
     assert len(points) > 1.5 * setup.steps and log.data.shape[0] == len(points)
     assert log.data[_on_grid(points)].tobytes() == python_1khz.data.tobytes()
 
@@ -157,8 +161,8 @@ def test_a_do_step_of_k_periods_equals_k_one_period_steps_with_the_inputs_held(a
 def test_with_on_fault_end_the_run_ends_at_the_first_stop_with_its_message(config, c_model, fmu_model):
     # the paper's law on a measurement two periods old oscillates and is stopped at about 0.12 s
     late = setup_task(config, "ok-straight", plant="delay2-uncompensated")
-    log = run_fmu(late, on_fault="end", generated_root=c_model.generated_root, fmu_path=fmu_model.path)
-    go_on = run_fmu(late, generated_root=c_model.generated_root, fmu_path=fmu_model.path)
+    log = run_fmu(late, _exported(late, c_model, fmu_model), on_fault="end")
+    go_on = run_fmu(late, _exported(late, c_model, fmu_model))
     n = log.data.shape[0]
     assert n < 1000 and log.col("fault")[-1] and not np.any(log.col("fault")[:-1].astype(int) & STOPPING_FAULTS)
     assert "the FMU ends the run there (on_fault = end)" in log.meta["stopped"]
@@ -169,8 +173,7 @@ def test_with_on_fault_end_the_run_ends_at_the_first_stop_with_its_message(confi
 def test_long_communication_steps_run_to_the_end(setup, c_model, fmu_model):
     # output_hold = instant (a generic master's default): the FMU accepts them; the plant sees only
     # each step's last instant's command, and the 1 kHz law does not hold (see the README)
-    log = run_fmu(setup, comm_step=0.016, output_hold="instant", generated_root=c_model.generated_root,
-                  fmu_path=fmu_model.path)
+    log = run_fmu(setup, _exported(setup, c_model, fmu_model), comm_step=0.016, output_hold="instant")
     np.testing.assert_allclose(log.col("t")[[0, -2, -1]], [0.0, 624 * 0.016, 10.0], rtol=0, atol=1e-12)
     assert log.data.shape[0] == 626 and log.meta["comm_step_s"] == 0.016 and log.meta["output_hold"] == "instant"
     assert run_metrics(log, setup.task)["fault_bits"] & (FAULT_TRACKING | FAULT_OSCILLATION)
@@ -179,7 +182,7 @@ def test_long_communication_steps_run_to_the_end(setup, c_model, fmu_model):
 def test_a_10ms_master_step_with_output_hold_step_tracks_as_the_held_python_loop(setup, c_model, fmu_model):
     # this master holds each output over its step, so it tells the FMU (output_hold = step): one
     # command per doStep designed for its 10 periods, the Python backend's hold = 10, bit for bit
-    log = run_fmu(setup, comm_step=0.01, generated_root=c_model.generated_root, fmu_path=fmu_model.path)
+    log = run_fmu(setup, _exported(setup, c_model, fmu_model), comm_step=0.01)
     assert log.meta["output_hold"] == "step"
     assert log.data.tobytes() == run_python(setup, hold=10).data.tobytes()
     summary = run_metrics(log, setup.task)
@@ -189,7 +192,8 @@ def test_a_10ms_master_step_with_output_hold_step_tracks_as_the_held_python_loop
 def test_a_model_generated_at_100_hz_tracks_at_a_10ms_communication_step(config, tmp_path):
     # a controller for a 10 ms loop is a model at 100 Hz (what `hold` designed a 1 kHz step for)
     slow = setup_task(config, "ok-straight", rate_hz=100.0)
-    log = run_fmu(slow, comm_step=0.01, generated_root=tmp_path / "generated", fmu_path=tmp_path / "slow.fmu")
+    fmu = prepare_fmu(slow, generated_root=tmp_path / "generated", fmu_path=tmp_path / "slow.fmu")
+    log = run_fmu(slow, fmu, comm_step=0.01)
     summary = run_metrics(log, slow.task)
     assert log.data.shape[0] == 1001
     assert summary["max_track_err"] <= 1e-3 and summary["bound_share"] <= 0.01 and summary["fault_bits"] == 0
@@ -393,6 +397,7 @@ def test_an_fmu_rebuilt_from_its_sources_by_fmpy_compile_passes_the_1khz_test(an
     platform = "linux64" if any_fmu.fmi == 2 else "x86_64-linux"
     with zipfile.ZipFile(rebuilt) as zf:
         assert f"binaries/{platform}/{any_fmu.model_identifier}.so" in zf.namelist()
-    log = run_fmu(setup, generated_root=c_model.generated_root, fmu=rebuilt)  # run as it is, not re-exported
+    # run as it is, not re-exported
+    log = run_fmu(setup, given_fmu(setup, rebuilt, generated_root=c_model.generated_root))
     assert log.meta["fmu"]["path"] == str(rebuilt.resolve()) and log.meta["fmi"] == any_fmu.fmi
     assert log.data.tobytes() == fmi2_1khz.data.tobytes()

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from pcvcc.backends.c import run_c
-from pcvcc.backends.fmu import run_fmu
+from pcvcc.backends.fmu import ControllerFmu, run_fmu
 from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import setup_task
 from pcvcc.cli import main
@@ -89,7 +89,7 @@ def test_the_carry_runs_the_same_in_c_python_and_the_fmu_to_the_bit(carry, carry
     with zipfile.ZipFile(fmu.path) as zf:
         xml = zf.read("modelDescription.xml").decode()
     assert '<Item name="carry" value="7"' in xml and '<Item name="carry-csv" value="8"' in xml
-    log = run_fmu(setup, prepared=(gen_root / carry.name, fmu))
+    log = run_fmu(setup, ControllerFmu(gen_dir=gen_root / carry.name, path=fmu.path))
     assert log.data.tobytes() == py.data.tobytes()
     assert np.ptp(py.col("r_p[1]")) > 0.01   # it moved: 4 cm in its first second
 
