@@ -57,6 +57,36 @@ static Instance *checked(fmi2Component c, const char *fn, unsigned phases) {
   return fmu_allowed(&in->core, fn, phases) ? in : NULL;
 }
 
+/* The states in which each call is allowed (FMI 2.0 4.2.4, the calling sequence of a Co-Simulation slave): one
+ * mask of fmu_phase bits per function, looked up by name. CHECKED(c, F) refuses (logging why) a
+ * call made in another state; the calls this FMU does not offer are refused in every state
+ * (unsupported). */
+#define STATUS_PHASES (FMU_STEP_MODE | FMU_STEP_FAILED | FMU_TERMINATED)
+#define ALLOWED_fmi2FreeInstance             FMU_ANY_PHASE
+#define ALLOWED_fmi2SetDebugLogging          FMU_ANY_PHASE
+#define ALLOWED_fmi2SetupExperiment          FMU_INSTANTIATED
+#define ALLOWED_fmi2EnterInitializationMode  FMU_INSTANTIATED
+#define ALLOWED_fmi2ExitInitializationMode   FMU_INITIALIZATION
+#define ALLOWED_fmi2Terminate                (FMU_STEP_MODE | FMU_STEP_FAILED)
+#define ALLOWED_fmi2Reset                    FMU_ANY_PHASE
+#define ALLOWED_fmi2GetReal                  FMU_READABLE
+#define ALLOWED_fmi2GetInteger               FMU_READABLE
+#define ALLOWED_fmi2SetReal                  FMU_SETTABLE
+#define ALLOWED_fmi2SetInteger               FMU_SETTABLE
+#define ALLOWED_fmi2GetFMUstate              FMU_ANY_PHASE
+#define ALLOWED_fmi2SetFMUstate              FMU_ANY_PHASE
+#define ALLOWED_fmi2FreeFMUstate             FMU_ANY_PHASE
+#define ALLOWED_fmi2SerializedFMUstateSize   FMU_ANY_PHASE
+#define ALLOWED_fmi2SerializeFMUstate        FMU_ANY_PHASE
+#define ALLOWED_fmi2DeSerializeFMUstate      FMU_ANY_PHASE
+#define ALLOWED_fmi2DoStep                   FMU_STEP_MODE
+#define ALLOWED_fmi2GetStatus                STATUS_PHASES
+#define ALLOWED_fmi2GetRealStatus            STATUS_PHASES
+#define ALLOWED_fmi2GetIntegerStatus         STATUS_PHASES
+#define ALLOWED_fmi2GetBooleanStatus         STATUS_PHASES
+#define ALLOWED_fmi2GetStringStatus          STATUS_PHASES
+#define CHECKED(c, F) checked((c), #F, ALLOWED_##F)
+
 /* ------------------------------------------------------------------------------------------
  * Creation and life cycle */
 
@@ -79,8 +109,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
   char text[FMU_MESSAGE_SIZE];
   const fmi2CallbackFunctions *report = loggingOn ? functions : NULL; /* without loggingOn: no logging at all */
   Instance *in;
-  (void)fmuResourceLocation; /* the FMU has no resources */
-  (void)visible;
+  UNUSED(fmuResourceLocation); /* the FMU has no resources */
+  UNUSED(visible);
   if (!functions) return NULL; /* no logger to report to */
   if (!instanceName || !instanceName[0]) {
     emit2(report, name, FMU_ERROR, error, "fmi2Instantiate: instanceName is NULL or empty");
@@ -118,7 +148,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 }
 
 void fmi2FreeInstance(fmi2Component c) {
-  Instance *in = checked(c, "fmi2FreeInstance", FMU_ANY_PHASE);
+  Instance *in = CHECKED(c, fmi2FreeInstance);
   fmi2CallbackFreeMemory release;
   if (!in) return;
   release = in->cb.freeMemory;
@@ -128,7 +158,7 @@ void fmi2FreeInstance(fmi2Component c) {
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[]) {
-  Instance *in = checked(c, "fmi2SetDebugLogging", FMU_ANY_PHASE);
+  Instance *in = CHECKED(c, fmi2SetDebugLogging);
   if (!in) return fmi2Error;
   return (fmi2Status)fmu_set_debug_logging(&in->core, "fmi2SetDebugLogging", loggingOn ? 1 : 0, nCategories,
                                            categories);
@@ -136,37 +166,37 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
-  Instance *in = checked(c, "fmi2SetupExperiment", FMU_INSTANTIATED);
-  (void)toleranceDefined; /* the step is explicit: no tolerance to honour */
-  (void)tolerance;
-  (void)stopTimeDefined; /* the controller runs until the master stops stepping it */
-  (void)stopTime;
+  Instance *in = CHECKED(c, fmi2SetupExperiment);
+  UNUSED(toleranceDefined); /* the step is explicit: no tolerance to honour */
+  UNUSED(tolerance);
+  UNUSED(stopTimeDefined); /* the controller runs until the master stops stepping it */
+  UNUSED(stopTime);
   if (!in) return fmi2Error;
   return (fmi2Status)fmu_setup(&in->core, "fmi2SetupExperiment", startTime);
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-  Instance *in = checked(c, "fmi2EnterInitializationMode", FMU_INSTANTIATED);
+  Instance *in = CHECKED(c, fmi2EnterInitializationMode);
   if (!in) return fmi2Error;
   in->core.st.phase = FMU_INITIALIZATION;
   return fmi2OK;
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-  Instance *in = checked(c, "fmi2ExitInitializationMode", FMU_INITIALIZATION);
+  Instance *in = CHECKED(c, fmi2ExitInitializationMode);
   if (!in) return fmi2Error;
   return (fmi2Status)fmu_exit_initialization(&in->core, "fmi2ExitInitializationMode");
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
-  Instance *in = checked(c, "fmi2Terminate", FMU_STEP_MODE | FMU_STEP_FAILED);
+  Instance *in = CHECKED(c, fmi2Terminate);
   if (!in) return fmi2Error;
   in->core.st.phase = FMU_TERMINATED;
   return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
-  Instance *in = checked(c, "fmi2Reset", FMU_ANY_PHASE);
+  Instance *in = CHECKED(c, fmi2Reset);
   if (!in) return fmi2Error;
   fmu_reset(&in->core);
   return fmi2OK;
@@ -182,26 +212,26 @@ static void store_integer(void *values, size_t i, long long v) { ((fmi2Integer *
 static long long load_integer(const void *values, size_t i) { return ((const fmi2Integer *)values)[i]; }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
-  Instance *in = checked(c, "fmi2GetReal", FMU_READABLE);
+  Instance *in = CHECKED(c, fmi2GetReal);
   if (!in) return fmi2Error;
   return (fmi2Status)fmu_get_reals(&in->core, "fmi2GetReal", vr, nvr, value, nvr);
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
-  Instance *in = checked(c, "fmi2GetInteger", FMU_READABLE);
+  Instance *in = CHECKED(c, fmi2GetInteger);
   if (!in) return fmi2Error;
   return (fmi2Status)fmu_get_integers(&in->core, "fmi2GetInteger", INTEGER_TYPES, vr, nvr, value, nvr,
                                       store_integer);
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
-  Instance *in = checked(c, "fmi2SetReal", FMU_SETTABLE);
+  Instance *in = CHECKED(c, fmi2SetReal);
   if (!in) return fmi2Error;
   return (fmi2Status)fmu_set_reals(&in->core, "fmi2SetReal", vr, nvr, value, nvr);
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
-  Instance *in = checked(c, "fmi2SetInteger", FMU_SETTABLE);
+  Instance *in = CHECKED(c, fmi2SetInteger);
   if (!in) return fmi2Error;
   return (fmi2Status)fmu_set_integers(&in->core, "fmi2SetInteger", INTEGER_TYPES, vr, nvr, value, nvr,
                                       load_integer);
@@ -235,28 +265,28 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
  * FMU state: get, set, free, serialize */
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-  Instance *in = checked(c, "fmi2GetFMUstate", FMU_ANY_PHASE);
+  Instance *in = CHECKED(c, fmi2GetFMUstate);
   return in ? (fmi2Status)fmu_get_state(&in->core, "fmi2GetFMUstate", "FMUstate", FMUstate) : fmi2Error;
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
-  Instance *in = checked(c, "fmi2SetFMUstate", FMU_ANY_PHASE);
+  Instance *in = CHECKED(c, fmi2SetFMUstate);
   return in ? (fmi2Status)fmu_set_state(&in->core, "fmi2SetFMUstate", "FMUstate", FMUstate) : fmi2Error;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-  Instance *in = checked(c, "fmi2FreeFMUstate", FMU_ANY_PHASE);
+  Instance *in = CHECKED(c, fmi2FreeFMUstate);
   return in ? (fmi2Status)fmu_free_state(&in->core, "fmi2FreeFMUstate", "FMUstate", FMUstate) : fmi2Error;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
-  Instance *in = checked(c, "fmi2SerializedFMUstateSize", FMU_ANY_PHASE);
+  Instance *in = CHECKED(c, fmi2SerializedFMUstateSize);
   return in ? (fmi2Status)fmu_state_size(&in->core, "fmi2SerializedFMUstateSize", "FMUstate", FMUstate, size)
             : fmi2Error;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
-  Instance *in = checked(c, "fmi2SerializeFMUstate", FMU_ANY_PHASE);
+  Instance *in = CHECKED(c, fmi2SerializeFMUstate);
   return in ? (fmi2Status)fmu_serialize_state(&in->core, "fmi2SerializeFMUstate", "FMUstate", FMUstate,
                                               (unsigned char *)serializedState, size)
             : fmi2Error;
@@ -264,7 +294,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
-  Instance *in = checked(c, "fmi2DeSerializeFMUstate", FMU_ANY_PHASE);
+  Instance *in = CHECKED(c, fmi2DeSerializeFMUstate);
   return in ? (fmi2Status)fmu_deserialize_state(&in->core, "fmi2DeSerializeFMUstate", "FMUstate",
                                                 (const unsigned char *)serializedState, size, FMUstate)
             : fmi2Error;
@@ -283,30 +313,30 @@ static fmi2Status unsupported(fmi2Component c, const char *fn, const char *why) 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
                                         const fmi2ValueReference vKnown_ref[], size_t nKnown,
                                         const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
-  (void)vUnknown_ref;
-  (void)nUnknown;
-  (void)vKnown_ref;
-  (void)nKnown;
-  (void)dvKnown;
-  (void)dvUnknown;
+  UNUSED(vUnknown_ref);
+  UNUSED(nUnknown);
+  UNUSED(vKnown_ref);
+  UNUSED(nKnown);
+  UNUSED(dvKnown);
+  UNUSED(dvUnknown);
   return unsupported(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative is false");
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[]) {
-  (void)vr;
-  (void)nvr;
-  (void)order;
-  (void)value;
+  UNUSED(vr);
+  UNUSED(nvr);
+  UNUSED(order);
+  UNUSED(value);
   return unsupported(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs is false: inputs are held");
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                         const fmi2Integer order[], fmi2Real value[]) {
-  (void)vr;
-  (void)nvr;
-  (void)order;
-  (void)value;
+  UNUSED(vr);
+  UNUSED(nvr);
+  UNUSED(order);
+  UNUSED(value);
   return unsupported(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder is 0");
 }
 
@@ -322,18 +352,16 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
  * fmi2Terminated is true and fmi2LastSuccessfulTime the fault's instant (FMI 2.0 4.2.3). */
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-  Instance *in = checked(c, "fmi2DoStep", FMU_STEP_MODE);
+  Instance *in = CHECKED(c, fmi2DoStep);
   fmu_step_result result;
   fmu_status status;
-  (void)noSetFMUStatePriorToCurrentPoint; /* states are full copies: nothing to release */
+  UNUSED(noSetFMUStatePriorToCurrentPoint); /* states are full copies: nothing to release */
   if (!in) return fmi2Error;
   status = fmu_do_step(&in->core, "fmi2DoStep", currentCommunicationPoint, communicationStepSize, FMU_DISCARD, 1,
                        &result);
   if (result.terminate) in->core.st.phase = FMU_STEP_FAILED;
   return (fmi2Status)status;
 }
-
-#define STATUS_PHASES (FMU_STEP_MODE | FMU_STEP_FAILED | FMU_TERMINATED)
 
 static fmi2Status no_status(Instance *in, const char *fn, int kind) {
   fmu_log(&in->core, FMU_DISCARD, PCVCC_FMU_CAT_DISCARD, "%s: status kind %d is not provided (doStep never "
@@ -342,14 +370,14 @@ static fmi2Status no_status(Instance *in, const char *fn, int kind) {
 }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-  Instance *in = checked(c, "fmi2GetStatus", STATUS_PHASES);
+  Instance *in = CHECKED(c, fmi2GetStatus);
   if (!in) return fmi2Error;
   if (fmu_null_pointer(&in->core, "fmi2GetStatus", "value", value)) return fmi2Error;
   return no_status(in, "fmi2GetStatus", (int)s);
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-  Instance *in = checked(c, "fmi2GetRealStatus", STATUS_PHASES);
+  Instance *in = CHECKED(c, fmi2GetRealStatus);
   if (!in) return fmi2Error;
   if (fmu_null_pointer(&in->core, "fmi2GetRealStatus", "value", value)) return fmi2Error;
   if (s != fmi2LastSuccessfulTime) return no_status(in, "fmi2GetRealStatus", (int)s);
@@ -358,14 +386,14 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-  Instance *in = checked(c, "fmi2GetIntegerStatus", STATUS_PHASES);
+  Instance *in = CHECKED(c, fmi2GetIntegerStatus);
   if (!in) return fmi2Error;
   if (fmu_null_pointer(&in->core, "fmi2GetIntegerStatus", "value", value)) return fmi2Error;
   return no_status(in, "fmi2GetIntegerStatus", (int)s);
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-  Instance *in = checked(c, "fmi2GetBooleanStatus", STATUS_PHASES);
+  Instance *in = CHECKED(c, fmi2GetBooleanStatus);
   if (!in) return fmi2Error;
   if (fmu_null_pointer(&in->core, "fmi2GetBooleanStatus", "value", value)) return fmi2Error;
   if (s != fmi2Terminated) return no_status(in, "fmi2GetBooleanStatus", (int)s);
@@ -374,7 +402,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-  Instance *in = checked(c, "fmi2GetStringStatus", STATUS_PHASES);
+  Instance *in = CHECKED(c, fmi2GetStringStatus);
   if (!in) return fmi2Error;
   if (fmu_null_pointer(&in->core, "fmi2GetStringStatus", "value", value)) return fmi2Error;
   return no_status(in, "fmi2GetStringStatus", (int)s);

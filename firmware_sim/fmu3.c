@@ -39,7 +39,7 @@ typedef struct {
 
 static void emit(void *env, const char *name, fmu_status status, const char *category, const char *text) {
   const Instance *in = (const Instance *)env;
-  (void)name; /* FMI 3.0's logger knows its instance by its environment */
+  UNUSED(name); /* FMI 3.0's logger knows its instance by its environment */
   if (in->log) in->log(in->env, (fmi3Status)status, category, text);
 }
 
@@ -48,6 +48,31 @@ static Instance *checked(fmi3Instance instance, const char *fn, unsigned phases)
   if (!in || in->magic != INSTANCE_MAGIC) return NULL; /* nothing to log to */
   return fmu_allowed(&in->core, fn, phases) ? in : NULL;
 }
+
+/* The states in which each call is allowed (FMI 3.0 4.2, the state machine of Co-Simulation): one
+ * mask of fmu_phase bits per function, looked up by name. CHECKED(c, F) refuses (logging why) a
+ * call made in another state; the calls this FMU does not offer are refused in every state
+ * (unsupported). */
+#define ALLOWED_fmi3FreeInstance             FMU_ANY_PHASE
+#define ALLOWED_fmi3SetDebugLogging          FMU_ANY_PHASE
+#define ALLOWED_fmi3EnterInitializationMode  FMU_INSTANTIATED
+#define ALLOWED_fmi3ExitInitializationMode   FMU_INITIALIZATION
+#define ALLOWED_fmi3Terminate                FMU_STEP_MODE
+#define ALLOWED_fmi3Reset                    FMU_ANY_PHASE
+#define ALLOWED_fmi3GetFloat64               FMU_READABLE
+#define ALLOWED_fmi3SetFloat64               FMU_SETTABLE
+#define ALLOWED_fmi3GetInt32                 FMU_READABLE
+#define ALLOWED_fmi3SetInt32                 FMU_SETTABLE
+#define ALLOWED_fmi3GetInt64                 FMU_READABLE
+#define ALLOWED_fmi3SetInt64                 FMU_SETTABLE
+#define ALLOWED_fmi3GetFMUState              FMU_ANY_PHASE
+#define ALLOWED_fmi3SetFMUState              FMU_ANY_PHASE
+#define ALLOWED_fmi3FreeFMUState             FMU_ANY_PHASE
+#define ALLOWED_fmi3SerializedFMUStateSize   FMU_ANY_PHASE
+#define ALLOWED_fmi3SerializeFMUState        FMU_ANY_PHASE
+#define ALLOWED_fmi3DeserializeFMUState      FMU_ANY_PHASE
+#define ALLOWED_fmi3DoStep                   FMU_STEP_MODE
+#define CHECKED(c, F) checked((c), #F, ALLOWED_##F)
 
 static fmi3Status unsupported(fmi3Instance instance, const char *fn, const char *why) {
   Instance *in = checked(instance, fn, FMU_ANY_PHASE);
@@ -67,12 +92,12 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 
 /* FMU states on the C heap: FMI 3.0 has no memory callbacks */
 static void *heap_alloc(void *env, size_t bytes) {
-  (void)env;
+  UNUSED(env);
   return calloc(1, bytes);
 }
 
 static void heap_free(void *env, void *block) {
-  (void)env;
+  UNUSED(env);
   free(block);
 }
 
@@ -87,11 +112,11 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
   const char *error = pcvcc_fmu_categories[PCVCC_FMU_CAT_ERROR];
   const fmi3LogMessageCallback report = loggingOn ? logMessage : NULL; /* without loggingOn: no logging at all */
   Instance *in;
-  (void)resourcePath; /* the FMU has no resources */
-  (void)visible;
-  (void)requiredIntermediateVariables; /* providesIntermediateUpdate is false: never called back */
-  (void)nRequiredIntermediateVariables;
-  (void)intermediateUpdate;
+  UNUSED(resourcePath); /* the FMU has no resources */
+  UNUSED(visible);
+  UNUSED(requiredIntermediateVariables); /* providesIntermediateUpdate is false: never called back */
+  UNUSED(nRequiredIntermediateVariables);
+  UNUSED(intermediateUpdate);
   if (!instanceName || !instanceName[0]) {
     if (report) report(instanceEnvironment, fmi3Error, error, "fmi3InstantiateCoSimulation: instanceName is "
                                "NULL or empty");
@@ -127,10 +152,10 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
                                           fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
                                           fmi3InstanceEnvironment instanceEnvironment,
                                           fmi3LogMessageCallback logMessage) {
-  (void)instanceName;
-  (void)instantiationToken;
-  (void)resourcePath;
-  (void)visible;
+  UNUSED(instanceName);
+  UNUSED(instantiationToken);
+  UNUSED(resourcePath);
+  UNUSED(visible);
   if (logMessage && loggingOn) logMessage(instanceEnvironment, fmi3Error, pcvcc_fmu_categories[PCVCC_FMU_CAT_ERROR],
                              "fmi3InstantiateModelExchange: " CS_ONLY);
   return NULL;
@@ -142,20 +167,20 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
                                                fmi3LogMessageCallback logMessage, fmi3ClockUpdateCallback clockUpdate,
                                                fmi3LockPreemptionCallback lockPreemption,
                                                fmi3UnlockPreemptionCallback unlockPreemption) {
-  (void)instanceName;
-  (void)instantiationToken;
-  (void)resourcePath;
-  (void)visible;
-  (void)clockUpdate;
-  (void)lockPreemption;
-  (void)unlockPreemption;
+  UNUSED(instanceName);
+  UNUSED(instantiationToken);
+  UNUSED(resourcePath);
+  UNUSED(visible);
+  UNUSED(clockUpdate);
+  UNUSED(lockPreemption);
+  UNUSED(unlockPreemption);
   if (logMessage && loggingOn) logMessage(instanceEnvironment, fmi3Error, pcvcc_fmu_categories[PCVCC_FMU_CAT_ERROR],
                              "fmi3InstantiateScheduledExecution: " CS_ONLY);
   return NULL;
 }
 
 void fmi3FreeInstance(fmi3Instance instance) {
-  Instance *in = checked(instance, "fmi3FreeInstance", FMU_ANY_PHASE);
+  Instance *in = CHECKED(instance, fmi3FreeInstance);
   if (!in) return;
   in->magic = 0; /* a second free, or a call after it, finds no instance */
   free(in);
@@ -163,7 +188,7 @@ void fmi3FreeInstance(fmi3Instance instance) {
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[]) {
-  Instance *in = checked(instance, "fmi3SetDebugLogging", FMU_ANY_PHASE);
+  Instance *in = CHECKED(instance, fmi3SetDebugLogging);
   if (!in) return fmi3Error;
   return (fmi3Status)fmu_set_debug_logging(&in->core, "fmi3SetDebugLogging", loggingOn ? 1 : 0, nCategories,
                                            categories);
@@ -171,11 +196,11 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
-  Instance *in = checked(instance, "fmi3EnterInitializationMode", FMU_INSTANTIATED);
-  (void)toleranceDefined; /* the step is explicit: no tolerance to honour */
-  (void)tolerance;
-  (void)stopTimeDefined; /* the controller runs until the importer stops stepping it */
-  (void)stopTime;
+  Instance *in = CHECKED(instance, fmi3EnterInitializationMode);
+  UNUSED(toleranceDefined); /* the step is explicit: no tolerance to honour */
+  UNUSED(tolerance);
+  UNUSED(stopTimeDefined); /* the controller runs until the importer stops stepping it */
+  UNUSED(stopTime);
   if (!in) return fmi3Error;
   if (fmu_setup(&in->core, "fmi3EnterInitializationMode", startTime) != FMU_OK) return fmi3Error;
   in->core.st.phase = FMU_INITIALIZATION;
@@ -183,21 +208,21 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
-  Instance *in = checked(instance, "fmi3ExitInitializationMode", FMU_INITIALIZATION);
+  Instance *in = CHECKED(instance, fmi3ExitInitializationMode);
   if (!in) return fmi3Error;
   /* eventModeUsed is false: straight into Step Mode */
   return (fmi3Status)fmu_exit_initialization(&in->core, "fmi3ExitInitializationMode");
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
-  Instance *in = checked(instance, "fmi3Terminate", FMU_STEP_MODE);
+  Instance *in = CHECKED(instance, fmi3Terminate);
   if (!in) return fmi3Error;
   in->core.st.phase = FMU_TERMINATED;
   return fmi3OK;
 }
 
 fmi3Status fmi3Reset(fmi3Instance instance) {
-  Instance *in = checked(instance, "fmi3Reset", FMU_ANY_PHASE);
+  Instance *in = CHECKED(instance, fmi3Reset);
   if (!in) return fmi3Error;
   fmu_reset(&in->core);
   return fmi3OK;
@@ -213,21 +238,21 @@ static long long load_int64(const void *values, size_t i) { return (long long)((
 
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Float64 values[], size_t nValues) {
-  Instance *in = checked(instance, "fmi3GetFloat64", FMU_READABLE);
+  Instance *in = CHECKED(instance, fmi3GetFloat64);
   if (!in) return fmi3Error;
   return (fmi3Status)fmu_get_reals(&in->core, "fmi3GetFloat64", valueReferences, nValueReferences, values, nValues);
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           const fmi3Float64 values[], size_t nValues) {
-  Instance *in = checked(instance, "fmi3SetFloat64", FMU_SETTABLE);
+  Instance *in = CHECKED(instance, fmi3SetFloat64);
   if (!in) return fmi3Error;
   return (fmi3Status)fmu_set_reals(&in->core, "fmi3SetFloat64", valueReferences, nValueReferences, values, nValues);
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         fmi3Int32 values[], size_t nValues) {
-  Instance *in = checked(instance, "fmi3GetInt32", FMU_READABLE);
+  Instance *in = CHECKED(instance, fmi3GetInt32);
   if (!in) return fmi3Error;
   return (fmi3Status)fmu_get_integers(&in->core, "fmi3GetInt32", 1u << FMU_T_INTEGER, valueReferences,
                                       nValueReferences, values, nValues, store_int32);
@@ -235,7 +260,7 @@ fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
 
 fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         const fmi3Int32 values[], size_t nValues) {
-  Instance *in = checked(instance, "fmi3SetInt32", FMU_SETTABLE);
+  Instance *in = CHECKED(instance, fmi3SetInt32);
   if (!in) return fmi3Error;
   return (fmi3Status)fmu_set_integers(&in->core, "fmi3SetInt32", 1u << FMU_T_INTEGER, valueReferences,
                                       nValueReferences, values, nValues, load_int32);
@@ -243,7 +268,7 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
 
 fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         fmi3Int64 values[], size_t nValues) {
-  Instance *in = checked(instance, "fmi3GetInt64", FMU_READABLE);
+  Instance *in = CHECKED(instance, fmi3GetInt64);
   if (!in) return fmi3Error;
   return (fmi3Status)fmu_get_integers(&in->core, "fmi3GetInt64", 1u << FMU_T_ENUMERATION, valueReferences,
                                       nValueReferences, values, nValues, store_int64);
@@ -251,7 +276,7 @@ fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference valueRef
 
 fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         const fmi3Int64 values[], size_t nValues) {
-  Instance *in = checked(instance, "fmi3SetInt64", FMU_SETTABLE);
+  Instance *in = CHECKED(instance, fmi3SetInt64);
   if (!in) return fmi3Error;
   return (fmi3Status)fmu_set_integers(&in->core, "fmi3SetInt64", 1u << FMU_T_ENUMERATION, valueReferences,
                                       nValueReferences, values, nValues, load_int64);
@@ -297,13 +322,13 @@ NO_SETTER(String, fmi3String)
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          size_t valueSizes[], fmi3Binary values[], size_t nValues) {
-  (void)valueSizes;
+  UNUSED(valueSizes);
   return none(instance, "fmi3GetBinary", "Binary", FMU_READABLE, valueReferences, nValueReferences, values, nValues);
 }
 
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          const size_t valueSizes[], const fmi3Binary values[], size_t nValues) {
-  (void)valueSizes;
+  UNUSED(valueSizes);
   return none(instance, "fmi3SetBinary", "Binary", FMU_SETTABLE, valueReferences, nValueReferences,
               (const void *)values, nValues);
 }
@@ -324,29 +349,29 @@ fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueRef
  * FMU state: get, set, free, serialize */
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-  Instance *in = checked(instance, "fmi3GetFMUState", FMU_ANY_PHASE);
+  Instance *in = CHECKED(instance, fmi3GetFMUState);
   return in ? (fmi3Status)fmu_get_state(&in->core, "fmi3GetFMUState", "FMUState", FMUState) : fmi3Error;
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
-  Instance *in = checked(instance, "fmi3SetFMUState", FMU_ANY_PHASE);
+  Instance *in = CHECKED(instance, fmi3SetFMUState);
   return in ? (fmi3Status)fmu_set_state(&in->core, "fmi3SetFMUState", "FMUState", FMUState) : fmi3Error;
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-  Instance *in = checked(instance, "fmi3FreeFMUState", FMU_ANY_PHASE);
+  Instance *in = CHECKED(instance, fmi3FreeFMUState);
   return in ? (fmi3Status)fmu_free_state(&in->core, "fmi3FreeFMUState", "FMUState", FMUState) : fmi3Error;
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size) {
-  Instance *in = checked(instance, "fmi3SerializedFMUStateSize", FMU_ANY_PHASE);
+  Instance *in = CHECKED(instance, fmi3SerializedFMUStateSize);
   return in ? (fmi3Status)fmu_state_size(&in->core, "fmi3SerializedFMUStateSize", "FMUState", FMUState, size)
             : fmi3Error;
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
                                  size_t size) {
-  Instance *in = checked(instance, "fmi3SerializeFMUState", FMU_ANY_PHASE);
+  Instance *in = CHECKED(instance, fmi3SerializeFMUState);
   return in ? (fmi3Status)fmu_serialize_state(&in->core, "fmi3SerializeFMUState", "FMUState", FMUState,
                                               (unsigned char *)serializedState, size)
             : fmi3Error;
@@ -354,7 +379,7 @@ fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, f
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState) {
-  Instance *in = checked(instance, "fmi3DeserializeFMUState", FMU_ANY_PHASE);
+  Instance *in = CHECKED(instance, fmi3DeserializeFMUState);
   return in ? (fmi3Status)fmu_deserialize_state(&in->core, "fmi3DeserializeFMUState", "FMUState",
                                                 (const unsigned char *)serializedState, size, FMUState)
             : fmi3Error;
@@ -367,10 +392,10 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                       fmi3Float64 communicationStepSize, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                       fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn,
                       fmi3Float64 *lastSuccessfulTime) {
-  Instance *in = checked(instance, "fmi3DoStep", FMU_STEP_MODE);
+  Instance *in = CHECKED(instance, fmi3DoStep);
   fmu_step_result result;
   fmu_status status;
-  (void)noSetFMUStatePriorToCurrentPoint; /* states are full copies: nothing to release */
+  UNUSED(noSetFMUStatePriorToCurrentPoint); /* states are full copies: nothing to release */
   if (!in) return fmi3Error;
   if (fmu_null_pointer(&in->core, "fmi3DoStep", "eventHandlingNeeded", eventHandlingNeeded) ||
       fmu_null_pointer(&in->core, "fmi3DoStep", "terminateSimulation", terminateSimulation) ||
@@ -403,19 +428,19 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
                                     fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
                                     fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
-  (void)discreteStatesNeedUpdate;
-  (void)terminateSimulation;
-  (void)nominalsOfContinuousStatesChanged;
-  (void)valuesOfContinuousStatesChanged;
-  (void)nextEventTimeDefined;
-  (void)nextEventTime;
+  UNUSED(discreteStatesNeedUpdate);
+  UNUSED(terminateSimulation);
+  UNUSED(nominalsOfContinuousStatesChanged);
+  UNUSED(valuesOfContinuousStatesChanged);
+  UNUSED(nextEventTimeDefined);
+  UNUSED(nextEventTime);
   return unsupported(instance, "fmi3UpdateDiscreteStates", NO_EVENT_MODE);
 }
 
 fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference valueReference,
                                                size_t *nDependencies) {
-  (void)valueReference;
-  (void)nDependencies;
+  UNUSED(valueReference);
+  UNUSED(nDependencies);
   return unsupported(instance, "fmi3GetNumberOfVariableDependencies", "providesPerElementDependencies is false");
 }
 
@@ -423,40 +448,40 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
                                        size_t elementIndicesOfDependent[], fmi3ValueReference independents[],
                                        size_t elementIndicesOfIndependents[], fmi3DependencyKind dependencyKinds[],
                                        size_t nDependencies) {
-  (void)dependent;
-  (void)elementIndicesOfDependent;
-  (void)independents;
-  (void)elementIndicesOfIndependents;
-  (void)dependencyKinds;
-  (void)nDependencies;
+  UNUSED(dependent);
+  UNUSED(elementIndicesOfDependent);
+  UNUSED(independents);
+  UNUSED(elementIndicesOfIndependents);
+  UNUSED(dependencyKinds);
+  UNUSED(nDependencies);
   return unsupported(instance, "fmi3GetVariableDependencies", "providesPerElementDependencies is false");
 }
 
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
                                         const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
                                         size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
-  (void)unknowns;
-  (void)nUnknowns;
-  (void)knowns;
-  (void)nKnowns;
-  (void)seed;
-  (void)nSeed;
-  (void)sensitivity;
-  (void)nSensitivity;
+  UNUSED(unknowns);
+  UNUSED(nUnknowns);
+  UNUSED(knowns);
+  UNUSED(nKnowns);
+  UNUSED(seed);
+  UNUSED(nSeed);
+  UNUSED(sensitivity);
+  UNUSED(nSensitivity);
   return unsupported(instance, "fmi3GetDirectionalDerivative", "providesDirectionalDerivatives is false");
 }
 
 fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
                                     const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
                                     size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
-  (void)unknowns;
-  (void)nUnknowns;
-  (void)knowns;
-  (void)nKnowns;
-  (void)seed;
-  (void)nSeed;
-  (void)sensitivity;
-  (void)nSensitivity;
+  UNUSED(unknowns);
+  UNUSED(nUnknowns);
+  UNUSED(knowns);
+  UNUSED(nKnowns);
+  UNUSED(seed);
+  UNUSED(nSeed);
+  UNUSED(sensitivity);
+  UNUSED(nSensitivity);
   return unsupported(instance, "fmi3GetAdjointDerivative", "providesAdjointDerivatives is false");
 }
 
@@ -470,91 +495,91 @@ fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
 
 fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                   size_t nValueReferences, fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[]) {
-  (void)valueReferences;
-  (void)nValueReferences;
-  (void)intervals;
-  (void)qualifiers;
+  UNUSED(valueReferences);
+  UNUSED(nValueReferences);
+  UNUSED(intervals);
+  UNUSED(qualifiers);
   return unsupported(instance, "fmi3GetIntervalDecimal", NO_CLOCKS);
 }
 
 fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                    size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
                                    fmi3IntervalQualifier qualifiers[]) {
-  (void)valueReferences;
-  (void)nValueReferences;
-  (void)counters;
-  (void)resolutions;
-  (void)qualifiers;
+  UNUSED(valueReferences);
+  UNUSED(nValueReferences);
+  UNUSED(counters);
+  UNUSED(resolutions);
+  UNUSED(qualifiers);
   return unsupported(instance, "fmi3GetIntervalFraction", NO_CLOCKS);
 }
 
 fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                size_t nValueReferences, fmi3Float64 shifts[]) {
-  (void)valueReferences;
-  (void)nValueReferences;
-  (void)shifts;
+  UNUSED(valueReferences);
+  UNUSED(nValueReferences);
+  UNUSED(shifts);
   return unsupported(instance, "fmi3GetShiftDecimal", NO_CLOCKS);
 }
 
 fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                 size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[]) {
-  (void)valueReferences;
-  (void)nValueReferences;
-  (void)counters;
-  (void)resolutions;
+  UNUSED(valueReferences);
+  UNUSED(nValueReferences);
+  UNUSED(counters);
+  UNUSED(resolutions);
   return unsupported(instance, "fmi3GetShiftFraction", NO_CLOCKS);
 }
 
 fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                   size_t nValueReferences, const fmi3Float64 intervals[]) {
-  (void)valueReferences;
-  (void)nValueReferences;
-  (void)intervals;
+  UNUSED(valueReferences);
+  UNUSED(nValueReferences);
+  UNUSED(intervals);
   return unsupported(instance, "fmi3SetIntervalDecimal", NO_CLOCKS);
 }
 
 fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                    size_t nValueReferences, const fmi3UInt64 counters[],
                                    const fmi3UInt64 resolutions[]) {
-  (void)valueReferences;
-  (void)nValueReferences;
-  (void)counters;
-  (void)resolutions;
+  UNUSED(valueReferences);
+  UNUSED(nValueReferences);
+  UNUSED(counters);
+  UNUSED(resolutions);
   return unsupported(instance, "fmi3SetIntervalFraction", NO_CLOCKS);
 }
 
 fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                size_t nValueReferences, const fmi3Float64 shifts[]) {
-  (void)valueReferences;
-  (void)nValueReferences;
-  (void)shifts;
+  UNUSED(valueReferences);
+  UNUSED(nValueReferences);
+  UNUSED(shifts);
   return unsupported(instance, "fmi3SetShiftDecimal", NO_CLOCKS);
 }
 
 fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                 size_t nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
-  (void)valueReferences;
-  (void)nValueReferences;
-  (void)counters;
-  (void)resolutions;
+  UNUSED(valueReferences);
+  UNUSED(nValueReferences);
+  UNUSED(counters);
+  UNUSED(resolutions);
   return unsupported(instance, "fmi3SetShiftFraction", NO_CLOCKS);
 }
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                     size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[],
                                     size_t nValues) {
-  (void)valueReferences;
-  (void)nValueReferences;
-  (void)orders;
-  (void)values;
-  (void)nValues;
+  UNUSED(valueReferences);
+  UNUSED(nValueReferences);
+  UNUSED(orders);
+  UNUSED(values);
+  UNUSED(nValues);
   return unsupported(instance, "fmi3GetOutputDerivatives", "maxOutputDerivativeOrder is 0");
 }
 
 fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clockReference,
                                       fmi3Float64 activationTime) {
-  (void)clockReference;
-  (void)activationTime;
+  UNUSED(clockReference);
+  UNUSED(activationTime);
   return unsupported(instance, "fmi3ActivateModelPartition", CS_ONLY);
 }
 
@@ -566,56 +591,56 @@ fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
 
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
-  (void)noSetFMUStatePriorToCurrentPoint;
-  (void)enterEventMode;
-  (void)terminateSimulation;
+  UNUSED(noSetFMUStatePriorToCurrentPoint);
+  UNUSED(enterEventMode);
+  UNUSED(terminateSimulation);
   return unsupported(instance, "fmi3CompletedIntegratorStep", CS_ONLY);
 }
 
 fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
-  (void)time;
+  UNUSED(time);
   return unsupported(instance, "fmi3SetTime", CS_ONLY ": only fmi3DoStep advances time");
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
                                    size_t nContinuousStates) {
-  (void)continuousStates;
-  (void)nContinuousStates;
+  UNUSED(continuousStates);
+  UNUSED(nContinuousStates);
   return unsupported(instance, "fmi3SetContinuousStates", CS_ONLY);
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[],
                                              size_t nContinuousStates) {
-  (void)derivatives;
-  (void)nContinuousStates;
+  UNUSED(derivatives);
+  UNUSED(nContinuousStates);
   return unsupported(instance, "fmi3GetContinuousStateDerivatives", CS_ONLY);
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators) {
-  (void)eventIndicators;
-  (void)nEventIndicators;
+  UNUSED(eventIndicators);
+  UNUSED(nEventIndicators);
   return unsupported(instance, "fmi3GetEventIndicators", CS_ONLY);
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates) {
-  (void)continuousStates;
-  (void)nContinuousStates;
+  UNUSED(continuousStates);
+  UNUSED(nContinuousStates);
   return unsupported(instance, "fmi3GetContinuousStates", CS_ONLY);
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[],
                                              size_t nContinuousStates) {
-  (void)nominals;
-  (void)nContinuousStates;
+  UNUSED(nominals);
+  UNUSED(nContinuousStates);
   return unsupported(instance, "fmi3GetNominalsOfContinuousStates", CS_ONLY);
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
-  (void)nEventIndicators;
+  UNUSED(nEventIndicators);
   return unsupported(instance, "fmi3GetNumberOfEventIndicators", CS_ONLY);
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates) {
-  (void)nContinuousStates;
+  UNUSED(nContinuousStates);
   return unsupported(instance, "fmi3GetNumberOfContinuousStates", CS_ONLY);
 }

@@ -91,6 +91,8 @@ typedef enum {
   FMU_ERROR_STATE = 32
 } fmu_phase;
 #define FMU_ANY_PHASE 63u
+/* An unused parameter, marked as the Modelica Reference-FMUs do. */
+#define UNUSED(x) (void)(x)
 #define FMU_READABLE (FMU_INITIALIZATION | FMU_STEP_MODE | FMU_STEP_FAILED | FMU_TERMINATED | FMU_ERROR_STATE)
 #define FMU_SETTABLE (FMU_INSTANTIATED | FMU_INITIALIZATION | FMU_STEP_MODE)
 
