@@ -1,7 +1,7 @@
 """The FMU wrapper's pcvcc_fmu_config.h, rendered from the variable layout (codegen/fmu_layout.py).
 
 It is data only: the variable table as an X-macro list (one row per value reference, so the
-hand-written core firmware_sim/pcvcc_fmu.c expands it into its own table and no type crosses the
+hand-written core firmware_sim/fmu/pcvcc_fmu.c expands it into its own table and no type crosses the
 generated boundary), the GUID, the log categories and the enumeration values the core needs. It
 includes the model's simulation header (pcvcc_sim.h), whose task table holds the start values the XML's
 come from.

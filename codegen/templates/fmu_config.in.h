@@ -4,7 +4,7 @@
 {% filter aligned(48) %}
 /* {{ resolved.generated }} */
 /* pcvcc_fmu_config.h: the FMI {{ fmi }}.0 FMU's variables, GUID, log categories and enumeration values for
- * the wrapper (firmware_sim/pcvcc_fmu.c), rendered with modelDescription.xml from
+ * the wrapper (firmware_sim/fmu/pcvcc_fmu.c), rendered with modelDescription.xml from
  * {{ resolved.model.name }}_resolved.json. Data only; it is included through pcvcc_fmu.h. */
 #ifndef PCVCC_FMU_CONFIG_H
 #define PCVCC_FMU_CONFIG_H
