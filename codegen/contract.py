@@ -116,9 +116,28 @@ def key_of(f: dataclasses.Field) -> str:
     return f.metadata.get("key", f.name)
 
 
+class _Fields(type):
+    """Records are made by keyword: one that is not a field, or a field left out, is a
+    ContractError naming the record and the field (not a TypeError from deep in dataclasses)."""
+
+    def __call__(cls, *args: Any, **kwargs: Any) -> Any:
+        fields = dataclasses.fields(cls)
+        given = {f.name for f in fields[:len(args)]} | set(kwargs)
+        unknown = sorted(set(kwargs) - {f.name for f in fields})
+        missing = [f.name for f in fields if f.name not in given and f.default is dataclasses.MISSING
+                   and f.default_factory is dataclasses.MISSING]
+        if unknown or missing:
+            parts = ([f"unknown field {', '.join(map(repr, unknown))}"] if unknown else []) + \
+                    ([f"no field {', '.join(map(repr, missing))}"] if missing else [])
+            raise ContractError(f"{cls.__name__}: {'; '.join(parts)}", value=unknown or missing,
+                                allowed=[f.name for f in fields])
+        return super().__call__(*args, **kwargs)
+
+
 @dataclass(frozen=True)
-class Record:
-    """A frozen record of the contract: its fields checked against their annotations when made."""
+class Record(metaclass=_Fields):
+    """A frozen record of the contract: made by keyword, its fields checked against their
+    annotations when made."""
 
     @classmethod
     def hints(cls) -> dict[str, Any]:

@@ -67,6 +67,14 @@ def test_a_missing_record_field_fails_reading_naming_it():
         Resolved.from_dict(data, "resolved")
 
 
+def test_a_record_made_without_a_field_or_with_an_unknown_one_names_it(committed):
+    fields = {f.name: getattr(committed.model, f.name) for f in dataclasses.fields(contract.Model)}
+    with pytest.raises(ContractError, match=r"^Model: no field 'period_s'"):
+        contract.Model(**{k: v for k, v in fields.items() if k != "period_s"})
+    with pytest.raises(ContractError, match=r"^Model: unknown field 'period'"):
+        contract.Model(**fields, period=1e-3)
+
+
 def test_a_value_of_another_type_fails_where_the_record_is_made(committed):
     task = committed.tasks[0]
     with pytest.raises(ContractError, match=r"Task\.q0 is a list, not a tuple"):
@@ -83,5 +91,5 @@ def test_a_field_renamed_in_the_contract_fails_generation_naming_it(config, monk
     fields = [("path" if f.name == "path_function" else f.name, f.type) for f in dataclasses.fields(contract.Task)]
     renamed = dataclasses.make_dataclass("Task", fields, bases=(contract.Record,), frozen=True)
     monkeypatch.setattr(contract, "Task", renamed)
-    with pytest.raises(TypeError, match="unexpected keyword argument 'path_function'"):
+    with pytest.raises(ContractError, match=r"^Task: unknown field 'path_function'; no field 'path' \(allowed: "):
         generate.render(config)
