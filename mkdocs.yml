@@ -22,6 +22,7 @@ nav:
   - Your task: your-task.md
   - Your firmware:
       - The interface, the generated C, faults: your-firmware.md
+      - The generated files and what they are made from: generated-files.md
   - FMU and system:
       - The controller as an FMU: fmu.md
   - Sensors and robustness:
