@@ -18,8 +18,8 @@
 #define PCVCC_M 6                                        /* joints per arm */
 #define PCVCC_NQ 17                                      /* configuration q = (x_sp, y_sp, mu, phi_l, phi_r, theta_l, theta_r) */
 #define PCVCC_N_OMEGA 14                                 /* controlled velocities (phi_l', phi_r', theta_l', theta_r') */
-#define PCVCC_NP 198                                     /* controller parameter vector p */
-#define PCVCC_MEM_SIZE 117                               /* the step's memory besides s (pcvcc/controller/memory.py) */
+#define PCVCC_NP 226                                     /* controller parameter vector p */
+#define PCVCC_MEM_SIZE 131                               /* the step's memory besides s (pcvcc/controller/memory.py) */
 #define PCVCC_WHEEL_RADIUS 0.25                          /* drive-wheel radius r_w [m] */
 #define PCVCC_HALF_AXLE 0.5                              /* half axle length a [m] */
 
@@ -82,32 +82,36 @@
 #define PCVCC_P_LAG_DECAY_SIZE 14
 #define PCVCC_P_LAG_AVG 161                              /* [1] [0, 1): (tau/h)(1 - exp(-h/tau)): the start velocity's share in a period's average */
 #define PCVCC_P_LAG_AVG_SIZE 14
-#define PCVCC_P_LAG_LEAD 175                             /* [1] [0, 1e+09]: the command's lead on a lagging servo, u = omega + lead (omega - v) */
+#define PCVCC_P_LAG_LEAD 175                             /* [1] [0, 1e+09]: the feed-forward's lead on a lagging servo, u_ff = omega_ff + lead (omega_ff - v_ff) */
 #define PCVCC_P_LAG_LEAD_SIZE 14
-#define PCVCC_P_TRACK_LOST_M 189                         /* [m] (0, 1e+09]: tracking error above which tracking counts as lost ... */
+#define PCVCC_P_FB_LEAD 189                              /* [1] [0, 1e+09]: the feedback's lead on a lagging servo (designed from the lag, delay and noise: pcvcc.controller.servo_design) */
+#define PCVCC_P_FB_LEAD_SIZE 14
+#define PCVCC_P_FB_CUT 203                               /* [1] [0, 1): the share of the feedback the command leaves out (designed with fb_lead; 0: all of it) */
+#define PCVCC_P_FB_CUT_SIZE 14
+#define PCVCC_P_TRACK_LOST_M 217                         /* [m] (0, 1e+09]: tracking error above which tracking counts as lost ... */
 #define PCVCC_P_TRACK_LOST_M_SIZE 1
-#define PCVCC_P_TRACK_LOST_PERIODS 190                   /* [1] 1 .. 1e+09 (a whole number): ... for this many periods: the robot stops */
+#define PCVCC_P_TRACK_LOST_PERIODS 218                   /* [1] 1 .. 1e+09 (a whole number): ... for this many periods: the robot stops */
 #define PCVCC_P_TRACK_LOST_PERIODS_SIZE 1
-#define PCVCC_P_OSC_STEP 191                             /* [rad/s] (0, 1e+09]: a command change this large counts for the oscillation monitor */
+#define PCVCC_P_OSC_STEP 219                             /* [rad/s] (0, 1e+09]: a command change this large counts for the oscillation monitor */
 #define PCVCC_P_OSC_STEP_SIZE 1
-#define PCVCC_P_OSC_RATE 192                             /* [1] (0, 1]: smoothing of the oscillation score: h / window */
+#define PCVCC_P_OSC_RATE 220                             /* [1] (0, 1]: smoothing of the oscillation score: h / window */
 #define PCVCC_P_OSC_RATE_SIZE 1
-#define PCVCC_P_OSC_THRESHOLD 193                        /* [1] (0, 1e+09]: oscillation score (reversals per period) above which the robot stops */
+#define PCVCC_P_OSC_THRESHOLD 221                        /* [1] (0, 1e+09]: oscillation score (reversals per period) above which the robot stops */
 #define PCVCC_P_OSC_THRESHOLD_SIZE 1
-#define PCVCC_P_INNOV_RATE 194                           /* [1] (0, 1]: smoothing of the innovation score: h / window */
+#define PCVCC_P_INNOV_RATE 222                           /* [1] (0, 1]: smoothing of the innovation score: h / window */
 #define PCVCC_P_INNOV_RATE_SIZE 1
-#define PCVCC_P_INNOV_THRESHOLD 195                      /* [1] (0, 1e+09]: innovation score (squared innovation over its spread) above which the robot stops */
+#define PCVCC_P_INNOV_THRESHOLD 223                      /* [1] (0, 1e+09]: innovation score (squared innovation over its spread) above which the robot stops */
 #define PCVCC_P_INNOV_THRESHOLD_SIZE 1
-#define PCVCC_P_RAMP_STEP 196                            /* [rad/s] (0, 1e+09]: after a stop, each command changes by at most this per period ... */
+#define PCVCC_P_RAMP_STEP 224                            /* [rad/s] (0, 1e+09]: after a stop, each command changes by at most this per period ... */
 #define PCVCC_P_RAMP_STEP_SIZE 1
-#define PCVCC_P_RAMP_PERIODS 197                         /* [1] 1 .. 1e+09 (a whole number): ... for this many periods */
+#define PCVCC_P_RAMP_PERIODS 225                         /* [1] 1 .. 1e+09 (a whole number): ... for this many periods */
 #define PCVCC_P_RAMP_PERIODS_SIZE 1
 #define PCVCC_P_CTL 77                                   /* what the law is told: the block a plant scenario replaces */
-#define PCVCC_P_CTL_SIZE 112
+#define PCVCC_P_CTL_SIZE 140
 
 typedef struct { const char *name; int offset, size; const char *unit, *range; } pcvcc_field;
 /* The param vector's fields, for messages: name, offset, size, unit, the allowed range in words */
-#define PCVCC_N_PARAM_FIELDS 37
+#define PCVCC_N_PARAM_FIELDS 39
 static const pcvcc_field pcvcc_param_fields[PCVCC_N_PARAM_FIELDS] = {
   {"zeta", 0, 1, "1/s", "[0, 1e+09]"},
   {"sigma", 1, 1, "1/s", "[0, 1e+09]"},
@@ -137,19 +141,21 @@ static const pcvcc_field pcvcc_param_fields[PCVCC_N_PARAM_FIELDS] = {
   {"lag_decay", 147, 14, "1", "[0, 1)"},
   {"lag_avg", 161, 14, "1", "[0, 1)"},
   {"lag_lead", 175, 14, "1", "[0, 1e+09]"},
-  {"track_lost_m", 189, 1, "m", "(0, 1e+09]"},
-  {"track_lost_periods", 190, 1, "1", "1 .. 1e+09 (a whole number)"},
-  {"osc_step", 191, 1, "rad/s", "(0, 1e+09]"},
-  {"osc_rate", 192, 1, "1", "(0, 1]"},
-  {"osc_threshold", 193, 1, "1", "(0, 1e+09]"},
-  {"innov_rate", 194, 1, "1", "(0, 1]"},
-  {"innov_threshold", 195, 1, "1", "(0, 1e+09]"},
-  {"ramp_step", 196, 1, "rad/s", "(0, 1e+09]"},
-  {"ramp_periods", 197, 1, "1", "1 .. 1e+09 (a whole number)"},
+  {"fb_lead", 189, 14, "1", "[0, 1e+09]"},
+  {"fb_cut", 203, 14, "1", "[0, 1)"},
+  {"track_lost_m", 217, 1, "m", "(0, 1e+09]"},
+  {"track_lost_periods", 218, 1, "1", "1 .. 1e+09 (a whole number)"},
+  {"osc_step", 219, 1, "rad/s", "(0, 1e+09]"},
+  {"osc_rate", 220, 1, "1", "(0, 1]"},
+  {"osc_threshold", 221, 1, "1", "(0, 1e+09]"},
+  {"innov_rate", 222, 1, "1", "(0, 1]"},
+  {"innov_threshold", 223, 1, "1", "(0, 1e+09]"},
+  {"ramp_step", 224, 1, "rad/s", "(0, 1e+09]"},
+  {"ramp_periods", 225, 1, "1", "1 .. 1e+09 (a whole number)"},
 };
 
 /* The memory vector's fields, for messages: name, offset, size, unit */
-#define PCVCC_N_MEMORY_FIELDS 17
+#define PCVCC_N_MEMORY_FIELDS 18
 static const pcvcc_field pcvcc_memory_fields[PCVCC_N_MEMORY_FIELDS] = {
   {"readings", 0, 1, "1", ""},
   {"last_seq", 1, 1, "1", ""},
@@ -161,13 +167,14 @@ static const pcvcc_field pcvcc_memory_fields[PCVCC_N_MEMORY_FIELDS] = {
   {"q_hist", 52, 17, "", ""},
   {"u_prev", 69, 14, "rad/s", ""},
   {"ramping", 83, 1, "1", ""},
-  {"lost", 84, 1, "1", ""},
-  {"osc", 85, 14, "1", ""},
-  {"du_last", 99, 14, "rad/s", ""},
-  {"innov", 113, 1, "1", ""},
-  {"lost_latched", 114, 1, "1", ""},
-  {"osc_latched", 115, 1, "1", ""},
-  {"innov_latched", 116, 1, "1", ""},
+  {"v_ff", 84, 14, "rad/s", ""},
+  {"lost", 98, 1, "1", ""},
+  {"osc", 99, 14, "1", ""},
+  {"du_last", 113, 14, "rad/s", ""},
+  {"innov", 127, 1, "1", ""},
+  {"lost_latched", 128, 1, "1", ""},
+  {"osc_latched", 129, 1, "1", ""},
+  {"innov_latched", 130, 1, "1", ""},
 };
 
 /* The config's parameters and start pose (its task ok-straight's): a firmware's starting point */
@@ -185,8 +192,9 @@ static const casadi_real pcvcc_default_params[PCVCC_NP] = {
   0.0015000000075, 0.0015000000075, 0.0013280000066400002, 0.0015000000075, 0.0015000000075,
   0.0015000000075, 0.0015000000075, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
   0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-  0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.01, 200.0, 0.3, 0.02, 0.04, 0.02, 36.0,
-  0.1, 31.0,
+  0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+  0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+  0.0, 0.01, 200.0, 0.3, 0.02, 0.04, 0.02, 36.0, 0.1, 31.0,
 };
 static const casadi_real pcvcc_default_q[PCVCC_NQ] = {
   -0.5, -0.5, 0.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
@@ -212,19 +220,19 @@ static const casadi_real pcvcc_default_q[PCVCC_NQ] = {
 #define PCVCC_STEP_IN_DDR_P 6
 #define PCVCC_STEP_IN_DDR_P_SIZE 6
 #define PCVCC_STEP_IN_P 7
-#define PCVCC_STEP_IN_P_SIZE 198
+#define PCVCC_STEP_IN_P_SIZE 226
 #define PCVCC_STEP_IN_HOLD 8
 #define PCVCC_STEP_IN_HOLD_SIZE 1
 #define PCVCC_STEP_IN_S 9
 #define PCVCC_STEP_IN_S_SIZE 6
 #define PCVCC_STEP_IN_MEM 10
-#define PCVCC_STEP_IN_MEM_SIZE 117
+#define PCVCC_STEP_IN_MEM_SIZE 131
 #define PCVCC_STEP_OUT_OMEGA 0
 #define PCVCC_STEP_OUT_OMEGA_SIZE 14
 #define PCVCC_STEP_OUT_S_NEXT 1
 #define PCVCC_STEP_OUT_S_NEXT_SIZE 6
 #define PCVCC_STEP_OUT_MEM_NEXT 2
-#define PCVCC_STEP_OUT_MEM_NEXT_SIZE 117
+#define PCVCC_STEP_OUT_MEM_NEXT_SIZE 131
 #define PCVCC_STEP_OUT_FAULT 3
 #define PCVCC_STEP_OUT_FAULT_SIZE 1
 #define PCVCC_STEP_OUT_TRACK_ERR 4
@@ -239,20 +247,20 @@ static const casadi_real pcvcc_default_q[PCVCC_NQ] = {
 #define PCVCC_CHECK_PARAMS_N_IN 1
 #define PCVCC_CHECK_PARAMS_N_OUT 1
 #define PCVCC_CHECK_PARAMS_IN_P 0
-#define PCVCC_CHECK_PARAMS_IN_P_SIZE 198
+#define PCVCC_CHECK_PARAMS_IN_P_SIZE 226
 #define PCVCC_CHECK_PARAMS_OUT_BAD 0
-#define PCVCC_CHECK_PARAMS_OUT_BAD_SIZE 198
+#define PCVCC_CHECK_PARAMS_OUT_BAD_SIZE 226
 /* check_memory: sim_check_memory */
 #define PCVCC_CHECK_MEMORY_N_IN 2
 #define PCVCC_CHECK_MEMORY_N_OUT 2
 #define PCVCC_CHECK_MEMORY_IN_S 0
 #define PCVCC_CHECK_MEMORY_IN_S_SIZE 6
 #define PCVCC_CHECK_MEMORY_IN_MEM 1
-#define PCVCC_CHECK_MEMORY_IN_MEM_SIZE 117
+#define PCVCC_CHECK_MEMORY_IN_MEM_SIZE 131
 #define PCVCC_CHECK_MEMORY_OUT_BAD_S 0
 #define PCVCC_CHECK_MEMORY_OUT_BAD_S_SIZE 6
 #define PCVCC_CHECK_MEMORY_OUT_BAD_MEM 1
-#define PCVCC_CHECK_MEMORY_OUT_BAD_MEM_SIZE 117
+#define PCVCC_CHECK_MEMORY_OUT_BAD_MEM_SIZE 131
 
 /* What one controller step is given besides its parameters and memory */
 typedef struct {
@@ -269,7 +277,7 @@ typedef struct {
 /* The controller's memory from one period to the next: zeros at the start */
 typedef struct {
   casadi_real s[6];                  /* 6: auxiliary state s of the DNN (Eq. 26): memory */
-  casadi_real mem[117];              /* 117: the estimator's, command shaping's and monitors' memory (pcvcc/controller/memory.py), zeros at the start */
+  casadi_real mem[131];              /* 131: the estimator's, command shaping's and monitors' memory (pcvcc/controller/memory.py), zeros at the start */
 } pcvcc_memory;
 
 /* What one controller step returns besides the next memory */
@@ -334,22 +342,22 @@ static const pcvcc_fault_name pcvcc_fault_names[PCVCC_N_FAULTS] = {
 };
 
 /* Work per call (CasADi sz_arg, sz_res, sz_iw, sz_w): callers pass arrays this large */
-/* sim_step_tracking: 2971 operations */
+/* sim_step_tracking: 3209 operations */
 #define PCVCC_SIM_STEP_TRACKING_SZ_ARG 11
 #define PCVCC_SIM_STEP_TRACKING_SZ_RES 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0
 #define PCVCC_SIM_STEP_TRACKING_SZ_W 0
-/* sim_step_adjust: 2630 operations */
+/* sim_step_adjust: 2798 operations */
 #define PCVCC_SIM_STEP_ADJUST_SZ_ARG 11
 #define PCVCC_SIM_STEP_ADJUST_SZ_RES 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_IW 0
 #define PCVCC_SIM_STEP_ADJUST_SZ_W 0
-/* sim_check_params: 833 operations */
+/* sim_check_params: 945 operations */
 #define PCVCC_SIM_CHECK_PARAMS_SZ_ARG 1
 #define PCVCC_SIM_CHECK_PARAMS_SZ_RES 1
 #define PCVCC_SIM_CHECK_PARAMS_SZ_IW 0
 #define PCVCC_SIM_CHECK_PARAMS_SZ_W 0
-/* sim_check_memory: 513 operations */
+/* sim_check_memory: 569 operations */
 #define PCVCC_SIM_CHECK_MEMORY_SZ_ARG 2
 #define PCVCC_SIM_CHECK_MEMORY_SZ_RES 2
 #define PCVCC_SIM_CHECK_MEMORY_SZ_IW 0

@@ -65,6 +65,8 @@ class EstimatorDesign:
         innov_sigma: the innovation's expected spread [m or rad].
         settle_readings: readings averaged before the robot first moves.
         noise: the reading's standard deviation per channel [m or rad] (for the README's table).
+        speed_noise: the servo's speed error over one period per channel, h speed_accuracy x the
+            channel's top rate [m or rad] (the feedback's design, pcvcc.controller.servo_design).
     """
 
     gain_x: np.ndarray
@@ -73,6 +75,7 @@ class EstimatorDesign:
     innov_sigma: np.ndarray
     settle_readings: int
     noise: np.ndarray
+    speed_noise: np.ndarray
 
 
 def steady_state(h: float, q_x: float, q_b: float, r: float) -> tuple[float, float, float]:
@@ -163,4 +166,5 @@ def estimator_design(config: Config, settings: ControllerSettings) -> EstimatorD
     # the robot moves once the running mean has taken in 1/K readings, or after SETTLE_MAX_S
     settle = int(min(math.ceil(1.0 / float(gain_x.min()) - 1e-9), max(1, round(SETTLE_MAX_S / h))))
     return EstimatorDesign(gain_x=gain_x, gain_b=np.array(kb), bias_max=bias_max,
-                           innov_sigma=np.maximum(np.array(sig), SIGMA_FLOOR), settle_readings=max(1, settle), noise=np.sqrt(var))
+                           innov_sigma=np.maximum(np.array(sig), SIGMA_FLOOR), settle_readings=max(1, settle), noise=np.sqrt(var),
+                          speed_noise=h * speed_err)

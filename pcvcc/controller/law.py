@@ -37,6 +37,8 @@ class LawOut:
 
     Attributes:
         omega: the velocity wanted over the period, inside its box (n) [rad/s].
+        omega_ff: its part that is known exactly, K's+: the path's feed-forward (n) [rad/s]; the
+            rest, omega - omega_ff, is the feedback on the estimate (pcvcc.controller.command).
         lo, hi: the box this period (n) [rad/s].
         s_new: the auxiliary state after the period (6).
         err: |r_p - r| of the estimate [m] (0 where it is not finite).
@@ -47,6 +49,7 @@ class LawOut:
     """
 
     omega: ca.SX
+    omega_ff: ca.SX
     lo: ca.SX
     hi: ca.SX
     s_new: ca.SX
@@ -113,6 +116,8 @@ def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_
         u = K.T @ s_new + P["alpha"] * L
     lo, hi = velocity_bounds(q, P, m, H)
     err = ca.norm_2(e)
-    return LawOut(omega=linalg.clamp(u, lo, hi), lo=lo, hi=hi, s_new=s_new,
+    # the part of omega that carries no measurement: the auxiliary state's (the path's rate, Eq. 26)
+    omega_ff = K.T @ s_new
+    return LawOut(omega=linalg.clamp(u, lo, hi), omega_ff=omega_ff, lo=lo, hi=hi, s_new=s_new,
                   err=ca.if_else(linalg.finite(err), err, 0), r=r, s_l=s_l, singular=singular,
                   path_ok=linalg.within(INPUT_LIMIT, r_p, dr_p, ddr_p), ok=linalg.finite(ca.sum1(u) + ca.sum1(s_new)))

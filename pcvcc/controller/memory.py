@@ -22,6 +22,7 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     # the command shaping (pcvcc.controller.command)
     ("u_prev", "n", "rad/s", "the command of the previous period (what the servos were given)"),
     ("ramping", "1", "1", "periods the command still ramps back after a stop"),
+    ("v_ff", "n", "rad/s", "the feed-forward's own lag-model velocity: what its part of the commands made of the servos"),
     # the monitors (pcvcc.controller.monitors)
     ("lost", "1", "1", "periods the tracking error has stayed above track_lost_m"),
     ("osc", "n", "1", "each command's oscillation score: its reversals of large changes per period, smoothed"),

@@ -17,7 +17,8 @@ import numpy as np
 
 from pcvcc.config.schema import Config, ControllerSettings, Task
 from pcvcc.controller.faults import INPUT_LIMIT
-from pcvcc.controller.kalman import estimator_design
+from pcvcc.controller.kalman import EstimatorDesign, estimator_design
+from pcvcc.controller.servo_design import SETTLE_S, ServoRefused, design_group, radius_limit
 from pcvcc.layout import Layout
 from pcvcc.tasks.schemes import SCHEMES
 
@@ -100,7 +101,12 @@ _FIELDS: tuple[tuple[str, str, str, str, Range], ...] = (
     ("settle_readings", "1", "1", "readings averaged before the robot first moves", Range(1, BIG, count=True)),
     ("lag_decay", "n", "1", "exp(-h/tau) of each servo's expected first-order lag tau (0: no lag)", BELOW_ONE),
     ("lag_avg", "n", "1", "(tau/h)(1 - exp(-h/tau)): the start velocity's share in a period's average", BELOW_ONE),
-    ("lag_lead", "n", "1", "the command's lead on a lagging servo, u = omega + lead (omega - v)", Range(0.0, BIG)),
+    ("lag_lead", "n", "1", "the feed-forward's lead on a lagging servo, u_ff = omega_ff + lead (omega_ff - v_ff)",
+     Range(0.0, BIG)),
+    ("fb_lead", "n", "1", "the feedback's lead on a lagging servo (designed from the lag, delay and noise: "
+     "pcvcc.controller.servo_design)", Range(0.0, BIG)),
+    ("fb_cut", "n", "1", "the share of the feedback the command leaves out (designed with fb_lead; 0: all of it)",
+     BELOW_ONE),
     # monitors
     ("track_lost_m", "1", "m", "tracking error above which tracking counts as lost ...", POSITIVE),
     ("track_lost_periods", "1", "1", "... for this many periods: the robot stops", Range(1, BIG, count=True)),
@@ -113,7 +119,7 @@ _FIELDS: tuple[tuple[str, str, str, str, Range], ...] = (
     ("ramp_step", "1", "rad/s", "after a stop, each command changes by at most this per period ...", POSITIVE),
     ("ramp_periods", "1", "1", "... for this many periods", Range(1, BIG, count=True)),
 )
-CONTROLLER_SETTINGS = ("ctl_delay", "lag_lead")  # the first and last field of that block
+CONTROLLER_SETTINGS = ("ctl_delay", "fb_cut")  # the first and last field of that block
 # The fields that are whole numbers of periods (p carries them as doubles, the step compares them
 # with counters): Integer variables of the FMU, each with its smallest allowed value.
 COUNTS = {name: int(rng.lo) for name, _, _, _, rng in _FIELDS if rng.count}
@@ -172,6 +178,49 @@ def _lag_factors(lag: np.ndarray, h: float) -> dict[str, np.ndarray]:
     return dict(lag_decay=decay, lag_avg=avg, lag_lead=weight / (1 - weight))
 
 
+# the servo groups of the feedback's design: each group's servos (indices into omega) and the
+# entries of q its feedback acts on (the pose moves with the wheels)
+def _servo_groups(config: Config) -> dict[str, tuple[slice, slice]]:
+    """name: (its servos in omega, the entries of q they move)."""
+    return {"wheels": (slice(0, 2), slice(0, 5)), "joints": (slice(2, config.n_omega), slice(5, config.nq))}
+
+
+def feedback_design(config: Config, settings: ControllerSettings, design: EstimatorDesign,
+                    factors: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """fb_lead and fb_cut per servo (pcvcc.controller.servo_design), each group designed for its
+    slowest servo and its smallest estimator gain, and the robot's noisiest reading.
+
+    Raises:
+        ServoRefused: a group no candidate stabilises, naming it and its figures.
+    """
+    h, n = config.period, config.n_omega
+    lag = np.asarray(settings.lag_s or (0.0,) * n, dtype=float)
+    fb_lead, fb_cut = np.zeros(n), np.zeros(n)
+    for name, (servos, entries) in _servo_groups(config).items():
+        if servos.start >= servos.stop or not lag[servos].max(initial=0.0) > 0:
+            continue
+        k = servos.start + int(np.argmax(lag[servos]))
+        tau = float(lag[k]) / h
+        # the share from the group's own noisiest reading; but every servo's feedback carries every
+        # reading's noise (the task error r_p - r(q) mixes the pose's and every joint's, and K^+
+        # spreads it over all servos): no lead on any feedback when any reading is noisy
+        noisy = entries.start + int(np.argmax(design.noise[entries] / np.maximum(design.speed_noise[entries], 1e-300)))
+        r, q = float(design.noise[noisy] ** 2), float(design.speed_noise[noisy] ** 2)
+        gain = float(design.gain_x[entries].min())
+        got = design_group(float(factors["lag_lead"][k]), tau, gain, settings.delay_periods, r, q,
+                           noisy=bool(np.any(design.noise > 0)), h=h,
+                           latency_margin=settings.latency_margin_periods, lag_margin=settings.lag_margin)
+        if got is None:
+            raise ServoRefused(
+                f"the {name}' servos cannot be stabilised: lag {lag[k] * 1e3:g} ms, delay {settings.delay_periods} "
+                f"periods, reading noise {design.noise[noisy]:.3g} (estimator gain {gain:.3g}): every feedback of the "
+                f"design leaves a guarded loop (a reading {settings.latency_margin_periods} period(s) later, servos "
+                f"{settings.lag_margin:g} times as slow or fast) with a spectral radius above "
+                f"{radius_limit(gain, h):.6g} (it would not settle within {SETTLE_S:g} s)", value=name)
+        fb_lead[servos], fb_cut[servos] = got.fb_lead, got.fb_cut
+    return dict(fb_lead=fb_lead, fb_cut=fb_cut)
+
+
 def controller_values(config: Config, settings: ControllerSettings) -> dict[str, float | np.ndarray]:
     """The controller-settings block of p for `settings` at the config's period: the delay, the
     estimator's gains designed from the sensors' specs (pcvcc.controller.kalman) and the lag
@@ -179,9 +228,11 @@ def controller_values(config: Config, settings: ControllerSettings) -> dict[str,
     h = config.period
     lag = np.asarray(settings.lag_s or (0.0,) * config.n_omega, dtype=float)
     design = estimator_design(config, settings)
+    factors = _lag_factors(lag, h)
     return dict(ctl_delay=float(settings.delay_periods), gain_x=design.gain_x, gain_b=design.gain_b,
                 bias_max=design.bias_max, innov_sigma=design.innov_sigma,
-                settle_readings=float(design.settle_readings), **_lag_factors(lag, h))
+                settle_readings=float(design.settle_readings), **factors,
+                **feedback_design(config, settings, design, factors))
 
 
 def task_parameters(config: Config, task: Task, *, scheme: str = "pcvcc",

@@ -27,10 +27,13 @@ COVERED_C = (0.5, 0.9, 0.99)   # feedback shares of the paper's gains over KK''s
 SLACK = 0.01                   # spectral radii this close count as equal: the larger gain wins
 
 
-def spectral_radius(c: float, gain: float, told_delay: int, delay: int, tau: float = 0.0, told_tau: float = 0.0,
-                    h: float = 1.0) -> float:
-    """The largest |eigenvalue| of the scalar loop (module docstring); tau and told_tau in the
-    units of h."""
+def loop_matrices(c: float, gain: float, told_delay: int, delay: int, tau: float = 0.0, told_tau: float = 0.0,
+                  h: float = 1.0, fb_lead: float | None = None, fb_cut: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of the scalar loop (module docstring), s+ = A s + B (n, w): n the reading's noise, w
+    the servo's speed error over a period (a displacement); tau and told_tau in the units of h.
+    The command is the step's: the full lead on the velocity -c x_hat / h when fb_lead is None
+    (the former law), else u = (1 + fb_lead - fb_cut) omega - fb_lead v (the feedback's design,
+    pcvcc.controller.servo_design; no feed-forward in this loop)."""
     lam = math.exp(-h / tau) if tau > 0 else 0.0
     beta = tau / h * (1 - lam)
     lam_c = math.exp(-h / told_tau) if told_tau > 0 else 0.0
@@ -40,19 +43,33 @@ def spectral_radius(c: float, gain: float, told_delay: int, delay: int, tau: flo
     # state: true x_k .. x_{k-D}, servo v, prior estimate, the estimate's history (d), model v
     n = big_d + 1 + 1 + 1 + d + 1
 
-    def step(s: np.ndarray) -> np.ndarray:
+    def step(s: np.ndarray, noise: float, speed: float) -> np.ndarray:
         xs, v, xh = s[:big_d + 1], s[big_d + 1], s[big_d + 2]
         hist, vh = s[big_d + 3:big_d + 3 + d], s[big_d + 3 + d]
-        corr = gain * (xs[big_d] - (hist[d - 1] if d else xh))
+        corr = gain * (xs[big_d] + noise - (hist[d - 1] if d else xh))
         xhat, hist = xh + corr, hist + corr
-        u = (-c * xhat / h - weight * vh) / (1 - weight)     # for the velocity -c x_hat / h
-        x_next = xs[0] + u * h + (v - u) * beta * h
+        omega = -c * xhat / h
+        if fb_lead is None:
+            u = (omega - weight * vh) / (1 - weight)
+        else:
+            u = (1 + fb_lead - fb_cut) * omega - fb_lead * vh
+        x_next = xs[0] + u * h + (v - u) * beta * h + speed
         v_next = u + (v - u) * lam
         xh_next = xhat + u * h + (vh - u) * beta_c * h
         vh_next = u + (vh - u) * lam_c
         return np.concatenate([[x_next], xs[:-1], [v_next, xh_next], np.r_[xhat, hist][:d], [vh_next]])
 
-    a = np.array([step(e) for e in np.eye(n)]).T
+    a = np.array([step(e, 0.0, 0.0) for e in np.eye(n)]).T
+    zero = np.zeros(n)
+    b = np.array([step(zero, 1.0, 0.0), step(zero, 0.0, 1.0)]).T
+    return a, b
+
+
+def spectral_radius(c: float, gain: float, told_delay: int, delay: int, tau: float = 0.0, told_tau: float = 0.0,
+                    h: float = 1.0) -> float:
+    """The largest |eigenvalue| of the scalar loop (module docstring); tau and told_tau in the
+    units of h."""
+    a, _ = loop_matrices(c, gain, told_delay, delay, tau, told_tau, h)
     return float(max(abs(np.linalg.eigvals(a))))
 
 

@@ -36,7 +36,7 @@ from pcvcc.layout import Layout
 # the estimator's fields of the memory, in the memory's order (the rest are the command's and monitors')
 _ESTIMATOR_FIELDS = ("readings", "last_seq", "stale", "t_prev", "bias", "v_est", "q_est", "q_hist")
 _EST_OUT = ("ok", "fresh", "periods", "q_now", "v_now", "bias", "settled", "innov", "est_mem")
-_LAW_OUT = ("omega", "lo", "hi", "s_new", "err", "r", "s_l", "singular", "path_ok", "ok")
+_LAW_OUT = ("omega", "omega_ff", "lo", "hi", "s_new", "err", "r", "s_l", "singular", "path_ok", "ok")
 # common subexpressions merged (the kinematics builds sin and cos of a joint more than once)
 _OPTIONS = {"cse": True}
 
@@ -68,7 +68,7 @@ def _law_function(solver: str, model, layout: ParamLayout, h: float, name: str):
     q, p, periods = ca.SX.sym("q_now", model.nq), ca.SX.sym("p", layout.size), ca.SX.sym("periods")
     out = law.law(solver, t, q, s, r_p, dr_p, ddr_p, layout.unpack(p), model, h, periods * h)
     return ca.Function(name, [t, q, s, r_p, dr_p, ddr_p, p, periods],
-                       _dense([out.omega, out.lo, out.hi, out.s_new, out.err, out.r, out.s_l, out.singular, out.path_ok,
+                       _dense([out.omega, out.omega_ff, out.lo, out.hi, out.s_new, out.err, out.r, out.s_l, out.singular, out.path_ok,
                                out.ok]),
                        ["t", "q_now", "s", "r_p", "dr_p", "ddr_p", "p", "periods"], list(_LAW_OUT), _OPTIONS)
 
@@ -77,15 +77,16 @@ def _finish_function(solver: str, model, layout: ParamLayout, memory: Layout, na
     n, nq = model.n_omega, model.nq
     est_size = sum(memory.field(f).size for f in _ESTIMATOR_FIELDS)
     sym = ca.SX.sym
-    omega, lo, hi, s_new, err, r, s_l, singular, path_ok, law_ok = (
-        sym("omega", n), sym("lo", n), sym("hi", n), sym("s_new", 6), sym("err"), sym("r", 6), sym("s_l", 3),
+    omega, omega_ff, lo, hi, s_new, err, r, s_l, singular, path_ok, law_ok = (
+        sym("omega", n), sym("omega_ff", n), sym("lo", n), sym("hi", n), sym("s_new", 6), sym("err"), sym("r", 6), sym("s_l", 3),
         sym("singular"), sym("path_ok"), sym("law_ok"))
     ok, fresh, periods, v_now, bias, settled, innov, est_mem = (
         sym("ok"), sym("fresh"), sym("periods"), sym("v_now", n), sym("bias", nq), sym("settled"), sym("innov"),
         sym("est_mem", est_size))
     s, p, mem = sym("s", 6), sym("p", layout.size), sym("mem", memory.size)
     P, M = layout.unpack(p), memory.unpack(mem)
-    cmd = command.shape(omega, lo, hi, v_now, bias[3:], M["u_prev"], M["ramping"], P, periods == 1)
+    cmd = command.shape(omega, omega_ff, lo, hi, v_now, M["v_ff"], bias[3:], M["u_prev"], M["ramping"], P,
+                        periods == 1)
     E = dict(zip(_ESTIMATOR_FIELDS, ca.vertsplit(est_mem, _offsets(memory))))
     # the command where the law could run, else 0: a bad input or an overflow leaves it NaN, and
     # nothing of that may reach the monitors' memory or the servos (a select, not a product)
@@ -95,11 +96,14 @@ def _finish_function(solver: str, model, layout: ParamLayout, memory: Layout, na
                           singular=singular, err=err, u=u_sound, innov=innov, fresh=fresh, periods=periods, P=P, M=M)
     u_out = dec.run * u_sound
     ramping = linalg.blend(dec.run, ca.fmax(M["ramping"] - 1, 0), P["ramp_periods"])
-    mem_next = memory.packed(dict(E, u_prev=u_out, ramping=ramping, **dec.memory))
+    # stopped, the feed-forward's share of the servos decays with them: it restarts from nothing (a
+    # select: a bad input leaves the feed-forward NaN)
+    mem_next = memory.packed(dict(E, u_prev=u_out, ramping=ramping, v_ff=ca.if_else(dec.run, cmd.v_ff, 0),
+                                  **dec.memory))
     outputs = [u_out, ca.if_else(dec.run, s_new, s), mem_next, dec.fault, err, ca.if_else(dec.run, cmd.active, 0), r, s_l]
-    return ca.Function(name, [omega, lo, hi, s_new, err, r, s_l, singular, path_ok, law_ok,
+    return ca.Function(name, [omega, omega_ff, lo, hi, s_new, err, r, s_l, singular, path_ok, law_ok,
                               ok, fresh, periods, v_now, bias, settled, innov, est_mem, s, p, mem], _dense(outputs),
-                       ["omega_law", "lo", "hi", "s_new", "err", "r_law", "s_l_law", "singular", "path_ok", "law_ok",
+                       ["omega_law", "omega_ff", "lo", "hi", "s_new", "err", "r_law", "s_l_law", "singular", "path_ok", "law_ok",
                         "ok", "fresh", "periods", "v_now", "bias", "settled", "innov", "est_mem", "s", "p", "mem"],
                        STEP_OUTPUTS, _OPTIONS)
 
@@ -150,7 +154,7 @@ def controller_step(model, layout: ParamLayout, h: float, solver: str = "trackin
     est = dict(zip(_EST_OUT, est_f(x["t"], x["q"], x["age"], x["seq"], x["hold"], x["p"], x["mem"])))
     lw = dict(zip(_LAW_OUT, law_f(x["t"], est["q_now"], x["s"], x["r_p"], x["dr_p"], x["ddr_p"], x["p"],
                                   est["periods"])))
-    outs = fin_f(lw["omega"], lw["lo"], lw["hi"], lw["s_new"], lw["err"], lw["r"], lw["s_l"], lw["singular"],
+    outs = fin_f(lw["omega"], lw["omega_ff"], lw["lo"], lw["hi"], lw["s_new"], lw["err"], lw["r"], lw["s_l"], lw["singular"],
                  lw["path_ok"], lw["ok"], est["ok"], est["fresh"], est["periods"], est["v_now"], est["bias"], est["settled"],
                  est["innov"], est["est_mem"], x["s"], x["p"], x["mem"])
     return ca.Function(name or f"step_{solver}", ins, _dense(list(outs)) if not staged else list(outs),

@@ -91,3 +91,18 @@ def test_a_start_that_loses_tracking_is_refused_before_the_run(tmp_path, robots)
     assert prerun(_published(tmp_path, robots, "ur10", _UR10), "hexagon").ok   # from the hand targets
     report = prerun(cfg, "hexagon")
     assert not report.ok and any("step stops the robot" in r and "tracking lost" in r for r in report.reasons)
+
+
+def test_a_servo_lag_the_law_cannot_stabilise_is_refused_with_exit_2(tmp_path, capsys):
+    """docs/actuators.md: the feedback's margin is computed when the parameters are; a lag of 2 s
+    behind a reading 1 period old leaves no feedback of the design settling within a second."""
+    from pcvcc.cli import main
+
+    cfg = tmp_path / "slow.toml"
+    cfg.write_text('extends = "pcvcc:sim.toml"\n\n[plants.slow]\ndescription = "2 s servos, 1 period late"\n'
+                   'lag_s = 2.0\ndelay_periods = 1\ncontroller = { lag_s = 2.0, delay_periods = 1 }\n')
+    code = main(["run", "ok-straight", "--plant", "slow", "--config", str(cfg), "--out", str(tmp_path / "runs")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "wheels' servos cannot be stabilised: lag 2000 ms, delay 1 periods" in err and "spectral radius" in err
+    assert not (tmp_path / "runs").exists()
