@@ -1,14 +1,11 @@
-"""The README's and the manual's (docs/*.md) code blocks run as they are shown, and the manual
-builds as a site with no warning.
+"""The README's and the manual's (docs/*.md) Python blocks run as they are shown, the pages hold
+what a reader follows (links, paths), and the manual builds as a site with no warning.
 
 - Every ```python block of README.md and docs/*.md runs, from the checkout root, with the venv's
   Python. A block that reads a run's results (`results/sim/ok-straight-pcvcc-c/`) gets them from
   one run of the demo's command first (its C build is the checkout's, cached like `make demo`'s).
-- Every ```sh block runs in a fresh `bash -e` from the checkout: no venv activated, no
-  VIRTUAL_ENV, no .venv/bin on PATH, so a line that needs the venv must say so
-  (`source .venv/bin/activate` or `.venv/bin/pcvcc`). The lines of LONG are shown but not run,
-  each for the reason given; every other line runs. ```text blocks are synopses, not commands.
 - `mkdocs build --strict` (the `docs` extra, which `make test` installs) builds the site.
+- The shell lines: tests/test_doc_shell.py.
 """
 
 from __future__ import annotations
@@ -20,49 +17,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from doc_blocks import PAGES, ROOT, VENV_BIN, blocks
 
-ROOT = Path(__file__).resolve().parent.parent
-PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-VENV_BIN = Path(sys.executable).parent
 DEMO_RESULTS = "results/sim/ok-straight-pcvcc-c/"
-
-# Shell lines shown but not run (matched at the start of a line of a ```sh block), and why.
-LONG = {
-    "make test": "the test suite itself: it runs this test",
-    "pcvcc run ok-straight --backend c --config panda.toml":
-        "generates and compiles a new robot's C (about a minute on 2 cores); "
-        "tests/test_your_own_arm.py runs this Panda config in the C backend on the session's build",
-    "pcvcc run hexagon --backend c --config panda.toml": "the same Panda build as the line above",
-    "pcvcc run carry-csv --config pcvcc:carry.toml --backend c":
-        "compiles the recording's 27,000-line path C (some 20 s of gcc); tests/tasks/test_own_paths.py runs it",
-    "pcvcc results --config pcvcc:carry.toml":
-        "runs every task of the config in Python, about 2 min; tests/runs/test_output.py checks the table on short runs",
-    "pip install --quiet -e '.[bench]'": "downloads the benchmark's QP solvers from the package index",
-    "pcvcc bench --quick --json": "needs the bench extra of the line above; tests/bench runs the quick bench",
-}
-
-_FENCE = re.compile(r"^(?P<indent> *)```(?P<lang>[\w-]*)\n(?P<body>.*?)^(?P=indent)```", re.M | re.S)
-
-
-def _blocks(lang: str) -> list[tuple[str, str]]:
-    """(page:n, text) of every fenced block of that language, dedented, in page order."""
-    out = []
-    for page in PAGES:
-        text = page.read_text()
-        found = [m for m in _FENCE.finditer(text) if m.group("lang") == lang]
-        for n, m in enumerate(found, 1):
-            indent = len(m.group("indent"))
-            body = "".join(line[indent:] for line in m.group("body").splitlines(keepends=True))
-            out.append((f"{page.relative_to(ROOT)}:{lang}{n}", body))
-    return out
-
-
-def _fresh_env() -> dict[str, str]:
-    """The environment of a new shell that has not activated the venv."""
-    env = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "PYTHONPATH", "PYTHONHOME")}
-    keep = [p for p in env.get("PATH", "").split(os.pathsep) if p and Path(p).resolve() != VENV_BIN.resolve()]
-    env["PATH"] = os.pathsep.join(keep)
-    return env
 
 
 @pytest.fixture(scope="module")
@@ -88,7 +45,7 @@ CHECKS = {
 }
 
 
-@pytest.mark.parametrize("name,block", _blocks("python"), ids=[n for n, _ in _blocks("python")])
+@pytest.mark.parametrize("name,block", blocks("python"), ids=[n for n, _ in blocks("python")])
 def test_every_python_block_runs_as_shown_from_the_checkout_root(name, block, request):
     if DEMO_RESULTS in block:
         request.getfixturevalue("demo_results")
@@ -97,45 +54,6 @@ def test_every_python_block_runs_as_shown_from_the_checkout_root(name, block, re
     assert done.stdout.strip(), f"{name} printed nothing: a block shows what it computes"
     checks = [check for marker, check in CHECKS.items() if marker in block]
     assert all(check(done.stdout) for check in checks), f"{name} printed:\n{done.stdout}"
-
-
-def _runnable(block: str) -> str:
-    return "".join(line for line in block.splitlines(keepends=True)
-                   if not any(line.lstrip().startswith(long) for long in LONG))
-
-
-def test_every_long_shell_line_is_still_shown():
-    shown = [line.strip() for _, block in _blocks("sh") for line in block.splitlines()]
-    assert [long for long in LONG if not any(line.startswith(long) for line in shown)] == []
-
-
-def _shell_scripts() -> list[tuple[str, str]]:
-    """(names, the block's lines less LONG's) of every ```sh block; a block shown on several pages
-    (the README's and docs/install.md's quick start) runs once, under all its names."""
-    scripts: dict[str, list[str]] = {}
-    for name, block in _blocks("sh"):
-        scripts.setdefault(_runnable(block), []).append(name)
-    return [(" = ".join(names), script) for script, names in scripts.items()]
-
-
-@pytest.mark.parametrize("name,script", _shell_scripts(), ids=[n for n, _ in _shell_scripts()])
-def test_every_quick_shell_line_runs_in_a_fresh_shell_from_the_checkout(name, script):
-    if not script.strip() or all(line.lstrip().startswith("#") for line in script.splitlines() if line.strip()):
-        pytest.skip(f"{name}: every line is in LONG (shown, not run)")
-    before = {p for p in ROOT.iterdir() if p.is_file()}
-    try:
-        done = subprocess.run(["bash", "-e", "-o", "pipefail", "-c", script], cwd=ROOT, env=_fresh_env(),
-                              capture_output=True, text=True, timeout=900, stdin=subprocess.DEVNULL)
-    finally:
-        for made in {p for p in ROOT.iterdir() if p.is_file()} - before:   # a config the block wrote
-            made.unlink()
-    assert done.returncode == 0, f"{name} ({script!r}):\n{done.stdout[-2000:]}\n{done.stderr[-2000:]}"
-
-
-def test_the_fresh_shell_has_no_venv_so_a_bare_pcvcc_line_would_fail():
-    done = subprocess.run(["bash", "-c", "command -v pcvcc; echo \"$VIRTUAL_ENV\""], cwd=ROOT, env=_fresh_env(),
-                          capture_output=True, text=True, timeout=60)
-    assert str(VENV_BIN) not in done.stdout and done.stdout.strip() == ""
 
 
 def test_the_firmware_block_uses_only_what_the_firmware_header_and_the_runtime_declare():
