@@ -8,16 +8,15 @@ import sys
 from pathlib import Path
 
 from pcvcc.config import DEFAULT_CONFIG, load_config
-from pcvcc.errors import PcvccError
+from pcvcc.errors import EXIT_OFF_PATH, EXIT_STOPPED, PcvccError
 
 BACKENDS = ("python", "c", "fmu")
-EXIT_STOPPED = 3  # the run ended with the robot stopped by a fault: tracking lost, oscillation, ...
-EXIT_OFF_PATH = 4  # the run did not follow its path to the config's accuracy (run.max_err)
 EXIT_CODES = ("exit status: 0 done; 1 a check failed (check-model, generate --check); 2 bad input (config, "
               "arguments, a build, a path the pre-run refused); 3 a run ended with the robot stopped by a fault "
               "(tracking lost, oscillation, stale sensor, ...); 4 a run that did not follow its path to the config's "
               "accuracy (max |r_p - r| on the true state above run.max_err, default prerun.max_err = 1 mm), whatever "
-              "the monitors did")
+              "the monitors did; for robustness and campaign, a row that did otherwise than it should (a fault, or "
+              "an error over run.max_err, unless its plant's `expect` says so: docs/robustness.md)")
 
 
 def _add_config(p: argparse.ArgumentParser) -> None:
@@ -86,7 +85,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_config(res)
 
     rob = sub.add_parser("robustness", help="run every plant of the config on ok-straight in parallel; print the "
-                                            "table, write robustness.json and robustness.png")
+                                            "table, write robustness.json and robustness.png", epilog=EXIT_CODES)
     rob.add_argument("--backend", default="python", choices=("python", "c"))
     rob.add_argument("--jobs", type=int, default=None, help="processes at a time (default: one per CPU)")
     rob.add_argument("--json", action="store_true", help="print one JSON object on stdout")

@@ -7,6 +7,11 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+# The exit statuses of a run that did not do its job (pcvcc.cli prints them in every command's help)
+EXIT_STOPPED = 3   # the run ended with the robot stopped by a fault: tracking lost, oscillation, ...
+EXIT_OFF_PATH = 4  # a run did not follow its path to run.max_err, or a robustness or campaign row did
+                   # otherwise than it should (pcvcc.runs.expect)
+
 
 class PcvccError(Exception):
     """Base of every error pcvcc raises on purpose.

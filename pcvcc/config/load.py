@@ -292,7 +292,7 @@ def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: Contr
     if not isinstance(plants_t, dict):
         rd.fail("plants", f"must be a table of [plants.NAME] tables, got {plants_t!r}")
         plants_t = {}
-    special = {**_channel_readers(n_omega), "ages": _read_ages, "dropout": _read_dropout}
+    special = {**_channel_readers(n_omega), "ages": _read_ages, "dropout": _read_dropout, "expect": _read_expect}
     plants = {IDEAL: PlantSpec(name=IDEAL, description="the exact kinematic plant: fresh, exact measurements; "
                                                        "servos that follow at once", controller=controller)}
     for pname, pt in plants_t.items():
@@ -323,6 +323,21 @@ def _read_plants(rd: FieldReader, plants_t: Any, n_omega: int, controller: Contr
             controller=_read_controller(rd, ctl_t, f"{where}.controller", n_omega, max_delay, controller),
             mujoco=physics, **kw)
     return plants
+
+
+def _read_expect(rd: FieldReader, pt: dict, key: str, where: str, default: Any) -> tuple[str, ...]:
+    """A plant's `expect`: a word or a list of distinct ones (() when not given); which words are
+    fault bits is the controller's to say, checked by the runs that read it (pcvcc.runs.expect)."""
+    if key not in pt:
+        return ()
+    raw = pt[key]
+    words = [raw] if isinstance(raw, str) else raw
+    if not isinstance(words, list) or not words or not all(isinstance(w, str) and w for w in words) \
+            or len(set(words)) != len(words):
+        rd.fail(f"{where}.{key}", f"must be a word or a non-empty list of distinct ones (\"fault\", \"off-path\" or "
+                                  f"fault bits by name), got {raw!r}")
+        return ()
+    return tuple(words)
 
 
 def _read_ages(rd: FieldReader, pt: dict, key: str, where: str, default: Any) -> tuple[int, ...]:

@@ -303,6 +303,10 @@ class PlantSpec:
     accel_limit: tuple[float, ...] = field(default=(), metadata=spec(
         "rad/s^2", doc="each servo's largest |d omega / dt| (() or 0 = none)", kind="per_servo",
         kinematic="a MuJoCo plant's servos and wheels are its physics"))
+    expect: tuple[str, ...] = field(default=(), metadata=spec(
+        doc="what its run must do in `pcvcc robustness` (() = follow the path within run.max_err, no fault): "
+            "\"fault\" (any fault bit), fault bits by name (each raised), \"off-path\" (over run.max_err, no "
+            "fault unless named)", kind="expect"))
     controller: ControllerSettings = ControllerSettings()
     kind: str = field(default=KINEMATIC, metadata=spec(doc="how the robot moves", choices=PLANT_KINDS))
     mujoco: MujocoSpec | None = None       # the physics of a "mujoco" plant

@@ -21,8 +21,9 @@ from pcvcc.backends.setup import setup_task
 from pcvcc.config import load_config
 from pcvcc.config.schema import KINEMATIC, Config
 from pcvcc.controller.faults import FAULT_BITS, FAULT_OSCILLATION
-from pcvcc.errors import ConfigError
+from pcvcc.errors import EXIT_OFF_PATH, ConfigError
 from pcvcc.files import write_json
+from pcvcc.runs.expect import check_expect, verdict
 
 TASK = "ok-straight"
 KEYS = ("max_track_err", "final_track_err", "max_abs_omega", "chatter_rms", "bound_share", "fault_bits",
@@ -40,9 +41,17 @@ class Scenario:
     track_err: np.ndarray
     omega: np.ndarray
     fault: np.ndarray
+    expect: tuple[str, ...] = ()
+
+    @property
+    def failed(self) -> str | None:
+        """None when the row did what its plant expects (pcvcc.runs.expect), else why not."""
+        f = self.figures
+        return verdict(self.expect, f["fault_bits"], f["max_track_err"], f["max_err_allowed"])
 
     def to_json(self) -> dict:
-        return dict(name=self.name, description=self.description, **{k: self.figures[k] for k in KEYS})
+        return dict(name=self.name, description=self.description, **{k: self.figures[k] for k in KEYS},
+                    expect=list(self.expect), max_err_allowed=self.figures["max_err_allowed"], failed=self.failed)
 
 
 def _run_one(args: tuple) -> Scenario:
@@ -65,6 +74,8 @@ def run_robustness(config: Config, *, backend: str = "python", jobs: int | None 
     if backend not in ("python", "c"):
         raise ConfigError(f"unknown backend {backend!r} for robustness", value=backend, allowed=("python", "c"))
     config.task(task)
+    for name, plant in config.plants.items():   # a word no run can judge is refused before any runs
+        check_expect(f"plants.{name}.expect", plant.expect)
     built = None
     if backend == "c":   # generate and build once, before the workers fork; they only run the harness
         from pcvcc.backends.c import prepare
@@ -82,6 +93,7 @@ def run_robustness(config: Config, *, backend: str = "python", jobs: int | None 
     done: list[Scenario] = []
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         for scenario in pool.map(_run_one, work):
+            scenario.expect = config.plant(scenario.name).expect   # what the caller's config expects of it
             done.append(scenario)
             say(f"{len(done)} of {len(names)} done, {scenario.name}: max |r_p - r| {scenario.figures['max_track_err']:.2e} m, "
                 f"fault bits {scenario.figures['fault_bits']}")
@@ -91,15 +103,31 @@ def run_robustness(config: Config, *, backend: str = "python", jobs: int | None 
 def table(scenarios: list[Scenario]) -> str:
     """The scenarios as a markdown table."""
     head = ["plant", "max\\|r_p-r\\| [m]", "\\|r_p-r\\|(T) [m]", "max\\|omega\\| [rad/s]", "chatter_rms [rad/s]",
-            "bound_share", "fault bits", "\\|x_sl(T)-x_p\\| [m]", "\\|y_sl(T)-y_p\\| [m]"]
+            "bound_share", "fault bits", "\\|x_sl(T)-x_p\\| [m]", "\\|y_sl(T)-y_p\\| [m]", "as expected"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for s in scenarios:
         f = s.figures
         bits = ", ".join(f"{n} ({f['fault_periods'][n]})" for n, b in FAULT_BITS.items() if f["fault_bits"] & b) or "-"
         lines.append(f"| `{s.name}` | {f['max_track_err']:.2e} | {f['final_track_err']:.2e} | "
                      f"{f['max_abs_omega']:.3f} | {f['chatter_rms']:.4f} | {f['bound_share']:.4f} | {bits} | "
-                     f"{f['x_sl_err']:.2e} | {f['y_sl_err']:.2e} |")
+                     f"{f['x_sl_err']:.2e} | {f['y_sl_err']:.2e} | {_outcome(s)} |")
     return "\n".join(lines)
+
+
+def _outcome(s: Scenario) -> str:
+    """The table's last column: "yes" (with what was expected, if anything), or "**no**: why"."""
+    if s.failed:
+        return f"**no**: {s.failed}"
+    return f"yes ({', '.join(s.expect)})" if s.expect else "yes"
+
+
+def failures(rows: list, what: str) -> str | None:
+    """One line naming the rows that did otherwise than expected and why, or None."""
+    bad = [(name, why) for name, why in rows if why]
+    if not bad:
+        return None
+    return (f"{len(bad)} of {len(rows)} {what} did otherwise than expected: "
+            + "; ".join(f"{name} ({why})" for name, why in bad))
 
 
 def write_figure(scenarios: list[Scenario], path: Path) -> Path:
@@ -147,7 +175,8 @@ def write_figure(scenarios: list[Scenario], path: Path) -> Path:
 
 
 def robustness_command(config_source: str, backend: str, jobs: int | None, as_json: bool, out: Path) -> int:
-    """The body of `pcvcc robustness`: run, print, write robustness.json and robustness.png."""
+    """The body of `pcvcc robustness`: run, print, write robustness.json and robustness.png. Exit
+    EXIT_OFF_PATH when a row did otherwise than its plant expects (one line on stderr naming them)."""
     config = load_config(config_source)
     scenarios = run_robustness(config, backend=backend, jobs=jobs, out_dir=out)
     obj = {"scenarios": [s.to_json() for s in scenarios]}
@@ -160,4 +189,8 @@ def robustness_command(config_source: str, backend: str, jobs: int | None, as_js
     else:
         print(table(scenarios))
         print(f"figure: {figure}")
+    line = failures([(s.name, s.failed) for s in scenarios], "plants")
+    if line:
+        print(f"pcvcc robustness: {line}", file=sys.stderr)
+        return EXIT_OFF_PATH
     return 0

@@ -14,10 +14,11 @@ import pytest
 from pcvcc.backends import c as c_backend
 from pcvcc.backends.c import run_c
 from pcvcc.backends.setup import setup_task
-from pcvcc.cli import EXIT_STOPPED, main
+from pcvcc.cli import EXIT_OFF_PATH, EXIT_STOPPED, main
 from pcvcc.codegen import build as build_module
 from pcvcc.controller.faults import FAULT_OSCILLATION
 from pcvcc.runs.metrics import PAPER_PCVCC, TABLE2_KEYS, run_metrics
+from pcvcc.runs import robustness
 from pcvcc.runs.robustness import KEYS, run_robustness
 
 # plant: (max_track_err, chatter_rms, bound_share, max_abs_omega) bounds, None where none is asked
@@ -60,7 +61,8 @@ def test_the_json_has_every_kinematic_plant_with_the_required_keys(config, c_row
     assert list(c_rows) == [name for name, plant in config.plants.items() if plant.kind == "kinematic"]
     assert "mujoco" in config.plants and "mujoco" not in c_rows
     for row in c_rows.values():
-        assert set(KEYS) | {"name", "description"} == set(row)
+        assert set(KEYS) | {"name", "description", "expect", "max_err_allowed", "failed"} == set(row)
+        assert row["failed"] is None, row   # every shipped row does what it should (the sweep exits 0)
 
 
 @pytest.mark.parametrize("plant", sorted(MUST))
@@ -135,3 +137,37 @@ def test_python_agrees_with_c_on_every_kind_of_row(config, c_rows, tmp_path):
                 assert a == pytest.approx(b, rel=1e-9, abs=1e-15), (name, key)
             else:
                 assert a == b, (name, key)
+
+
+def test_a_plant_that_faults_and_does_not_expect_it_fails_the_sweep_with_exit_4(config, c_model, tmp_path,
+                                                                                 monkeypatch, capsys):
+    # the shipped sweep passes (c_rows: exit 0) because delay2-uncompensated expects its oscillation;
+    # the same plant told to expect nothing, and one expecting a fault it does not raise, fail it
+    plants = {"ideal": dataclasses.replace(config.plant("ideal"), expect=("fault",)),
+              "delay2-uncompensated": dataclasses.replace(config.plant("delay2-uncompensated"), expect=()),
+              "lag5": config.plant("lag5")}
+    monkeypatch.setattr(robustness, "load_config", lambda source: dataclasses.replace(config, plants=plants))
+    monkeypatch.setattr(c_backend, "default_generated_root", lambda cfg: c_model.generated_root)
+    monkeypatch.setattr(build_module, "default_build_dir", lambda name: c_model.build_root / name)
+    code = main(["robustness", "--backend", "c", "--jobs", "2", "--out", str(tmp_path)])
+    captured = capsys.readouterr()
+    assert code == EXIT_OFF_PATH, captured.err
+    rows = {line.split("|")[1].strip(" `"): line.split("|")[-2].strip() for line in captured.out.splitlines()
+            if line.startswith("| `")}
+    assert rows["lag5"] == "yes"
+    assert rows["ideal"] == "**no**: expected a fault, raised none"
+    assert rows["delay2-uncompensated"].startswith("**no**: raised fault tracking, oscillation; max error ")
+    last = captured.err.strip().splitlines()[-1]
+    assert last.startswith("pcvcc robustness: 2 of 3 plants did otherwise than expected: ") and "lag5" not in last
+    saved = {r["name"]: r for r in json.loads((tmp_path / "robustness.json").read_text())["scenarios"]}
+    assert saved["lag5"]["failed"] is None and saved["ideal"]["failed"] and saved["delay2-uncompensated"]["failed"]
+
+
+def test_an_expectation_no_run_can_judge_is_refused_in_one_line_before_any_run(config, monkeypatch, tmp_path,
+                                                                                capsys):
+    plants = {"ideal": dataclasses.replace(config.plant("ideal"), expect=("oscilation",))}
+    monkeypatch.setattr(robustness, "load_config", lambda source: dataclasses.replace(config, plants=plants))
+    code = main(["robustness", "--backend", "c", "--out", str(tmp_path / "res")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "plants.ideal.expect: unknown expectation 'oscilation'" in err and "\n" not in err
+    assert not (tmp_path / "res").exists()
