@@ -93,7 +93,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="folder of the runs, the JSON and the figure (default: %(default)s)")
     _add_config(rob)
 
-    camp = sub.add_parser("campaign", help="run a grid of sensor specs x seeds (the config's [campaign] table, or "
+    camp = sub.add_parser("campaign", help="run grids of sensor and servo specs x seeds (the config's [campaign] table, or "
                                             "these options) on dask.distributed with the C backend; print the table, "
                                             "write campaign.json and campaign.png", epilog=EXIT_CODES)
     camp.add_argument("--task", default=None, help="the task (default: campaign.task, else ok-straight)")
@@ -105,6 +105,12 @@ def _parser() -> argparse.ArgumentParser:
                       help="measurement delays [periods] (default: campaign.delay_periods)")
     camp.add_argument("--lag-s", type=_numbers, default=None, metavar="TAU,TAU,...",
                       help="servo lags [s] (default: campaign.lag_s)")
+    camp.add_argument("--accel-limit", type=_numbers, default=None, metavar="A,A,...",
+                      help="servo acceleration limits [rad/s^2] (0: none; default: campaign.accel_limit)")
+    camp.add_argument("--grid", type=lambda text: [g.strip() for g in text.split(",")], default=None,
+                      metavar="NAME,...", help="run only these of the config's [campaign.grids.NAME] (default: the "
+                                               "[campaign] table's own axes and every named grid; an axis option "
+                                               "leaves the named grids out)")
     camp.add_argument("--seeds", type=_numbers, default=None, metavar="N",
                       help="seeds 1 .. N, or a list S,S,... (default: campaign.seeds, else 1)")
     camp.add_argument("--steps", type=_numbers, default=None, metavar="N",
@@ -281,7 +287,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         raise PcvccError(f"--workers needs a whole number >= 1 and no --scheduler (an existing cluster has its own), "
                          f"got {args.workers}", value=args.workers)
     overrides = {key: getattr(args, key) for key in ("task", "encoder_bits", "pose_noise", "delay_periods", "lag_s",
-                                                     "seeds", "steps")}
+                                                     "accel_limit", "seeds", "steps", "grid")}
     return campaign_command(args.config, overrides, args.workers or DEFAULT_WORKERS, args.scheduler, args.json,
                             args.out)
 

@@ -24,7 +24,7 @@ from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader, defaulted, keys, read_fields
 from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, MUJOCO, PATH_KINDS, Arm, Campaign, Config, ControllerSettings,
-                                 Dropout, Gains, Initial, Monitors, MujocoSpec, PathSpec, PlantSpec, Platform, Target,
+                                 Dropout, Gains, Grid, Initial, Monitors, MujocoSpec, PathSpec, PlantSpec, Platform, Target,
                                  Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
 from pcvcc.errors import ConfigError, ModelError, point_text, reported_as
@@ -633,8 +633,10 @@ def _read_csv(rd: FieldReader, text: str, where: str) -> tuple[tuple[tuple[float
 
 
 def load_campaign(config: Config, overrides: dict[str, Any] | None = None) -> Campaign:
-    """The sensor campaign of `config`: its file's [campaign] table (through `extends`), each key
-    of `overrides` (the command line's --KEY options, None for one not given) replacing the file's.
+    """The campaign of `config`: its file's [campaign] table (through `extends`), each key of
+    `overrides` (the command line's --KEY options, None for one not given) replacing the file's.
+    The table's own axes are one grid, each [campaign.grids.NAME] another; an axis given on the
+    command line leaves the named grids out, and the `grid` override (--grid) keeps only those named.
 
     Raises:
         ConfigError: one line naming every invalid key (the table's, or the option's) and value.
@@ -643,21 +645,34 @@ def load_campaign(config: Config, overrides: dict[str, Any] | None = None) -> Ca
     rd = FieldReader(config.source, resolve_path(config.source, Path.cwd()), origins)
     table = rd.table(data, "campaign", "", keys(Campaign), required=False)
     given = {k: v for k, v in (overrides or {}).items() if v is not None}
-    values = {**table, **given}
+    values = {**table, **{k: v for k, v in given.items() if k != "grid"}}
     where = {k: (f"--{k.replace('_', '-')}" if k in given else f"campaign.{k}") for k in keys(Campaign)}
     task = values.get("task", default_of(Campaign, "task"))
     if not isinstance(task, str) or task not in config.tasks:
         rd.fail(where["task"], f"unknown task {task!r} (allowed: {', '.join(sorted(config.tasks))})")
-    axes = {}
-    for f in dataclasses.fields(Campaign):
-        if "axis" in f.metadata:
-            whole, lo, hi, what = f.metadata["axis"]
-            if f.name == "delay_periods":   # what the law is told must fit the step's history
-                hi = config.max_delay_periods
-            axes[f.name] = _grid_axis(rd, values, f.name, where[f.name], whole, lo, hi, what)
-    if config.controller.base_pose == "odometry" and any(v > 0 for v in axes["pose_noise"] or ()):
-        rd.fail(where["pose_noise"], "is a localiser's noise, but controller.base_pose = \"odometry\" reads the "
-                                     "pose from the wheels")
+    axes = _grid_axes(rd, config, values, where)
+    grids_t = table.get("grids", {})
+    if not isinstance(grids_t, dict):
+        rd.fail("campaign.grids", f"must be a table of [campaign.grids.NAME] tables, got {grids_t!r}")
+        grids_t = {}
+    grids = []
+    for gname, gt in grids_t.items():
+        gw = f"campaign.grids.{gname}"
+        if not isinstance(gt, dict):
+            rd.fail(gw, "must be a table of axes")
+            continue
+        rd.unknown(gt, gw, keys(Grid))
+        grids.append((gname, Grid(**_grid_axes(rd, config, gt, {k: f"{gw}.{k}" for k in keys(Grid)}))))
+    if any(k in given for k in keys(Grid)):
+        grids = []   # the command line says the grid
+    chosen = given.get("grid")
+    if chosen is not None:
+        chosen = chosen if isinstance(chosen, (list, tuple)) else [chosen]
+        unknown = [str(g) for g in chosen if g not in dict(grids_t)]
+        if unknown:
+            rd.fail("--grid", f"unknown grid {', '.join(unknown)} (allowed: {', '.join(grids_t) or 'none'})")
+        grids = [(n, g) for n, g in grids if n in chosen]
+        axes = {k: (v if any(k2 in given for k2 in keys(Grid)) else None) for k, v in axes.items()}
     seeds = values.get("seeds", 1)
     if isinstance(seeds, int) and not isinstance(seeds, bool):
         if seeds < 1:
@@ -672,9 +687,25 @@ def load_campaign(config: Config, overrides: dict[str, Any] | None = None) -> Ca
         if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1 or (periods and steps > periods):
             rd.fail(where["steps"], f"must be a whole number of periods from 1 to the task's "
                                     f"{periods or 'periods'}, got {steps!r}")
+    if not rd.problems and not Grid(**axes).varied and not grids:
+        rd.fail("campaign", "has no axis to vary: give one in [campaign], a [campaign.grids.NAME] or an option")
     if rd.problems:   # one line, each problem naming its key (campaign.KEY) or option (--KEY)
         raise ConfigError(f"invalid campaign in {config.source}: {'; '.join(rd.problems)}", value=rd.problems)
-    return Campaign(task=task, seeds=tuple(seeds), steps=steps, **axes)
+    return Campaign(task=task, seeds=tuple(seeds), steps=steps, grids=tuple(grids), **axes)
+
+
+def _grid_axes(rd: FieldReader, config: Config, values: dict, where: dict) -> dict[str, tuple | None]:
+    """The axes of one grid (Grid's fields whose metadata says `axis`), each checked."""
+    axes = {}
+    for f in dataclasses.fields(Grid):
+        whole, lo, hi, what = f.metadata["axis"]
+        if f.name == "delay_periods":   # what the law is told must fit the step's history
+            hi = config.max_delay_periods
+        axes[f.name] = _grid_axis(rd, values, f.name, where[f.name], whole, lo, hi, what)
+    if config.controller.base_pose == "odometry" and any(v > 0 for v in axes["pose_noise"] or ()):
+        rd.fail(where["pose_noise"], "is a localiser's noise, but controller.base_pose = \"odometry\" reads the "
+                                     "pose from the wheels")
+    return axes
 
 
 def _grid_axis(rd: FieldReader, values: dict, key: str, where: str, whole: bool, lo: float, hi: float | None,

@@ -18,7 +18,7 @@ from pcvcc.errors import ConfigError
 from pcvcc.model.platform import Platform
 from pcvcc.model.urdf import Arm
 
-__all__ = ["Arm", "BASE_POSE_SOURCES", "CSV_COLUMNS", "Campaign", "Config", "ControllerSettings", "Dropout",
+__all__ = ["Arm", "BASE_POSE_SOURCES", "CSV_COLUMNS", "Campaign", "Config", "ControllerSettings", "Dropout", "Grid",
            "ENCODER_BITS_MAX", "Gains", "IDEAL", "INTEGRATORS", "INTERPOLATIONS", "Initial", "KINEMATIC", "MUJOCO",
            "Monitors", "MujocoSpec", "PATH_KINDS", "PLANT_KINDS", "PRECISIONS", "PathSpec", "PlantSpec", "Platform",
            "SHAPES", "SOLVERS", "Target", "Task", "default_of", "spec"]
@@ -435,14 +435,13 @@ ENCODER_BITS_MAX = 52   # a double's mantissa: 2 pi / 2^bits is no finer past it
 
 
 @dataclass(frozen=True)
-class Campaign:
-    """A grid of sensor specifications x seeds (`pcvcc campaign`; the config's [campaign] table
-    or the command line), each point one kinematic plant with those sensors whose law is told
-    the same specs. An axis that is None is not varied: the ideal plant's truth and the config's
-    [controller] for what the law is told. An axis's metadata `axis` is (whole numbers, smallest,
-    largest (None: no limit), what its entries are)."""
+class Grid:
+    """One grid of the campaign: the product of its axes, each point one kinematic plant with
+    those sensors and servos whose law is told the same specs. An axis that is None is not
+    varied: the ideal plant's truth and the config's [controller] for what the law is told. An
+    axis's metadata `axis` is (whole numbers, smallest, largest (None: no limit), what its
+    entries are)."""
 
-    task: str = "ok-straight"
     encoder_bits: tuple[int, ...] | None = field(default=None, metadata=spec(
         "bits", doc="wheel and joint encoders: 2 pi / 2^bits [rad] (0 = exact); at most a double's mantissa, past "
                     "which 2 pi / 2^bits is no finer", axis=(True, 0, ENCODER_BITS_MAX,
@@ -455,5 +454,24 @@ class Campaign:
                        "fit the step's history)", axis=(True, 0, None, "delays [periods]")))
     lag_s: tuple[float, ...] | None = field(default=None, metadata=spec(
         "s", doc="every servo's first-order time constant", axis=(False, 0.0, None, "servo lags [s]")))
+    accel_limit: tuple[float, ...] | None = field(default=None, metadata=spec(
+        "rad/s^2", doc="every servo's largest |d omega / dt| (0 = none)",
+        axis=(False, 0.0, None, "servo acceleration limits [rad/s^2] (0 = none)")))
+
+    @property
+    def varied(self) -> bool:
+        """Whether any axis is given."""
+        return any(getattr(self, f.name) is not None for f in dataclasses.fields(Grid))
+
+
+@dataclass(frozen=True)
+class Campaign(Grid):
+    """A campaign of sensor and servo specifications x seeds (`pcvcc campaign`; the config's
+    [campaign] table or the command line): the grid of its own axes (the table's top-level keys,
+    each replaced by its command-line option), and its named grids ([campaign.grids.NAME], left
+    out when the command line gives an axis, or chosen by --grid). A point in two grids runs once."""
+
+    task: str = "ok-straight"
+    grids: tuple[tuple[str, Grid], ...] = ()         # the named grids, in the file's order
     seeds: tuple[int, ...] = (1,)                    # of the noise generator (`seeds = N`: 1 .. N)
     steps: int | None = None                         # run only the first N periods (None: the whole task)

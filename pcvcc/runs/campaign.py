@@ -1,10 +1,11 @@
-"""`pcvcc campaign`: a grid of sensor specifications x seeds on dask.distributed, as a table, a
-JSON object and a figure (the true tracking error and the chatter against encoder bits and
-localiser noise, faults marked).
+"""`pcvcc campaign`: grids of sensor and servo specifications x seeds on dask.distributed, as a
+table, a JSON object and a figure (the true tracking error and the chatter against encoder
+bits, localiser noise, servo lag and acceleration limit, faults marked).
 
 Each grid point is one kinematic plant: encoders of 2 pi / 2^bits rad, a localiser with the
-same noise on x_sp, y_sp [m] and mu [rad], a delay and a servo lag, one noise seed; its law is
-told the same specs (the plant's `controller` settings, as the shipped plants in sim.toml: the
+same noise on x_sp, y_sp [m] and mu [rad], a delay, a servo lag and an acceleration limit, one
+noise seed; its law is told the same specs (the acceleration limit once the controller settings
+have `accel_limit`; until then the plant's alone) (the plant's `controller` settings, as the shipped plants in sim.toml: the
 estimator is designed from the datasheet). The generated C holds its plants in a table
 (`--plant NAME`), so the grid's plants are added to a copy of the config named
 "<name>_campaign", generated and built once before any run; the workers only run the harness
@@ -23,19 +24,22 @@ from pathlib import Path
 
 from pcvcc.backends.setup import check_parameters, setup_task
 from pcvcc.codegen.build import BuildResult
-from pcvcc.config.schema import IDEAL, Campaign, Config, PlantSpec
+from pcvcc.config.schema import IDEAL, Campaign, Config, ControllerSettings, Grid, PlantSpec
 from pcvcc.controller.faults import FAULT_BITS, STOPPING_FAULTS
 from pcvcc.controller.params import task_parameters
-from pcvcc.errors import ConfigError, one_line
+from pcvcc.errors import EXIT_OFF_PATH, ConfigError, one_line
 from pcvcc.files import write_json
 from pcvcc.progress import ProgressBar
+from pcvcc.runs.expect import failures, verdict
 
 DEFAULT_WORKERS = 2
 # each row's figures, as pcvcc.runs.metrics names them
 FIGURES = ("max_track_err", "final_track_err", "chatter_rms", "max_abs_omega", "bound_share", "fault_bits",
            "fault_periods")
-SPEC = ("encoder_bits", "encoder_rad", "pose_noise", "delay_periods", "lag_s")
-KEYS = ("plant", *SPEC, "seed", *FIGURES, "final_fault", "stopped", "steps")
+SPEC = ("encoder_bits", "encoder_rad", "pose_noise", "delay_periods", "lag_s", "accel_limit")
+KEYS = ("plant", *SPEC, "seed", *FIGURES, "final_fault", "stopped", "steps", "max_err_allowed", "failed")
+# the law is told an acceleration limit once the controller settings hold one (`accel_limit`)
+LAW_TOLD_ACCEL = "accel_limit" in {f.name for f in dataclasses.fields(ControllerSettings)}
 
 
 @dataclass(frozen=True)
@@ -47,6 +51,7 @@ class Point:
     delay_periods: int | None
     lag_s: float | None
     seed: int
+    accel_limit: float | None = None   # 0 is no limit: the point of an axis not varied
 
     @property
     def encoder_rad(self) -> float:
@@ -57,7 +62,8 @@ class Point:
     def name(self) -> str:
         """The plant's name in the generated table: what varies, then the seed."""
         parts = [f"{tag}{value:g}" for tag, value in (("b", self.encoder_bits), ("n", self.pose_noise),
-                                                      ("d", self.delay_periods), ("l", self.lag_s))
+                                                      ("d", self.delay_periods), ("l", self.lag_s),
+                                                      ("a", self.accel_limit))
                  if value is not None]
         return "-".join(["campaign", *parts, f"s{self.seed}"])
 
@@ -76,9 +82,14 @@ class Point:
         if self.lag_s is not None:
             told["lag_s"] = (self.lag_s,) * n
             truth["lag_s"] = told["lag_s"] if self.lag_s > 0 else ()   # () = servos that follow at once
+        if self.accel_limit is not None:
+            truth["accel_limit"] = (self.accel_limit,) * n
+            if LAW_TOLD_ACCEL:
+                told["accel_limit"] = truth["accel_limit"]
         spec = ", ".join(f"{k} = {v:g}" for k, v in (("encoder bits", self.encoder_bits),
                                                      ("localiser noise", self.pose_noise),
-                                                     ("delay", self.delay_periods), ("lag [s]", self.lag_s))
+                                                     ("delay", self.delay_periods), ("lag [s]", self.lag_s),
+                                                     ("accel limit [rad/s^2]", self.accel_limit))
                          if v is not None)
         return PlantSpec(name=self.name, description=f"campaign: {spec or 'ideal sensors'}, seed {self.seed}; "
                                                      "the law is told", **truth,
@@ -88,13 +99,31 @@ class Point:
         """The plant's truth at this point (an axis not varied is the ideal plant's)."""
         return dict(encoder_bits=self.encoder_bits or 0, encoder_rad=self.encoder_rad,
                     pose_noise=self.pose_noise or 0.0, delay_periods=self.delay_periods or 0,
-                    lag_s=self.lag_s or 0.0, seed=self.seed)
+                    lag_s=self.lag_s or 0.0, accel_limit=self.accel_limit or 0.0, seed=self.seed)
+
+
+AXES = tuple(f.name for f in dataclasses.fields(Grid))
+
+
+def grid_points(axes: Grid, seeds: tuple[int, ...]) -> list[Point]:
+    """Every point of one grid, seeds innermost (an acceleration limit of 0 is none: not varied)."""
+    out = []
+    for values in itertools.product(*[getattr(axes, k) or (None,) for k in AXES], seeds):
+        kw = dict(zip(AXES, values[:-1]))
+        kw["accel_limit"] = kw["accel_limit"] or None
+        out.append(Point(**kw, seed=values[-1]))
+    return out
 
 
 def grid(campaign: Campaign) -> list[Point]:
-    """Every point of the campaign, seeds innermost."""
-    axes = [campaign.encoder_bits, campaign.pose_noise, campaign.delay_periods, campaign.lag_s]
-    return [Point(*values) for values in itertools.product(*[axis or (None,) for axis in axes], campaign.seeds)]
+    """Every point of the campaign: its own axes' grid (when it has one), then each named grid's
+    points not already there, seeds innermost."""
+    grids = ([campaign] if campaign.varied else []) + [g for _, g in campaign.grids]
+    points: dict[str, Point] = {}
+    for axes in grids:
+        for point in grid_points(axes, campaign.seeds):
+            points.setdefault(point.name, point)
+    return list(points.values())
 
 
 def campaign_config(config: Config, points: list[Point]) -> Config:
@@ -124,8 +153,10 @@ def _run_point(config: Config, task: str, name: str, built: BuildResult, steps: 
     log = run_c(setup, built=built, steps=steps)
     figures = run_metrics(log, setup.task)
     final = int(log.col("fault")[-1])
+    bound = config.run_max_err   # a grid point expects to follow its path with no fault
     return dict(plant=name, **{k: figures[k] for k in FIGURES}, final_fault=final,
-                stopped=bool(final & STOPPING_FAULTS), steps=setup.steps if steps is None else steps)
+                stopped=bool(final & STOPPING_FAULTS), steps=setup.steps if steps is None else steps,
+                max_err_allowed=bound, failed=verdict((), figures["fault_bits"], figures["max_track_err"], bound))
 
 
 def _client(workers: int, scheduler: str | None):
@@ -205,84 +236,108 @@ def _faults(row: dict) -> str:
 
 
 def specs(rows: list[dict]) -> list[dict]:
-    """The rows grouped by sensor spec (over seeds): worst and mean error, worst chatter, and the
-    seeds whose run raised a fault and ended stopped."""
+    """The rows grouped by sensor and servo spec (over seeds): worst and mean error, worst chatter,
+    the seeds whose run raised a fault and ended stopped, and those that did otherwise than
+    expected (why, from the first of them)."""
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
         groups.setdefault(tuple(row[k] for k in SPEC), []).append(row)
     out = []
     for key, members in groups.items():
         errs = [r["max_track_err"] for r in members]
+        failed = [r for r in members if r["failed"]]
         out.append(dict(zip(SPEC, key), seeds=len(members), max_track_err=max(errs),
                         mean_max_track_err=sum(errs) / len(errs),
                         chatter_rms=max(r["chatter_rms"] for r in members),
                         faulted=sum(1 for r in members if r["fault_bits"]),
                         stopped=sum(1 for r in members if r["stopped"]),
-                        faults=", ".join(sorted({f for r in members for f in _faults(r).split(", ") if f}))))
+                        faults=", ".join(sorted({f for r in members for f in _faults(r).split(", ") if f})),
+                        failed=len(failed), why=failed[0]["failed"] if failed else None))
     return out
 
 
 def table(rows: list[dict]) -> str:
-    """The campaign as a markdown table, one line per sensor spec (its seeds' worst figures)."""
-    head = ["encoder bits", "pose_noise [m, rad]", "delay [periods]", "lag [s]", "seeds",
-            "max\\|r_p-r\\| worst [m]", "mean [m]", "chatter_rms worst [rad/s]", "faulted / stopped", "fault bits"]
+    """The campaign as a markdown table, one line per spec (its seeds' worst figures)."""
+    head = ["encoder bits", "pose_noise [m, rad]", "delay [periods]", "lag [s]", "accel limit [rad/s^2]", "seeds",
+            "max\\|r_p-r\\| worst [m]", "mean [m]", "chatter_rms worst [rad/s]", "faulted / stopped", "fault bits",
+            "as expected"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for s in specs(rows):
+        outcome = f"**no** ({s['failed']} of {s['seeds']}: {s['why']})" if s["failed"] else "yes"
         lines.append(f"| {s['encoder_bits'] or 'exact'} | {s['pose_noise']:g} | {s['delay_periods']} | "
-                     f"{s['lag_s']:g} | {s['seeds']} | {s['max_track_err']:.2e} | {s['mean_max_track_err']:.2e} | "
-                     f"{s['chatter_rms']:.4f} | {s['faulted']} / {s['stopped']} | {s['faults'] or '-'} |")
+                     f"{s['lag_s']:g} | {s['accel_limit'] or 'none'} | {s['seeds']} | {s['max_track_err']:.2e} | "
+                     f"{s['mean_max_track_err']:.2e} | {s['chatter_rms']:.4f} | {s['faulted']} / {s['stopped']} | "
+                     f"{s['faults'] or '-'} | {outcome} |")
     return "\n".join(lines)
 
 
+# the figure's rows: each axis the grid varies, against which the others are lines
+_AXIS_LABELS = {"encoder_bits": "encoder resolution [bits]", "pose_noise": "localiser noise [m and rad]",
+                "lag_s": "servo lag [s]", "accel_limit": "servo acceleration limit [rad/s^2]",
+                "delay_periods": "measurement delay [periods]"}
+
+
+def _tick(axis: str, value: float) -> str:
+    if value == 0:
+        return {"encoder_bits": "exact", "accel_limit": "none"}.get(axis, "0")
+    return f"{value:g}"
+
+
 def write_figure(rows: list[dict], path: Path, title: str) -> Path:
-    """The error and the chatter of every run against encoder bits (one line per other spec) and
-    against localiser noise (one line per encoder resolution, delay and lag); a run that raised
-    a fault is a red cross, one that ended stopped a filled one."""
+    """The error and the chatter of every run against each axis the campaign varies (encoder
+    bits, localiser noise, servo lag, acceleration limit, delay; one line per spec of the other
+    axes); a run that raised a fault is a red cross, one that ended stopped a filled one."""
     from pcvcc.runs.plots import plt, save_png  # matplotlib only when a figure is drawn
 
-    fig, axes = plt.subplots(2, 2, figsize=(13, 9), squeeze=False)
-    colours = plt.get_cmap("tab10")
-    for row_axes, axis, other in ((axes[0], "encoder_bits", ("pose_noise", "delay_periods", "lag_s")),
-                                  (axes[1], "pose_noise", ("encoder_bits", "delay_periods", "lag_s"))):
+    axes_shown = [a for a in _AXIS_LABELS if len({r[a] for r in rows}) > 1] or ["encoder_bits"]
+    fig, axes = plt.subplots(len(axes_shown), 2, figsize=(13, 4.5 * len(axes_shown)), squeeze=False)
+    colours = plt.get_cmap("tab20")
+    for row_axes, axis in zip(axes, axes_shown):
+        other = tuple(a for a in _AXIS_LABELS if a != axis)
         values = sorted({r[axis] for r in rows})
         at = {v: i for i, v in enumerate(values)}   # categorical: exact encoders and zero noise have a place
         series: dict[tuple, list[dict]] = {}
         for r in rows:
             series.setdefault(tuple(r[k] for k in other), []).append(r)
+        # a spec of the other axes that this axis does not vary (another grid's) is not a line here
+        series = {k: v for k, v in series.items() if len({r[axis] for r in v}) > 1} or series
+        values = sorted({r[axis] for members in series.values() for r in members})
+        at = {v: i for i, v in enumerate(values)}
         for col, (key, label) in enumerate((("max_track_err", "max |r_p - r| (true) [m]"),
                                             ("chatter_rms", "chatter_rms [rad/s]"))):
             ax = row_axes[col]
             for i, (spec, members) in enumerate(sorted(series.items())):
-                colour = colours(i % 10)
+                colour = colours(i % 20)
                 worst = {}
                 for r in members:
                     worst[r[axis]] = max(worst.get(r[axis], 0.0), r[key])
                 xs = sorted(worst)
-                name = ", ".join(f"{k} {v:g}" for k, v in zip(other, spec))
+                name = ", ".join(f"{k} {_tick(k, v)}" for k, v in zip(other, spec) if len({r[k] for r in rows}) > 1)
                 ax.semilogy([at[x] for x in xs], [max(worst[x], 1e-16) for x in xs], "-", color=colour, lw=1.0,
-                            label=name)
+                            label=name or "the other axes fixed")
                 for r in members:
                     bad = bool(r["fault_bits"])
                     ax.plot(at[r[axis]], max(r[key], 1e-16), "X" if bad else "o", ms=9 if bad else 4,
                             color=("red" if r["stopped"] else "none") if bad else colour,
                             markeredgecolor="red" if bad else colour)
             ax.set_xticks(range(len(values)))
-            ax.set_xticklabels([("exact" if v == 0 else f"{v:g}") for v in values])
-            ax.set_xlabel("encoder resolution [bits]" if axis == "encoder_bits" else "localiser noise [m and rad]")
+            ax.set_xticklabels([_tick(axis, v) for v in values])
+            ax.set_xlabel(_AXIS_LABELS[axis])
             ax.set_ylabel(label)
             ax.grid(True, which="both", alpha=0.3)
             if col == 0:
-                ax.legend(fontsize=7, title="worst over seeds; crosses: a fault (filled: stopped)",
+                ax.legend(fontsize=6, ncol=2, title="worst over seeds; crosses: a fault (filled: stopped)",
                           title_fontsize=7)
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.98))
     return save_png(fig, path, dpi=100)
 
 
 def campaign_command(config_source: str, overrides: dict, workers: int, scheduler: str | None, as_json: bool,
                      out: Path) -> int:
-    """The body of `pcvcc campaign`: run, print, write campaign.json and campaign.png. Exit 0
-    when every run ran (faults are figures of the campaign, as in `pcvcc robustness`)."""
+    """The body of `pcvcc campaign`: run, print, write campaign.json and campaign.png. Exit 0 when
+    every run followed its path within run.max_err with no fault; EXIT_OFF_PATH when one did not
+    (the table's last column and one line on stderr say which and why)."""
     from pcvcc.config import load_config
     from pcvcc.config.load import load_campaign
 
@@ -291,11 +346,12 @@ def campaign_command(config_source: str, overrides: dict, workers: int, schedule
     rows = run_campaign(config, campaign, workers=workers, scheduler=scheduler)
     figure = out / "campaign.png"
     obj = dict(config=config.name, task=campaign.task, backend="c", steps=rows[0]["steps"],
-               grid={k: getattr(campaign, k) for k in ("encoder_bits", "pose_noise", "delay_periods", "lag_s", "seeds")},
-               points=rows, specs=specs(rows), figure=str(figure))
+               grid={k: getattr(campaign, k) for k in (*AXES, "seeds")},
+               grids={name: {k: getattr(g, k) for k in AXES} for name, g in campaign.grids},
+               law_told_accel_limit=LAW_TOLD_ACCEL, points=rows, specs=specs(rows), figure=str(figure))
     write_json(out / "campaign.json", obj)
     write_figure(rows, figure, f"{config.name}: {campaign.task}, C backend, {len(rows)} runs; the law told each "
-                               "plant's sensor specs")
+                               "plant's sensor and servo specs")
     faulted = [r for r in rows if r["fault_bits"]]
     if faulted:
         print(f"pcvcc campaign: {len(faulted)} of {len(rows)} runs raised a fault "
@@ -307,4 +363,8 @@ def campaign_command(config_source: str, overrides: dict, workers: int, schedule
     else:
         print(table(rows))
         print(f"figure: {figure}")
+    line = failures([(r["plant"], r["failed"]) for r in rows], "runs")
+    if line:
+        print(f"pcvcc campaign: {line}", file=sys.stderr)
+        return EXIT_OFF_PATH
     return 0

@@ -67,3 +67,12 @@ def verdict(expect: tuple[str, ...], fault_bits: int, max_track_err: float, max_
     elif not wants_fault and not max_track_err <= max_err:   # NaN is over any bound
         problems.append(f"max error {max_track_err:.3g} m over run.max_err {max_err:g} m")
     return "; ".join(problems) or None
+
+
+def failures(rows: list, what: str) -> str | None:
+    """One line naming the rows that did otherwise than expected and why, or None."""
+    bad = [(name, why) for name, why in rows if why]
+    if not bad:
+        return None
+    return (f"{len(bad)} of {len(rows)} {what} did otherwise than expected: "
+            + "; ".join(f"{name} ({why})" for name, why in bad))

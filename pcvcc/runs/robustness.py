@@ -23,7 +23,7 @@ from pcvcc.config.schema import KINEMATIC, Config
 from pcvcc.controller.faults import FAULT_BITS, FAULT_OSCILLATION
 from pcvcc.errors import EXIT_OFF_PATH, ConfigError
 from pcvcc.files import write_json
-from pcvcc.runs.expect import check_expect, verdict
+from pcvcc.runs.expect import check_expect, failures, verdict
 
 TASK = "ok-straight"
 KEYS = ("max_track_err", "final_track_err", "max_abs_omega", "chatter_rms", "bound_share", "fault_bits",
@@ -119,15 +119,6 @@ def _outcome(s: Scenario) -> str:
     if s.failed:
         return f"**no**: {s.failed}"
     return f"yes ({', '.join(s.expect)})" if s.expect else "yes"
-
-
-def failures(rows: list, what: str) -> str | None:
-    """One line naming the rows that did otherwise than expected and why, or None."""
-    bad = [(name, why) for name, why in rows if why]
-    if not bad:
-        return None
-    return (f"{len(bad)} of {len(rows)} {what} did otherwise than expected: "
-            + "; ".join(f"{name} ({why})" for name, why in bad))
 
 
 def write_figure(scenarios: list[Scenario], path: Path) -> Path:

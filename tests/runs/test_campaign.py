@@ -16,6 +16,7 @@ from pcvcc.backends import c as c_backend
 from pcvcc.cli import EXIT_OFF_PATH, EXIT_STOPPED, main
 from pcvcc.codegen import build as build_module
 from pcvcc.config import load_config
+from pcvcc.config.load import load_campaign
 from pcvcc.config.schema import Campaign
 from pcvcc.runs.campaign import FIGURES, KEYS, Point, grid, run_campaign
 
@@ -83,19 +84,52 @@ def test_each_row_is_that_plant_run_alone_through_pcvcc_run_bit_for_bit(rows, c_
     assert code == (EXIT_STOPPED if row["stopped"] else EXIT_OFF_PATH if row["max_track_err"] > 1e-3 else 0)
 
 
-def test_json_prints_one_object_and_writes_the_json_and_the_figure(c_roots, tmp_path):
+def test_json_prints_one_object_and_writes_the_json_and_the_figure_and_a_failing_row_exits_4(c_roots, tmp_path):
+    # 4-bit encoders (0.39 rad) cannot hold the hands within a millimetre: that row fails the campaign
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(["campaign", "--encoder-bits", ",".join(map(str, BITS)), "--pose-noise", repr(NOISE),
+        code = main(["campaign", "--encoder-bits", "4,16", "--pose-noise", repr(NOISE),
                      "--seeds", "1", "--steps", "500", "--workers", "2", "--json", "--out", str(tmp_path)])
-    assert code == 0, err.getvalue()
+    assert code == EXIT_OFF_PATH, err.getvalue()
     obj = json.loads(out.getvalue())
     assert json.loads((tmp_path / "campaign.json").read_text()) == obj
     assert (tmp_path / "campaign.png").stat().st_size > 10_000
-    assert obj["task"] == "ok-straight" and obj["backend"] == "c" and obj["steps"] == 500
-    assert [(p["encoder_bits"], p["seed"], p["steps"]) for p in obj["points"]] == [(b, 1, 500) for b in BITS]
+    assert obj["task"] == "ok-straight" and obj["backend"] == "c" and obj["steps"] == 500 and obj["grids"] == {}
+    assert [(p["encoder_bits"], p["seed"], p["steps"]) for p in obj["points"]] == [(b, 1, 500) for b in (4, 16)]
     assert [s["seeds"] for s in obj["specs"]] == [1, 1]
+    coarse, fine = obj["points"]
+    assert coarse["failed"] and (coarse["fault_bits"] or coarse["max_track_err"] > coarse["max_err_allowed"])
+    assert fine["failed"] is None and fine["fault_bits"] == 0
     assert "campaign: 100% (2/2 runs" in err.getvalue()
+    last = err.getvalue().strip().splitlines()[-1]
+    assert last == f"pcvcc campaign: 1 of 2 runs did otherwise than expected: {coarse['plant']} ({coarse['failed']})"
+
+
+def test_the_default_campaign_crosses_the_servo_lag_with_encoders_and_with_the_localiser(config):
+    campaign = load_campaign(config)
+    names = {p.name for p in grid(campaign)}
+    lags, bits, noise = (0.0, 0.005, 0.01, 0.02, 0.05), (12, 14, 16, 18, 20), (1e-5, 1e-4, 1e-3)
+    assert campaign.seeds == (1, 2, 3)
+    for seed in campaign.seeds:
+        for lag in lags:
+            assert all(Point(b, None, None, lag, seed).name in names for b in bits)
+            assert all(Point(None, n, None, lag, seed).name in names for n in noise)
+        assert Point(16, None, None, 0.01, seed, accel_limit=2.0).name in names   # the acceleration axis
+    assert len(names) == len(grid(campaign))   # a point in two grids runs once
+    # the law is told the truth: the plant's lag is what its controller settings say
+    point = Point(16, None, None, 0.01, 1, accel_limit=2.0)
+    plant = point.plant(config)
+    assert plant.lag_s == plant.controller.lag_s == (0.01,) * config.n_omega
+    assert plant.accel_limit == (2.0,) * config.n_omega
+    assert getattr(plant.controller, "accel_limit", plant.accel_limit) == plant.accel_limit
+
+
+def test_an_axis_on_the_command_line_is_the_grid_and_grid_picks_named_ones(config):
+    given = load_campaign(config, {"lag_s": [0.0, 0.01], "encoder_bits": 16})
+    assert given.grids == () and [(p.encoder_bits, p.lag_s) for p in grid(given)][::3] == [(16, 0.0), (16, 0.01)]
+    picked = load_campaign(config, {"grid": ["accel"]})
+    assert [n for n, _ in picked.grids] == ["accel"] and not picked.varied
+    assert {p.accel_limit for p in grid(picked)} == {None, 2.0, 5.0}
 
 
 @pytest.mark.parametrize("table,args,named", [
@@ -107,6 +141,9 @@ def test_json_prints_one_object_and_writes_the_json_and_the_figure(c_roots, tmp_
     ("seeds = 0", [], "campaign.seeds"),
     ("encoder_bits = [12]", ["--delay-periods", "3"], "--delay-periods"),
     ("encoder_bits = [12]", ["--steps", "0"], "--steps"),
+    ("encoder_bits = [12]", ["--grid", "nosuch"], "--grid: unknown grid nosuch"),
+    ("[campaign.grids.g]\nlag = [0.01]", [], "campaign.grids.g.lag: unknown key"),
+    ("[campaign.grids.g]\naccel_limit = [-1.0]", [], "campaign.grids.g.accel_limit"),
 ])
 def test_a_bad_campaign_is_one_line_naming_the_key_before_anything_runs(tmp_path, capsys, table, args, named):
     cfg = tmp_path / "bad.toml"
