@@ -239,6 +239,9 @@ class MujocoSpec:
         "kg m^2", "nonneg", "each joint's reflected rotor inertia"))
     contact_timeconst: float = field(default=0.002, metadata=spec(
         "s", "positive", "contact stiffness as MuJoCo's solref time constant"))
+    settle_s: float = field(default=0.2, metadata=spec(
+        "s", "nonneg", "the settle phase before t = 0: the servos hold the start pose while the platform comes "
+                       "to rest on its contacts"))
 
     def substeps(self, period: float) -> int | None:
         """Physics steps per control period of `period` seconds; None when the timestep does not

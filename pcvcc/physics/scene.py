@@ -20,7 +20,15 @@
 - Servos: MuJoCo velocity actuators on the 2 + 2m channels in omega's order, torque
   kv (u - velocity), clamped to the effort limit (wheels: `wheel_kv`, `wheel_effort`; joints:
   kv = `joint_kv_per_effort` x the URDF effort limit, clamped to it), with each motor's reflected
-  rotor inertia as the joint's armature.
+  rotor inertia as the joint's armature. Each servo also holds its joint's load at the start
+  pose: a constant holding effort (the drive's gravity feed-forward, set when it is enabled),
+  added to the velocity loop's torque, so that the arms stand still before the law's first
+  command instead of sagging at their droop velocity (`settle`).
+- Settle phase (before t = 0, `settle_s`): the robot is placed at the start configuration with
+  the servos holding it and simulated until the platform has come to rest on its contacts (its
+  sink into the floor and its tilt); then the wheel and joint angles and the planar pose are put
+  back exactly at the start configuration, every velocity to zero, and the holding efforts
+  solved again for that state: at t = 0 the robot is in static equilibrium, nothing falls.
 - Integrator `implicitfast` (default): the servos' velocity feedback is integrated implicitly,
   so a stiff servo on a light link is stable at any kv; MuJoCo's default Euler is explicit in
   it and blows up when timestep kv / inertia passes 2 (the issue's kv = 1 on the 1e-3 kg links).
@@ -78,6 +86,38 @@ class Scene:
         data.qpos[i + 3:i + 7] = (np.cos(q[2] / 2), 0.0, 0.0, np.sin(q[2] / 2))
         data.qpos[self.qpos_angles] = q[3:]
         mujoco.mj_forward(self.model, data)
+
+    def hold(self, data: mujoco.MjData) -> None:
+        """Set every servo's holding effort to its joint's load in the state now, at rest: the
+        generalised gravity force on each wheel and joint (qfrc_bias with zero velocities),
+        applied for as long as `data` runs (qfrc_applied persists across steps)."""
+        data.qvel[:] = 0.0
+        data.qfrc_applied[:] = 0.0
+        mujoco.mj_forward(self.model, data)
+        data.qfrc_applied[self.dof_angles] = data.qfrc_bias[self.dof_angles]
+        mujoco.mj_forward(self.model, data)
+
+    def settle(self, data: mujoco.MjData, q: np.ndarray, settle_s: float) -> None:
+        """Place the robot at q, held by its servos (`hold`), and let the platform come to rest on
+        its contacts for settle_s with every command 0; then put q back exactly (the platform's
+        height and tilt on the floor kept), every velocity at zero, and hold that state (module
+        docstring: the settle phase)."""
+        self.place(data, q)
+        self.hold(data)
+        data.ctrl[:] = 0.0
+        n = int(round(settle_s / self.model.opt.timestep))
+        if n:
+            mujoco.mj_step(self.model, data, nstep=n)
+        i = self.qpos_free
+        yaw = self.configuration(data, q[2])[2]
+        turn = np.array([np.cos((q[2] - yaw) / 2), 0.0, 0.0, np.sin((q[2] - yaw) / 2)])
+        quat = np.empty(4)
+        mujoco.mju_mulQuat(quat, turn, data.qpos[i + 3:i + 7].copy())   # the heading back, the tilt kept
+        data.qpos[i + 3:i + 7] = quat / np.linalg.norm(quat)
+        data.qpos[i:i + 2] = q[:2]
+        data.qpos[self.qpos_angles] = q[3:]
+        data.time = 0.0
+        self.hold(data)
 
     def configuration(self, data: mujoco.MjData, mu_near: float) -> np.ndarray:
         """q read from the simulation: the axle midpoint's x, y and the chassis heading (the yaw

@@ -38,14 +38,15 @@ class MujocoWorld:
     Args:
         config: the robot (at the run's rate).
         plant: a plant of kind "mujoco".
-        q0: the initial configuration: the robot is placed there, level, at rest.
+        q0: the initial configuration: the robot is placed there at rest, settled on its
+            contacts with its servos holding the arms (Scene.settle, the plant's settle_s).
     """
 
     def __init__(self, config: Config, plant: PlantSpec, q0: np.ndarray):
         self.config, self.plant = config, plant
         self.scene = scene_for(config, plant)
         self.data = mujoco.MjData(self.scene.model)
-        self.scene.place(self.data, np.asarray(q0, dtype=float))
+        self.scene.settle(self.data, np.asarray(q0, dtype=float), plant.mujoco.settle_s)
         self.q = np.array(q0, dtype=float)
         self.sensors = Sensors(config, plant, q0)
         self.periods, self.t = 0, 0.0   # the periods advanced and the time now [s]

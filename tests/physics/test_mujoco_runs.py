@@ -8,10 +8,12 @@ import numpy as np
 import pytest
 
 from pcvcc.backends.python import run_python
+from pcvcc.backends.setup import setup_task
 from pcvcc.cli import main
 from pcvcc.config import load_config
 from pcvcc.errors import ConfigError
 from pcvcc.physics import render
+from pcvcc.physics.world import MujocoWorld
 from pcvcc.runs.metrics import run_metrics
 from pcvcc.tasks.plant import Plant
 
@@ -28,6 +30,28 @@ def test_a_second_of_ok_straight_on_mujoco_tracks_without_a_fault(config, told):
     assert figures["fault_bits"] == 0 and not np.any(told.col("fault"))
     assert figures["max_track_err"] <= 1e-4 and figures["chatter_rms"] <= 0.05 and figures["bound_share"] <= 0.01
     assert told.meta["plant"] == "mujoco" and len(told.data) == SECOND + 1
+
+
+def test_the_robot_starts_settled_the_servos_holding_it_nothing_falls(config):
+    # before t = 0 the platform settles on its contacts with the arms held; then q is put back:
+    # at t = 0 the robot is at rest at its start, and with every command 0 it stays there (a
+    # proportional velocity servo not holding its load let the hands sag 3.5e-4 m in 20 periods)
+    q0 = setup_task(config, "ok-straight", plant="mujoco").q0
+    world = MujocoWorld(config, config.plant("mujoco"), q0)
+    assert np.array_equal(world.q[[0, 1, *range(3, config.nq)]], q0[[0, 1, *range(3, config.nq)]])
+    assert world.q[2] == pytest.approx(q0[2], abs=1e-12) and np.abs(world.data.qvel).max() == 0.0
+    hands = world.truth()[0]
+    for _ in range(20):
+        world.advance(np.zeros(config.n_omega), config.period)
+    assert np.abs(world.truth()[0] - hands).max() < 1e-9
+    assert np.abs(world.data.qvel).max() < 1e-8
+
+
+def test_the_first_periods_see_no_fall_and_the_law_told_the_lags_stays_within_1e_5_m(told):
+    # the start transient: the error at t = 0 (the settled platform's sink and tilt, which the
+    # kinematic model does not know) does not grow in the first 20 periods (it was 2.5e-5 m at 3 ms)
+    err = told.col("track_err")
+    assert err[1:21].max() <= err[0] + 1e-8 and err.max() <= 1e-5
 
 
 def test_the_log_is_mujocos_truth_not_the_kinematic_model_of_the_read_angles(config, told):

@@ -12,7 +12,7 @@ from pcvcc.config import load_config
 from pcvcc.config.schema import MujocoSpec
 from pcvcc.errors import ModelError
 from pcvcc.physics.scene import build_scene
-from pcvcc.physics.world import MujocoWorld
+from pcvcc.physics.world import MujocoWorld, scene_for
 from pcvcc.tasks.plant import Plant
 from pcvcc.tasks.robots import initial_configuration
 
@@ -64,6 +64,18 @@ def test_the_sawyer_carries_its_published_masses_and_efforts_into_the_servos(con
     assert list(kv[2:8]) == [20.0 * e for e in (80, 80, 40, 40, 9, 9)]
 
 
+def test_a_proportional_servo_not_holding_its_load_lets_the_arm_sag_at_its_droop(config):
+    # placed without the settle phase's holding efforts, the arms sag: a proportional velocity
+    # servo gives up load / kv of speed (the droop `pcvcc identify` measures)
+    q0 = initial_configuration(config, config.task("ok-straight").initial)
+    scene = scene_for(config, config.plant("mujoco"))
+    data = mujoco.MjData(scene.model)
+    scene.place(data, q0)
+    mujoco.mj_step(scene.model, data, nstep=200 * scene.substeps)
+    sag = scene.configuration(data, q0[2])[5:] - q0[5:]
+    assert 0.001 < np.abs(sag).max() < 0.01
+
+
 def test_a_caster_larger_than_the_wheels_is_refused(config):
     with pytest.raises(ModelError, match="caster_radius"):
         build_scene(config, MujocoSpec(caster_radius=1.0))
@@ -77,8 +89,7 @@ def test_the_world_stands_still_at_rest_on_its_wheels(config):
     # the platform settles into the floor by its contacts' softness only (2e-6 m) and hardly moves:
     # the sagging arms' reaction turns the wheels only through their servos' compliance
     assert abs(world.data.qpos[2]) < 1e-5 and np.abs(world.q[:3] - q0[:3]).max() < 1e-5
-    # the arms sag at their servos' droop (a proportional servo holds a load only while moving)
-    sag = world.q[5:] - q0[5:]
-    assert 0.001 < np.abs(sag).max() < 0.01
+    # the servos hold the arms' load from the settle phase on (their holding effort): nothing sags
+    assert np.abs(world.q[3:] - q0[3:]).max() < 1e-9
     hands, s_l = world.truth()
     np.testing.assert_allclose(hands, Plant(config).measure(world.q), atol=2e-5)
