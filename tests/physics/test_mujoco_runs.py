@@ -13,7 +13,7 @@ from pcvcc.cli import main
 from pcvcc.config import load_config
 from pcvcc.errors import ConfigError
 from pcvcc.physics import render
-from pcvcc.physics.world import MujocoWorld
+from pcvcc.physics.mujoco_world import MujocoWorld
 from pcvcc.runs.metrics import run_metrics
 from pcvcc.tasks.plant import Plant
 

@@ -5,8 +5,9 @@ The FMU holds:
 * ``modelDescription.xml``, rendered from the model's resolved JSON (codegen/fmu_xml.py);
 * ``documentation/index.html``: how to drive it and every variable (codegen/fmu_doc.py);
 * ``sources/``: the generated controller and paths, their headers, the rendered
-  ``pcvcc_fmu_config.h``, the hand-written runtime firmware_sim/pcvcc_runtime.{h,c} (the
-  harness's too), FMU core pcvcc_fmu.{h,c} and the version's wrapper fmu2.c or fmu3.c, listed in
+  ``pcvcc_fmu_config.h``, the hand-written runtime firmware_sim/runtime/pcvcc_runtime.{h,c}
+  (the harness's too), the tasks' paths firmware_sim/world/pcvcc_tasks.{h,c}, the FMU core
+  firmware_sim/fmu/pcvcc_fmu.{h,c} and the version's wrapper fmu2.c or fmu3.c, side by side, listed in
   <SourceFiles> (FMI 2.0) or sources/buildDescription.xml (FMI 3.0) so that `fmpy compile` (or any
   importer) rebuilds the binary from them; the FMI headers are not shipped: they belong to the
   importer's tool (fmpy's, at build time here);
@@ -21,7 +22,6 @@ comment: an FMU whose comment is the digest of the inputs now is up to date and 
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import shutil
 import tempfile
@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pcvcc.codegen import flags, fmu_doc, fmu_header, fmu_layout, fmu_xml
+from pcvcc.codegen.contract import Resolved
 from pcvcc.errors import BuildError
 from pcvcc.files import atomic_path
 from pcvcc.locations import firmware_dir, work_root
@@ -92,12 +93,12 @@ def default_fmu_path(name: str, fmi: int = 2) -> Path:
     return work_root() / "build" / "fmu" / (f"{name}.fmu" if fmi == 2 else f"{name}-fmi3.fmu")
 
 
-def _sources(gen_dir: Path, resolved: dict, fmi: int) -> dict[str, bytes]:
+def _sources(gen_dir: Path, resolved: Resolved, fmi: int) -> dict[str, bytes]:
     """sources/ of the FMU, by file name."""
     files: dict[str, bytes] = {}
     for fname in fmu_xml.source_files(resolved, fmi) + fmu_xml.header_files(resolved):
         if fname in fmu_xml.hand_written_files(fmi):
-            files[fname] = (firmware_dir() / fname).read_bytes()
+            files[fname] = (firmware_dir() / fmu_xml.hand_written_path(fname)).read_bytes()
         elif fname == fmu_header.CONFIG_HEADER:
             files[fname] = fmu_header.render_fmu_header(resolved, fmi).encode()
         else:
@@ -174,7 +175,7 @@ def export_fmu(gen_dir: Path | str, out: Path | str | None = None, *, name: str 
     if not resolved_path.is_file():
         raise BuildError(f"no generated code for model {name!r} in {gen_dir}: run `pcvcc generate` first",
                          value=str(gen_dir))
-    resolved = json.loads(resolved_path.read_text())
+    resolved = Resolved.load(resolved_path)
     out = Path(out).resolve() if out is not None else default_fmu_path(name, fmi)
     ident = fmu_layout.model_identifier(resolved)
     guid = fmu_layout.fmu_guid(resolved, fmi)
