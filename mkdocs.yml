@@ -26,6 +26,7 @@ nav:
       - The controller as an FMU: fmu.md
   - Sensors and robustness:
       - Plants, estimator, campaign: sensors.md
+      - What each row must do, the campaign's grids, exit codes: robustness.md
   - Physics (MuJoCo):
       - The robot in MuJoCo: physics.md
   - Performance:
