@@ -27,6 +27,7 @@ nav:
   - Sensors and robustness:
       - Plants, estimator, campaign: sensors.md
       - What each row must do, the campaign's grids, exit codes: robustness.md
+      - Lagging, noisy servos: actuators.md
   - Physics (MuJoCo):
       - The robot in MuJoCo: physics.md
   - Performance:

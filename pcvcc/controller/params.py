@@ -160,7 +160,7 @@ def param_ranges(max_delay: int) -> dict[str, Range]:
 
 
 def _lag_factors(lag: np.ndarray, h: float) -> dict[str, np.ndarray]:
-    """The lag model's factors at period h (README, "Commands for lagging servos").
+    """The lag model's factors at period h (docs/sensors.md, "Commands for lagging servos").
 
     The command of a lagging servo that starts a period at v is u = (omega - w v)/(1 - w),
     = omega + lead (omega - v) with lead = w/(1 - w). With
