@@ -37,6 +37,9 @@ MUST = {
     "jitter": (2e-5, None, None, None),
     # issue 20: a platform that slips 30 % under a 1e-4 localiser, both told: tracked within 1 mm
     "slip-localiser": (1e-3, 0.05, None, None),
+    # issue 26: a lagging servo on noisy sensors, told both (stopped, fault 96, before the feedback's design)
+    "lag10-encoders16": (7e-5, 0.01, None, None),
+    "lag5-localiser": (3.9e-4, 0.01, None, None),
 }
 
 
