@@ -8,16 +8,15 @@ import sys
 from pathlib import Path
 
 from pcvcc.config import DEFAULT_CONFIG, load_config
-from pcvcc.errors import PcvccError
+from pcvcc.errors import EXIT_OFF_PATH, EXIT_STOPPED, PcvccError
 
 BACKENDS = ("python", "c", "fmu")
-EXIT_STOPPED = 3  # the run ended with the robot stopped by a fault: tracking lost, oscillation, ...
-EXIT_OFF_PATH = 4  # the run did not follow its path to the config's accuracy (run.max_err)
 EXIT_CODES = ("exit status: 0 done; 1 a check failed (check-model, generate --check); 2 bad input (config, "
               "arguments, a build, a path the pre-run refused); 3 a run ended with the robot stopped by a fault "
               "(tracking lost, oscillation, stale sensor, ...); 4 a run that did not follow its path to the config's "
               "accuracy (max |r_p - r| on the true state above run.max_err, default prerun.max_err = 1 mm), whatever "
-              "the monitors did")
+              "the monitors did; for robustness and campaign, a row that did otherwise than it should (a fault, or "
+              "an error over run.max_err, unless its plant's `expect` says so: docs/robustness.md)")
 
 
 def _add_config(p: argparse.ArgumentParser) -> None:
@@ -229,7 +228,7 @@ def _cmd_fmu(args: argparse.Namespace) -> int:
 def _declare_robustness(sub: argparse._SubParsersAction) -> None:
     """`pcvcc robustness`'s arguments."""
     p = sub.add_parser("robustness", help="run every plant of the config on ok-straight in parallel; print the "
-                                          "table, write robustness.json and robustness.png")
+                                          "table, write robustness.json and robustness.png", epilog=EXIT_CODES)
     p.add_argument("--backend", default="python", choices=("python", "c"))
     p.add_argument("--jobs", type=int, default=None, help="processes at a time (default: one per CPU)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -263,7 +262,7 @@ def _numbers(text: str):
 
 def _declare_campaign(sub: argparse._SubParsersAction) -> None:
     """`pcvcc campaign`'s arguments."""
-    p = sub.add_parser("campaign", help="run a grid of sensor specs x seeds (the config's [campaign] table, or "
+    p = sub.add_parser("campaign", help="run grids of sensor and servo specs x seeds (the config's [campaign] table, or "
                                          "these options) on dask.distributed with the C backend; print the table, "
                                          "write campaign.json and campaign.png", epilog=EXIT_CODES)
     p.add_argument("--task", default=None, help="the task (default: campaign.task, else ok-straight)")
@@ -275,6 +274,12 @@ def _declare_campaign(sub: argparse._SubParsersAction) -> None:
                    help="measurement delays [periods] (default: campaign.delay_periods)")
     p.add_argument("--lag-s", type=_numbers, default=None, metavar="TAU,TAU,...",
                    help="servo lags [s] (default: campaign.lag_s)")
+    p.add_argument("--accel-limit", type=_numbers, default=None, metavar="A,A,...",
+                   help="servo acceleration limits [rad/s^2] (0: none; default: campaign.accel_limit)")
+    p.add_argument("--grid", type=lambda text: [g.strip() for g in text.split(",")], default=None,
+                   metavar="NAME,...", help="run only these of the config's [campaign.grids.NAME] (default: the "
+                                            "[campaign] table's own axes and every named grid; an axis option "
+                                            "leaves the named grids out)")
     p.add_argument("--seeds", type=_numbers, default=None, metavar="N",
                    help="seeds 1 .. N, or a list S,S,... (default: campaign.seeds, else 1)")
     p.add_argument("--steps", type=_numbers, default=None, metavar="N",
@@ -297,7 +302,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         raise PcvccError(f"--workers needs a whole number >= 1 and no --scheduler (an existing cluster has its own), "
                          f"got {args.workers}", value=args.workers)
     overrides = {key: getattr(args, key) for key in ("task", "encoder_bits", "pose_noise", "delay_periods", "lag_s",
-                                                     "seeds", "steps")}
+                                                     "accel_limit", "seeds", "steps", "grid")}
     return campaign_command(args.config, overrides, args.workers or DEFAULT_WORKERS, args.scheduler, args.json,
                             args.out)
 
