@@ -19,8 +19,9 @@ from pcvcc.codegen.header import MODEL_HEADER, SIM_HEADER, c_double
 
 WRAPPERS = {2: "fmu2.c", 3: "fmu3.c"}
 # firmware_sim/'s runtime (the harness's too), its simulation side (the tasks' paths) and the FMU core
-CORE_SOURCES = ("pcvcc_runtime.c", "pcvcc_tasks.c", "pcvcc_fmu.c")
-CORE_HEADERS = ("pcvcc_runtime.h", "pcvcc_tasks.h", "pcvcc_fmu.h")
+# and the FMU runtime every model shares (fmu_common.c, fmu_types.h, fmu_api.h; fmu_core.h names the model)
+CORE_SOURCES = ("pcvcc_runtime.c", "pcvcc_tasks.c", "pcvcc_fmu.c", "fmu_common.c")
+CORE_HEADERS = ("pcvcc_runtime.h", "pcvcc_tasks.h", "pcvcc_fmu.h", "fmu_core.h", "fmu_types.h", "fmu_api.h")
 BUILD_DESCRIPTION = "buildDescription.xml"
 
 

@@ -17,7 +17,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
-#include "pcvcc_fmu.h"
+#include "fmu_core.h"
 
 PCVCC_STATIC_ASSERT(fmi_version, PCVCC_FMU_FMI_VERSION == 2);
 PCVCC_STATIC_ASSERT(statuses_match, (int)fmi2OK == FMU_OK && (int)fmi2Warning == FMU_WARNING &&

@@ -20,7 +20,7 @@
 #include <string.h>
 
 #include "fmi3Functions.h"
-#include "pcvcc_fmu.h"
+#include "fmu_core.h"
 
 PCVCC_STATIC_ASSERT(fmi_version, PCVCC_FMU_FMI_VERSION == 3);
 PCVCC_STATIC_ASSERT(statuses_match, (int)fmi3OK == FMU_OK && (int)fmi3Warning == FMU_WARNING &&

@@ -53,18 +53,13 @@
 
 #include "pcvcc_tasks.h"
 
-/* Call statuses: the values of fmi2Status and fmi3Status. */
-typedef enum { FMU_OK = 0, FMU_WARNING = 1, FMU_DISCARD = 2, FMU_ERROR = 3 } fmu_status;
+#include "fmu_types.h"
 
-/* What a row of the rendered variable table names (PCVCC_FMU_VARIABLES). */
-typedef enum { FMU_T_REAL, FMU_T_INTEGER, FMU_T_ENUMERATION } fmu_type;
 typedef enum {
   FMU_F_TIME, FMU_F_Q, FMU_F_AGE, FMU_F_R_P, FMU_F_DR_P, FMU_F_DDR_P, FMU_F_SEQ, FMU_F_P, FMU_F_TASK, FMU_F_SOLVER,
   FMU_F_ON_FAULT, FMU_F_OUTPUT_HOLD,
   FMU_F_OMEGA, FMU_F_TRACK_ERR, FMU_F_FAULT, FMU_F_ACTIVE, FMU_F_S
 } fmu_field;
-typedef enum { FMU_A_INDEPENDENT, FMU_A_INPUT, FMU_A_TUNABLE, FMU_A_FIXED, FMU_A_OUTPUT, FMU_A_LOCAL } fmu_access;
-
 typedef struct {
   const char *name;    /* its name in modelDescription.xml */
   fmu_type type;
@@ -80,19 +75,6 @@ typedef struct {
 #include "pcvcc_fmu_config.h"
 
 extern const fmu_variable fmu_variables[PCVCC_FMU_N_VARIABLES];
-
-/* The FMI states an entry point may be called in (a bit each). */
-typedef enum {
-  FMU_INSTANTIATED = 1,
-  FMU_INITIALIZATION = 2,
-  FMU_STEP_MODE = 4,   /* FMI 2.0 "step complete", FMI 3.0 Step Mode */
-  FMU_STEP_FAILED = 8, /* FMI 2.0 after fmi2Discard: the run ended (on_fault = end) */
-  FMU_TERMINATED = 16,
-  FMU_ERROR_STATE = 32
-} fmu_phase;
-#define FMU_ANY_PHASE 63u
-#define FMU_READABLE (FMU_INITIALIZATION | FMU_STEP_MODE | FMU_STEP_FAILED | FMU_TERMINATED | FMU_ERROR_STATE)
-#define FMU_SETTABLE (FMU_INSTANTIATED | FMU_INITIALIZATION | FMU_STEP_MODE)
 
 /* Settings: what the master sets (inputs and parameters). */
 typedef struct {
@@ -144,15 +126,6 @@ typedef struct {
   pcvcc_sim_work sim;
 } fmu_workspace;
 
-/* The wrapper's logger: the text is final (no format). */
-typedef void (*fmu_emit_fn)(void *env, const char *instance, fmu_status status, const char *category,
-                            const char *text);
-
-/* The wrapper's heap for FMU states: zeroed memory, or NULL (FMI 2.0: the importer's
- * allocateMemory / freeMemory; FMI 3.0, which has no memory callbacks: calloc / free). */
-typedef void *(*fmu_alloc_fn)(void *env, size_t bytes);
-typedef void (*fmu_free_fn)(void *env, void *block);
-
 typedef struct {
   fmu_emit_fn emit;    /* the importer's logger, through the wrapper */
   fmu_alloc_fn alloc;  /* the heap FMU states live on */
@@ -164,84 +137,8 @@ typedef struct {
   fmu_workspace ws;
 } fmu_core;
 
-/* What a doStep reached. */
-typedef struct {
-  int terminate;        /* 1: the FMU ended the run (on_fault = end) */
-  double reached;       /* the FMU's time on return [s] */
-} fmu_step_result;
+#define FMU_SERIAL_TAG "pcvcc-fmu-state-3" /* a serialized controller state (fmu_api.h) */
 
-/* Life cycle */
-void fmu_init(fmu_core *c, const char *name, int logging_on, fmu_emit_fn emit, fmu_alloc_fn alloc,
-              fmu_free_fn release, void *env);
-int fmu_allowed(fmu_core *c, const char *fn, unsigned phases); /* 1, or 0 after logging why not */
-void fmu_reset(fmu_core *c);
-fmu_status fmu_set_debug_logging(fmu_core *c, const char *fn, int on, size_t n, const char *const categories[]);
-fmu_status fmu_setup(fmu_core *c, const char *fn, double start_time);
-/* Exit initialization: the parameters are checked (Error with a message naming the first refused
- * entry and its range; the FMU stays in initialization mode to be set right). */
-fmu_status fmu_exit_initialization(fmu_core *c, const char *fn);
-
-/* One communication step from t_c = tc over H. end_status is what an ended run returns (FMI 2.0:
- * FMU_DISCARD; FMI 3.0: FMU_OK, with terminateSimulation); early: the run may end before t_c + H. */
-fmu_status fmu_do_step(fmu_core *c, const char *fn, double tc, double H, fmu_status end_status, int early,
-                       fmu_step_result *result);
-
-/* Variables. Types: a mask of 1 << FMU_T_* the call accepts. Values are flat: a variable of count
- * n takes n of them; n_values must be the sum. Integers go through long long. */
-fmu_status fmu_get_reals(fmu_core *c, const char *fn, const unsigned int vr[], size_t nvr, double values[],
-                         size_t n_values);
-fmu_status fmu_set_reals(fmu_core *c, const char *fn, const unsigned int vr[], size_t nvr, const double values[],
-                         size_t n_values);
-typedef void (*fmu_store_fn)(void *values, size_t i, long long v);
-typedef long long (*fmu_load_fn)(const void *values, size_t i);
-fmu_status fmu_get_integers(fmu_core *c, const char *fn, unsigned types, const unsigned int vr[], size_t nvr,
-                            void *values, size_t n_values, fmu_store_fn store);
-fmu_status fmu_set_integers(fmu_core *c, const char *fn, unsigned types, const unsigned int vr[], size_t nvr,
-                            const void *values, size_t n_values, fmu_load_fn load);
-/* A call naming a type the FMU has no variables of (Boolean, String, ...): refused unless empty. */
-fmu_status fmu_no_variables(fmu_core *c, const char *fn, const char *type, unsigned phases, const void *vr,
-                            size_t nvr, const void *values, size_t n_values);
-
-/* FMU states (FMI 2.0 2.1.8, FMI 3.0 2.2.6): copies of fmu_state on the wrapper's heap, handed to
- * the importer as opaque pointers (`arg` names the importer's argument in messages: "FMUstate" in
- * FMI 2.0, "FMUState" in 3.0). Get writes the instance's state into *slot (a new copy when *slot
- * is NULL), Set restores one, Free releases *slot and sets it NULL; a serialized state is
- * FMU_SERIAL_TAG, the GUID, the state's bytes (this build only) and a checksum over all of them.
- * Every call refuses, logging why, a pointer that is not a live state of this FMU and a buffer of
- * the wrong size. A deserialized state is validated before it is taken (fmu_state_problem): its
- * checksum, every enumeration and count in range, its time finite and on the sample grid, its
- * parameters as the check on set has them, its memory as the step could have written it; any
- * other is refused with Error and the reason, so no restored state can crash or hang a doStep. */
-#define FMU_SERIAL_TAG "pcvcc-fmu-state-3"
-typedef struct {
-  char tag[32];  /* FMU_SERIAL_TAG */
-  char guid[48]; /* PCVCC_FMU_GUID */
-  fmu_state state;
-  unsigned long long checksum; /* FNV-1a (64 bit) of every byte before it */
-} fmu_serialized;
-
-/* Why a state may not be taken (NULL: it may), written for a message. */
-const char *fmu_state_problem(fmu_core *c, const fmu_state *st, char *why, size_t size);
-fmu_status fmu_get_state(fmu_core *c, const char *fn, const char *arg, void **slot);
-fmu_status fmu_set_state(fmu_core *c, const char *fn, const char *arg, void *state);
-fmu_status fmu_free_state(fmu_core *c, const char *fn, const char *arg, void **slot);
-fmu_status fmu_state_size(fmu_core *c, const char *fn, const char *arg, void *state, size_t *size);
-fmu_status fmu_serialize_state(fmu_core *c, const char *fn, const char *arg, void *state, unsigned char *bytes,
-                               size_t size);
-fmu_status fmu_deserialize_state(fmu_core *c, const char *fn, const char *arg, const unsigned char *bytes,
-                                 size_t size, void **slot);
-
-/* Logging and checks the wrappers share. */
-void fmu_log(fmu_core *c, fmu_status status, int category, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 4, 5)))
-#endif
-    ;
-/* The longest message the core formats (longer ones are cut); wrappers size their buffers by it. */
-#define FMU_MESSAGE_SIZE 768
-#define FMU_ERROR_LOG(c, ...) fmu_log((c), FMU_ERROR, PCVCC_FMU_CAT_ERROR, __VA_ARGS__)
-int fmu_null(fmu_core *c, const char *fn, const char *what, const void *ptr, size_t n); /* 1 if NULL with n > 0 */
-int fmu_null_pointer(fmu_core *c, const char *fn, const char *what, const void *ptr);   /* 1 if NULL */
-const char *fmu_phase_name(fmu_phase p);
+#include "fmu_api.h"
 
 #endif /* PCVCC_FMU_H */

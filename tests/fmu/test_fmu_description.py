@@ -235,7 +235,7 @@ def test_sources_hold_every_listed_file_and_the_headers_but_no_fmi_headers(any_f
     wrapper = "fmu2.c" if any_fmu.fmi == 2 else "fmu3.c"
     # the generated controller and paths, the runtime and the task table the harness uses too, the
     # FMU core, the wrapper
-    assert listed == ["sim_controller.c", "sim_paths.c", "pcvcc_runtime.c", "pcvcc_tasks.c", "pcvcc_fmu.c", wrapper]
+    assert listed == ["sim_controller.c", "sim_paths.c", "pcvcc_runtime.c", "pcvcc_tasks.c", "pcvcc_fmu.c", "fmu_common.c", wrapper]
     assert {f"sources/{f}" for f in listed} <= names
     # the firmware's interface and the simulation's header both, but no longer one header holding both
     assert {"sources/sim_interface.h", "sources/sim_simulation.h", "sources/sim_controller.h",
