@@ -1,0 +1,90 @@
+"""Export the generated model's simulated plant as an FMI 2.0 or 3.0 Co-Simulation FMU
+(`pcvcc plant-fmu [--fmi 3]`).
+
+The same plant the harness steps: the generated plant step, sensor and measurement
+(<name>_plant.c), the hand-written world around them (firmware_sim/pcvcc_world.c: delay line,
+noise, ages, dropouts, jitter) and the plant's core firmware_sim/plant_fmu/plant_fmu.c under the
+controller FMU's FMI runtime (fmu2.c / fmu3.c, fmu_common.c). The FMU holds modelDescription.xml,
+documentation/index.html, sources/ (what the binary is built from) and binaries/. Same inputs,
+same bytes; an FMU whose zip comment is the digest of the inputs now is not rebuilt
+(codegen/fmu.py's scheme).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+from pcvcc.codegen import fmu_layout, plant_fmu_doc, plant_fmu_xml as px
+from pcvcc.codegen.fmu import CFLAGS, COMMENT, FmuResult, _comment_of, _write_zip, binary_platform, compile_binary
+from pcvcc.codegen import plant_fmu_layout as pl
+from pcvcc.errors import BuildError
+from pcvcc.locations import firmware_dir, work_root
+
+
+def default_plant_fmu_path(name: str, fmi: int = 2) -> Path:
+    """build/fmu/<name>-plant.fmu (FMI 3.0: <name>-plant-fmi3.fmu)."""
+    return work_root() / "build" / "fmu" / (f"{name}-plant.fmu" if fmi == 2 else f"{name}-plant-fmi3.fmu")
+
+
+def _sources(gen_dir: Path, resolved: dict, fmi: int) -> dict[str, bytes]:
+    files: dict[str, bytes] = {}
+    hand = px.hand_written(fmi)
+    for fname in px.source_files(resolved, fmi) + px.header_files(resolved):
+        if fname in hand:
+            files[fname] = (firmware_dir() / hand[fname]).read_bytes()
+        elif fname == px.CONFIG_HEADER:
+            files[fname] = px.render_config_header(resolved, fmi).encode()
+        else:
+            path = gen_dir / fname
+            if not path.is_file():
+                raise BuildError(f"no {fname} in {gen_dir}: run `pcvcc generate` first", value=str(path))
+            files[fname] = path.read_bytes()
+    if fmi == 3:
+        files[px.BUILD_DESCRIPTION] = px.render_build_description(resolved).encode()
+    return files
+
+
+def export_plant_fmu(gen_dir: Path | str, out: Path | str | None = None, *, fmi: int = 2) -> FmuResult:
+    """Package the plant of the generated model in `gen_dir` as an FMI `fmi`.0 Co-Simulation FMU.
+
+    Raises:
+        BuildError: generated files are missing, or the compiler or fmpy's headers are.
+        ConfigError: an FMI version not offered.
+    """
+    fmu_layout.check_fmi(fmi)
+    gen_dir = Path(gen_dir).resolve()
+    name = gen_dir.name
+    resolved_path = gen_dir / f"{name}_resolved.json"
+    if not resolved_path.is_file():
+        raise BuildError(f"no generated code for model {name!r} in {gen_dir}: run `pcvcc generate` first",
+                         value=str(gen_dir))
+    resolved = json.loads(resolved_path.read_text())
+    out = Path(out).resolve() if out is not None else default_plant_fmu_path(name, fmi)
+    ident, guid = pl.model_identifier(resolved), pl.plant_guid(resolved, fmi)
+    members = {"modelDescription.xml": px.render_model_description(resolved, fmi).encode(),
+               plant_fmu_doc.DOCUMENTATION: plant_fmu_doc.render_documentation(resolved, fmi).encode()}
+    sources = _sources(gen_dir, resolved, fmi)
+    members.update({f"sources/{fname}": data for fname, data in sources.items()})
+    platform = binary_platform(fmi)
+    h = hashlib.sha256()
+    for arcname in sorted(members):
+        h.update(arcname.encode() + b"\0" + members[arcname] + b"\0")
+    h.update(" ".join(CFLAGS).encode() + b"\0" + platform.encode() + b"\0")
+    h.update(f"CC={os.environ.get('CC', '')}\0".encode())
+    comment = COMMENT + h.hexdigest().encode()
+    if out.is_file() and _comment_of(out) == comment:
+        return FmuResult(path=out, model_identifier=ident, guid=guid, rebuilt=False, fmi=fmi)
+    with tempfile.TemporaryDirectory(prefix="pcvcc-plant-fmu-") as tmp:
+        src_dir = Path(tmp) / "sources"
+        src_dir.mkdir()
+        for fname, data in sources.items():
+            (src_dir / fname).write_bytes(data)
+        binary = Path(tmp) / "binaries" / platform / f"{ident}.so"
+        compile_binary(src_dir, px.source_files(resolved, fmi), binary, fmi)
+        members[f"binaries/{platform}/{ident}.so"] = binary.read_bytes()
+    _write_zip(members, out, comment)
+    return FmuResult(path=out, model_identifier=ident, guid=guid, rebuilt=True, fmi=fmi)
