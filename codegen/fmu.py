@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pcvcc.codegen import flags, fmu_doc, fmu_header, fmu_layout, fmu_xml
-from pcvcc.errors import BuildError
+from pcvcc.errors import BuildError, ConfigError
 from pcvcc.files import atomic_path
 from pcvcc.locations import firmware_dir, work_root
 from pcvcc.tools import run_tool
@@ -151,7 +151,7 @@ def _comment_of(path: Path) -> bytes | None:
 
 
 def export_fmu(gen_dir: Path | str, out: Path | str | None = None, *, name: str | None = None,
-               fmi: int = 2) -> FmuResult:
+               fmi: int = 2, task: str | None = None) -> FmuResult:
     """Package the generated model in `gen_dir` as an FMI `fmi`.0 Co-Simulation FMU.
 
     Args:
@@ -159,6 +159,8 @@ def export_fmu(gen_dir: Path | str, out: Path | str | None = None, *, name: str 
         out: the .fmu to write (default: build/fmu/<name>.fmu, FMI 3.0 <name>-fmi3.fmu).
         name: the model (default: the folder's name).
         fmi: the FMI version, 2 or 3.
+        task: a task of the model whose path is the parameter task's start value (default: none,
+            task = inputs), for engines that cannot set an Enumeration (libcosim).
 
     Returns:
         The FMU's path, identifier, GUID and whether it was rebuilt.
@@ -175,6 +177,11 @@ def export_fmu(gen_dir: Path | str, out: Path | str | None = None, *, name: str 
         raise BuildError(f"no generated code for model {name!r} in {gen_dir}: run `pcvcc generate` first",
                          value=str(gen_dir))
     resolved = json.loads(resolved_path.read_text())
+    if task is not None:
+        names = [t["name"] for t in resolved["tasks"]]
+        if task not in names:
+            raise ConfigError(f"unknown task {task!r}", value=task, allowed=names)
+        resolved[fmu_layout.TASK_START] = 1 + names.index(task)
     out = Path(out).resolve() if out is not None else default_fmu_path(name, fmi)
     ident = fmu_layout.model_identifier(resolved)
     guid = fmu_layout.fmu_guid(resolved, fmi)

@@ -58,6 +58,7 @@ def render_fmu_header(resolved: dict[str, Any], fmi: int = 2) -> str:
            _define("PCVCC_FMU_MODEL_IDENTIFIER", c_string(fl.model_identifier(resolved))),
            _define("PCVCC_FMU_GUID", c_string(fl.fmu_guid(resolved, fmi)), "FMI 3.0: the instantiation token"),
            _define("PCVCC_FMU_DEFAULT_TASK", str(index), f"1-based: {task['name']}, whose values are the starts"),
+           _define("PCVCC_FMU_TASK_START", str(fl.task_start(resolved)), "the parameter task's start value"),
            _define("PCVCC_FMU_SCHEME_PCVCC", str(resolved["schemes"].index("pcvcc")),
                    "the task table's parameter vector the starts are"),
            _define("PCVCC_FMU_STEP_TRACKING", str(resolved["solvers"].index("tracking")), "index into the steps"),

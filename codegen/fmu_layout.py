@@ -134,6 +134,17 @@ def model_identifier(resolved: dict[str, Any]) -> str:
     return f"pcvcc_{resolved['model']['name']}"
 
 
+# A resolved model's key that makes a task the start value of the parameter `task` (export_fmu's
+# `task`): for an engine that cannot set an FMI 2.0 Enumeration (libcosim), the FMU then runs that
+# task's path from its defaults. Absent: 0, the path from the inputs.
+TASK_START = "fmu_task_start"
+
+
+def task_start(resolved: dict[str, Any]) -> int:
+    """The start value of the parameter `task`: 0 (inputs), or the 1-based task export_fmu was given."""
+    return int(resolved.get(TASK_START, 0))
+
+
 def default_task(resolved: dict[str, Any]) -> tuple[int, dict[str, Any]]:
     """The 1-based index and entry of the task whose start pose, parameters and duration are the
     FMU's defaults: ok-straight when the config has it, else the first task."""
@@ -359,7 +370,8 @@ def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
                                                          "communication point")):
         items = _enum(resolved, key).items
         b.scalar(name=var, type="Enumeration", causality="parameter", variability="fixed", target=var.upper(),
-                 offset=0, declared_type=key, description=text, start=(0,), min=items[0].value, max=items[-1].value)
+                 offset=0, declared_type=key, description=text, start=(task_start(resolved) if var == "task" else 0,),
+                 min=items[0].value, max=items[-1].value)
 
     b.vector("omega", "OMEGA", 0, type="Real", causality="output", variability="discrete", units=["rad/s"] * n,
              entry_texts=[f"commanded velocity, {e}: the last sample instant's, held until the next"

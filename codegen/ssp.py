@@ -4,7 +4,8 @@ plant of the config), for any SSP engine to run with no code of its own (libcosi
 `from_ssp_file`, fmpy's `simulate_ssp`).
 
 The system: plant.q_meas, plant.seq, plant.age -> controller.q, seq, age; controller.omega ->
-plant.omega. The controller runs the task's generated path (its parameter `task`), the task's
+plant.omega. The controller runs the task's generated path (the start value of its parameter `task`, which
+the controller FMU is exported with: libcosim reads no FMI 2.0 Enumeration), the task's
 parameters p with the chosen plant's block of what the law is told (the harness's rule); the
 plant FMU gets the plant's settings and the task's start q0. The SSD binds the chosen plant's
 values to each component inline (libcosim reads those); resources/<plant>.ssv holds each plant's,
@@ -35,6 +36,7 @@ from pcvcc.codegen.plant_fmu import export_plant_fmu
 from pcvcc.config.schema import Config
 from pcvcc.errors import ConfigError
 from pcvcc.files import atomic_path
+from pcvcc.locations import work_root
 
 NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
       'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
@@ -123,6 +125,8 @@ def render_ssd(resolved: dict[str, Any], name: str, task: dict[str, Any], ctl: l
     c_conn += [(o, "output", "Real") for o in omega]
     p_conn = [(q, "output", "Real") for q in q_names] + [("seq", "output", "Integer"), ("age", "output", "Real")]
     p_conn += [(o, "input", "Real") for o in p_omega]
+    # the true state and hand points, unconnected: what an engine records (fmpy's results hold connectors)
+    p_conn += [(v.name, "output", "Real") for v in pl.plant_variables(resolved, 2) if v.target in ("Q", "R")]
     out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<!-- {resolved['_generated']} -->",
            f"<ssd:SystemStructureDescription {NS} {OSP_NS} version=\"1.0\" name={a(name)}>",
            f"  <ssd:System name={a(name)} description={a('the controller of model ' + model['name'] + ' on its plant')}>",
@@ -156,8 +160,10 @@ def render_ssv(resolved: dict[str, Any], plant_name: str, ctl: list, plant: list
     return "\n".join(out + ["  </ssv:Parameters>", "</ssv:ParameterSet>", ""])
 
 
-def export_ssp(config: Config, gen_dir: Path, out: Path, *, task: str, plant: str) -> Path:
-    """Write the system's .ssp to `out` (the FMUs exported, or reused when up to date).
+def export_ssp(config: Config, gen_dir: Path, out: Path, *, task: str, plant: str,
+               fmu_dir: Path | None = None) -> Path:
+    """Write the system's .ssp to `out` (the FMUs exported into `fmu_dir`, default build/fmu, or
+    reused there when up to date).
 
     Raises:
         ConfigError: an unknown task or plant, or a plant whose kind the plant FMU is not (MuJoCo).
@@ -171,13 +177,10 @@ def export_ssp(config: Config, gen_dir: Path, out: Path, *, task: str, plant: st
     if plant not in plants:
         raise ConfigError(f"plant {plant!r} is not one the plant FMU runs (kinematic plants of the config)",
                           value=plant, allowed=sorted(plants))
-    if task != fl.default_task(resolved)[1]["name"]:
-        # libcosim reads no FMI 2.0 Enumeration (the controller's parameter task): the FMU's default
-        raise ConfigError(f"export-ssp runs the controller FMU's default task "
-                          f"{fl.default_task(resolved)[1]['name']!r} (libcosim cannot set the Enumeration "
-                          f"parameter task); got {task!r}", value=task)
-    ctl_fmu = export_fmu(gen_dir, fmi=2)
-    plant_fmu = export_plant_fmu(gen_dir, fmi=2)
+    # the task is the start value of the controller's parameter task: libcosim reads no FMI 2.0 Enumeration
+    fmu_dir = Path(fmu_dir) if fmu_dir is not None else work_root() / "build" / "fmu"
+    ctl_fmu = export_fmu(gen_dir, fmu_dir / f"{gen_dir.name}-{task}.fmu", fmi=2, task=task)
+    plant_fmu = export_plant_fmu(gen_dir, fmu_dir / f"{gen_dir.name}-plant.fmu", fmi=2)
     q0 = tasks[task]["q0"]
     members = {f"resources/{CONTROLLER}.fmu": ctl_fmu.path.read_bytes(),
                f"resources/{PLANT}.fmu": plant_fmu.path.read_bytes()}

@@ -35,6 +35,7 @@ static void set_start_values(fmu_state *st) {
   memcpy(st->set.r_p, task->r0, sizeof st->set.r_p);
   memcpy(st->set.p, task->p[PCVCC_FMU_SCHEME_PCVCC], sizeof st->set.p);
   st->set.age = -1.0; /* unknown: the configured delay */
+  st->set.task = PCVCC_FMU_TASK_START; /* 0 (inputs) unless exported for a task */
 }
 
 void fmu_init(fmu_core *c, const char *name, int logging_on, fmu_emit_fn emit, fmu_alloc_fn alloc,

@@ -10,7 +10,7 @@ from pathlib import Path
 from pcvcc.config import DEFAULT_CONFIG, load_config
 from pcvcc.errors import PcvccError
 
-BACKENDS = ("python", "c", "fmu")
+BACKENDS = ("python", "c", "fmu", "ssp")
 EXIT_STOPPED = 3  # the run ended with the robot stopped by a fault: tracking lost, oscillation, ...
 EXIT_OFF_PATH = 4  # the run did not follow its path to the config's accuracy (run.max_err)
 EXIT_CODES = ("exit status: 0 done; 1 a check failed (check-model, generate --check); 2 bad input (config, "
@@ -139,6 +139,8 @@ def _parser() -> argparse.ArgumentParser:
     fmu.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="FMI version (default: 2)")
     _add_config(fmu)
 
+    _add_export_ssp(sub)
+
     mcu = sub.add_parser("mcu", help="build for the Cortex-M targets, run the step and the ok-straight loop in "
                                      "QEMU, compare with the host; print a table (or --json)")
     mcu.add_argument("--target", default=None, choices=("cortex-m7", "cortex-m4f"), help="one target (default: both)")
@@ -253,6 +255,30 @@ def _cmd_fmu(args: argparse.Namespace) -> int:
     return fmu_command(args.config, args.out, args.fmi)
 
 
+def _add_export_ssp(sub) -> None:
+    ssp = sub.add_parser("export-ssp", help="write the controller and plant FMUs joined as an SSP 1.0 system "
+                                            "(<name>.ssp) for libcosim, fmpy and other SSP engines")
+    ssp.add_argument("task", nargs="?", default="ok-straight", help="the task (default: %(default)s)")
+    ssp.add_argument("--plant", default="ideal", help="the plant whose parameters the system binds (default: "
+                                                      "%(default)s; every plant's are in resources/<plant>.ssv)")
+    ssp.add_argument("--out", type=Path, default=None, help="the .ssp to write (default: <config>-<task>-<plant>.ssp)")
+    _add_config(ssp)
+
+
+def _cmd_export_ssp(args: argparse.Namespace) -> int:
+    """`pcvcc export-ssp`: generate (if anything changed), export both FMUs, write the .ssp."""
+    from pcvcc.backends.c import generate_for
+    from pcvcc.backends.setup import setup_task
+    from pcvcc.codegen.ssp import export_ssp
+
+    config = load_config(args.config)
+    setup = setup_task(config, args.task, plant=args.plant)
+    gen_dir, _ = generate_for(setup)
+    out = args.out or Path(f"{config.name}-{args.task}-{args.plant}.ssp")
+    print(export_ssp(config, gen_dir, out.resolve(), task=args.task, plant=args.plant))
+    return 0
+
+
 def _cmd_robustness(args: argparse.Namespace) -> int:
     from pcvcc.runs.robustness import robustness_command
 
@@ -313,7 +339,8 @@ def main(argv: list[str] | None = None) -> int:
         return {"run": _cmd_run, "check-model": _cmd_check_model, "generate": _cmd_generate,
                 "build": _cmd_build, "results": _cmd_results, "bench": _cmd_bench,
                 "fmu": _cmd_fmu, "robustness": _cmd_robustness, "mcu": _cmd_mcu,
-                "identify": _cmd_identify, "campaign": _cmd_campaign}[args.command](args)
+                "identify": _cmd_identify, "campaign": _cmd_campaign,
+                "export-ssp": _cmd_export_ssp}[args.command](args)
     except PcvccError as exc:
         print(f"pcvcc: error: {exc}", file=sys.stderr)
         return 2

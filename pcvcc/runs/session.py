@@ -71,8 +71,8 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
         ConfigError: an option the backend does not take.
     """
     setup = setup_task(config, task_name, scheme=scheme, rate_hz=rate_hz, plant=plant)
-    if backend not in ("python", "c", "fmu"):
-        raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python", "c", "fmu"))
+    if backend not in ("python", "c", "fmu", "ssp"):
+        raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python", "c", "fmu", "ssp"))
     if comm_step is not None and backend != "fmu":
         raise ConfigError(f"--comm-step is the fmu backend's communication step; the {backend} backend steps every "
                           f"period (the python backend's --hold K runs the step designed for K held periods)",
@@ -100,6 +100,10 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
         from pcvcc.backends.c import run_c
 
         log = run_c(setup, progress=bar, built=built)
+    elif backend == "ssp":   # the two FMUs in libcosim, joined by the .ssp (pcvcc.backends.ssp)
+        from pcvcc.backends.ssp import run_ssp
+
+        log = run_ssp(setup, progress=bar)
     else:
         from pcvcc.backends.fmu import run_fmu
 
@@ -116,7 +120,7 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
         summary.update(hold_periods=hold)
     if backend == "fmu":
         summary.update(comm_step_s=log.meta["comm_step_s"], fmi=fmi, output_hold=log.meta["output_hold"])
-    for key in ("fmu", "stopped"):
+    for key in ("fmu", "stopped", "ssp"):
         if key in log.meta:
             summary[key] = log.meta[key]
     if checked is not None:
