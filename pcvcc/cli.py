@@ -55,6 +55,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
     run.add_argument("--wide", action="store_true", help="print every figure of the run (the table is wider than "
                                                          "120 columns then)")
+    run.add_argument("--log", choices=("npz", "mcap"), default="npz",
+                     help="mcap: also write run.mcap (ROS 2 schemas, simulation time: docs/system.md) beside the log")
     run.add_argument("--csv", action="store_true",
                      help="write the per-period log as log.csv instead of the compact log.npz")
     run.add_argument("--no-prerun", action="store_true",
@@ -182,6 +184,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                       output_hold=args.output_hold,
                       fmi=args.fmi, plant=args.plant,
                       check=not args.no_prerun, csv=args.csv)
+    if args.log == "mcap":
+        _write_run_mcap(result)
     if "stopped" in result.summary:
         print(f"pcvcc: the FMU stopped the run: {result.summary['stopped']}", file=sys.stderr)
     if args.json:
@@ -190,6 +194,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(result.table(wide=args.wide))
         print(f"log and figures: {result.folder}")
     return _exit_status(result.summary)
+
+
+def _write_run_mcap(result) -> None:
+    """`run --log mcap`: run.mcap beside log.npz (pcvcc.runs.mcap_log)."""
+    from pcvcc.runs.mcap_log import write_mcap
+
+    write_mcap(result.log, result.folder / "run.mcap")
 
 
 def _exit_status(summary: dict) -> int:

@@ -40,6 +40,10 @@ def _variables(folder: Path, component: str) -> dict[str, int]:
 
 
 def _execution(folder: Path):
+    try:
+        import libcosimpy  # noqa: F401
+    except ImportError as exc:
+        raise PcvccError("the ssp backend runs the system in libcosim: pip install libcosimpy (a test extra)") from exc
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
