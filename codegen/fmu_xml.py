@@ -2,7 +2,7 @@
 sources/buildDescription.xml, rendered from the variable layout (codegen/fmu_layout.py) alone.
 
 Same inputs, same bytes: no date, attributes in a fixed order. The capability flags say what the
-wrapper does (firmware_sim/pcvcc_fmu.h): any communication step size (the controller steps at
+wrapper does (firmware_sim/fmu/pcvcc_fmu.h): any communication step size (the controller steps at
 its own sample instants inside a doStep), no input interpolation, no output derivatives, FMU
 state get/set and serialisation, several instances per process.
 """
@@ -22,6 +22,9 @@ WRAPPERS = {2: "fmu2.c", 3: "fmu3.c"}
 # and the FMU runtime every model shares (fmu_common.c, fmu_types.h, fmu_api.h; fmu_core.h names the model)
 CORE_SOURCES = ("pcvcc_runtime.c", "pcvcc_tasks.c", "pcvcc_fmu.c", "fmu_common.c")
 CORE_HEADERS = ("pcvcc_runtime.h", "pcvcc_tasks.h", "pcvcc_fmu.h", "fmu_core.h", "fmu_types.h", "fmu_api.h")
+# the firmware_sim/ folder (product) each of them comes from; sources/ holds them side by side
+PRODUCT_OF = {"pcvcc_runtime": "runtime", "pcvcc_tasks": "world", "pcvcc_fmu": "fmu", "fmu2": "fmu", "fmu3": "fmu",
+              "fmu_common": "fmu", "fmu_core": "fmu", "fmu_types": "fmu", "fmu_api": "fmu"}
 BUILD_DESCRIPTION = "buildDescription.xml"
 
 
@@ -44,6 +47,11 @@ def header_files(resolved: dict[str, Any]) -> list[str]:
 def hand_written_files(fmi: int = 2) -> tuple[str, ...]:
     """The files of sources/ that come from firmware_sim/ as they are."""
     return (WRAPPERS[fmi], *CORE_SOURCES, *CORE_HEADERS)
+
+
+def hand_written_path(fname: str) -> str:
+    """Where a file of hand_written_files() lives under firmware_sim/: <product>/<fname>."""
+    return f"{PRODUCT_OF[fname.rsplit('.', 1)[0]]}/{fname}"
 
 
 def _number(x: float | int, kind: str) -> str:

@@ -19,7 +19,7 @@ import tempfile
 from pathlib import Path
 
 from pcvcc.codegen import fmu_layout, plant_fmu_doc, plant_fmu_xml as px
-from pcvcc.codegen.fmu import CFLAGS, COMMENT, FmuResult, _comment_of, _write_zip, binary_platform, compile_binary
+from pcvcc.codegen.fmu_export import CFLAGS, COMMENT, FmuResult, _comment_of, _write_zip, binary_platform, compile_binary
 from pcvcc.codegen import plant_fmu_layout as pl
 from pcvcc.errors import BuildError
 from pcvcc.locations import firmware_dir, work_root

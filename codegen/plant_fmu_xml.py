@@ -43,7 +43,11 @@ def header_files(resolved: dict[str, Any]) -> list[str]:
 
 def hand_written(fmi: int = 2) -> dict[str, str]:
     """The files of sources/ that come from firmware_sim/ as they are: name -> path under it."""
-    out = {f: f for f in (WRAPPERS[fmi], *FIRMWARE_SOURCES, *FIRMWARE_HEADERS)}
+    from pcvcc.codegen.fmu_xml import hand_written_path
+
+    out = {f: hand_written_path(f) for f in (WRAPPERS[fmi], "pcvcc_runtime.c", "pcvcc_tasks.c", "fmu_common.c",
+                                              "pcvcc_runtime.h", "pcvcc_tasks.h", "fmu_types.h", "fmu_api.h")}
+    out.update({"pcvcc_world.c": "world/pcvcc_world.c", "pcvcc_world.h": "world/pcvcc_world.h"})
     out.update({f: f"plant_fmu/{f}" for f in (*PLANT_SOURCES, *PLANT_HEADERS)})
     return out
 

@@ -30,7 +30,7 @@ import zipfile
 
 from pcvcc.codegen import fmu_layout as fl
 from pcvcc.codegen import plant_fmu_layout as pl
-from pcvcc.codegen.fmu import ZIP_TIME, export_fmu
+from pcvcc.codegen.fmu_export import ZIP_TIME, export_fmu
 from pcvcc.codegen.header import c_double
 from pcvcc.codegen.plant_fmu import export_plant_fmu
 from pcvcc.config.schema import Config
