@@ -369,6 +369,8 @@ def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
                                                          "length; point steps once per doStep at its "
                                                          "communication point")):
         items = _enum(resolved, key).items
+        if var == "task" and task_start(resolved):
+            text += f"; this FMU starts with task = {items[task_start(resolved)].name} (exported for it)"
         b.scalar(name=var, type="Enumeration", causality="parameter", variability="fixed", target=var.upper(),
                  offset=0, declared_type=key, description=text, start=(task_start(resolved) if var == "task" else 0,),
                  min=items[0].value, max=items[-1].value)

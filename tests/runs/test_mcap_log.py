@@ -22,16 +22,23 @@ def mcap_run(tmp_path_factory, c_model):
     return folder / "run.mcap", RunLog.read(folder / "log.npz")
 
 
-def test_every_message_decodes_with_the_documented_topics_and_counts(mcap_run):
-    from mcap_ros2.reader import read_ros2_messages
+def _decoded(path, topics=None):
+    """(schema, channel, message, decoded) of every message: the mcap reader, mcap-ros2-support's decoder."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
 
+    with open(path, "rb") as fh:
+        yield from make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=topics)
+
+
+def test_every_message_decodes_with_the_documented_topics_and_counts(mcap_run):
     path, log = mcap_run
     counts = dict.fromkeys(TOPICS, 0)
     kinds = {}
-    for msg in read_ros2_messages(str(path)):
-        counts[msg.channel.topic] += 1
-        kinds[msg.channel.topic] = msg.schema.name
-        assert msg.log_time_ns == msg.ros_msg.header.stamp.sec * 10 ** 9 + msg.ros_msg.header.stamp.nanosec
+    for schema, channel, message, decoded in _decoded(path):
+        counts[channel.topic] += 1
+        kinds[channel.topic] = schema.name
+        assert message.log_time == decoded.header.stamp.sec * 10 ** 9 + decoded.header.stamp.nanosec
     assert counts == expected_counts(log)
     assert counts["/joints/state"] == len(log.data) and counts["/diagnostics"] >= 1
     assert kinds["/joints/state"] == "sensor_msgs/msg/JointState"
@@ -41,14 +48,12 @@ def test_every_message_decodes_with_the_documented_topics_and_counts(mcap_run):
 
 
 def test_joint_positions_and_times_equal_the_log(mcap_run):
-    from mcap_ros2.reader import read_ros2_messages
-
     path, log = mcap_run
     rows, times = [], []
-    for msg in read_ros2_messages(str(path), topics=["/joints/state"]):
-        assert list(msg.ros_msg.name) == joint_names(log.m)
-        rows.append(list(msg.ros_msg.position))
-        times.append(msg.log_time_ns)
+    for _, _, message, decoded in _decoded(path, topics=["/joints/state"]):
+        assert list(decoded.name) == joint_names(log.m)
+        rows.append(list(decoded.position))
+        times.append(message.log_time)
     first = log.columns.index("phi_l")
     np.testing.assert_array_equal(np.array(rows), log.data[:, first:first + 2 + 2 * log.m])
     np.testing.assert_array_equal(np.array(times), np.round(log.col("t") * 1e9).astype(np.int64))
