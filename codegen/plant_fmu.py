@@ -13,7 +13,6 @@ same bytes; an FMU whose zip comment is the digest of the inputs now is not rebu
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import tempfile
 from pathlib import Path
@@ -21,6 +20,7 @@ from pathlib import Path
 from pcvcc.codegen import fmu_layout, plant_fmu_doc, plant_fmu_xml as px
 from pcvcc.codegen.fmu_export import CFLAGS, COMMENT, FmuResult, _comment_of, _write_zip, binary_platform, compile_binary
 from pcvcc.codegen import plant_fmu_layout as pl
+from pcvcc.codegen.contract import Resolved
 from pcvcc.errors import BuildError
 from pcvcc.locations import firmware_dir, work_root
 
@@ -30,7 +30,7 @@ def default_plant_fmu_path(name: str, fmi: int = 2) -> Path:
     return work_root() / "build" / "fmu" / (f"{name}-plant.fmu" if fmi == 2 else f"{name}-plant-fmi3.fmu")
 
 
-def _sources(gen_dir: Path, resolved: dict, fmi: int) -> dict[str, bytes]:
+def _sources(gen_dir: Path, resolved: Resolved, fmi: int) -> dict[str, bytes]:
     files: dict[str, bytes] = {}
     hand = px.hand_written(fmi)
     for fname in px.source_files(resolved, fmi) + px.header_files(resolved):
@@ -62,7 +62,7 @@ def export_plant_fmu(gen_dir: Path | str, out: Path | str | None = None, *, fmi:
     if not resolved_path.is_file():
         raise BuildError(f"no generated code for model {name!r} in {gen_dir}: run `pcvcc generate` first",
                          value=str(gen_dir))
-    resolved = json.loads(resolved_path.read_text())
+    resolved = Resolved.load(resolved_path)
     out = Path(out).resolve() if out is not None else default_plant_fmu_path(name, fmi)
     ident, guid = pl.model_identifier(resolved), pl.plant_guid(resolved, fmi)
     members = {"modelDescription.xml": px.render_model_description(resolved, fmi).encode(),

@@ -4,16 +4,16 @@
 from __future__ import annotations
 
 from html import escape
-from typing import Any
 
 from pcvcc.codegen import plant_fmu_layout as pl
+from pcvcc.codegen.contract import Resolved
 
 DOCUMENTATION = "documentation/index.html"
 
 
-def render_documentation(resolved: dict[str, Any], fmi: int = 2) -> str:
-    model = resolved["model"]
-    h = model["period_s"]
+def render_documentation(resolved: Resolved, fmi: int = 2) -> str:
+    model = resolved.model
+    h = model.period_s
     rows = []
     for v in pl.plant_variables(resolved, fmi):
         lo, hi, words = pl.ranges(v)
@@ -22,9 +22,9 @@ def render_documentation(resolved: dict[str, Any], fmi: int = 2) -> str:
                     f"{f' [{v.count}]' if v.count > 1 else ''}</td><td>{v.causality}</td><td>{escape(v.unit)}</td>"
                     f"<td>{escape(words) if settable else ''}</td><td>{escape(v.description)}</td></tr>")
     return "\n".join([
-        "<!DOCTYPE html>", f"<!-- {escape(resolved['_generated'])} -->",
+        "<!DOCTYPE html>", f"<!-- {escape(resolved.generated)} -->",
         f"<html><head><meta charset=\"utf-8\"><title>{pl.model_identifier(resolved)}</title></head><body>",
-        f"<h1>{pl.model_identifier(resolved)}: the simulated plant of model {escape(model['name'])} "
+        f"<h1>{pl.model_identifier(resolved)}: the simulated plant of model {escape(model.name)} "
         f"(FMI {fmi}.0 Co-Simulation)</h1>",
         "<p>The differential-drive platform with its two arms as pcvcc's C harness simulates it: servos with "
         "lag, velocity and acceleration limits, wheel slip, encoders, Gaussian noise, a localiser or wheel "

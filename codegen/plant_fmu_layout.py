@@ -14,9 +14,9 @@ import json
 import sys
 import uuid
 from dataclasses import asdict
-from typing import Any
 
 from pcvcc.codegen import fmu_layout as fl
+from pcvcc.codegen.contract import Resolved
 
 LAYOUT_VERSION = 1   # part of the GUID: bump when the variables or the core's contract change
 NO_LIMIT = 1e300     # a servo's velocity limit that never saturates [rad/s] (pcvcc/tasks/world.py)
@@ -26,9 +26,9 @@ INT_MAX = 2 ** 31 - 1
 FINITE = (-sys.float_info.max, sys.float_info.max)
 
 
-def model_identifier(resolved: dict[str, Any]) -> str:
+def model_identifier(resolved: Resolved) -> str:
     """The plant FMU's modelIdentifier: "pcvcc_<model>_plant"."""
-    return f"pcvcc_{resolved['model']['name']}_plant"
+    return f"pcvcc_{resolved.model.name}_plant"
 
 
 def _ranged(lo: float, hi: float) -> str:
@@ -39,13 +39,13 @@ def _ranged(lo: float, hi: float) -> str:
     return f"{lo:g} <= x <= {hi:g}"
 
 
-def plant_variables(resolved: dict[str, Any], fmi: int = 2) -> list[fl.Variable]:
+def plant_variables(resolved: Resolved, fmi: int = 2) -> list[fl.Variable]:
     """The plant FMU's variables in modelDescription order (value reference = position)."""
     fl.check_fmi(fmi)
-    model = resolved["model"]
-    m, nq, n = model["m"], model["nq"], model["n_omega"]
+    model = resolved.model
+    m, nq, n = model.m, model.nq, model.n_omega
     _, task = fl.default_task(resolved)
-    max_delay = max(max(p["age_max"] for p in resolved["plants"]), 0)
+    max_delay = max(max(p.age_max for p in resolved.plants), 0)
     q_entries = fl._q_entries(m)
     q_units = [u for _, u, _ in q_entries]
     omega_texts = fl._omega_entries(m)
@@ -64,7 +64,7 @@ def plant_variables(resolved: dict[str, Any], fmi: int = 2) -> list[fl.Variable]
     vector("omega", "OMEGA", [f"command {t} [rad/s]" for t in omega_texts], ["rad/s"] * n,
            "the servos' commands (the controller's omega) [rad/s]", "input", "continuous", FINITE, [0.0] * n)
     vector("q0", "Q0", [f"start {t}" for _, _, t in q_entries], q_units, "the start configuration (the task's)",
-           "parameter", "fixed", FINITE, list(task["q0"]))
+           "parameter", "fixed", FINITE, list(task.q0))
 
     def integer(name, target, text, lo, hi, start):
         b.scalar(name=name, type="Integer", causality="parameter", variability="fixed", target=target, offset=0,
@@ -125,10 +125,10 @@ def ranges(v: fl.Variable) -> tuple[float, float, str]:
     return lo, hi, _ranged(lo, hi)
 
 
-def plant_guid(resolved: dict[str, Any], fmi: int = 2) -> str:
+def plant_guid(resolved: Resolved, fmi: int = 2) -> str:
     """The plant FMU's GUID (FMI 3.0: instantiation token): a name-based UUID of a digest of the
     resolved model and the variable layout, so the same inputs give the same GUID."""
-    data = dict(layout_version=LAYOUT_VERSION, fmi=fmi, resolved=resolved,
+    data = dict(layout_version=LAYOUT_VERSION, fmi=fmi, resolved=resolved.to_dict(),
                 variables=[asdict(v) for v in plant_variables(resolved, fmi)])
     digest = hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
     return "{" + str(uuid.uuid5(uuid.uuid5(uuid.NAMESPACE_URL, "pcvcc:plant-fmu"), digest)) + "}"

@@ -4,15 +4,15 @@ layout (codegen/plant_fmu_layout.py) alone. Same inputs, same bytes."""
 
 from __future__ import annotations
 
-from typing import Any
 from xml.sax.saxutils import quoteattr
 
 from pcvcc import __version__
 from pcvcc.codegen import fmu_layout as fl
 from pcvcc.codegen import plant_fmu_layout as pl
-from pcvcc.codegen.fmu_header import _define
-from pcvcc.codegen.fmu_xml import WRAPPERS, _units
-from pcvcc.codegen.header import MODEL_HEADER, SIM_HEADER, c_double, c_string
+from pcvcc.codegen.contract import Resolved, Task
+from pcvcc.codegen.fmu_xml import WRAPPERS, _base_units
+from pcvcc.codegen.header import MODEL_HEADER, SIM_HEADER
+from pcvcc.codegen.templating import c_comment, c_double, c_string
 
 CONFIG_HEADER = "plant_fmu_config.h"
 BUILD_DESCRIPTION = "buildDescription.xml"
@@ -26,17 +26,17 @@ PLANT_HEADERS = ("plant_fmu.h", "fmu_core.h")
 CATEGORIES = tuple(c for c in fl.LOG_CATEGORIES if c[0] != "EVENTS")
 
 
-def source_files(resolved: dict[str, Any], fmi: int = 2) -> list[str]:
+def source_files(resolved: Resolved, fmi: int = 2) -> list[str]:
     """The C files compiled into the binary: the generated plant (and the controller and paths the
     runtime's tables name), the world, the FMU runtime, the plant core and the version's wrapper."""
-    name = resolved["model"]["name"]
+    name = resolved.model.name
     return [f"{name}_plant.c", f"{name}_controller.c", f"{name}_paths.c", *FIRMWARE_SOURCES, *PLANT_SOURCES,
             WRAPPERS[fmi]]
 
 
-def header_files(resolved: dict[str, Any]) -> list[str]:
-    name = resolved["model"]["name"]
-    return sorted({f"{name}_controller.h", *resolved["simulation_headers"], f"{name}_interface.h",
+def header_files(resolved: Resolved) -> list[str]:
+    name = resolved.model.name
+    return sorted({f"{name}_controller.h", *resolved.simulation_headers, f"{name}_interface.h",
                    f"{name}_simulation.h", MODEL_HEADER, SIM_HEADER, *FIRMWARE_HEADERS, *PLANT_HEADERS,
                    CONFIG_HEADER})
 
@@ -52,14 +52,14 @@ def hand_written(fmi: int = 2) -> dict[str, str]:
     return out
 
 
-def render_config_header(resolved: dict[str, Any], fmi: int = 2) -> str:
+def render_config_header(resolved: Resolved, fmi: int = 2) -> str:
     """The text of plant_fmu_config.h: the variable table (an X-macro list), GUID, log categories."""
     variables = pl.plant_variables(resolved, fmi)
     index, task = fl.default_task(resolved)
     keys = [key for key, _, _ in CATEGORIES]
     on = set(fl.logging_on_categories(fmi))
     mask = " | ".join(f"(1u << PCVCC_FMU_CAT_{key})" for key, cat, _ in CATEGORIES if cat in on)
-    out = [f"/* {resolved['_generated']} */",
+    out = [f"/* {resolved.generated} */",
            f"/* {CONFIG_HEADER}: the FMI {fmi}.0 plant FMU's variables, GUID and log categories for its core",
            " * (firmware_sim/plant_fmu/plant_fmu.c), rendered with modelDescription.xml. Data only. */",
            "#ifndef PCVCC_PLANT_FMU_CONFIG_H", "#define PCVCC_PLANT_FMU_CONFIG_H", "",
@@ -67,7 +67,7 @@ def render_config_header(resolved: dict[str, Any], fmi: int = 2) -> str:
            _define("PCVCC_FMU_FMI_VERSION", str(fmi)),
            _define("PCVCC_FMU_MODEL_IDENTIFIER", c_string(pl.model_identifier(resolved))),
            _define("PCVCC_FMU_GUID", c_string(pl.plant_guid(resolved, fmi)), "FMI 3.0: the instantiation token"),
-           _define("PCVCC_FMU_DEFAULT_TASK", str(index), f"1-based: {task['name']}, whose q0 is the start"),
+           _define("PCVCC_FMU_DEFAULT_TASK", str(index), f"1-based: {task.name}, whose q0 is the start"),
            _define("PCVCC_FMU_NO_LIMIT", c_double(pl.NO_LIMIT), "a velocity limit that never saturates"),
            _define("PCVCC_FMU_INT_MAX", str(pl.INT_MAX)),
            _define("PCVCC_FMU_TIME_TOLERANCE", c_double(fl.TIME_TOLERANCE),
@@ -88,6 +88,11 @@ def render_config_header(resolved: dict[str, Any], fmi: int = 2) -> str:
     return "\n".join(out)
 
 
+def _define(key: str, value: str, comment: str = "") -> str:
+    text = f"#define {key} {value}"
+    return f"{text.ljust(48)} /* {c_comment(comment)} */" if comment else text
+
+
 def _number(x: float | int, kind: str) -> str:
     return str(int(x)) if kind != "Real" else c_double(x)
 
@@ -106,35 +111,38 @@ def _attrs(v: fl.Variable) -> tuple[list[str], list[str]]:
     return attrs, inner
 
 
-def _head(resolved: dict[str, Any], fmi: int) -> list[str]:
+def _head(resolved: Resolved, fmi: int) -> list[str]:
     a = quoteattr
-    model = resolved["model"]
+    model = resolved.model
     token = "guid" if fmi == 2 else "instantiationToken"
-    description = (f"the simulated plant of model {model['name']!r} (servos, sensors, delay line), sampled at "
-                   f"h = {model['period_s']:g} s, its command taken at t = (k + 1/2) h")
+    description = (f"the simulated plant of model {model.name!r} (servos, sensors, delay line), sampled at "
+                   f"h = {model.period_s:g} s, its command taken at t = (k + 1/2) h")
     _, task = fl.default_task(resolved)
-    out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<!-- {resolved['_generated']} -->", "<fmiModelDescription",
+    out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<!-- {resolved.generated} -->", "<fmiModelDescription",
            f'  fmiVersion="{fmi}.0"', f"  modelName={a(pl.model_identifier(resolved))}",
            f"  {token}={a(pl.plant_guid(resolved, fmi))}", f"  description={a(description)}",
-           f"  generationTool={a('pcvcc ' + resolved['generator']['pcvcc'])}", f"  version={a(__version__)}",
+           f"  generationTool={a('pcvcc ' + resolved.generator.pcvcc)}", f"  version={a(__version__)}",
            '  license="BSD-3-Clause"',
            '  variableNamingConvention="structured"' + ('\n  numberOfEventIndicators="0">' if fmi == 2 else ">")]
     return out, task
 
 
-def _tail(resolved: dict[str, Any], fmi: int, variables: list[fl.Variable], task: dict) -> list[str]:
+def _tail(resolved: Resolved, fmi: int, variables: list[fl.Variable], task: Task) -> list[str]:
     a = quoteattr
     on = set(fl.logging_on_categories(fmi))
-    out = _units(variables, "  ") + ["  <LogCategories>"]
+    out = ["  <UnitDefinitions>"]
+    out += [f"    <Unit name={a(unit)}><BaseUnit{_base_units(unit)}/></Unit>"
+            for unit in sorted({v.unit for v in variables if v.unit})]
+    out += ["  </UnitDefinitions>", "  <LogCategories>"]
     for _, cat, text in CATEGORIES:
         when = "on from instantiation with loggingOn" if cat in on else "on only when SetDebugLogging enables it"
         out.append(f"    <Category name={a(cat)} description={a(f'{text} ({when})')}/>")
-    out += ["  </LogCategories>", f"  <DefaultExperiment startTime=\"0.0\" stopTime={a(c_double(task['duration']))} "
-            f"stepSize={a(c_double(resolved['model']['period_s'] / 2))}/>"]
+    out += ["  </LogCategories>", f"  <DefaultExperiment startTime=\"0.0\" stopTime={a(c_double(task.duration))} "
+            f"stepSize={a(c_double(resolved.model.period_s / 2))}/>"]
     return out
 
 
-def _fmi2(resolved: dict[str, Any]) -> str:
+def _fmi2(resolved: Resolved) -> str:
     variables = pl.plant_variables(resolved, 2)
     a = quoteattr
     out, task = _head(resolved, 2)
@@ -164,7 +172,7 @@ def _fmi2(resolved: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
-def _fmi3(resolved: dict[str, Any]) -> str:
+def _fmi3(resolved: Resolved) -> str:
     variables = pl.plant_variables(resolved, 3)
     a = quoteattr
     out, task = _head(resolved, 3)
@@ -173,7 +181,7 @@ def _fmi3(resolved: dict[str, Any]) -> str:
             '    canGetAndSetFMUState="true"', '    canSerializeFMUState="true"',
             '    providesDirectionalDerivatives="false"', '    providesAdjointDerivatives="false"',
             '    providesPerElementDependencies="false"', '    canHandleVariableCommunicationStepSize="true"',
-            f"    fixedInternalStepSize={a(c_double(resolved['model']['period_s']))}",
+            f"    fixedInternalStepSize={a(c_double(resolved.model.period_s))}",
             '    maxOutputDerivativeOrder="0"', '    providesIntermediateUpdate="false"',
             '    mightReturnEarlyFromDoStep="false"', '    canReturnEarlyAfterIntermediateUpdate="false"',
             '    hasEventMode="false"', '    providesEvaluateDiscreteStates="false"/>']
@@ -196,14 +204,14 @@ def _fmi3(resolved: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
-def render_model_description(resolved: dict[str, Any], fmi: int = 2) -> str:
+def render_model_description(resolved: Resolved, fmi: int = 2) -> str:
     fl.check_fmi(fmi)
     return _fmi2(resolved) if fmi == 2 else _fmi3(resolved)
 
 
-def render_build_description(resolved: dict[str, Any]) -> str:
+def render_build_description(resolved: Resolved) -> str:
     a = quoteattr
-    out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<!-- {resolved['_generated']} -->",
+    out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<!-- {resolved.generated} -->",
            '<fmiBuildDescription fmiVersion="3.0">',
            f"  <BuildConfiguration modelIdentifier={a(pl.model_identifier(resolved))}>",
            '    <SourceFileSet language="C99">']

@@ -21,9 +21,7 @@ connections start from zero, fmpy's, or from the values of initialization mode).
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
-from typing import Any
 from xml.sax.saxutils import quoteattr
 
 import zipfile
@@ -31,7 +29,8 @@ import zipfile
 from pcvcc.codegen import fmu_layout as fl
 from pcvcc.codegen import plant_fmu_layout as pl
 from pcvcc.codegen.fmu_export import ZIP_TIME, export_fmu
-from pcvcc.codegen.header import c_double
+from pcvcc.codegen.contract import Plant as PlantEntry, Resolved, Task
+from pcvcc.codegen.templating import c_double
 from pcvcc.codegen.plant_fmu import export_plant_fmu
 from pcvcc.config.schema import Config
 from pcvcc.errors import ConfigError
@@ -50,13 +49,13 @@ def _ssv_value(kind: str, value: float | int) -> str:
     return f'<ssv:Integer value="{int(value)}"/>' if kind == "Integer" else f'<ssv:Real value="{c_double(value)}"/>'
 
 
-def controller_values(resolved: dict[str, Any], task: str, plant: dict[str, Any]) -> list[tuple[str, str, Any]]:
+def controller_values(resolved: Resolved, task: str, plant: PlantEntry) -> list[tuple[str, str, float]]:
     """(name, type, value) of the controller FMU's parameters for `task` on `plant` (the task's
     parameters with the plant's block of what the law is told, as the harness sets them)."""
-    entry = next(t for t in resolved["tasks"] if t["name"] == task)
-    p = list(entry["params"]["pcvcc"])
-    block = resolved["controller_block"]
-    p[block["offset"]:block["offset"] + block["size"]] = plant["controller"]
+    entry = next(t for t in resolved.tasks if t.name == task)
+    p = list(entry.params["pcvcc"])
+    block = resolved.controller_block
+    p[block.offset:block.offset + block.size] = plant.controller
     out = []
     for v in fl.fmu_variables(resolved, 2):
         if v.target == "P":
@@ -64,20 +63,20 @@ def controller_values(resolved: dict[str, Any], task: str, plant: dict[str, Any]
     return out
 
 
-def plant_values(resolved: dict[str, Any], config: Config, plant: dict[str, Any], q0) -> list[tuple[str, str, Any]]:
+def plant_values(resolved: Resolved, config: Config, plant: PlantEntry, q0) -> list[tuple[str, str, float]]:
     """(name, type, value) of the plant FMU's parameters for `plant` started at q0."""
     from pcvcc.tasks.world import world_layout
 
-    spec = config.plant(plant["name"])
-    w = world_layout(config.m).unpack(list(plant["world"]))
+    spec = config.plant(plant.name)
+    w = world_layout(config.m).unpack(list(plant.world))
     n = config.n_omega
     lag = list(spec.lag_s or (0.0,) * n)
     values: dict[str, list] = {"q0": list(q0), "lag": lag, "vel_limit": list(w["vel_limit"]),
                                "accel_limit": list(w["accel"]), "encoder": list(w["enc_res"]),
                                "noise": list(w["noise"])}
-    scalars = {"age_min": plant["age_min"], "age_max": plant["age_max"], "age_known": plant["age_known"],
-               "dropout_every": plant["dropout_every"], "dropout_min": plant["dropout_min"],
-               "dropout_max": plant["dropout_max"], "jitter": plant["jitter"], "seed": plant["seed"],
+    scalars = {"age_min": plant.age_min, "age_max": plant.age_max, "age_known": plant.age_known,
+               "dropout_every": plant.dropout_every, "dropout_min": plant.dropout_min,
+               "dropout_max": plant.dropout_max, "jitter": plant.jitter, "seed": plant.seed,
                "slip": float(w["slip"][0]), "odometry": int(w["odometry"][0])}
     out = []
     for v in pl.plant_variables(resolved, 2):
@@ -89,7 +88,7 @@ def plant_values(resolved: dict[str, Any], config: Config, plant: dict[str, Any]
     return out
 
 
-def _bindings(values: list[tuple[str, str, Any]], indent: str) -> list[str]:
+def _bindings(values: list[tuple[str, str, float]], indent: str) -> list[str]:
     a = quoteattr
     out = [f"{indent}<ssd:ParameterBindings>", f"{indent}  <ssd:ParameterBinding>",
            f"{indent}    <ssd:ParameterValues>", f"{indent}      <ssv:ParameterSet version=\"1.0\" name=\"values\">",
@@ -107,12 +106,12 @@ def _connectors(pairs: list[tuple[str, str, str]], indent: str) -> list[str]:
     return out + [f"{indent}</ssd:Connectors>"]
 
 
-def render_ssd(resolved: dict[str, Any], name: str, task: dict[str, Any], ctl: list, plant: list) -> str:
+def render_ssd(resolved: Resolved, name: str, task: Task, ctl: list, plant: list) -> str:
     """SystemStructure.ssd of the system, the chosen plant's values bound inline."""
     a = quoteattr
-    model = resolved["model"]
-    nq, n = model["nq"], model["n_omega"]
-    h = model["period_s"]
+    model = resolved.model
+    nq, n = model.nq, model.n_omega
+    h = model.period_s
     q_names = [v.name for v in pl.plant_variables(resolved, 2) if v.target == "Q_MEAS"]
     c_q = [v.name for v in fl.fmu_variables(resolved, 2) if v.target == "Q"]
     omega = [v.name for v in fl.fmu_variables(resolved, 2) if v.target == "OMEGA"]
@@ -127,9 +126,9 @@ def render_ssd(resolved: dict[str, Any], name: str, task: dict[str, Any], ctl: l
     p_conn += [(o, "input", "Real") for o in p_omega]
     # the true state and hand points, unconnected: what an engine records (fmpy's results hold connectors)
     p_conn += [(v.name, "output", "Real") for v in pl.plant_variables(resolved, 2) if v.target in ("Q", "R")]
-    out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<!-- {resolved['_generated']} -->",
+    out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<!-- {resolved.generated} -->",
            f"<ssd:SystemStructureDescription {NS} {OSP_NS} version=\"1.0\" name={a(name)}>",
-           f"  <ssd:System name={a(name)} description={a('the controller of model ' + model['name'] + ' on its plant')}>",
+           f"  <ssd:System name={a(name)} description={a('the controller of model ' + model.name + ' on its plant')}>",
            "    <ssd:Elements>",
            f"      <ssd:Component name=\"{CONTROLLER}\" type=\"application/x-fmu-sharedlibrary\" "
            f"source=\"resources/{CONTROLLER}.fmu\">"]
@@ -142,7 +141,7 @@ def render_ssd(resolved: dict[str, Any], name: str, task: dict[str, Any], ctl: l
     out += [f"      <ssd:Connection startElement=\"{s}\" startConnector={a(sc)} endElement=\"{e}\" "
             f"endConnector={a(ec)}/>" for s, sc, e, ec in links]
     out += ["    </ssd:Connections>", "  </ssd:System>",
-            f"  <ssd:DefaultExperiment startTime={a(c_double(-h / 2))} stopTime={a(c_double(task['duration']))}>",
+            f"  <ssd:DefaultExperiment startTime={a(c_double(-h / 2))} stopTime={a(c_double(task.duration))}>",
             "    <ssd:Annotations>", '      <ssc:Annotation type="com.opensimulationplatform">',
             f"        <osp:Algorithm><osp:FixedStepAlgorithm baseStepSize={a(c_double(h / 2))}/></osp:Algorithm>",
             "      </ssc:Annotation>", "    </ssd:Annotations>", "  </ssd:DefaultExperiment>",
@@ -150,10 +149,10 @@ def render_ssd(resolved: dict[str, Any], name: str, task: dict[str, Any], ctl: l
     return "\n".join(out)
 
 
-def render_ssv(resolved: dict[str, Any], plant_name: str, ctl: list, plant: list) -> str:
+def render_ssv(resolved: Resolved, plant_name: str, ctl: list, plant: list) -> str:
     """resources/<plant>.ssv: the plant's parameter set, names system-wide (component.variable)."""
     a = quoteattr
-    out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<!-- {resolved['_generated']} -->",
+    out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<!-- {resolved.generated} -->",
            f"<ssv:ParameterSet {NS} version=\"1.0\" name={a(plant_name)}>", "  <ssv:Parameters>"]
     out += [f"    <ssv:Parameter name={a(comp + '.' + n)}>{_ssv_value(k, x)}</ssv:Parameter>"
             for comp, values in ((CONTROLLER, ctl), (PLANT, plant)) for n, k, x in values]
@@ -169,11 +168,11 @@ def export_ssp(config: Config, gen_dir: Path, out: Path, *, task: str, plant: st
         ConfigError: an unknown task or plant, or a plant whose kind the plant FMU is not (MuJoCo).
         BuildError: what exporting the FMUs raises.
     """
-    resolved = json.loads((gen_dir / f"{gen_dir.name}_resolved.json").read_text())
-    tasks = {t["name"]: t for t in resolved["tasks"]}
+    resolved = Resolved.load(gen_dir / f"{gen_dir.name}_resolved.json")
+    tasks = {t.name: t for t in resolved.tasks}
     if task not in tasks:
         raise ConfigError(f"unknown task {task!r}", value=task, allowed=sorted(tasks))
-    plants = {p["name"]: p for p in resolved["plants"]}
+    plants = {p.name: p for p in resolved.plants}
     if plant not in plants:
         raise ConfigError(f"plant {plant!r} is not one the plant FMU runs (kinematic plants of the config)",
                           value=plant, allowed=sorted(plants))
@@ -181,7 +180,7 @@ def export_ssp(config: Config, gen_dir: Path, out: Path, *, task: str, plant: st
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else work_root() / "build" / "fmu"
     ctl_fmu = export_fmu(gen_dir, fmu_dir / f"{gen_dir.name}-{task}.fmu", fmi=2, task=task)
     plant_fmu = export_plant_fmu(gen_dir, fmu_dir / f"{gen_dir.name}-plant.fmu", fmi=2)
-    q0 = tasks[task]["q0"]
+    q0 = tasks[task].q0
     members = {f"resources/{CONTROLLER}.fmu": ctl_fmu.path.read_bytes(),
                f"resources/{PLANT}.fmu": plant_fmu.path.read_bytes()}
     for name, entry in plants.items():

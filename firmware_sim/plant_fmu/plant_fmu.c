@@ -142,8 +142,8 @@ fmu_status fmu_do_step(fmu_core *c, const char *fn, double tc, double H, fmu_sta
   fmu_state *st = &c->st;
   const double tol = PCVCC_FMU_TIME_TOLERANCE * PCVCC_PERIOD;
   double t_end, reading[PCVCC_NQ], seq, age;
-  (void)end_status;
-  (void)early;
+  UNUSED(end_status);
+  UNUSED(early);
   result->terminate = 0;
   result->reached = st->dyn.time;
   if (!(H > 0.0) || !on_grid(H)) {
@@ -336,7 +336,7 @@ const char *fmu_state_problem(fmu_core *c, const fmu_state *st, char *why, size_
   const unsigned phase = (unsigned)st->phase;
   const pcvcc_world *w = &st->dyn.world;
   int i;
-  (void)c;
+  UNUSED(c);
   if (!(phase & FMU_ANY_PHASE) || (phase & (phase - 1u)) != 0) return "its phase is none of the FMU's";
   for (i = 0; i < PCVCC_FMU_N_VARIABLES; ++i) {
     const plant_variable *v = &plant_variables[i];

@@ -99,15 +99,15 @@ def test_driven_with_the_harness_commands_the_plant_fmu_is_the_harness_plant_to_
         config, c_model, plant_fmus, plant):
     # one plant code: the FMU steps the harness's world (pcvcc_world.c) with the parameters the SSP
     # export gives it, so the true state after each period is the harness's, bit for bit
+    from pcvcc.codegen.contract import Resolved
     from pcvcc.codegen.ssp import plant_values
-    import json
 
     setup = setup_task(config, "ok-straight", plant=plant)
     h, n = setup.h, config.n_omega
     steps = int(round(T / h))
     log = run_c(setup, steps=steps, generated_root=c_model.generated_root, build_root=c_model.build_root)
-    resolved = json.loads((c_model.generated_root / config.name / f"{config.name}_resolved.json").read_text())
-    entry = next(p for p in resolved["plants"] if p["name"] == plant)
+    resolved = Resolved.load(c_model.generated_root / config.name / f"{config.name}_resolved.json")
+    entry = next(p for p in resolved.plants if p.name == plant)
     slave, vr, clean = _slave(plant_fmus[2].path, None)
     first = log.columns.index("x_sp")
     harness_q = log.data[:, first:first + config.nq]
