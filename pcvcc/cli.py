@@ -246,7 +246,7 @@ def _cmd_export_ssp(args: argparse.Namespace) -> int:
     """`pcvcc export-ssp`: generate (if anything changed), export both FMUs, write the .ssp."""
     from pcvcc.backends.c import generate_for
     from pcvcc.backends.setup import setup_task
-    from pcvcc.codegen.ssp import export_ssp
+    from pcvcc.codegen.ssp_export import export_ssp
 
     config = load_config(args.config)
     setup = setup_task(config, args.task, plant=args.plant)

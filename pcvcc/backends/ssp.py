@@ -2,7 +2,7 @@
 libcosim (libcosimpy's CosimExecution.from_ssp_file) with no Python of ours in the loop: this
 module only exports the .ssp, starts the engine, steps it and reads what it recorded.
 
-The system's default experiment steps at h/2 from -h/2 (pcvcc.codegen.ssp): after the step that
+The system's default experiment steps at h/2 from -h/2 (pcvcc.codegen.ssp_export): after the step that
 ends at t_k the plant's outputs are its state at t_k, and after the next one the controller's
 omega is its command of t_k. One log row per period, the C harness's columns: the true q and r
 from the plant FMU, s (as the step at t_k starts from it), omega, active and fault from the
@@ -20,7 +20,7 @@ import numpy as np
 from pcvcc.backends.c import generate_for
 from pcvcc.backends.python import Progress
 from pcvcc.backends.setup import TaskSetup
-from pcvcc.codegen.ssp import CONTROLLER, PLANT, export_ssp
+from pcvcc.codegen.ssp_export import CONTROLLER, PLANT, export_ssp
 from pcvcc.errors import ConfigError, PcvccError
 from pcvcc.locations import work_root
 from pcvcc.tasks.log import RunLog, log_row

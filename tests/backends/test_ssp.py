@@ -15,7 +15,7 @@ from pcvcc.backends.c import run_c
 from pcvcc.backends.setup import setup_task
 from pcvcc.backends.ssp import run_ssp
 from pcvcc.cli import main
-from pcvcc.codegen.ssp import export_ssp
+from pcvcc.codegen.ssp_export import export_ssp
 
 PLANTS = ["ideal", "delay1-lag5-noise"]
 

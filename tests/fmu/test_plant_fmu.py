@@ -100,7 +100,7 @@ def test_driven_with_the_harness_commands_the_plant_fmu_is_the_harness_plant_to_
     # one plant code: the FMU steps the harness's world (pcvcc_world.c) with the parameters the SSP
     # export gives it, so the true state after each period is the harness's, bit for bit
     from pcvcc.codegen.contract import Resolved
-    from pcvcc.codegen.ssp import plant_values
+    from pcvcc.codegen.ssp_export import plant_values
 
     setup = setup_task(config, "ok-straight", plant=plant)
     h, n = setup.h, config.n_omega
