@@ -25,6 +25,7 @@ nav:
       - The generated files and what they are made from: generated-files.md
   - FMU and system:
       - The controller as an FMU: fmu.md
+      - The controller, the plant and the system: system.md
   - Sensors and robustness:
       - Plants, estimator, campaign: sensors.md
       - What each row must do, the campaign's grids, exit codes: robustness.md

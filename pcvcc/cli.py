@@ -10,7 +10,7 @@ from pathlib import Path
 from pcvcc.config import DEFAULT_CONFIG, load_config
 from pcvcc.errors import EXIT_OFF_PATH, EXIT_STOPPED, PcvccError
 
-BACKENDS = ("python", "c", "fmu")
+BACKENDS = ("python", "c", "fmu", "ssp")
 EXIT_CODES = ("exit status: 0 done; 1 a check failed (check-model, generate --check); 2 bad input (config, "
               "arguments, a build, a path the pre-run refused); 3 a run ended with the robot stopped by a fault "
               "(tracking lost, oscillation, stale sensor, ...); 4 a run that did not follow its path to the config's "
@@ -32,7 +32,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
     for declare in (_declare_run, _declare_check_model, _declare_generate, _declare_build,
                     _declare_results, _declare_robustness, _declare_campaign, _declare_identify,
-                    _declare_fmu, _declare_mcu, _declare_bench):
+                    _declare_fmu, _declare_export_ssp, _declare_mcu, _declare_bench):
         declare(sub)
     return ap
 
@@ -64,6 +64,8 @@ def _declare_run(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--wide", action="store_true", help="print every figure of the run (the table is wider than "
                                                        "120 columns then)")
+    p.add_argument("--log", choices=("npz", "mcap"), default="npz",
+                   help="mcap: also write run.mcap (ROS 2 schemas, simulation time: docs/system.md) beside the log")
     p.add_argument("--csv", action="store_true",
                    help="write the per-period log as log.csv instead of the compact log.npz")
     p.add_argument("--no-prerun", action="store_true",
@@ -91,6 +93,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                       output_hold=args.output_hold,
                       fmi=args.fmi, plant=args.plant,
                       check=not args.no_prerun, csv=args.csv)
+    if args.log == "mcap":
+        _write_run_mcap(result)
     if "stopped" in result.summary:
         print(f"pcvcc: the FMU stopped the run: {result.summary['stopped']}", file=sys.stderr)
     if args.json:
@@ -217,6 +221,39 @@ def _declare_fmu(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="FMI version (default: 2)")
     _add_config(p)
     p.set_defaults(command_function=_cmd_fmu)
+
+
+def _write_run_mcap(result) -> None:
+    """`run --log mcap`: run.mcap beside log.npz (pcvcc.runs.mcap_log)."""
+    from pcvcc.runs.mcap_log import write_mcap
+
+    write_mcap(result.log, result.folder / "run.mcap")
+
+
+def _declare_export_ssp(sub: argparse._SubParsersAction) -> None:
+    """`pcvcc export-ssp`'s arguments."""
+    p = sub.add_parser("export-ssp", help="write the controller and plant FMUs joined as an SSP 1.0 system "
+                                          "(<name>.ssp) for libcosim, fmpy and other SSP engines")
+    p.add_argument("task", nargs="?", default="ok-straight", help="the task (default: %(default)s)")
+    p.add_argument("--plant", default="ideal", help="the plant whose parameters the system binds (default: "
+                                                    "%(default)s; every plant's are in resources/<plant>.ssv)")
+    p.add_argument("--out", type=Path, default=None, help="the .ssp to write (default: <config>-<task>-<plant>.ssp)")
+    _add_config(p)
+    p.set_defaults(command_function=_cmd_export_ssp)
+
+
+def _cmd_export_ssp(args: argparse.Namespace) -> int:
+    """`pcvcc export-ssp`: generate (if anything changed), export both FMUs, write the .ssp."""
+    from pcvcc.backends.c import generate_for
+    from pcvcc.backends.setup import setup_task
+    from pcvcc.codegen.ssp_export import export_ssp
+
+    config = load_config(args.config)
+    setup = setup_task(config, args.task, plant=args.plant)
+    gen_dir, _ = generate_for(setup)
+    out = args.out or Path(f"{config.name}-{args.task}-{args.plant}.ssp")
+    print(export_ssp(config, gen_dir, out.resolve(), task=args.task, plant=args.plant))
+    return 0
 
 
 def _cmd_fmu(args: argparse.Namespace) -> int:
