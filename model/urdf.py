@@ -27,6 +27,7 @@ import re
 import sys
 import tempfile
 import xml.etree.ElementTree as ET
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,6 +48,10 @@ from pcvcc.errors import ModelError, one_line
 QUARTER_TURN_TOL = 1e-9
 SNAP_TOL = 1e-15
 _RPY = re.compile(r"""(\brpy\s*=\s*)(["'])([^"']*)\2""")
+
+# a link's name while the reduction runs, where a joint has the same name (_reduced_model): no
+# URDF name holds these characters
+SHARED_LINK_MARK = "\x1fpcvcc-link"
 
 # Arm.frame_type's words and the Pinocchio frame types each accepts, in order of preference (a
 # joint locked off the chain becomes a fixed joint's frame in the reduced model)
@@ -240,7 +245,7 @@ def _arm_model(urdf_path: str, digest: str, frame: str, frame_type: str, base: s
                          value=str(urdf)) from error
     if complaints:   # parsed all the same, the faulty element skipped (an inertial, say): one line says so
         print(f"pcvcc: note: URDF {urdf}: {complaints[0]} (the parser skipped it)", file=sys.stderr)
-    tip = _frame_id(full, frame, frame_type, urdf)
+    tip = frame_index(full, frame, frame_type, urdf)
 
     urdf_types = _urdf_joint_types(urdf)
     _check_limits(full, urdf)
@@ -261,9 +266,9 @@ def _arm_model(urdf_path: str, digest: str, frame: str, frame_type: str, base: s
 
     locked_ids = [j for j in range(1, full.njoints) if j not in chain]
     q_ref, locked = _reference_configuration(full, chain, locked_ids, dict(lock), urdf)
-    reduced = pin.buildReducedModel(full, locked_ids, q_ref)
+    reduced = _reduced_model(full, locked_ids, q_ref)
     model = _rebased_revolute_chain(reduced, base_name)
-    frame_id = _frame_id(model, frame, frame_type, urdf)
+    frame_id = frame_index(model, frame, frame_type, urdf)
     if model.nq != len(chain) or model.nv != len(chain):
         raise ModelError(f"reducing {urdf} to the chain from '{base_name}' to '{frame}' left {model.nq} "
                          f"coordinates for {len(chain)} joints", value=frame)
@@ -294,9 +299,11 @@ def _stderr_captured():
             lines.extend(tmp.read().decode(errors="replace").splitlines())
 
 
-def _frame_id(model: pin.Model, name: str, frame_type: str, urdf: Path) -> int:
+def frame_index(model: pin.Model, name: str, frame_type: str, urdf: Path) -> int:
     """The index of the frame `name` of a kind `frame_type` accepts (FRAME_TYPES), the first kind
-    in its order of preference when several frames share the name."""
+    in its order of preference when several frames share the name. pcvcc looks frames up by name
+    only through here (Pinocchio's getFrameId without a type refuses a name a link and a joint
+    share)."""
     named = [i for i, f in enumerate(model.frames) if f.name == name]
     for kind in FRAME_TYPES[frame_type]:
         found = [i for i in named if model.frames[i].type == kind]
@@ -419,6 +426,31 @@ def _reference_configuration(full: pin.Model, chain: list[int], locked_ids: list
                              "configuration (leave it out of lock)", value=name)
         locked.append((name, None if value is None else float(value)))
     return q, tuple(locked)
+
+
+def _reduced_model(full: pin.Model, locked_ids: list[int], q_ref: np.ndarray) -> pin.Model:
+    """pin.buildReducedModel, where a link and a joint may share a name.
+
+    Pinocchio's reduction finds each frame's parent frame again by its name alone, which fails
+    ("Several frames match the filter") on a name that a link and a joint share, whichever frame
+    is the hand. URDF names are unique among links and among joints, so only a link can meet a
+    joint: such links are renamed for the reduction (SHARED_LINK_MARK) and named back after it.
+    """
+    counts = Counter(f.name for f in full.frames)
+    shared = {i for i, f in enumerate(full.frames) if counts[f.name] > 1 and f.type == pin.FrameType.BODY}
+    if not shared:
+        return pin.buildReducedModel(full, locked_ids, q_ref)
+    marked = full.copy()
+    for i in shared:
+        frame = marked.frames[i]
+        frame.name += SHARED_LINK_MARK
+        marked.frames[i] = frame
+    reduced = pin.buildReducedModel(marked, locked_ids, q_ref)
+    for i, frame in enumerate(reduced.frames):
+        if frame.type == pin.FrameType.BODY and frame.name.endswith(SHARED_LINK_MARK):
+            frame.name = frame.name.removesuffix(SHARED_LINK_MARK)
+            reduced.frames[i] = frame
+    return reduced
 
 
 def _rebased_revolute_chain(reduced: pin.Model, base: str) -> pin.Model:

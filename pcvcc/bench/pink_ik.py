@@ -22,12 +22,14 @@ import importlib.metadata
 import importlib.util
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from pcvcc.bench.states import BenchStates
 from pcvcc.config.schema import Config
+from pcvcc.model.urdf import frame_index
 from pcvcc.tasks.plant import Plant
 
 PINK_SOLVER = "daqp"
@@ -63,7 +65,9 @@ class TwoArms:
         self.root_placements = [pin.SE3(model.jointPlacements[j]) for j in self.roots]
         model.velocityLimit = np.asarray(omega_max, dtype=float).copy()
         self.model = model
-        self.frames = [model.getFrameId("left_" + config.left.frame), model.getFrameId("right_" + config.right.frame)]
+        # by kind too (a link and a joint may share the hand's name), as the arms' own models do
+        self.frames = [frame_index(model, prefix + arm.frame, arm.frame_type, Path(arm.urdf))
+                       for prefix, arm in (("left_", config.left), ("right_", config.right))]
 
     @staticmethod
     def _arm(urdf, prefix: str) -> pin.Model:

@@ -16,7 +16,7 @@ import pytest
 
 from pcvcc.errors import BuildError
 from pcvcc.model import URDF_DIR, cpp_helper
-from pcvcc.model.urdf import Arm, ArmInfo, arm_model, inspect_arm
+from pcvcc.model.urdf import Arm, ArmInfo, arm_model, frame_index, inspect_arm
 from pcvcc.model import arm_kinematics as ak
 from pcvcc import locations
 
@@ -87,7 +87,7 @@ def test_p_R_and_jacobian_match_numeric_pinocchio_at_random_configs(fk_functions
     # Pinocchio's own model of the unedited URDF (these two have no joint off the chain)
     model = pin.buildModelFromUrdf(str(urdf))
     data = model.createData()
-    fid = model.getFrameId(frame)
+    fid = frame_index(model, frame, "", urdf)
     for q in _random_configs(info, seed=sum(map(ord, arm))):
         p, R, J, J_ad = (np.array(v) for v in check(q))
         pin.framesForwardKinematics(model, data, q)

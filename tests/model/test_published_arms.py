@@ -16,7 +16,7 @@ import pinocchio as pin
 import pytest
 
 from pcvcc.model import arm_kinematics as ak
-from pcvcc.model.urdf import QUARTER_TURN_TOL, SNAP_TOL, Arm, arm_model, inspect_arm, snapped_rpy
+from pcvcc.model.urdf import QUARTER_TURN_TOL, SNAP_TOL, Arm, arm_model, frame_index, inspect_arm, snapped_rpy
 
 # name: (URDF under robots/, frame, base ("" = root), locked values)
 ARMS = {
@@ -48,7 +48,7 @@ def _full_fk(full: pin.Model, arm: Arm, theta: np.ndarray) -> pin.SE3:
     data = full.createData()
     pin.framesForwardKinematics(full, data, q)
     base = data.oMf[full.getFrameId(info.base, pin.FrameType.BODY)]
-    return base.inverse() * data.oMf[full.getFrameId(arm.frame)]
+    return base.inverse() * data.oMf[frame_index(full, arm.frame, arm.frame_type, Path(arm.urdf))]
 
 
 def _angles(arm: Arm, seed: int) -> np.ndarray:

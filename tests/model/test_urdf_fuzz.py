@@ -8,6 +8,7 @@ chain without a moving joint, broken XML, and seeded random edits.
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -126,3 +127,27 @@ def test_a_frame_name_shared_by_a_link_and_a_joint_takes_the_link_or_the_named_k
     assert config.left.frame_type == "link" and config.m == 6
     with pytest.raises(PcvccError, match=r"arms.left.frame_type: got 'tool' \(allowed: link, joint\)"):
         load_config(_config_for(tmp_path, urdf, "hand", ', frame_type = "tool"'))
+
+
+def test_a_link_and_a_joint_of_one_name_and_the_hand_another_link_runs_ok_straight(tmp_path, capsys):
+    """Pinocchio's reduction looked the shared name up without a frame type ("Several frames
+    match the filter"): the robot could not run at all, whichever frame was the hand."""
+    urdf = tmp_path / "sawyer_l3.urdf"
+    urdf.write_text((_URDF / "sawyer6.urdf").read_text().replace('name="j3"', 'name="l3"'))   # link l3 exists
+    chain = arm_model(Arm(urdf, "hand"))
+    kinds = sorted(str(f.type).rsplit(".", 1)[-1] for f in chain.model.frames if f.name == "l3")
+    assert kinds == ["BODY", "JOINT"] and chain.info.joint_names[3] == "l3"
+    plain = arm_model(Arm(_URDF / "sawyer6.urdf", "hand"))
+    theta = np.linspace(-0.5, 0.5, plain.info.nq)
+    points = []
+    for c in (plain, chain):
+        data = c.model.createData()
+        pin.framesForwardKinematics(c.model, data, theta)
+        points.append(data.oMf[c.frame_id].translation.copy())
+    assert np.array_equal(points[0], points[1])   # the same arm: only a name changed
+    from pcvcc.cli import main
+
+    code = main(["run", "ok-straight", "--config", str(_config_for(tmp_path, urdf, "hand")), "--json", "--no-plots",
+                 "--out", str(tmp_path / "results")])
+    summary = json.loads(capsys.readouterr().out)
+    assert code == 0 and summary["final_fault"] == 0 and summary["max_track_err"] < 1e-5
