@@ -23,6 +23,7 @@ import uuid
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from pcvcc.controller.params import BIG
 from pcvcc.errors import ConfigError
 from pcvcc.layout import scalar_names
 
@@ -262,6 +263,21 @@ class _Builder:
                         start=tuple(starts) if starts is not None else (), **kw)
 
 
+def allowed_words(f: dict[str, Any]) -> str:
+    """A parameter's range as the FMU's texts say it: "0 or more", "any value", "0 or less", "(0, 1]".
+
+    The check's outer bound BIG (pcvcc.controller.params) keeps every product of the step finite;
+    it is no limit of the robot's, so the texts leave it out (the C strings keep f["range"])."""
+    lo, hi = f["min"], f["max"]
+    if lo > -BIG and hi < BIG:
+        return f["range"]
+    if lo <= -BIG and hi >= BIG:
+        return "any value"
+    if lo <= -BIG:
+        return f"less than {hi:g}" if f["open_max"] else f"{hi:g} or less"
+    return f"more than {lo:g}" if f["open_min"] else f"{lo:g} or more"
+
+
 def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
     """The FMU's variables of the resolved model for FMI version `fmi`, in modelDescription order.
 
@@ -331,12 +347,13 @@ def fmu_variables(resolved: dict[str, Any], fmi: int = 2) -> list[Variable]:
         names = params[f["offset"]:f["offset"] + f["size"]]
         if f["count"] is not None:   # a whole number of periods: an Integer (p carries it as a double)
             b.scalar(name=f["name"], type="Integer", causality="parameter", variability="tunable", target="P",
-                     offset=f["offset"], description=f"{f['description']} (a whole number of periods)",
+                     offset=f["offset"], description=f"{f['description']} (a whole number of periods"
+                                                     f"{', ' + allowed_words(f) if f['range'] else ''})",
                      start=(int(task["params"]["pcvcc"][f["offset"]]),), min=f["count"]["min"],
                      max=f["count"].get("max"))
             continue
         entries = f["entries"]
-        allowed = f"; allowed {f['range']}, checked when set" if f["range"] else ""
+        allowed = f"; allowed {allowed_words(f)}, checked when set" if f["range"] else ""
         whole = (f"{f['description']}{allowed}" if f["size"] == 1
                  else f"{f['description']} ({f['size']} entries: {entries[0]}, ..., {entries[-1]}){allowed}")
         b.vector(f["name"], "P", f["offset"], type="Real", causality="parameter", variability="tunable",

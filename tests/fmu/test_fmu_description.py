@@ -266,3 +266,17 @@ def test_the_fmi3_binary_exports_every_function_of_fmi3functions_h_and_nothing_e
                               (fmi_headers_dir(3) / "fmi3Functions.h").read_text()))
     assert len(declared) > 70
     assert set(_exported_symbols(fmu3_model, tmp_path)) == declared
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_the_documentation_says_ranges_without_the_checks_internal_bound(c_model, config, fmi):
+    """The check's outer bound (params.BIG = 1e9) keeps the step's products finite; it is no limit
+    of the robot's, and the texts said stale_periods took 1 .. 1e+09."""
+    resolved = _resolved(c_model, config)
+    doc = fmu_doc.render_documentation(resolved, fmi)
+    texts = [v.description for v in fmu_layout.fmu_variables(resolved, fmi)]
+    assert not [t for t in texts if re.search(r"1e\+0?9|1000000000\b", t)]
+    stale = next(v for v in fmu_layout.fmu_variables(resolved, fmi) if v.name == "stale_periods")
+    assert stale.description.endswith("(a whole number of periods, 1 or more)") and stale.min == 1
+    assert "allowed 0 or more" in doc and "allowed any value" in doc and "allowed (0, 1]" in doc
+    assert not re.search(r"allowed [^,]*1e\+09", doc)
