@@ -18,12 +18,13 @@ RENDER_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6
 
 install: $(STAMP)
 
+# setuptools ends every editable install of a package-dir layout with an InformationOnly note
+# ("Editable installation ... folders with the same name as your package"): nothing is wrong,
+# and a quiet install should look like one (every other warning still shows). The comments
+# stand outside the recipe, where make does not echo them.
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	# setuptools ends every editable install of a package-dir layout with an InformationOnly note
-	# ("Editable installation ... folders with the same name as your package"): nothing is wrong,
-	# and a quiet install should look like one (every other warning still shows)
 	PYTHONWARNINGS="ignore:Editable installation" $(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
