@@ -421,3 +421,17 @@ def test_every_declared_key_says_what_it_is_and_the_user_docs_name_it():
     assert len(declared) > 100
     assert [(c, k) for c, k, meta in declared if not meta.get("doc")] == []
     assert [(c, k) for c, k, _ in declared if not re.search(rf"\b{re.escape(k)}\b", docs)] == []
+
+
+def test_a_typoed_key_suggests_the_near_one(tmp_path):
+    path = tmp_path / "typo.toml"
+    path.write_text('extends = "pcvcc:sim.toml"\n[platform]\nx_ll = 0.5\n')
+    with pytest.raises(ConfigError, match=r"platform\.x_ll: unknown key; did you mean 'x_l'\? \(allowed: "):
+        load_config(path)
+    path.write_text('extends = "pcvcc:sim.toml"\n[run]\nmax_er = 0.001\n')
+    with pytest.raises(ConfigError, match=r"run\.max_er: unknown key; did you mean 'max_err'\? \(allowed: "):
+        load_config(path)
+    path.write_text('extends = "pcvcc:sim.toml"\n[run]\nzzzz = 1\n')
+    with pytest.raises(ConfigError, match=r"run\.zzzz: unknown key \(allowed: ") as err:
+        load_config(path)
+    assert "did you mean" not in str(err.value)

@@ -6,6 +6,7 @@ its allowed keys being that dataclass's fields (`keys`)."""
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -66,8 +67,10 @@ class FieldReader:
     def unknown(self, data: dict, where: str, allowed: set[str]) -> None:
         for key in data:
             if key not in allowed:
+                near = difflib.get_close_matches(str(key), sorted(allowed), n=1)
+                hint = f"; did you mean {near[0]!r}?" if near else ""
                 self.fail(f"{where}.{key}" if where else key,
-                          f"unknown key (allowed: {', '.join(sorted(allowed))})")
+                          f"unknown key{hint} (allowed: {', '.join(sorted(allowed))})")
 
     def number(self, data: dict, key: str, where: str, *, default: Any = MISSING,
                positive: bool = False, nonneg: bool = False, nonzero: bool = False) -> float:
