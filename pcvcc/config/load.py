@@ -592,9 +592,14 @@ def _read_csv(rd: FieldReader, text: str, where: str) -> tuple[tuple[tuple[float
     for n, line in enumerate(lines[1:], start=2):
         if not any(cell.strip() for cell in line):
             continue   # a blank line (a trailing newline, say)
+        short = [c for c, j in zip(CSV_COLUMNS, cols) if j >= len(line)]
+        if short:
+            rd.fail(where, f"{name} line {n} is short: {len(line)} of the header's {len(header)} columns, "
+                           f"no {', '.join(short)}")
+            return (), ()
         row = []
         for c, j in zip(CSV_COLUMNS, cols):
-            cell = line[j].strip() if j < len(line) else ""
+            cell = line[j].strip()
             try:
                 v = float(cell)
             except ValueError:

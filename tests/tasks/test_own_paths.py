@@ -210,6 +210,9 @@ GOOD = [[0, 0, 0, 0, 0, 0, 0], [0.5, 0.01, 0, 0, 0.01, 0, 0], [1.0, 0.02, 0, 0, 
      "rec.csv line 4 at t = 0.5 s is not after line 3 at t = 1 s (t must increase)"),
     (_csv(GOOD[:1]), "rec.csv has 1 row of samples, needs at least 2"),
     (_csv(GOOD[1:]), "rec.csv line 2 is [0.5, 0.01, 0.0, 0.0]; the first must be [0, 0, 0, 0]"),
+    # a row cut short (its last cells lost) names the row and the columns it lacks
+    (_csv(GOOD).replace("0.5,0.01,0.0,0.0,0.01,0.0,0.0", "0.5,0.01,0.0"),
+     "rec.csv line 3 is short: 3 of the header's 7 columns, no l_z, r_x, r_y, r_z"),
 ])
 def test_a_malformed_csv_is_one_line_naming_the_file_and_row_and_exit_2(tmp_path, capsys, csv, message):
     cfg = _carry_variant(tmp_path, '[tasks.carry]\npath = { kind = "csv", file = "rec.csv" }\n', csv)
