@@ -33,7 +33,9 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a task closed-loop and print its Table 2 figures", epilog=EXIT_CODES)
     run.add_argument("task", nargs="?", help="task name (see --list)")
     run.add_argument("--list", action="store_true", help="list the tasks and exit")
-    run.add_argument("--backend", default="python", choices=BACKENDS)
+    run.add_argument("--backend", default="python", choices=BACKENDS,
+                     help="python: the step as CasADi Functions in Python; c: the generated C harness (pcvcc build); "
+                          "fmu: the exported FMU co-simulated by fmpy (default: %(default)s)")
     run.add_argument("--scheme", default="pcvcc", choices=("pcvcc", "min-norm"),
                      help="pcvcc (default) or min-norm: the same step with kappa = 0")
     run.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: the config's)")
@@ -62,7 +64,8 @@ def _parser() -> argparse.ArgumentParser:
     _add_config(run)
 
     chk = sub.add_parser("check-model", help="compare the symbolic model with Pinocchio's numeric one")
-    chk.add_argument("--samples", type=int, default=50)
+    chk.add_argument("--samples", type=int, default=50,
+                     help="random joint configurations at which the two models are compared (default: %(default)s)")
     _add_config(chk)
 
     gen = sub.add_parser("generate", help="generate a config's C: controller, plant, paths, their headers")
@@ -81,13 +84,15 @@ def _parser() -> argparse.ArgumentParser:
     _add_config(bld)
 
     res = sub.add_parser("results", help="run every task and the baseline; print the README's markdown table")
-    res.add_argument("--backend", default="python", choices=BACKENDS)
+    res.add_argument("--backend", default="python", choices=BACKENDS,
+                     help="the backend every task runs on, as for `run` (default: %(default)s)")
     res.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
     _add_config(res)
 
     rob = sub.add_parser("robustness", help="run every plant of the config on ok-straight in parallel; print the "
                                             "table, write robustness.json and robustness.png")
-    rob.add_argument("--backend", default="python", choices=("python", "c"))
+    rob.add_argument("--backend", default="python", choices=("python", "c"),
+                     help="python or the generated C harness, for every plant's run (default: %(default)s)")
     rob.add_argument("--jobs", type=int, default=None, help="processes at a time (default: one per CPU)")
     rob.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     rob.add_argument("--out", type=Path, default=Path("results") / "robustness",

@@ -3,6 +3,7 @@ written."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
@@ -90,3 +91,15 @@ def test_the_exit_codes_are_in_run_help():
     assert done.returncode == 0
     text = " ".join(done.stdout.split())
     assert "3 a run ended with the robot stopped by a fault" in text and "4 a run that did not follow its path" in text
+
+
+def test_every_option_of_every_command_says_what_it_does():
+    """run/results/robustness --backend and check-model --samples had no help text."""
+    from pcvcc.cli import _parser
+
+    ap = _parser()
+    sub = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
+    silent = [f"{name} {'/'.join(action.option_strings)}" for name, cmd in sub.choices.items()
+              for action in cmd._actions if action.option_strings and not action.help]
+    assert silent == []
+    assert "the generated C harness" in " ".join(sub.choices["run"].format_help().split())
