@@ -27,6 +27,9 @@ def _add_config(p: argparse.ArgumentParser) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
+    from pcvcc.locations import results_root
+
+    results = results_root()   # beside build/: one place, wherever the command runs
     ap = argparse.ArgumentParser(prog="pcvcc", description=__doc__, epilog=EXIT_CODES)
     sub = ap.add_subparsers(dest="command", required=True)
 
@@ -53,7 +56,7 @@ def _parser() -> argparse.ArgumentParser:
                           "is held (default: 1)")
     run.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="the fmu backend's FMI version (default: 2)")
     run.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    run.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
+    run.add_argument("--out", type=Path, default=results, help="results folder (default: %(default)s)")
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
     run.add_argument("--wide", action="store_true", help="print every figure of the run (the table is wider than "
                                                          "120 columns then)")
@@ -86,7 +89,7 @@ def _parser() -> argparse.ArgumentParser:
     res = sub.add_parser("results", help="run every task and the baseline; print the README's markdown table")
     res.add_argument("--backend", default="python", choices=BACKENDS,
                      help="the backend every task runs on, as for `run` (default: %(default)s)")
-    res.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
+    res.add_argument("--out", type=Path, default=results, help="results folder (default: %(default)s)")
     _add_config(res)
 
     rob = sub.add_parser("robustness", help="run every plant of the config on ok-straight in parallel; print the "
@@ -95,7 +98,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="python or the generated C harness, for every plant's run (default: %(default)s)")
     rob.add_argument("--jobs", type=int, default=None, help="processes at a time (default: one per CPU)")
     rob.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    rob.add_argument("--out", type=Path, default=Path("results") / "robustness",
+    rob.add_argument("--out", type=Path, default=results / "robustness",
                      help="folder of the runs, the JSON and the figure (default: %(default)s)")
     _add_config(rob)
 
@@ -120,7 +123,7 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--scheduler", default=None, metavar="ADDRESS",
                       help="an existing dask scheduler (tcp://host:8786) instead of a LocalCluster")
     camp.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
-    camp.add_argument("--out", type=Path, default=Path("results") / "campaign",
+    camp.add_argument("--out", type=Path, default=results / "campaign",
                       help="folder of campaign.json and campaign.png (default: %(default)s)")
     _add_config(camp)
 
@@ -134,7 +137,7 @@ def _parser() -> argparse.ArgumentParser:
                        help="write nothing; exit 1 when the config's lag_s differs from what the servos measure")
     ident.add_argument("--no-write", action="store_true", help="print and draw the fit only")
     ident.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    ident.add_argument("--out", type=Path, default=Path("results") / "identify",
+    ident.add_argument("--out", type=Path, default=results / "identify",
                        help="folder of the fit's JSON and figure (default: %(default)s)")
     _add_config(ident)
 

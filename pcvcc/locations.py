@@ -35,6 +35,12 @@ def work_root() -> Path:
     return checkout_root() or Path.cwd()
 
 
+def results_root() -> Path:
+    """Where the commands write their results by default: results/ beside build/ (the checkout's,
+    or the current directory's outside one), wherever the command runs."""
+    return work_root() / "results"
+
+
 def firmware_dir() -> Path:
     """The hand-written C (firmware_sim/), as installed (pcvcc.firmware_sim) or in the checkout."""
     import pcvcc.firmware_sim

@@ -103,3 +103,17 @@ def test_every_option_of_every_command_says_what_it_does():
               for action in cmd._actions if action.option_strings and not action.help]
     assert silent == []
     assert "the generated C harness" in " ".join(sub.choices["run"].format_help().split())
+
+
+def test_results_go_beside_build_wherever_the_command_runs(tmp_path, monkeypatch):
+    """Builds went to the checkout's build/ and results to the folder the command ran in."""
+    from pcvcc.cli import _parser
+    from pcvcc.locations import work_root
+
+    monkeypatch.chdir(tmp_path)
+    ap = _parser()
+    for argv, folder in ((["run", "ok-straight"], "results"), (["results"], "results"),
+                         (["robustness"], "results/robustness"), (["campaign"], "results/campaign"),
+                         (["identify"], "results/identify")):
+        assert ap.parse_args(argv).out == work_root() / folder
+    assert work_root() != tmp_path   # the checkout's, not the current directory
