@@ -14,6 +14,11 @@ MCU_PACKAGES := gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 # the same way when missing; elsewhere the animation is skipped with one line and the figures written.
 RENDER_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6
 
+# `make test` runs the test files in parallel, one worker per core (pytest-xdist; a test file
+# stays on one worker, so its module fixtures are made once; the slow session builds are shared
+# between the workers through a lock, tests/conftest.py). TEST_WORKERS=1 runs them in one process.
+TEST_WORKERS ?= auto
+
 .PHONY: demo test docs install clean mcu-toolchain renderer
 
 install: $(STAMP)
@@ -32,7 +37,7 @@ demo: $(STAMP) renderer
 	$(VENV)/bin/pcvcc run ok-straight --backend c
 
 test: $(STAMP) mcu-toolchain renderer
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 # the manual (docs/*.md, the API reference from the docstrings) as a site in build/site/; a
 # warning fails the build (mkdocs.yml: strict). NO_MKDOCS_2_WARNING: mkdocs-material's banner about

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.metadata
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
 from pcvcc.backends.setup import TaskSetup, setup_task
-from pcvcc.codegen.build import BuildResult, build
+from pcvcc.codegen.build import BuildResult, build, locked
 from pcvcc.codegen.generate import GenerateReport, generate
 from pcvcc.config import load_config
 from pcvcc.tasks.robots import robot_for
@@ -39,6 +40,19 @@ def robots() -> Path:
     return folder
 
 
+# --- What is slow to make is made once per session, for every pytest-xdist worker (`make test`
+# runs `pytest -n auto`): in a folder all the session's workers see, under a lock, and the build
+# steps' own digests (a build's stamp, an FMU's zip comment) then tell the next worker it is done.
+
+
+@pytest.fixture(scope="session")
+def shared_root(tmp_path_factory) -> Path:
+    """The session's temporary folder that every worker sees: under xdist, the parent of the
+    workers' base temporary folders (one per session, pytest-N); without xdist, the base itself."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
 # --- The default config's C, generated and built once per session into a temporary folder
 # (tests/codegen, tests/firmware_sim, tests/sim): the checkout's generated/ and build/ stay untouched.
 
@@ -52,10 +66,11 @@ class CModel:
 
 
 @pytest.fixture(scope="session")
-def c_model(config, tmp_path_factory) -> CModel:
-    root = tmp_path_factory.mktemp("c-model")
-    report = generate(config, root / "generated")
-    result = build(report.out_dir, root / "build" / config.name, name=config.name)
+def c_model(config, shared_root) -> CModel:
+    root = shared_root / "c-model"
+    with locked(root):   # one worker generates and builds; the others find it up to date
+        report = generate(config, root / "generated")
+        result = build(report.out_dir, root / "build" / config.name, name=config.name)
     return CModel(generated_root=root / "generated", build_root=root / "build", report=report, build=result)
 
 
