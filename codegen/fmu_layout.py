@@ -23,7 +23,8 @@ import uuid
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from pcvcc.codegen.contract import Resolved, Task
+from pcvcc.codegen.contract import Parameter, Resolved, Task
+from pcvcc.controller.params import BIG
 from pcvcc.errors import ConfigError
 from pcvcc.layout import scalar_names
 
@@ -359,6 +360,20 @@ def _inputs(b: _Builder, m: int, task: Task) -> None:
                           "stale sensor). Count measurements from 1 and it is armed from the first"))
 
 
+def allowed_words(f: Parameter) -> str:
+    """A parameter's range as the FMU's texts say it: "0 or more", "any value", "0 or less", "(0, 1]".
+
+    The check's outer bound BIG (pcvcc.controller.params) keeps every product of the step finite;
+    it is no limit of the robot's, so the texts leave it out (the C strings keep f.range)."""
+    if f.min > -BIG and f.max < BIG:
+        return f.range
+    if f.min <= -BIG and f.max >= BIG:
+        return "any value"
+    if f.min <= -BIG:
+        return f"less than {f.max:g}" if f.open_max else f"{f.max:g} or less"
+    return f"more than {f.min:g}" if f.open_min else f"{f.min:g} or more"
+
+
 def _parameters(b: _Builder, resolved: Resolved, task: Task) -> None:
     """The entries of p, each field a tunable parameter (a count an Integer), the task's starts."""
     params = scalar_names((f.name, f.size) for f in resolved.parameters)
@@ -370,11 +385,12 @@ def _parameters(b: _Builder, resolved: Resolved, task: Task) -> None:
         names = params[f.offset:f.offset + f.size]
         if f.count is not None:   # a whole number of periods: an Integer (p carries it as a double)
             b.scalar(name=f.name, type="Integer", causality="parameter", variability="tunable", target="P",
-                     offset=f.offset, description=f"{f.description} (a whole number of periods)",
+                     offset=f.offset, description=f"{f.description} (a whole number of periods"
+                                                 f"{', ' + allowed_words(f) if f.range else ''})",
                      start=(int(p0[f.offset]),), min=f.count.min, max=f.count.max)
             continue
         entries = f.entries
-        allowed = f"; allowed {f.range}, checked when set" if f.range else ""
+        allowed = f"; allowed {allowed_words(f)}, checked when set" if f.range else ""
         whole = (f"{f.description}{allowed}" if f.size == 1
                  else f"{f.description} ({f.size} entries: {entries[0]}, ..., {entries[-1]}){allowed}")
         b.vector(f.name, "P", f.offset, type="Real", causality="parameter", variability="tunable",

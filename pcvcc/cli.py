@@ -9,6 +9,7 @@ from pathlib import Path
 
 from pcvcc.config import DEFAULT_CONFIG, load_config
 from pcvcc.errors import EXIT_OFF_PATH, EXIT_STOPPED, PcvccError
+from pcvcc.locations import results_root
 
 BACKENDS = ("python", "c", "fmu", "ssp")
 EXIT_CODES = ("exit status: 0 done; 1 a check failed (check-model, generate --check); 2 bad input (config, "
@@ -42,7 +43,9 @@ def _declare_run(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run a task closed-loop and print its Table 2 figures", epilog=EXIT_CODES)
     p.add_argument("task", nargs="?", help="task name (see --list)")
     p.add_argument("--list", action="store_true", help="list the tasks and exit")
-    p.add_argument("--backend", default="python", choices=BACKENDS)
+    p.add_argument("--backend", default="python", choices=BACKENDS,
+                   help="python: the step as CasADi Functions in Python; c: the generated C harness (pcvcc build); "
+                        "fmu: the exported FMU co-simulated by fmpy (default: %(default)s)")
     p.add_argument("--scheme", default="pcvcc", choices=("pcvcc", "min-norm"),
                    help="pcvcc (default) or min-norm: the same step with kappa = 0")
     p.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: the config's)")
@@ -60,7 +63,7 @@ def _declare_run(sub: argparse._SubParsersAction) -> None:
                         "is held (default: 1)")
     p.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="the fmu backend's FMI version (default: 2)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
+    p.add_argument("--out", type=Path, default=results_root(), help="results folder (default: %(default)s)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--wide", action="store_true", help="print every figure of the run (the table is wider than "
                                                        "120 columns then)")
@@ -127,7 +130,8 @@ def _exit_status(summary: dict) -> int:
 def _declare_check_model(sub: argparse._SubParsersAction) -> None:
     """`pcvcc check-model`'s arguments."""
     p = sub.add_parser("check-model", help="compare the symbolic model with Pinocchio's numeric one")
-    p.add_argument("--samples", type=int, default=50)
+    p.add_argument("--samples", type=int, default=50,
+                   help="random joint configurations at which the two models are compared (default: %(default)s)")
     _add_config(p)
     p.set_defaults(command_function=_cmd_check_model)
 
@@ -162,8 +166,9 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 def _declare_results(sub: argparse._SubParsersAction) -> None:
     """`pcvcc results`'s arguments."""
     p = sub.add_parser("results", help="run every task and the baseline; print the README's markdown table")
-    p.add_argument("--backend", default="python", choices=BACKENDS)
-    p.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
+    p.add_argument("--backend", default="python", choices=BACKENDS,
+                   help="the backend every task runs on, as for `run` (default: %(default)s)")
+    p.add_argument("--out", type=Path, default=results_root(), help="results folder (default: %(default)s)")
     _add_config(p)
     p.set_defaults(command_function=_cmd_results)
 
@@ -266,10 +271,11 @@ def _declare_robustness(sub: argparse._SubParsersAction) -> None:
     """`pcvcc robustness`'s arguments."""
     p = sub.add_parser("robustness", help="run every plant of the config on ok-straight in parallel; print the "
                                           "table, write robustness.json and robustness.png", epilog=EXIT_CODES)
-    p.add_argument("--backend", default="python", choices=("python", "c"))
+    p.add_argument("--backend", default="python", choices=("python", "c"),
+                   help="python or the generated C harness, for every plant's run (default: %(default)s)")
     p.add_argument("--jobs", type=int, default=None, help="processes at a time (default: one per CPU)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--out", type=Path, default=Path("results") / "robustness",
+    p.add_argument("--out", type=Path, default=results_root() / "robustness",
                    help="folder of the runs, the JSON and the figure (default: %(default)s)")
     _add_config(p)
     p.set_defaults(command_function=_cmd_robustness)
@@ -326,7 +332,7 @@ def _declare_campaign(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="an existing dask scheduler (tcp://host:8786) instead of a LocalCluster")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
-    p.add_argument("--out", type=Path, default=Path("results") / "campaign",
+    p.add_argument("--out", type=Path, default=results_root() / "campaign",
                    help="folder of campaign.json and campaign.png (default: %(default)s)")
     _add_config(p)
     p.set_defaults(command_function=_cmd_campaign)
@@ -356,7 +362,7 @@ def _declare_identify(sub: argparse._SubParsersAction) -> None:
                    help="write nothing; exit 1 when the config's lag_s differs from what the servos measure")
     p.add_argument("--no-write", action="store_true", help="print and draw the fit only")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--out", type=Path, default=Path("results") / "identify",
+    p.add_argument("--out", type=Path, default=results_root() / "identify",
                    help="folder of the fit's JSON and figure (default: %(default)s)")
     _add_config(p)
     p.set_defaults(command_function=_cmd_identify)
