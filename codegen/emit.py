@@ -16,6 +16,7 @@ from typing import Sequence
 import casadi as ca
 import numpy as np
 
+from pcvcc.codegen import schedule
 from pcvcc.errors import BuildError
 
 # CasADi options: plain C with `double` and `int`, a header beside the source, no MEX/main
@@ -48,7 +49,7 @@ def casadi_options(precision: str = "double") -> dict:
 
 
 def casadi_c(functions: Sequence[ca.Function], stem: str, prefix: str, precision: str = "double", *,
-             connected: bool = False) -> tuple[str, str]:
+             connected: bool = False, scheduled: Sequence[str] = ()) -> tuple[str, str]:
     """CasADi's C source and header for `functions`, as generated into `stem`.c/.h, made
     firmware-ready by `firmware_c` (the source includes its header, helpers are static, fmin and
     fmax are inline comparisons, and in float every literal and maths call is single precision).
@@ -60,15 +61,24 @@ def casadi_c(functions: Sequence[ca.Function], stem: str, prefix: str, precision
             that several generated files link into one program.
         precision: "double" or "float".
         connected: every caller connects every port (see `all_ports_connected`).
+        scheduled: names of functions whose body is written by our emitter (codegen/schedule.py:
+            the same operations in an order chosen for the registers) instead of CasADi's; their
+            ports are read and written as connected ones, so they need `connected`.
     """
+    if scheduled and not connected:
+        raise BuildError(f"{stem}.c: scheduled functions {list(scheduled)} need connected ports", value=stem)
     gen = ca.CodeGenerator(f"{stem}.c", dict(casadi_options(precision), prefix=prefix))
     for f in functions:
         gen.add(f)
     with tempfile.TemporaryDirectory(prefix="pcvcc-emit-") as tmp:
         gen.generate(str(Path(tmp)) + "/")
         c_text, h_text = Path(tmp, f"{stem}.c").read_text(), Path(tmp, f"{stem}.h").read_text()
+    for f in functions:
+        if f.name() in scheduled:
+            c_text = schedule.replace_body(c_text, f)
     c_text = firmware_c(c_text, stem, precision)
-    return (all_ports_connected(c_text, stem) if connected else c_text), h_text
+    casadi_bodies = any(f.name() not in scheduled for f in functions)
+    return (all_ports_connected(c_text, stem, casadi_bodies=casadi_bodies) if connected else c_text), h_text
 
 
 # --------------------------------------------------------------------------------------------
@@ -138,9 +148,10 @@ def firmware_c(text: str, stem: str, precision: str) -> str:
 
 _READ = re.compile(r"=arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0;")
 _WRITE = re.compile(r"if \(res\[(\d+)\]!=0\) res\[\1\]\[(\d+)\]=(\w+);")
+_UNCONNECTED = re.compile(r"arg\[\d+\]\s*\?|res\[\d+\]\s*!=\s*0")
 
 
-def all_ports_connected(text: str, stem: str) -> str:
+def all_ports_connected(text: str, stem: str, *, casadi_bodies: bool = True) -> str:
     """CasADi's C reads an unconnected input (a NULL arg) as zeros and skips an unconnected output
     (a NULL res), with a test and a branch at every entry it reads and writes: 1683 of them in the
     controller step, about 500 instructions per call on a Cortex-M4F. The runtime connects every
@@ -153,8 +164,8 @@ def all_ports_connected(text: str, stem: str) -> str:
     """
     text, reads = _READ.subn(r"=arg[\1][\2];", text)
     text, writes = _WRITE.subn(r"res[\1][\2]=\3;", text)
-    left = [ln.strip() for ln in text.splitlines() if "arg[" in ln and "?" in ln or "res[" in ln and "!=0" in ln]
-    if left or not (reads and writes):
+    left = [ln.strip() for ln in text.splitlines() if _UNCONNECTED.search(ln)]
+    if left or casadi_bodies and not (reads and writes):
         raise BuildError(f"{stem}.c: port accesses of an unexpected form: {left[:3]}", value=stem)
     return text
 

@@ -299,8 +299,11 @@ def render(config: Config) -> tuple[dict[str, str], dict[str, Any]]:
     for file in FILE_ORDER:
         fns = [f for key, role in roles.items() if functions.ROLE_FILES[key] == file for f in role.functions.values()]
         stem = f"{name}_{file}"
+        # the steps' bodies from our emitter (codegen/schedule.py: CasADi's instructions in an
+        # order for the registers); everything else, and the steps' interfaces, CasADi's
+        steps = [f.name() for f in roles["step"].functions.values()] if file == "controller" else []
         c_text, h_text = emit.casadi_c(fns, stem, prefix=stem, precision=config.precision,
-                                       connected=file == "controller")
+                                       connected=file == "controller", scheduled=steps)
         _work_from_c(resolved["functions"], [f.name() for f in fns], c_text)
         files[f"{stem}.c"] = emit.normalise(c_text, first)
         files[f"{stem}.h"] = emit.normalise(h_text, first, guard=f"PCVCC_{stem.upper()}_H")
