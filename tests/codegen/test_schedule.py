@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from pcvcc.codegen import emit, flags, functions, schedule
-from pcvcc.codegen.load import CompiledFunction, load_library
+from pcvcc.codegen.shared_library import CompiledFunction, load_library
 from pcvcc.errors import BuildError
 from pcvcc.mcu import records
 
