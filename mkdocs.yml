@@ -32,6 +32,7 @@ nav:
       - The robot in MuJoCo: physics.md
   - Performance:
       - Benchmarks and microcontrollers: benchmarks.md
+      - How the step's C is written, and what it costs: performance.md
   - Theory: theory.md
   - Results: results.md
 theme:
