@@ -9,7 +9,11 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 FIRMWARE = ROOT / "firmware_sim"
-PRODUCTS = ("runtime", "world", "host", "harness", "fmu", "mcu", "bench")
+PRODUCTS = ("runtime", "world", "host", "harness", "fmu", "plant_fmu", "mcu", "bench")
+# Each FMU names its model to the one FMI runtime (fmu/fmu2.c, fmu3.c, fmu_common.c) through a header
+# of this name in its own folder (Reference-FMUs' config.h): an FMU's sources/ holds one model's,
+# so the two never meet in one folder, and the wrappers include the model they are built with.
+PER_MODEL = {"fmu_core.h": ("fmu", "plant_fmu")}
 
 
 def _files(folder: Path) -> list[Path]:
@@ -33,5 +37,7 @@ def test_the_top_holds_only_the_build_and_each_product_folder_says_what_it_is():
 
 def test_no_file_name_twice_across_the_products():
     names = Counter(p.name for product in PRODUCTS for p in _files(FIRMWARE / product) if p.name != "README.md")
-    assert [n for n, k in names.items() if k > 1] == []
+    assert [n for n, k in names.items() if k > 1 and n not in PER_MODEL] == []
+    for name, owners in PER_MODEL.items():
+        assert sorted(pr for pr in PRODUCTS if (FIRMWARE / pr / name).is_file()) == sorted(owners), name
     assert names["pcvcc_runtime.h"] == 1 and names["fmu3.c"] == 1
