@@ -22,8 +22,10 @@ nav:
   - Your task: your-task.md
   - Your firmware:
       - The interface, the generated C, faults: your-firmware.md
+      - The generated files and what they are made from: generated-files.md
   - FMU and system:
       - The controller as an FMU: fmu.md
+      - The controller, the plant and the system: system.md
   - Sensors and robustness:
       - Plants, estimator, campaign: sensors.md
       - What each row must do, the campaign's grids, exit codes: robustness.md
@@ -32,6 +34,7 @@ nav:
       - The robot in MuJoCo: physics.md
   - Performance:
       - Benchmarks and microcontrollers: benchmarks.md
+      - How the step's C is written, and what it costs: performance.md
   - Theory: theory.md
   - Results: results.md
 theme:

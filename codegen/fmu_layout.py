@@ -23,7 +23,8 @@ import uuid
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from pcvcc.codegen.contract import Resolved, Task
+from pcvcc.codegen.contract import Parameter, Resolved, Task
+from pcvcc.controller.params import BIG
 from pcvcc.errors import ConfigError
 from pcvcc.layout import scalar_names
 
@@ -62,7 +63,7 @@ def logging_on_categories(fmi: int) -> tuple[str, ...]:
 # Unit name -> SI base-unit exponents (<BaseUnit>); "1" is dimensionless.
 SI_UNITS: dict[str, dict[str, int]] = {
     "1": {}, "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2}, "m2": {"m": 2}, "rad": {"rad": 1},
-    "rad/s": {"rad": 1, "s": -1}, "s": {"s": 1}, "1/s": {"s": -1},
+    "rad/s": {"rad": 1, "s": -1}, "rad/s2": {"rad": 1, "s": -2}, "s": {"s": 1}, "1/s": {"s": -1},
 }
 # The FMI 3.0 element of each type (Enumerations are accessed as Int64 there, FMI 3.0 2.2.7.2).
 FMI3_TYPE_NAMES = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Enumeration"}
@@ -133,6 +134,31 @@ class Variable:
 def model_identifier(resolved: Resolved) -> str:
     """The FMU's modelIdentifier (also the binary's name): "pcvcc_<model>"."""
     return f"pcvcc_{resolved.model.name}"
+
+
+# The key of Resolved.config that makes a task the start value of the parameter `task`
+# (export_fmu's `task`): for an engine that cannot set an FMI 2.0 Enumeration (libcosim), the FMU
+# then runs that task's path from its defaults. Absent: 0, the path from the inputs.
+TASK_START = "fmu_task_start"
+
+
+def task_start(resolved: Resolved) -> int:
+    """The start value of the parameter `task`: 0 (inputs), or the 1-based task export_fmu was given."""
+    return int(resolved.config.get(TASK_START, 0))
+
+
+def with_task_start(resolved: Resolved, task: str) -> Resolved:
+    """`resolved` with `task` (a name) as the start value of the parameter task (GUID and XML follow).
+
+    Raises:
+        ConfigError: no task of that name.
+    """
+    import dataclasses
+
+    names = [t.name for t in resolved.tasks]
+    if task not in names:
+        raise ConfigError(f"unknown task {task!r}", value=task, allowed=names)
+    return dataclasses.replace(resolved, config={**resolved.config, TASK_START: 1 + names.index(task)})
 
 
 def default_task(resolved: Resolved) -> tuple[int, Task]:
@@ -334,6 +360,20 @@ def _inputs(b: _Builder, m: int, task: Task) -> None:
                           "stale sensor). Count measurements from 1 and it is armed from the first"))
 
 
+def allowed_words(f: Parameter) -> str:
+    """A parameter's range as the FMU's texts say it: "0 or more", "any value", "0 or less", "(0, 1]".
+
+    The check's outer bound BIG (pcvcc.controller.params) keeps every product of the step finite;
+    it is no limit of the robot's, so the texts leave it out (the C strings keep f.range)."""
+    if f.min > -BIG and f.max < BIG:
+        return f.range
+    if f.min <= -BIG and f.max >= BIG:
+        return "any value"
+    if f.min <= -BIG:
+        return f"less than {f.max:g}" if f.open_max else f"{f.max:g} or less"
+    return f"more than {f.min:g}" if f.open_min else f"{f.min:g} or more"
+
+
 def _parameters(b: _Builder, resolved: Resolved, task: Task) -> None:
     """The entries of p, each field a tunable parameter (a count an Integer), the task's starts."""
     params = scalar_names((f.name, f.size) for f in resolved.parameters)
@@ -345,11 +385,12 @@ def _parameters(b: _Builder, resolved: Resolved, task: Task) -> None:
         names = params[f.offset:f.offset + f.size]
         if f.count is not None:   # a whole number of periods: an Integer (p carries it as a double)
             b.scalar(name=f.name, type="Integer", causality="parameter", variability="tunable", target="P",
-                     offset=f.offset, description=f"{f.description} (a whole number of periods)",
+                     offset=f.offset, description=f"{f.description} (a whole number of periods"
+                                                 f"{', ' + allowed_words(f) if f.range else ''})",
                      start=(int(p0[f.offset]),), min=f.count.min, max=f.count.max)
             continue
         entries = f.entries
-        allowed = f"; allowed {f.range}, checked when set" if f.range else ""
+        allowed = f"; allowed {allowed_words(f)}, checked when set" if f.range else ""
         whole = (f"{f.description}{allowed}" if f.size == 1
                  else f"{f.description} ({f.size} entries: {entries[0]}, ..., {entries[-1]}){allowed}")
         b.vector(f.name, "P", f.offset, type="Real", causality="parameter", variability="tunable",
@@ -374,8 +415,11 @@ def _enumerations(b: _Builder, resolved: Resolved) -> None:
                                                          "length; point steps once per doStep at its "
                                                          "communication point")):
         items = _enum(resolved, key).items
+        if var == "task" and task_start(resolved):
+            text += f"; this FMU starts with task = {items[task_start(resolved)].name} (exported for it)"
         b.scalar(name=var, type="Enumeration", causality="parameter", variability="fixed", target=var.upper(),
-                 offset=0, declared_type=key, description=text, start=(0,), min=items[0].value, max=items[-1].value)
+                 offset=0, declared_type=key, description=text, start=(task_start(resolved) if var == "task" else 0,),
+                 min=items[0].value, max=items[-1].value)
 
 
 def _outputs(b: _Builder, resolved: Resolved) -> None:

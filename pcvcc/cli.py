@@ -9,8 +9,9 @@ from pathlib import Path
 
 from pcvcc.config import DEFAULT_CONFIG, load_config
 from pcvcc.errors import EXIT_OFF_PATH, EXIT_STOPPED, PcvccError
+from pcvcc.locations import results_root
 
-BACKENDS = ("python", "c", "fmu")
+BACKENDS = ("python", "c", "fmu", "ssp")
 EXIT_CODES = ("exit status: 0 done; 1 a check failed (check-model, generate --check); 2 bad input (config, "
               "arguments, a build, a path the pre-run refused); 3 a run ended with the robot stopped by a fault "
               "(tracking lost, oscillation, stale sensor, ...); 4 a run that did not follow its path to the config's "
@@ -32,7 +33,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
     for declare in (_declare_run, _declare_check_model, _declare_generate, _declare_build,
                     _declare_results, _declare_robustness, _declare_campaign, _declare_identify,
-                    _declare_fmu, _declare_mcu, _declare_bench):
+                    _declare_fmu, _declare_export_ssp, _declare_mcu, _declare_bench):
         declare(sub)
     return ap
 
@@ -42,7 +43,9 @@ def _declare_run(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run a task closed-loop and print its Table 2 figures", epilog=EXIT_CODES)
     p.add_argument("task", nargs="?", help="task name (see --list)")
     p.add_argument("--list", action="store_true", help="list the tasks and exit")
-    p.add_argument("--backend", default="python", choices=BACKENDS)
+    p.add_argument("--backend", default="python", choices=BACKENDS,
+                   help="python: the step as CasADi Functions in Python; c: the generated C harness (pcvcc build); "
+                        "fmu: the exported FMU co-simulated by fmpy (default: %(default)s)")
     p.add_argument("--scheme", default="pcvcc", choices=("pcvcc", "min-norm"),
                    help="pcvcc (default) or min-norm: the same step with kappa = 0")
     p.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: the config's)")
@@ -60,10 +63,12 @@ def _declare_run(sub: argparse._SubParsersAction) -> None:
                         "is held (default: 1)")
     p.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="the fmu backend's FMI version (default: 2)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
+    p.add_argument("--out", type=Path, default=results_root(), help="results folder (default: %(default)s)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--wide", action="store_true", help="print every figure of the run (the table is wider than "
                                                        "120 columns then)")
+    p.add_argument("--log", choices=("npz", "mcap"), default="npz",
+                   help="mcap: also write run.mcap (ROS 2 schemas, simulation time: docs/system.md) beside the log")
     p.add_argument("--csv", action="store_true",
                    help="write the per-period log as log.csv instead of the compact log.npz")
     p.add_argument("--no-prerun", action="store_true",
@@ -91,6 +96,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                       output_hold=args.output_hold,
                       fmi=args.fmi, plant=args.plant,
                       check=not args.no_prerun, csv=args.csv)
+    if args.log == "mcap":
+        _write_run_mcap(result)
     if "stopped" in result.summary:
         print(f"pcvcc: the FMU stopped the run: {result.summary['stopped']}", file=sys.stderr)
     if args.json:
@@ -123,7 +130,8 @@ def _exit_status(summary: dict) -> int:
 def _declare_check_model(sub: argparse._SubParsersAction) -> None:
     """`pcvcc check-model`'s arguments."""
     p = sub.add_parser("check-model", help="compare the symbolic model with Pinocchio's numeric one")
-    p.add_argument("--samples", type=int, default=50)
+    p.add_argument("--samples", type=int, default=50,
+                   help="random joint configurations at which the two models are compared (default: %(default)s)")
     _add_config(p)
     p.set_defaults(command_function=_cmd_check_model)
 
@@ -158,8 +166,9 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 def _declare_results(sub: argparse._SubParsersAction) -> None:
     """`pcvcc results`'s arguments."""
     p = sub.add_parser("results", help="run every task and the baseline; print the README's markdown table")
-    p.add_argument("--backend", default="python", choices=BACKENDS)
-    p.add_argument("--out", type=Path, default=Path("results"), help="results folder (default: %(default)s)")
+    p.add_argument("--backend", default="python", choices=BACKENDS,
+                   help="the backend every task runs on, as for `run` (default: %(default)s)")
+    p.add_argument("--out", type=Path, default=results_root(), help="results folder (default: %(default)s)")
     _add_config(p)
     p.set_defaults(command_function=_cmd_results)
 
@@ -219,6 +228,39 @@ def _declare_fmu(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(command_function=_cmd_fmu)
 
 
+def _write_run_mcap(result) -> None:
+    """`run --log mcap`: run.mcap beside log.npz (pcvcc.runs.mcap_log)."""
+    from pcvcc.runs.mcap_log import write_mcap
+
+    write_mcap(result.log, result.folder / "run.mcap")
+
+
+def _declare_export_ssp(sub: argparse._SubParsersAction) -> None:
+    """`pcvcc export-ssp`'s arguments."""
+    p = sub.add_parser("export-ssp", help="write the controller and plant FMUs joined as an SSP 1.0 system "
+                                          "(<name>.ssp) for libcosim, fmpy and other SSP engines")
+    p.add_argument("task", nargs="?", default="ok-straight", help="the task (default: %(default)s)")
+    p.add_argument("--plant", default="ideal", help="the plant whose parameters the system binds (default: "
+                                                    "%(default)s; every plant's are in resources/<plant>.ssv)")
+    p.add_argument("--out", type=Path, default=None, help="the .ssp to write (default: <config>-<task>-<plant>.ssp)")
+    _add_config(p)
+    p.set_defaults(command_function=_cmd_export_ssp)
+
+
+def _cmd_export_ssp(args: argparse.Namespace) -> int:
+    """`pcvcc export-ssp`: generate (if anything changed), export both FMUs, write the .ssp."""
+    from pcvcc.backends.c import generate_for
+    from pcvcc.backends.setup import setup_task
+    from pcvcc.codegen.ssp_export import export_ssp
+
+    config = load_config(args.config)
+    setup = setup_task(config, args.task, plant=args.plant)
+    gen_dir, _ = generate_for(setup)
+    out = args.out or Path(f"{config.name}-{args.task}-{args.plant}.ssp")
+    print(export_ssp(config, gen_dir, out.resolve(), task=args.task, plant=args.plant))
+    return 0
+
+
 def _cmd_fmu(args: argparse.Namespace) -> int:
     from pcvcc.codegen.commands import fmu_command
 
@@ -229,10 +271,11 @@ def _declare_robustness(sub: argparse._SubParsersAction) -> None:
     """`pcvcc robustness`'s arguments."""
     p = sub.add_parser("robustness", help="run every plant of the config on ok-straight in parallel; print the "
                                           "table, write robustness.json and robustness.png", epilog=EXIT_CODES)
-    p.add_argument("--backend", default="python", choices=("python", "c"))
+    p.add_argument("--backend", default="python", choices=("python", "c"),
+                   help="python or the generated C harness, for every plant's run (default: %(default)s)")
     p.add_argument("--jobs", type=int, default=None, help="processes at a time (default: one per CPU)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--out", type=Path, default=Path("results") / "robustness",
+    p.add_argument("--out", type=Path, default=results_root() / "robustness",
                    help="folder of the runs, the JSON and the figure (default: %(default)s)")
     _add_config(p)
     p.set_defaults(command_function=_cmd_robustness)
@@ -289,7 +332,7 @@ def _declare_campaign(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="an existing dask scheduler (tcp://host:8786) instead of a LocalCluster")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
-    p.add_argument("--out", type=Path, default=Path("results") / "campaign",
+    p.add_argument("--out", type=Path, default=results_root() / "campaign",
                    help="folder of campaign.json and campaign.png (default: %(default)s)")
     _add_config(p)
     p.set_defaults(command_function=_cmd_campaign)
@@ -319,7 +362,7 @@ def _declare_identify(sub: argparse._SubParsersAction) -> None:
                    help="write nothing; exit 1 when the config's lag_s differs from what the servos measure")
     p.add_argument("--no-write", action="store_true", help="print and draw the fit only")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--out", type=Path, default=Path("results") / "identify",
+    p.add_argument("--out", type=Path, default=results_root() / "identify",
                    help="folder of the fit's JSON and figure (default: %(default)s)")
     _add_config(p)
     p.set_defaults(command_function=_cmd_identify)

@@ -15,6 +15,7 @@
 #define PCVCC_FMU_MODEL_IDENTIFIER {{ identifier | c_string }}
 #define PCVCC_FMU_GUID {{ guid | c_string }} /* FMI 3.0: the instantiation token */
 #define PCVCC_FMU_DEFAULT_TASK {{ task_index }} /* 1-based: {{ task.name | c_comment }}, whose values are the starts */
+#define PCVCC_FMU_TASK_START {{ fl.task_start(resolved) }} /* the parameter task's start value */
 #define PCVCC_FMU_SCHEME_PCVCC {{ resolved.schemes.index("pcvcc") }} /* the task table's parameter vector the starts are */
 #define PCVCC_FMU_STEP_TRACKING {{ resolved.solvers.index("tracking") }} /* index into the steps */
 #define PCVCC_FMU_STEP_ADJUST {{ resolved.solvers.index("adjust") }}

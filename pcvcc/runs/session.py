@@ -85,6 +85,10 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
         from pcvcc.backends.c import run_c
 
         log = run_c(setup, progress=bar, built=built)
+    elif backend == "ssp":   # the two FMUs in libcosim, joined by the .ssp (pcvcc.backends.ssp)
+        from pcvcc.backends.ssp import run_ssp
+
+        log = run_ssp(setup, progress=bar)
     else:
         from pcvcc.backends.fmu import prepare_fmu, run_fmu
 
@@ -107,8 +111,8 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
 def _check_backend_options(backend: str, *, comm_step: float | None, hold: int | None, fmi: int,
                            built: BuildResult | None, output_hold: str | None) -> None:
     """Each option is one backend's: refuse it for another (ConfigError naming both)."""
-    if backend not in ("python", "c", "fmu"):
-        raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python", "c", "fmu"))
+    if backend not in ("python", "c", "fmu", "ssp"):
+        raise ConfigError(f"unknown backend {backend!r}", value=backend, allowed=("python", "c", "fmu", "ssp"))
     if comm_step is not None and backend != "fmu":
         raise ConfigError(f"--comm-step is the fmu backend's communication step; the {backend} backend steps every "
                           f"period (the python backend's --hold K runs the step designed for K held periods)",
@@ -141,7 +145,7 @@ def _summary(log: RunLog, setup: TaskSetup, config: Config, *, backend: str, hol
         summary.update(hold_periods=hold)
     if backend == "fmu":
         summary.update(comm_step_s=log.meta["comm_step_s"], fmi=fmi, output_hold=log.meta["output_hold"])
-    for key in ("fmu", "stopped"):
+    for key in ("fmu", "stopped", "ssp"):
         if key in log.meta:
             summary[key] = log.meta[key]
     return summary
