@@ -334,6 +334,9 @@ def _declare_campaign(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
     p.add_argument("--out", type=Path, default=results_root() / "campaign",
                    help="folder of campaign.json and campaign.png (default: %(default)s)")
+    p.add_argument("--log", choices=("none", "mcap"), default="none",
+                   help="mcap: also each run's log as OUT/runs/<plant>/run.mcap (ROS 2 schemas, simulation time: "
+                        "docs/system.md), written by the worker that ran it")
     _add_config(p)
     p.set_defaults(command_function=_cmd_campaign)
 
@@ -347,7 +350,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     overrides = {key: getattr(args, key) for key in ("task", "encoder_bits", "pose_noise", "delay_periods", "lag_s",
                                                      "accel_limit", "seeds", "steps", "grid")}
     return campaign_command(args.config, overrides, args.workers or DEFAULT_WORKERS, args.scheduler, args.json,
-                            args.out)
+                            args.out, args.log)
 
 
 def _declare_identify(sub: argparse._SubParsersAction) -> None:

@@ -142,8 +142,10 @@ def campaign_config(config: Config, points: list[Point]) -> Config:
     return dataclasses.replace(config, name=f"{config.name}_campaign", plants=plants)
 
 
-def _run_point(config: Config, task: str, name: str, built: BuildResult, steps: int | None) -> dict:
-    """One grid point in the C harness, on a worker: its figures on the true state."""
+def _run_point(config: Config, task: str, name: str, built: BuildResult, steps: int | None,
+               mcap_dir: Path | None = None) -> dict:
+    """One grid point in the C harness, on a worker: its figures on the true state, and, with
+    `mcap_dir`, its log as mcap_dir/<plant>/run.mcap (written by the worker, on its machine)."""
     from pcvcc.backends.c import prepare, run_c
     from pcvcc.runs.metrics import run_metrics
 
@@ -151,6 +153,10 @@ def _run_point(config: Config, task: str, name: str, built: BuildResult, steps: 
     if not built.harness.is_file():   # a worker on another machine: its own build, once (locked, by digest)
         _, built = prepare(setup)
     log = run_c(setup, built=built, steps=steps)
+    if mcap_dir is not None:
+        from pcvcc.runs.mcap_log import write_mcap
+
+        write_mcap(log, mcap_dir / name / "run.mcap")
     figures = run_metrics(log, setup.task)
     final = int(log.col("fault")[-1])
     bound = config.run_max_err   # a grid point expects to follow its path with no fault
@@ -183,7 +189,7 @@ def _client(workers: int, scheduler: str | None):
 
 def run_campaign(config: Config, campaign: Campaign, *, workers: int = DEFAULT_WORKERS, scheduler: str | None = None,
                  generated_root: Path | None = None, build_root: Path | None = None, progress: bool = True,
-                 say=None) -> list[dict]:
+                 say=None, mcap_dir: Path | None = None) -> list[dict]:
     """Run every point of `campaign` on dask.distributed with the C backend.
 
     Args:
@@ -195,6 +201,7 @@ def run_campaign(config: Config, campaign: Campaign, *, workers: int = DEFAULT_W
         generated_root, build_root: where the campaign's model is generated and built
             (pcvcc.backends.c.prepare's defaults: build/generated/ and build/).
         progress: a bar on stderr, one step per finished run.
+        mcap_dir: where each run's log goes as <plant>/run.mcap (pcvcc.runs.mcap_log; None: no MCAP).
 
     Returns:
         One row per grid point (KEYS), in grid order.
@@ -213,8 +220,8 @@ def run_campaign(config: Config, campaign: Campaign, *, workers: int = DEFAULT_W
         say(f"{len(points)} runs of {campaign.task} on {len(client.scheduler_info()['workers'])} dask workers "
             f"({client.scheduler.address})")
         shared = client.scatter(cfg, broadcast=True)
-        futures = {client.submit(_run_point, shared, campaign.task, p.name, built, campaign.steps, pure=False): p
-                   for p in points}
+        futures = {client.submit(_run_point, shared, campaign.task, p.name, built, campaign.steps, mcap_dir,
+                                 pure=False): p for p in points}
         bar = ProgressBar("campaign", unit="runs") if progress else None
         rows: dict[str, dict] = {}
         if bar is not None:
@@ -334,16 +341,18 @@ def write_figure(rows: list[dict], path: Path, title: str) -> Path:
 
 
 def campaign_command(config_source: str, overrides: dict, workers: int, scheduler: str | None, as_json: bool,
-                     out: Path) -> int:
-    """The body of `pcvcc campaign`: run, print, write campaign.json and campaign.png. Exit 0 when
-    every run followed its path within run.max_err with no fault; EXIT_OFF_PATH when one did not
-    (the table's last column and one line on stderr say which and why)."""
+                     out: Path, log: str = "none") -> int:
+    """The body of `pcvcc campaign`: run, print, write campaign.json and campaign.png (and, with
+    log "mcap", each run's run.mcap under out/runs/<plant>/). Exit 0 when every run followed its
+    path within run.max_err with no fault; EXIT_OFF_PATH when one did not (the table's last column
+    and one line on stderr say which and why)."""
     from pcvcc.config import load_config
     from pcvcc.config.load import load_campaign
 
     config = load_config(config_source)
     campaign = load_campaign(config, overrides)
-    rows = run_campaign(config, campaign, workers=workers, scheduler=scheduler)
+    mcap_dir = out.resolve() / "runs" if log == "mcap" else None
+    rows = run_campaign(config, campaign, workers=workers, scheduler=scheduler, mcap_dir=mcap_dir)
     figure = out / "campaign.png"
     obj = dict(config=config.name, task=campaign.task, backend="c", steps=rows[0]["steps"],
                grid={k: getattr(campaign, k) for k in (*AXES, "seeds")},
@@ -363,6 +372,8 @@ def campaign_command(config_source: str, overrides: dict, workers: int, schedule
     else:
         print(table(rows))
         print(f"figure: {figure}")
+        if mcap_dir is not None:
+            print(f"run logs: {mcap_dir}/<plant>/run.mcap")
     line = failures([(r["plant"], r["failed"]) for r in rows], "runs")
     if line:
         print(f"pcvcc campaign: {line}", file=sys.stderr)

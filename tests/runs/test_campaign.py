@@ -178,3 +178,32 @@ def test_the_grid_meets_issue_20s_bounds(rows):
     for r in rows:
         assert r["fault_bits"] == 0 and r["chatter_rms"] <= 0.05, r
         assert r["max_track_err"] <= {12: 1.5e-3, 16: 9e-5}[r["encoder_bits"]], r
+
+
+def test_log_mcap_writes_each_run_s_log_as_run_mcap_that_decodes(c_roots, tmp_path):
+    # `campaign --log mcap`: every grid point's run.mcap under OUT/runs/<plant>/, one message per log
+    # row on the joints' topics, stamped in simulation time (the rule of pcvcc.runs.mcap_log)
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from pcvcc.runs.mcap_log import TOPICS
+
+    steps, out = 200, tmp_path / "camp"
+    with contextlib.redirect_stdout(io.StringIO()) as text, contextlib.redirect_stderr(io.StringIO()):
+        code = main(["campaign", "--encoder-bits", "14,16", "--pose-noise", repr(NOISE), "--seeds", "1",
+                     "--steps", str(steps), "--workers", "2", "--log", "mcap", "--out", str(out)])
+    assert code == 0
+    obj = json.loads((out / "campaign.json").read_text())
+    assert f"run logs: {out.resolve() / 'runs'}/<plant>/run.mcap" in text.getvalue()
+    h = 1.0 / load_config("pcvcc:sim.toml").rate_hz
+    for point in obj["points"]:
+        counts, last = dict.fromkeys(TOPICS, 0), 0
+        with open(out / "runs" / point["plant"] / "run.mcap", "rb") as fh:
+            for _, channel, message, decoded in make_reader(fh, decoder_factories=[DecoderFactory()]) \
+                    .iter_decoded_messages():
+                counts[channel.topic] += 1
+                assert message.log_time == decoded.header.stamp.sec * 10 ** 9 + decoded.header.stamp.nanosec
+                last = max(last, message.log_time)
+        assert counts["/joints/state"] == counts["/joints/command"] == counts["/hand_left/position"] == steps + 1
+        assert counts["/diagnostics"] >= 1
+        assert last == round(steps * h * 1e9)
