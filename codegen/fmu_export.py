@@ -185,8 +185,17 @@ def export_fmu(gen_dir: Path | str, out: Path | str | None = None, *, name: str 
     guid = fmu_layout.fmu_guid(resolved, fmi)
     members = {"modelDescription.xml": fmu_xml.render_model_description(resolved, fmi).encode(),
                fmu_doc.DOCUMENTATION: fmu_doc.render_documentation(resolved, fmi).encode()}
-    sources = _sources(gen_dir, resolved, fmi)
-    members.update({f"sources/{fname}": data for fname, data in sources.items()})
+    return package_fmu(members, _sources(gen_dir, resolved, fmi), fmu_xml.source_files(resolved, fmi),
+                       out, ident=ident, guid=guid, fmi=fmi)
+
+
+def package_fmu(members: dict[str, bytes], sources: dict[str, bytes], compiled: list[str], out: Path, *,
+                ident: str, guid: str, fmi: int) -> FmuResult:
+    """Zip an FMU at `out`: `members` (its description and documentation), sources/ and the
+    binary compiled from the `compiled` files of `sources`. Every FMU of pcvcc is packed here: an
+    FMU whose zip comment is the digest of its inputs now (members, sources, flags, platform, CC)
+    is not rebuilt, and the same inputs give the same bytes."""
+    members = {**members, **{f"sources/{fname}": data for fname, data in sources.items()}}
     platform = binary_platform(fmi)
     h = hashlib.sha256()
     for arcname in sorted(members):
@@ -202,7 +211,7 @@ def export_fmu(gen_dir: Path | str, out: Path | str | None = None, *, name: str 
         for fname, data in sources.items():
             (src_dir / fname).write_bytes(data)
         binary = Path(tmp) / "binaries" / platform / f"{ident}.so"
-        compile_binary(src_dir, fmu_xml.source_files(resolved, fmi), binary, fmi)
+        compile_binary(src_dir, compiled, binary, fmi)
         members[f"binaries/{platform}/{ident}.so"] = binary.read_bytes()
     _write_zip(members, out, comment)
     return FmuResult(path=out, model_identifier=ident, guid=guid, rebuilt=True, fmi=fmi)

@@ -7,18 +7,15 @@ noise, ages, dropouts, jitter) and the plant's core firmware_sim/plant_fmu/plant
 controller FMU's FMI runtime (fmu2.c / fmu3.c, fmu_common.c). The FMU holds modelDescription.xml,
 documentation/index.html, sources/ (what the binary is built from) and binaries/. Same inputs,
 same bytes; an FMU whose zip comment is the digest of the inputs now is not rebuilt
-(codegen/fmu.py's scheme).
+(codegen/fmu_export.package_fmu, which packs every FMU of pcvcc).
 """
 
 from __future__ import annotations
 
-import hashlib
-import os
-import tempfile
 from pathlib import Path
 
 from pcvcc.codegen import fmu_layout, plant_fmu_doc, plant_fmu_xml as px
-from pcvcc.codegen.fmu_export import CFLAGS, COMMENT, FmuResult, _comment_of, _write_zip, binary_platform, compile_binary
+from pcvcc.codegen.fmu_export import FmuResult, package_fmu
 from pcvcc.codegen import plant_fmu_layout as pl
 from pcvcc.codegen.contract import Resolved
 from pcvcc.errors import BuildError
@@ -67,24 +64,5 @@ def export_plant_fmu(gen_dir: Path | str, out: Path | str | None = None, *, fmi:
     ident, guid = pl.model_identifier(resolved), pl.plant_guid(resolved, fmi)
     members = {"modelDescription.xml": px.render_model_description(resolved, fmi).encode(),
                plant_fmu_doc.DOCUMENTATION: plant_fmu_doc.render_documentation(resolved, fmi).encode()}
-    sources = _sources(gen_dir, resolved, fmi)
-    members.update({f"sources/{fname}": data for fname, data in sources.items()})
-    platform = binary_platform(fmi)
-    h = hashlib.sha256()
-    for arcname in sorted(members):
-        h.update(arcname.encode() + b"\0" + members[arcname] + b"\0")
-    h.update(" ".join(CFLAGS).encode() + b"\0" + platform.encode() + b"\0")
-    h.update(f"CC={os.environ.get('CC', '')}\0".encode())
-    comment = COMMENT + h.hexdigest().encode()
-    if out.is_file() and _comment_of(out) == comment:
-        return FmuResult(path=out, model_identifier=ident, guid=guid, rebuilt=False, fmi=fmi)
-    with tempfile.TemporaryDirectory(prefix="pcvcc-plant-fmu-") as tmp:
-        src_dir = Path(tmp) / "sources"
-        src_dir.mkdir()
-        for fname, data in sources.items():
-            (src_dir / fname).write_bytes(data)
-        binary = Path(tmp) / "binaries" / platform / f"{ident}.so"
-        compile_binary(src_dir, px.source_files(resolved, fmi), binary, fmi)
-        members[f"binaries/{platform}/{ident}.so"] = binary.read_bytes()
-    _write_zip(members, out, comment)
-    return FmuResult(path=out, model_identifier=ident, guid=guid, rebuilt=True, fmi=fmi)
+    return package_fmu(members, _sources(gen_dir, resolved, fmi), px.source_files(resolved, fmi), out,
+                       ident=ident, guid=guid, fmi=fmi)
