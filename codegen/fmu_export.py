@@ -93,22 +93,36 @@ def default_fmu_path(name: str, fmi: int = 2) -> Path:
     return work_root() / "build" / "fmu" / (f"{name}.fmu" if fmi == 2 else f"{name}-fmi3.fmu")
 
 
-def _sources(gen_dir: Path, resolved: Resolved, fmi: int) -> dict[str, bytes]:
-    """sources/ of the FMU, by file name."""
+def gather_sources(gen_dir: Path, names: list[str], hand: dict[str, str], rendered: dict[str, str]) -> dict[str, bytes]:
+    """An FMU's sources/ by file name (every FMU of pcvcc): each of `names` from firmware_sim/ as it is
+    (`hand`: name -> its path there), rendered for the FMU (`rendered`: name -> text), or generated
+    into `gen_dir`; then the rest of `rendered` (the FMI 3 build description).
+
+    Raises:
+        BuildError: a generated file is missing from gen_dir.
+    """
     files: dict[str, bytes] = {}
-    for fname in fmu_xml.source_files(resolved, fmi) + fmu_xml.header_files(resolved):
-        if fname in fmu_xml.hand_written_files(fmi):
-            files[fname] = (firmware_dir() / fmu_xml.hand_written_path(fname)).read_bytes()
-        elif fname == fmu_header.CONFIG_HEADER:
-            files[fname] = fmu_header.render_fmu_header(resolved, fmi).encode()
+    for fname in names:
+        if fname in hand:
+            files[fname] = (firmware_dir() / hand[fname]).read_bytes()
+        elif fname in rendered:
+            files[fname] = rendered[fname].encode()
         else:
             path = gen_dir / fname
             if not path.is_file():
                 raise BuildError(f"no {fname} in {gen_dir}: run `pcvcc generate` first", value=str(path))
             files[fname] = path.read_bytes()
-    if fmi == 3:
-        files[fmu_xml.BUILD_DESCRIPTION] = fmu_xml.render_build_description(resolved).encode()
+    files.update({fname: text.encode() for fname, text in rendered.items() if fname not in files})
     return files
+
+
+def _sources(gen_dir: Path, resolved: Resolved, fmi: int) -> dict[str, bytes]:
+    """sources/ of the controller's FMU, by file name."""
+    rendered = {fmu_header.CONFIG_HEADER: fmu_header.render_fmu_header(resolved, fmi)}
+    if fmi == 3:
+        rendered[fmu_xml.BUILD_DESCRIPTION] = fmu_xml.render_build_description(resolved)
+    return gather_sources(gen_dir, fmu_xml.source_files(resolved, fmi) + fmu_xml.header_files(resolved),
+                          {f: fmu_xml.hand_written_path(f) for f in fmu_xml.hand_written_files(fmi)}, rendered)
 
 
 def _compiler() -> list[str]:

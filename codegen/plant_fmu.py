@@ -15,11 +15,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from pcvcc.codegen import fmu_layout, plant_fmu_doc, plant_fmu_xml as px
-from pcvcc.codegen.fmu_export import FmuResult, package_fmu
+from pcvcc.codegen.fmu_export import FmuResult, gather_sources, package_fmu
 from pcvcc.codegen import plant_fmu_layout as pl
 from pcvcc.codegen.contract import Resolved
 from pcvcc.errors import BuildError
-from pcvcc.locations import firmware_dir, work_root
+from pcvcc.locations import work_root
 
 
 def default_plant_fmu_path(name: str, fmi: int = 2) -> Path:
@@ -28,21 +28,12 @@ def default_plant_fmu_path(name: str, fmi: int = 2) -> Path:
 
 
 def _sources(gen_dir: Path, resolved: Resolved, fmi: int) -> dict[str, bytes]:
-    files: dict[str, bytes] = {}
-    hand = px.hand_written(fmi)
-    for fname in px.source_files(resolved, fmi) + px.header_files(resolved):
-        if fname in hand:
-            files[fname] = (firmware_dir() / hand[fname]).read_bytes()
-        elif fname == px.CONFIG_HEADER:
-            files[fname] = px.render_config_header(resolved, fmi).encode()
-        else:
-            path = gen_dir / fname
-            if not path.is_file():
-                raise BuildError(f"no {fname} in {gen_dir}: run `pcvcc generate` first", value=str(path))
-            files[fname] = path.read_bytes()
+    """sources/ of the plant's FMU, by file name."""
+    rendered = {px.CONFIG_HEADER: px.render_config_header(resolved, fmi)}
     if fmi == 3:
-        files[px.BUILD_DESCRIPTION] = px.render_build_description(resolved).encode()
-    return files
+        rendered[px.BUILD_DESCRIPTION] = px.render_build_description(resolved)
+    return gather_sources(gen_dir, px.source_files(resolved, fmi) + px.header_files(resolved), px.hand_written(fmi),
+                          rendered)
 
 
 def export_plant_fmu(gen_dir: Path | str, out: Path | str | None = None, *, fmi: int = 2) -> FmuResult:
