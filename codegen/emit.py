@@ -16,7 +16,7 @@ from typing import Sequence
 import casadi as ca
 import numpy as np
 
-from pcvcc.codegen import schedule
+from pcvcc.codegen import path_lookup, schedule
 from pcvcc.errors import BuildError
 
 # CasADi options: plain C with `double` and `int`, a header beside the source, no MEX/main
@@ -76,7 +76,11 @@ def casadi_c(functions: Sequence[ca.Function], stem: str, prefix: str, precision
     for f in functions:
         if f.name() in scheduled:
             c_text = schedule.replace_body(c_text, f)
+        elif path_lookup.has_lookup(f):
+            c_text = path_lookup.replace_lookup_body(c_text, f)
     c_text = firmware_c(c_text, stem, precision)
+    if any(path_lookup.has_lookup(f) for f in functions):
+        c_text = path_lookup.drop_unused(c_text)
     casadi_bodies = any(f.name() not in scheduled for f in functions)
     return (all_ports_connected(c_text, stem, casadi_bodies=casadi_bodies) if connected else c_text), h_text
 
@@ -112,7 +116,7 @@ _MINMAX_HELPERS = {
     "fmin": ("  return fmin(x, y);", "  return !(y < x) ? x : y;"),
     "fmax": ("  return fmax(x, y);", "  return !(y > x) ? x : y;"),
 }
-_HELPER = re.compile(r"^(casadi_real|void) (casadi_\w+)\(", re.MULTILINE)
+_HELPER = re.compile(r"^(casadi_real|casadi_int|void) (casadi_\w+)\(", re.MULTILINE)
 
 
 def firmware_c(text: str, stem: str, precision: str) -> str:
@@ -141,6 +145,12 @@ def firmware_c(text: str, stem: str, precision: str) -> str:
             if text.count(before) != 1:
                 raise BuildError(f"{stem}.c: CasADi's casadi_{name} is not `{before.strip()}`", value=stem)
             text = text.replace(before, after)
+    # a table lookup's out-of-range value (paths.table_row; never read: the search stays in the
+    # table) is C99's NAN, a float, which -Wdouble-promotion refuses beside a double
+    nan = "  #define casadi_nan NAN\n"
+    if text.count(nan) > 1:
+        raise BuildError(f"{stem}.c: CasADi's casadi_nan defined more than once", value=stem)
+    text = text.replace(nan, "  #define casadi_nan ((casadi_real)NAN)\n")
     if precision == "float":
         text = _single_precision(text, stem)
     return text

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from pcvcc.codegen.path_lookup import has_lookup
 from pcvcc.config.schema import SOLVERS, Config
 from pcvcc.controller import param_check
 from pcvcc.controller.step import config_step
@@ -77,11 +78,17 @@ def renamed(f: ca.Function, name: str) -> ca.Function:
 
     Dense outputs matter: a structurally zero output (r_p' of a path that stands still) would
     otherwise be left unwritten by the C, and the caller would read whatever was there before.
+    An MX Function that looks its segment up in a table (a path of the user's own,
+    pcvcc.tasks.paths.table_row) stays MX: SX has no table lookup.
     """
-    if not f.is_a("SXFunction"):
-        f = f.expand()
-    ins = f.sx_in()
-    outs = [ca.densify(o) for o in f.call(ins)]
+    if has_lookup(f):
+        ins = f.mx_in()
+        outs = f.call(ins, True, False)   # inlined: the lookup and the call, not a call of f
+    else:
+        f = f if f.is_a("SXFunction") else f.expand()
+        ins = f.sx_in()
+        outs = f.call(ins)
+    outs = [ca.densify(o) for o in outs]
     # cse merges nodes that compute the same operation on the same operands (the kinematics
     # builds sin and cos of a joint more than once): the same values, fewer instructions
     return ca.Function(name, ins, outs, f.name_in(), f.name_out(), {"cse": True})
@@ -146,7 +153,9 @@ def model_roles(config: Config) -> dict[str, Role]:
     for task, ident in task_identifiers(config).items():
         spec = config.tasks[task]
         r0 = np.asarray(model.r(initial_configuration(config, spec.initial))).ravel()
-        paths[task] = renamed(path_function(spec.path, spec.duration, r0), f"{name}_path_{ident}")
+        # named before renaming: a path of the user's own calls its `<name>_segment` Function
+        fname = f"{name}_path_{ident}"
+        paths[task] = renamed(path_function(spec.path, spec.duration, r0, name=fname), fname)
     return {
         "step": make_role("step", steps),
         "check_params": make_role("check_params", {"check_params": checks["params"]}),
@@ -175,11 +184,13 @@ def called_functions(f: ca.Function) -> list[ca.Function]:
 
 def operation_count(f: ca.Function) -> int:
     """Arithmetic operations of an SX Function: its instructions less input reads, output
-    writes and constant loads; of an MX Function (a staged step), those of every SX Function it
-    calls, once per call."""
+    writes and constant loads; of an MX Function (a staged step, a path with a table lookup),
+    those of every SX Function it calls, once per call, and one for each table lookup (a binary
+    search: about log2 of its knots comparisons)."""
     if not f.is_a("SXFunction"):
         calls = [f.instruction_MX(k).which_function() for k in range(f.n_instructions())
                  if f.instruction_id(k) == ca.OP_CALL]
-        return sum(operation_count(g) for g in calls)
+        lookups = sum(1 for k in range(f.n_instructions()) if f.instruction_id(k) == ca.OP_LOW)
+        return sum(operation_count(g) for g in calls) + lookups
     skip = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}
     return sum(1 for k in range(f.n_instructions()) if f.instruction_id(k) not in skip)

@@ -220,7 +220,8 @@ def body(f: ca.Function, order: list[int] | None = None) -> str:
     return "\n".join(decls + lines + ["  return 0;"])
 
 
-_FUNCTION = r"(/\* {name}:\(.*?\*/\nstatic int (casadi_f\d+)\(const casadi_real\*\* arg, casadi_real\*\* res, " \
+# CasADi's C of one function: its comment line, its static definition, its body, its closing brace
+FUNCTION_PATTERN = r"(/\* {name}:\(.*?\*/\nstatic int (casadi_f\d+)\(const casadi_real\*\* arg, casadi_real\*\* res, " \
             r"casadi_int\* iw, casadi_real\* w, int mem\) \{{\n)(.*?)(\n\}}\n)"
 
 
@@ -230,7 +231,7 @@ def replace_body(c_text: str, f: ca.Function) -> str:
     Raises:
         BuildError: `f`'s function is not found in the text as CasADi writes it.
     """
-    pattern = re.compile(_FUNCTION.format(name=re.escape(f.name())), re.DOTALL)
+    pattern = re.compile(FUNCTION_PATTERN.format(name=re.escape(f.name())), re.DOTALL)
     matches = pattern.findall(c_text)
     if len(matches) != 1:
         raise BuildError(f"CasADi's C of {f.name()} not found (another CasADi version?)", value=f.name())

@@ -71,17 +71,24 @@ $(LIBRARY): $(GEN_OBJ)
 clean:
 	rm -rf $(BUILD_DIR)
 
-# Benchmark programs of `pcvcc bench` (not part of all): the step timed per call, and
-# CasADi's qrqp code-generated for Eq. 12 (QP_DIR holds bench_qrqp.c/.h, written by pcvcc bench).
+# Benchmark programs of `pcvcc bench` (not part of all): the step timed per call, a task's path
+# evaluated for callgrind, and CasADi's qrqp code-generated for Eq. 12 (QP_DIR holds
+# bench_qrqp.c/.h, written by pcvcc bench).
 BENCH_STEP := $(BUILD_DIR)/$(MODEL)_bench_step
 QP_DIR ?= $(BUILD_DIR)/qrqp
 BENCH_QP := $(BUILD_DIR)/$(MODEL)_bench_qp
+BENCH_PATH := $(BUILD_DIR)/$(MODEL)_bench_path
 
-.PHONY: bench bench-qp
+.PHONY: bench bench-qp bench-path
 bench: $(BENCH_STEP)
 bench-qp: $(BENCH_QP)
+bench-path: $(BENCH_PATH)
 
 $(BENCH_STEP): $(BUILD_DIR)/bench_step.o $(RUNTIME_OBJ) $(HOST_OBJ) $(GEN_OBJ)
+	$(CC) $(OPT) -o $@ $^ -lm
+
+# a task's desired path evaluated over its duration, for callgrind's count per evaluation
+$(BENCH_PATH): $(BUILD_DIR)/bench_path.o $(RUNTIME_OBJ) $(HOST_OBJ) $(GEN_OBJ)
 	$(CC) $(OPT) -o $@ $^ -lm
 
 # CasADi's own qrqp runtime: its helpers (casadi_qp_setup, casadi_qr, ...) are external functions

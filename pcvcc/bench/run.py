@@ -13,7 +13,7 @@ from typing import Callable
 
 import numpy as np
 
-from pcvcc.bench import c_step, cpp_pipeline, pink_ik, qp, qp_solvers, tasks
+from pcvcc.bench import c_step, cpp_pipeline, path_cost, pink_ik, qp, qp_solvers, tasks
 from pcvcc.bench.report import Report, Row, fastest_qp
 from pcvcc.bench.states import TASK, BenchStates, sample_states
 from pcvcc.bench.timing import stats
@@ -168,6 +168,7 @@ def run_bench(config: Config, options: BenchOptions, log: Callable[[str], None] 
         if row.timed_by == "C clock":
             by_solver.setdefault("qrqp (Python)", []).append(row)
     instructions = _instructions(bench, step, rows, by_solver, qps)
+    instructions.update(_path_instructions(bench, root))
     _closed_loops(bench, qps, rows, by_solver)
     rows.append(_pink_row(bench, qps))
     rows += _task_rows(bench, c_task, py_task)
@@ -269,6 +270,23 @@ def _instructions(bench: _Bench, step: dict, rows: list[Row], by_solver: dict[st
         instructions["C++ pipeline: Pinocchio kinematics + Jacobians, both arms"] = kin
         instructions["C++ pipeline: kinematics + daqp on Eq. 12"] = kin + daqp_count
     return instructions
+
+
+def _path_instructions(bench: _Bench, root: Path) -> dict:
+    """Instructions per evaluation of a desired path under callgrind: the carry's waypoints and
+    its 900-segment recording (pcvcc.bench.path_cost); a failure is a note, the rest stands."""
+    bench.say(f"the paths of {path_cost.PATH_CONFIG}'s tasks {', '.join(path_cost.PATH_TASKS)} under callgrind")
+    try:
+        paths = path_cost.path_instructions(root, path_cost.PATH_CALLS)
+    except PcvccError as exc:
+        bench.notes.append(f"the path evaluation was not counted: {exc}")
+        return {}
+    counts = [r["instructions"] for r in paths.values()]
+    if all(counts):
+        each = "; ".join(f"{path_cost.label(t, r)} {r['instructions']:.0f}" for t, r in paths.items())
+        bench.notes.append(f"path evaluation (callgrind, per call): {each}: the longest costs "
+                           f"{max(counts) / min(counts):.2f} times the shortest")
+    return {path_cost.label(t, r): r["instructions"] for t, r in paths.items()}
 
 
 def _closed_loops(bench: _Bench, qps: qp.QPSet, rows: list[Row], by_solver: dict[str, list[Row]]) -> None:

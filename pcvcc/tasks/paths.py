@@ -7,8 +7,9 @@ plane seen from behind the robot: horizontal axis e_h (the robot's right, -y) an
 e_v in the plane.
 
 A user's own path (kinds "waypoints" and "csv") is each hand's rows (t, offset from its start in
-the world frame), joined by minimum-jerk segments or a clamped C2 cubic spline: symbolic in t as
-well, so that it becomes the same generated C as the paper's paths in every backend.
+the world frame), joined by minimum-jerk segments or a clamped C2 cubic spline, as a table of
+segments and a lookup (pcvcc.tasks.segments): one segment is evaluated per call, however long
+the path, in every backend.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 
 from pcvcc.config.schema import PathSpec
 from pcvcc.errors import ConfigError
+from pcvcc.tasks.segments import clamped_spline, min_jerk, own_path  # noqa: F401 (clamped_spline: the API)
 
 # "OK" as one closed stroke in a unit box (x right, y up): the O counter-clockwise from its
 # right-hand point, over to the K's stem, up, down, back to the junction, out along both legs
@@ -55,92 +57,6 @@ def ok_coefficients() -> tuple[np.ndarray, np.ndarray]:
 
 
 OWN_PATH_KINDS = ("waypoints", "csv")   # the user's own paths (PathSpec.l and .r), not the paper's
-
-
-def min_jerk(t: ca.SX, duration: float) -> ca.SX:
-    """tau(t) in [0, 1]: 10u^3 - 15u^4 + 6u^5, u = t/T clipped; rest-to-rest to second order."""
-    u = ca.fmin(ca.fmax(t / duration, 0), 1)
-    return u ** 3 * (10 - 15 * u + 6 * u ** 2)
-
-
-def min_jerk_waypoints(t: ca.SX, rows: np.ndarray) -> ca.SX:
-    """Offset (x, y, z) [m] of one hand through its waypoints rows = [[t, x, y, z], ...] (the first
-    at t = 0, offset 0), by minimum-jerk segments that rest at each waypoint:
-    sum_k (w_k - w_{k-1}) tau((t - t_{k-1}) / (t_k - t_{k-1})). Each segment's time is its own
-    (u in [0, 1], clipped), so a late segment is as well conditioned as the first; before a
-    segment its term is exactly 0, after it exactly its step."""
-    off = ca.SX.zeros(3)
-    for k in range(1, len(rows)):
-        step = rows[k, 1:] - rows[k - 1, 1:]
-        if np.any(step):   # a rest adds nothing
-            off += ca.DM(step) * min_jerk(t - rows[k - 1, 0], rows[k, 0] - rows[k - 1, 0])
-    return off
-
-
-def clamped_spline(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The C2 cubic spline through rows = [[t, x, y, z], ...] that starts and ends at rest (zero
-    velocity at both ends: the robot starts still), as each segment's local polynomial.
-
-    The slopes m_i solve the tridiagonal system h_i m_{i-1} + 2 (h_{i-1} + h_i) m_i + h_{i-1} m_{i+1}
-    = 3 (h_i d_{i-1} + h_{i-1} d_i) (d_i: the segment's mean slope), m_0 = m_N = 0, by the Thomas
-    algorithm in plain IEEE arithmetic: the same rows give the same bits on any machine (the
-    coefficients become the generated C's constants). Diagonally dominant: no pivoting needed.
-
-    Returns:
-        knots (N + 1,) [s] and coefficients (N, 4, 3): on [t_k, t_k+1], with u = t - t_k,
-        p(u) = c0 + u (c1 + u (c2 + u c3)).
-    """
-    t, y = rows[:, 0], rows[:, 1:]
-    n = len(t) - 1
-    h = np.diff(t)
-    d = np.diff(y, axis=0) / h[:, None]
-    slope = np.zeros_like(y)
-    if n > 1:
-        # interior unknowns m_1 .. m_{n-1}: sub, main, super diagonals and the right-hand side
-        sub, main, sup = h[1:n].copy(), 2 * (h[:n - 1] + h[1:n]), h[:n - 1].copy()
-        rhs = 3 * (h[1:n, None] * d[:n - 1] + h[:n - 1, None] * d[1:n])
-        for i in range(1, n - 1):
-            w = sub[i] / main[i - 1]
-            main[i] = main[i] - w * sup[i - 1]
-            rhs[i] = rhs[i] - w * rhs[i - 1]
-        m = np.zeros_like(rhs)
-        m[-1] = rhs[-1] / main[-1]
-        for i in range(n - 3, -1, -1):
-            m[i] = (rhs[i] - sup[i] * m[i + 1]) / main[i]
-        slope[1:n] = m
-    c2 = (3 * d - 2 * slope[:-1] - slope[1:]) / h[:, None]
-    c3 = (slope[:-1] + slope[1:] - 2 * d) / h[:, None] ** 2
-    return t, np.stack([y[:-1], slope[:-1], c2, c3], axis=1)
-
-
-def spline_path(t: ca.SX, rows: np.ndarray) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """Offset, velocity and acceleration (x, y, z each) of one hand on the clamped spline through
-    its rows (clamped_spline), resting at its last point after the last knot.
-
-    The segment is picked without branches: each coefficient is its first segment's plus, for
-    every knot t has passed, the step to the next segment's (a comparison is 0 or 1, so the
-    generated C does what CasADi's evaluation does, to the bit). The polynomial runs in the
-    segment's own time u = t - t_k. A spline of N segments costs about 30 N operations a call."""
-    knots, coef = clamped_spline(rows)
-    start = ca.DM(knots[0]) + 0 * t
-    c = [ca.DM(coef[0, j]) + ca.SX.zeros(3) for j in range(4)]
-    for k in range(1, len(knots) - 1):
-        passed = t >= knots[k]
-        start += (knots[k] - knots[k - 1]) * passed
-        for j in range(4):
-            step = coef[k, j] - coef[k - 1, j]
-            if np.any(step):
-                c[j] += ca.DM(step) * passed
-    u = t - start
-    pos = c[0] + u * (c[1] + u * (c[2] + u * c[3]))
-    vel = c[1] + u * (2 * c[2] + u * (3 * c[3]))
-    acc = 2 * c[2] + u * (6 * c[3])
-    # after the last knot the hand stands at its last point, exactly (the sums of steps above
-    # carry their rounding, which the cubic would grow with the time since)
-    done = t >= knots[-1]
-    pos = ca.if_else(done, ca.DM(rows[-1, 1:]), pos)
-    vel, acc = ca.if_else(done, ca.DM.zeros(3), vel), ca.if_else(done, ca.DM.zeros(3), acc)
-    return pos, vel, acc
 
 
 def ok_offset(tau: ca.SX, spec: PathSpec) -> ca.SX:
@@ -201,7 +117,7 @@ def path_function(spec: PathSpec, duration: float, r0: np.ndarray, name: str = "
         tau = min_jerk(t, duration)
     r0 = np.asarray(r0, dtype=float)
     if spec.kind in OWN_PATH_KINDS:
-        return _own_path(t, spec, r0, name)
+        return own_path(spec, r0, name)
     if spec.kind == "ok":
         # both hands write the same "OK", each from where it starts, on a board in front of the
         # robot tilted `tilt` from the horizontal: across is the robot's right, up is forward-up
@@ -244,19 +160,3 @@ def segment_text(spec: PathSpec, hand: int, t: float) -> str:
         f"{spec.file} lines {k + 1} and {k + 2}"
     return (f"in the {side} hand's segment from t = {a[0]:g} s to t = {b[0]:g} s ({what}: "
             f"{spec.scale * np.linalg.norm(b[1:] - a[1:]):.3g} m in {b[0] - a[0]:.3g} s)")
-
-
-def _own_path(t: ca.SX, spec: PathSpec, r0: np.ndarray, name: str) -> ca.Function:
-    """A path of the user's own: each hand's rows (t, offset) from its start r0, by minimum-jerk
-    segments or the clamped spline, times path.scale."""
-    hands = [np.asarray(rows, dtype=float) for rows in (spec.l, spec.r)]
-    if spec.kind == "waypoints" and spec.interp == "min-jerk":
-        r_p = ca.DM(r0) + spec.scale * ca.vertcat(*(min_jerk_waypoints(t, rows) for rows in hands))
-        dr_p = ca.jacobian(r_p, t)
-        ddr_p = ca.jacobian(dr_p, t)
-    else:
-        still = (ca.SX.zeros(3),) * 3   # a hand with its start as its only point stays there
-        parts = [spline_path(t, rows) if len(rows) > 1 else still for rows in hands]
-        r_p = ca.DM(r0) + spec.scale * ca.vertcat(parts[0][0], parts[1][0])
-        dr_p, ddr_p = (spec.scale * ca.vertcat(parts[0][j], parts[1][j]) for j in (1, 2))
-    return ca.Function(name, [t], [r_p, dr_p, ddr_p], ["t"], ["r_p", "dr_p", "ddr_p"])

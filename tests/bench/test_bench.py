@@ -31,3 +31,11 @@ def test_bench_quick_json_runs_and_has_the_required_keys(c_model, tmp_path, caps
     for row in printed["rows"]:
         if row["name"].startswith(("qrqp", "generated step", "step as")):
             assert row["median_ns"] is not None and row["wrong"] == 0, row
+    # the carry's paths counted per evaluation (None without valgrind): a 900-segment recording
+    # looks its segment up, so it costs at most twice the 3-segment waypoint path (instruction
+    # counts are repeatable; before the lookup it cost 97 times as much)
+    counted = printed["instructions_per_call"]
+    waypoints, recording = (counted[k] for k in ("path carry (waypoints, 3 segments)",
+                                                 "path carry-csv (csv, 900 segments)"))
+    if waypoints is not None:
+        assert 0 < recording <= 2 * waypoints, (recording, waypoints)

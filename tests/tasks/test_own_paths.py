@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import zipfile
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -22,6 +23,7 @@ from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import setup_task
 from pcvcc.cli import main
 from pcvcc.codegen.build import build
+from pcvcc.codegen.shared_library import CompiledFunction, load_library
 from pcvcc.codegen.fmu_export import export_fmu
 from pcvcc.codegen.generate import generate
 from pcvcc.config import load_config
@@ -29,6 +31,7 @@ from pcvcc.config.schema import PathSpec
 from pcvcc.errors import ConfigError
 from pcvcc.tasks.log import log_columns
 from pcvcc.tasks.paths import clamped_spline, path_function
+from pcvcc.tasks.segments import table_row
 
 CARRY = "pcvcc:carry.toml"
 ROWS = ((0.0, 0.0, 0.0, 0.0), (4.0, 0.4, 0.0, 0.2), (5.0, 0.4, 0.0, 0.2), (9.0, 0.0, 0.0, 0.0))
@@ -92,6 +95,32 @@ def test_the_carry_runs_the_same_in_c_python_and_the_fmu_to_the_bit(carry, carry
     log = run_fmu(setup, ControllerFmu(gen_dir=gen_root / carry.name, path=fmu.path))
     assert log.data.tobytes() == py.data.tobytes()
     assert np.ptp(py.col("r_p[1]")) > 0.01   # it moved: 4 cm in its first second
+
+
+@pytest.mark.parametrize("task", ["carry", "carry-csv"])
+def test_the_compiled_path_is_casadis_to_the_bit_at_every_knot_between_and_after(carry, carry_c, task):
+    """The segment looked up in C (a binary search) is the one CasADi's evaluation (the Python
+    backend's) finds: at each knot (where the search must pick the later segment), just before
+    it, between knots, before the start and past the last point."""
+    gen_root, built = carry_c
+    setup = setup_task(carry, task)
+    compiled = CompiledFunction(load_library(built.library), f"carry_path_{task.replace('-', '_')}")
+    knots = np.asarray(setup.task.path.l, dtype=float)[:, 0]
+    times = np.r_[knots, np.nextafter(knots, -np.inf), 0.5 * (knots[:-1] + knots[1:]), -0.25,
+                  knots[-1] + 0.5, 1e6, np.linspace(0, setup.task.duration, 1777)]
+    for t in times:
+        want = [np.asarray(v).ravel() for v in setup.path(t)]
+        got = compiled(t)
+        assert all(g.tobytes() == w.tobytes() for g, w in zip(got, want)), f"t = {t!r}"
+
+
+def test_the_lookup_picks_the_segment_a_time_is_in():
+    knots = np.array([0.0, 0.5, 1.25, 3.0])
+    table = np.arange(4.0)[:, None] * np.ones((1, 2))
+    t = ca.MX.sym("t")
+    row = ca.Function("row", [t], [table_row(t, knots, table)])
+    for when, k in [(-1.0, 0), (0.0, 0), (0.49, 0), (0.5, 1), (1.25, 2), (2.99, 2), (3.0, 3), (4.0, 3), (1e9, 3)]:
+        assert np.asarray(row(when)).ravel().tolist() == [k, k], when
 
 
 def test_the_carry_tracks_to_3um_keeping_the_box_width_with_no_fault(carry_runs):
