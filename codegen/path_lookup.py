@@ -3,9 +3,9 @@
 The path is an MX Function: t -> casadi_low(knots, t) -> that segment's row of the table -> the
 segment Function (SX) -> r_p, r_p', r_p''. CasADi's C of it computes the row's indices in
 floating point, copies the row entry by entry with a bounds check, calls the segment Function
-into its work array and copies the three outputs out: 611 of the 900-segment recording's
-instructions per call (callgrind). The body written here does what CasADi's evaluation does,
-with the same functions, and none of the copies:
+into its work array and copies the three outputs out: 611 instructions per call for the
+900-segment recording (callgrind), 262 with the body written here, which does what CasADi's
+evaluation does, with the same functions, and none of the copies:
 
 * the search is CasADi's own casadi_low with the grid, size and lookup mode CasADi's C passes it
   (the Python backend's evaluation runs the same template), on the constant grid itself;
@@ -14,7 +14,8 @@ with the same functions, and none of the copies:
 * the segment Function (CasADi's C) reads t and the row and writes the caller's outputs.
 
 The values are the segment Function's on the same row, so the C equals CasADi's evaluation
-bit for bit (tests/tasks/test_own_paths.py, at every knot, next to it and between). Constants
+bit for bit (tests/tasks/test_own_paths.py and tests/codegen/test_path_lookup.py: at every
+knot, an ulp either side and between). Constants
 and helpers that only CasADi's body used are dropped (the firmware flags refuse unused ones).
 """
 
@@ -33,6 +34,8 @@ def has_lookup(f: ca.Function) -> bool:
     own, which cannot be expanded to SX and whose body this module writes."""
     return f.is_a("MXFunction") and any(f.instruction_id(k) == ca.OP_LOW for k in range(f.n_instructions()))
 
+
+# CasADi's C of the lookup (casadi_low into a slot), of the row's read and of the segment's call
 _LOW = re.compile(r"casadi_low\(\*cr, (w\w+), (\d+), (\d)\);")
 _GATHER = re.compile(r"i>=0 && i<(\d+) \? (w\w+)\[i\] : casadi_nan;")
 _CALL = re.compile(r"if \((casadi_f\d+)\(arg1, res1, iw, w, 0\)\) return 1;")
@@ -52,7 +55,8 @@ def _one(pattern: re.Pattern | str, text: str, what: str, name: str) -> re.Match
 
 def _constant(slot: str, size: int, body: str, name: str) -> str:
     """The constant CasADi's body puts into `slot` (by reference, or copied when it is small)."""
-    ref = re.findall(rf"\b{slot} = (casadi_c\d+);", body) + re.findall(rf"casadi_copy\((casadi_c\d+), {size}, {slot}\);", body)
+    ref = (re.findall(rf"\b{slot} = (casadi_c\d+);", body)
+           + re.findall(rf"casadi_copy\((casadi_c\d+), {size}, {slot}\);", body))
     if len(ref) != 1:
         raise BuildError(f"{name}: CasADi's C of the path sets {slot} {len(ref)} times, expected once "
                          "(another CasADi version?)", value=name)
