@@ -22,7 +22,8 @@ LONG = {
         "tests/test_your_own_arm.py runs this Panda config in the C backend on the session's build",
     "pcvcc run hexagon --backend c --config panda.toml": "the same Panda build as the line above",
     "pcvcc run carry-csv --config pcvcc:carry.toml --backend c":
-        "compiles the recording's 27,000-line path C (some 20 s of gcc); tests/tasks/test_own_paths.py runs it",
+        "generates and compiles the carry config's C (its controller and plant, some 20 s of gcc); "
+        "tests/tasks/test_own_paths.py runs it",
     "pcvcc results --config pcvcc:carry.toml":
         "runs every task of the config in Python, about 2 min; tests/runs/test_output.py checks the table on short runs",
     "pip install --quiet -e '.[bench]'": "downloads the benchmark's QP solvers from the package index",
