@@ -18,8 +18,8 @@
 #define PCVCC_M 6                                        /* joints per arm */
 #define PCVCC_NQ 17                                      /* configuration q = (x_sp, y_sp, mu, phi_l, phi_r, theta_l, theta_r) */
 #define PCVCC_N_OMEGA 14                                 /* controlled velocities (phi_l', phi_r', theta_l', theta_r') */
-#define PCVCC_NP 226                                     /* controller parameter vector p */
-#define PCVCC_MEM_SIZE 131                               /* the step's memory besides s (pcvcc/controller/memory.py) */
+#define PCVCC_NP 262                                     /* controller parameter vector p */
+#define PCVCC_MEM_SIZE 176                               /* the step's memory besides s (pcvcc/controller/memory.py) */
 #define PCVCC_WHEEL_RADIUS 0.25                          /* drive-wheel radius r_w [m] */
 #define PCVCC_HALF_AXLE 0.5                              /* half axle length a [m] */
 
@@ -88,30 +88,44 @@
 #define PCVCC_P_FB_LEAD_SIZE 14
 #define PCVCC_P_FB_CUT 203                               /* [1] [0, 1): the share of the feedback the command leaves out (designed with fb_lead; 0: all of it) */
 #define PCVCC_P_FB_CUT_SIZE 14
-#define PCVCC_P_TRACK_LOST_M 217                         /* [m] (0, 1e+09]: tracking error above which tracking counts as lost ... */
+#define PCVCC_P_STEP_DECAY_WHEELS 217                    /* [1] [0, 1): exp(-h/(step_lag_factor tau)) of the wheels' slowest told lag: how fast the innovation monitor's step allowance decays */
+#define PCVCC_P_STEP_DECAY_WHEELS_SIZE 1
+#define PCVCC_P_STEP_DECAY_JOINTS 218                    /* [1] [0, 1): ... of the joints' */
+#define PCVCC_P_STEP_DECAY_JOINTS_SIZE 1
+#define PCVCC_P_STEP_SCALE 219                           /* [] [0, 1e+09]: each entry's innovation allowance per rad/s of a commanded change a slower servo may still be making: its displacement over a period [m or rad per rad/s] */
+#define PCVCC_P_STEP_SCALE_SIZE 17
+#define PCVCC_P_MIS_BOUND 236                            /* [rad] (0, 1e+09]: the mismatch monitor's bound on each servo's smoothed innovation beyond the guard: mismatch_sigmas filter spreads over 1 - gain_x */
+#define PCVCC_P_MIS_BOUND_SIZE 14
+#define PCVCC_P_MIS_GUARD 250                            /* [s] [0, 1e+09]: the lag the mismatch monitor lets pass: latency_margin_periods periods */
+#define PCVCC_P_MIS_GUARD_SIZE 1
+#define PCVCC_P_MIS_JITTER 251                           /* [1] [0, 1e+09]: ... and its allowance for a latency that varies within that guard, per unit of a period's motion */
+#define PCVCC_P_MIS_JITTER_SIZE 1
+#define PCVCC_P_TRACK_LOST_M 252                         /* [m] (0, 1e+09]: tracking error above which tracking counts as lost ... */
 #define PCVCC_P_TRACK_LOST_M_SIZE 1
-#define PCVCC_P_TRACK_LOST_PERIODS 218                   /* [1] 1 .. 1e+09 (a whole number): ... for this many periods: the robot stops */
+#define PCVCC_P_TRACK_LOST_PERIODS 253                   /* [1] 1 .. 1e+09 (a whole number): ... for this many periods: the robot stops */
 #define PCVCC_P_TRACK_LOST_PERIODS_SIZE 1
-#define PCVCC_P_OSC_STEP 219                             /* [rad/s] (0, 1e+09]: a command change this large counts for the oscillation monitor */
+#define PCVCC_P_OSC_STEP 254                             /* [rad/s] (0, 1e+09]: a command change this large counts for the oscillation monitor */
 #define PCVCC_P_OSC_STEP_SIZE 1
-#define PCVCC_P_OSC_RATE 220                             /* [1] (0, 1]: smoothing of the oscillation score: h / window */
+#define PCVCC_P_OSC_RATE 255                             /* [1] (0, 1]: smoothing of the oscillation score: h / window */
 #define PCVCC_P_OSC_RATE_SIZE 1
-#define PCVCC_P_OSC_THRESHOLD 221                        /* [1] (0, 1e+09]: oscillation score (reversals per period) above which the robot stops */
+#define PCVCC_P_OSC_THRESHOLD 256                        /* [1] (0, 1e+09]: oscillation score (reversals per period) above which the robot stops */
 #define PCVCC_P_OSC_THRESHOLD_SIZE 1
-#define PCVCC_P_INNOV_RATE 222                           /* [1] (0, 1]: smoothing of the innovation score: h / window */
+#define PCVCC_P_INNOV_RATE 257                           /* [1] (0, 1]: smoothing of the innovation score: h / window */
 #define PCVCC_P_INNOV_RATE_SIZE 1
-#define PCVCC_P_INNOV_THRESHOLD 223                      /* [1] (0, 1e+09]: innovation score (squared innovation over its spread) above which the robot stops */
+#define PCVCC_P_INNOV_THRESHOLD 258                      /* [1] (0, 1e+09]: innovation score (squared innovation over its spread) above which the robot stops */
 #define PCVCC_P_INNOV_THRESHOLD_SIZE 1
-#define PCVCC_P_RAMP_STEP 224                            /* [rad/s] (0, 1e+09]: after a stop, each command changes by at most this per period ... */
+#define PCVCC_P_MIS_RATE 259                             /* [1] (0, 1]: smoothing of the mismatch monitor's innovations and regressors: h / window */
+#define PCVCC_P_MIS_RATE_SIZE 1
+#define PCVCC_P_RAMP_STEP 260                            /* [rad/s] (0, 1e+09]: after a stop, each command changes by at most this per period ... */
 #define PCVCC_P_RAMP_STEP_SIZE 1
-#define PCVCC_P_RAMP_PERIODS 225                         /* [1] 1 .. 1e+09 (a whole number): ... for this many periods */
+#define PCVCC_P_RAMP_PERIODS 261                         /* [1] 1 .. 1e+09 (a whole number): ... for this many periods */
 #define PCVCC_P_RAMP_PERIODS_SIZE 1
 #define PCVCC_P_CTL 77                                   /* what the law is told: the block a plant scenario replaces */
-#define PCVCC_P_CTL_SIZE 140
+#define PCVCC_P_CTL_SIZE 175
 
 typedef struct { const char *name; int offset, size; const char *unit, *range; } pcvcc_field;
 /* The param vector's fields, for messages: name, offset, size, unit, the allowed range in words */
-#define PCVCC_N_PARAM_FIELDS 39
+#define PCVCC_N_PARAM_FIELDS 46
 static const pcvcc_field pcvcc_param_fields[PCVCC_N_PARAM_FIELDS] = {
   {"zeta", 0, 1, "1/s", "[0, 1e+09]"},
   {"sigma", 1, 1, "1/s", "[0, 1e+09]"},
@@ -143,19 +157,26 @@ static const pcvcc_field pcvcc_param_fields[PCVCC_N_PARAM_FIELDS] = {
   {"lag_lead", 175, 14, "1", "[0, 1e+09]"},
   {"fb_lead", 189, 14, "1", "[0, 1e+09]"},
   {"fb_cut", 203, 14, "1", "[0, 1)"},
-  {"track_lost_m", 217, 1, "m", "(0, 1e+09]"},
-  {"track_lost_periods", 218, 1, "1", "1 .. 1e+09 (a whole number)"},
-  {"osc_step", 219, 1, "rad/s", "(0, 1e+09]"},
-  {"osc_rate", 220, 1, "1", "(0, 1]"},
-  {"osc_threshold", 221, 1, "1", "(0, 1e+09]"},
-  {"innov_rate", 222, 1, "1", "(0, 1]"},
-  {"innov_threshold", 223, 1, "1", "(0, 1e+09]"},
-  {"ramp_step", 224, 1, "rad/s", "(0, 1e+09]"},
-  {"ramp_periods", 225, 1, "1", "1 .. 1e+09 (a whole number)"},
+  {"step_decay_wheels", 217, 1, "1", "[0, 1)"},
+  {"step_decay_joints", 218, 1, "1", "[0, 1)"},
+  {"step_scale", 219, 17, "", "[0, 1e+09]"},
+  {"mis_bound", 236, 14, "rad", "(0, 1e+09]"},
+  {"mis_guard", 250, 1, "s", "[0, 1e+09]"},
+  {"mis_jitter", 251, 1, "1", "[0, 1e+09]"},
+  {"track_lost_m", 252, 1, "m", "(0, 1e+09]"},
+  {"track_lost_periods", 253, 1, "1", "1 .. 1e+09 (a whole number)"},
+  {"osc_step", 254, 1, "rad/s", "(0, 1e+09]"},
+  {"osc_rate", 255, 1, "1", "(0, 1]"},
+  {"osc_threshold", 256, 1, "1", "(0, 1e+09]"},
+  {"innov_rate", 257, 1, "1", "(0, 1]"},
+  {"innov_threshold", 258, 1, "1", "(0, 1e+09]"},
+  {"mis_rate", 259, 1, "1", "(0, 1]"},
+  {"ramp_step", 260, 1, "rad/s", "(0, 1e+09]"},
+  {"ramp_periods", 261, 1, "1", "1 .. 1e+09 (a whole number)"},
 };
 
 /* The memory vector's fields, for messages: name, offset, size, unit */
-#define PCVCC_N_MEMORY_FIELDS 18
+#define PCVCC_N_MEMORY_FIELDS 24
 static const pcvcc_field pcvcc_memory_fields[PCVCC_N_MEMORY_FIELDS] = {
   {"readings", 0, 1, "1", ""},
   {"last_seq", 1, 1, "1", ""},
@@ -165,16 +186,22 @@ static const pcvcc_field pcvcc_memory_fields[PCVCC_N_MEMORY_FIELDS] = {
   {"v_est", 21, 14, "rad/s", ""},
   {"q_est", 35, 17, "", ""},
   {"q_hist", 52, 17, "", ""},
-  {"u_prev", 69, 14, "rad/s", ""},
-  {"ramping", 83, 1, "1", ""},
-  {"v_ff", 84, 14, "rad/s", ""},
-  {"lost", 98, 1, "1", ""},
-  {"osc", 99, 14, "1", ""},
-  {"du_last", 113, 14, "rad/s", ""},
-  {"innov", 127, 1, "1", ""},
-  {"lost_latched", 128, 1, "1", ""},
-  {"osc_latched", 129, 1, "1", ""},
-  {"innov_latched", 130, 1, "1", ""},
+  {"mis_taken", 69, 14, "rad/s", ""},
+  {"u_prev", 83, 14, "rad/s", ""},
+  {"ramping", 97, 1, "1", ""},
+  {"v_ff", 98, 14, "rad/s", ""},
+  {"lost", 112, 1, "1", ""},
+  {"osc", 113, 14, "1", ""},
+  {"du_last", 127, 14, "rad/s", ""},
+  {"innov", 141, 1, "1", ""},
+  {"lost_latched", 142, 1, "1", ""},
+  {"osc_latched", 143, 1, "1", ""},
+  {"innov_latched", 144, 1, "1", ""},
+  {"step_wheels", 145, 1, "rad/s", ""},
+  {"step_joints", 146, 1, "rad/s", ""},
+  {"mis_innov", 147, 14, "rad", ""},
+  {"mis_phi", 161, 14, "rad/s", ""},
+  {"mis_latched", 175, 1, "1", ""},
 };
 
 /* The config's parameters and start pose (its task ok-straight's): a firmware's starting point */
@@ -194,7 +221,11 @@ static const casadi_real pcvcc_default_params[PCVCC_NP] = {
   0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
   0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
   0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-  0.0, 0.01, 200.0, 0.3, 0.02, 0.04, 0.02, 36.0, 0.1, 31.0,
+  0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+  0.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0,
+  1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0,
+  1000000000.0, 0.001, 0.4253287230050016, 0.01, 200.0, 0.3, 0.02, 0.04, 0.02, 36.0, 0.01, 0.1,
+  31.0,
 };
 static const casadi_real pcvcc_default_q[PCVCC_NQ] = {
   -0.5, -0.5, 0.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
@@ -220,19 +251,19 @@ static const casadi_real pcvcc_default_q[PCVCC_NQ] = {
 #define PCVCC_STEP_IN_DDR_P 6
 #define PCVCC_STEP_IN_DDR_P_SIZE 6
 #define PCVCC_STEP_IN_P 7
-#define PCVCC_STEP_IN_P_SIZE 226
+#define PCVCC_STEP_IN_P_SIZE 262
 #define PCVCC_STEP_IN_HOLD 8
 #define PCVCC_STEP_IN_HOLD_SIZE 1
 #define PCVCC_STEP_IN_S 9
 #define PCVCC_STEP_IN_S_SIZE 6
 #define PCVCC_STEP_IN_MEM 10
-#define PCVCC_STEP_IN_MEM_SIZE 131
+#define PCVCC_STEP_IN_MEM_SIZE 176
 #define PCVCC_STEP_OUT_OMEGA 0
 #define PCVCC_STEP_OUT_OMEGA_SIZE 14
 #define PCVCC_STEP_OUT_S_NEXT 1
 #define PCVCC_STEP_OUT_S_NEXT_SIZE 6
 #define PCVCC_STEP_OUT_MEM_NEXT 2
-#define PCVCC_STEP_OUT_MEM_NEXT_SIZE 131
+#define PCVCC_STEP_OUT_MEM_NEXT_SIZE 176
 #define PCVCC_STEP_OUT_FAULT 3
 #define PCVCC_STEP_OUT_FAULT_SIZE 1
 #define PCVCC_STEP_OUT_TRACK_ERR 4
@@ -247,20 +278,20 @@ static const casadi_real pcvcc_default_q[PCVCC_NQ] = {
 #define PCVCC_CHECK_PARAMS_N_IN 1
 #define PCVCC_CHECK_PARAMS_N_OUT 1
 #define PCVCC_CHECK_PARAMS_IN_P 0
-#define PCVCC_CHECK_PARAMS_IN_P_SIZE 226
+#define PCVCC_CHECK_PARAMS_IN_P_SIZE 262
 #define PCVCC_CHECK_PARAMS_OUT_BAD 0
-#define PCVCC_CHECK_PARAMS_OUT_BAD_SIZE 226
+#define PCVCC_CHECK_PARAMS_OUT_BAD_SIZE 262
 /* check_memory: sim_check_memory */
 #define PCVCC_CHECK_MEMORY_N_IN 2
 #define PCVCC_CHECK_MEMORY_N_OUT 2
 #define PCVCC_CHECK_MEMORY_IN_S 0
 #define PCVCC_CHECK_MEMORY_IN_S_SIZE 6
 #define PCVCC_CHECK_MEMORY_IN_MEM 1
-#define PCVCC_CHECK_MEMORY_IN_MEM_SIZE 131
+#define PCVCC_CHECK_MEMORY_IN_MEM_SIZE 176
 #define PCVCC_CHECK_MEMORY_OUT_BAD_S 0
 #define PCVCC_CHECK_MEMORY_OUT_BAD_S_SIZE 6
 #define PCVCC_CHECK_MEMORY_OUT_BAD_MEM 1
-#define PCVCC_CHECK_MEMORY_OUT_BAD_MEM_SIZE 131
+#define PCVCC_CHECK_MEMORY_OUT_BAD_MEM_SIZE 176
 
 /* What one controller step is given besides its parameters and memory */
 typedef struct {
@@ -277,7 +308,7 @@ typedef struct {
 /* The controller's memory from one period to the next: zeros at the start */
 typedef struct {
   casadi_real s[6];                  /* 6: auxiliary state s of the DNN (Eq. 26): memory */
-  casadi_real mem[131];              /* 131: the estimator's, command shaping's and monitors' memory (pcvcc/controller/memory.py), zeros at the start */
+  casadi_real mem[176];              /* 176: the estimator's, command shaping's and monitors' memory (pcvcc/controller/memory.py), zeros at the start */
 } pcvcc_memory;
 
 /* What one controller step returns besides the next memory */
@@ -325,9 +356,10 @@ static inline void pcvcc_step_ports(const pcvcc_step_in *in, const casadi_real *
 #define PCVCC_FAULT_TRACKING 32
 #define PCVCC_FAULT_OSCILLATION 64
 #define PCVCC_FAULT_INNOVATION 128
-#define PCVCC_FAULT_STOPPING 253                         /* bits that stop the robot (omega = 0) */
-#define PCVCC_FAULT_LATCHED 224                          /* bits that latch: the robot stays stopped */
-#define PCVCC_N_FAULTS 8
+#define PCVCC_FAULT_MISMATCH 256
+#define PCVCC_FAULT_STOPPING 509                         /* bits that stop the robot (omega = 0) */
+#define PCVCC_FAULT_LATCHED 480                          /* bits that latch: the robot stays stopped */
+#define PCVCC_N_FAULTS 9
 /* Each fault bit in words, for messages, in bit order */
 typedef struct { int bit; const char *words; } pcvcc_fault_name;
 static const pcvcc_fault_name pcvcc_fault_names[PCVCC_N_FAULTS] = {
@@ -339,25 +371,26 @@ static const pcvcc_fault_name pcvcc_fault_names[PCVCC_N_FAULTS] = {
   {PCVCC_FAULT_TRACKING, "tracking lost"},
   {PCVCC_FAULT_OSCILLATION, "oscillation"},
   {PCVCC_FAULT_INNOVATION, "readings disagree with the estimate"},
+  {PCVCC_FAULT_MISMATCH, "servo model mismatch"},
 };
 
 /* Work per call (CasADi sz_arg, sz_res, sz_iw, sz_w): callers pass arrays this large */
-/* sim_step_tracking: 3209 operations */
+/* sim_step_tracking: 3550 operations */
 #define PCVCC_SIM_STEP_TRACKING_SZ_ARG 11
 #define PCVCC_SIM_STEP_TRACKING_SZ_RES 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0
 #define PCVCC_SIM_STEP_TRACKING_SZ_W 0
-/* sim_step_adjust: 2798 operations */
+/* sim_step_adjust: 3139 operations */
 #define PCVCC_SIM_STEP_ADJUST_SZ_ARG 11
 #define PCVCC_SIM_STEP_ADJUST_SZ_RES 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_IW 0
 #define PCVCC_SIM_STEP_ADJUST_SZ_W 0
-/* sim_check_params: 945 operations */
+/* sim_check_params: 1089 operations */
 #define PCVCC_SIM_CHECK_PARAMS_SZ_ARG 1
 #define PCVCC_SIM_CHECK_PARAMS_SZ_RES 1
 #define PCVCC_SIM_CHECK_PARAMS_SZ_IW 0
 #define PCVCC_SIM_CHECK_PARAMS_SZ_W 0
-/* sim_check_memory: 569 operations */
+/* sim_check_memory: 752 operations */
 #define PCVCC_SIM_CHECK_MEMORY_SZ_ARG 2
 #define PCVCC_SIM_CHECK_MEMORY_SZ_RES 2
 #define PCVCC_SIM_CHECK_MEMORY_SZ_IW 0

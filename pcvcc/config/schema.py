@@ -193,6 +193,13 @@ class Monitors:
     innovation_sigmas: float = field(default=6.0, metadata=spec(
         "-", "positive", "a reading this many spreads off the estimate, smoothed over ..."))
     innovation_window_s: float = field(default=0.05, metadata=spec("s", "positive", "... this window, stops the robot"))
+    step_lag_factor: float = field(default=2.0, metadata=spec(
+        "-", "positive", "on a commanded change the innovation monitor allows servos this many times slower than "
+                         "told (a saturating step)", at_least=(1, "a factor the servos may be slower than told")))
+    mismatch_sigmas: float = field(default=6.0, metadata=spec(
+        "-", "positive", "an estimate biased by a servo lag the law was not told, this many innovation spreads "
+                         "beyond the latency guarded, smoothed over ..."))
+    mismatch_window_s: float = field(default=0.1, metadata=spec("s", "positive", "... this window, stops the robot"))
     recovery_step: float = field(default=0.1, metadata=spec(
         "rad/s", "positive", "after a stop a command changes by at most this per period"))
 

@@ -44,9 +44,17 @@ class Estimate:
         bias: each entry's learned rate shortfall (nq): the pose's slip [m/s, rad/s], the servos'
             sag [rad/s], after this reading.
         settled: 1 once the running mean has taken in settle_readings readings.
-        innov: the largest squared innovation over its expected spread (0 without a fresh reading).
+        innov: the largest squared innovation over its expected spread (0 without a fresh reading),
+            the spread widened by the step allowance (pcvcc.controller.monitor_design).
+        scored: 1 when the reading is fresh and the estimate had settled before it (its
+            innovation is scored by the monitors).
+        servo_innov: the servos' entries of the innovation (n) [rad] (read only where scored).
+        phi: each servo's lag regressor (n) [rad/s]: the prior's error per second of a lag its
+            model lacks, the model's velocity less what the estimate has taken in of it
+            (pcvcc.controller.monitor_design).
+        motion: each servo's modelled displacement over the period (n) [rad].
         memory: the estimator's fields of the next memory (readings, last_seq, stale, t_prev,
-            bias, v_est, q_est, q_hist).
+            bias, v_est, q_est, q_hist, mis_taken).
     """
 
     ok: ca.SX
@@ -57,12 +65,17 @@ class Estimate:
     bias: ca.SX
     settled: ca.SX
     innov: ca.SX
+    scored: ca.SX
+    servo_innov: ca.SX
+    phi: ca.SX
+    motion: ca.SX
     memory: dict
 
 
 def predict(q_est: ca.SX, v_est: ca.SX, u_prev: ca.SX, bias: ca.SX, P: dict, platform, dt: ca.SX,
-            one_period: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """The configuration and servo velocities dt later, the command u_prev held (the predictor).
+            one_period: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """The configuration and servo velocities dt later, the command u_prev held (the predictor),
+    and the servos' displacements over dt.
 
     Over one period the servo's velocity is u + (v - u) e^(-t/tau), so its displacement is
     u dt + (v - u) lag_avg dt; a period of another length than h (a long hold) is taken as
@@ -77,7 +90,7 @@ def predict(q_est: ca.SX, v_est: ca.SX, u_prev: ca.SX, bias: ca.SX, P: dict, pla
     disp = (u_eff + gap * P["lag_avg"]) * dt
     # the platform along its wheels' arc, and the rate its pose falls short of that by (slip)
     pose = arc_pose(q_est, disp[0], disp[1], platform, CASADI) + bias[0:3] * dt
-    return ca.vertcat(pose, q_est[3:] + disp), u_eff + gap * P["lag_decay"]
+    return ca.vertcat(pose, q_est[3:] + disp), u_eff + gap * P["lag_decay"], disp
 
 
 def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: dict, M: dict, platform,
@@ -96,7 +109,7 @@ def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: di
     elapsed = t - M["t_prev"]
     dt_ok = ok * (M["readings"] > 0) * (elapsed > 0) * (elapsed <= 2 * periods * h)
     dt = ca.if_else(dt_ok, elapsed, periods * h)
-    q_prior, v_now = predict(M["q_est"], M["v_est"], M["u_prev"], M["bias"], P, platform, dt, dt < 1.5 * h)
+    q_prior, v_now, disp = predict(M["q_est"], M["v_est"], M["u_prev"], M["bias"], P, platform, dt, dt < 1.5 * h)
 
     # the estimate at the call the reading was taken at: now, the previous call, or older
     nq = q_prior.shape[0]
@@ -123,13 +136,18 @@ def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: di
     k = ca.fmax(M["readings"] - P["settle_readings"] + 1, 1)
     gain_b = ca.fmax(P["gain_b"], (P["gain_b"] > 0) / (k * dt))
     bias = linalg.clamp(M["bias"] + (prior * gain_b) * innovation, -P["bias_max"], P["bias_max"])
-    z = innovation / P["innov_sigma"]
+    # the spread widened by what servos slower than told may still owe of their commands' changes
+    # (the pose moves with the wheels); the mismatch monitor's regressor and its sensitivity, the
+    # estimate's own correction applied to it (pcvcc.controller.monitor_design)
+    owed = ca.vertcat(ca.repmat(M["step_wheels"], 5, 1), ca.repmat(M["step_joints"], nq - 5, 1))
+    z = innovation / (P["innov_sigma"] + P["step_scale"] * owed)
     innov = prior * ca.mmax(z * z)
+    phi = v_now - M["mis_taken"]
     memory = dict(
         readings=ca.fmin(n, READINGS_CAP), last_seq=ca.if_else(ok, seq, M["last_seq"]),
         stale=(1 - fresh) * (M["stale"] + periods), t_prev=ca.if_else(ok, t, M["t_prev"]),
         bias=bias, v_est=v_now, q_est=q_now,
         q_hist=ca.vertcat(*([M["q_est"]] + hist)[:len(hist)]) + ca.repmat(shift, len(hist), 1)
-        if hist else ca.SX(0, 1))
+        if hist else ca.SX(0, 1), mis_taken=M["mis_taken"] + g[3:] * phi)
     return Estimate(ok=ok, fresh=fresh, periods=periods, q_now=q_now, v_now=v_now, bias=bias, settled=settled,
-                    innov=innov, memory=memory)
+                    innov=innov, scored=prior, servo_innov=innovation[3:], phi=phi, motion=disp, memory=memory)

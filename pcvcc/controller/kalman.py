@@ -67,6 +67,8 @@ class EstimatorDesign:
         noise: the reading's standard deviation per channel [m or rad] (for the README's table).
         speed_noise: the servo's speed error over one period per channel, h speed_accuracy x the
             channel's top rate [m or rad] (the feedback's design, pcvcc.controller.servo_design).
+        filter_sigma: the filter's own innovation spread sqrt(H P H' + var v) per channel, before
+            innov_sigma's widening [m or rad] (the mismatch monitor's, pcvcc.controller.monitor_design).
     """
 
     gain_x: np.ndarray
@@ -76,6 +78,7 @@ class EstimatorDesign:
     settle_readings: int
     noise: np.ndarray
     speed_noise: np.ndarray
+    filter_sigma: np.ndarray
 
 
 def steady_state(h: float, q_x: float, q_b: float, r: float) -> tuple[float, float, float]:
@@ -142,11 +145,12 @@ def estimator_design(config: Config, settings: ControllerSettings) -> EstimatorD
     """The estimator's gains for what `settings` tells the law (module docstring)."""
     h = config.period
     var, speed_err, drift, bias_max, rate = _channel_specs(config, settings)
-    kx, kb, sig = [], [], []
+    kx, kb, sig, spread = [], [], [], []
     for i in range(config.nq):
         a, b, S = steady_state(h, (h * speed_err[i]) ** 2, (h * drift[i]) ** 2, var[i])
         kx.append(a)
         kb.append(b)
+        spread.append(math.sqrt(S))
         # the spread the monitor expects: the filter's, the bias it may not have learned yet, and a
         # reading as much later than told as the robustness rule guards (a period's motion each)
         late = settings.latency_margin_periods * h * rate[i]
@@ -167,4 +171,4 @@ def estimator_design(config: Config, settings: ControllerSettings) -> EstimatorD
     settle = int(min(math.ceil(1.0 / float(gain_x.min()) - 1e-9), max(1, round(SETTLE_MAX_S / h))))
     return EstimatorDesign(gain_x=gain_x, gain_b=np.array(kb), bias_max=bias_max,
                            innov_sigma=np.maximum(np.array(sig), SIGMA_FLOOR), settle_readings=max(1, settle), noise=np.sqrt(var),
-                          speed_noise=h * speed_err)
+                           speed_noise=h * speed_err, filter_sigma=np.maximum(np.array(spread), SIGMA_FLOOR))

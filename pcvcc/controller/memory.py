@@ -19,6 +19,8 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     ("v_est", "n", "rad/s", "the servos' velocities at the previous call, by the lag model"),
     ("q_est", "nq", "", "the estimate of the configuration at the previous call"),
     ("q_hist", "hist", "", "the estimates of the calls before it, newest first"),
+    ("mis_taken", "n", "rad/s", "each servo's modelled velocity as the estimate has taken it in, smoothed by its gain "
+     "(the mismatch monitor's regressor, pcvcc.controller.monitor_design)"),
     # the command shaping (pcvcc.controller.command)
     ("u_prev", "n", "rad/s", "the command of the previous period (what the servos were given)"),
     ("ramping", "1", "1", "periods the command still ramps back after a stop"),
@@ -31,8 +33,13 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     ("lost_latched", "1", "1", "1 once tracking was lost: the robot stays stopped"),
     ("osc_latched", "1", "1", "1 once an oscillation was flagged: the robot stays stopped"),
     ("innov_latched", "1", "1", "1 once the readings disagreed with the estimate: the robot stays stopped"),
+    ("step_wheels", "1", "rad/s", "the gap to their commands a wheel servo slower than told may still have"),
+    ("step_joints", "1", "rad/s", "... a joint servo"),
+    ("mis_innov", "n", "rad", "each servo's innovation, smoothed (the mismatch monitor)"),
+    ("mis_phi", "n", "rad/s", "each servo's lag regressor phi, smoothed alike"),
+    ("mis_latched", "1", "1", "1 once the servos' model was flagged wrong: the robot stays stopped"),
 )
-LATCHES = ("lost_latched", "osc_latched", "innov_latched")
+LATCHES = ("lost_latched", "osc_latched", "innov_latched", "mis_latched")
 COUNTERS = ("readings", "stale", "lost", "ramping")   # whole numbers >= 0 (checked on an FMU state's restore)
 
 READINGS_CAP = 1e6   # beyond this the count only says "settled"; it stays exact in float too (< 2^24)

@@ -13,7 +13,14 @@
   its instant, over the spread the sensors' specs explain (pcvcc.controller.kalman), squared,
   the largest entry smoothed by innov_rate: above innov_threshold the readings disagree with the
   model (slip the estimate trails, a wrong delay, a stuck sensor): FAULT_INNOVATION, latched. For
-  the localiser that is the pose against the odometry-propagated one.
+  the localiser that is the pose against the odometry-propagated one. The spread is widened on
+  a commanded change by what servos step_lag_factor times slower than told may still owe of it
+  (`step_envelope`: a saturating step is no sensor fault).
+* Mismatch: a servo lag the model lacks biases the estimate by theta phi, phi the estimate's
+  response to the model's velocity changes (pcvcc.controller.monitor_design). Each servo's scored
+  innovation and its regressor phi are smoothed alike (mis_rate); their estimate's share
+  (1 - gain_x) beyond the lag and the varying latency the robustness rule guards, above
+  mis_bound: the servos are not what the law was told, FAULT_MISMATCH, latched.
 A latch only ever sets: a latched stop stays stopped whatever the inputs. The monitors count only
 while the law runs (a stop's jump of the commands is no oscillation).
 """
@@ -25,6 +32,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from pcvcc.controller import faults, linalg
+from pcvcc.controller.params import BIG
 
 
 @dataclass(frozen=True)
@@ -36,8 +44,33 @@ class Decision:
     memory: dict
 
 
+def mismatch(healthy: ca.SX, scored: ca.SX, servo_innov: ca.SX, phi: ca.SX, motion: ca.SX, P: dict,
+             M: dict) -> tuple[ca.SX, dict]:
+    """Whether the servos' model is flagged wrong now, and the smoothed innovations and regressors.
+
+    The test (pcvcc.controller.monitor_design) is |m| - mis_guard |M_phi| - mis_jitter |motion|
+    > mis_bound for any servo: the smoothed innovation beyond what a lag within the guarded
+    latency, and a latency varying within it, explain, by more than the sensors' spread over the
+    estimate's share 1 - gain_x."""
+    rate = (healthy * scored) * P["mis_rate"]   # moves only while the law runs, on a scored reading
+    m = M["mis_innov"] + rate * (servo_innov - M["mis_innov"])
+    m_phi = M["mis_phi"] + rate * (phi - M["mis_phi"])
+    beyond = ca.fabs(m) - P["mis_guard"] * ca.fabs(m_phi) - P["mis_jitter"] * ca.fabs(motion) - P["mis_bound"]
+    return ca.mmax(beyond) > 0, dict(mis_innov=m, mis_phi=m_phi)
+
+
+def step_envelope(u_out: ca.SX, P: dict, M: dict) -> dict:
+    """The gap to their commands that servos slower than told may still have, per group (the
+    wheels, the joints), after this period's commands u_out: E+ = decay E + max |du|, at most BIG
+    (the innovation monitor's allowance, pcvcc.controller.monitor_design)."""
+    du = ca.fabs(u_out - M["u_prev"])
+    wheels = M["step_wheels"] * P["step_decay_wheels"] + ca.mmax(du[0:2])
+    joints = M["step_joints"] * P["step_decay_joints"] + ca.mmax(du[2:])
+    return dict(step_wheels=ca.fmin(wheels, BIG), step_joints=ca.fmin(joints, BIG))
+
+
 def decide(solver: str, *, inputs_ok: ca.SX, law_ok: ca.SX, settled: ca.SX, stale: ca.SX, singular: ca.SX,
-           err: ca.SX, u: ca.SX, innov: ca.SX, fresh: ca.SX, periods: ca.SX, P: dict, M: dict) -> Decision:
+           err: ca.SX, u: ca.SX, innov: ca.SX, fresh: ca.SX, periods: ca.SX, est, P: dict, M: dict) -> Decision:
     """The fault decision and the monitors' update (module docstring).
 
     Args:
@@ -45,7 +78,8 @@ def decide(solver: str, *, inputs_ok: ca.SX, law_ok: ca.SX, settled: ca.SX, stal
         settled: the estimate has settled; stale: periods since the last fresh reading, after this one;
         singular: KK' near singular; err: the tracking error [m]; u: the shaped command (n);
         innov: the largest squared normalised innovation of this reading; fresh: the reading is fresh;
-        periods: how long this command is held; P, M: the parameters and memory, unpacked.
+        periods: how long this command is held; est: the estimator's scored, servo_innov, phi and
+        motion (a mapping); P, M: the parameters and memory, unpacked.
     """
     # every flag below is 0 or 1: products and sums are exact, and a compiled comparison costs a
     # Cortex-M4F four instructions where a product costs one
@@ -71,14 +105,17 @@ def decide(solver: str, *, inputs_ok: ca.SX, law_ok: ca.SX, settled: ca.SX, stal
     lost_latched = linalg.any_of([M["lost_latched"], healthy * (lost >= P["track_lost_periods"])])
     osc_latched = linalg.any_of([M["osc_latched"], healthy * (ca.mmax(osc) > P["osc_threshold"])])
     innov_latched = linalg.any_of([M["innov_latched"], healthy * (score > P["innov_threshold"])])
-    run = healthy * (1 - lost_latched) * (1 - osc_latched) * (1 - innov_latched)
+    wrong, mis_memory = mismatch(healthy, est["scored"], est["servo_innov"], est["phi"], est["motion"], P, M)
+    mis_latched = linalg.any_of([M["mis_latched"], healthy * wrong])
+    run = healthy * (1 - lost_latched) * (1 - osc_latched) * (1 - innov_latched) * (1 - mis_latched)
     fault = (faults.FAULT_INPUT * (1 - inputs_ok)
              + faults.FAULT_SINGULAR * inputs_ok * singular
              + faults.FAULT_STALE * is_stale
              + faults.FAULT_OVERFLOW * inputs_ok * (1 - law_ok)
              + faults.FAULT_TRACKING * lost_latched
              + faults.FAULT_OSCILLATION * osc_latched
-             + faults.FAULT_INNOVATION * innov_latched)
+             + faults.FAULT_INNOVATION * innov_latched
+             + faults.FAULT_MISMATCH * mis_latched)
     memory = dict(lost=lost, osc=osc, du_last=du_last, innov=score, lost_latched=lost_latched,
-                  osc_latched=osc_latched, innov_latched=innov_latched)
+                  osc_latched=osc_latched, innov_latched=innov_latched, mis_latched=mis_latched, **mis_memory)
     return Decision(run=run, fault=fault, memory=memory)

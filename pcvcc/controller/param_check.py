@@ -51,6 +51,7 @@ def memory_refused(s: ca.SX, mem: ca.SX, m: int, max_delay: int) -> tuple[ca.SX,
     rules.update({name: Range(0, 1, count=True) for name in LATCHES})
     rules["osc"] = Range(0.0, 1.0)
     rules["innov"] = Range(0.0, BIG)
+    rules.update({name: Range(0.0, BIG) for name in ("step_wheels", "step_joints")})
     flags = []
     for f in layout.fields:
         rng = rules.get(f.name, Range(-INPUT_LIMIT, INPUT_LIMIT))

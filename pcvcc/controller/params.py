@@ -18,6 +18,7 @@ import numpy as np
 from pcvcc.config.schema import Config, ControllerSettings, Task
 from pcvcc.controller.faults import INPUT_LIMIT
 from pcvcc.controller.kalman import EstimatorDesign, estimator_design
+from pcvcc.controller.monitor_design import mismatch_rate, monitor_values
 from pcvcc.controller.servo_design import SETTLE_S, ServoRefused, design_group, radius_limit
 from pcvcc.layout import Layout
 from pcvcc.tasks.schemes import SCHEMES
@@ -107,6 +108,17 @@ _FIELDS: tuple[tuple[str, str, str, str, Range], ...] = (
      "pcvcc.controller.servo_design)", Range(0.0, BIG)),
     ("fb_cut", "n", "1", "the share of the feedback the command leaves out (designed with fb_lead; 0: all of it)",
      BELOW_ONE),
+    # the servo model's monitors (pcvcc.controller.monitor_design)
+    ("step_decay_wheels", "1", "1", "exp(-h/(step_lag_factor tau)) of the wheels' slowest told lag: how fast the "
+     "innovation monitor's step allowance decays", BELOW_ONE),
+    ("step_decay_joints", "1", "1", "... of the joints'", BELOW_ONE),
+    ("step_scale", "nq", "", "each entry's innovation allowance per rad/s of a commanded change a slower servo may still "
+     "be making: its displacement over a period [m or rad per rad/s]", Range(0.0, BIG)),
+    ("mis_bound", "n", "rad", "the mismatch monitor's bound on each servo's smoothed innovation beyond the guard: "
+     "mismatch_sigmas filter spreads over 1 - gain_x", POSITIVE),
+    ("mis_guard", "1", "s", "the lag the mismatch monitor lets pass: latency_margin_periods periods", Range(0.0, BIG)),
+    ("mis_jitter", "1", "1", "... and its allowance for a latency that varies within that guard, per unit of a period's "
+     "motion", Range(0.0, BIG)),
     # monitors
     ("track_lost_m", "1", "m", "tracking error above which tracking counts as lost ...", POSITIVE),
     ("track_lost_periods", "1", "1", "... for this many periods: the robot stops", Range(1, BIG, count=True)),
@@ -116,10 +128,11 @@ _FIELDS: tuple[tuple[str, str, str, str, Range], ...] = (
     ("innov_rate", "1", "1", "smoothing of the innovation score: h / window", FRACTION),
     ("innov_threshold", "1", "1", "innovation score (squared innovation over its spread) above which the robot stops",
      POSITIVE),
+    ("mis_rate", "1", "1", "smoothing of the mismatch monitor's innovations and regressors: h / window", FRACTION),
     ("ramp_step", "1", "rad/s", "after a stop, each command changes by at most this per period ...", POSITIVE),
     ("ramp_periods", "1", "1", "... for this many periods", Range(1, BIG, count=True)),
 )
-CONTROLLER_SETTINGS = ("ctl_delay", "fb_cut")  # the first and last field of that block
+CONTROLLER_SETTINGS = ("ctl_delay", "mis_jitter")  # the first and last field of that block
 # The fields that are whole numbers of periods (p carries them as doubles, the step compares them
 # with counters): Integer variables of the FMU, each with its smallest allowed value.
 COUNTS = {name: int(rng.lo) for name, _, _, _, rng in _FIELDS if rng.count}
@@ -232,7 +245,7 @@ def controller_values(config: Config, settings: ControllerSettings) -> dict[str,
     return dict(ctl_delay=float(settings.delay_periods), gain_x=design.gain_x, gain_b=design.gain_b,
                 bias_max=design.bias_max, innov_sigma=design.innov_sigma,
                 settle_readings=float(design.settle_readings), **factors,
-                **feedback_design(config, settings, design, factors))
+                **feedback_design(config, settings, design, factors), **monitor_values(config, settings, design))
 
 
 def task_parameters(config: Config, task: Task, *, scheme: str = "pcvcc",
@@ -259,6 +272,7 @@ def task_parameters(config: Config, task: Task, *, scheme: str = "pcvcc",
         osc_step=mo.oscillation_step, osc_rate=min(1.0, h / mo.oscillation_window_s),
         osc_threshold=mo.oscillation_reversals * h / mo.oscillation_window_s,
         innov_rate=min(1.0, h / mo.innovation_window_s), innov_threshold=mo.innovation_sigmas ** 2,
+        mis_rate=mismatch_rate(config),
         ramp_step=mo.recovery_step,
         ramp_periods=float(math.ceil(max(hi - lo for lo, hi in zip(config.omega_min, config.omega_max))
                                      / mo.recovery_step) + 1),

@@ -34,8 +34,11 @@ from pcvcc.controller.ports import STEP_IN, STEP_INPUTS, STEP_OUT, STEP_OUTPUTS,
 from pcvcc.layout import Layout
 
 # the estimator's fields of the memory, in the memory's order (the rest are the command's and monitors')
-_ESTIMATOR_FIELDS = ("readings", "last_seq", "stale", "t_prev", "bias", "v_est", "q_est", "q_hist")
-_EST_OUT = ("ok", "fresh", "periods", "q_now", "v_now", "bias", "settled", "innov", "est_mem")
+_ESTIMATOR_FIELDS = ("readings", "last_seq", "stale", "t_prev", "bias", "v_est", "q_est", "q_hist", "mis_taken")
+_EST_OUT = ("ok", "fresh", "periods", "q_now", "v_now", "bias", "settled", "innov", "scored", "servo_innov", "phi",
+            "motion", "est_mem")
+# what the monitors read of the estimate besides the innovation score (pcvcc.controller.monitors.mismatch)
+_MISMATCH_IN = ("scored", "servo_innov", "phi", "motion")
 _LAW_OUT = ("omega", "omega_ff", "lo", "hi", "s_new", "err", "r", "s_l", "singular", "path_ok", "ok")
 # common subexpressions merged (the kinematics builds sin and cos of a joint more than once)
 _OPTIONS = {"cse": True}
@@ -59,7 +62,7 @@ def _estimator_function(model, layout: ParamLayout, memory: Layout, h: float, ma
     est_mem = ca.vertcat(*[ca.vec(est.memory[f]) for f in _ESTIMATOR_FIELDS])
     return ca.Function(name, [t, q, age, seq, hold, p, mem],
                        _dense([est.ok, est.fresh, est.periods, est.q_now, est.v_now, est.bias, est.settled, est.innov,
-                               est_mem]),
+                               est.scored, est.servo_innov, est.phi, est.motion, est_mem]),
                        ["t", "q", "age", "seq", "hold", "p", "mem"], list(_EST_OUT), _OPTIONS)
 
 
@@ -83,6 +86,8 @@ def _finish_function(solver: str, model, layout: ParamLayout, memory: Layout, na
     ok, fresh, periods, v_now, bias, settled, innov, est_mem = (
         sym("ok"), sym("fresh"), sym("periods"), sym("v_now", n), sym("bias", nq), sym("settled"), sym("innov"),
         sym("est_mem", est_size))
+    mis = {"scored": sym("scored"), "servo_innov": sym("servo_innov", n), "phi": sym("phi", n),
+           "motion": sym("motion", n)}
     s, p, mem = sym("s", 6), sym("p", layout.size), sym("mem", memory.size)
     P, M = layout.unpack(p), memory.unpack(mem)
     cmd = command.shape(omega, omega_ff, lo, hi, v_now, M["v_ff"], bias[3:], M["u_prev"], M["ramping"], P,
@@ -93,18 +98,21 @@ def _finish_function(solver: str, model, layout: ParamLayout, memory: Layout, na
     inputs_ok = ok * path_ok   # the reading's and the path's
     u_sound = ca.if_else(inputs_ok * law_ok, cmd.u, 0)
     dec = monitors.decide(solver, inputs_ok=inputs_ok, law_ok=law_ok, settled=settled, stale=E["stale"],
-                          singular=singular, err=err, u=u_sound, innov=innov, fresh=fresh, periods=periods, P=P, M=M)
+                          singular=singular, err=err, u=u_sound, innov=innov, fresh=fresh, periods=periods, est=mis,
+                          P=P, M=M)
     u_out = dec.run * u_sound
     ramping = linalg.blend(dec.run, ca.fmax(M["ramping"] - 1, 0), P["ramp_periods"])
     # stopped, the feed-forward's share of the servos decays with them: it restarts from nothing (a
     # select: a bad input leaves the feed-forward NaN)
     mem_next = memory.packed(dict(E, u_prev=u_out, ramping=ramping, v_ff=ca.if_else(dec.run, cmd.v_ff, 0),
-                                  **dec.memory))
+                                  **dec.memory, **monitors.step_envelope(u_out, P, M)))
     outputs = [u_out, ca.if_else(dec.run, s_new, s), mem_next, dec.fault, err, ca.if_else(dec.run, cmd.active, 0), r, s_l]
     return ca.Function(name, [omega, omega_ff, lo, hi, s_new, err, r, s_l, singular, path_ok, law_ok,
-                              ok, fresh, periods, v_now, bias, settled, innov, est_mem, s, p, mem], _dense(outputs),
+                              ok, fresh, periods, v_now, bias, settled, innov, *[mis[k] for k in _MISMATCH_IN],
+                              est_mem, s, p, mem], _dense(outputs),
                        ["omega_law", "omega_ff", "lo", "hi", "s_new", "err", "r_law", "s_l_law", "singular", "path_ok", "law_ok",
-                        "ok", "fresh", "periods", "v_now", "bias", "settled", "innov", "est_mem", "s", "p", "mem"],
+                        "ok", "fresh", "periods", "v_now", "bias", "settled", "innov", *_MISMATCH_IN, "est_mem", "s", "p",
+                        "mem"],
                        STEP_OUTPUTS, _OPTIONS)
 
 
@@ -156,7 +164,7 @@ def controller_step(model, layout: ParamLayout, h: float, solver: str = "trackin
                                   est["periods"])))
     outs = fin_f(lw["omega"], lw["omega_ff"], lw["lo"], lw["hi"], lw["s_new"], lw["err"], lw["r"], lw["s_l"], lw["singular"],
                  lw["path_ok"], lw["ok"], est["ok"], est["fresh"], est["periods"], est["v_now"], est["bias"], est["settled"],
-                 est["innov"], est["est_mem"], x["s"], x["p"], x["mem"])
+                 est["innov"], *[est[k] for k in _MISMATCH_IN], est["est_mem"], x["s"], x["p"], x["mem"])
     return ca.Function(name or f"step_{solver}", ins, _dense(list(outs)) if not staged else list(outs),
                        STEP_INPUTS, STEP_OUTPUTS, {} if staged else _OPTIONS)
 

@@ -86,7 +86,11 @@ class Sampler:
                      du_last=rng.uniform(-1, 1, (n, c.n_omega)), innov=rng.uniform(0, 50, n),
                      lost_latched=rng.integers(0, 2, n) * (rng.uniform(size=n) < 0.1),
                      osc_latched=rng.integers(0, 2, n) * (rng.uniform(size=n) < 0.1),
-                     innov_latched=rng.integers(0, 2, n) * (rng.uniform(size=n) < 0.1))
+                     innov_latched=rng.integers(0, 2, n) * (rng.uniform(size=n) < 0.1),
+                     mis_taken=rng.uniform(c.omega_min, c.omega_max, (n, c.n_omega)),
+                     step_wheels=rng.uniform(0, 1.5, n), step_joints=rng.uniform(0, 1.5, n),
+                     mis_innov=rng.normal(0, 1e-4, (n, c.n_omega)), mis_phi=rng.normal(0, 0.1, (n, c.n_omega)),
+                     mis_latched=rng.integers(0, 2, n) * (rng.uniform(size=n) < 0.1))
         return np.array([layout.pack({k: v[i] for k, v in drawn.items()}) for i in range(n)])
 
     def inputs(self, f, n: int) -> list[np.ndarray]:

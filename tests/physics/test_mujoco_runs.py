@@ -1,8 +1,11 @@
 """Closed loop on the MuJoCo plant: a second of ok-straight tracks without a fault, within the
-issue's figures, on the true state; the C harness refuses the plant in one line; bad physics
+issue's figures, on the true state; adjust runs its whole 10 s to its targets with no fault (the
+innovation monitor's step allowance); the C harness refuses the plant in one line; bad physics
 settings are named; the run is drawn offscreen, or one line says why not."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -11,6 +14,7 @@ from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import setup_task
 from pcvcc.cli import main
 from pcvcc.config import load_config
+from pcvcc.controller.faults import FAULT_INNOVATION
 from pcvcc.errors import ConfigError
 from pcvcc.physics import render
 from pcvcc.physics.mujoco_world import MujocoWorld
@@ -118,3 +122,23 @@ def test_a_rate_the_physics_timestep_does_not_divide_is_refused_before_the_run(t
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "does not divide the control period 0.00025 s" in err
     assert not any(tmp_path.iterdir())   # nothing half-written
+
+
+def test_adjust_on_mujoco_runs_to_its_end_every_joint_on_its_target_no_fault(config):
+    # its full-speed steps move the torque-limited wheels slower than the identified first-order
+    # model: the innovation monitor allows servos step_lag_factor times slower on a commanded change
+    # (before, it stopped the run in its second period); the whole task, 10 s of physics
+    log = run_python(setup_task(config, "adjust", plant="mujoco"))
+    figures = run_metrics(log, config.task("adjust"))
+    assert figures["fault_bits"] == 0 and not np.any(log.col("fault"))
+    tg = config.task("adjust").target
+    final = log.data[-1, 1:1 + config.nq][5:]
+    assert np.abs(final - np.r_[np.broadcast_to(tg.theta_lp, config.m), np.broadcast_to(tg.theta_rp, config.m)]).max() <= 1e-4
+
+
+def test_without_the_step_allowance_adjust_on_mujoco_is_stopped_as_a_sensor_fault(config, first_second):
+    # the allowance is what lets it run: servos allowed no slower than told (factor 1), the same
+    # steps are called a sensor fault within the first 0.1 s
+    strict = dataclasses.replace(config, monitors=dataclasses.replace(config.monitors, step_lag_factor=1.0))
+    log = run_python(first_second(strict, "adjust", "mujoco"), steps=100)
+    assert int(log.col("fault")[-1]) & FAULT_INNOVATION
