@@ -40,6 +40,7 @@ from pcvcc.codegen.header import (MODEL_HEADER, SIM_HEADER, render_entry_header,
                                   render_simulation_header)
 from pcvcc.config import DEFAULT_CONFIG, load_config
 from pcvcc.config.schema import KINEMATIC, SOLVERS, Config
+from pcvcc.config.starts import runnable_config, solved_tasks
 from pcvcc.controller.faults import FAULT_BITS, FAULT_WORDS, MONITOR_FAULTS, STOPPING_FAULTS
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import COUNTS, ParamLayout, entry_labels, param_ranges, task_parameters
@@ -77,6 +78,8 @@ class GenerateReport:
         functions: per generated function: role, file, n_instructions, n_nodes, n_operations,
             sz_arg, sz_res, sz_iw, sz_w and work_bytes (LP64).
         step: the tracking step's name.
+        left_out: the tasks whose start the arms cannot take, left out of the task table, and why
+            (their runs refuse them with the same words).
     """
 
     out_dir: Path
@@ -84,6 +87,7 @@ class GenerateReport:
     written: tuple[str, ...]
     functions: dict[str, dict[str, Any]]
     step: str
+    left_out: dict[str, str] = dataclasses.field(default_factory=dict)
 
     @property
     def step_operations(self) -> int:
@@ -111,6 +115,7 @@ class GenerateReport:
         state = f"wrote {len(self.written)} of {len(self.files)} files" if self.written else \
             f"all {len(self.files)} files up to date"
         lines.append(f"{self.out_dir}: {state}")
+        lines += [f"left out of the task table: {why}" for why in self.left_out.values()]
         return "\n".join(lines)
 
 
@@ -126,10 +131,15 @@ def _portable_path(path: Path) -> str:
 
 def portable_config(config: Config) -> dict[str, Any]:
     """config.to_dict() without what depends on the machine or the spelling of the source:
-    no `source`, shipped URDFs as "pcvcc:NAME", and each URDF's SHA-256 (its content is what
-    the model is built from)."""
+    no `source`, shipped URDFs as "pcvcc:NAME", each URDF's SHA-256 (its content is what the
+    model is built from), and not how a start was given (a hand target's preferred posture, a
+    joint target's offset from the start): the generated tasks' angles are solved."""
     data = config.to_dict()
     data.pop("source", None)
+    for task in data["tasks"].values():
+        for table, key in (("initial", "seed_l"), ("initial", "seed_r"), ("target", "offset_lp"),
+                           ("target", "offset_rp")):
+            task[table].pop(key)
     for side in ("left", "right"):
         urdf = Path(getattr(config, side).urdf)
         data[side]["urdf"] = _portable_path(urdf)
@@ -325,13 +335,16 @@ def _work_from_c(names: list[str], c_text: str) -> dict[str, dict[str, int]]:
 
 
 def render(config: Config) -> tuple[dict[str, str], contract.Resolved]:
-    """Every file of `config`'s set as text, checked, and the resolved data.
+    """Every file of `config`'s set as text, checked, and the resolved data. A task whose start
+    its arms cannot take is left out of the task table (pcvcc.config.starts.runnable_config).
 
     Raises:
-        ConfigError: a task or port name cannot be used in C, or the interfaces do not fit the harness.
+        ConfigError: a task or port name cannot be used in C, no task's start can be taken, or
+            the interfaces do not fit the harness.
         BuildError: CasADi's C breaks the firmware rules (see emit.check_c).
         ContractError: a record of the contract is missing a field or holds a value of another type.
     """
+    config = runnable_config(config)   # the tasks whose start the arms can take, solved
     name = config.name
     roles = functions.model_roles(config)
     first = emit.banner(name, __version__)
@@ -382,7 +395,7 @@ def generate(config: Config, out_dir: Path | str) -> GenerateReport:
     written = tuple(fname for fname, text in files.items() if write_if_changed(folder / fname, text.encode()))
     return GenerateReport(out_dir=folder, files=tuple(files), written=written,
                           functions={k: f.to_dict() for k, f in resolved.functions.items()},
-                          step=resolved.roles["step"].functions["tracking"])
+                          step=resolved.roles["step"].functions["tracking"], left_out=solved_tasks(config)[1])
 
 
 def _json_keys_differing(old: Path, new: Path) -> str:

@@ -33,6 +33,7 @@ from pcvcc.codegen.contract import Plant as PlantEntry, Resolved, Task
 from pcvcc.codegen.templating import c_double
 from pcvcc.codegen.plant_fmu import export_plant_fmu
 from pcvcc.config.schema import Config
+from pcvcc.config.starts import solved_task
 from pcvcc.errors import ConfigError
 from pcvcc.files import atomic_path
 from pcvcc.locations import work_root
@@ -165,9 +166,12 @@ def export_ssp(config: Config, gen_dir: Path, out: Path, *, task: str, plant: st
     reused there when up to date).
 
     Raises:
-        ConfigError: an unknown task or plant, or a plant whose kind the plant FMU is not (MuJoCo).
+        ConfigError: an unknown task or plant, a task whose start the arms cannot take, or a plant
+            whose kind the plant FMU is not (MuJoCo).
         BuildError: what exporting the FMUs raises.
     """
+    if task in config.tasks:
+        solved_task(config, task)   # a task left out of the generated table for its start says why
     resolved = Resolved.load(gen_dir / f"{gen_dir.name}_resolved.json")
     tasks = {t.name: t for t in resolved.tasks}
     if task not in tasks:

@@ -1,7 +1,8 @@
 """Start poses from hand targets: joint angles that put an arm's end-effector point at a target.
 
 A config may give a start pose as hand positions ([initial] hand_l, hand_r) instead of joint
-angles. The angles are found here, once, at config load: the posture nearest a preferred one
+angles. The angles are found here, when a task that starts there is set up (pcvcc.config.starts;
+cached per arm and target): the posture nearest a preferred one
 (the middle of each joint's limits, 0 for a continuous joint, or a configured seed) that puts the
 point exactly on the target, keeps every joint LIMIT_MARGIN of its range inside its limits, and
 keeps away from singular poses (a log-barrier on det(J J'), J the point's 3 x m Jacobian). The

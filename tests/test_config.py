@@ -15,6 +15,7 @@ from pcvcc.config import load_config
 from pcvcc.config.fields import FieldReader, keys, read_fields
 from pcvcc.config.schema import (Campaign, Config, ControllerSettings, Dropout, Gains, Initial, Monitors, MujocoSpec,
                                  PathSpec, PlantSpec, Platform, Target, Task, spec)
+from pcvcc.config.starts import solved_task
 from pcvcc.errors import ConfigError, ModelError
 
 
@@ -220,7 +221,9 @@ def test_hand_targets_give_the_start_angles_of_every_task_that_inherits_them(tmp
     cfg = load_config(_arm_config(tmp_path, robots, "[initial]\nhand_l = [0.5, 0.0, 0.3]\nhand_r = [0.4, 0.1, 0.5]\n"
                                   "[tasks.hexagon.initial]\nhand_l = [0.45, -0.5, 0.55]\n"
                                   "hand_r = [0.45, 0.5, 0.05]\n"))
-    ok, adj, hx = cfg.task("ok-straight"), cfg.task("adjust"), cfg.task("hexagon")
+    # the config holds the targets as written; each task's start is solved when it is set up
+    assert cfg.task("ok-straight").initial.theta_l == () and cfg.task("ok-straight").target.theta_lp == ()
+    ok, adj, hx = (solved_task(cfg, name) for name in ("ok-straight", "adjust", "hexagon"))
     assert ok.initial.hand_l == (0.5, 0.0, 0.3) and ok.initial.hand_r == (0.4, 0.1, 0.5)
     assert len(ok.initial.theta_l) == 7 and ok.initial.theta_l != ok.initial.theta_r
     assert adj.initial == ok.initial and ok.target.theta_lp == ok.initial.theta_l
@@ -233,7 +236,7 @@ def test_a_file_that_gives_hand_targets_replaces_the_inherited_angles_and_back(t
     hands = _arm_config(tmp_path, robots, "[initial]\nhand_l = [0.5, 0.0, 0.3]\nhand_r = [0.5, 0.0, 0.3]\n"
                         "[tasks.hexagon.initial]\nhand_l = [0.45, -0.5, 0.55]\nhand_r = [0.45, 0.5, 0.05]\n")
     angles = tmp_path / "angles.toml"
-    theta = load_config(hands).task("ok-straight").initial.theta_l
+    theta = solved_task(load_config(hands), "ok-straight").initial.theta_l
     angles.write_text(f'extends = "{hands}"\n[initial]\ntheta_l = {list(theta)}\n')
     cfg = load_config(angles)
     assert cfg.task("ok-straight").initial.theta_l == theta and cfg.task("ok-straight").initial.hand_l == ()
@@ -260,7 +263,7 @@ def test_the_hexagons_sawyer_angles_give_way_to_its_hand_targets_on_another_arm(
     # a 7-DOF arm with top-level hand targets only: sim.toml's hexagon gives 6 Sawyer angles per arm
     # and hand targets; the angles are for sim.toml's own arms, so this arm starts from the targets
     cfg = load_config(_arm_config(tmp_path, robots, "[initial]\nhand_l = [0.5, 0.0, 0.3]\nhand_r = [0.5, 0.0, 0.3]\n"))
-    start = cfg.task("hexagon").initial
+    start = solved_task(cfg, "hexagon").initial
     assert cfg.m == 7 and len(start.theta_l) == len(start.theta_r) == 7
     assert start.hand_l == (0.45, -0.5, 0.55) and start.hand_r == (0.45, 0.5, 0.05)
     # the Sawyer itself keeps the paper's angles
@@ -343,14 +346,16 @@ def test_a_hand_target_reached_only_at_full_stretch_is_an_error(tmp_path, robots
     path = _arm_config(tmp_path, robots, f"[initial]\nhand_l = {edge}\nhand_r = [0.5, 0.0, 0.3]\n"
                                          "[tasks.hexagon.initial]\nhand_l = [0.45, -0.5, 0.55]\n"
                                          "hand_r = [0.45, 0.5, 0.05]\n")
-    problems = _problems(path)
-    assert len(problems) == 1, problems
-    head, sep, _ = problems[0].partition(" m is reached by the left arm (panda.urdf, 'panda_link0' to "
-                                         "'panda_hand_tcp') only at a singular pose")
-    assert sep and head.startswith("initial.hand_l: [")
+    cfg = load_config(path)   # the start is solved, and refused, when a task that starts there is set up
+    with pytest.raises(ConfigError) as err:
+        solved_task(cfg, "ok-straight")
+    head, sep, tail = str(err.value).partition(" m is reached by the left arm (panda.urdf, 'panda_link0' to "
+                                               "'panda_hand_tcp') only at a singular pose")
+    assert sep and head.startswith("task 'ok-straight' cannot start: initial.hand_l: [")
+    assert tail.endswith("; move initial.hand_l (in the arm's base frame) within reach, away from singular poses")
     # the point is the IK's, whose last digits differ between machines: the message rounds it to
     # the micrometre (its ~1e-10 m y prints as 0), and the test compares it with that tolerance
-    printed = [float(v) for v in head.removeprefix("initial.hand_l: [").removesuffix("]").split(", ")]
+    printed = [float(v) for v in head.partition("initial.hand_l: [")[2].removesuffix("]").split(", ")]
     assert np.allclose(printed, edge, rtol=0, atol=1e-6) and "e-" not in head and printed[1] == 0.0
 
 
@@ -360,11 +365,11 @@ def test_a_seed_is_the_preferred_posture_of_the_hand_targets_and_is_checked_once
     plain = load_config(_arm_config(tmp_path, robots, hands.format(seed="")))
     seed = [0.6, 0.16, -0.6, -1.9, 0.5, 1.6, 0.4]
     seeded = load_config(_arm_config(tmp_path, robots, hands.format(seed=f"seed_l = {seed}\n")))
-    a, b = plain.task("ok-straight").initial, seeded.task("ok-straight").initial
+    a, b = solved_task(plain, "ok-straight").initial, solved_task(seeded, "ok-straight").initial
     assert a.theta_r == b.theta_r and a.theta_l != b.theta_l
     assert np.linalg.norm(np.subtract(b.theta_l, seed)) < np.linalg.norm(np.subtract(a.theta_l, seed))
     # the top-level seed serves the hexagon's own left target too, and a bad one is one error
-    assert seeded.task("hexagon").initial.theta_l != plain.task("hexagon").initial.theta_l
+    assert solved_task(seeded, "hexagon").initial.theta_l != solved_task(plain, "hexagon").initial.theta_l
     bad = _arm_config(tmp_path, robots, hands.format(seed="seed_l = [0.0, 0.1]\n"))
     assert _problems(bad) == ["initial.seed_l: has 2 entries, the arms have m = 7 joints"]
 

@@ -23,6 +23,7 @@ from pcvcc.backends.setup import setup_task
 from pcvcc.codegen.build import build
 from pcvcc.codegen.generate import generate
 from pcvcc.config import load_config
+from pcvcc.config.starts import solved_task
 from pcvcc.controller.faults import FAULT_TRACKING
 from pcvcc.runs.metrics import run_metrics
 from pcvcc.runs.model_check import hand_in_base
@@ -67,7 +68,7 @@ def test_the_start_pose_puts_each_hand_on_its_target_inside_the_limits(arm_c, na
     config = arm_c[name][0]
     lo, hi = np.array(config.theta_min), np.array(config.theta_max)
     for task in TASKS:
-        initial = config.task(task).initial
+        initial = solved_task(config, task).initial
         for arm, theta, hand in ((config.left, initial.theta_l, initial.hand_l),
                                  (config.right, initial.theta_r, initial.hand_r)):
             np.testing.assert_allclose(hand_in_base(arm, theta), hand, rtol=0, atol=1e-9)
@@ -104,7 +105,7 @@ def test_the_kinova_started_at_its_own_base_link_and_turned_onto_the_platform_is
     a, b = robot_for(load_config(plain)), robot_for(turned)
     rng = np.random.default_rng(1)
     for _ in range(20):
-        q = initial_configuration(turned, turned.task("ok-straight").initial) + rng.normal(0, 0.3, turned.nq)
+        q = initial_configuration(turned, solved_task(turned, "ok-straight").initial) + rng.normal(0, 0.3, turned.nq)
         np.testing.assert_allclose(np.asarray(a.r(q)), np.asarray(b.r(q)), rtol=0, atol=1e-15)
         np.testing.assert_allclose(np.asarray(a.K(q)), np.asarray(b.K(q)), rtol=0, atol=1e-15)
 
@@ -232,9 +233,9 @@ def test_an_arm_with_only_top_level_hand_targets_runs_the_tasks_it_inherits(robo
     path = tmp_path / f"{name}.toml"
     path.write_text(TOP_LEVEL_ONLY[name].format(robots=robots))
     config = load_config(path)
-    assert len(config.task("hexagon").initial.theta_l) == config.m
-    log = run_python(setup_task(config, task))
-    figures = run_metrics(log, config.task(task))
+    assert len(solved_task(config, "hexagon").initial.theta_l) == config.m
+    setup = setup_task(config, task)
+    figures = run_metrics(run_python(setup), setup.task)
     assert figures["fault_bits"] == 0 and figures["max_track_err"] <= 3e-6, figures
 
 
@@ -247,3 +248,62 @@ def test_a_hexagon_the_arm_cannot_follow_is_refused_before_the_run(robots, tmp_p
     assert done.returncode == 2, done.stderr
     assert any("task 'hexagon' refused before the run: the hands cannot follow the path" in line for line in err)
     assert not (tmp_path / "results").exists() or not any((tmp_path / "results").rglob("log.npz"))
+
+
+# A UR3 (about 0.5 m of reach) with hand targets of its own at the top level only: the hexagon it
+# inherits from sim.toml starts from hand targets 0.87 m and 0.67 m from each arm's base, out of
+# its reach. Only the tasks that start there are refused, and only when they run, saying what to
+# change; every other task runs.
+UR3 = """name = "ur3"
+extends = "pcvcc:sim.toml"
+arms.left = {{ urdf = "{robots}/ur_description/urdf/ur3_robot.urdf", frame = "tool0" }}
+arms.right = {{ urdf = "{robots}/ur_description/urdf/ur3_robot.urdf", frame = "tool0" }}
+initial = {{ hand_l = [0.3, 0.0, 0.2], hand_r = [0.3, 0.0, 0.2] }}
+"""
+
+
+@pytest.fixture
+def ur3(robots, tmp_path):
+    path = tmp_path / "ur3.toml"
+    path.write_text(UR3.format(robots=robots))
+    return path
+
+
+def test_a_ur3_whose_inherited_hexagon_start_is_out_of_reach_runs_ok_straight(ur3, tmp_path):
+    done = _pcvcc("run", "ok-straight", "--config", str(ur3), "--rate", "250", "--no-plots", "--json",
+                  "--out", str(tmp_path / "res"))
+    assert done.returncode == 0, done.stderr
+    summary = json.loads(done.stdout)
+    assert summary["final_fault"] == 0 and summary["fault_bits"] == 0 and summary["path_followed"]
+
+
+def test_the_ur3_hexagon_is_refused_at_its_run_in_one_line_naming_what_to_change(ur3, tmp_path):
+    done = _pcvcc("run", "hexagon", "--config", str(ur3), "--no-plots", "--out", str(tmp_path / "res"))
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
+    line = lines[0]
+    assert line.startswith("pcvcc: error: task 'hexagon' cannot start: tasks.hexagon.initial.hand_l (from "
+                           "pcvcc:sim.toml): [0.45, -0.5, 0.55] m is out of reach of the left arm (ur3_robot.urdf, "
+                           "'world' to 'tool0') by ")
+    assert "tasks.hexagon.initial.hand_r (from pcvcc:sim.toml): [0.45, 0.5, 0.05] m is out of reach of the right arm" \
+        in line
+    assert line.endswith("the hexagon runs through both hands' starts, its radius half their distance: move the hands "
+                         "(tasks.hexagon.initial.hand_l and tasks.hexagon.initial.hand_r, each in its arm's base "
+                         "frame) within reach, or the mounts (platform.y_l, platform.y_r) nearer the hexagon")
+    assert not (tmp_path / "res").exists()
+
+
+def test_the_ur3_c_leaves_the_hexagon_out_and_runs_ok_straight_with_no_fault(ur3, tmp_path):
+    """Generation solves each task's start: the hexagon, out of reach, is left out of the task
+    table (the generation says why); ok-straight runs in the C harness."""
+    config = load_config(ur3)
+    report = generate(config, tmp_path / "generated")
+    assert list(report.left_out) == ["hexagon"] and "out of reach" in report.left_out["hexagon"]
+    assert "left out of the task table: task 'hexagon' cannot start" in report.text()
+    tasks = json.loads((report.out_dir / "ur3_resolved.json").read_text())["tasks"]
+    assert [t["name"] for t in tasks] == [name for name in config.tasks if name != "hexagon"]
+    setup = setup_task(config, "ok-straight")
+    log = run_c(setup, generated_root=tmp_path / "generated", build_root=tmp_path / "build")
+    figures = run_metrics(log, setup.task)
+    assert figures["fault_bits"] == 0 and not np.any(log.col("fault"))
+    assert figures["max_track_err"] <= config.run_max_err, figures["max_track_err"]

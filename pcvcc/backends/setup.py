@@ -9,6 +9,7 @@ import casadi as ca
 import numpy as np
 
 from pcvcc.config.schema import IDEAL, MUJOCO, Config, PlantSpec, Task
+from pcvcc.config.starts import solved_task
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.param_check import refused_entries
 from pcvcc.controller.params import ParamLayout, param_ranges, task_parameters
@@ -71,11 +72,15 @@ def setup_task(config: Config, task_name: str, *, scheme: str = "pcvcc", rate_hz
         rate_hz: control rate (default: the config's); another rate is another model
             (Config.at_rate).
         plant: the plant of the config's plant table to run against.
+
+    Raises:
+        ConfigError: the task's start cannot be taken by its arms (pcvcc.config.starts), or its
+            parameters are ones the step refuses.
     """
     if scheme not in SCHEMES:
         raise ConfigError(f"unknown scheme {scheme!r}", value=scheme, allowed=SCHEMES)
     config = config.at_rate(rate_hz)
-    task = config.task(task_name)
+    task = solved_task(config, task_name)   # a start given as hand targets is solved (and refused) here
     spec = config.plant(plant)
     # the config checked its own rate; another --rate must fit the physics too
     if spec.kind == MUJOCO and spec.mujoco.substeps(config.period) is None:

@@ -6,8 +6,8 @@ Three jobs, in order, each collecting every problem it finds before anything run
    (`_inspect_arms`); arms of different m stop here, since every later size would be wrong too;
 3. what depends on m: the velocity bounds, capped by the URDFs' (`_read_bounds`), what the law is
    told (`_read_controller`), the plants (`_read_plants`), the start poses, given as angles
-   (checked against the URDF limits) or as hand targets (solved by pcvcc.model.ik), and the tasks
-   (`_read_initial`, `_read_tasks`).
+   (checked against the URDF limits) or as hand targets (kept as written: a task's start is
+   solved when the task is set up, pcvcc.config.starts), and the tasks (`_read_initial`, `_read_tasks`).
 A problem with a value inherited through `extends` names the file it came from.
 """
 
@@ -27,8 +27,7 @@ from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, MUJOCO, PATH_KINDS, Arm, Ca
                                  Dropout, Gains, Grid, Initial, Monitors, MujocoSpec, PathSpec, PlantSpec, Platform, Target,
                                  Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
-from pcvcc.errors import ConfigError, ModelError, point_text, reported_as
-from pcvcc.model.ik import REACH_TOL, solve_hand
+from pcvcc.errors import ConfigError, ModelError, reported_as
 from pcvcc.model.urdf import FRAME_TYPES, ArmInfo, inspect_arm
 
 # the file's own layout: its top-level tables are not one dataclass's fields ([arms] holds Config's
@@ -39,9 +38,12 @@ _TOP_LEVEL = {"name", "platform", "arms", "bounds", "campaign", "codegen", "cont
 # a plant's fields read apart: its name is its table's, its description defaults to that name,
 # what the law is told lies over [controller], its physics are read for a MuJoCo plant only
 _PLANT_OWN = ("name", "description", "controller", "mujoco")
-# a start's keys: Initial's fields and the postures the hand targets' solutions prefer
-_INITIAL = keys(Initial) | {"seed_l", "seed_r"}
+# a start's keys: Initial's fields (the poses, the postures the hand targets' solutions prefer)
+_INITIAL = keys(Initial)
+# a task's joint targets: read apart, since "initial" and an offset follow its start
+_JOINT_TARGETS = {"theta_lp", "theta_rp", "offset_lp", "offset_rp"}
 _SIDES = (("left", "l"), ("right", "r"))
+_C_FRAGMENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*")   # a name its C symbols can carry
 
 
 @dataclass
@@ -111,11 +113,26 @@ def _config_table(rd: FieldReader, data: dict, table: str, base: dict | None = N
     return read_fields(rd, tbl, table, Config, base=base, skip=skip), tbl
 
 
+def _read_name(rd: FieldReader, data: dict) -> str:
+    """The config's name, which its C symbols, build/<name> and results/<name> carry: the file's
+    own `name`, else its file name's stem ('-', '.' and spaces as '_'), never the name of a file
+    it extends (whose build and results it would overwrite)."""
+    own = rd.origin("name") in (None, rd.path)   # set by this file (or a config made in code)
+    if own and "name" in data:
+        name = rd.string(data, "name", "")
+        if not _C_FRAGMENT.fullmatch(name):
+            rd.fail("name", f"must be a C identifier fragment (letters, digits, _), got {name!r}")
+        return name
+    stem = re.sub(r"[-. ]", "_", rd.path.stem)
+    if not _C_FRAGMENT.fullmatch(stem):
+        rd.fail("name", f"missing, and the file name {rd.path.name!r} makes no C identifier fragment (letters, "
+                        "digits, _): give name = \"...\"")
+    return stem
+
+
 def _read_structure(rd: FieldReader, data: dict, arm_dirs: dict[str, Path], config_dir: Path) -> _Structure:
     rd.unknown(data, "", _TOP_LEVEL)
-    name = rd.string(data, "name", "")
-    if name and not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name):
-        rd.fail("name", f"must be a C identifier fragment (letters, digits, _), got {name!r}")
+    name = _read_name(rd, data)
 
     platform = Platform(**read_fields(rd, rd.table(data, "platform", "", keys(Platform)), "platform", Platform))
 
@@ -378,14 +395,16 @@ def _read_initial(rd: FieldReader, table: dict, where: str, m: int, st: _Structu
     """An [initial] table; a task's own falls back, key by key, on the top-level one (`base`).
 
     Each arm's start is theta_X (joint angles [rad], inside the URDF limits) or hand_X (the
-    end-effector point [m] in the arm's base frame, solved by pcvcc.model.ik, preferring the
-    posture seed_X [rad] when given, here or in the top-level table).
+    end-effector point [m] in the arm's base frame, kept as written with the posture seed_X [rad]
+    it prefers, given here or in the top-level table: the task that starts there solves it when
+    it is set up, pcvcc.config.starts, so that a target one arm cannot reach refuses only the
+    tasks that start from it).
     """
     dflt = (lambda k: MISSING) if base is None else (lambda k: getattr(base, k))  # noqa: E731
-    poses: dict[str, tuple[float, ...]] = {}
+    poses: dict[str, Any] = {}
     for side, x in _SIDES:
         theta_key, hand_key, seed_key = f"theta_{x}", f"hand_{x}", f"seed_{x}"
-        poses[hand_key] = ()
+        poses[hand_key], poses[seed_key] = (), None
         use_hand = hand_key in table
         if theta_key in table and hand_key in table:
             # A task's start may give both, in the file that declares the arms (sim.toml): the
@@ -398,14 +417,11 @@ def _read_initial(rd: FieldReader, table: dict, where: str, m: int, st: _Structu
                 continue
             use_hand = theta_file != arm_file
         if use_hand:
-            seed = None   # the preferred posture: this table's seed, else the top level's
             for seed_table, seed_where in ((table, where), (base_table or {}, "initial")):
-                if seed_key in seed_table:
-                    seed = _joints(rd, seed_table, seed_key, seed_where, m)   # () after a reported problem
+                if seed_key in seed_table:   # the preferred posture: this table's seed, else the top level's
+                    poses[seed_key] = _joints(rd, seed_table, seed_key, seed_where, m)
                     break
-            poses[hand_key] = hand = _point(rd, table, hand_key, where)
-            poses[theta_key] = _solved(rd, f"{where}.{hand_key}", side, st.arms[side], infos[side], hand, seed,
-                                       st.kkt_floor) if hand and seed != () else ()
+            poses[hand_key], poses[theta_key] = _point(rd, table, hand_key, where), ()
         elif theta_key in table:
             theta = _joints(rd, table, theta_key, where, m)
             if theta:
@@ -415,7 +431,8 @@ def _read_initial(rd: FieldReader, table: dict, where: str, m: int, st: _Structu
             rd.fail(f"{where}.{theta_key}", f"missing value (give {theta_key} [rad] or {hand_key} [m])")
             poses[theta_key] = ()
         else:
-            poses[theta_key], poses[hand_key] = dflt(theta_key), dflt(hand_key)
+            for key in (theta_key, hand_key, seed_key):
+                poses[key] = dflt(key)
     return Initial(**poses, **read_fields(rd, table, where, Initial, base=base, skip=poses))   # mu, x_sl, y_sl
 
 
@@ -425,24 +442,6 @@ def _point(rd: FieldReader, table: dict, key: str, where: str) -> tuple[float, .
         rd.fail(f"{where}.{key}", f"has {len(vec)} entries, needs 3 (x, y, z [m] in the arm's base frame)")
         return ()
     return vec
-
-
-def _solved(rd: FieldReader, where: str, side: str, arm: Arm, info: ArmInfo, hand: tuple[float, ...],
-            seed: tuple[float, ...] | None, kkt_floor: float) -> tuple[float, ...]:
-    """The joint angles that put the hand on `hand`, or () after reporting why there are none."""
-    sol = solve_hand(arm, hand, seed=seed, min_eig=kkt_floor)
-    if sol.reached:
-        return tuple(float(v) for v in sol.theta)
-    arm_text = f"the {side} arm ({Path(arm.urdf).name}, '{info.base}' to '{info.frame}')"
-    target = point_text(hand) + " m"
-    if sol.distance <= 10 * REACH_TOL:
-        rd.fail(where, f"{target} is reached by {arm_text} only at a singular pose (smallest eigenvalue of "
-                       f"J J' {sol.min_eig:.2g} m^2, below faults.kkt_floor = {kkt_floor:g}); move it inward")
-    else:
-        nearest = point_text(sol.point, resolution=1e-3)
-        rd.fail(where, f"{target} is out of reach of {arm_text} by {sol.distance:.3g} m "
-                       f"(nearest reachable point {nearest} m)")
-    return ()
 
 
 def _check_limits(rd: FieldReader, where: str, theta: tuple[float, ...], info: ArmInfo) -> None:
@@ -462,17 +461,22 @@ def _joints(rd: FieldReader, table: dict, key: str, where: str, m: int, default:
 
 
 def _target_joints(rd: FieldReader, tg: dict, key: str, where: str, m: int,
-                   start: tuple[float, ...]) -> tuple[float, ...]:
+                   start: tuple[float, ...]) -> tuple[tuple[float, ...], tuple[float, ...] | None]:
     """A joint target: "initial" (the start angles), one number for every joint, m numbers, or
-    {offset = number or m numbers} from the start angles; sizes follow m unless m are given."""
+    {offset = number or m numbers} from the start angles; sizes follow m unless m are given.
+    Returns the target and, for one given from a start not yet solved (start ()), its offset
+    from that start (else None)."""
     value = tg.get(key, MISSING)
     if value == "initial":
-        return start
+        return (start, None) if start else ((), (0.0,) * m)
     if isinstance(value, dict):
         rd.unknown(value, f"{where}.{key}", {"offset"})
         off = _joint_values(rd, value, "offset", f"{where}.{key}", m)
-        return tuple(s + o for s, o in zip(start, off)) if start and off else ()
-    return _joint_values(rd, tg, key, where, m)
+    else:
+        return _joint_values(rd, tg, key, where, m), None
+    if not start:
+        return (), off
+    return (tuple(s + o for s, o in zip(start, off)) if off else ()), None
 
 
 def _joint_values(rd: FieldReader, table: dict, key: str, where: str, m: int) -> tuple[float, ...]:
@@ -501,11 +505,12 @@ def _read_tasks(rd: FieldReader, st: _Structure, m: int, infos: dict[str, ArmInf
                                     base=st.gains))
         it = rd.table(tt, "initial", where, _INITIAL, required=False)
         initial = _read_initial(rd, it, f"{where}.initial", m, st, infos, base_initial, st.initial)
-        tg = rd.table(tt, "target", where, keys(Target))
+        tg = rd.table(tt, "target", where, keys(Target, skip={"offset_lp", "offset_rp"}))
         tw = f"{where}.target"
-        target = Target(**read_fields(rd, tg, tw, Target, skip={"theta_lp", "theta_rp"}),
-                        theta_lp=_target_joints(rd, tg, "theta_lp", tw, m, initial.theta_l),
-                        theta_rp=_target_joints(rd, tg, "theta_rp", tw, m, initial.theta_r))
+        theta_lp, offset_lp = _target_joints(rd, tg, "theta_lp", tw, m, initial.theta_l)
+        theta_rp, offset_rp = _target_joints(rd, tg, "theta_rp", tw, m, initial.theta_r)
+        target = Target(**read_fields(rd, tg, tw, Target, skip=_JOINT_TARGETS), theta_lp=theta_lp, theta_rp=theta_rp,
+                        offset_lp=offset_lp, offset_rp=offset_rp)
         description = rd.string(tt, "description", where, default=tname)
         tasks[tname] = Task(
             name=tname, description=description, path=path_spec, gains=gains, target=target, initial=initial,

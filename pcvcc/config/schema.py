@@ -79,8 +79,18 @@ class Initial:
     mu: float = field(metadata=spec("rad", doc="heading"))
     x_sl: float = field(metadata=spec("m", doc="left mount point in the world"))
     y_sl: float = field(metadata=spec("m", doc="see x_sl"))
-    hand_l: tuple[float, ...] = ()   # the hand target theta_l was solved for, in the arm's base frame [m]; () if given
+    # A start given as a hand target [m], in the arm's base frame: load_config keeps it as written,
+    # theta_X () until the task is set up (pcvcc.config.starts.solved_task solves it, preferring
+    # the posture seed_X [rad] when given); () when the start is given as angles
+    hand_l: tuple[float, ...] = ()
     hand_r: tuple[float, ...] = ()
+    seed_l: tuple[float, ...] | None = None
+    seed_r: tuple[float, ...] | None = None
+
+    @property
+    def solved(self) -> bool:
+        """Whether both arms' start angles are known (given, or solved from the hand targets)."""
+        return bool(self.theta_l) and bool(self.theta_r)
 
 
 @dataclass(frozen=True)
@@ -91,6 +101,10 @@ class Target:
     y_p: float = field(metadata=spec("m", doc="see x_p"))
     theta_lp: tuple[float, ...]
     theta_rp: tuple[float, ...]
+    # a joint target given from the start ("initial", { offset = ... }) whose start is a hand
+    # target not yet solved: theta_Xp is the start plus this once solved (None: theta_Xp is known)
+    offset_lp: tuple[float, ...] | None = None
+    offset_rp: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -124,7 +138,8 @@ class PathSpec:
 
 @dataclass(frozen=True)
 class Task:
-    """One of the paper's tasks with everything resolved."""
+    """One task with everything resolved, except a start given as hand targets: that is solved
+    when the task is set up (Initial; pcvcc.config.starts.solved_task)."""
 
     name: str
     description: str

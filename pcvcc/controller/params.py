@@ -244,6 +244,8 @@ def task_parameters(config: Config, task: Task, *, scheme: str = "pcvcc",
     """
     if scheme not in SCHEMES:
         raise ValueError(f"unknown scheme {scheme!r} (allowed: {', '.join(SCHEMES)})")
+    if not task.initial.solved:   # its joint targets may follow the start
+        raise ValueError(f"task {task.name!r}'s start is not solved: take it from pcvcc.config.starts.solved_task")
     g, tg, mo = task.gains, task.target, config.monitors
     h = config.period
     values = dict(

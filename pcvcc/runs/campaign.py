@@ -25,6 +25,7 @@ from pathlib import Path
 from pcvcc.backends.setup import check_parameters, setup_task
 from pcvcc.codegen.build import BuildResult
 from pcvcc.config.schema import IDEAL, Campaign, Config, ControllerSettings, Grid, PlantSpec
+from pcvcc.config.starts import solved_task
 from pcvcc.controller.faults import FAULT_BITS, STOPPING_FAULTS
 from pcvcc.controller.params import task_parameters
 from pcvcc.errors import EXIT_OFF_PATH, ConfigError, one_line
@@ -126,18 +127,20 @@ def grid(campaign: Campaign) -> list[Point]:
     return list(points.values())
 
 
-def campaign_config(config: Config, points: list[Point]) -> Config:
+def campaign_config(config: Config, points: list[Point], task: str) -> Config:
     """`config` with the grid's plants (and `ideal`) as its plant table, named "<name>_campaign":
     another model than the config's own (generated into build/generated/, never generated/).
 
     Raises:
-        ConfigError: a point's parameters are ones the step refuses (naming the point).
+        ConfigError: `task`'s start cannot be taken by the arms, or a point's parameters are
+            ones the step refuses (naming the point).
     """
     plants = {IDEAL: config.plant(IDEAL)}
-    first = next(iter(config.tasks.values()))
+    run = solved_task(config, task)   # the campaign's task: its start is solved (or refused) before anything runs
     for point in points:
         plant = point.plant(config)
-        check_parameters(config, task_parameters(config, first, settings=plant.controller), f"campaign point {point.name}")
+        check_parameters(config, task_parameters(config, run, settings=plant.controller),
+                         f"campaign point {point.name}")
         plants[plant.name] = plant
     return dataclasses.replace(config, name=f"{config.name}_campaign", plants=plants)
 
@@ -212,7 +215,7 @@ def run_campaign(config: Config, campaign: Campaign, *, workers: int = DEFAULT_W
 
     say = say or (lambda msg: print(f"pcvcc campaign: {msg}", file=sys.stderr, flush=True))
     points = grid(campaign)
-    cfg = campaign_config(config, points)
+    cfg = campaign_config(config, points, campaign.task)
     client, cluster = _client(workers, scheduler)   # an unreachable scheduler is refused before the build
     try:
         say(f"generating and building the C harness of {len(points)} plants ({cfg.name})")

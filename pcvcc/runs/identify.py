@@ -19,6 +19,7 @@ import numpy as np
 from pcvcc.config import load_config
 from pcvcc.config.schema import MUJOCO, Config
 from pcvcc.config.source import resolve_path
+from pcvcc.config.starts import solved_task
 from pcvcc.errors import ConfigError
 from pcvcc.files import atomic_path, write_json
 from pcvcc.physics.servo_fit import Identification, identify_servos
@@ -112,7 +113,7 @@ def identify(config: Config, plant: str, task: str = TASK) -> Identification:
         mujoco_plants = [name for name, p in config.plants.items() if p.kind == MUJOCO]
         raise ConfigError(f"plant {plant!r} is a {spec.kind} plant: its servo lags are its own lag_s; "
                           "only a MuJoCo plant is identified", value=plant, allowed=mujoco_plants)
-    return identify_servos(config, spec, initial_configuration(config, config.task(task).initial), task)
+    return identify_servos(config, spec, initial_configuration(config, solved_task(config, task).initial), task)
 
 
 def identify_command(config_source: str, plant: str, task: str, check: bool, write: bool, as_json: bool,

@@ -26,7 +26,10 @@ def paper_applies(task: Task, plant: PlantSpec) -> bool:
 def run_metrics(log: RunLog, task: Task) -> dict[str, float]:
     """The figures of one run, read at the last logged instant T. The log holds the true state
     (whatever the controller was told), so every figure is on the true state; the maxima, shares
-    and counts are over every period (log.stats where the log keeps only some rows)."""
+    and counts are over every period (log.stats where the log keeps only some rows). `task` is
+    the run's (TaskSetup.task: its joint targets solved with its start)."""
+    if not task.initial.solved:
+        raise ValueError(f"task {task.name!r}'s start is not solved: pass the run's setup.task")
     tg = task.target
     theta_l, theta_r = log.block("theta_l"), log.block("theta_r")
     st = log.stats if log.stats is not None else PeriodStats.of(log)

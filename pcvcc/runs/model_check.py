@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from pcvcc.config.schema import Config, Initial
+from pcvcc.config.starts import solved_tasks
 from pcvcc.model.arm_kinematics import route
 from pcvcc.model.urdf import Arm, arm_model, inspect_arm
 from pcvcc.runs.prerun import PreRun, prerun
@@ -106,9 +107,11 @@ def hand_in_base(arm: Arm, theta) -> np.ndarray:
 
 
 def starts_text(config: Config) -> str:
-    """Each distinct start pose, the tasks that use it, and where it puts the hands."""
+    """Each distinct start pose, the tasks that use it, and where it puts the hands; a task
+    whose start its arms cannot take says why (its run refuses it)."""
+    solved, refused = solved_tasks(config)
     groups: list[tuple[Initial, list[str]]] = []
-    for name, task in config.tasks.items():
+    for name, task in solved.items():
         for initial, names in groups:
             if initial == task.initial:
                 names.append(name)
@@ -125,6 +128,7 @@ def starts_text(config: Config) -> str:
             how = f" (solved for hand target {_vec(hand, 3)})" if hand else ""
             lines.append(f"    {side:5s} theta = {_vec(theta)} rad{how}")
             lines.append(f"          hand {_vec(hand_in_base(arm, theta))} m, world {_vec(world[3 * k:3 * k + 3])} m")
+    lines += [f"  {name}: {why}" for name, why in refused.items()]
     return "\n".join(lines)
 
 
@@ -139,4 +143,5 @@ def check_model(config: Config, samples: int = 50, seed: int = 0) -> ModelReport
         fk_err = max(fk_err, float(np.max(np.abs(np.asarray(model.r(q)).ravel() - plant.measure(q)))))
         k_err = max(k_err, k_fd_error(config, q, omega, plant))
     return ModelReport(route=route(), samples=samples, fk_err=fk_err, k_err=k_err, arms=arms_text(config),
-                       starts=starts_text(config), preruns=[prerun(config, task) for task in config.tasks.values()])
+                       starts=starts_text(config),
+                       preruns=[prerun(config, task) for task in solved_tasks(config)[0].values()])

@@ -30,6 +30,7 @@ import numpy as np
 from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import setup_task
 from pcvcc.config.schema import IDEAL, Config, Task
+from pcvcc.config.starts import solved_task
 from pcvcc.controller.faults import FAULT_BITS, FAULT_WORDS, STOPPING_FAULTS
 from pcvcc.errors import PcvccError
 from pcvcc.model.urdf import inspect_arm
@@ -102,7 +103,7 @@ def prerun(config: Config, task: Task | str, scheme: str = "pcvcc") -> PreRun:
         task: the task or its name (a task of `config`).
         scheme: the run's scheme ("pcvcc" or "min-norm").
     """
-    task = config.task(task) if isinstance(task, str) else task
+    task = solved_task(config, task)
     names = [f"{side} '{n}'" for side, arm in (("left", config.left), ("right", config.right))
              for n in inspect_arm(arm).joint_names]
     lo, hi = np.array(config.theta_min), np.array(config.theta_max)

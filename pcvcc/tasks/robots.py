@@ -22,7 +22,15 @@ def robot_for(config: Config) -> RobotModel:
 
 
 def initial_configuration(config: Config, initial: Initial) -> np.ndarray:
-    """q(0): wheels at 0, the platform placed so that s_l starts at (x_sl, y_sl) with heading mu."""
+    """q(0): wheels at 0, the platform placed so that s_l starts at (x_sl, y_sl) with heading mu.
+
+    Raises:
+        ValueError: the start's angles are not known yet (a hand target not solved: take the
+            task from pcvcc.config.starts.solved_task).
+    """
+    if not initial.solved:
+        raise ValueError(f"a start given as hand targets ({initial.hand_l}, {initial.hand_r}) is not solved: "
+                         "take the task from pcvcc.config.starts.solved_task")
     pf = config.platform
     c, s = np.cos(initial.mu), np.sin(initial.mu)
     x_sp = initial.x_sl - (c * pf.x_l - s * pf.y_l)

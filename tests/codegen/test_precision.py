@@ -27,7 +27,7 @@ def test_precision_defaults_to_double_and_float_is_its_own_model(config, tmp_pat
     assert (f32.name, f32.precision) == ("sim_f32", "float") and not is_default_config(f32)
     assert config.at_precision("double") is config and f32.at_precision("double").name == "sim"
     own = load_config(_write(tmp_path, '[codegen]\nprecision = "float"\n'))
-    assert (own.name, own.precision) == ("sim", "float") and own.at_precision("float") is own
+    assert (own.name, own.precision) == ("c", "float") and own.at_precision("float") is own   # its file's stem
 
 
 def test_a_bad_precision_names_the_field_and_the_choices(tmp_path, config):
