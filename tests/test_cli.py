@@ -38,6 +38,23 @@ def test_json_prints_exactly_one_object_with_the_required_keys_and_progress_on_s
     assert (tmp_path / "sim" / "adjust-pcvcc-python" / "log.npz").is_file()
 
 
+def test_a_config_without_a_name_builds_and_writes_under_its_file_stem(tmp_path, monkeypatch):
+    """Outside a checkout, where pcvcc puts what it makes is the current folder: generated C in
+    build/generated/<stem>, the build in build/<stem>, the results in results/<stem> (never the
+    default config's sim/)."""
+    from pcvcc import locations
+
+    (tmp_path / "my-robot.toml").write_text('extends = "pcvcc:sim.toml"\n')
+    monkeypatch.setattr(locations, "checkout_root", lambda: None)
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "adjust", "--backend", "c", "--config", "my-robot.toml", "--no-plots"]) == 0
+    assert (tmp_path / "build" / "generated" / "my_robot" / "my_robot_resolved.json").is_file()
+    assert (tmp_path / "build" / "my_robot" / "my_robot_harness").is_file()
+    assert (tmp_path / "results" / "my_robot" / "adjust-pcvcc-c" / "log.npz").is_file()
+    assert sorted(p.name for p in (tmp_path / "build").iterdir()) == ["generated", "my_robot"]
+    assert [p.name for p in (tmp_path / "results").iterdir()] == ["my_robot"]
+
+
 def test_unknown_task_is_an_error_listing_the_valid_ones_and_writes_nothing(tmp_path):
     done = _run("run", "figure-eight", "--out", str(tmp_path / "res"))
     assert done.returncode == 2

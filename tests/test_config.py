@@ -242,6 +242,23 @@ def test_a_file_that_gives_hand_targets_replaces_the_inherited_angles_and_back(t
     assert cfg.task("ok-straight").initial.theta_l == theta and cfg.task("ok-straight").initial.hand_l == ()
 
 
+def test_a_config_without_its_own_name_is_named_by_its_file_stem(tmp_path):
+    """Not by the file it extends (sim.toml's "sim": its build and results would overwrite the
+    checkout's); a name the file gives itself stays."""
+    plain = tmp_path / "my-robot.toml"
+    plain.write_text('extends = "pcvcc:sim.toml"\n')
+    assert load_config(plain).name == "my_robot"
+    named = tmp_path / "named.toml"
+    named.write_text('name = "lab"\nextends = "pcvcc:sim.toml"\n')
+    child = tmp_path / "child.toml"
+    child.write_text(f'extends = "{named}"\n')
+    assert load_config(named).name == "lab" and load_config(child).name == "child"
+    bad = tmp_path / "2nd.toml"
+    bad.write_text('extends = "pcvcc:sim.toml"\n')
+    assert _problems(bad) == ["name: missing, and the file name '2nd.toml' makes no C identifier fragment "
+                              "(letters, digits, _): give name = \"...\""]
+
+
 def test_theta_and_hand_for_one_arm_in_one_table_is_an_error(tmp_path):
     path = _write(tmp_path, "[initial]\ntheta_l = [0.0, -0.67, 0.0, 1.3, 0.0, 0.5]\nhand_l = [0.7, 0.1, 0.2]\n")
     assert _problems(path) == ["initial: gives both theta_l and hand_l; give one start per arm"]

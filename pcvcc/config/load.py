@@ -125,8 +125,9 @@ def _read_name(rd: FieldReader, data: dict) -> str:
         return name
     stem = re.sub(r"[-. ]", "_", rd.path.stem)
     if not _C_FRAGMENT.fullmatch(stem):
-        rd.fail("name", f"missing, and the file name {rd.path.name!r} makes no C identifier fragment (letters, "
-                        "digits, _): give name = \"...\"")
+        # this file's own key, though the file it extends sets one: no "(from ...)" label
+        rd.problems.append(f"name: missing, and the file name {rd.path.name!r} makes no C identifier fragment "
+                           "(letters, digits, _): give name = \"...\"")
     return stem
 
 
