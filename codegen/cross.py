@@ -12,7 +12,9 @@ for QEMU's mps2 boards and checks what a firmware must not have:
 * the generated objects hold no .data or .bss (no mutable static state) and need nothing but
   the maths functions of their precision;
 * the link map: every archive member comes from libm, or from libc/libgcc to satisfy libm
-  (errno) or the programs' <string.h> calls (memcpy, memset, strcmp, strlen).
+  (errno) or the programs' <string.h> calls (memcpy, memset, strcmp, strlen). The firmware
+  example is checked too: its report is stdio only where the host build asks for it
+  (-DPCVCC_EXAMPLE_STDIO), never on a board.
 
 Programs (ELF): `steps` (the step on recorded states, counted), `steps_trace` (the same, the
 maths library's results recorded: mcu_libm_trace.c), `loop` (the whole task closed loop: the
@@ -327,7 +329,7 @@ def _check(tgt: Target, name: str, build_dir: Path) -> tuple[str, ...]:
         if extra:
             problems.append(f"{obj.name} needs {sorted(extra)}, beyond {tgt.precision} libm {sorted(allowed)}")
     done.append(f"generated objects: no .data/.bss, undefined symbols within {sorted(allowed)}")
-    for prog in ("steps", "steps_trace", "loop"):
+    for prog in ("steps", "steps_trace", "loop", "example"):
         members = _archive_members(build_dir / f"{prog}.map")
         for archive, member, needed_by, symbol in members:
             if archive == "libm.a":
@@ -339,7 +341,8 @@ def _check(tgt: Target, name: str, build_dir: Path) -> tuple[str, ...]:
                 problems.append(f"{prog}: {archive}({member}) pulled in by {Path(needed_by).name} for {symbol}")
         if any(m for _, m, _, s in members if s in ("malloc", "_malloc_r", "_sbrk", "free")):
             problems.append(f"{prog}: the link pulled in an allocator")
-    done.append("link maps: archive members only libm, its libc needs (errno) and <string.h> calls"
+    done.append("link maps (steps, loop, the firmware example): archive members only libm, its libc needs (errno) "
+                "and <string.h> calls"
                 + (", libgcc's soft double for the loop's plant" if tgt.precision == "float" else ""))
     if problems:
         raise BuildError(f"the {tgt.name} build breaks the firmware rules:\n  " + "\n  ".join(problems),
