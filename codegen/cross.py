@@ -256,7 +256,7 @@ def _build_all(tgt: Target, name: str, gen: Path, world_name: str, world_gen: Pa
         "steps_trace": wrap + common + [str(obj / "mcu_steps.o"), str(obj / "mcu_libm_trace.o")],
         "loop": common + [str(obj / f"{name}_paths.o"), str(obj / "pcvcc_tasks.o"), str(obj / "mcu_loop.o"),
                           str(world)],
-        # the README's firmware example: the controller and the runtime, nothing of the simulation
+        # the firmware example (docs/your-firmware.md): the controller and the runtime, nothing of the simulation
         "example": common + [str(obj / "mcu_example.o"), str(obj / "example_firmware.o")],
     }
     for prog, parts in programs.items():

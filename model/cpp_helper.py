@@ -102,7 +102,7 @@ def _helper_binary() -> Path:
         if target.is_file():
             return target
         _check_headers(tc)
-        # measured: 72 s on an idle 2-core machine, 246 s on one at a load of 3.3 (README)
+        # measured: 72 s on an idle 2-core machine, 246 s on one at a load of 3.3 (docs/install.md)
         print("pcvcc: building the Pinocchio-CasADi helper (first use: 72 s measured on an idle 2-core machine, "
               "4 min on a busy one; cached after)...", file=sys.stderr)
         with atomic_path(target, mode=0o755) as tmp:

@@ -165,7 +165,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 
 def _declare_results(sub: argparse._SubParsersAction) -> None:
     """`pcvcc results`'s arguments."""
-    p = sub.add_parser("results", help="run every task and the baseline; print the README's markdown table")
+    p = sub.add_parser("results", help="run every task and the baseline; print the markdown table of docs/results.md")
     p.add_argument("--backend", default="python", choices=BACKENDS,
                    help="the backend every task runs on, as for `run` (default: %(default)s)")
     p.add_argument("--out", type=Path, default=results_root(), help="results folder (default: %(default)s)")

@@ -1,7 +1,7 @@
 """Eq. 12 at each state, and its reference solution.
 
-The QP the PCVCC step stands in for, in the sign convention of the step (README, "the paper's QP
-writes +kappa' omega ... which would push the other way"):
+The QP the PCVCC step stands in for, in the sign convention of the step (docs/theory.md, "The law
+at a fixed rate": "the paper's QP writes +kappa' omega ... which would push the other way"):
 
     minimise    1/2 w'w - kappa'w        (14 variables: 2 wheel rates, 2 x 6 joint rates)
     subject to  K(q) w = v               (6 equalities: both end-effector velocities)

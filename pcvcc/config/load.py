@@ -232,7 +232,7 @@ def _read_bounds(rd: FieldReader, bt: dict, n_omega: int,
 
 
 def _read_gain(rd: FieldReader, table: dict, key: str, where: str, default: float | None) -> float | None:
-    """An estimator gain in (0, 1], or "auto" (None) for the README's robustness rule."""
+    """An estimator gain in (0, 1], or "auto" (None) for the robustness rule (docs/sensors.md, pcvcc.controller.robust_gain)."""
     value = table.get(key, "auto" if default is None else default)
     if value == "auto":
         return None

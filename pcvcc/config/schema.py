@@ -221,7 +221,7 @@ INTEGRATORS = ("implicitfast", "implicit", "RK4", "Euler")   # MuJoCo's
 @dataclass(frozen=True)
 class MujocoSpec:
     """A MuJoCo plant's physics: every number its model is built from besides the platform's
-    geometry and the arms' URDFs (README, "The robot in MuJoCo", gives each one's source).
+    geometry and the arms' URDFs (docs/physics.md, "The robot in MuJoCo", gives each one's source).
 
     The platform frame is the kinematic model's: origin at the axle midpoint, X forward, Z up; the
     floor is at z = -r_w, so that a wheel standing on it has its axle at z = 0.

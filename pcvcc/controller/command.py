@@ -12,7 +12,7 @@
   no lag every factor is 0 and u = omega, the paper's law.
 * Sag: the estimator learns each servo's rate shortfall b (pcvcc.controller.estimator); the
   command adds it back, u - b (integral action through the estimator's bias; its stability rule
-  is the Kalman filter's, README "Cancelling the servos' sag"), bounded by bias_max so that a
+  is the Kalman filter's: docs/theory.md, "Closer to the path", a disturbance estimate for servo sag), bounded by bias_max so that a
   stalled joint cannot wind it up.
 * Recovery: after a stop (a stale reading, a non-finite input, the estimate settling) the command
   ramps back from where the servos were by at most ramp_step per period, for as many periods as

@@ -64,7 +64,7 @@ class EstimatorDesign:
         bias_max: the largest bias each entry may learn [rad/s or m/s].
         innov_sigma: the innovation's expected spread [m or rad].
         settle_readings: readings averaged before the robot first moves.
-        noise: the reading's standard deviation per channel [m or rad] (for the README's table).
+        noise: the reading's standard deviation per channel [m or rad] (the feedback's design reads it: pcvcc.controller.servo_design).
         speed_noise: the servo's speed error over one period per channel, h speed_accuracy x the
             channel's top rate [m or rad] (the feedback's design, pcvcc.controller.servo_design).
     """

@@ -1,5 +1,5 @@
-"""The rule that picks the estimator gain when the config leaves it "auto" (README, "The law on a
-real robot's plant").
+"""The rule that picks the estimator gain when the config leaves it "auto" (docs/sensors.md, "The
+law on a real robot's plant").
 
 A scalar model of the sampled loop: the plant integrates its servo's velocity, x+ = x + h v, the
 servo lags its command u with time constant tau, and the measurement arrives D periods old. The

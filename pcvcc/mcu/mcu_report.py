@@ -105,7 +105,7 @@ def run_mcu(config: Config, targets: list[str] | None = None, root: Path | None 
 
 
 def table(report: dict) -> str:
-    """The README's table, and each target's per-function code and stack."""
+    """The table of docs/benchmarks.md ("On microcontrollers"), and each target's per-function code and stack."""
     lines = ["| target | precision | code (tracking step) | stack (painted / static) | work | instructions per call "
              "(median, min-max) | est. time | outputs identical to host | closed loop max track err |",
              "|---|---|---|---|---|---|---|---|---|"]

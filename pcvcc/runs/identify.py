@@ -26,7 +26,8 @@ from pcvcc.physics.servo_fit import Identification, identify_servos
 from pcvcc.tasks.robots import initial_configuration
 
 TASK = "ok-straight"
-_MARK = "# written by `pcvcc identify` (step responses of the servos; README, \"Knowing the servos\")"
+_MARK = "# written by `pcvcc identify` (step responses of the servos; docs/physics.md, \"Knowing the servos\")"
+_MARKED = "# written by `pcvcc identify`"   # the mark of any version (an older one cited the README)
 
 
 def lag_text(wheels: float, joints: float) -> str:
@@ -52,7 +53,8 @@ def with_lag(text: str, plant: str, wheels: float, joints: float) -> str:
         return text.rstrip("\n") + f"\n\n{header}\n{_MARK}\n{line}\n"
     start = starts[0]
     end = next((i for i in range(start + 1, len(lines)) if lines[i].lstrip().startswith("[")), len(lines))
-    body = [ln for ln in lines[start + 1:end] if ln.strip() != _MARK and not re.match(r"\s*lag_s\s*=", ln)]
+    body = [ln for ln in lines[start + 1:end]
+            if not ln.strip().startswith(_MARKED) and not re.match(r"\s*lag_s\s*=", ln)]
     while body and not body[-1].strip():
         body.pop()
     out = lines[:start + 1] + [_MARK, line] + body + ([""] if end < len(lines) else []) + lines[end:]

@@ -1,4 +1,4 @@
-"""The README's results table: every task and the min-norm baseline, the paper's Table 2 beside
+"""The results table of docs/results.md: every task and the min-norm baseline, the paper's Table 2 beside
 the task it was measured on, then the config's own tasks (paths from waypoints or a file)."""
 
 from __future__ import annotations

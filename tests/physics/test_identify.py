@@ -69,4 +69,6 @@ def test_the_lag_is_written_into_the_plants_controller_table_keeping_its_other_k
     assert with_lag(out, "p", 0.0125, 0.0009) == out          # idempotent
     added = with_lag('[plants.p]\nkind = "mujoco"\n', "p", 0.01, 0.001)
     assert added.endswith("[plants.p.controller]\n# written by `pcvcc identify` (step responses of the servos; "
-                          "README, \"Knowing the servos\")\nlag_s = { wheels = 0.01, joints = 0.001 }\n")
+                          "docs/physics.md, \"Knowing the servos\")\nlag_s = { wheels = 0.01, joints = 0.001 }\n")
+    # a file an older version wrote, whose mark cited the README, gets one mark, the current one
+    assert with_lag(added.replace("docs/physics.md", "README"), "p", 0.01, 0.001) == added
