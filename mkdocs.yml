@@ -63,6 +63,8 @@ markdown_extensions:
   - pymdownx.superfences
   - pymdownx.arithmatex:
       generic: true
+# MathJax from the site itself (docs/_hooks/pages.py copies the django-static-mathjax package's),
+# so the pages need no network when they are read
 extra_javascript:
   - javascripts/mathjax.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+  - javascripts/mathjax/tex-mml-chtml.js

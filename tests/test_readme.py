@@ -94,6 +94,11 @@ def test_the_docs_build_with_mkdocs_strict_and_hold_every_page_the_reference_and
         assert f"pcvcc.{package}" in html and html.count("doc-heading") > 3, package
     theory = (site / "theory" / "index.html").read_text()
     assert theory.count('class="arithmatex"') > 10
+    # the maths need no network when read: every script is the site's own, MathJax and its fonts too
+    scripts = re.findall(r'<script[^>]* src="([^"]+)"', theory)
+    assert "../javascripts/mathjax/tex-mml-chtml.js" in scripts and not [s for s in scripts if "//" in s], scripts
+    assert all((site / "theory" / src).resolve().is_file() for src in scripts), scripts
+    assert list((site / "javascripts" / "mathjax" / "output" / "chtml" / "fonts" / "woff-v2").glob("*.woff"))
     for figure in sorted((ROOT / "docs").glob("*.png")):
         assert (site / figure.name).is_file(), figure.name
         assert any(f'src="../{figure.name}"' in p.read_text() or f'src="{figure.name}"' in p.read_text()

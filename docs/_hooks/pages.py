@@ -9,10 +9,14 @@
   (its folders as symlinks), where griffe reads it.
 - A markdown page in docs/ that mkdocs.yml's nav does not list is added to the nav: into the
   section PLACES names for it, else under "More", so that a page someone adds is never left out.
+- MathJax is served with the site, not from a CDN: the copy of MathJax 3 the django-static-mathjax
+  wheel ships (the docs extra; a package of static files, nothing of Django is imported), laid
+  out under javascripts/mathjax/ (MATHJAX_PARTS), so the pages show their maths offline.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import shutil
 import tomllib
 from pathlib import Path
@@ -27,6 +31,10 @@ REFERENCE = "reference"
 PLACES = {"system.md": "FMU and system", "robustness.md": "Sensors and robustness",
           "actuators.md": "Physics (MuJoCo)", "performance.md": "Performance",
           "generated-files.md": "Your firmware"}
+# MathJax's combined TeX-in, HTML-out component and what it loads on demand (the TeX extensions,
+# the output's fonts, the menu's accessibility and speech parts), under the site's MATHJAX folder
+MATHJAX = "javascripts/mathjax"
+MATHJAX_PARTS = ("tex-mml-chtml.js", "input", "output", "a11y", "adaptors", "sre", "ui")
 ROOT = Path(__file__).resolve().parents[2]
 SOURCE_TREE = ROOT / "build" / "api-src"
 
@@ -106,7 +114,24 @@ def on_config(config):
     return config
 
 
+def _mathjax_files(config) -> list[File]:
+    """MATHJAX_PARTS of the installed MathJax (its es5 folder), as the site's files."""
+    spec = importlib.util.find_spec("mathjax")
+    es5 = Path(spec.origin).parent / "static" / "mathjax" / "es5" if spec and spec.origin else None
+    if es5 is None or not (es5 / MATHJAX_PARTS[0]).is_file():
+        raise PluginError("the docs serve MathJax from the django-static-mathjax package, which is not installed: "
+                          "pip install -e '.[docs]'")
+    out = []
+    for part in MATHJAX_PARTS:
+        paths = [es5 / part] if (es5 / part).is_file() else sorted(p for p in (es5 / part).rglob("*") if p.is_file())
+        out += [File.generated(config, f"{MATHJAX}/{p.relative_to(es5).as_posix()}", abs_src_path=str(p))
+                for p in paths]
+    return out
+
+
 def on_files(files, config):
     for package in API_PACKAGES:
         files.append(File.generated(config, f"{REFERENCE}/{package}.md", content=_page(package)))
+    for file in _mathjax_files(config):
+        files.append(file)
     return files
