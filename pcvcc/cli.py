@@ -242,7 +242,9 @@ def _declare_export_ssp(sub: argparse._SubParsersAction) -> None:
     p.add_argument("task", nargs="?", default="ok-straight", help="the task (default: %(default)s)")
     p.add_argument("--plant", default="ideal", help="the plant whose parameters the system binds (default: "
                                                     "%(default)s; every plant's are in resources/<plant>.ssv)")
-    p.add_argument("--out", type=Path, default=None, help="the .ssp to write (default: <config>-<task>-<plant>.ssp)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="the .ssp to write (default: build/ssp/<config>-<task>-<plant>.ssp, where the ssp backend "
+                        "writes it)")
     _add_config(p)
     p.set_defaults(command_function=_cmd_export_ssp)
 
@@ -251,12 +253,13 @@ def _cmd_export_ssp(args: argparse.Namespace) -> int:
     """`pcvcc export-ssp`: generate (if anything changed), export both FMUs, write the .ssp."""
     from pcvcc.backends.c import generate_for
     from pcvcc.backends.setup import setup_task
+    from pcvcc.backends.ssp import default_ssp_path
     from pcvcc.codegen.ssp_export import export_ssp
 
     config = load_config(args.config)
     setup = setup_task(config, args.task, plant=args.plant)
     gen_dir, _ = generate_for(setup)
-    out = args.out or Path(f"{config.name}-{args.task}-{args.plant}.ssp")
+    out = args.out or default_ssp_path(setup)
     print(export_ssp(config, gen_dir, out.resolve(), task=args.task, plant=args.plant))
     return 0
 

@@ -55,6 +55,21 @@ def test_a_config_without_a_name_builds_and_writes_under_its_file_stem(tmp_path,
     assert [p.name for p in (tmp_path / "results").iterdir()] == ["my_robot"]
 
 
+def test_export_ssp_writes_where_the_ssp_backend_does_by_default(monkeypatch, capsys):
+    """build/ssp/<config>-<task>-<plant>.ssp (the generation and the export stubbed: only where
+    the command puts it is asked here; tests/backends/test_ssp.py exports real ones)."""
+    from pcvcc.backends import c as backend_c
+    from pcvcc.codegen import ssp_export
+    from pcvcc.locations import work_root
+
+    written = []
+    monkeypatch.setattr(backend_c, "generate_for", lambda setup: (work_root() / "generated" / "sim", "sim"))
+    monkeypatch.setattr(ssp_export, "export_ssp", lambda config, gen_dir, out, **kw: written.append(out) or out)
+    assert main(["export-ssp", "ok-straight", "--plant", "delay1"]) == 0
+    assert written == [work_root() / "build" / "ssp" / "sim-ok-straight-delay1.ssp"]
+    assert capsys.readouterr().out.strip() == str(written[0])
+
+
 def test_unknown_task_is_an_error_listing_the_valid_ones_and_writes_nothing(tmp_path):
     done = _run("run", "figure-eight", "--out", str(tmp_path / "res"))
     assert done.returncode == 2
