@@ -391,7 +391,7 @@ def _read_dropout(rd: FieldReader, pt: dict, key: str, where: str, default: Any)
     return Dropout(every=every, periods=(int(vec[0]), int(vec[1])))
 
 
-def _read_initial(rd: FieldReader, table: dict, where: str, m: int, st: _Structure, infos: dict[str, ArmInfo],
+def _read_initial(rd: FieldReader, table: dict, where: str, m: int, infos: dict[str, ArmInfo],
                   base: Initial | None = None, base_table: dict | None = None) -> Initial:
     """An [initial] table; a task's own falls back, key by key, on the top-level one (`base`).
 
@@ -489,7 +489,7 @@ def _joint_values(rd: FieldReader, table: dict, key: str, where: str, m: int) ->
 
 
 def _read_tasks(rd: FieldReader, st: _Structure, m: int, infos: dict[str, ArmInfo]) -> dict[str, Task]:
-    base_initial = _read_initial(rd, st.initial, "initial", m, st, infos)
+    base_initial = _read_initial(rd, st.initial, "initial", m, infos)
     tasks_t = st.tasks
     if not isinstance(tasks_t, dict) or not tasks_t:
         rd.fail("tasks", "needs at least one [tasks.NAME] table")
@@ -505,7 +505,7 @@ def _read_tasks(rd: FieldReader, st: _Structure, m: int, infos: dict[str, ArmInf
         gains = Gains(**read_fields(rd, rd.table(tt, "gains", where, keys(Gains)), f"{where}.gains", Gains,
                                     base=st.gains))
         it = rd.table(tt, "initial", where, _INITIAL, required=False)
-        initial = _read_initial(rd, it, f"{where}.initial", m, st, infos, base_initial, st.initial)
+        initial = _read_initial(rd, it, f"{where}.initial", m, infos, base_initial, st.initial)
         tg = rd.table(tt, "target", where, keys(Target, skip={"offset_lp", "offset_rp"}))
         tw = f"{where}.target"
         theta_lp, offset_lp = _target_joints(rd, tg, "theta_lp", tw, m, initial.theta_l)
