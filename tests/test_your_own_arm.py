@@ -277,7 +277,7 @@ def test_a_ur3_whose_inherited_hexagon_start_is_out_of_reach_runs_ok_straight(ur
     assert summary["final_fault"] == 0 and summary["fault_bits"] == 0 and summary["path_followed"]
 
 
-def test_the_ur3_hexagon_is_refused_at_its_run_in_one_line_naming_what_to_change(ur3, tmp_path):
+def test_the_ur3_hexagon_is_refused_at_its_run_in_one_line_naming_what_to_change_which_helps(ur3, tmp_path):
     done = _pcvcc("run", "hexagon", "--config", str(ur3), "--no-plots", "--out", str(tmp_path / "res"))
     lines = done.stderr.strip().splitlines()
     assert done.returncode == 2 and len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
@@ -289,8 +289,18 @@ def test_the_ur3_hexagon_is_refused_at_its_run_in_one_line_naming_what_to_change
         in line
     assert line.endswith("the hexagon runs through both hands' starts, its radius half their distance: move the hands "
                          "(tasks.hexagon.initial.hand_l and tasks.hexagon.initial.hand_r, each in its arm's base "
-                         "frame) within reach, or the mounts (platform.y_l, platform.y_r) nearer the hexagon")
+                         "frame) within reach; closer together makes the hexagon smaller, and the mounts (platform.y_l, "
+                         "platform.y_r) moved inward let them move inward by as much with the hexagon in place")
     assert not (tmp_path / "res").exists()
+    # doing what it says: the mounts and the hands moved inward by as much, a smaller hexagon
+    fixed = tmp_path / "ur3-fixed.toml"
+    fixed.write_text(f'extends = "{ur3}"\nplatform = {{ y_l = 0.15, y_r = 0.15 }}\n'
+                     'tasks.hexagon.initial = { hand_l = [0.3, -0.15, 0.35], hand_r = [0.3, 0.15, 0.05] }\n')
+    done = _pcvcc("run", "hexagon", "--config", str(fixed), "--rate", "250", "--no-plots", "--json",
+                  "--out", str(tmp_path / "res"))
+    assert done.returncode == 0, done.stderr
+    summary = json.loads(done.stdout)
+    assert summary["fault_bits"] == 0 and summary["max_track_err"] <= 3e-6, summary["max_track_err"]
 
 
 def test_the_ur3_c_leaves_the_hexagon_out_and_runs_ok_straight_with_no_fault(ur3, tmp_path):

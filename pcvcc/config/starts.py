@@ -109,8 +109,9 @@ def _advice(config: Config, task: Task, failed: list[str]) -> str:
     keys = " and ".join(_key(config, task, f"hand_{x}") for x in (("l", "r") if hexagon else failed))
     if hexagon:
         return (f"the hexagon runs through both hands' starts, its radius half their distance: move the hands "
-                f"({keys}, each in its arm's base frame) within reach, or the mounts (platform.y_l, platform.y_r) "
-                "nearer the hexagon")
+                f"({keys}, each in its arm's base frame) within reach; closer together makes the hexagon smaller, "
+                "and the mounts (platform.y_l, platform.y_r) moved inward let them move inward by as much with the "
+                "hexagon in place")
     return f"move {keys} (in the arm's base frame) within reach, away from singular poses"
 
 
