@@ -13,8 +13,8 @@ Each stage is a CasADi Function of its own (<name>_estimator, <name>_law_<solver
 <name>_finish_<solver>); the step is their composition. Generated as calls (`staged`), each stage
 would keep only its own values live against the Cortex-M's FPU registers, but the calls' glue
 (every intermediate copied through the work array, every input read through a pointer) costs
-more than it saves: measured on the Cortex-M4F, 10400 instructions per step staged against 8939
-inlined (docs/benchmarks.md, "On microcontrollers"). So the generated step inlines them into one graph, and the stages are the
+more than it saves: measured on the Cortex-M4F, 9459-10400 instructions per step staged against
+8028 inlined (docs/benchmarks.md, "On microcontrollers"). So the generated step inlines them into one graph, and the stages are the
 modules a reader finds the maths in. The Python backend evaluates the same graph, so Python and
 C agree to the bit.
 
