@@ -19,13 +19,15 @@ import numpy as np
 from pcvcc.config import load_config
 from pcvcc.config.schema import MUJOCO, Config
 from pcvcc.config.source import resolve_path
+from pcvcc.config.starts import solved_task
 from pcvcc.errors import ConfigError
 from pcvcc.files import atomic_path, write_json
 from pcvcc.physics.servo_fit import Identification, identify_servos
 from pcvcc.tasks.robots import initial_configuration
 
 TASK = "ok-straight"
-_MARK = "# written by `pcvcc identify` (step responses of the servos; README, \"Knowing the servos\")"
+_MARK = "# written by `pcvcc identify` (step responses of the servos; docs/physics.md, \"Knowing the servos\")"
+_MARKED = "# written by `pcvcc identify`"   # the mark of any version (an older one cited the README)
 
 
 def lag_text(wheels: float, joints: float) -> str:
@@ -51,7 +53,8 @@ def with_lag(text: str, plant: str, wheels: float, joints: float) -> str:
         return text.rstrip("\n") + f"\n\n{header}\n{_MARK}\n{line}\n"
     start = starts[0]
     end = next((i for i in range(start + 1, len(lines)) if lines[i].lstrip().startswith("[")), len(lines))
-    body = [ln for ln in lines[start + 1:end] if ln.strip() != _MARK and not re.match(r"\s*lag_s\s*=", ln)]
+    body = [ln for ln in lines[start + 1:end]
+            if not ln.strip().startswith(_MARKED) and not re.match(r"\s*lag_s\s*=", ln)]
     while body and not body[-1].strip():
         body.pop()
     out = lines[:start + 1] + [_MARK, line] + body + ([""] if end < len(lines) else []) + lines[end:]
@@ -112,7 +115,7 @@ def identify(config: Config, plant: str, task: str = TASK) -> Identification:
         mujoco_plants = [name for name, p in config.plants.items() if p.kind == MUJOCO]
         raise ConfigError(f"plant {plant!r} is a {spec.kind} plant: its servo lags are its own lag_s; "
                           "only a MuJoCo plant is identified", value=plant, allowed=mujoco_plants)
-    return identify_servos(config, spec, initial_configuration(config, config.task(task).initial), task)
+    return identify_servos(config, spec, initial_configuration(config, solved_task(config, task).initial), task)
 
 
 def identify_command(config_source: str, plant: str, task: str, check: bool, write: bool, as_json: bool,
