@@ -196,6 +196,9 @@ def feedback_design(config: Config, settings: ControllerSettings, design: Estima
     h, n = config.period, config.n_omega
     lag = np.asarray(settings.lag_s or (0.0,) * n, dtype=float)
     fb_lead, fb_cut = np.zeros(n), np.zeros(n)
+    # the estimate's steady-state noise, reading noise sqrt(g / (2 - g)) (a scalar Kalman filter of
+    # gain g on a still state), of the robot's noisiest: what a feedback's lead multiplies
+    sigma_x = float(np.max(design.noise * np.sqrt(design.gain_x / (2 - design.gain_x)), initial=0.0))
     for name, (servos, entries) in _servo_groups(config).items():
         if servos.start >= servos.stop or not lag[servos].max(initial=0.0) > 0:
             continue
@@ -209,7 +212,8 @@ def feedback_design(config: Config, settings: ControllerSettings, design: Estima
         gain = float(design.gain_x[entries].min())
         got = design_group(float(factors["lag_lead"][k]), tau, gain, settings.delay_periods, r, q,
                            noisy=bool(np.any(design.noise > 0)), h=h,
-                           latency_margin=settings.latency_margin_periods, lag_margin=settings.lag_margin)
+                           latency_margin=settings.latency_margin_periods, lag_margin=settings.lag_margin,
+                           sigma_x=sigma_x)
         if got is None:
             raise ServoRefused(
                 f"the {name}' servos cannot be stabilised: lag {lag[k] * 1e3:g} ms, delay {settings.delay_periods} "

@@ -18,12 +18,17 @@ implicit feedback share c over COVERED_C. The rule:
   settling readings the recovery ramp (a rate limit) cuts the lead's catch-up command, which then
   rings into the oscillation monitor (measured: lag 10 ms + 16-bit encoders, stopped with the
   lead, 3.6e-5 m without; the linear loop does not see the rate limit);
+* when no lead fails the margin (below), a part of the lead comes back, the smallest share that
+  meets it, as long as the noise it adds to the command, fb_lead sigma_x / h (sigma_x the
+  estimate's noise, from the robot's noisiest reading and its Kalman gain), stays within
+  LEAD_NOISE_MAX: a little lead damps the lag's ringing that the cut would otherwise have to take
+  out (20-bit encoders at lag 50 ms: 3.2e-5 m cut to a quarter, 3.5e-6 m with a tenth of the lead;
+  lag 5 ms + a 1e-5 localiser: 9.0e-5 m cut to half, 8.9e-6 m with a quarter of the lead);
 * of those candidates, in order, the first whose loops all stay within the margin: the nominal
   loop and the ones the robustness rule guards (a reading latency_margin periods later, servos
   lag_margin times as slow or as fast) settle within SETTLE_S (spectral radius <= radius_limit);
   a feedback share is cut (fb_cut) only when no fuller one meets it (the cut loses the feedback's
-  rejection of what the scalar model leaves out: lag 5 ms + a 1e-5 localiser, 9.4e-6 m uncut,
-  9.0e-5 m at the cut the loop's variance alone would pick);
+  rejection of what the scalar model leaves out);
 * none within the margin: the group is refused (ServoRefused, naming the servos and the figures).
 
 The design also reports the loop's steady-state error variance under the reading's noise (var r)
@@ -42,10 +47,16 @@ from pcvcc.controller.robust_gain import COVERED_C, loop_matrices
 from pcvcc.errors import PcvccError
 
 # (share of the full lead, fb_cut), in the order the rule tries them (module docstring)
-NOISY_CANDIDATES = tuple((0.0, cut) for cut in (0.0, 0.5, 0.75, 0.9))
+NOISY_CANDIDATES = tuple((share, 0.0) for share in (0.0, 0.1, 0.25, 0.5, 1.0)) + tuple((0.0, cut) for cut in (0.5, 0.75, 0.9))
 # exact readings: the full lead, unless a guarded loop is unstable with it (a delay and a long lag)
 EXACT_CANDIDATES = ((1.0, 0.0),) + NOISY_CANDIDATES
 SETTLE_S = 1.0           # [s]: a guarded loop must settle (by 1/e) within this long
+# [rad/s]: the most command noise (std) a noisy feedback's lead may add, fb_lead sigma_x / h: half
+# the chatter (0.01) a run is held to, because sigma_x, a scalar filter on the noisiest reading,
+# leaves out how K^+ spreads the pose's noise over the joints (docs/actuators.md: a 1e-3 localiser
+# at lag 5 ms, 0.0068 predicted, stopped by the oscillation monitor; 20-bit encoders at lag 50
+# ms, 0.006 predicted, 0.0034 chattered)
+LEAD_NOISE_MAX = 0.005
 _DOUBLINGS = 60        # Smith's doubling: the series sum A^k Q A'^k to A^(2^60)
 
 
@@ -114,7 +125,7 @@ def _radius(gain: float, delay: int, tau: float, lead: float, cut: float, latenc
 
 
 def design_group(lag_lead: float, tau: float, gain: float, delay: int, r: float, q: float, *, noisy: bool, h: float,
-                 latency_margin: int = 1, lag_margin: float = 2.0) -> GroupDesign | None:
+                 latency_margin: int = 1, lag_margin: float = 2.0, sigma_x: float = 0.0) -> GroupDesign | None:
     """The group's (fb_lead, fb_cut) (module docstring), None when no candidate meets the margin.
 
     Args:
@@ -123,11 +134,16 @@ def design_group(lag_lead: float, tau: float, gain: float, delay: int, r: float,
         r, q: the group's reading's variance and the speed error's per period (same units).
         noisy: any reading of the robot is noisy (then no lead on the feedback).
         h: the control period [s] (the margin, radius_limit).
+        sigma_x: the std of the estimate's noise the feedback carries (the robot's noisiest
+            reading through its Kalman gain); a noisy candidate's lead is admitted only while
+            fb_lead sigma_x / h <= LEAD_NOISE_MAX.
     """
     if tau <= 0:
         return GroupDesign(0.0, 0.0, 0.0, 0.0)
     for share, cut in (NOISY_CANDIDATES if noisy else EXACT_CANDIDATES):
         lead = share * lag_lead
+        if noisy and lead * sigma_x / h > LEAD_NOISE_MAX:
+            continue
         radius = _radius(gain, delay, tau, lead, cut, latency_margin, lag_margin)
         if radius <= radius_limit(gain, h):
             return GroupDesign(lead, cut, radius, _variance(gain, delay, tau, lead, cut, r, q))
