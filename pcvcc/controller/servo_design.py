@@ -18,12 +18,15 @@ implicit feedback share c over COVERED_C. The rule:
   settling readings the recovery ramp (a rate limit) cuts the lead's catch-up command, which then
   rings into the oscillation monitor (measured: lag 10 ms + 16-bit encoders, stopped with the
   lead, 3.6e-5 m without; the linear loop does not see the rate limit);
-* when no lead fails the margin (below), a part of the lead comes back, the smallest share that
-  meets it, as long as the noise it adds to the command, fb_lead sigma_x / h (sigma_x the
-  estimate's noise, from the robot's noisiest reading and its Kalman gain), stays within
-  LEAD_NOISE_MAX: a little lead damps the lag's ringing that the cut would otherwise have to take
-  out (20-bit encoders at lag 50 ms: 3.2e-5 m cut to a quarter, 3.5e-6 m with a tenth of the lead;
-  lag 5 ms + a 1e-5 localiser: 9.0e-5 m cut to half, 8.9e-6 m with a quarter of the lead);
+* every noisy candidate must keep the noise its feedback puts on the command,
+  (1 + fb_lead - fb_cut) sigma_x / h (sigma_x the estimate's noise, from the robot's noisiest
+  reading and its Kalman gain), within FB_NOISE_MAX; when no lead fails the margin, a part of
+  the lead comes back, the smallest share that meets it: a little lead damps the lag's ringing
+  that the cut would otherwise have to take out (20-bit encoders at lag 50 ms: 3.2e-5 m cut to a
+  quarter, 3.5e-6 m with a tenth of the lead; lag 5 ms + a 1e-5 localiser: 9.0e-5 m cut to half,
+  8.9e-6 m with a quarter of the lead); a reading too noisy for the whole share gets it cut
+  (12-bit encoders at lag 5 ms: 1.50e-3 m and chatter 0.0104 uncut, 1.13e-3 m and 0.0021 at
+  half); none quiet enough within the margin: the quietest one without a lead that meets it;
 * of those candidates, in order, the first whose loops all stay within the margin: the nominal
   loop and the ones the robustness rule guards (a reading latency_margin periods later, servos
   lag_margin times as slow or as fast) settle within SETTLE_S (spectral radius <= radius_limit);
@@ -51,12 +54,12 @@ NOISY_CANDIDATES = tuple((share, 0.0) for share in (0.0, 0.1, 0.25, 0.5, 1.0)) +
 # exact readings: the full lead, unless a guarded loop is unstable with it (a delay and a long lag)
 EXACT_CANDIDATES = ((1.0, 0.0),) + NOISY_CANDIDATES
 SETTLE_S = 1.0           # [s]: a guarded loop must settle (by 1/e) within this long
-# [rad/s]: the most command noise (std) a noisy feedback's lead may add, fb_lead sigma_x / h: half
-# the chatter (0.01) a run is held to, because sigma_x, a scalar filter on the noisiest reading,
-# leaves out how K^+ spreads the pose's noise over the joints (docs/actuators.md: a 1e-3 localiser
-# at lag 5 ms, 0.0068 predicted, stopped by the oscillation monitor; 20-bit encoders at lag 50
-# ms, 0.006 predicted, 0.0034 chattered)
-LEAD_NOISE_MAX = 0.005
+# [rad/s]: the most noise (std) a noisy feedback may put on the command, (1 + fb_lead - fb_cut)
+# sigma_x / h: half the chatter (0.01) a run is held to, because sigma_x (white noise through a
+# scalar filter) underestimates the chatter up to about twice (docs/actuators.md: 12-bit encoders
+# at lag 5 ms, 0.0058 predicted, 0.0104 measured; a 1e-3 localiser at lag 5 ms with a quarter of
+# the lead, 0.011 predicted, stopped by the oscillation monitor)
+FB_NOISE_MAX = 0.005
 _DOUBLINGS = 60        # Smith's doubling: the series sum A^k Q A'^k to A^(2^60)
 
 
@@ -135,15 +138,26 @@ def design_group(lag_lead: float, tau: float, gain: float, delay: int, r: float,
         noisy: any reading of the robot is noisy (then no lead on the feedback).
         h: the control period [s] (the margin, radius_limit).
         sigma_x: the std of the estimate's noise the feedback carries (the robot's noisiest
-            reading through its Kalman gain); a noisy candidate's lead is admitted only while
-            fb_lead sigma_x / h <= LEAD_NOISE_MAX.
+            reading through its Kalman gain); a noisy candidate is admitted only while
+            (1 + fb_lead - fb_cut) sigma_x / h <= FB_NOISE_MAX (module docstring).
     """
     if tau <= 0:
         return GroupDesign(0.0, 0.0, 0.0, 0.0)
-    for share, cut in (NOISY_CANDIDATES if noisy else EXACT_CANDIDATES):
+    if not noisy:
+        return _first_within_margin(EXACT_CANDIDATES, lag_lead, tau, gain, delay, r, q, h, latency_margin, lag_margin)
+    quiet = tuple((share, cut) for share, cut in NOISY_CANDIDATES
+                  if (1 + share * lag_lead - cut) * sigma_x / h <= FB_NOISE_MAX)
+    # none quiet enough within the margin: the quietest feedback without a lead that meets it
+    return (_first_within_margin(quiet, lag_lead, tau, gain, delay, r, q, h, latency_margin, lag_margin)
+            or _first_within_margin(tuple(sorted(c for c in NOISY_CANDIDATES if c[0] == 0.0)[::-1]), lag_lead,
+                                    tau, gain, delay, r, q, h, latency_margin, lag_margin))
+
+
+def _first_within_margin(candidates: tuple, lag_lead: float, tau: float, gain: float, delay: int, r: float, q: float,
+                         h: float, latency_margin: int, lag_margin: float) -> GroupDesign | None:
+    """The first (share of the lead, fb_cut) of `candidates` whose loops all meet the margin."""
+    for share, cut in candidates:
         lead = share * lag_lead
-        if noisy and lead * sigma_x / h > LEAD_NOISE_MAX:
-            continue
         radius = _radius(gain, delay, tau, lead, cut, latency_margin, lag_margin)
         if radius <= radius_limit(gain, h):
             return GroupDesign(lead, cut, radius, _variance(gain, delay, tau, lead, cut, r, q))

@@ -59,15 +59,23 @@ def test_noisy_readings_take_the_lead_off_the_feedback_and_keep_the_whole_share_
     assert got.radius <= servo_design.radius_limit(gain, H)
     # trusting the reading more (gain 0.5), the whole share without the lead leaves a servo twice as
     # slow ringing beyond the margin: a part of the lead, the first share that meets it, while the
-    # noise it adds stays within LEAD_NOISE_MAX; over it, the share is cut, the first cut that meets it
+    # feedback's noise on the command stays within FB_NOISE_MAX; over it, the share is cut, the first
+    # cut that meets it
     assert servo_design._radius(0.5, 0, tau, 0.0, 0.0, 1, 2.0) > servo_design.radius_limit(0.5, H)
     quiet = design_group(_lead(tau * H), tau, 0.5, 0, r, q, noisy=True, h=H, sigma_x=1e-8)
     assert quiet is not None and 0.0 < quiet.fb_lead < _lead(tau * H) and quiet.fb_cut == 0.0
     assert quiet.radius <= servo_design.radius_limit(0.5, H)
-    assert quiet.fb_lead * 1e-8 / H <= servo_design.LEAD_NOISE_MAX
-    sigma = 2 * servo_design.LEAD_NOISE_MAX * H / quiet.fb_lead   # that lead would add twice the limit
+    assert (1 + quiet.fb_lead) * 1e-8 / H <= servo_design.FB_NOISE_MAX
+    sigma = 2 * servo_design.FB_NOISE_MAX * H / (1 + quiet.fb_lead)   # that lead: twice the limit
     loose = design_group(_lead(tau * H), tau, 0.5, 0, r, q, noisy=True, h=H, sigma_x=sigma)
     assert loose is not None and loose.fb_lead == 0.0 and loose.fb_cut == 0.5
+    # a reading so noisy that even the whole share without a lead is over the limit: the share is cut
+    # although the uncut loop meets the margin (12-bit encoders: less chatter and less error, measured)
+    cut = design_group(_lead(tau * H), tau, gain, 0, r, q, noisy=True, h=H, sigma_x=1.5 * servo_design.FB_NOISE_MAX * H)
+    assert cut is not None and cut.fb_lead == 0.0 and cut.fb_cut == 0.5
+    # none quiet enough: the quietest feedback without a lead that meets the margin, not a refusal
+    loud = design_group(_lead(tau * H), tau, gain, 0, r, q, noisy=True, h=H, sigma_x=1.0)
+    assert loud is not None and loud.fb_lead == 0.0 and loud.fb_cut == servo_design.NOISY_CANDIDATES[-1][1]
     # the variance it reports is the Lyapunov solution's X_00 over the reading's and speed's variance
     a, b = robust_gain.loop_matrices(0.99, gain, 0, 0, tau, tau, fb_lead=0.0, fb_cut=0.0)
     x = lyapunov(a, b @ np.diag([r, q]) @ b.T)
