@@ -18,7 +18,7 @@
 #define PCVCC_M 6                                        /* joints per arm */
 #define PCVCC_NQ 17                                      /* configuration q = (x_sp, y_sp, mu, phi_l, phi_r, theta_l, theta_r) */
 #define PCVCC_N_OMEGA 14                                 /* controlled velocities (phi_l', phi_r', theta_l', theta_r') */
-#define PCVCC_NP 226                                     /* controller parameter vector p */
+#define PCVCC_NP 254                                     /* controller parameter vector p */
 #define PCVCC_MEM_SIZE 131                               /* the step's memory besides s (pcvcc/controller/memory.py) */
 #define PCVCC_WHEEL_RADIUS 0.25                          /* drive-wheel radius r_w [m] */
 #define PCVCC_HALF_AXLE 0.5                              /* half axle length a [m] */
@@ -88,30 +88,34 @@
 #define PCVCC_P_FB_LEAD_SIZE 14
 #define PCVCC_P_FB_CUT 203                               /* [1] [0, 1): the share of the feedback the command leaves out (designed with fb_lead; 0: all of it) */
 #define PCVCC_P_FB_CUT_SIZE 14
-#define PCVCC_P_TRACK_LOST_M 217                         /* [m] (0, 1e+09]: tracking error above which tracking counts as lost ... */
+#define PCVCC_P_LAG_SPAN 217                             /* [s] (0, 1e+09]: max(tau, h): how long a servo's command may pull at it at its acceleration limit (pcvcc.controller.command) */
+#define PCVCC_P_LAG_SPAN_SIZE 14
+#define PCVCC_P_ACCEL_LIMIT 231                          /* [rad/s2] (0, 1e+09]: each servo's acceleration limit: the command keeps |u + b - v| within accel_limit lag_span (1e9 = NO_ACCEL_LIMIT: none) */
+#define PCVCC_P_ACCEL_LIMIT_SIZE 14
+#define PCVCC_P_TRACK_LOST_M 245                         /* [m] (0, 1e+09]: tracking error above which tracking counts as lost ... */
 #define PCVCC_P_TRACK_LOST_M_SIZE 1
-#define PCVCC_P_TRACK_LOST_PERIODS 218                   /* [1] 1 .. 1e+09 (a whole number): ... for this many periods: the robot stops */
+#define PCVCC_P_TRACK_LOST_PERIODS 246                   /* [1] 1 .. 1e+09 (a whole number): ... for this many periods: the robot stops */
 #define PCVCC_P_TRACK_LOST_PERIODS_SIZE 1
-#define PCVCC_P_OSC_STEP 219                             /* [rad/s] (0, 1e+09]: a command change this large counts for the oscillation monitor */
+#define PCVCC_P_OSC_STEP 247                             /* [rad/s] (0, 1e+09]: a command change this large counts for the oscillation monitor */
 #define PCVCC_P_OSC_STEP_SIZE 1
-#define PCVCC_P_OSC_RATE 220                             /* [1] (0, 1]: smoothing of the oscillation score: h / window */
+#define PCVCC_P_OSC_RATE 248                             /* [1] (0, 1]: smoothing of the oscillation score: h / window */
 #define PCVCC_P_OSC_RATE_SIZE 1
-#define PCVCC_P_OSC_THRESHOLD 221                        /* [1] (0, 1e+09]: oscillation score (reversals per period) above which the robot stops */
+#define PCVCC_P_OSC_THRESHOLD 249                        /* [1] (0, 1e+09]: oscillation score (reversals per period) above which the robot stops */
 #define PCVCC_P_OSC_THRESHOLD_SIZE 1
-#define PCVCC_P_INNOV_RATE 222                           /* [1] (0, 1]: smoothing of the innovation score: h / window */
+#define PCVCC_P_INNOV_RATE 250                           /* [1] (0, 1]: smoothing of the innovation score: h / window */
 #define PCVCC_P_INNOV_RATE_SIZE 1
-#define PCVCC_P_INNOV_THRESHOLD 223                      /* [1] (0, 1e+09]: innovation score (squared innovation over its spread) above which the robot stops */
+#define PCVCC_P_INNOV_THRESHOLD 251                      /* [1] (0, 1e+09]: innovation score (squared innovation over its spread) above which the robot stops */
 #define PCVCC_P_INNOV_THRESHOLD_SIZE 1
-#define PCVCC_P_RAMP_STEP 224                            /* [rad/s] (0, 1e+09]: after a stop, each command changes by at most this per period ... */
+#define PCVCC_P_RAMP_STEP 252                            /* [rad/s] (0, 1e+09]: after a stop, each command changes by at most this per period ... */
 #define PCVCC_P_RAMP_STEP_SIZE 1
-#define PCVCC_P_RAMP_PERIODS 225                         /* [1] 1 .. 1e+09 (a whole number): ... for this many periods */
+#define PCVCC_P_RAMP_PERIODS 253                         /* [1] 1 .. 1e+09 (a whole number): ... for this many periods */
 #define PCVCC_P_RAMP_PERIODS_SIZE 1
 #define PCVCC_P_CTL 77                                   /* what the law is told: the block a plant scenario replaces */
-#define PCVCC_P_CTL_SIZE 140
+#define PCVCC_P_CTL_SIZE 168
 
 typedef struct { const char *name; int offset, size; const char *unit, *range; } pcvcc_field;
 /* The param vector's fields, for messages: name, offset, size, unit, the allowed range in words */
-#define PCVCC_N_PARAM_FIELDS 39
+#define PCVCC_N_PARAM_FIELDS 41
 static const pcvcc_field pcvcc_param_fields[PCVCC_N_PARAM_FIELDS] = {
   {"zeta", 0, 1, "1/s", "[0, 1e+09]"},
   {"sigma", 1, 1, "1/s", "[0, 1e+09]"},
@@ -143,15 +147,17 @@ static const pcvcc_field pcvcc_param_fields[PCVCC_N_PARAM_FIELDS] = {
   {"lag_lead", 175, 14, "1", "[0, 1e+09]"},
   {"fb_lead", 189, 14, "1", "[0, 1e+09]"},
   {"fb_cut", 203, 14, "1", "[0, 1)"},
-  {"track_lost_m", 217, 1, "m", "(0, 1e+09]"},
-  {"track_lost_periods", 218, 1, "1", "1 .. 1e+09 (a whole number)"},
-  {"osc_step", 219, 1, "rad/s", "(0, 1e+09]"},
-  {"osc_rate", 220, 1, "1", "(0, 1]"},
-  {"osc_threshold", 221, 1, "1", "(0, 1e+09]"},
-  {"innov_rate", 222, 1, "1", "(0, 1]"},
-  {"innov_threshold", 223, 1, "1", "(0, 1e+09]"},
-  {"ramp_step", 224, 1, "rad/s", "(0, 1e+09]"},
-  {"ramp_periods", 225, 1, "1", "1 .. 1e+09 (a whole number)"},
+  {"lag_span", 217, 14, "s", "(0, 1e+09]"},
+  {"accel_limit", 231, 14, "rad/s2", "(0, 1e+09]"},
+  {"track_lost_m", 245, 1, "m", "(0, 1e+09]"},
+  {"track_lost_periods", 246, 1, "1", "1 .. 1e+09 (a whole number)"},
+  {"osc_step", 247, 1, "rad/s", "(0, 1e+09]"},
+  {"osc_rate", 248, 1, "1", "(0, 1]"},
+  {"osc_threshold", 249, 1, "1", "(0, 1e+09]"},
+  {"innov_rate", 250, 1, "1", "(0, 1]"},
+  {"innov_threshold", 251, 1, "1", "(0, 1e+09]"},
+  {"ramp_step", 252, 1, "rad/s", "(0, 1e+09]"},
+  {"ramp_periods", 253, 1, "1", "1 .. 1e+09 (a whole number)"},
 };
 
 /* The memory vector's fields, for messages: name, offset, size, unit */
@@ -194,7 +200,10 @@ static const casadi_real pcvcc_default_params[PCVCC_NP] = {
   0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
   0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
   0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-  0.0, 0.01, 200.0, 0.3, 0.02, 0.04, 0.02, 36.0, 0.1, 31.0,
+  0.0, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001,
+  0.001, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0,
+  1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0,
+  1000000000.0, 0.01, 200.0, 0.3, 0.02, 0.04, 0.02, 36.0, 0.1, 31.0,
 };
 static const casadi_real pcvcc_default_q[PCVCC_NQ] = {
   -0.5, -0.5, 0.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
@@ -220,7 +229,7 @@ static const casadi_real pcvcc_default_q[PCVCC_NQ] = {
 #define PCVCC_STEP_IN_DDR_P 6
 #define PCVCC_STEP_IN_DDR_P_SIZE 6
 #define PCVCC_STEP_IN_P 7
-#define PCVCC_STEP_IN_P_SIZE 226
+#define PCVCC_STEP_IN_P_SIZE 254
 #define PCVCC_STEP_IN_HOLD 8
 #define PCVCC_STEP_IN_HOLD_SIZE 1
 #define PCVCC_STEP_IN_S 9
@@ -247,9 +256,9 @@ static const casadi_real pcvcc_default_q[PCVCC_NQ] = {
 #define PCVCC_CHECK_PARAMS_N_IN 1
 #define PCVCC_CHECK_PARAMS_N_OUT 1
 #define PCVCC_CHECK_PARAMS_IN_P 0
-#define PCVCC_CHECK_PARAMS_IN_P_SIZE 226
+#define PCVCC_CHECK_PARAMS_IN_P_SIZE 254
 #define PCVCC_CHECK_PARAMS_OUT_BAD 0
-#define PCVCC_CHECK_PARAMS_OUT_BAD_SIZE 226
+#define PCVCC_CHECK_PARAMS_OUT_BAD_SIZE 254
 /* check_memory: sim_check_memory */
 #define PCVCC_CHECK_MEMORY_N_IN 2
 #define PCVCC_CHECK_MEMORY_N_OUT 2
@@ -342,17 +351,17 @@ static const pcvcc_fault_name pcvcc_fault_names[PCVCC_N_FAULTS] = {
 };
 
 /* Work per call (CasADi sz_arg, sz_res, sz_iw, sz_w): callers pass arrays this large */
-/* sim_step_tracking: 3209 operations */
+/* sim_step_tracking: 3349 operations */
 #define PCVCC_SIM_STEP_TRACKING_SZ_ARG 11
 #define PCVCC_SIM_STEP_TRACKING_SZ_RES 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0
 #define PCVCC_SIM_STEP_TRACKING_SZ_W 0
-/* sim_step_adjust: 2798 operations */
+/* sim_step_adjust: 2938 operations */
 #define PCVCC_SIM_STEP_ADJUST_SZ_ARG 11
 #define PCVCC_SIM_STEP_ADJUST_SZ_RES 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_IW 0
 #define PCVCC_SIM_STEP_ADJUST_SZ_W 0
-/* sim_check_params: 945 operations */
+/* sim_check_params: 1057 operations */
 #define PCVCC_SIM_CHECK_PARAMS_SZ_ARG 1
 #define PCVCC_SIM_CHECK_PARAMS_SZ_RES 1
 #define PCVCC_SIM_CHECK_PARAMS_SZ_IW 0

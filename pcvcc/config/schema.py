@@ -163,6 +163,9 @@ class ControllerSettings:
         below=(1, "a share of the wheel rates")))
     servo_droop: tuple[float, ...] = field(default=(), metadata=spec(
         "rad/s", doc="each servo's largest speed shortfall under load (() = none)", kind="per_servo"))
+    accel_limit: tuple[float, ...] = field(default=(), metadata=spec(
+        "rad/s^2", doc="each servo's largest |d omega / dt|: the commands are shaped within it and the pre-run "
+                       "refuses a path that needs more (() or 0 = none)", kind="per_servo"))
     speed_accuracy: float = field(default=1e-4, metadata=spec(
         "-", "positive", "a servo's speed error, a share of its velocity bound"))
     latency_margin_periods: int = field(default=1, metadata=spec(

@@ -14,6 +14,16 @@
   command adds it back, u - b (integral action through the estimator's bias; its stability rule
   is the Kalman filter's, README "Cancelling the servos' sag"), bounded by bias_max so that a
   stalled joint cannot wind it up.
+* Acceleration limit (docs/actuators.md, "Servos that saturate in acceleration"): by the lag
+  model a servo at velocity v commanded u accelerates at (u + b - v)/tau, fastest at the period's
+  start (its response u + b + (v - u - b) e^(-t/tau) is steepest there). So |u + b - v| <=
+  accel_limit tau keeps its acceleration within the limit all through the period (the servo never
+  hits it and follows the lag model exactly). A servo faster than a period (tau < h, no lag:
+  v = u_prev + b) cannot be held to the limit within a period by any held command; there the
+  bound is its velocity's change per period, |u + b - v| <= accel_limit h (the command's change
+  per period without lag). Both: |u + b - v| <= accel_limit lag_span, lag_span = max(tau, h).
+  The feed-forward's lag model sees what the limit held back. The box [lo, hi] (velocity bounds,
+  joint limits) has the last word.
 * Recovery: after a stop (a stale reading, a non-finite input, the estimate settling) the command
   ramps back from where the servos were by at most ramp_step per period, for as many periods as
   the widest command needs to cross its box, instead of jumping to the law's catch-up command: a
@@ -48,6 +58,12 @@ class Command:
     v_ff: ca.SX
 
 
+def accel_reach(P: dict) -> ca.SX:
+    """How far each servo's command may stand from where its lag model sends it, |u + b - v|, for
+    its acceleration to stay within accel_limit: accel_limit max(tau, h) (module docstring) [rad/s]."""
+    return P["accel_limit"] * P["lag_span"]
+
+
 def shape(omega: ca.SX, omega_ff: ca.SX, lo: ca.SX, hi: ca.SX, v_now: ca.SX, v_ff: ca.SX, bias: ca.SX,
           u_prev: ca.SX, ramping: ca.SX, P: dict, one_period: ca.SX) -> Command:
     """The command for the law's omega (module docstring).
@@ -67,10 +83,14 @@ def shape(omega: ca.SX, omega_ff: ca.SX, lo: ca.SX, hi: ca.SX, v_now: ca.SX, v_f
     wanted = (omega + one_period * (lead_ff + P["fb_lead"] * (omega_fb - v_now + v_ff))
               - P["fb_cut"] * omega_fb - bias)
     step = ca.if_else(ramping > 0, P["ramp_step"], RAMP_OFF)
-    u = linalg.clamp(linalg.clamp(wanted, u_prev - step, u_prev + step), lo, hi)
-    # the lag model of the feed-forward's command alone (the estimator's model of the whole is
-    # v_now). After a longer hold (no lead applied) this is still about omega_ff: the lead
-    # inverts the model, (u_ff - v_ff) decay + u_ff... = omega_ff up to w's share of the average
-    u_ff = omega_ff + lead_ff
-    return Command(u=u, active=(u >= hi) - (u <= lo), v_ff=u_ff + (v_ff - u_ff) * P["lag_decay"])
-
+    ramped = linalg.clamp(wanted, u_prev - step, u_prev + step)
+    # the servo heads for u + b from v: its acceleration bounded by accel_limit (module docstring)
+    reach, heading = accel_reach(P), v_now - bias
+    shaped = linalg.clamp(ramped, heading - reach, heading + reach)
+    u = linalg.clamp(shaped, lo, hi)
+    # the lag model of the feed-forward's command alone as it was sent (the estimator's model of
+    # the whole is v_now): its lead when it had one, less what the acceleration limit held back
+    # (the path's own acceleration is what exceeds it), over the hold as the estimator's predictor
+    # takes it (one period: the lag's decay; a longer hold: settled at the command)
+    u_ff = omega_ff + one_period * lead_ff + (shaped - ramped)
+    return Command(u=u, active=(u >= hi) - (u <= lo), v_ff=u_ff + one_period * (v_ff - u_ff) * P["lag_decay"])

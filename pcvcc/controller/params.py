@@ -22,7 +22,7 @@ from pcvcc.controller.servo_design import SETTLE_S, ServoRefused, design_group, 
 from pcvcc.layout import Layout
 from pcvcc.tasks.schemes import SCHEMES
 
-__all__ = ["CONTROLLER_SETTINGS", "COUNTS", "ParamLayout", "Range", "UNBOUNDED_LIMIT", "controller_values",
+__all__ = ["CONTROLLER_SETTINGS", "COUNTS", "NO_ACCEL_LIMIT", "ParamLayout", "Range", "UNBOUNDED_LIMIT", "controller_values",
            "entry_labels", "task_parameters"]
 
 # A continuous joint has no position limits (theta_min/theta_max = -+inf in the config), but the
@@ -34,6 +34,11 @@ UNBOUNDED_LIMIT = 1e30  # [rad]
 # The largest gain, bound or target the check lets through: with the inputs bounded by INPUT_LIMIT
 # (pcvcc.controller.faults), no product in the step can overflow, in float either.
 BIG = 1e9
+# A servo with no acceleration limit is told this one [rad/s^2] (p has no "none": as with
+# UNBOUNDED_LIMIT, a value in range so far out that it never binds): its command may then stand
+# BIG lag_span >= BIG h from its velocity, 1e6 rad/s at 1 kHz, past any servo's velocity bound, and
+# the limit's clamp returns the command unchanged, to the bit.
+NO_ACCEL_LIMIT = BIG
 
 
 @dataclass(frozen=True)
@@ -107,6 +112,10 @@ _FIELDS: tuple[tuple[str, str, str, str, Range], ...] = (
      "pcvcc.controller.servo_design)", Range(0.0, BIG)),
     ("fb_cut", "n", "1", "the share of the feedback the command leaves out (designed with fb_lead; 0: all of it)",
      BELOW_ONE),
+    ("lag_span", "n", "s", "max(tau, h): how long a servo's command may pull at it at its acceleration limit "
+     "(pcvcc.controller.command)", POSITIVE),
+    ("accel_limit", "n", "rad/s2", "each servo's acceleration limit: the command keeps |u + b - v| within "
+     "accel_limit lag_span (1e9 = NO_ACCEL_LIMIT: none)", POSITIVE),
     # monitors
     ("track_lost_m", "1", "m", "tracking error above which tracking counts as lost ...", POSITIVE),
     ("track_lost_periods", "1", "1", "... for this many periods: the robot stops", Range(1, BIG, count=True)),
@@ -119,7 +128,7 @@ _FIELDS: tuple[tuple[str, str, str, str, Range], ...] = (
     ("ramp_step", "1", "rad/s", "after a stop, each command changes by at most this per period ...", POSITIVE),
     ("ramp_periods", "1", "1", "... for this many periods", Range(1, BIG, count=True)),
 )
-CONTROLLER_SETTINGS = ("ctl_delay", "fb_cut")  # the first and last field of that block
+CONTROLLER_SETTINGS = ("ctl_delay", "accel_limit")  # the first and last field of that block
 # The fields that are whole numbers of periods (p carries them as doubles, the step compares them
 # with counters): Integer variables of the FMU, each with its smallest allowed value.
 COUNTS = {name: int(rng.lo) for name, _, _, _, rng in _FIELDS if rng.count}
@@ -175,7 +184,7 @@ def _lag_factors(lag: np.ndarray, h: float) -> dict[str, np.ndarray]:
     # (tau/h)(1 - exp(-h/tau)) = -(tau/h) expm1(-h/tau), accurate for tau >> h too
     avg = np.array([-(tau / h) * math.expm1(-h / tau) if tau > 0 else 0.0 for tau in lag])
     weight = (decay + avg) / 2
-    return dict(lag_decay=decay, lag_avg=avg, lag_lead=weight / (1 - weight))
+    return dict(lag_decay=decay, lag_avg=avg, lag_lead=weight / (1 - weight), lag_span=np.maximum(lag, h))
 
 
 # the servo groups of the feedback's design: each group's servos (indices into omega) and the
@@ -223,8 +232,8 @@ def feedback_design(config: Config, settings: ControllerSettings, design: Estima
 
 def controller_values(config: Config, settings: ControllerSettings) -> dict[str, float | np.ndarray]:
     """The controller-settings block of p for `settings` at the config's period: the delay, the
-    estimator's gains designed from the sensors' specs (pcvcc.controller.kalman) and the lag
-    model's factors."""
+    estimator's gains designed from the sensors' specs (pcvcc.controller.kalman), the lag
+    model's factors, the feedback's design and the servos' acceleration limits."""
     h = config.period
     lag = np.asarray(settings.lag_s or (0.0,) * config.n_omega, dtype=float)
     design = estimator_design(config, settings)
@@ -232,6 +241,7 @@ def controller_values(config: Config, settings: ControllerSettings) -> dict[str,
     return dict(ctl_delay=float(settings.delay_periods), gain_x=design.gain_x, gain_b=design.gain_b,
                 bias_max=design.bias_max, innov_sigma=design.innov_sigma,
                 settle_readings=float(design.settle_readings), **factors,
+                accel_limit=[a if a > 0 else NO_ACCEL_LIMIT for a in settings.accel_limit or (0.0,) * config.n_omega],
                 **feedback_design(config, settings, design, factors))
 
 

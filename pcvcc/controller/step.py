@@ -5,7 +5,8 @@
                                              call and the reading's age, the Kalman correction
     law        (pcvcc.controller.law)        the paper's Eq. 27 / Eq. 37 sampled at the estimate,
                                              aimed at the path's point at the end of the period
-    command    (pcvcc.controller.command)    lag compensation, sag compensation, recovery ramp
+    command    (pcvcc.controller.command)    lag compensation, sag compensation, recovery ramp,
+                                             acceleration limit
     monitors   (pcvcc.controller.monitors)   faults: inputs, stale, overflow, tracking lost,
                                              oscillation, innovation; latches
 
