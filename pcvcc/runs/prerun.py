@@ -15,6 +15,14 @@ when the step stops the robot (its tracking or oscillation monitor, say). A task
 (the adjust solver) is refused when a joint target lies outside the joint's limits. A path that
 repeats (path.period > 0) is checked over one period.
 
+With an acceleration limit told (`accel_limit`, the run's plant's controller settings) the path
+is also refused when it needs more: the pre-run's law is then told no limit, so that its commands
+are what the path asks of the servos, and each servo's need is its command's change per pre-run
+period over that period, |u_k - u_(k-1)| / h from rest (u_(-1) = 0: a path that starts at a
+velocity needs a jump). That is the law's whole command, the criterion's null-space motion
+included (on ok-spin it needs 2.98 rad/s^2 where the path's feed-forward K's alone asks 1.78),
+as a 10 ms average: 1.752 rad/s^2 on ok-straight against 1.754 measured at 1 kHz.
+
 The pre-run samples ten times more coarsely than a 1 kHz run, so its error is larger than the
 run's (about 1e-5 m where the run tracks to 1e-6 m) and its verdict is about the path and the
 law's use of the null space, not a forecast of the run's figures; a run that ends off the path
@@ -23,6 +31,7 @@ says so with its own exit code (pcvcc.cli, EXIT_OFF_PATH).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +40,7 @@ from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import setup_task
 from pcvcc.config.schema import IDEAL, Config, Task
 from pcvcc.controller.faults import FAULT_BITS, FAULT_WORDS, STOPPING_FAULTS
+from pcvcc.controller.params import NO_ACCEL_LIMIT, ParamLayout
 from pcvcc.errors import PcvccError
 from pcvcc.model.urdf import inspect_arm
 from pcvcc.tasks.paths import segment_text
@@ -55,6 +65,8 @@ class PreRun:
         min_margin: smallest distance of a joint to its limits [rad] (inf: none has limits),
             the joint and the time.
         checked: seconds of the path followed; steps: periods of 1 / prerun_rate_hz.
+        max_accel: the largest acceleration a servo's command needs [rad/s^2] (module
+            docstring), the servo (accel_servo) and the time (t_max_accel).
     """
 
     task: str
@@ -68,6 +80,9 @@ class PreRun:
     t_min_margin: float = 0.0
     checked: float = 0.0
     steps: int = 0
+    max_accel: float = 0.0
+    accel_servo: str = ""
+    t_max_accel: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -90,10 +105,12 @@ class PreRun:
         return dict(ok=self.ok, reasons=list(self.reasons), max_err=self.max_err, t_max_err=self.t_max_err,
                     min_eig=finite(self.min_eig), t_min_eig=self.t_min_eig, min_margin=finite(self.min_margin),
                     margin_joint=self.margin_joint, t_min_margin=self.t_min_margin, checked_s=self.checked,
-                    steps=self.steps)
+                    steps=self.steps, max_accel=self.max_accel, accel_servo=self.accel_servo,
+                    t_max_accel=self.t_max_accel)
 
 
-def prerun(config: Config, task: Task | str, scheme: str = "pcvcc") -> PreRun:
+def prerun(config: Config, task: Task | str, scheme: str = "pcvcc",
+           accel_limit: tuple[float, ...] | None = None) -> PreRun:
     """Run `task` by its own step on the exact plant (see the module docstring) and say whether
     its path can be followed.
 
@@ -101,7 +118,10 @@ def prerun(config: Config, task: Task | str, scheme: str = "pcvcc") -> PreRun:
         config: the robot.
         task: the task or its name (a task of `config`).
         scheme: the run's scheme ("pcvcc" or "min-norm").
+        accel_limit: the servos' acceleration limits the run's law is told [rad/s^2] (() or 0:
+            none; default: the config's [controller]).
     """
+    told = config.controller.accel_limit if accel_limit is None else accel_limit
     task = config.task(task) if isinstance(task, str) else task
     names = [f"{side} '{n}'" for side, arm in (("left", config.left), ("right", config.right))
              for n in inspect_arm(arm).joint_names]
@@ -112,7 +132,7 @@ def prerun(config: Config, task: Task | str, scheme: str = "pcvcc") -> PreRun:
                for n, v, a, b in zip(names, target, lo, hi) if not a <= v <= b]
         return PreRun(task=task.name, reasons=tuple(out))
 
-    setup = setup_task(config, task.name, scheme=scheme, rate_hz=config.prerun_rate_hz, plant=IDEAL)
+    setup = _unlimited(setup_task(config, task.name, scheme=scheme, rate_hz=config.prerun_rate_hz, plant=IDEAL))
     h = setup.h
     checked = min(task.duration, task.path.period) if task.path.period > 0 else task.duration
     steps = max(1, int(round(checked / h)))
@@ -129,8 +149,9 @@ def prerun(config: Config, task: Task | str, scheme: str = "pcvcc") -> PreRun:
     k_margin, j_margin = np.unravel_index(int(np.argmin(margins)), margins.shape) if m2 else (0, 0)
     st = dict(max_err=float(err[k_err]), t_max_err=float(t[k_err]), min_eig=float(eigs[k_eig]),
               t_min_eig=float(t[k_eig]), min_margin=float(margins[k_margin, j_margin]) if m2 else np.inf,
-              margin_joint=names[j_margin] if m2 else "", t_min_margin=float(t[k_margin]))
-    reasons: list[str] = []
+              margin_joint=names[j_margin] if m2 else "", t_min_margin=float(t[k_margin]),
+              **_accel_need(log, h, names))
+    reasons: list[str] = _too_fast(log, h, names, told)
     if not np.all(np.isfinite(log.data)):
         reasons.append(f"the run is not finite from t = {t[np.flatnonzero(~np.isfinite(log.data).all(axis=1))[0]]:.2f} s")
     stops = np.flatnonzero(log.col("fault").astype(np.int64) & STOPPING_FAULTS)
@@ -150,6 +171,50 @@ def prerun(config: Config, task: Task | str, scheme: str = "pcvcc") -> PreRun:
         words = ", ".join(FAULT_WORDS[name] for name, bit in FAULT_BITS.items() if code & bit)
         reasons.append(f"the {scheme} step stops the robot at t = {t[stops[0]]:.2f} s (fault code {code}: {words})")
     return PreRun(task=task.name, reasons=tuple(reasons), checked=checked, steps=steps, **st)
+
+
+def _unlimited(setup):
+    """The pre-run's setup with its law told no acceleration limit: its commands are then what the
+    path asks of the servos (module docstring)."""
+    field = ParamLayout.for_arms(setup.config.m).field("accel_limit")
+    params = setup.params.copy()
+    params[field.offset:field.offset + field.size] = NO_ACCEL_LIMIT
+    return dataclasses.replace(setup, params=params)
+
+
+def _accelerations(log, h: float) -> np.ndarray:
+    """Each servo's command's change per period from rest, |u_k - u_(k-1)| / h (rows x servos) [rad/s^2]."""
+    omega = log.block("omega")
+    return np.abs(np.diff(omega, axis=0, prepend=np.zeros((1, omega.shape[1])))) / h
+
+
+def _servo_names(names: list[str]) -> list[str]:
+    return ["left wheel", "right wheel"] + [f"joint {n}" for n in names]
+
+
+def _accel_need(log, h: float, names: list[str]) -> dict:
+    """The largest acceleration a servo's command needs, the servo and the time (PreRun's fields)."""
+    acc = _accelerations(log, h)
+    k, j = np.unravel_index(int(np.argmax(acc)), acc.shape)
+    return dict(max_accel=float(acc[k, j]), accel_servo=_servo_names(names)[j], t_max_accel=float(log.col("t")[k]))
+
+
+def _too_fast(log, h: float, names: list[str], told: tuple[float, ...]) -> list[str]:
+    """The reason to refuse a path that needs more than a servo's told acceleration limit (the
+    servo whose need is the largest share of its limit, at the time it is), or none."""
+    limit = np.asarray(told or (), dtype=float)
+    if not np.any(limit > 0):
+        return []
+    acc = _accelerations(log, h)
+    share = np.where(limit > 0, acc / np.where(limit > 0, limit, 1.0), 0.0)
+    k, j = np.unravel_index(int(np.argmax(share)), share.shape)
+    if share[k, j] <= 1:
+        return []
+    servo, t = _servo_names(names)[j], float(log.col("t")[k])
+    jump = (f" (it starts at {abs(log.block('omega')[0, j]):.3g} rad/s from rest: a velocity jump, measured "
+            f"over the pre-run's {h:g} s period)") if k == 0 else ""
+    return [f"{servo} needs {acc[k, j]:.4g} rad/s^2 at t = {t:.2f} s{jump}, accel_limit is {limit[j]:g} rad/s^2 "
+            "(slow the path: path.scale / duration, or raise the limit)"]
 
 
 def _where_it_left(log, task: Task, config: Config) -> str:
@@ -187,13 +252,15 @@ def _held_back(log, config: Config, names: list[str], k: int) -> str:
     return f"held back by {', '.join(cut[:4])}" + (f" and {len(cut) - 4} more" if len(cut) > 4 else "")
 
 
-def check_path(config: Config, task: Task | str, scheme: str = "pcvcc") -> PreRun:
-    """The pre-run of `task` by `scheme`, raised as PathRefused when the path is refused.
+def check_path(config: Config, task: Task | str, scheme: str = "pcvcc",
+               accel_limit: tuple[float, ...] | None = None) -> PreRun:
+    """The pre-run of `task` by `scheme` (the servos' told acceleration limits `accel_limit`, as
+    `prerun` takes them), raised as PathRefused when the path is refused.
 
     Raises:
         PathRefused: naming the task and every reason.
     """
-    report = prerun(config, task, scheme)
+    report = prerun(config, task, scheme, accel_limit)
     if not report.ok:
         raise PathRefused(f"task '{report.task}' refused before the run: {'; '.join(report.reasons)} "
                           "(pcvcc run --no-prerun runs it anyway)", value=report.task)

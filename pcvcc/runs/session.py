@@ -77,7 +77,7 @@ def run_task(config: Config, task_name: str, *, backend: str = "python", scheme:
         from pcvcc.backends.fmu import communication_points
 
         communication_points(setup, comm_step)   # a bad step is refused before anything runs
-    checked = check_path(config, setup.task, scheme) if check else None
+    checked = check_path(config, setup.task, scheme, setup.plant.controller.accel_limit) if check else None
     bar = ProgressBar(f"{task_name} ({backend})") if progress else None
     if backend == "python":
         log = run_python(setup, progress=bar, hold=hold)

@@ -106,3 +106,35 @@ def test_a_servo_lag_the_law_cannot_stabilise_is_refused_with_exit_2(tmp_path, c
     assert code == 2
     assert "wheels' servos cannot be stabilised: lag 2000 ms, delay 1 periods" in err and "spectral radius" in err
     assert not (tmp_path / "runs").exists()
+
+
+def test_a_path_that_needs_more_than_the_told_acceleration_limit_is_refused_naming_servo_and_time(config):
+    """docs/actuators.md, "Servos that saturate in acceleration": ok-straight's commands change by
+    up to 1.75 rad/s^2 (left j3 at 4.63 s; 1.754 at 1 kHz), measured with the pre-run's law told no
+    limit: told 1 rad/s^2 it is refused, told 2 it passes with the same figure."""
+    n = config.n_omega
+    passed = prerun(config, "ok-straight", accel_limit=(2.0,) * n)
+    assert passed.ok and 1.7 < passed.max_accel < 1.8 and passed.accel_servo == "joint left 'j3'"
+    assert abs(passed.t_max_accel - 4.63) < 0.02
+    with pytest.raises(PathRefused) as refused:
+        check_path(config, "ok-straight", accel_limit=(1.0,) * n)
+    text = str(refused.value)
+    assert "joint left 'j3' needs 1.75" in text and "at t = 4.63 s, accel_limit is 1 rad/s^2" in text
+    assert "slow the path: path.scale / duration, or raise the limit" in text and "\n" not in text
+    # a limit on the wheels alone (0 = none for the joints) is checked against the wheels' own need
+    report = prerun(config, "ok-straight", accel_limit=(1.0, 1.0) + (0.0,) * (n - 2))
+    assert report.reasons == ("left wheel needs 1.447 rad/s^2 at t = 6.13 s, accel_limit is 1 rad/s^2 (slow the "
+                              "path: path.scale / duration, or raise the limit)",)
+
+
+def test_a_run_whose_law_is_told_a_limit_the_path_exceeds_exits_2_before_anything_runs(tmp_path, capsys):
+    from pcvcc.cli import main
+
+    cfg = tmp_path / "accel.toml"
+    cfg.write_text('extends = "pcvcc:sim.toml"\n\n[plants.accel1]\ndescription = "servos of 1 rad/s^2, told"\n'
+                   'accel_limit = 1.0\ncontroller = { accel_limit = 1.0 }\n')
+    code = main(["run", "ok-straight", "--plant", "accel1", "--config", str(cfg), "--out", str(tmp_path / "runs")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err[-1].startswith("pcvcc: error: task 'ok-straight' refused before the run: joint left 'j3' needs 1.75")
+    assert not (tmp_path / "runs").exists()

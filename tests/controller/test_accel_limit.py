@@ -1,0 +1,114 @@
+"""The acceleration limit the law is told (`accel_limit`, docs/actuators.md, "Servos that saturate
+in acceleration"): read like lag_s, carried in p, and the command kept within it; and the
+feed-forward's lag model after a longer hold."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from pcvcc.config import load_config
+from pcvcc.controller import command, estimator
+from pcvcc.controller.params import NO_ACCEL_LIMIT, ParamLayout, _lag_factors, task_parameters
+from pcvcc.errors import ConfigError
+
+H = 1e-3
+N = 3
+
+
+def _config(tmp_path, text: str):
+    path = tmp_path / "accel.toml"
+    path.write_text('name = "accel"\nextends = "pcvcc:sim.toml"\n' + text)
+    return load_config(path)
+
+
+def test_the_law_is_told_a_limit_per_servo_and_none_by_default(config, tmp_path):
+    layout = ParamLayout.for_arms(config.m)
+    task = config.task("ok-straight")
+    assert config.controller.accel_limit == ()
+    P = layout.unpack(task_parameters(config, task))
+    assert np.all(np.asarray(P["accel_limit"]) == NO_ACCEL_LIMIT)
+    cfg = _config(tmp_path, "[controller]\naccel_limit = { wheels = 3.0, joints = 2.0 }\nlag_s = 0.01\n\n"
+                            "[plants.told]\naccel_limit = 1.0\ncontroller = { accel_limit = [0.0, 5.0, 1.0, 1.0, 1.0, 1.0, "
+                            "1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0] }\n")
+    n = cfg.n_omega
+    assert cfg.controller.accel_limit == (3.0, 3.0) + (2.0,) * (n - 2)
+    P = layout.unpack(task_parameters(cfg, cfg.task("ok-straight")))
+    assert np.asarray(P["accel_limit"]).ravel().tolist() == [3.0, 3.0] + [2.0] * (n - 2)
+    assert np.allclose(np.asarray(P["lag_span"]), 0.01)   # max(tau, h)
+    told = cfg.plant("told").controller
+    P = layout.unpack(task_parameters(cfg, cfg.task("ok-straight"), settings=told))
+    # 0 is none: p carries NO_ACCEL_LIMIT there
+    assert np.asarray(P["accel_limit"]).ravel().tolist() == [NO_ACCEL_LIMIT, 5.0] + [1.0] * (n - 2)
+    with pytest.raises(ConfigError, match="accel_limit"):
+        _config(tmp_path, "[controller]\naccel_limit = -1.0\n")
+
+
+def _shape_function(lag: np.ndarray, accel: np.ndarray, fb_lead: float = 0.0):
+    """command.shape over N servos with the lag factors of `lag` [s] and limits `accel` (0: none),
+    as a Function of (omega, omega_ff, v_now, v_ff, bias, u_prev, one_period) -> (u, v_ff)."""
+    f = _lag_factors(lag, H)
+    P = dict(lag_lead=ca.DM(f["lag_lead"]), lag_decay=ca.DM(f["lag_decay"]), lag_span=ca.DM(f["lag_span"]),
+             fb_lead=ca.DM(fb_lead * f["lag_lead"]), fb_cut=ca.DM.zeros(N), ramp_step=1.0,
+             accel_limit=ca.DM(np.where(accel > 0, accel, NO_ACCEL_LIMIT)))
+    sym = [ca.SX.sym(k, N) for k in ("omega", "omega_ff", "v_now", "v_ff", "bias", "u_prev")]
+    one = ca.SX.sym("one")
+    cmd = command.shape(sym[0], sym[1], ca.DM([-1.5] * N), ca.DM([1.5] * N), sym[2], sym[3], sym[4], sym[5],
+                        ca.DM(0), P, one)
+    fn = ca.Function("shape", sym + [one], [cmd.u, cmd.v_ff])
+    return lambda *args: tuple(np.asarray(x).ravel() for x in fn(*args)), f
+
+
+def test_the_command_keeps_each_servos_acceleration_within_its_limit():
+    """No lag: the command changes by at most accel_limit h a period (from the model's v = u_prev
+    + b). A 10 ms lag: |u + b - v| <= accel_limit tau, the servo's acceleration (u + b - v)/tau at
+    the period's start. A servo with no limit gets the command unchanged."""
+    accel = np.array([2.0, 2.0, 0.0])
+    # no lag: wanted 1 rad/s from 0.2 (its model velocity), sag b = -0.01 (u + b - v is what counts)
+    fn, _ = _shape_function(np.zeros(N), accel)
+    v, b = np.array([0.2, -0.3, 0.2]), np.array([-0.01, 0.0, 0.0])
+    u, _ = fn([1.0, -1.0, 1.0], [1.0, -1.0, 1.0], v, v, b, v - b, 1)
+    assert np.allclose(u + b - v, [2.0 * H, -2.0 * H, 0.8], rtol=1e-12)
+    # lag 10 ms: the lead wants far more; the limit holds u + b - v at accel tau = 0.02 rad/s
+    fn, f = _shape_function(np.full(N, 0.01), accel)
+    u, _ = fn([0.5, -0.5, 0.21], [0.5, -0.5, 0.21], [0.2] * N, [0.2] * N, np.zeros(N), [0.2] * N, 1)
+    # (the lead wants 0.5 + lead 0.3, about 4 rad/s, and -1.5 on the box's edge)
+    assert np.isclose(u[0] - 0.2, 0.02, rtol=1e-12) and np.isclose(u[1] - 0.2, -0.02, rtol=1e-12)
+    assert np.isclose(u[2], 0.21 + f["lag_lead"][2] * 0.01, rtol=1e-12)   # no limit: the lead's command
+
+
+def test_the_feed_forwards_lag_model_sees_what_the_limit_held_back():
+    """Held back by the limit, the feed-forward's model velocity is the lag model of the command
+    actually sent (the estimator's model of the whole): it falls behind omega_ff, and the next
+    period's lead catches up within the limit."""
+    fn, f = _shape_function(np.full(N, 0.01), np.array([2.0, 0.0, 0.0]))
+    u, v_ff = fn([0.5, 0.21, 0.21], [0.5, 0.21, 0.21], [0.2] * N, [0.2] * N, np.zeros(N), [0.2] * N, 1)
+    decay = f["lag_decay"]
+    assert np.isclose(u[0], 0.22, rtol=1e-12)
+    # the model of the command sent, = estimator.predict's v for it, for the held and the free servos
+    assert np.allclose(v_ff, u + (0.2 - u) * decay, rtol=1e-12)
+    assert v_ff[0] < 0.21
+
+
+def test_after_a_longer_hold_the_feed_forwards_model_is_settled_at_the_command_held(config):
+    """Held for several periods (one_period = 0) the command has no lead, and the estimator's
+    predictor takes the servo as settled at it (estimator.predict). The feed-forward's model does
+    the same: before, it was advanced with the lead-applied u_ff and one period's decay, and so
+    disagreed with the estimator's model of the same, purely feed-forward command. Over one
+    period both are the lag's decay."""
+    fn, f = _shape_function(np.full(N, 0.01), np.zeros(N), fb_lead=1.0)
+    q, b = ca.DM.zeros(5), ca.DM.zeros(5)   # the platform alone: its pose and two wheels
+    omega = np.array([0.3, -0.1, 0.2])
+    v = np.array([0.25, -0.05, 0.1])
+    for one_period, dt in ((0, 5 * H), (1, H)):
+        u, v_ff = fn(omega, omega, v, v, np.zeros(N), v, one_period)
+        if not one_period:
+            assert np.array_equal(u, omega)   # no lead over a longer hold
+        P = dict(lag_avg=ca.DM(f["lag_avg"][:2]), lag_decay=ca.DM(f["lag_decay"][:2]))
+        # the estimator's model of the wheels' part: from v, the command u held for dt
+        _, v_est = estimator.predict(q, ca.DM(v[:2]), ca.DM(u[:2]), b, P, config.platform, dt, one_period)
+        assert np.allclose(v_ff[:2], np.asarray(v_est).ravel(), rtol=1e-14, atol=0)
+    # the former update, u_ff + (v_ff - u_ff) decay with the lead on, is not settled at the command
+    u_ff = omega + f["lag_lead"] * (omega - v)
+    assert not np.allclose(u_ff + (v - u_ff) * f["lag_decay"], omega, rtol=1e-3)
