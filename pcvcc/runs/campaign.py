@@ -4,9 +4,9 @@ bits, localiser noise, servo lag and acceleration limit, faults marked).
 
 Each grid point is one kinematic plant: encoders of 2 pi / 2^bits rad, a localiser with the
 same noise on x_sp, y_sp [m] and mu [rad], a delay, a servo lag and an acceleration limit, one
-noise seed; its law is told the same specs (the acceleration limit once the controller settings
-have `accel_limit`; until then the plant's alone) (the plant's `controller` settings, as the shipped plants in sim.toml: the
-estimator is designed from the datasheet). The generated C holds its plants in a table
+noise seed; its law is told the same specs, the acceleration limit included (the plant's
+`controller` settings, as the shipped plants in sim.toml: the estimator is designed from the
+datasheet, the commands shaped within the limit, docs/actuators.md). The generated C holds its plants in a table
 (`--plant NAME`), so the grid's plants are added to a copy of the config named
 "<name>_campaign", generated and built once before any run; the workers only run the harness
 (a worker that does not see the build, on another machine, builds it once there). Every figure
