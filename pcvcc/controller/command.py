@@ -12,7 +12,7 @@
   no lag every factor is 0 and u = omega, the paper's law.
 * Sag: the estimator learns each servo's rate shortfall b (pcvcc.controller.estimator); the
   command adds it back, u - b (integral action through the estimator's bias; its stability rule
-  is the Kalman filter's, README "Cancelling the servos' sag"), bounded by bias_max so that a
+  is the Kalman filter's: docs/theory.md, "Closer to the path", a disturbance estimate for servo sag), bounded by bias_max so that a
   stalled joint cannot wind it up.
 * Acceleration limit (docs/actuators.md, "Servos that saturate in acceleration"): by the lag
   model a servo at velocity v commanded u accelerates at (u + b - v)/tau, fastest at the period's

@@ -39,6 +39,7 @@ import numpy as np
 from pcvcc.backends.python import run_python
 from pcvcc.backends.setup import setup_task
 from pcvcc.config.schema import IDEAL, Config, Task
+from pcvcc.config.starts import solved_task
 from pcvcc.controller.faults import FAULT_BITS, FAULT_WORDS, STOPPING_FAULTS
 from pcvcc.controller.params import NO_ACCEL_LIMIT, ParamLayout
 from pcvcc.errors import PcvccError
@@ -122,7 +123,7 @@ def prerun(config: Config, task: Task | str, scheme: str = "pcvcc",
             none; default: the config's [controller]).
     """
     told = config.controller.accel_limit if accel_limit is None else accel_limit
-    task = config.task(task) if isinstance(task, str) else task
+    task = solved_task(config, task)
     names = [f"{side} '{n}'" for side, arm in (("left", config.left), ("right", config.right))
              for n in inspect_arm(arm).joint_names]
     lo, hi = np.array(config.theta_min), np.array(config.theta_max)
