@@ -112,3 +112,48 @@ def test_after_a_longer_hold_the_feed_forwards_model_is_settled_at_the_command_h
     # the former update, u_ff + (v_ff - u_ff) decay with the lead on, is not settled at the command
     u_ff = omega + f["lag_lead"] * (omega - v)
     assert not np.allclose(u_ff + (v - u_ff) * f["lag_decay"], omega, rtol=1e-3)
+
+
+_PLANTS = """
+[plants.told]
+accel_limit = 0.2
+controller = { accel_limit = 0.2 }
+
+[plants.untold]
+accel_limit = 0.2
+
+[plants.lag10]
+lag_s = 0.01
+controller = { lag_s = 0.01 }
+
+[plants.lag10-accel2]
+lag_s = 0.01
+accel_limit = 2.0
+controller = { lag_s = 0.01, accel_limit = 2.0 }
+"""
+
+
+def _run(cfg, plant: str, steps: int):
+    from pcvcc.backends.python import run_python
+    from pcvcc.backends.setup import setup_task
+
+    return run_python(setup_task(cfg, "ok-straight", plant=plant), steps=steps)
+
+
+def test_closed_loop_the_told_limit_shapes_every_command_and_a_lag_keeps_its_figure(tmp_path):
+    """ok-straight's commands pass 0.2 rad/s^2 from t = 2.18 s: told that limit (no lag), every
+    command changes by at most 0.2 h a period, and told nothing they do not. A 10 ms lag told 2
+    rad/s^2 (ok-straight needs 1.75, up to t = 4.63 s): the servo never reaches its limit, and the
+    run is the lag's run without one: the same commands and errors to the bit, the configuration
+    within the plant's rounding (its capped formula, v + (free - v), is not free's to the last bit:
+    1e-24 rad measured) (docs/actuators.md)."""
+    cfg = _config(tmp_path, _PLANTS)
+    h = cfg.period
+    rates = {p: np.abs(np.diff(_run(cfg, p, 2500).block("omega"), axis=0)).max() / h for p in ("told", "untold")}
+    assert rates["told"] <= 0.2 * (1 + 1e-9) < 0.25 < rates["untold"]
+    lag, limited = (_run(cfg, p, 4800) for p in ("lag10", "lag10-accel2"))
+    for block in ("omega", "track_err", "fault"):
+        assert np.array_equal(lag.block(block) if block == "omega" else lag.col(block),
+                              limited.block(block) if block == "omega" else limited.col(block)), block
+    q = slice(1, 1 + cfg.nq)   # the true configuration's columns
+    assert np.allclose(lag.data[:, q], limited.data[:, q], rtol=0, atol=1e-15) and lag.col("fault").max() == 0
