@@ -14,6 +14,9 @@ for QEMU's mps2 boards and checks what a firmware must not have:
 * the link map: every archive member comes from libm, or from libc/libgcc to satisfy libm
   (errno) or the programs' <string.h> calls (memcpy, memset, strcmp, strlen).
 
+The generated C is compiled with the target's optimisation (firmware_sim/flags.mk's
+PCVCC_OPT_CORTEX_*: the same values, fewer instructions per call).
+
 Programs (ELF): `steps` (the step on recorded states, counted), `steps_trace` (the same, the
 maths library's results recorded: mcu_libm_trace.c), `loop` (the whole task closed loop: the
 step at the target's precision, the plant and the true path in double: mcu_loop.c). The host
@@ -219,7 +222,9 @@ def _build_all(tgt: Target, name: str, gen: Path, world_name: str, world_gen: Pa
     for d in (obj, world_obj, host):
         d.mkdir(parents=True, exist_ok=True)
     base = [*tgt.cpu_flags, *WARNINGS, *OPT, *SECTIONS]
-    gen_flags = base + list(GENERATED_EXTRA) + ["-fstack-usage"]
+    # the generated C with the target's own optimisation (firmware_sim/flags.mk says why); the
+    # last -O wins over base's
+    gen_flags = base + list(flags.target_optimisation(tgt.name)) + list(GENERATED_EXTRA) + ["-fstack-usage"]
     runtime, sim_world, mcu = fw / "runtime", fw / "world", fw / "mcu"
     for part in ("controller", "paths"):
         _compile(cc, gen_flags, gen / f"{name}_{part}.c", obj / f"{name}_{part}.o", [])
@@ -232,8 +237,9 @@ def _build_all(tgt: Target, name: str, gen: Path, world_name: str, world_gen: Pa
     # and paths behind mcu_world.h, linked into one object whose only global symbols are
     # mcu_world_*: its runtime copy (built against the double model) cannot clash with the
     # controller's.
-    for part in ("plant", "paths"):
-        _compile(cc, gen_flags, world_gen / f"{world_name}_{part}.c", world_obj / f"{world_name}_{part}.o", [])
+    for part in ("plant", "paths"):  # not the firmware's: the build's common -O
+        _compile(cc, base + list(GENERATED_EXTRA), world_gen / f"{world_name}_{part}.c",
+                 world_obj / f"{world_name}_{part}.o", [])
     for src in (runtime / "pcvcc_runtime.c", sim_world / "pcvcc_tasks.c", sim_world / "pcvcc_world.c",
                 mcu / "mcu_world.c"):
         _compile(cc, base, src, world_obj / f"{src.stem}.o", [world_gen, runtime, sim_world, mcu])

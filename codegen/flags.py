@@ -10,7 +10,7 @@ from pcvcc.errors import BuildError
 from pcvcc.locations import firmware_dir
 
 FLAGS_FILE = "flags.mk"
-_LINE = re.compile(r"^(PCVCC_[A-Z_]+)\s*:=\s*(.*)$")
+_LINE = re.compile(r"^(PCVCC_[A-Z0-9_]+)\s*:=\s*(.*)$")
 
 
 @lru_cache(maxsize=1)
@@ -34,6 +34,19 @@ def warnings() -> tuple[str, ...]:
 
 def optimisation() -> tuple[str, ...]:
     return _read()["PCVCC_OPT"]
+
+
+def target_optimisation(target: str) -> tuple[str, ...]:
+    """The optimisation flags of the generated C on a Cortex-M target ("cortex-m7": PCVCC_OPT_CORTEX_M7).
+
+    Raises:
+        BuildError: flags.mk has no line for the target.
+    """
+    key = "PCVCC_OPT_" + target.upper().replace("-", "_")
+    flags = _read().get(key)
+    if flags is None:
+        raise BuildError(f"{firmware_dir() / FLAGS_FILE} does not set {key}", value=key)
+    return flags
 
 
 def generated_extra() -> tuple[str, ...]:

@@ -13,10 +13,11 @@ import numpy as np
 import pytest
 
 from pcvcc.cli import main
-from pcvcc.codegen import cross
+from pcvcc.codegen import cross, flags
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout
 from pcvcc.controller.faults import FAULT_INPUT, FAULT_OVERFLOW, FAULT_SINGULAR, FAULT_STALE
+from pcvcc.errors import BuildError
 from pcvcc.mcu import qemu, records
 
 TARGETS = ("cortex-m7", "cortex-m4f")
@@ -90,7 +91,7 @@ def test_the_step_takes_under_a_quarter_of_a_1khz_period(mcu_results, config, ta
     assert worst_s <= config.period / 4, f"{target}: {worst_s * 1e6:.1f} us per call"
 
 
-@pytest.mark.xfail(strict=True, reason="the instruction budgets are not met (M7 7754, M4F 7851 instructions; the M4F's "
+@pytest.mark.xfail(strict=True, reason="the instruction budgets are not met (M7 7641, M4F 7456 instructions; the M4F's "
                    "stack, 684 B, is): see docs/performance.md and `pcvcc mcu`")
 def test_the_step_meets_issue_19s_instruction_and_stack_budgets(mcu_results):
     m7, m4f = mcu_results["cortex-m7"].figures, mcu_results["cortex-m4f"].figures
@@ -190,3 +191,11 @@ def test_the_firmware_example_runs_on_the_emulated_m4f(mcu_results):
     b = mcu_results["cortex-m4f"].build
     assert b.target.precision == "float"
     qemu.run_program(b.target, b.programs["example"], [], timeout=120)
+
+
+def test_each_target_compiles_the_generated_c_with_its_own_line_of_flags_mk():
+    for target in TARGETS:
+        opt = flags.target_optimisation(target)
+        assert opt[0].startswith("-O") and "-ffast-math" not in opt and not any("contract" in f for f in opt)
+    with pytest.raises(BuildError, match="PCVCC_OPT_CORTEX_M0"):
+        flags.target_optimisation("cortex-m0")
