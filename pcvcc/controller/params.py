@@ -23,7 +23,7 @@ from pcvcc.controller.servo_design import SETTLE_S, ServoRefused, design_group, 
 from pcvcc.layout import Layout
 from pcvcc.tasks.schemes import SCHEMES
 
-__all__ = ["CONTROLLER_SETTINGS", "COUNTS", "ParamLayout", "Range", "UNBOUNDED_LIMIT", "controller_values",
+__all__ = ["CONTROLLER_SETTINGS", "COUNTS", "NO_ACCEL_LIMIT", "ParamLayout", "Range", "UNBOUNDED_LIMIT", "controller_values",
            "entry_labels", "task_parameters"]
 
 # A continuous joint has no position limits (theta_min/theta_max = -+inf in the config), but the
@@ -35,6 +35,11 @@ UNBOUNDED_LIMIT = 1e30  # [rad]
 # The largest gain, bound or target the check lets through: with the inputs bounded by INPUT_LIMIT
 # (pcvcc.controller.faults), no product in the step can overflow, in float either.
 BIG = 1e9
+# A servo with no acceleration limit is told this one [rad/s^2] (p has no "none": as with
+# UNBOUNDED_LIMIT, a value in range so far out that it never binds): its command may then stand
+# BIG lag_span >= BIG h from its velocity, 1e6 rad/s at 1 kHz, past any servo's velocity bound, and
+# the limit's clamp returns the command unchanged, to the bit.
+NO_ACCEL_LIMIT = BIG
 
 
 @dataclass(frozen=True)
@@ -108,6 +113,10 @@ _FIELDS: tuple[tuple[str, str, str, str, Range], ...] = (
      "pcvcc.controller.servo_design)", Range(0.0, BIG)),
     ("fb_cut", "n", "1", "the share of the feedback the command leaves out (designed with fb_lead; 0: all of it)",
      BELOW_ONE),
+    ("lag_span", "n", "s", "max(tau, h): how long a servo's command may pull at it at its acceleration limit "
+     "(pcvcc.controller.command)", POSITIVE),
+    ("accel_limit", "n", "rad/s2", "each servo's acceleration limit: the command keeps |u + b - v| within "
+     "accel_limit lag_span (1e9 = NO_ACCEL_LIMIT: none)", POSITIVE),
     # the servo model's monitors (pcvcc.controller.monitor_design)
     ("step_decay_wheels", "1", "1", "exp(-h/(step_lag_factor tau)) of the wheels' slowest told lag: how fast the "
      "innovation monitor's step allowance decays", BELOW_ONE),
@@ -188,7 +197,7 @@ def _lag_factors(lag: np.ndarray, h: float) -> dict[str, np.ndarray]:
     # (tau/h)(1 - exp(-h/tau)) = -(tau/h) expm1(-h/tau), accurate for tau >> h too
     avg = np.array([-(tau / h) * math.expm1(-h / tau) if tau > 0 else 0.0 for tau in lag])
     weight = (decay + avg) / 2
-    return dict(lag_decay=decay, lag_avg=avg, lag_lead=weight / (1 - weight))
+    return dict(lag_decay=decay, lag_avg=avg, lag_lead=weight / (1 - weight), lag_span=np.maximum(lag, h))
 
 
 # the servo groups of the feedback's design: each group's servos (indices into omega) and the
@@ -209,6 +218,9 @@ def feedback_design(config: Config, settings: ControllerSettings, design: Estima
     h, n = config.period, config.n_omega
     lag = np.asarray(settings.lag_s or (0.0,) * n, dtype=float)
     fb_lead, fb_cut = np.zeros(n), np.zeros(n)
+    # the estimate's steady-state noise, reading noise sqrt(g / (2 - g)) (a scalar Kalman filter of
+    # gain g on a still state), of the robot's noisiest: what a feedback's lead multiplies
+    sigma_x = float(np.max(design.noise * np.sqrt(design.gain_x / (2 - design.gain_x)), initial=0.0))
     for name, (servos, entries) in _servo_groups(config).items():
         if servos.start >= servos.stop or not lag[servos].max(initial=0.0) > 0:
             continue
@@ -222,7 +234,8 @@ def feedback_design(config: Config, settings: ControllerSettings, design: Estima
         gain = float(design.gain_x[entries].min())
         got = design_group(float(factors["lag_lead"][k]), tau, gain, settings.delay_periods, r, q,
                            noisy=bool(np.any(design.noise > 0)), h=h,
-                           latency_margin=settings.latency_margin_periods, lag_margin=settings.lag_margin)
+                           latency_margin=settings.latency_margin_periods, lag_margin=settings.lag_margin,
+                           sigma_x=sigma_x)
         if got is None:
             raise ServoRefused(
                 f"the {name}' servos cannot be stabilised: lag {lag[k] * 1e3:g} ms, delay {settings.delay_periods} "
@@ -236,8 +249,8 @@ def feedback_design(config: Config, settings: ControllerSettings, design: Estima
 
 def controller_values(config: Config, settings: ControllerSettings) -> dict[str, float | np.ndarray]:
     """The controller-settings block of p for `settings` at the config's period: the delay, the
-    estimator's gains designed from the sensors' specs (pcvcc.controller.kalman) and the lag
-    model's factors."""
+    estimator's gains designed from the sensors' specs (pcvcc.controller.kalman), the lag
+    model's factors, the feedback's design and the servos' acceleration limits."""
     h = config.period
     lag = np.asarray(settings.lag_s or (0.0,) * config.n_omega, dtype=float)
     design = estimator_design(config, settings)
@@ -245,6 +258,7 @@ def controller_values(config: Config, settings: ControllerSettings) -> dict[str,
     return dict(ctl_delay=float(settings.delay_periods), gain_x=design.gain_x, gain_b=design.gain_b,
                 bias_max=design.bias_max, innov_sigma=design.innov_sigma,
                 settle_readings=float(design.settle_readings), **factors,
+                accel_limit=[a if a > 0 else NO_ACCEL_LIMIT for a in settings.accel_limit or (0.0,) * config.n_omega],
                 **feedback_design(config, settings, design, factors), **monitor_values(config, settings, design))
 
 

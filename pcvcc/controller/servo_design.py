@@ -18,12 +18,20 @@ implicit feedback share c over COVERED_C. The rule:
   settling readings the recovery ramp (a rate limit) cuts the lead's catch-up command, which then
   rings into the oscillation monitor (measured: lag 10 ms + 16-bit encoders, stopped with the
   lead, 3.6e-5 m without; the linear loop does not see the rate limit);
+* every noisy candidate must keep the noise its feedback puts on the command,
+  (1 + fb_lead - fb_cut) sigma_x / h (sigma_x the estimate's noise, from the robot's noisiest
+  reading and its Kalman gain), within FB_NOISE_MAX; when no lead fails the margin, a part of
+  the lead comes back, the smallest share that meets it: a little lead damps the lag's ringing
+  that the cut would otherwise have to take out (20-bit encoders at lag 50 ms: 3.2e-5 m cut to a
+  quarter, 3.5e-6 m with a tenth of the lead; lag 5 ms + a 1e-5 localiser: 9.0e-5 m cut to half,
+  8.9e-6 m with a quarter of the lead); a reading too noisy for the whole share gets it cut
+  (12-bit encoders at lag 5 ms: 1.50e-3 m and chatter 0.0104 uncut, 1.13e-3 m and 0.0021 at
+  half); none quiet enough within the margin: the quietest one without a lead that meets it;
 * of those candidates, in order, the first whose loops all stay within the margin: the nominal
   loop and the ones the robustness rule guards (a reading latency_margin periods later, servos
   lag_margin times as slow or as fast) settle within SETTLE_S (spectral radius <= radius_limit);
   a feedback share is cut (fb_cut) only when no fuller one meets it (the cut loses the feedback's
-  rejection of what the scalar model leaves out: lag 5 ms + a 1e-5 localiser, 9.4e-6 m uncut,
-  9.0e-5 m at the cut the loop's variance alone would pick);
+  rejection of what the scalar model leaves out);
 * none within the margin: the group is refused (ServoRefused, naming the servos and the figures).
 
 The design also reports the loop's steady-state error variance under the reading's noise (var r)
@@ -42,10 +50,16 @@ from pcvcc.controller.robust_gain import COVERED_C, loop_matrices
 from pcvcc.errors import PcvccError
 
 # (share of the full lead, fb_cut), in the order the rule tries them (module docstring)
-NOISY_CANDIDATES = tuple((0.0, cut) for cut in (0.0, 0.5, 0.75, 0.9))
+NOISY_CANDIDATES = tuple((share, 0.0) for share in (0.0, 0.1, 0.25, 0.5, 1.0)) + tuple((0.0, cut) for cut in (0.5, 0.75, 0.9))
 # exact readings: the full lead, unless a guarded loop is unstable with it (a delay and a long lag)
 EXACT_CANDIDATES = ((1.0, 0.0),) + NOISY_CANDIDATES
 SETTLE_S = 1.0           # [s]: a guarded loop must settle (by 1/e) within this long
+# [rad/s]: the most noise (std) a noisy feedback may put on the command, (1 + fb_lead - fb_cut)
+# sigma_x / h: half the chatter (0.01) a run is held to, because sigma_x (white noise through a
+# scalar filter) underestimates the chatter up to about twice (docs/actuators.md: 12-bit encoders
+# at lag 5 ms, 0.0058 predicted, 0.0104 measured; a 1e-3 localiser at lag 5 ms with a quarter of
+# the lead, 0.011 predicted, stopped by the oscillation monitor)
+FB_NOISE_MAX = 0.005
 _DOUBLINGS = 60        # Smith's doubling: the series sum A^k Q A'^k to A^(2^60)
 
 
@@ -114,7 +128,7 @@ def _radius(gain: float, delay: int, tau: float, lead: float, cut: float, latenc
 
 
 def design_group(lag_lead: float, tau: float, gain: float, delay: int, r: float, q: float, *, noisy: bool, h: float,
-                 latency_margin: int = 1, lag_margin: float = 2.0) -> GroupDesign | None:
+                 latency_margin: int = 1, lag_margin: float = 2.0, sigma_x: float = 0.0) -> GroupDesign | None:
     """The group's (fb_lead, fb_cut) (module docstring), None when no candidate meets the margin.
 
     Args:
@@ -123,10 +137,26 @@ def design_group(lag_lead: float, tau: float, gain: float, delay: int, r: float,
         r, q: the group's reading's variance and the speed error's per period (same units).
         noisy: any reading of the robot is noisy (then no lead on the feedback).
         h: the control period [s] (the margin, radius_limit).
+        sigma_x: the std of the estimate's noise the feedback carries (the robot's noisiest
+            reading through its Kalman gain); a noisy candidate is admitted only while
+            (1 + fb_lead - fb_cut) sigma_x / h <= FB_NOISE_MAX (module docstring).
     """
     if tau <= 0:
         return GroupDesign(0.0, 0.0, 0.0, 0.0)
-    for share, cut in (NOISY_CANDIDATES if noisy else EXACT_CANDIDATES):
+    if not noisy:
+        return _first_within_margin(EXACT_CANDIDATES, lag_lead, tau, gain, delay, r, q, h, latency_margin, lag_margin)
+    quiet = tuple((share, cut) for share, cut in NOISY_CANDIDATES
+                  if (1 + share * lag_lead - cut) * sigma_x / h <= FB_NOISE_MAX)
+    # none quiet enough within the margin: the quietest feedback without a lead that meets it
+    return (_first_within_margin(quiet, lag_lead, tau, gain, delay, r, q, h, latency_margin, lag_margin)
+            or _first_within_margin(tuple(sorted(c for c in NOISY_CANDIDATES if c[0] == 0.0)[::-1]), lag_lead,
+                                    tau, gain, delay, r, q, h, latency_margin, lag_margin))
+
+
+def _first_within_margin(candidates: tuple, lag_lead: float, tau: float, gain: float, delay: int, r: float, q: float,
+                         h: float, latency_margin: int, lag_margin: float) -> GroupDesign | None:
+    """The first (share of the lead, fb_cut) of `candidates` whose loops all meet the margin."""
+    for share, cut in candidates:
         lead = share * lag_lead
         radius = _radius(gain, delay, tau, lead, cut, latency_margin, lag_margin)
         if radius <= radius_limit(gain, h):
