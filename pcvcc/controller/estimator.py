@@ -72,25 +72,28 @@ class Estimate:
     memory: dict
 
 
-def predict(q_est: ca.SX, v_est: ca.SX, u_prev: ca.SX, bias: ca.SX, P: dict, platform, dt: ca.SX,
-            one_period: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """The configuration and servo velocities dt later, the command u_prev held (the predictor),
-    and the servos' displacements over dt.
-
-    Over one period the servo's velocity is u + (v - u) e^(-t/tau), so its displacement is
-    u dt + (v - u) lag_avg dt; a period of another length than h (a long hold) is taken as
-    settled (the lag is a few periods at most). The servo follows the command plus its learned
-    bias (sag), u + b; the platform moves along the arc of its wheels' displacements (exact for
-    constant rates).
-    """
+def servo_motion(v_est: ca.SX, u_prev: ca.SX, bias: ca.SX, P: dict, dt: ca.SX,
+                 one_period: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(displacement, u_eff, gap) of the servos over dt, the command u_prev held: over one period
+    the servo's velocity is u + (v - u) e^(-t/tau), so its displacement is u dt + (v - u) lag_avg
+    dt; a period of another length than h (a long hold) is taken as settled (the lag is a few
+    periods at most). The servo follows the command plus its learned bias (sag), u_eff = u + b."""
     # the servo follows the command plus its learned shortfall: that is what its velocity lags
     # towards (and what the command's lead compares the wanted velocity with)
     u_eff = u_prev + bias[3:]
     gap = one_period * (v_est - u_eff)
-    disp = (u_eff + gap * P["lag_avg"]) * dt
+    return (u_eff + gap * P["lag_avg"]) * dt, u_eff, gap
+
+
+def predict(q_est: ca.SX, v_est: ca.SX, u_prev: ca.SX, bias: ca.SX, P: dict, platform, dt: ca.SX,
+            one_period: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """The configuration and servo velocities dt later, the command u_prev held (the predictor):
+    the servos by their lag model (servo_motion), the platform along the arc of its wheels'
+    displacements (exact for constant rates)."""
+    disp, u_eff, gap = servo_motion(v_est, u_prev, bias, P, dt, one_period)
     # the platform along its wheels' arc, and the rate its pose falls short of that by (slip)
     pose = arc_pose(q_est, disp[0], disp[1], platform, CASADI) + bias[0:3] * dt
-    return ca.vertcat(pose, q_est[3:] + disp), u_eff + gap * P["lag_decay"], disp
+    return ca.vertcat(pose, q_est[3:] + disp), u_eff + gap * P["lag_decay"]
 
 
 def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: dict, M: dict, platform,
@@ -109,7 +112,7 @@ def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: di
     elapsed = t - M["t_prev"]
     dt_ok = ok * (M["readings"] > 0) * (elapsed > 0) * (elapsed <= 2 * periods * h)
     dt = ca.if_else(dt_ok, elapsed, periods * h)
-    q_prior, v_now, disp = predict(M["q_est"], M["v_est"], M["u_prev"], M["bias"], P, platform, dt, dt < 1.5 * h)
+    q_prior, v_now = predict(M["q_est"], M["v_est"], M["u_prev"], M["bias"], P, platform, dt, dt < 1.5 * h)
 
     # the estimate at the call the reading was taken at: now, the previous call, or older
     nq = q_prior.shape[0]
@@ -143,6 +146,7 @@ def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: di
     z = innovation / (P["innov_sigma"] + P["step_scale"] * owed)
     innov = prior * ca.mmax(z * z)
     phi = v_now - M["mis_taken"]
+    motion = servo_motion(M["v_est"], M["u_prev"], M["bias"], P, dt, dt < 1.5 * h)[0]   # (the predictor's, merged)
     memory = dict(
         readings=ca.fmin(n, READINGS_CAP), last_seq=ca.if_else(ok, seq, M["last_seq"]),
         stale=(1 - fresh) * (M["stale"] + periods), t_prev=ca.if_else(ok, t, M["t_prev"]),
@@ -150,4 +154,4 @@ def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: di
         q_hist=ca.vertcat(*([M["q_est"]] + hist)[:len(hist)]) + ca.repmat(shift, len(hist), 1)
         if hist else ca.SX(0, 1), mis_taken=M["mis_taken"] + g[3:] * phi)
     return Estimate(ok=ok, fresh=fresh, periods=periods, q_now=q_now, v_now=v_now, bias=bias, settled=settled,
-                    innov=innov, scored=prior, servo_innov=innovation[3:], phi=phi, motion=disp, memory=memory)
+                    innov=innov, scored=prior, servo_innov=innovation[3:], phi=phi, motion=motion, memory=memory)

@@ -55,7 +55,8 @@ def test_a_lag_the_law_is_not_told_or_told_short_is_stopped_by_the_mismatch_faul
     figures = json.loads(capsys.readouterr().out)
     assert code == 3
     assert figures["final_fault"] & FAULT_MISMATCH and not figures["fault_bits"] & FAULT_INNOVATION
-    log = RunLog.read(out / "sim" / f"ok-straight-pcvcc-python-{plant}" / "log.npz")
+    (path,) = out.glob(f"*/ok-straight-pcvcc-python-{plant}/log.npz")   # (the folder is the config's name)
+    log = RunLog.read(path)
     flagged = np.flatnonzero(log.col("fault").astype(int) & FAULT_MISMATCH)
     # stopped before the robot was a millimetre (run.max_err) off its path, and it stayed stopped
     first = flagged[0]
