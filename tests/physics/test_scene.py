@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from pcvcc.config import load_config
+from pcvcc.config.starts import solved_task
 from pcvcc.config.schema import MujocoSpec
 from pcvcc.errors import ModelError
 from pcvcc.physics.scene import build_scene
@@ -23,14 +24,14 @@ def _check_against_pinocchio(config, spec: MujocoSpec) -> None:
     scene = build_scene(config, spec)
     data = mujoco.MjData(scene.model)
     plant = Plant(config)
-    for task in config.tasks.values():
-        q = initial_configuration(config, task.initial)
+    for name in config.tasks:
+        q = initial_configuration(config, solved_task(config, name).initial)
         q = q + np.r_[0.3, -0.2, 0.4, 0.7, -1.1, np.zeros(2 * config.m)]   # off the origin, turned, wheels turned
         scene.place(data, q)
-        np.testing.assert_allclose(scene.hands(data), plant.measure(q), rtol=0, atol=TOL, err_msg=task.name)
+        np.testing.assert_allclose(scene.hands(data), plant.measure(q), rtol=0, atol=TOL, err_msg=name)
         for got, want in zip(scene.mounts(data), plant.mount_points(q)):
-            np.testing.assert_allclose(got, want, rtol=0, atol=TOL, err_msg=task.name)
-        np.testing.assert_allclose(scene.configuration(data, q[2]), q, rtol=0, atol=1e-12, err_msg=task.name)
+            np.testing.assert_allclose(got, want, rtol=0, atol=TOL, err_msg=name)
+        np.testing.assert_allclose(scene.configuration(data, q[2]), q, rtol=0, atol=1e-12, err_msg=name)
 
 
 @pytest.mark.parametrize("source", ["pcvcc:sim.toml", "pcvcc:experiment.toml"])
