@@ -174,9 +174,13 @@ def _declare_results(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd_results(args: argparse.Namespace) -> int:
-    from pcvcc.runs.results import results_markdown
+    from pcvcc.runs.results import results_table
 
-    print(results_markdown(load_config(args.config), backend=args.backend, out_dir=args.out))
+    table, refused = results_table(load_config(args.config), backend=args.backend, out_dir=args.out)
+    print(table)
+    if refused:   # the table is not whole: a refused task's exit status, as `pcvcc run` gives it
+        print(f"pcvcc results: {len(refused)} task(s) could not start: {', '.join(refused)}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -10,6 +10,7 @@ started at its own base link and turned onto the platform by mount_rpy.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -28,6 +29,7 @@ from pcvcc.controller.faults import FAULT_TRACKING
 from pcvcc.runs.metrics import run_metrics
 from pcvcc.runs.model_check import hand_in_base
 from pcvcc.runs.prerun import prerun
+from pcvcc.runs.results import results_table
 
 ARMS = ("panda", "kinova")   # the arm_configs fixture's
 TASKS = ("ok-straight", "hexagon")
@@ -317,3 +319,19 @@ def test_the_ur3_c_leaves_the_hexagon_out_and_runs_ok_straight_with_no_fault(ur3
     figures = run_metrics(log, setup.task)
     assert figures["fault_bits"] == 0 and not np.any(log.col("fault"))
     assert figures["max_track_err"] <= config.run_max_err, figures["max_track_err"]
+
+
+def test_the_ur3_results_table_runs_every_task_that_can_start_and_marks_the_hexagon_refused(ur3, tmp_path):
+    """`pcvcc results` does not stop at a task whose start is out of reach: its row says it
+    could not start, why goes to `say`, and the caller learns the table is not whole."""
+    config = load_config(ur3)
+    config = dataclasses.replace(config, tasks={n: config.tasks[n] for n in ("ok-straight", "hexagon")})
+    said = []
+    table, refused = results_table(config, out_dir=tmp_path / "res", rate_hz=250, say=said.append)
+    assert list(refused) == ["hexagon"] and "out of reach" in refused["hexagon"]
+    rows = {line.split("|")[1].strip(): line for line in table.splitlines()[2:]}
+    assert "`hexagon` pcvcc: cannot start (see its line)" in rows and rows[
+        "`hexagon` pcvcc: cannot start (see its line)"].rstrip(" |").endswith("refused")
+    straight = [line for label, line in rows.items() if label.startswith("`ok-straight` pcvcc")]
+    assert len(straight) == 1 and "refused" not in straight[0] and "e-" in straight[0]
+    assert any(text == f"pcvcc results: {refused['hexagon']}" for text in said)
