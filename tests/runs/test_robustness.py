@@ -142,7 +142,7 @@ def test_python_agrees_with_c_on_every_kind_of_row(config, c_rows, tmp_path):
                 assert a == b, (name, key)
 
 
-def test_a_plant_that_faults_and_does_not_expect_it_fails_the_sweep_with_exit_4(config, c_model, tmp_path,
+def test_a_plant_that_faults_and_does_not_expect_it_fails_the_sweep_with_exit_4(config, tmp_path,
                                                                                  monkeypatch, capsys):
     # the shipped sweep passes (c_rows: exit 0) because delay2-uncompensated expects its oscillation;
     # the same plant told to expect nothing, and one expecting a fault it does not raise, fail it
@@ -150,8 +150,10 @@ def test_a_plant_that_faults_and_does_not_expect_it_fails_the_sweep_with_exit_4(
               "delay2-uncompensated": dataclasses.replace(config.plant("delay2-uncompensated"), expect=()),
               "lag5": config.plant("lag5")}
     monkeypatch.setattr(robustness, "load_config", lambda source: dataclasses.replace(config, plants=plants))
-    monkeypatch.setattr(c_backend, "default_generated_root", lambda cfg: c_model.generated_root)
-    monkeypatch.setattr(build_module, "default_build_dir", lambda name: c_model.build_root / name)
+    # its plants are not the shipped ones, so neither is its generated C: its own folders, never the
+    # session's c_model, which other workers' tests are reading and building meanwhile
+    monkeypatch.setattr(c_backend, "default_generated_root", lambda cfg: tmp_path / "generated")
+    monkeypatch.setattr(build_module, "default_build_dir", lambda name: tmp_path / "build" / name)
     code = main(["robustness", "--backend", "c", "--jobs", "2", "--out", str(tmp_path)])
     captured = capsys.readouterr()
     assert code == EXIT_OFF_PATH, captured.err
