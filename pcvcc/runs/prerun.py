@@ -148,11 +148,12 @@ def prerun(config: Config, task: Task | str, scheme: str = "pcvcc",
     eigs = np.array([_min_eig(np.asarray(model.kinematics(qk)[1])) for qk in q])
     k_err, k_eig = int(np.argmax(err)), int(np.argmin(eigs))
     k_margin, j_margin = np.unravel_index(int(np.argmin(margins)), margins.shape) if m2 else (0, 0)
+    acc = _accelerations(log, h)   # each servo's need, for the figure and for the refusal
     st = dict(max_err=float(err[k_err]), t_max_err=float(t[k_err]), min_eig=float(eigs[k_eig]),
               t_min_eig=float(t[k_eig]), min_margin=float(margins[k_margin, j_margin]) if m2 else np.inf,
               margin_joint=names[j_margin] if m2 else "", t_min_margin=float(t[k_margin]),
-              **_accel_need(log, h, names))
-    reasons: list[str] = _too_fast(log, h, names, told)
+              **_accel_need(log, acc, names))
+    reasons: list[str] = _too_fast(log, acc, h, names, told)
     if not np.all(np.isfinite(log.data)):
         reasons.append(f"the run is not finite from t = {t[np.flatnonzero(~np.isfinite(log.data).all(axis=1))[0]]:.2f} s")
     stops = np.flatnonzero(log.col("fault").astype(np.int64) & STOPPING_FAULTS)
@@ -193,20 +194,19 @@ def _servo_names(names: list[str]) -> list[str]:
     return ["left wheel", "right wheel"] + [f"joint {n}" for n in names]
 
 
-def _accel_need(log, h: float, names: list[str]) -> dict:
-    """The largest acceleration a servo's command needs, the servo and the time (PreRun's fields)."""
-    acc = _accelerations(log, h)
+def _accel_need(log, acc: np.ndarray, names: list[str]) -> dict:
+    """The largest acceleration a servo's command needs (acc: _accelerations), the servo and the
+    time (PreRun's fields)."""
     k, j = np.unravel_index(int(np.argmax(acc)), acc.shape)
     return dict(max_accel=float(acc[k, j]), accel_servo=_servo_names(names)[j], t_max_accel=float(log.col("t")[k]))
 
 
-def _too_fast(log, h: float, names: list[str], told: tuple[float, ...]) -> list[str]:
-    """The reason to refuse a path that needs more than a servo's told acceleration limit (the
-    servo whose need is the largest share of its limit, at the time it is), or none."""
+def _too_fast(log, acc: np.ndarray, h: float, names: list[str], told: tuple[float, ...]) -> list[str]:
+    """The reason to refuse a path that needs more than a servo's told acceleration limit (acc:
+    _accelerations; the servo whose need is the largest share of its limit, at the time it is), or none."""
     limit = np.asarray(told or (), dtype=float)
     if not np.any(limit > 0):
         return []
-    acc = _accelerations(log, h)
     share = np.where(limit > 0, acc / np.where(limit > 0, limit, 1.0), 0.0)
     k, j = np.unravel_index(int(np.argmax(share)), share.shape)
     if share[k, j] <= 1:
