@@ -24,8 +24,8 @@ from typing import Any
 
 from pcvcc.config.fields import MISSING, FieldReader, defaulted, keys, read_fields
 from pcvcc.config.schema import (CSV_COLUMNS, IDEAL, MUJOCO, PATH_KINDS, Arm, Campaign, Config, ControllerSettings,
-                                 Dropout, Gains, Grid, Initial, Monitors, MujocoSpec, PathSpec, PlantSpec, Platform, Target,
-                                 Task, default_of)
+                                 Dropout, Gains, Grid, GridExpect, Initial, Monitors, MujocoSpec, PathSpec, PlantSpec,
+                                 Platform, Target, Task, default_of)
 from pcvcc.config.source import DEFAULT_CONFIG, display_name, read_toml_with_origins, resolve_path
 from pcvcc.errors import ConfigError, ModelError, reported_as
 from pcvcc.model.urdf import FRAME_TYPES, ArmInfo, inspect_arm
@@ -662,6 +662,7 @@ def load_campaign(config: Config, overrides: dict[str, Any] | None = None) -> Ca
     if not isinstance(task, str) or task not in config.tasks:
         rd.fail(where["task"], f"unknown task {task!r} (allowed: {', '.join(sorted(config.tasks))})")
     axes = _grid_axes(rd, config, values, where)
+    expect = _grid_expect(rd, values, "campaign.expect", axes)   # the campaign's own grid's (the file's or the options')
     grids_t = table.get("grids", {})
     if not isinstance(grids_t, dict):
         rd.fail("campaign.grids", f"must be a table of [campaign.grids.NAME] tables, got {grids_t!r}")
@@ -673,7 +674,8 @@ def load_campaign(config: Config, overrides: dict[str, Any] | None = None) -> Ca
             rd.fail(gw, "must be a table of axes")
             continue
         rd.unknown(gt, gw, keys(Grid))
-        grids.append((gname, Grid(**_grid_axes(rd, config, gt, {k: f"{gw}.{k}" for k in keys(Grid)}))))
+        g_axes = _grid_axes(rd, config, gt, {k: f"{gw}.{k}" for k in keys(Grid)})
+        grids.append((gname, Grid(**g_axes, expect=_grid_expect(rd, gt, f"{gw}.expect", g_axes))))
     if any(k in given for k in keys(Grid)):
         grids = []   # the command line says the grid
     chosen = given.get("grid")
@@ -702,13 +704,45 @@ def load_campaign(config: Config, overrides: dict[str, Any] | None = None) -> Ca
         rd.fail("campaign", "has no axis to vary: give one in [campaign], a [campaign.grids.NAME] or an option")
     if rd.problems:   # one line, each problem naming its key (campaign.KEY) or option (--KEY)
         raise ConfigError(f"invalid campaign in {config.source}: {'; '.join(rd.problems)}", value=rd.problems)
-    return Campaign(task=task, seeds=tuple(seeds), steps=steps, grids=tuple(grids), **axes)
+    return Campaign(task=task, seeds=tuple(seeds), steps=steps, grids=tuple(grids), expect=expect, **axes)
+
+
+def _grid_expect(rd: FieldReader, values: dict, where: str, axes: dict[str, tuple | None]) -> GridExpect | None:
+    """A grid's `expect` table (GridExpect), checked against the grid's axes: `twin` names an
+    axis the grid varies with a 0 among its values (the twins the rows are compared with),
+    `within` a factor >= 1 (with `twin`, and only with it), `max_chatter` a chatter > 0 [rad/s]."""
+    if "expect" not in values:
+        return None
+    raw = values["expect"]
+    if not isinstance(raw, dict):
+        rd.fail(where, f"must be a table {{ twin = AXIS, within = N, max_chatter = X }}, got {raw!r}")
+        return None
+    rd.unknown(raw, where, keys(GridExpect))
+    twin, within, chatter = raw.get("twin"), raw.get("within"), raw.get("max_chatter")
+    if twin is not None and (twin not in axes or axes[twin] is None or 0 not in axes[twin]):
+        varied = [k for k, v in axes.items() if v is not None and 0 in v]
+        rd.fail(f"{where}.twin", f"must name an axis this grid varies with a 0 among its values (its rows' twins), "
+                                 f"got {twin!r} (allowed: {', '.join(varied) or 'none'})")
+    if (twin is None) != (within is None):
+        rd.fail(where, "twin and within go together: each row within N times its twin's max error")
+
+    def number(v: Any) -> bool:
+        return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+
+    if within is not None and not (number(within) and within >= 1):
+        rd.fail(f"{where}.within", f"must be a number >= 1 (a multiple of the twin's max error), got {within!r}")
+    if chatter is not None and not (number(chatter) and chatter > 0):
+        rd.fail(f"{where}.max_chatter", f"must be a number > 0 [rad/s], got {chatter!r}")
+    return GridExpect(twin=twin, within=None if within is None else float(within),
+                      max_chatter=None if chatter is None else float(chatter))
 
 
 def _grid_axes(rd: FieldReader, config: Config, values: dict, where: dict) -> dict[str, tuple | None]:
     """The axes of one grid (Grid's fields whose metadata says `axis`), each checked."""
     axes = {}
     for f in dataclasses.fields(Grid):
+        if "axis" not in f.metadata:
+            continue
         whole, lo, hi, what = f.metadata["axis"]
         if f.name == "delay_periods":   # what the law is told must fit the step's history
             hi = config.max_delay_periods

@@ -463,6 +463,27 @@ ENCODER_BITS_MAX = 52   # a double's mantissa: 2 pi / 2^bits is no finer past it
 
 
 @dataclass(frozen=True)
+class GridExpect:
+    """What every row of a campaign grid must do besides raising no fault (`expect = { ... }` in
+    [campaign.grids.NAME] or [campaign]; docs/robustness.md, "What a grid's row must do").
+
+    With `twin`, a row whose `twin` axis is not 0 is judged against its twin, the row of the same
+    specs with that axis at 0 (no lag, exact encoders, no noise, no delay, no acceleration limit):
+    its max error must be within `within` times the twin's worst over the seeds. The twins
+    themselves, and every row of a grid without `twin`, are held to run.max_err. With
+    `max_chatter`, every row's chatter_rms must be within it too.
+    """
+
+    twin: str | None = field(default=None, metadata=spec(
+        doc="the axis whose 0 row each row is compared with (lag_s, encoder_bits, ...; the grid must vary it, 0 "
+            "included)"))
+    within: float | None = field(default=None, metadata=spec(
+        "1", doc="the most a row's max error may be, as a multiple of its twin's (>= 1; with twin)"))
+    max_chatter: float | None = field(default=None, metadata=spec(
+        "rad/s", doc="the most chatter_rms a row may have (> 0)"))
+
+
+@dataclass(frozen=True)
 class Grid:
     """One grid of the campaign: the product of its axes, each point one kinematic plant with
     those sensors and servos whose law is told the same specs. An axis that is None is not
@@ -485,11 +506,18 @@ class Grid:
     accel_limit: tuple[float, ...] | None = field(default=None, metadata=spec(
         "rad/s^2", doc="every servo's largest |d omega / dt| (0 = none)",
         axis=(False, 0.0, None, "servo acceleration limits [rad/s^2] (0 = none)")))
+    expect: GridExpect | None = field(default=None, metadata=spec(
+        doc="what each row must do besides raising no fault (GridExpect; None: within run.max_err)"))
 
     @property
     def varied(self) -> bool:
         """Whether any axis is given."""
-        return any(getattr(self, f.name) is not None for f in dataclasses.fields(Grid))
+        return any(getattr(self, name) is not None for name in grid_axes())
+
+
+def grid_axes() -> tuple[str, ...]:
+    """The names of Grid's axes (its fields with an `axis` in their metadata), in order."""
+    return tuple(f.name for f in dataclasses.fields(Grid) if "axis" in f.metadata)
 
 
 @dataclass(frozen=True)

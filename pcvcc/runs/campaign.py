@@ -24,21 +24,22 @@ from pathlib import Path
 
 from pcvcc.backends.setup import check_parameters, setup_task
 from pcvcc.codegen.build import BuildResult
-from pcvcc.config.schema import IDEAL, Campaign, Config, ControllerSettings, Grid, PlantSpec
+from pcvcc.config.schema import IDEAL, Campaign, Config, ControllerSettings, Grid, GridExpect, PlantSpec, grid_axes
 from pcvcc.config.starts import solved_task
 from pcvcc.controller.faults import FAULT_BITS, STOPPING_FAULTS
 from pcvcc.controller.params import task_parameters
 from pcvcc.errors import EXIT_OFF_PATH, ConfigError, one_line
 from pcvcc.files import write_json
 from pcvcc.progress import ProgressBar
-from pcvcc.runs.expect import failures, verdict
+from pcvcc.runs.expect import failures
+from pcvcc.runs.grid_expect import SPEC, judge
 
 DEFAULT_WORKERS = 2
 # each row's figures, as pcvcc.runs.metrics names them
 FIGURES = ("max_track_err", "final_track_err", "chatter_rms", "max_abs_omega", "bound_share", "fault_bits",
            "fault_periods")
-SPEC = ("encoder_bits", "encoder_rad", "pose_noise", "delay_periods", "lag_s", "accel_limit")
-KEYS = ("plant", *SPEC, "seed", *FIGURES, "final_fault", "stopped", "steps", "max_err_allowed", "failed")
+KEYS = ("plant", *SPEC, "seed", *FIGURES, "final_fault", "stopped", "steps", "max_err_allowed", "bound_from",
+        "max_chatter_allowed", "failed")
 # the law is told an acceleration limit once the controller settings hold one (`accel_limit`)
 LAW_TOLD_ACCEL = "accel_limit" in {f.name for f in dataclasses.fields(ControllerSettings)}
 
@@ -103,7 +104,7 @@ class Point:
                     lag_s=self.lag_s or 0.0, accel_limit=self.accel_limit or 0.0, seed=self.seed)
 
 
-AXES = tuple(f.name for f in dataclasses.fields(Grid))
+AXES = grid_axes()
 
 
 def grid_points(axes: Grid, seeds: tuple[int, ...]) -> list[Point]:
@@ -116,15 +117,27 @@ def grid_points(axes: Grid, seeds: tuple[int, ...]) -> list[Point]:
     return out
 
 
+def _grids(campaign: Campaign) -> list[Grid]:
+    return ([campaign] if campaign.varied else []) + [g for _, g in campaign.grids]
+
+
 def grid(campaign: Campaign) -> list[Point]:
     """Every point of the campaign: its own axes' grid (when it has one), then each named grid's
     points not already there, seeds innermost."""
-    grids = ([campaign] if campaign.varied else []) + [g for _, g in campaign.grids]
     points: dict[str, Point] = {}
-    for axes in grids:
+    for axes in _grids(campaign):
         for point in grid_points(axes, campaign.seeds):
             points.setdefault(point.name, point)
     return list(points.values())
+
+
+def expectations(campaign: Campaign) -> dict[str, list[GridExpect | None]]:
+    """Each point's plant name: the `expect` of every grid it is in (pcvcc.runs.grid_expect)."""
+    out: dict[str, list[GridExpect | None]] = {}
+    for axes in _grids(campaign):
+        for point in grid_points(axes, campaign.seeds):
+            out.setdefault(point.name, []).append(axes.expect)
+    return out
 
 
 def campaign_config(config: Config, points: list[Point], task: str) -> Config:
@@ -162,10 +175,10 @@ def _run_point(config: Config, task: str, name: str, built: BuildResult, steps: 
         write_mcap(log, mcap_dir / name / "run.mcap")
     figures = run_metrics(log, setup.task)
     final = int(log.col("fault")[-1])
-    bound = config.run_max_err   # a grid point expects to follow its path with no fault
+    # judged once every run is in (a row's bound may be its twin's figure: pcvcc.runs.grid_expect)
     return dict(plant=name, **{k: figures[k] for k in FIGURES}, final_fault=final,
                 stopped=bool(final & STOPPING_FAULTS), steps=setup.steps if steps is None else steps,
-                max_err_allowed=bound, failed=verdict((), figures["fault_bits"], figures["max_track_err"], bound))
+                max_err_allowed=None, bound_from=None, max_chatter_allowed=None, failed=None)
 
 
 def _client(workers: int, scheduler: str | None):
@@ -207,7 +220,8 @@ def run_campaign(config: Config, campaign: Campaign, *, workers: int = DEFAULT_W
         mcap_dir: where each run's log goes as <plant>/run.mcap (pcvcc.runs.mcap_log; None: no MCAP).
 
     Returns:
-        One row per grid point (KEYS), in grid order.
+        One row per grid point (KEYS), in grid order, each judged by its grids' `expect`
+        (pcvcc.runs.grid_expect).
     """
     from dask.distributed import as_completed
 
@@ -238,7 +252,9 @@ def run_campaign(config: Config, campaign: Campaign, *, workers: int = DEFAULT_W
         client.close()
         if cluster is not None:
             cluster.close()
-    return [{k: rows[p.name][k] for k in KEYS} for p in points]
+    out = [{k: rows[p.name][k] for k in KEYS} for p in points]
+    judge(out, expectations(campaign), config.run_max_err)
+    return out
 
 
 def _faults(row: dict) -> str:
@@ -247,8 +263,9 @@ def _faults(row: dict) -> str:
 
 def specs(rows: list[dict]) -> list[dict]:
     """The rows grouped by sensor and servo spec (over seeds): worst and mean error, worst chatter,
-    the seeds whose run raised a fault and ended stopped, and those that did otherwise than
-    expected (why, from the first of them)."""
+    the seeds whose run raised a fault and ended stopped, the error bound the spec was judged by
+    (its seeds share it) and where it comes from, and the seeds that did otherwise than expected
+    (why, from the first of them)."""
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
         groups.setdefault(tuple(row[k] for k in SPEC), []).append(row)
@@ -262,6 +279,8 @@ def specs(rows: list[dict]) -> list[dict]:
                         faulted=sum(1 for r in members if r["fault_bits"]),
                         stopped=sum(1 for r in members if r["stopped"]),
                         faults=", ".join(sorted({f for r in members for f in _faults(r).split(", ") if f})),
+                        max_err_allowed=min(r["max_err_allowed"] for r in members),
+                        bound_from=members[0]["bound_from"],
                         failed=len(failed), why=failed[0]["failed"] if failed else None))
     return out
 
@@ -270,14 +289,14 @@ def table(rows: list[dict]) -> str:
     """The campaign as a markdown table, one line per spec (its seeds' worst figures)."""
     head = ["encoder bits", "pose_noise [m, rad]", "delay [periods]", "lag [s]", "accel limit [rad/s^2]", "seeds",
             "max\\|r_p-r\\| worst [m]", "mean [m]", "chatter_rms worst [rad/s]", "faulted / stopped", "fault bits",
-            "as expected"]
+            "bound [m]", "as expected"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for s in specs(rows):
         outcome = f"**no** ({s['failed']} of {s['seeds']}: {s['why']})" if s["failed"] else "yes"
         lines.append(f"| {s['encoder_bits'] or 'exact'} | {s['pose_noise']:g} | {s['delay_periods']} | "
                      f"{s['lag_s']:g} | {s['accel_limit'] or 'none'} | {s['seeds']} | {s['max_track_err']:.2e} | "
                      f"{s['mean_max_track_err']:.2e} | {s['chatter_rms']:.4f} | {s['faulted']} / {s['stopped']} | "
-                     f"{s['faults'] or '-'} | {outcome} |")
+                     f"{s['faults'] or '-'} | {s['max_err_allowed']:.2e} | {outcome} |")
     return "\n".join(lines)
 
 
@@ -343,12 +362,17 @@ def write_figure(rows: list[dict], path: Path, title: str) -> Path:
     return save_png(fig, path, dpi=100)
 
 
+def _expect_json(g: Grid) -> dict | None:
+    return dataclasses.asdict(g.expect) if g.expect is not None else None
+
+
 def campaign_command(config_source: str, overrides: dict, workers: int, scheduler: str | None, as_json: bool,
                      out: Path, log: str = "none") -> int:
     """The body of `pcvcc campaign`: run, print, write campaign.json and campaign.png (and, with
-    log "mcap", each run's run.mcap under out/runs/<plant>/). Exit 0 when every run followed its
-    path within run.max_err with no fault; EXIT_OFF_PATH when one did not (the table's last column
-    and one line on stderr say which and why)."""
+    log "mcap", each run's run.mcap under out/runs/<plant>/). Exit 0 when every run did what its
+    grids expect (no fault, within its bound: run.max_err or N times its twin's error, and its
+    chatter bound; pcvcc.runs.grid_expect); EXIT_OFF_PATH when one did not (the table's last
+    column and one line on stderr say which and why)."""
     from pcvcc.config import load_config
     from pcvcc.config.load import load_campaign
 
@@ -358,8 +382,8 @@ def campaign_command(config_source: str, overrides: dict, workers: int, schedule
     rows = run_campaign(config, campaign, workers=workers, scheduler=scheduler, mcap_dir=mcap_dir)
     figure = out / "campaign.png"
     obj = dict(config=config.name, task=campaign.task, backend="c", steps=rows[0]["steps"],
-               grid={k: getattr(campaign, k) for k in (*AXES, "seeds")},
-               grids={name: {k: getattr(g, k) for k in AXES} for name, g in campaign.grids},
+               grid={**{k: getattr(campaign, k) for k in (*AXES, "seeds")}, "expect": _expect_json(campaign)},
+               grids={name: {**{k: getattr(g, k) for k in AXES}, "expect": _expect_json(g)} for name, g in campaign.grids},
                law_told_accel_limit=LAW_TOLD_ACCEL, points=rows, specs=specs(rows), figure=str(figure))
     write_json(out / "campaign.json", obj)
     write_figure(rows, figure, f"{config.name}: {campaign.task}, C backend, {len(rows)} runs; the law told each "

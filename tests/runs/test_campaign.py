@@ -17,8 +17,9 @@ from pcvcc.cli import EXIT_OFF_PATH, EXIT_STOPPED, main
 from pcvcc.codegen import build as build_module
 from pcvcc.config import load_config
 from pcvcc.config.load import load_campaign
-from pcvcc.config.schema import Campaign
-from pcvcc.runs.campaign import FIGURES, KEYS, Point, grid, run_campaign
+from pcvcc.config.schema import Campaign, GridExpect
+from pcvcc.runs.campaign import FIGURES, KEYS, Point, expectations, grid, run_campaign
+from pcvcc.runs.grid_expect import judge
 
 BITS = (12, 16)
 NOISE = 1e-4
@@ -144,6 +145,17 @@ def test_an_axis_on_the_command_line_is_the_grid_and_grid_picks_named_ones(confi
     ("encoder_bits = [12]", ["--grid", "nosuch"], "--grid: unknown grid nosuch"),
     ("[campaign.grids.g]\nlag = [0.01]", [], "campaign.grids.g.lag: unknown key"),
     ("[campaign.grids.g]\naccel_limit = [-1.0]", [], "campaign.grids.g.accel_limit"),
+    # an expectation no run can judge: a twin axis the grid does not vary from 0, a factor below 1
+    ("[campaign.grids.g]\nlag_s = [0.01, 0.02]\nexpect = { twin = \"lag_s\", within = 3.0 }", [],
+     "campaign.grids.g.expect.twin: must name an axis this grid varies with a 0"),
+    ("[campaign.grids.g]\nlag_s = [0.0, 0.01]\nexpect = { twin = \"encoder_bits\", within = 3.0 }", [],
+     "campaign.grids.g.expect.twin"),
+    ("[campaign.grids.g]\nlag_s = [0.0, 0.01]\nexpect = { twin = \"lag_s\", within = 0.5 }", [],
+     "campaign.grids.g.expect.within: must be a number >= 1"),
+    ("[campaign.grids.g]\nlag_s = [0.0, 0.01]\nexpect = { twin = \"lag_s\" }", [], "twin and within go together"),
+    ("[campaign.grids.g]\nlag_s = [0.0, 0.01]\nexpect = { max_chatter = 0 }", [], "campaign.grids.g.expect.max_chatter"),
+    ("[campaign.grids.g]\nlag_s = [0.0, 0.01]\nexpect = { factor = 3 }", [], "campaign.grids.g.expect.factor: unknown key"),
+    ("lag_s = [0.0, 0.01]\nexpect = \"fault\"", [], "campaign.expect: must be a table"),
 ])
 def test_a_bad_campaign_is_one_line_naming_the_key_before_anything_runs(tmp_path, capsys, table, args, named):
     cfg = tmp_path / "bad.toml"
@@ -207,3 +219,43 @@ def test_log_mcap_writes_each_run_s_log_as_run_mcap_that_decodes(c_roots, tmp_pa
         assert counts["/joints/state"] == counts["/joints/command"] == counts["/hand_left/position"] == steps + 1
         assert counts["/diagnostics"] >= 1
         assert last == round(steps * h * 1e9)
+
+
+def _row(plant, lag, err, chatter=0.001, bits=12, seed=1, fault=0):
+    return dict(plant=plant, encoder_bits=bits, encoder_rad=2 * math.pi / 2 ** bits, pose_noise=0.0, delay_periods=0,
+                lag_s=lag, accel_limit=0.0, seed=seed, max_track_err=err, chatter_rms=chatter, fault_bits=fault)
+
+
+def test_a_grid_row_is_judged_against_its_twin_the_twins_against_run_max_err_and_every_row_by_its_chatter():
+    lagged = GridExpect(twin="lag_s", within=3.0, max_chatter=0.01)
+    rows = [_row("b12-l0-s1", 0.0, 8e-4), _row("b12-l0-s2", 0.0, 9e-4, seed=2),      # the twin: worst 9e-4
+            _row("b12-l5-s1", 0.005, 2.5e-3), _row("b12-l5-s2", 0.005, 2.65e-3, seed=2),  # over 1 mm, within 3 x 9e-4
+            _row("b12-l20", 0.02, 2e-3, chatter=0.02),                                   # too much chatter
+            _row("b12-l50", 0.05, 2e-3, fault=64),                                       # a fault
+            _row("b14-l0", 0.0, 1.2e-3, bits=14), _row("b14-l5", 0.005, 3.7e-3, bits=14),  # twin over 1 mm; 3.08 x
+            _row("b16-l0", 0.0, 1e-5, bits=16), _row("b16-l5", 0.005, 2.9e-5, bits=16)]   # b16-l5 also in a grid
+    expects = {r["plant"]: [lagged] for r in rows}
+    expects["b16-l5"] = [lagged, None]   # ... and one without expect (run.max_err): the tighter, 3 x 1e-5, is its bound
+    judge(rows, expects, 1e-3)
+    by = {r["plant"]: r for r in rows}
+    assert by["b12-l0-s2"]["failed"] is None and by["b12-l0-s2"]["max_err_allowed"] == 1e-3
+    assert by["b12-l5-s1"]["failed"] is None and by["b12-l5-s2"]["failed"] is None
+    assert by["b12-l5-s1"]["max_err_allowed"] == pytest.approx(2.7e-3) and "lag_s = 0 twin" in by["b12-l5-s1"]["bound_from"]
+    assert by["b12-l20"]["failed"] == "chatter_rms 0.0200 rad/s over 0.01"
+    assert by["b12-l50"]["failed"] == "raised fault oscillation"
+    assert by["b14-l0"]["failed"] == "max error 0.0012 m over run.max_err 0.001 m"
+    assert by["b14-l5"]["failed"].startswith("max error 0.0037 m over 3 x its lag_s = 0 twin's 0.0012 m")
+    assert by["b16-l5"]["failed"] is None and by["b16-l5"]["max_err_allowed"] == pytest.approx(3e-5)
+    by["b16-l5"]["max_track_err"] = 3.1e-5
+    judge(rows, expects, 1e-3)
+    assert by["b16-l5"]["failed"] and by["b16-l5"]["max_chatter_allowed"] == 0.01
+
+
+def test_the_default_grids_declare_the_lag_rows_bound_as_three_times_their_lag_0_twin(config):
+    campaign = load_campaign(config)
+    grids = dict(campaign.grids)
+    for name in ("encoders", "localiser"):
+        assert grids[name].expect == GridExpect(twin="lag_s", within=3.0, max_chatter=0.01)
+    assert grids["accel"].expect == GridExpect(max_chatter=0.01)
+    shared = expectations(campaign)[Point(16, None, None, 0.01, 1).name]   # in the encoders and accel grids
+    assert shared == [grids["encoders"].expect, grids["accel"].expect]
