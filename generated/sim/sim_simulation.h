@@ -1011,7 +1011,7 @@ static const pcvcc_plant_spec pcvcc_plants[PCVCC_N_PLANTS] = {
       1.8000000000000001e-06, 1.8000000000000001e-06, 0.001, 0.4253287230050016,
     },
   },
-  { "delay2-as-1", "the measurement is 2 periods old; the law is told 1 (the README's rule picks its gain)", 2, 2, 0, 0, 0, 0, 0.0, 1ULL,
+  { "delay2-as-1", "the measurement is 2 periods old; the law is told 1 (docs/sensors.md's rule picks its gain)", 2, 2, 0, 0, 0, 0, 0.0, 1ULL,
     { /* w */
       0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1e+300, 1e+300, 1e+300,
       1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 1e+300, 0.0,
