@@ -1,7 +1,8 @@
 """The command shaping: from the velocity the law wants over the period to what the servos get.
 
 * Lagging servos (docs/actuators.md): omega is split into what is known exactly, the path's
-  feed-forward omega_ff = K's+, and the feedback on the estimate, omega_fb = omega - omega_ff.
+  feed-forward omega_ff = K's+ and the criterion's null-space motion (pcvcc.controller.law), and
+  the feedback on the estimate, omega_fb = omega - omega_ff.
   The feed-forward goes through the inverse of the servo's lag model, with the model's own state
   v_ff (what the feed-forward's part of the commands made of the servos):
   u_ff = (omega_ff - w v_ff)/(1 - w) = omega_ff + lead (omega_ff - v_ff) (pcvcc.controller.params

@@ -37,8 +37,9 @@ class LawOut:
 
     Attributes:
         omega: the velocity wanted over the period, inside its box (n) [rad/s].
-        omega_ff: its part that is known exactly, K's+: the path's feed-forward (n) [rad/s]; the
-            rest, omega - omega_ff, is the feedback on the estimate (pcvcc.controller.command).
+        omega_ff: its part that carries no measurement (n) [rad/s]: tracking, the path's
+            feed-forward K's+ and the criterion's null-space motion; adjust, K's+. The rest,
+            omega - omega_ff, is the feedback on the estimate (pcvcc.controller.command).
         lo, hi: the box this period (n) [rad/s].
         s_new: the auxiliary state after the period (6).
         err: |r_p - r| of the estimate [m] (0 where it is not finite).
@@ -107,17 +108,21 @@ def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_
         # r_p' - KK's+ is (s+ - s) / (H sigma) by the line above: the compensation's deficit; the
         # path's curvature over the period is H^2/2 r_p''
         e_end = e + (s_new - s) / P["sigma"] + (H * H / 2) * ddr_p
-        # one K' product for all three terms: fb + K's+ + kappa = K'(...) + alpha L (Eqs. 21, 27)
-        inner = (P["zeta"] * linalg.spd_solve(eye + H * P["zeta"] * A, e_end) + s_new
-                 - P["alpha"] * linalg.ldl_solve(factor, K @ L))
-        u = K.T @ inner + P["alpha"] * L
+        # omega = fb + K's+ + kappa (Eqs. 21, 27), kappa = alpha (I - K^+ K) L: the part that carries
+        # no measurement, K's+ (the path's rate, Eq. 26) and the criterion's null-space motion (a
+        # smooth function of the configuration: the joints' and the platform's share of the motion),
+        # is the feed-forward omega_ff (pcvcc.controller.command: it gets the servo model's full
+        # lead); the rest, K' zeta (I + H zeta KK')^-1 e_end, is the feedback on the estimate
+        omega_ff = K.T @ (s_new - P["alpha"] * linalg.ldl_solve(factor, K @ L)) + P["alpha"] * L
+        u = omega_ff + K.T @ (P["zeta"] * linalg.spd_solve(eye + H * P["zeta"] * A, e_end))
     else:
         s_new = linalg.spd_solve(eye + hs * A, s)                            # Eq. 37's s' = -sigma KK's
         u = K.T @ s_new + P["alpha"] * L
+        # the auxiliary state's part (Eq. 26); the criterion drives the joints to their targets
+        # from the estimate here, a feedback
+        omega_ff = K.T @ s_new
     lo, hi = velocity_bounds(q, P, m, H)
     err = ca.norm_2(e)
-    # the part of omega that carries no measurement: the auxiliary state's (the path's rate, Eq. 26)
-    omega_ff = K.T @ s_new
     return LawOut(omega=linalg.clamp(u, lo, hi), omega_ff=omega_ff, lo=lo, hi=hi, s_new=s_new,
                   err=ca.if_else(linalg.finite(err), err, 0), r=r, s_l=s_l, singular=singular,
                   path_ok=linalg.within(INPUT_LIMIT, r_p, dr_p, ddr_p), ok=linalg.finite(ca.sum1(u) + ca.sum1(s_new)))
