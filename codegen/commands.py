@@ -6,33 +6,38 @@ import sys
 from pathlib import Path
 
 from pcvcc.codegen.build import build, default_build_dir
-from pcvcc.codegen.generate import default_generated_root, generate, stale_files
+from pcvcc.codegen.generate import default_generated_root, fixed_geometry_config, generate, stale_files
 from pcvcc.config import load_config
+from pcvcc.locations import work_root
 
 
-def generate_command(config_source: str, out: Path | None, check: bool) -> int:
+def generate_command(config_source: str, out: Path | None, check: bool, *, fixed_geometry: bool = False) -> int:
     """Generate (or with `check`, verify) a config's C.
 
     Args:
         config_source: the config, as for load_config.
         out: folder of model folders (default: generated/ for the shipped default config,
-            build/generated/ for any other).
+            build/generated/ for any other and for a fixed-geometry build).
         check: regenerate into a temporary folder and compare instead of writing.
+        fixed_geometry: the fixed-geometry firmware build, model <name>_fixed (never committed:
+            it is one robot's build, the committed generated/ is the generic step).
 
     Returns:
         The exit status: 0, or 1 when `check` finds stale files (listed on stderr).
     """
     config = load_config(config_source)
-    root = Path(out) if out is not None else default_generated_root(config)
+    root = Path(out) if out is not None else (work_root() / "build" / "generated" if fixed_geometry
+                                              else default_generated_root(config))
     if check:
-        stale = stale_files(config, root)
+        stale = stale_files(config, root, fixed_geometry=fixed_geometry)
+        name = fixed_geometry_config(config).name if fixed_geometry else config.name
         if stale:
-            print(f"pcvcc generate --check: {root / config.name} is stale; run `pcvcc generate` and "
+            print(f"pcvcc generate --check: {root / name} is stale; run `pcvcc generate` and "
                   f"commit:\n  " + "\n  ".join(stale), file=sys.stderr)
             return 1
-        print(f"{root / config.name}: up to date")
+        print(f"{root / name}: up to date")
         return 0
-    report = generate(config, root)
+    report = generate(config, root, fixed_geometry=fixed_geometry)
     print(report.text())
     return 0
 

@@ -289,6 +289,25 @@ class Block(Record):
 
 
 @dataclass(frozen=True)
+class FixedEntry(Record):
+    """One entry of p a fixed-geometry build folded into its step: where, what, and its value."""
+
+    index: int
+    label: str
+    value: float
+    words: str
+
+
+@dataclass(frozen=True)
+class FixedGeometry(Record):
+    """What a fixed-geometry build (pcvcc/controller/robot_entries.py) fixed: each folded field
+    with why it describes the robot, and every folded entry with the build's value."""
+
+    fields: dict[str, str]
+    entries: tuple[FixedEntry, ...]
+
+
+@dataclass(frozen=True)
 class Plant(Record):
     """One kinematic plant of the config's table, as the C world runs it."""
 
@@ -407,6 +426,8 @@ class Resolved(Record):
     simulation_roles: tuple[str, ...]
     simulation_headers: tuple[str, ...]
     files: tuple[str, ...]
+    # only in a fixed-geometry build's (`pcvcc generate --fixed-geometry`)
+    fixed_geometry: FixedGeometry | None = _omit_none()
 
     def __post_init__(self) -> None:
         """JSON objects come back with their keys sorted: the roles, their functions and the

@@ -14,9 +14,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from pcvcc.codegen import fold
 from pcvcc.codegen.path_lookup import has_lookup
 from pcvcc.config.schema import SOLVERS, Config
 from pcvcc.controller import param_check
+from pcvcc.controller.robot_entries import FixedEntries, fixed_check_function, fixed_entries
 from pcvcc.controller.step import config_step
 from pcvcc.errors import ConfigError
 from pcvcc.tasks.log import log_function
@@ -166,6 +168,19 @@ def model_roles(config: Config) -> dict[str, Role]:
         "log": make_role("log", {"log": renamed(log_function(config.m), f"{name}_log_row")}),
         "path": make_role("path", paths),
     }
+
+
+def fixed_geometry_roles(config: Config, roles: dict[str, Role]) -> tuple[dict[str, Role], FixedEntries]:
+    """`roles` of a fixed-geometry build: each step with the robot's entries of p folded into
+    constants at the config's precision (codegen/fold.py; which entries:
+    pcvcc.controller.robot_entries), and the parameter check that refuses any other value for
+    them. The steps keep their ports (p included), so every caller calls them unchanged."""
+    fixed = fixed_entries(config)
+    steps = {label: fold.fold(f, "p", fixed.by_index, config.precision, f.name())
+             for label, f in roles["step"].functions.items()}
+    check = fixed_check_function(config, roles["check_params"].functions["check_params"].name(), fixed)
+    return dict(roles, step=make_role("step", steps),
+                check_params=make_role("check_params", {"check_params": check})), fixed
 
 
 def called_functions(f: ca.Function) -> list[ca.Function]:

@@ -44,6 +44,7 @@ from pcvcc.config.starts import runnable_config, solved_tasks
 from pcvcc.controller.faults import FAULT_BITS, FAULT_WORDS, MONITOR_FAULTS, STOPPING_FAULTS
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import COUNTS, ParamLayout, entry_labels, param_ranges, task_parameters
+from pcvcc.controller.robot_entries import FixedEntries, robot_fields
 from pcvcc.controller.ports import MEMORY_PORTS, STEP_IN, STEP_OUT, port_sizes
 from pcvcc.errors import ConfigError
 from pcvcc.files import write_if_changed
@@ -56,6 +57,8 @@ from pcvcc.tasks.robots import initial_configuration, robot_for
 from pcvcc.tasks.schemes import SCHEMES
 
 FILE_ORDER = ("controller", "plant", "paths")
+# A fixed-geometry build is another model (its step differs): "<name>_fixed", never in generated/.
+FIXED_SUFFIX = "_fixed"
 # Pointer and integer sizes of the LP64 hosts the work figures are quoted for [bytes].
 LP64 = dict(pointer=8, casadi_int=4, casadi_real=8)
 
@@ -268,10 +271,23 @@ def _vector_fields(fields) -> tuple[contract.VectorField, ...]:
     return tuple(contract.VectorField(**dataclasses.asdict(f)) for f in fields)
 
 
+def _fixed_geometry(fixed: FixedEntries | None) -> contract.FixedGeometry | None:
+    """The record of what a fixed-geometry build folded (None for the generic build), each value
+    in words as the build's precision holds it."""
+    if fixed is None:
+        return None
+    as_text = (lambda v: str(np.float32(v))) if fixed.precision == "float" else repr  # noqa: E731
+    return contract.FixedGeometry(
+        fields=robot_fields(fixed.layout),
+        entries=tuple(contract.FixedEntry(index=i, label=fixed.label(i), value=v, words=as_text(float(v)))
+                      for i, v in zip(fixed.indices, fixed.values)))
+
+
 def resolve(config: Config, roles: dict[str, functions.Role],
-            work: dict[str, dict[str, int]]) -> contract.Resolved:
+            work: dict[str, dict[str, int]], fixed: FixedEntries | None = None) -> contract.Resolved:
     """The fully resolved model (codegen/contract.py): what the JSON holds and the headers are
-    rendered from; `work` is each function's sz_* as its C reports them (_work_from_c)."""
+    rendered from; `work` is each function's sz_* as its C reports them (_work_from_c); `fixed`
+    what a fixed-geometry build folded."""
     name = config.name
     layout = ParamLayout.for_arms(config.m)
     memory = memory_layout(config.m, config.max_delay_periods)
@@ -301,7 +317,7 @@ def resolve(config: Config, roles: dict[str, functions.Role],
         firmware_roles=tuple(k for k in roles if k in functions.FIRMWARE_ROLES),
         simulation_roles=tuple(k for k in roles if k not in functions.FIRMWARE_ROLES),
         simulation_headers=tuple(f"{name}_{file}.h" for file in FILE_ORDER if file != "controller"),
-        files=tuple(file_names(name)))
+        files=tuple(file_names(name)), fixed_geometry=_fixed_geometry(fixed))
 
 
 def file_names(name: str) -> list[str]:
@@ -334,9 +350,16 @@ def _work_from_c(names: list[str], c_text: str) -> dict[str, dict[str, int]]:
     return out
 
 
-def render(config: Config) -> tuple[dict[str, str], contract.Resolved]:
+def fixed_geometry_config(config: Config) -> Config:
+    """The config of `config`'s fixed-geometry build: the same robot, the model "<name>_fixed"."""
+    return dataclasses.replace(config, name=config.name + FIXED_SUFFIX)
+
+
+def render(config: Config, *, fixed_geometry: bool = False) -> tuple[dict[str, str], contract.Resolved]:
     """Every file of `config`'s set as text, checked, and the resolved data. A task whose start
     its arms cannot take is left out of the task table (pcvcc.config.starts.runnable_config).
+    With `fixed_geometry`, the firmware build of model "<name>_fixed": the robot's entries of p
+    folded into its steps, its check refusing other values for them (functions.fixed_geometry_roles).
 
     Raises:
         ConfigError: a task or port name cannot be used in C, no task's start can be taken, or
@@ -345,8 +368,13 @@ def render(config: Config) -> tuple[dict[str, str], contract.Resolved]:
         ContractError: a record of the contract is missing a field or holds a value of another type.
     """
     config = runnable_config(config)   # the tasks whose start the arms can take, solved
+    if fixed_geometry:
+        config = fixed_geometry_config(config)
     name = config.name
     roles = functions.model_roles(config)
+    fixed = None
+    if fixed_geometry:
+        roles, fixed = functions.fixed_geometry_roles(config, roles)
     first = emit.banner(name, __version__)
     files: dict[str, str] = {}
     work: dict[str, dict[str, int]] = {}
@@ -361,7 +389,7 @@ def render(config: Config) -> tuple[dict[str, str], contract.Resolved]:
         work.update(_work_from_c([f.name() for f in fns], c_text))
         files[f"{stem}.c"] = emit.normalise(c_text, first)
         files[f"{stem}.h"] = emit.normalise(h_text, first, guard=f"PCVCC_{stem.upper()}_H")
-    resolved = resolve(config, roles, work)
+    resolved = resolve(config, roles, work, fixed)
     _check_log_layout(resolved)
     files[f"{name}_interface.h"] = render_interface_header(resolved, first)
     files[f"{name}_simulation.h"] = render_simulation_header(resolved, first)
@@ -379,18 +407,20 @@ def render(config: Config) -> tuple[dict[str, str], contract.Resolved]:
 # Writing and checking
 
 
-def generate(config: Config, out_dir: Path | str) -> GenerateReport:
-    """Write `config`'s C and resolved JSON into `out_dir`/<config.name>/.
+def generate(config: Config, out_dir: Path | str, *, fixed_geometry: bool = False) -> GenerateReport:
+    """Write `config`'s C and resolved JSON into `out_dir`/<config.name>/ (with `fixed_geometry`,
+    its fixed-geometry build into `out_dir`/<config.name>_fixed/: see `render`).
 
     Args:
         config: the resolved config; its rate is the period the steps and plant are built for.
         out_dir: the folder holding one sub-folder per model (e.g. the checkout's generated/).
+        fixed_geometry: generate the fixed-geometry firmware build instead.
 
     Returns:
         The report: files, which changed, and each function's operation count and work size.
     """
-    files, resolved = render(config)
-    folder = Path(out_dir).resolve() / config.name
+    files, resolved = render(config, fixed_geometry=fixed_geometry)
+    folder = Path(out_dir).resolve() / resolved.model.name
     folder.mkdir(parents=True, exist_ok=True)
     written = tuple(fname for fname, text in files.items() if write_if_changed(folder / fname, text.encode()))
     return GenerateReport(out_dir=folder, files=tuple(files), written=written,
@@ -418,15 +448,16 @@ def _json_keys_differing(old: Path, new: Path) -> str:
     return f" in {detail}" if detail else ""
 
 
-def stale_files(config: Config, out_dir: Path | str) -> list[str]:
-    """The files of `out_dir`/<name>/ that a fresh generation would change, add or remove.
+def stale_files(config: Config, out_dir: Path | str, *, fixed_geometry: bool = False) -> list[str]:
+    """The files of `out_dir`/<name>/ that a fresh generation would change, add or remove
+    (<name>_fixed/ with `fixed_geometry`).
 
     Generates into a temporary folder and compares byte by byte. Files in the model's folder that
     are not part of the set are reported too (a stale copy would still be compiled).
     """
-    folder = Path(out_dir).resolve() / config.name
+    folder = Path(out_dir).resolve() / (fixed_geometry_config(config).name if fixed_geometry else config.name)
     with tempfile.TemporaryDirectory(prefix="pcvcc-check-") as tmp:
-        fresh = generate(config, tmp)
+        fresh = generate(config, tmp, fixed_geometry=fixed_geometry)
         stale = []
         for fname in fresh.files:
             target = folder / fname

@@ -153,6 +153,10 @@ def _declare_generate(sub: argparse._SubParsersAction) -> None:
                         "build/generated/ for any other)")
     p.add_argument("--check", action="store_true",
                    help="regenerate into a temporary folder; exit 1 naming the files that differ")
+    p.add_argument("--fixed-geometry", action="store_true",
+                   help="the firmware build with the robot's parameters (limits, servo model, sensor figures) "
+                        "folded into the step, model <name>_fixed in build/generated/ (default --out); its "
+                        "parameter check refuses other values for them (docs/your-firmware.md)")
     _add_config(p)
     p.set_defaults(command_function=_cmd_generate)
 
@@ -160,7 +164,7 @@ def _declare_generate(sub: argparse._SubParsersAction) -> None:
 def _cmd_generate(args: argparse.Namespace) -> int:
     from pcvcc.codegen.commands import generate_command
 
-    return generate_command(args.config, args.out, args.check)
+    return generate_command(args.config, args.out, args.check, fixed_geometry=args.fixed_geometry)
 
 
 def _declare_results(sub: argparse._SubParsersAction) -> None:
@@ -210,6 +214,9 @@ def _declare_mcu(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--target", default=None, choices=("cortex-m7", "cortex-m4f"), help="one target (default: both)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress on stderr)")
     p.add_argument("--root", type=Path, default=None, help="the builds' folder (default: build/mcu in the checkout)")
+    p.add_argument("--fixed-geometry", action="store_true",
+                   help="also build the fixed-geometry step (pcvcc generate --fixed-geometry) for each target, "
+                        "count it on the same states and compare its outputs with the generic host twin's")
     _add_config(p)
     p.set_defaults(command_function=_cmd_mcu)
 
@@ -217,7 +224,8 @@ def _declare_mcu(sub: argparse._SubParsersAction) -> None:
 def _cmd_mcu(args: argparse.Namespace) -> int:
     from pcvcc.mcu.mcu_report import run_mcu, table
 
-    report = run_mcu(load_config(args.config), [args.target] if args.target else None, args.root)
+    report = run_mcu(load_config(args.config), [args.target] if args.target else None, args.root,
+                     fixed_geometry=args.fixed_geometry)
     print(json.dumps(report, sort_keys=True) if args.json else table(report))
     return 0
 

@@ -45,6 +45,19 @@
 typedef struct { const char *name; int offset, size; const char *unit, *range; } pcvcc_field;
 {{ m.field_table("param", resolved.parameters, true) }}
 {{ m.field_table("memory", resolved.memory, false) }}
+{% if resolved.fixed_geometry %}
+/* The fixed-geometry build: its steps compute with these entries of p as constants (the robot's
+ * limits, servo model and sensor figures: pcvcc/controller/robot_entries.py) whatever p holds, so
+ * its parameter check refuses a p whose entries differ. Each: its index in p, the build's value. */
+#define PCVCC_FIXED_GEOMETRY 1
+#define PCVCC_N_FIXED_ENTRIES {{ resolved.fixed_geometry.entries | length }}
+typedef struct { int index; const char *value; } pcvcc_fixed_entry;
+static const pcvcc_fixed_entry pcvcc_fixed_entries[PCVCC_N_FIXED_ENTRIES] = {
+{% for e in resolved.fixed_geometry.entries %}
+  {{ "{" }}{{ e.index }}, {{ e.words | c_string }}}, /* {{ e.label }} */
+{% endfor %}
+};
+{% endif %}
 /* The config's parameters and start pose (its task {{ task.name }}'s): a firmware's starting point */
 static const casadi_real pcvcc_default_params[PCVCC_NP] = {
 {{ task.params["pcvcc"] | map("c_real", gen.single) | wrap("  ") }}

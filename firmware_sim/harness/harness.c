@@ -428,8 +428,11 @@ int main(int argc, char **argv) {
     return 1;
   }
   rc = run(&settings, &work, &outputs, log);
-  /* a fault stop still keeps the log: it is complete up to the faulty period */
-  if (pcvcc_finish_file(log, settings.out, tmp, rc == 0 || rc == EXIT_FAULT) != 0) return 1;
+  /* a fault stop still keeps the log: it is complete up to the faulty period; a run that did not
+     start (refused parameters: PCVCC_EXIT_USAGE) discards it and keeps its own exit status */
+  if (pcvcc_finish_file(log, settings.out, tmp, rc == 0 || rc == EXIT_FAULT) != 0 &&
+      (rc == 0 || rc == EXIT_FAULT))
+    return 1;
   if (rc != 0) return rc;
   s = pcvcc_stats_of(outputs.call_ns, outputs.calls);
   /* an unpaced run's slowest calls are the OS preempting the process, not the step: the

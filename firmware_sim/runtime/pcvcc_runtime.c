@@ -81,6 +81,18 @@ static void append_count(char *buf, size_t size, size_t *used, int n) {
   }
 }
 
+/* The build's value of entry `index` of p when a fixed-geometry build folded it, else NULL. */
+static const char *fixed_value(int index) {
+#ifdef PCVCC_FIXED_GEOMETRY
+  int i;
+  for (i = 0; i < PCVCC_N_FIXED_ENTRIES; ++i)
+    if (pcvcc_fixed_entries[i].index == index) return pcvcc_fixed_entries[i].value;
+#else
+  (void)index;
+#endif
+  return NULL;
+}
+
 size_t pcvcc_param_words(int index, char *buf, size_t size) {
   size_t used = 0;
   int i;
@@ -89,6 +101,7 @@ size_t pcvcc_param_words(int index, char *buf, size_t size) {
   for (i = 0; i < PCVCC_N_PARAM_FIELDS; ++i) {
     const pcvcc_field *f = &pcvcc_param_fields[i];
     if (index >= f->offset && index < f->offset + f->size) {
+      const char *fixed = fixed_value(index);
       append(buf, size, &used, f->name);
       if (f->size > 1) {
         append(buf, size, &used, "[");
@@ -100,8 +113,9 @@ size_t pcvcc_param_words(int index, char *buf, size_t size) {
         append(buf, size, &used, f->unit);
         append(buf, size, &used, "]");
       }
-      append(buf, size, &used, ": allowed ");
-      append(buf, size, &used, f->range);
+      /* a folded entry is refused only for differing from the build's value (which is in range) */
+      append(buf, size, &used, fixed ? ": differs from the fixed-geometry build's " : ": allowed ");
+      append(buf, size, &used, fixed ? fixed : f->range);
       return used;
     }
   }

@@ -56,7 +56,9 @@ int pcvcc_params_refused(const casadi_real *p, int *first, pcvcc_work *work);
 int pcvcc_memory_refused(const pcvcc_memory *mem, int *first, pcvcc_work *work);
 
 /* Entry `index` of the parameter vector in words: "zeta" or "omega_min[3]", its unit and range:
- * "omega_min[3] [rad/s]: allowed [-1e+09, 0]". Returns the length written (buf always terminated). */
+ * "omega_min[3] [rad/s]: allowed [-1e+09, 0]"; an entry a fixed-geometry build folded, its value
+ * there: "theta_max[3] [rad]: differs from the fixed-geometry build's 2.0". Returns the length
+ * written (buf always terminated). */
 size_t pcvcc_param_words(int index, char *buf, size_t size);
 
 /* One controller step: `mem` is the memory it starts from, `next` receives the memory after it
