@@ -11,6 +11,12 @@ from pcvcc.config import load_config
 from pcvcc.locations import work_root
 
 
+def _generated_root(config, fixed_geometry: bool) -> Path:
+    """Where a config's C goes by default: generated/ or build/generated/ (default_generated_root);
+    a fixed-geometry build's always build/generated/ (one robot's firmware, not committed)."""
+    return work_root() / "build" / "generated" if fixed_geometry else default_generated_root(config)
+
+
 def generate_command(config_source: str, out: Path | None, check: bool, *, fixed_geometry: bool = False) -> int:
     """Generate (or with `check`, verify) a config's C.
 
@@ -26,8 +32,7 @@ def generate_command(config_source: str, out: Path | None, check: bool, *, fixed
         The exit status: 0, or 1 when `check` finds stale files (listed on stderr).
     """
     config = load_config(config_source)
-    root = Path(out) if out is not None else (work_root() / "build" / "generated" if fixed_geometry
-                                              else default_generated_root(config))
+    root = Path(out) if out is not None else _generated_root(config, fixed_geometry)
     if check:
         stale = stale_files(config, root, fixed_geometry=fixed_geometry)
         name = fixed_geometry_config(config).name if fixed_geometry else config.name
@@ -42,19 +47,21 @@ def generate_command(config_source: str, out: Path | None, check: bool, *, fixed
     return 0
 
 
-def _generated(config) -> Path:
-    """Generate `config`'s C at its default place if anything changed; its folder."""
-    report = generate(config, default_generated_root(config))
+def _generated(config, fixed_geometry: bool = False) -> Path:
+    """Generate `config`'s C at its default place if anything changed; its folder (a
+    fixed-geometry build's: build/generated/<name>_fixed/)."""
+    report = generate(config, _generated_root(config, fixed_geometry), fixed_geometry=fixed_geometry)
     if report.written:
         print(f"regenerated {', '.join(report.written)} in {report.out_dir}", file=sys.stderr)
     return report.out_dir
 
 
-def build_command(config_source: str) -> int:
-    """Generate (if anything changed) and build the harness and shared library of a config."""
+def build_command(config_source: str, *, fixed_geometry: bool = False) -> int:
+    """Generate (if anything changed) and build the harness and shared library of a config (or
+    of its fixed-geometry model)."""
     config = load_config(config_source)
-    gen_dir = _generated(config)
-    result = build(gen_dir, default_build_dir(config.name), name=config.name)
+    gen_dir = _generated(config, fixed_geometry)
+    result = build(gen_dir, default_build_dir(gen_dir.name), name=gen_dir.name)
     state = "rebuilt" if result.rebuilt else "up to date"
     print(f"{result.harness}\n{result.library}\n({state}, from {gen_dir})")
     return 0
@@ -78,11 +85,12 @@ def fmu_command(config_source: str, out: Path | None, fmi: int = 2) -> int:
     return 0
 
 
-def cross_build_command(config_source: str, target: str) -> int:
-    """Generate a config at a Cortex-M target's precision and build its MCU programs, checked."""
+def cross_build_command(config_source: str, target: str, *, fixed_geometry: bool = False) -> int:
+    """Generate a config at a Cortex-M target's precision and build its MCU programs, checked
+    (with `fixed_geometry`, its fixed-geometry step's)."""
     from pcvcc.codegen.cross import cross_build
 
-    result = cross_build(load_config(config_source), target)
+    result = cross_build(load_config(config_source), target, fixed_geometry=fixed_geometry)
     state = "rebuilt" if result.rebuilt else "up to date"
     for name, path in result.programs.items():
         print(f"{name:12s} {path}")

@@ -170,13 +170,17 @@ def _compile(cc: str, flags: list[str], src: Path, obj: Path, includes: list[Pat
     run_tool(cmd, f"compiling {src.name} failed", error=BuildError)
 
 
-def cross_build(config: Config, target: str, root: Path | str | None = None) -> CrossBuild:
+def cross_build(config: Config, target: str, root: Path | str | None = None, *,
+                fixed_geometry: bool = False) -> CrossBuild:
     """Generate `config` at `target`'s precision and build its MCU programs, checked.
 
     Args:
         config: the robot config (any precision: the target's is used).
         target: a key of TARGETS.
         root: folder of the generated models and builds (default: build/mcu/).
+        fixed_geometry: build the fixed-geometry model (codegen/generate.py: the robot's entries
+            of p folded into the step), into <root>/<target>-fixed/; the closed loop's world is
+            the generic double model's, as for the generic build.
 
     Raises:
         BuildError: an unknown target, a missing toolchain, a failed compile or link, or a broken
@@ -192,9 +196,10 @@ def cross_build(config: Config, target: str, root: Path | str | None = None) -> 
     model = config.at_precision(tgt.precision)
     world = config.at_precision("double")
     gen_root = root / "generated"
-    report = generate(model, gen_root)
-    world_report = generate(world, gen_root) if world.name != model.name else report
-    build_dir = root / target
+    report = generate(model, gen_root, fixed_geometry=fixed_geometry)
+    name = report.out_dir.name
+    world_report = generate(world, gen_root) if world.name != name else report
+    build_dir = root / (f"{target}-fixed" if fixed_geometry else target)
     fw = firmware_dir()
     cc, host_cc = _tool("arm-none-eabi-gcc"), os.environ.get("CC", "cc")
     with locked(build_dir):
@@ -206,13 +211,13 @@ def cross_build(config: Config, target: str, root: Path | str | None = None) -> 
         rebuilt = not stamp_is(build_dir, digest)
         if rebuilt:
             stamp.unlink(missing_ok=True)
-            _build_all(tgt, model.name, report.out_dir, world.name, world_report.out_dir, build_dir, fw, cc, host_cc)
+            _build_all(tgt, name, report.out_dir, world.name, world_report.out_dir, build_dir, fw, cc, host_cc)
             write_text(stamp, digest + "\n")
-        checks = _check(tgt, model.name, build_dir)
-        functions = _function_table(build_dir / "obj" / f"{model.name}_controller.o", report.step)
+        checks = _check(tgt, name, build_dir)
+        functions = _function_table(build_dir / "obj" / f"{name}_controller.o", report.step)
     programs = {p: build_dir / f"{p}.elf" for p in ("steps", "steps_trace", "loop", "example")}
     programs["host_steps"] = build_dir / "host_steps"
-    return CrossBuild(target=tgt, name=model.name, gen_dir=report.out_dir, build_dir=build_dir, programs=programs,
+    return CrossBuild(target=tgt, name=name, gen_dir=report.out_dir, build_dir=build_dir, programs=programs,
                       functions=functions, step=report.step, checks=checks, rebuilt=rebuilt)
 
 

@@ -276,10 +276,9 @@ def _fixed_geometry(fixed: FixedEntries | None) -> contract.FixedGeometry | None
     in words as the build's precision holds it."""
     if fixed is None:
         return None
-    as_text = (lambda v: str(np.float32(v))) if fixed.precision == "float" else repr  # noqa: E731
     return contract.FixedGeometry(
         fields=robot_fields(fixed.layout),
-        entries=tuple(contract.FixedEntry(index=i, label=fixed.label(i), value=v, words=as_text(float(v)))
+        entries=tuple(contract.FixedEntry(index=i, label=fixed.label(i), value=v, words=fixed.words(v))
                       for i, v in zip(fixed.indices, fixed.values)))
 
 

@@ -195,6 +195,9 @@ def _declare_build(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--target", default=None, choices=("cortex-m7", "cortex-m4f"),
                    help="cross-build for a Cortex-M target into build/mcu/<target>/ (cortex-m7: double, "
                         "fpv5-d16; cortex-m4f: float, fpv4-sp-d16)")
+    p.add_argument("--fixed-geometry", action="store_true",
+                   help="the fixed-geometry model (pcvcc generate --fixed-geometry): its harness and library "
+                        "into build/<name>_fixed/, with --target its Cortex-M programs into build/mcu/<target>-fixed/")
     _add_config(p)
     p.set_defaults(command_function=_cmd_build)
 
@@ -203,8 +206,8 @@ def _cmd_build(args: argparse.Namespace) -> int:
     from pcvcc.codegen.commands import build_command, cross_build_command
 
     if args.target:
-        return cross_build_command(args.config, args.target)
-    return build_command(args.config)
+        return cross_build_command(args.config, args.target, fixed_geometry=args.fixed_geometry)
+    return build_command(args.config, fixed_geometry=args.fixed_geometry)
 
 
 def _declare_mcu(sub: argparse._SubParsersAction) -> None:

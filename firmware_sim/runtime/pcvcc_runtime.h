@@ -57,7 +57,7 @@ int pcvcc_memory_refused(const pcvcc_memory *mem, int *first, pcvcc_work *work);
 
 /* Entry `index` of the parameter vector in words: "zeta" or "omega_min[3]", its unit and range:
  * "omega_min[3] [rad/s]: allowed [-1e+09, 0]"; an entry a fixed-geometry build folded, its value
- * there: "theta_max[3] [rad]: differs from the fixed-geometry build's 2.0". Returns the length
+ * there: "theta_max[3] [rad]: differs from the fixed-geometry build's 3.0426". Returns the length
  * written (buf always terminated). */
 size_t pcvcc_param_words(int index, char *buf, size_t size);
 

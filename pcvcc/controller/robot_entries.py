@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from pcvcc.config.starts import runnable_config
 from pcvcc.controller.param_check import params_refused
 from pcvcc.controller.params import CONTROLLER_SETTINGS, ParamLayout, task_parameters
 from pcvcc.errors import ConfigError, PcvccError
@@ -105,10 +106,15 @@ class FixedEntries:
         if not bad:
             return None
         i = bad[0]
-        given = float(np.asarray(p, dtype=float).astype(DTYPES[self.precision])[i])
+        given = np.asarray(p, dtype=float).astype(DTYPES[self.precision])[i]
         more = f" (and {len(bad) - 1} more folded entries)" if len(bad) > 1 else ""
-        return (f"{self.label(i)} = {given:.17g} differs from the fixed-geometry build's {self.by_index[i]:.17g}"
-                f"{more}: its step computes with the build's values")
+        return (f"{self.label(i)} = {self.words(given)} differs from the fixed-geometry build's "
+                f"{self.words(self.by_index[i])}{more}: its step computes with the build's values")
+
+    def words(self, value: float) -> str:
+        """`value` at the build's precision in its shortest digits that read back as it ("1.5";
+        a float build's 0.1 is "0.1", not the double nearest it)."""
+        return str(DTYPES[self.precision](value)) if self.precision == "float" else repr(float(value))
 
     def check(self, p) -> None:
         """Refuse `p` unless every folded entry is the build's.
@@ -128,13 +134,16 @@ class FixedEntries:
 
 
 def fixed_entries(config, precision: str | None = None) -> FixedEntries:
-    """The folded entries of `config`'s p and the values every one of its tasks gives them.
+    """The folded entries of `config`'s p and the values every one of its tasks gives them (the
+    tasks whose start the arms can take: pcvcc.config.starts.runnable_config).
 
     Raises:
         ConfigError: two tasks give a folded entry different values (then it does not describe
-            the robot: the build cannot fix it).
+            the robot: the build cannot fix it), or no task can start.
     """
     precision = precision or config.precision
+    if not all(task.initial.solved for task in config.tasks.values()):
+        config = runnable_config(config)
     layout = ParamLayout.for_arms(config.m)
     indices = [i for name in robot_fields(layout) for f in [layout.field(name)]
                for i in range(f.offset, f.offset + f.size)]

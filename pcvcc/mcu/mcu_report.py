@@ -90,16 +90,52 @@ def run_target(config: Config, target: str, states: records.StepStates, root: Pa
     return TargetResult(build=b, figures=figures)
 
 
+def run_fixed(config: Config, generic: TargetResult, states: records.StepStates, root: Path,
+              say: Callable[[str], None]) -> dict:
+    """The fixed-geometry step (`pcvcc generate --fixed-geometry`) on `generic`'s target: built,
+    counted in QEMU on the same states, its outputs compared bit for bit with the generic
+    build's host twin (which equals the generic build on the target: `outputs_identical`)."""
+    target = generic.build.target.name
+    say(f"{target}: building the fixed-geometry step")
+    b = cross_build(config, target, root, fixed_geometry=True)
+    tgt, prec = b.target, b.target.precision
+    work = b.build_dir / "run"
+    work.mkdir(parents=True, exist_ok=True)
+    states_file = records.write_states(states, work / "states.bin", prec)
+    step = states.setup.step
+    say(f"{target}: the fixed-geometry step on {states.n} states in QEMU ({tgt.machine})")
+    qemu.run_program(tgt, b.programs["steps"], [str(states_file), str(work / "out.bin"), "-"])
+    out = records.read_outputs(work / "out.bin", step, prec)
+    host = records.read_outputs(generic.build.build_dir / "run" / "host.bin", step, prec)
+    same = _bits_equal(out.raw, host.raw)
+    ins = qemu.instructions(out.ticks, out.overhead_ticks)
+    ops = {name: Resolved.load(d / f"{name}_resolved.json").functions[f].n_operations
+           for name, d, f in ((b.name, b.gen_dir, b.step), (generic.build.name, generic.build.gen_dir, generic.build.step))}
+    median = float(np.median(ins))
+    return dict(model=b.name, step=b.step, step_ops=ops[b.name], generic_step_ops=ops[generic.build.name],
+                instructions_median=median, instructions_min=int(ins.min()), instructions_max=int(ins.max()),
+                generic_instructions_median=generic.figures["instructions_median"],
+                instructions_saved=generic.figures["instructions_median"] - median,
+                text_bytes=b.step_text_bytes, stack_bytes=int(out.stack.max()), stack_bytes_static=b.step_stack_bytes,
+                outputs_compared=int(same.size), outputs_identical=int(same.sum()),
+                max_abs_diff=float(np.abs(out.raw.astype(float) - host.raw.astype(float)).max()),
+                step_status_nonzero=int(np.count_nonzero(out.status)), checks=list(b.checks))
+
+
 def run_mcu(config: Config, targets: list[str] | None = None, root: Path | None = None,
-            log: Callable[[str], None] | None = None) -> dict:
-    """Every requested target's figures: {"targets": {name: {...}}}."""
+            log: Callable[[str], None] | None = None, *, fixed_geometry: bool = False) -> dict:
+    """Every requested target's figures: {"targets": {name: {...}}}; with `fixed_geometry`, each
+    target's also under "fixed_geometry" (run_fixed)."""
     say = log or (lambda msg: print(f"pcvcc mcu: {msg}", file=sys.stderr, flush=True))
     root = Path(root) if root is not None else default_cross_root()
     say("recording the ok-straight states (Python backend, step replayed)")
     states = records.record_states(config)
     out = {}
     for target in targets or list(TARGETS):
-        out[target] = run_target(config, target, states, root, say).json()
+        result = run_target(config, target, states, root, say)
+        out[target] = result.json()
+        if fixed_geometry:
+            out[target]["fixed_geometry"] = run_fixed(config, result, states, root, say)
     return dict(targets=out, states=states.n, icount_shift=qemu.ICOUNT_SHIFT,
                 ticks_per_instruction=qemu.TICKS_PER_INSTRUCTION)
 
@@ -126,6 +162,13 @@ def table(report: dict) -> str:
         d = t["max_abs_diff_vs_casadi_double"]
         lines.append(f"  against CasADi's double step: omega {d['omega']:.2e} rad/s, r {d['r']:.2e} m; "
                      f"CPI: {t['cpi_note']}")
+    for name, t in report["targets"].items():
+        if "fixed_geometry" in t:
+            fx = t["fixed_geometry"]
+            lines.append(f"{name}: fixed-geometry step {fx['model']}: {fx['step_ops']} operations (generic "
+                         f"{fx['generic_step_ops']}), {fx['instructions_median']:.0f} instructions per call (generic "
+                         f"{fx['generic_instructions_median']:.0f}), stack {fx['stack_bytes']} B, outputs identical to "
+                         f"the generic host twin {fx['outputs_identical']}/{fx['outputs_compared']}")
     lines.append(f"instructions: QEMU -icount shift={report['icount_shift']}, SysTick at 25 MHz: "
                  f"{report['ticks_per_instruction']:g} ticks per instruction, +-1 instruction; {report['states']} states")
     return "\n".join(lines)

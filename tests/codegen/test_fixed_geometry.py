@@ -71,6 +71,31 @@ def test_the_folded_step_equals_the_generic_step_on_the_recorded_states(fixed, s
     assert compared == states.n * sum(generic.nnz_out(i) for i in range(generic.n_out()))
 
 
+def test_on_bad_inputs_the_folded_step_faults_as_the_generic_one(fixed, states):
+    # NaN, infinities and 1e308 in every entry of every input the world gives (not p, not the
+    # memory: a memory the step did not write is refused by the memory check, and there a folded
+    # 0 can multiply a non-finite entry away where the generic step raises its overflow fault)
+    generic = states.setup.step
+    folded = fold.fold(generic, "p", fixed.by_index, "double", "folded")
+    memory = set(records.memory_ports(generic))
+    base = [states.inputs[name][states.n // 2] for name in generic.name_in()]
+    cases = 0
+    for i, name in enumerate(generic.name_in()):
+        if name == "p" or name in memory:
+            continue
+        for j in range(generic.nnz_in(i)):
+            for bad in (np.nan, np.inf, -np.inf, 1e308):
+                args = [np.array(a, dtype=float) for a in base]
+                args[i][j] = bad
+                for a, b in zip(generic.call(args), folded.call(args)):
+                    a, b = np.asarray(a).ravel(), np.asarray(b).ravel()
+                    # the same bits, or both zeros, or both NaN (codegen/fold.py)
+                    assert ((a.view(np.uint64) == b.view(np.uint64)) | (a == b) | (np.isnan(a) & np.isnan(b))).all(), \
+                        (name, j, bad)
+                cases += 1
+    assert cases == 4 * sum(generic.nnz_in(i) for i, n in enumerate(generic.name_in()) if n != "p" and n not in memory)
+
+
 def test_the_fixed_builds_c_equals_the_generic_c_on_the_recorded_states(fixed_model, c_model, states):
     report, result = fixed_model
     ours, theirs = load_library(result.library), load_library(c_model.build.library)
@@ -101,12 +126,12 @@ def test_python_refuses_a_parameter_vector_whose_folded_entry_differs(config, fi
     p = task_parameters(config, config.task("ok-straight"))
     fixed.check(p)                               # the build's own values pass
     k = layout.field("theta_max").offset + 2
-    p[k] += 0.1
+    p[k] = 2.1
     assert refused_entries(config, p) == []      # the generic step takes it ...
     with pytest.raises(FixedEntryRefused) as refused:
         fixed.check(p)                           # ... the fixed-geometry build does not
-    assert str(refused.value).startswith(f"p[theta_max][3] = {p[k]:.17g} differs from the fixed-geometry "
-                                         f"build's {fixed.by_index[k]:.17g}")
+    assert str(refused.value).startswith(f"p[theta_max][3] = 2.1 differs from the fixed-geometry "
+                                         f"build's {float(fixed.by_index[k])!r}: ")
     check = fixed_check_function(config, "check", fixed)
     assert list(np.flatnonzero(np.asarray(check(p)).ravel())) == [k]
     p[k] = np.nan

@@ -173,6 +173,17 @@ def test_pcvcc_mcu_json_has_the_report_keys(mcu_results, mcu_root, capsys):
     assert t["instructions_median"] == mcu_results["cortex-m4f"].figures["instructions_median"]
 
 
+def test_the_fixed_geometry_step_on_the_emulated_m4f_equals_the_generic_host_twin(mcu_results, mcu_states, config,
+                                                                                  mcu_root):
+    # folded at float precision (codegen/fold.py): the float build's outputs are the generic's, bit for bit
+    from pcvcc.mcu.mcu_report import run_fixed
+
+    fixed = run_fixed(config, mcu_results["cortex-m4f"], mcu_states, mcu_root, lambda msg: None)
+    assert fixed["model"] == "sim_f32_fixed" and fixed["step_status_nonzero"] == 0
+    assert fixed["outputs_identical"] == fixed["outputs_compared"] == mcu_results["cortex-m4f"].figures["outputs_compared"]
+    assert fixed["step_ops"] < fixed["generic_step_ops"]
+
+
 def test_a_missing_toolchain_is_one_line_naming_the_packages(monkeypatch):
     monkeypatch.setattr(cross.shutil, "which", lambda name: None)
     reason = cross.missing_toolchain()
