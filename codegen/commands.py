@@ -37,8 +37,9 @@ def generate_command(config_source: str, out: Path | None, check: bool, *, fixed
         stale = stale_files(config, root, fixed_geometry=fixed_geometry)
         name = fixed_geometry_config(config).name if fixed_geometry else config.name
         if stale:
-            print(f"pcvcc generate --check: {root / name} is stale; run `pcvcc generate` and "
-                  f"commit:\n  " + "\n  ".join(stale), file=sys.stderr)
+            again = "`pcvcc generate --fixed-geometry`" if fixed_geometry else "`pcvcc generate` and commit"
+            print(f"pcvcc generate --check: {root / name} is stale; run {again}:\n  " + "\n  ".join(stale),
+                  file=sys.stderr)
             return 1
         print(f"{root / name}: up to date")
         return 0

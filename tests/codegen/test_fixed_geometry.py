@@ -58,6 +58,11 @@ def test_the_folded_fields_are_the_robots_and_every_task_gives_them_one_value(co
     assert len(fixed.indices) == sum(layout.field(n).size for n in fields) < layout.size
 
 
+def test_the_fold_knows_every_operation_the_emitter_writes():
+    from pcvcc.codegen import schedule
+    assert set(schedule._BINARY) <= fold._BINARY_OPS and set(schedule._UNARY) <= fold._UNARY_OPS
+
+
 def test_the_folded_step_equals_the_generic_step_on_the_recorded_states(fixed, states):
     generic = states.setup.step
     folded = fold.fold(generic, "p", fixed.by_index, "double", "folded")
