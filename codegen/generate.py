@@ -238,15 +238,21 @@ def _plants(config: Config, controller: tuple[int, int]) -> tuple[contract.Plant
     return tuple(out)
 
 
-def _parameters(config: Config, layout: ParamLayout) -> tuple[contract.Parameter, ...]:
-    """Each field of p with what its entries are, its range, and for a count its smallest (and
-    largest) value."""
+def _parameters(config: Config, layout: ParamLayout,
+                fixed: FixedEntries | None = None) -> tuple[contract.Parameter, ...]:
+    """Each field of p with what its entries are, its range (a field a fixed-geometry build
+    folded: its values, in words), and for a count its smallest (and largest) value."""
     ranges = param_ranges(config.max_delay_periods)
     labels = entry_labels(config.m)
+    folded = robot_fields(layout) if fixed is not None else {}
+
+    def words(name: str) -> str:
+        return "the fixed-geometry build's values (pcvcc_fixed_entries)" if name in folded else ranges[name].words()
+
     return tuple(contract.Parameter(
         **dataclasses.asdict(f), entries=tuple(labels[f.name]),
         count=(contract.Count(min=COUNTS[f.name], max=int(ranges[f.name].hi)) if f.name in COUNTS else None),
-        range=ranges[f.name].words(), min=ranges[f.name].lo, max=ranges[f.name].hi,
+        range=words(f.name), min=ranges[f.name].lo, max=ranges[f.name].hi,
         open_min=ranges[f.name].open_lo, open_max=ranges[f.name].open_hi) for f in layout.fields)
 
 
@@ -300,7 +306,7 @@ def resolve(config: Config, roles: dict[str, functions.Role],
         model=contract.Model(name=name, m=config.m, nq=step.inputs[[p.name for p in step.inputs].index("q")].size,
                              n_omega=config.n_omega, np=layout.size, rate_hz=config.rate_hz, period_s=config.period,
                              plant_substeps=PLANT_SUBSTEPS),
-        parameters=_parameters(config, layout),
+        parameters=_parameters(config, layout, fixed),
         step_ports=_step_ports(config, layout.size, memory.size),
         platform=contract.Platform(r_w=config.platform.r_w, a=config.platform.a),
         controller_block=contract.Block(*layout.controller_settings),

@@ -110,7 +110,8 @@ def run_fixed(config: Config, generic: TargetResult, states: records.StepStates,
     same = _bits_equal(out.raw, host.raw)
     ins = qemu.instructions(out.ticks, out.overhead_ticks)
     ops = {name: Resolved.load(d / f"{name}_resolved.json").functions[f].n_operations
-           for name, d, f in ((b.name, b.gen_dir, b.step), (generic.build.name, generic.build.gen_dir, generic.build.step))}
+           for name, d, f in ((b.name, b.gen_dir, b.step),
+                              (generic.build.name, generic.build.gen_dir, generic.build.step))}
     median = float(np.median(ins))
     return dict(model=b.name, step=b.step, step_ops=ops[b.name], generic_step_ops=ops[generic.build.name],
                 instructions_median=median, instructions_min=int(ins.min()), instructions_max=int(ins.max()),

@@ -180,7 +180,8 @@ def test_the_fixed_geometry_step_on_the_emulated_m4f_equals_the_generic_host_twi
 
     fixed = run_fixed(config, mcu_results["cortex-m4f"], mcu_states, mcu_root, lambda msg: None)
     assert fixed["model"] == "sim_f32_fixed" and fixed["step_status_nonzero"] == 0
-    assert fixed["outputs_identical"] == fixed["outputs_compared"] == mcu_results["cortex-m4f"].figures["outputs_compared"]
+    generic = mcu_results["cortex-m4f"].figures
+    assert fixed["outputs_identical"] == fixed["outputs_compared"] == generic["outputs_compared"]
     assert fixed["step_ops"] < fixed["generic_step_ops"]
 
 
