@@ -80,8 +80,9 @@ static int params_refused(fmu_core *c, const char *fn, const double *p, const ch
     return 1;
   }
   pcvcc_param_words(first, words, sizeof words);
-  FMU_ERROR_LOG(c, "%s: %s = %.17g is refused (%s)%s%s", fn, words, p[first], words, refused > 1 ? "; and others" : "",
-                when);
+  /* words is "<name>[<entry>] [<unit>]: allowed <range>" (or the fixed-geometry build's value) */
+  FMU_ERROR_LOG(c, "%s: parameter p[%d] = %.17g is refused: %s%s%s", fn, first, p[first], words,
+                refused > 1 ? "; and others" : "", when);
   return 1;
 }
 

@@ -125,6 +125,9 @@ def test_a_parameter_set_out_of_range_after_initialisation_is_refused_and_the_ol
     assert case["status"] == [ERROR, ERROR, OK]
     errors = _errors_with_messages(case, 2)
     assert "zeta" in errors[0] and "inf" in errors[0] and "zeta" in errors[1] and "-1" in errors[1]
+    # the entry named once, its value, then what it allows, then what happens
+    assert errors[0].count("zeta") == 1 and "= inf is refused: zeta" in errors[0], errors[0]
+    assert "allowed" in errors[0] and errors[0].endswith("the previous value is kept"), errors[0]
     v = case["values"]
     # the next doStep runs with the old value: healthy, the robot moving along the task's path
     assert v["zeta_after"] == v["zeta_before"] > 0 and v["fault"] == 0 and any(x != 0.0 for x in v["omega"])
