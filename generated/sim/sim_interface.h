@@ -198,7 +198,7 @@ static const pcvcc_field pcvcc_memory_fields[PCVCC_N_MEMORY_FIELDS] = {
   {"v_ff", 98, 14, "rad/s", ""},
   {"lost", 112, 1, "1", ""},
   {"osc", 113, 14, "1", ""},
-  {"du_last", 127, 14, "rad/s", ""},
+  {"osc_dir", 127, 14, "1", ""},
   {"innov", 141, 1, "1", ""},
   {"lost_latched", 142, 1, "1", ""},
   {"osc_latched", 143, 1, "1", ""},
@@ -384,12 +384,12 @@ static const pcvcc_fault_name pcvcc_fault_names[PCVCC_N_FAULTS] = {
 };
 
 /* Work per call (CasADi sz_arg, sz_res, sz_iw, sz_w): callers pass arrays this large */
-/* sim_step_tracking: 3690 operations */
+/* sim_step_tracking: 3650 operations */
 #define PCVCC_SIM_STEP_TRACKING_SZ_ARG 11
 #define PCVCC_SIM_STEP_TRACKING_SZ_RES 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0
 #define PCVCC_SIM_STEP_TRACKING_SZ_W 0
-/* sim_step_adjust: 3279 operations */
+/* sim_step_adjust: 3239 operations */
 #define PCVCC_SIM_STEP_ADJUST_SZ_ARG 11
 #define PCVCC_SIM_STEP_ADJUST_SZ_RES 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_IW 0
@@ -399,7 +399,7 @@ static const pcvcc_fault_name pcvcc_fault_names[PCVCC_N_FAULTS] = {
 #define PCVCC_SIM_CHECK_PARAMS_SZ_RES 1
 #define PCVCC_SIM_CHECK_PARAMS_SZ_IW 0
 #define PCVCC_SIM_CHECK_PARAMS_SZ_W 0
-/* sim_check_memory: 752 operations */
+/* sim_check_memory: 794 operations */
 #define PCVCC_SIM_CHECK_MEMORY_SZ_ARG 2
 #define PCVCC_SIM_CHECK_MEMORY_SZ_RES 2
 #define PCVCC_SIM_CHECK_MEMORY_SZ_IW 0

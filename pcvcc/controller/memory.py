@@ -28,7 +28,7 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     # the monitors (pcvcc.controller.monitors)
     ("lost", "1", "1", "periods the tracking error has stayed above track_lost_m"),
     ("osc", "n", "1", "each command's oscillation score: its reversals of large changes per period, smoothed"),
-    ("du_last", "n", "rad/s", "the last change of each command larger than osc_step"),
+    ("osc_dir", "n", "1", "the direction of each command's last change larger than osc_step: +1, -1 (0 before the first)"),
     ("innov", "1", "1", "the innovation score: the largest squared normalised innovation, smoothed"),
     ("lost_latched", "1", "1", "1 once tracking was lost: the robot stays stopped"),
     ("osc_latched", "1", "1", "1 once an oscillation was flagged: the robot stays stopped"),

@@ -92,15 +92,17 @@ def decide(solver: str, *, inputs_ok: ca.SX, law_ok: ca.SX, settled: ca.SX, stal
     else:
         lost = M["lost"] * 0   # no end-effector task, no tracking to lose
     du = u - M["u_prev"]
-    big = ca.fabs(du) > P["osc_step"]
     # per command: one swing out and back is a reversal, a limit cycle reverses again and again.
-    # du_last holds the last large change, so du du_last < -osc_step |du_last| is a large change
-    # against it (|du| > osc_step and the opposite sign) with one comparison
-    reversal = du * M["du_last"] + P["osc_step"] * ca.fabs(M["du_last"]) < 0
+    # A large change's direction: +1 or -1 where |du| > osc_step, 0 otherwise; osc_dir holds the
+    # last large change's, so a reversal is a large change against it (every value a small whole
+    # number: exact)
+    large = (du > P["osc_step"]) - (du < -P["osc_step"])
+    reversal = large * M["osc_dir"] < 0
     # a score moves only while the law runs (rate 0 otherwise: the score stays exactly)
     osc = M["osc"] + (healthy * P["osc_rate"]) * (reversal - M["osc"])
-    # only its sign and size against osc_step are read: the blend's rounding is harmless
-    du_last = M["du_last"] + (healthy * big) * (du - M["du_last"])
+    # sign(2 large + dir) is the new direction where the law runs and the change is large, the
+    # last one otherwise (|2 large| = 2 outweighs |dir| <= 1)
+    osc_dir = ca.sign((2 * healthy) * large + M["osc_dir"])
     score = M["innov"] + (healthy * fresh * P["innov_rate"]) * (innov - M["innov"])
     lost_latched = linalg.any_of([M["lost_latched"], healthy * (lost >= P["track_lost_periods"])])
     osc_latched = linalg.any_of([M["osc_latched"], healthy * (ca.mmax(osc) > P["osc_threshold"])])
@@ -116,6 +118,6 @@ def decide(solver: str, *, inputs_ok: ca.SX, law_ok: ca.SX, settled: ca.SX, stal
              + faults.FAULT_OSCILLATION * osc_latched
              + faults.FAULT_INNOVATION * innov_latched
              + faults.FAULT_MISMATCH * mis_latched)
-    memory = dict(lost=lost, osc=osc, du_last=du_last, innov=score, lost_latched=lost_latched,
+    memory = dict(lost=lost, osc=osc, osc_dir=osc_dir, innov=score, lost_latched=lost_latched,
                   osc_latched=osc_latched, innov_latched=innov_latched, mis_latched=mis_latched, **mis_memory)
     return Decision(run=run, fault=fault, memory=memory)

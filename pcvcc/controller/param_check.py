@@ -50,6 +50,7 @@ def memory_refused(s: ca.SX, mem: ca.SX, m: int, max_delay: int) -> tuple[ca.SX,
     rules["readings"] = Range(0, READINGS_CAP, count=True)
     rules.update({name: Range(0, 1, count=True) for name in LATCHES})
     rules["osc"] = Range(0.0, 1.0)
+    rules["osc_dir"] = Range(-1, 1, count=True)
     rules["innov"] = Range(0.0, BIG)
     rules.update({name: Range(0.0, BIG) for name in ("step_wheels", "step_joints")})
     flags = []

@@ -83,7 +83,7 @@ class Sampler:
                      u_prev=rng.uniform(c.omega_min, c.omega_max, (n, c.n_omega)), ramping=rng.integers(0, 3, n),
                      v_ff=rng.uniform(c.omega_min, c.omega_max, (n, c.n_omega)),
                      lost=rng.integers(0, 300, n), osc=rng.uniform(0, 0.1, (n, c.n_omega)),
-                     du_last=rng.uniform(-1, 1, (n, c.n_omega)), innov=rng.uniform(0, 50, n),
+                     osc_dir=rng.integers(-1, 2, (n, c.n_omega)), innov=rng.uniform(0, 50, n),
                      lost_latched=rng.integers(0, 2, n) * (rng.uniform(size=n) < 0.1),
                      osc_latched=rng.integers(0, 2, n) * (rng.uniform(size=n) < 0.1),
                      innov_latched=rng.integers(0, 2, n) * (rng.uniform(size=n) < 0.1),
