@@ -191,7 +191,7 @@ static const pcvcc_field pcvcc_memory_fields[PCVCC_N_MEMORY_FIELDS] = {
   {"bias", 4, 17, "", ""},
   {"v_est", 21, 14, "rad/s", ""},
   {"q_est", 35, 17, "", ""},
-  {"q_hist", 52, 17, "", ""},
+  {"q_moved", 52, 17, "", ""},
   {"mis_taken", 69, 14, "rad/s", ""},
   {"u_prev", 83, 14, "rad/s", ""},
   {"ramping", 97, 1, "1", ""},
@@ -384,12 +384,12 @@ static const pcvcc_fault_name pcvcc_fault_names[PCVCC_N_FAULTS] = {
 };
 
 /* Work per call (CasADi sz_arg, sz_res, sz_iw, sz_w): callers pass arrays this large */
-/* sim_step_tracking: 3650 operations */
+/* sim_step_tracking: 3613 operations */
 #define PCVCC_SIM_STEP_TRACKING_SZ_ARG 11
 #define PCVCC_SIM_STEP_TRACKING_SZ_RES 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0
 #define PCVCC_SIM_STEP_TRACKING_SZ_W 0
-/* sim_step_adjust: 3239 operations */
+/* sim_step_adjust: 3202 operations */
 #define PCVCC_SIM_STEP_ADJUST_SZ_ARG 11
 #define PCVCC_SIM_STEP_ADJUST_SZ_RES 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_IW 0

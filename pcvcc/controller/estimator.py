@@ -11,8 +11,8 @@ slip), and does two things each period:
   platform moves along the arc of its wheels (pcvcc.tasks.world.arc_pose, the odometry's formula);
 * the correction: a fresh reading (its `seq` changed) taken `age` periods ago (the input; the
   configured delay when it says -1) is compared with the estimate of the call it was taken at,
-  and its innovation corrects the estimate now, the history (so that the correction is counted
-  once) and each servo's bias, by the steady-state Kalman gains of pcvcc.controller.kalman. Until
+  and its innovation corrects the estimate now (and with it the history, which is kept as what the
+  estimate moved by since each older call: the correction is counted once) and each servo's bias, by the steady-state Kalman gains of pcvcc.controller.kalman. Until
   the estimate has settled, a gain of 1/n at the n-th reading (the running mean, a Kalman gain
   from an unknown start) takes over.
 
@@ -54,7 +54,7 @@ class Estimate:
             (pcvcc.controller.monitor_design).
         motion: each servo's modelled displacement over the period (n) [rad].
         memory: the estimator's fields of the next memory (readings, last_seq, stale, t_prev,
-            bias, v_est, q_est, q_hist, mis_taken).
+            bias, v_est, q_est, q_moved, mis_taken).
     """
 
     ok: ca.SX
@@ -85,15 +85,45 @@ def servo_motion(v_est: ca.SX, u_prev: ca.SX, bias: ca.SX, P: dict, dt: ca.SX,
     return (u_eff + gap * P["lag_avg"]) * dt, u_eff, gap
 
 
-def predict(q_est: ca.SX, v_est: ca.SX, u_prev: ca.SX, bias: ca.SX, P: dict, platform, dt: ca.SX,
-            one_period: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """The configuration and servo velocities dt later, the command u_prev held (the predictor):
+def predicted_motion(q_est: ca.SX, v_est: ca.SX, u_prev: ca.SX, bias: ca.SX, P: dict, platform, dt: ca.SX,
+                     one_period: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(how far the configuration moves, the servo velocities) over dt, the command u_prev held:
     the servos by their lag model (servo_motion), the platform along the arc of its wheels'
     displacements (exact for constant rates)."""
     disp, u_eff, gap = servo_motion(v_est, u_prev, bias, P, dt, one_period)
-    # the platform along its wheels' arc, and the rate its pose falls short of that by (slip)
-    pose = arc_pose(q_est, disp[0], disp[1], platform, CASADI) + bias[0:3] * dt
-    return ca.vertcat(pose, q_est[3:] + disp), u_eff + gap * P["lag_decay"]
+    # the platform along its wheels' arc (drawn from the origin at its heading: the arc's own
+    # motion), and the rate its pose falls short of that by (slip)
+    start = ca.vertcat(0, 0, q_est[2])
+    pose = arc_pose(start, disp[0], disp[1], platform, CASADI) - start + bias[0:3] * dt
+    return ca.vertcat(pose, disp), u_eff + gap * P["lag_decay"]
+
+
+def predict(q_est: ca.SX, v_est: ca.SX, u_prev: ca.SX, bias: ca.SX, P: dict, platform, dt: ca.SX,
+            one_period: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """The configuration and servo velocities dt later, the command u_prev held (the predictor,
+    predicted_motion)."""
+    moved, v_now = predicted_motion(q_est, v_est, u_prev, bias, P, platform, dt, one_period)
+    return q_est + moved, v_now
+
+
+def _history(q_moved: ca.SX, nq: int, max_delay: int) -> list[ca.SX]:
+    """The memory's history (pcvcc.controller.memory, q_moved): entry j, what the estimate moved by
+    from the call j + 2 periods back to the previous call."""
+    return [q_moved[j * nq:(j + 1) * nq] for j in range(max(0, max_delay - 1))]
+
+
+def _estimate_then(q_prior: ca.SX, q_est: ca.SX, moved: ca.SX, hist: list, is_age: list) -> ca.SX:
+    """The estimate at the call a reading `age` periods old was taken at, corrected as the estimate
+    since: now (q_prior), the previous call (q_est), or older (q_est less what it moved by since).
+    is_age: the 0/1 flags age == d, at most one of them 1 (with none, the reading is unused).
+
+    The history is kept as motions from each older call to the previous one: a correction moves
+    every estimate alike and leaves them unchanged, and the select is one product per candidate
+    (exact: the weights are 0 or 1)."""
+    if len(is_age) == 1:
+        return q_prior
+    back = sum((is_age[d + 2] * h for d, h in enumerate(hist)), ca.SX.zeros(q_est.shape[0]))
+    return q_est + is_age[0] * moved - back
 
 
 def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: dict, M: dict, platform,
@@ -112,15 +142,15 @@ def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: di
     elapsed = t - M["t_prev"]
     dt_ok = ok * (M["readings"] > 0) * (elapsed > 0) * (elapsed <= 2 * periods * h)
     dt = ca.if_else(dt_ok, elapsed, periods * h)
-    q_prior, v_now = predict(M["q_est"], M["v_est"], M["u_prev"], M["bias"], P, platform, dt, dt < 1.5 * h)
+    moved, v_now = predicted_motion(M["q_est"], M["v_est"], M["u_prev"], M["bias"], P, platform, dt, dt < 1.5 * h)
+    q_prior = M["q_est"] + moved
 
     # the estimate at the call the reading was taken at: now, the previous call, or older
     nq = q_prior.shape[0]
-    hist = [M["q_hist"][j * nq:(j + 1) * nq] for j in range(max(0, max_delay - 1))]
-    at = [q_prior, M["q_est"]][:max_delay + 1] + hist
+    hist = _history(M["q_moved"], nq, max_delay)
     a = ca.if_else(age >= 0, age, P["ctl_delay"])
-    is_age = [a == d for d in range(len(at))]
-    then = at[0] - sum(((at[0] - at[d]) * is_age[d] for d in range(1, len(at))), ca.SX.zeros(nq))
+    is_age = [a == d for d in range(min(max_delay, 1) + 1 + len(hist))]
+    then = _estimate_then(q_prior, M["q_est"], moved, hist, is_age)
     fresh = ok * (seq != M["last_seq"]) * linalg.any_of(is_age)
     innovation = ca.if_else(ok, q_meas, 0) - then   # (q may be NaN: nothing of it enters unchecked)
 
@@ -151,7 +181,7 @@ def estimate(t: ca.SX, q_meas: ca.SX, age: ca.SX, seq: ca.SX, hold: ca.SX, P: di
         readings=ca.fmin(n, READINGS_CAP), last_seq=ca.if_else(ok, seq, M["last_seq"]),
         stale=(1 - fresh) * (M["stale"] + periods), t_prev=ca.if_else(ok, t, M["t_prev"]),
         bias=bias, v_est=v_now, q_est=q_now,
-        q_hist=ca.vertcat(*([M["q_est"]] + hist)[:len(hist)]) + ca.repmat(shift, len(hist), 1)
-        if hist else ca.SX(0, 1), mis_taken=M["mis_taken"] + g[3:] * phi)
+        q_moved=ca.vertcat(*[moved] + [moved + back for back in hist[:-1]]) if hist else ca.SX(0, 1),
+        mis_taken=M["mis_taken"] + g[3:] * phi)
     return Estimate(ok=ok, fresh=fresh, periods=periods, q_now=q_now, v_now=v_now, bias=bias, settled=settled,
                     innov=innov, scored=prior, servo_innov=innovation[3:], phi=phi, motion=motion, memory=memory)

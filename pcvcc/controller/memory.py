@@ -18,7 +18,8 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     ("bias", "nq", "", "each entry's estimated rate shortfall: the pose's slip [m/s, rad/s], the servos' sag [rad/s]"),
     ("v_est", "n", "rad/s", "the servos' velocities at the previous call, by the lag model"),
     ("q_est", "nq", "", "the estimate of the configuration at the previous call"),
-    ("q_hist", "hist", "", "the estimates of the calls before it, newest first"),
+    ("q_moved", "hist", "", "the history, newest first: what the estimate moved by from each call before the previous "
+     "one (2, 3, ... periods back) to the previous call (a correction moves them all alike)"),
     ("mis_taken", "n", "rad/s", "each servo's modelled velocity as the estimate has taken it in, smoothed by its gain "
      "(the mismatch monitor's regressor, pcvcc.controller.monitor_design)"),
     # the command shaping (pcvcc.controller.command)

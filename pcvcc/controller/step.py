@@ -35,7 +35,7 @@ from pcvcc.controller.ports import STEP_IN, STEP_INPUTS, STEP_OUT, STEP_OUTPUTS,
 from pcvcc.layout import Layout
 
 # the estimator's fields of the memory, in the memory's order (the rest are the command's and monitors')
-_ESTIMATOR_FIELDS = ("readings", "last_seq", "stale", "t_prev", "bias", "v_est", "q_est", "q_hist", "mis_taken")
+_ESTIMATOR_FIELDS = ("readings", "last_seq", "stale", "t_prev", "bias", "v_est", "q_est", "q_moved", "mis_taken")
 _EST_OUT = ("ok", "fresh", "periods", "q_now", "v_now", "bias", "settled", "innov", "scored", "servo_innov", "phi",
             "motion", "est_mem")
 # what the monitors read of the estimate besides the innovation score (pcvcc.controller.monitors.mismatch)

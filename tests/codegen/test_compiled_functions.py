@@ -74,12 +74,12 @@ class Sampler:
         rng, n = self.rng, len(q)
         layout = memory_layout(self.config.m, self.config.max_delay_periods)
         c, nq = self.config, q.shape[1]
-        hist = layout.field("q_hist").size // nq
+        hist = layout.field("q_moved").size // nq
         drawn = dict(readings=rng.integers(0, 300, n), last_seq=rng.integers(0, 3, n), stale=rng.integers(0, 15, n),
                      t_prev=rng.uniform(-0.5, 10.5, n), bias=rng.normal(0, 1e-3, (n, nq)),
                      v_est=rng.uniform(c.omega_min, c.omega_max, (n, c.n_omega)),
                      q_est=q + rng.normal(0, 1e-3, q.shape),
-                     q_hist=np.tile(q, hist) + rng.normal(0, 1e-3, (n, nq * hist)),
+                     q_moved=rng.normal(0, 1e-3, (n, nq * hist)),
                      u_prev=rng.uniform(c.omega_min, c.omega_max, (n, c.n_omega)), ramping=rng.integers(0, 3, n),
                      v_ff=rng.uniform(c.omega_min, c.omega_max, (n, c.n_omega)),
                      lost=rng.integers(0, 300, n), osc=rng.uniform(0, 0.1, (n, c.n_omega)),
