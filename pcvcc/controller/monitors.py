@@ -76,7 +76,8 @@ def decide(solver: str, *, inputs_ok: ca.SX, law_ok: ca.SX, settled: ca.SX, stal
     Args:
         inputs_ok: every input within its limit; law_ok: the law's results finite;
         settled: the estimate has settled; stale: periods since the last fresh reading, after this one;
-        singular: KK' near singular; err: the tracking error [m]; u: the shaped command (n);
+        singular: KK' near singular; err: the tracking error [m]; u: the shaped command (n), NaN
+            where the inputs or the law were not sound (only compared: a NaN compares false);
         innov: the largest squared normalised innovation of this reading; fresh: the reading is fresh;
         periods: how long this command is held; est: the estimator's scored, servo_innov, phi and
         motion (a mapping); P, M: the parameters and memory, unpacked.
@@ -109,7 +110,7 @@ def decide(solver: str, *, inputs_ok: ca.SX, law_ok: ca.SX, settled: ca.SX, stal
     innov_latched = linalg.any_of([M["innov_latched"], healthy * (score > P["innov_threshold"])])
     wrong, mis_memory = mismatch(healthy, est["scored"], est["servo_innov"], est["phi"], est["motion"], P, M)
     mis_latched = linalg.any_of([M["mis_latched"], healthy * wrong])
-    run = healthy * (1 - lost_latched) * (1 - osc_latched) * (1 - innov_latched) * (1 - mis_latched)
+    run = healthy * (lost_latched + osc_latched + innov_latched + mis_latched == 0)
     fault = (faults.FAULT_INPUT * (1 - inputs_ok)
              + faults.FAULT_SINGULAR * inputs_ok * singular
              + faults.FAULT_STALE * is_stale

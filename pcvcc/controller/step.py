@@ -94,14 +94,15 @@ def _finish_function(solver: str, model, layout: ParamLayout, memory: Layout, na
     cmd = command.shape(omega, omega_ff, lo, hi, v_now, M["v_ff"], bias[3:], M["u_prev"], M["ramping"], P,
                         periods == 1)
     E = dict(zip(_ESTIMATOR_FIELDS, ca.vertsplit(est_mem, _offsets(memory))))
-    # the command where the law could run, else 0: a bad input or an overflow leaves it NaN, and
-    # nothing of that may reach the monitors' memory or the servos (a select, not a product)
     inputs_ok = ok * path_ok   # the reading's and the path's
-    u_sound = ca.if_else(inputs_ok * law_ok, cmd.u, 0)
+    # the monitors read the command as shaped (a bad input or an overflow may leave it NaN: they
+    # only compare it, and count only while the law runs)
     dec = monitors.decide(solver, inputs_ok=inputs_ok, law_ok=law_ok, settled=settled, stale=E["stale"],
-                          singular=singular, err=err, u=u_sound, innov=innov, fresh=fresh, periods=periods, est=mis,
+                          singular=singular, err=err, u=cmd.u, innov=innov, fresh=fresh, periods=periods, est=mis,
                           P=P, M=M)
-    u_out = dec.run * u_sound
+    # the command where it runs, else 0: nothing of a NaN may reach the servos or the memory (a
+    # select, not a product; running implies the inputs and the law sound)
+    u_out = ca.if_else(dec.run, cmd.u, 0)
     ramping = linalg.blend(dec.run, ca.fmax(M["ramping"] - 1, 0), P["ramp_periods"])
     # stopped, the feed-forward's share of the servos decays with them: it restarts from nothing (a
     # select: a bad input leaves the feed-forward NaN)
