@@ -18,7 +18,8 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     ("bias", "nq", "", "each entry's estimated rate shortfall: the pose's slip [m/s, rad/s], the servos' sag [rad/s]"),
     ("v_est", "n", "rad/s", "the servos' velocities at the previous call, by the lag model"),
     ("q_est", "nq", "", "the estimate of the configuration at the previous call"),
-    ("q_hist", "hist", "", "the estimates of the calls before it, newest first"),
+    ("q_moved", "hist", "", "the history, newest first: what the estimate moved by from each call before the previous "
+     "one (2, 3, ... periods back) to the previous call (a correction moves them all alike)"),
     ("mis_taken", "n", "rad/s", "each servo's modelled velocity as the estimate has taken it in, smoothed by its gain "
      "(the mismatch monitor's regressor, pcvcc.controller.monitor_design)"),
     # the command shaping (pcvcc.controller.command)
@@ -28,7 +29,7 @@ _FIELDS: tuple[tuple[str, str, str, str], ...] = (
     # the monitors (pcvcc.controller.monitors)
     ("lost", "1", "1", "periods the tracking error has stayed above track_lost_m"),
     ("osc", "n", "1", "each command's oscillation score: its reversals of large changes per period, smoothed"),
-    ("du_last", "n", "rad/s", "the last change of each command larger than osc_step"),
+    ("osc_dir", "n", "1", "the direction of each command's last change larger than osc_step: +1, -1 (0 before the first)"),
     ("innov", "1", "1", "the innovation score: the largest squared normalised innovation, smoothed"),
     ("lost_latched", "1", "1", "1 once tracking was lost: the robot stays stopped"),
     ("osc_latched", "1", "1", "1 once an oscillation was flagged: the robot stays stopped"),
