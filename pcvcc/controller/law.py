@@ -108,11 +108,12 @@ def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_
         # r_p' - KK's+ is (s+ - s) / (H sigma) by the line above: the compensation's deficit; the
         # path's curvature over the period is H^2/2 r_p''
         e_end = e + (s_new - s) / P["sigma"] + (H * H / 2) * ddr_p
-        # omega = fb + K's+ + kappa (Eqs. 21, 27), kappa = alpha (I - K^+ K) L: the part that carries
-        # no measurement, K's+ (the path's rate, Eq. 26) and the criterion's null-space motion (a
-        # smooth function of the configuration: the joints' and the platform's share of the motion),
-        # is the feed-forward omega_ff (pcvcc.controller.command: it gets the servo model's full
-        # lead); the rest, K' zeta (I + H zeta KK')^-1 e_end, is the feedback on the estimate
+        # omega = fb + K's+ + kappa (Eqs. 21, 27), kappa = alpha (I - K^+ K) L. The feed-forward
+        # omega_ff (pcvcc.controller.command: the servo model's full lead, never cut) is K's+ (the
+        # path's rate, Eq. 26) and the criterion's null-space motion: a motion the robot must make
+        # (how the platform and the arms share the path, small gains towards the targets), which
+        # the feedback's cut would take away; the feedback is K' zeta (I + H zeta KK')^-1 e_end, on
+        # the estimate's task error (docs/actuators.md, "The command")
         omega_ff = K.T @ (s_new - P["alpha"] * linalg.ldl_solve(factor, K @ L)) + P["alpha"] * L
         u = omega_ff + K.T @ (P["zeta"] * linalg.spd_solve(eye + H * P["zeta"] * A, e_end))
     else:
