@@ -16,7 +16,7 @@ from pcvcc.backends.c import run_c
 from pcvcc.backends.setup import setup_task
 from pcvcc.cli import EXIT_OFF_PATH, EXIT_STOPPED, main
 from pcvcc.codegen import build as build_module
-from pcvcc.controller.faults import FAULT_OSCILLATION
+from pcvcc.controller.faults import FAULT_MISMATCH, FAULT_OSCILLATION
 from pcvcc.runs.metrics import PAPER_PCVCC, TABLE2_KEYS, run_metrics
 from pcvcc.runs import robustness
 from pcvcc.runs.robustness import KEYS, run_robustness
@@ -99,6 +99,19 @@ def test_slip_under_odometry_is_not_seen_and_not_flagged(c_rows):
     row = c_rows["slip-odometry"]
     # no controller can see it: the wheels say the platform went where it was sent
     assert row["max_track_err"] > 5e-4 and row["fault_bits"] == 0
+
+
+@pytest.mark.parametrize("plant", ["fast5-told10", "fast0-told10"])
+def test_a_servo_faster_than_told_is_stopped_by_the_mismatch_fault_before_it_is_a_millimetre_off(config, c_model,
+                                                                                                 plant):
+    # issue 26: the law told 10 ms, the servo lags 5 ms or not at all (16-bit encoders, told): the
+    # mismatch monitor stops it (it would otherwise follow its model, not the robot)
+    setup = setup_task(config, "ok-straight", plant=plant)
+    log = run_c(setup, generated_root=c_model.generated_root, build_root=c_model.build_root)
+    fault = log.col("fault").astype(int)
+    first = int(np.argmax(fault != 0))
+    assert fault[first] == FAULT_MISMATCH and np.all(fault[first:] & FAULT_MISMATCH)   # the first bit, latched
+    assert log.col("track_err")[:first].max() < 1e-3   # flagged before it is a millimetre off
 
 
 def test_the_unguarded_delay_is_flagged_within_0_1_s_of_its_cycle_and_fails_the_run(config, c_model, tmp_path,
