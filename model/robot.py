@@ -3,7 +3,10 @@
 Configuration q = (x_sp, y_sp, mu, phi_l, phi_r, theta_l, theta_r), 5 + 2m entries; controlled
 velocities omega = (phi_l', phi_r', theta_l', theta_r'), 2 + 2m entries. The platform is
 nonholonomic, so q' = N(q) omega, and K is built exactly as dr/dq N(q) rather than from the
-paper's closed form (whose D row has a typo, see the notes); tests compare the two.
+paper's closed form (whose D row has a typo, see the notes); tests compare the two. The hands
+and their joint Jacobians are walked through each arm's chain in the world frame
+(pcvcc.model.hand_kinematics); Pinocchio's symbolic kinematics (fk_left, fk_right) are the
+reference they are tested against.
 """
 
 from __future__ import annotations
@@ -16,8 +19,9 @@ import numpy as np
 from pcvcc.errors import ModelError
 from pcvcc.model import platform as plat
 from pcvcc.model.arm_kinematics import arm_fk_function
+from pcvcc.model.hand_kinematics import hand_point
 from pcvcc.model.platform import Platform
-from pcvcc.model.urdf import Arm
+from pcvcc.model.urdf import Arm, ArmModel, arm_model
 
 
 @dataclass(frozen=True)
@@ -44,18 +48,18 @@ class RobotModel:
         return 2 + 2 * self.m
 
 
-def symbolic_kinematics(q: ca.SX, pf: Platform, fk_left: ca.Function, fk_right: ca.Function,
+def symbolic_kinematics(q: ca.SX, pf: Platform, chain_l: ArmModel, chain_r: ArmModel,
                         mount_l: np.ndarray | None = None, mount_r: np.ndarray | None = None):
     """r, K, s_l, C and N as SX expressions of the configuration symbol q.
 
     Args:
         q: the configuration symbol (5 + 2m).
         pf: the platform.
-        fk_left, fk_right: each arm's kinematics in its base frame.
+        chain_l, chain_r: each arm's chain model (pcvcc.model.urdf.arm_model).
         mount_l, mount_r: each base frame's orientation in the platform frame (3 x 3; default
             the identity).
     """
-    m = fk_left.size1_in(0)
+    m = chain_l.model.nq
     mu = q[2]
     theta_l, theta_r = q[5:5 + m], q[5 + m:5 + 2 * m]
     B = plat.rotation(mu)
@@ -63,12 +67,10 @@ def symbolic_kinematics(q: ca.SX, pf: Platform, fk_left: ca.Function, fk_right: 
     base = ca.vertcat(q[0], q[1], 0)
     s_l = base + B @ off_l
     s_r = base + B @ off_r
-    # the mounts as sparse constants: exact zeros drop out, an identity mount costs nothing
-    Rm_l, Rm_r = (ca.sparsify(ca.DM(np.eye(3) if M is None else M)) for M in (mount_l, mount_r))
-    p_l, _, J_l = fk_left(theta_l)
-    p_r, _, J_r = fk_right(theta_r)
-    p_l, J_l, p_r, J_r = Rm_l @ p_l, Rm_l @ J_l, Rm_r @ p_r, Rm_r @ J_r   # base frames -> platform frame
-    r = ca.vertcat(B @ p_l + s_l, B @ p_r + s_r)  # Eq. 10
+    # each hand and its joint Jacobian walked from the mount in the world (pcvcc.model.hand_kinematics)
+    p_l, J_l = hand_point(chain_l, theta_l, mu, np.eye(3) if mount_l is None else mount_l, s_l)
+    p_r, J_r = hand_point(chain_r, theta_r, mu, np.eye(3) if mount_r is None else mount_r, s_r)
+    r = ca.vertcat(p_l, p_r)  # Eq. 10
 
     D2 = plat.base_rates(pf)  # [v; mu'] per wheel rate
     v_row, mu_row = D2[0, :], D2[1, :]
@@ -77,14 +79,19 @@ def symbolic_kinematics(q: ca.SX, pf: Platform, fk_left: ca.Function, fk_right: 
     N[1, 0:2] = ca.sin(mu) * v_row
     N[2, 0:2] = mu_row
     N[3:, :] = ca.SX.eye(2 + 2 * m)
-    # Eq. 11, exactly: the platform block differentiates r in (x_sp, y_sp, mu) only (cheap: the
-    # arm positions do not depend on them); the joint block is the arms' geometric Jacobians
-    # rotated into the world, which costs far less than differentiating the forward kinematics.
-    K_platform = ca.jacobian(r, q[0:3]) @ N[0:3, 0:2]
-    zeros = ca.SX.zeros(3, m)
-    K = ca.horzcat(K_platform, ca.vertcat(ca.horzcat(B @ J_l, zeros), ca.horzcat(zeros, B @ J_r)))
+    # Eq. 11, exactly: r moves with (x_sp, y_sp) one for one and turns with mu about the vertical
+    # through the axle midpoint (the arms' points do not depend on them), dr/dmu = e_z x (r - base);
+    # the joint block is the arms' geometric Jacobians in the world
+    K_platform = ca.vertcat(_platform_rows(p_l - base), _platform_rows(p_r - base)) @ N[0:3, 0:2]
+    zeros = ca.SX(3, m)   # structural zeros: a hand does not move with the other arm's joints
+    K = ca.horzcat(K_platform, ca.vertcat(ca.horzcat(J_l, zeros), ca.horzcat(zeros, J_r)))
     C = (ca.jacobian(s_l, q[0:3]) @ N[0:3, 0:2])[0:2, :]   # Eq. 8, rows x and y of s_l
     return r, K, s_l, C, N
+
+
+def _platform_rows(d: ca.SX) -> ca.SX:
+    """dr/d(x_sp, y_sp, mu) of a point at d from the axle midpoint (3 x 3): e_x, e_y, e_z x d."""
+    return ca.horzcat(ca.DM([1, 0, 0]), ca.DM([0, 1, 0]), ca.vertcat(-d[1], d[0], ca.SX(1, 1)))
 
 
 def build_robot(name: str, platform: Platform, left: Arm, right: Arm) -> RobotModel:
@@ -101,8 +108,8 @@ def build_robot(name: str, platform: Platform, left: Arm, right: Arm) -> RobotMo
     if fk_right.size1_in(0) != m:
         raise ModelError(f"the arms have {m} and {fk_right.size1_in(0)} joints; they must have the same number")
     q = ca.SX.sym("q", 5 + 2 * m)
-    r, K, s_l, C, N = symbolic_kinematics(q, platform, fk_left, fk_right, plat.mount_rotation(left.mount_rpy),
-                                          plat.mount_rotation(right.mount_rpy))
+    r, K, s_l, C, N = symbolic_kinematics(q, platform, arm_model(left), arm_model(right),
+                                          plat.mount_rotation(left.mount_rpy), plat.mount_rotation(right.mount_rpy))
     fn = lambda name, outs, names: ca.Function(name, [q], outs, ["q"], names)  # noqa: E731
     return RobotModel(
         m=m, platform=platform, fk_left=fk_left, fk_right=fk_right,

@@ -267,7 +267,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a60=(a60+a18);
   if (res[0]!=0) res[0][2]=a60;
   if (res[0]!=0) res[0][3]=a00;
-  a00=-8.3970000000000000e-01;
+  a00=-8.3969999999999989e-01;
   a00=(a00-a17);
   if (res[0]!=0) res[0][4]=a00;
   if (res[0]!=0) res[0][5]=a60;
@@ -786,7 +786,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a60=(a60+a18);
   if (res[0]!=0) res[0][2]=a60;
   if (res[0]!=0) res[0][3]=a00;
-  a00=-8.3970000000000000e-01;
+  a00=-8.3969999999999989e-01;
   a00=(a00-a17);
   if (res[0]!=0) res[0][4]=a00;
   if (res[0]!=0) res[0][5]=a60;
@@ -1139,7 +1139,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a1=6.0809297537362172e-01;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
-  a0=-8.3970000000000000e-01;
+  a0=-8.3969999999999989e-01;
   if (res[0]!=0) res[0][4]=a0;
   if (res[0]!=0) res[0][5]=a1;
   a1=0.;
@@ -1243,7 +1243,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a1=6.0809297537362172e-01;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
-  a0=-8.3970000000000000e-01;
+  a0=-8.3969999999999989e-01;
   if (res[0]!=0) res[0][4]=a0;
   if (res[0]!=0) res[0][5]=a1;
   a1=0.;
@@ -1345,7 +1345,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a36, a37, a38;
   a00=2.0200916001380834e-01;
   a01=-9.6592480153123195e-01;
-  a02=4.0729758020556395e-01;
+  a02=4.0729758020556389e-01;
   a03=1.;
   a04=2.5000000000000001e-02;
   a05=6.;
@@ -1376,7 +1376,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a19*a20);
   a22=(a01*a21);
   a22=(a00+a22);
-  a23=1.4566446485332338e-03;
+  a23=1.4566446485332341e-03;
   a06=sin(a06);
   a24=(a19*a06);
   a25=(a23*a24);
@@ -1386,12 +1386,12 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=-2.5882212330329618e-01;
   a26=(a25*a21);
   a26=(a22+a26);
-  a27=-3.0349104066079297e-03;
+  a27=-3.0349104066077974e-03;
   a28=(a27*a24);
   a26=(a26+a28);
   if (res[0]!=0) res[0][1]=a26;
   a26=9.1841831024169429e-01;
-  a28=6.2151075920616379e-04;
+  a28=6.2151075920619816e-04;
   a21=(a28*a21);
   a21=(a26+a21);
   a29=9.9999433373654267e-01;
@@ -1843,7 +1843,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a61=(a61+a19);
   if (res[0]!=0) res[0][2]=a61;
   if (res[0]!=0) res[0][3]=a00;
-  a00=-8.3970000000000000e-01;
+  a00=-8.3969999999999989e-01;
   a00=(a00-a18);
   if (res[0]!=0) res[0][4]=a00;
   if (res[0]!=0) res[0][5]=a61;
