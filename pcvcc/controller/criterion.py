@@ -33,8 +33,7 @@ def criterion_gains(t: ca.SX, P: dict[str, ca.SX], h: float | ca.SX) -> tuple[ca
 
 def _hold_factor(x: ca.SX) -> ca.SX:
     """(1 - exp(-x)) / x, with its series near 0 (alpha = 0 is the min-norm baseline)."""
-    minus_x = -x   # -expm1(-x) / x = expm1(-x) / (-x) to the bit: one negation fewer
-    return ca.if_else(x > 1e-6, ca.expm1(minus_x) / minus_x, 1 - x / 2)
+    return ca.if_else(x > 1e-6, -ca.expm1(-x) / x, 1 - x / 2)
 
 
 G_EXPONENT_CAP = 50.0
@@ -46,14 +45,12 @@ def criterion_vector(t: ca.SX, q: ca.SX, s_l: ca.SX, P: dict[str, ca.SX], m: int
     sb = ca.sign(P["b"])
     phi_l, phi_r = q[3], q[4]
     theta_l, theta_r = q[5:5 + m], q[5 + m:5 + 2 * m]
-    # -k (x - x_target) written k (x_target - x): the same number to the bit (IEEE negation and
-    # subtraction are exact about sign), one negation fewer per row
-    return ca.vertcat(
-        k1 * (P["x_p"] - s_l[0]),                     # Eq. 14
-        k1 * (P["y_p"] - s_l[1]),
-        k2 * (-sb * phi_l - phi_r),                   # Eq. 15
-        k3 * (P["theta_lp"] - theta_l),               # Eq. 16
-        k3 * (P["theta_rp"] - theta_r),               # Eq. 17
+    return -ca.vertcat(
+        k1 * (s_l[0] - P["x_p"]),                     # Eq. 14
+        k1 * (s_l[1] - P["y_p"]),
+        k2 * (sb * phi_l + phi_r),                    # Eq. 15
+        k3 * (theta_l - P["theta_lp"]),               # Eq. 16
+        k3 * (theta_r - P["theta_rp"]),               # Eq. 17
     )
 
 
