@@ -95,24 +95,28 @@ def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_
     A = linalg.gram(K)
     eye = ca.SX.eye(6)
     # K^+ = K'(KK')^-1 (Eq. 21) from one LDL' of KK' whose pivots are raised to kkt_floor: a sound
-    # K is solved exactly, a nearly singular one damped, and a raised pivot is the singular test
-    factor = linalg.ldl(A, P["kkt_floor"])
+    # K is solved exactly, a nearly singular one damped, and a raised pivot is the singular test.
+    # All three 6x6 systems share KK''s structure: a hand's z row is coupled to its own arm only
+    # (no platform column), so taken first (order [2, 5, 0, 1, 3, 4]) their factors fill in no
+    # zero; the solutions are the same
+    order = linalg.fill_reducing_order(A)
+    factor = linalg.ldl(A, P["kkt_floor"], order)
     singular = linalg.pivots_below(factor, P["kkt_floor"])
     I = criterion.criterion_vector(cycle_time(t, P, h), q, s_l, P, m, H)   # Eq. 18
     L = criterion.least_squares_L(C2, P["b"], I)                             # Eq. 20
     e = r_p - r
     hs = H * P["sigma"]
     if solver == "tracking":
-        s_new = linalg.spd_solve(eye + hs * A, s + hs * dr_p)
+        s_new = linalg.spd_solve(eye + hs * A, s + hs * dr_p, order)
         # r_p' - KK's+ is (s+ - s) / (H sigma) by the line above: the compensation's deficit; the
         # path's curvature over the period is H^2/2 r_p''
         e_end = e + (s_new - s) / P["sigma"] + (H * H / 2) * ddr_p
         # one K' product for all three terms: fb + K's+ + kappa = K'(...) + alpha L (Eqs. 21, 27)
-        inner = (P["zeta"] * linalg.spd_solve(eye + H * P["zeta"] * A, e_end) + s_new
+        inner = (P["zeta"] * linalg.spd_solve(eye + H * P["zeta"] * A, e_end, order) + s_new
                  - P["alpha"] * linalg.ldl_solve(factor, K @ L))
         u = K.T @ inner + P["alpha"] * L
     else:
-        s_new = linalg.spd_solve(eye + hs * A, s)                            # Eq. 37's s' = -sigma KK's
+        s_new = linalg.spd_solve(eye + hs * A, s, order)                            # Eq. 37's s' = -sigma KK's
         u = K.T @ s_new + P["alpha"] * L
     lo, hi = velocity_bounds(q, P, m, H)
     err = ca.norm_2(e)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import casadi as ca
 
 
-def ldl(A: ca.SX, floor: ca.SX | None = None) -> tuple[list[list[ca.SX]], list[ca.SX]]:
+def ldl(A: ca.SX, floor: ca.SX | None = None, order: list[int] | None = None) -> tuple[list[list[ca.SX]], list[ca.SX]]:
     """LDL' factorisation of a symmetric positive definite matrix (lower triangle is read).
 
     The column before scaling, `U[i][j] = L[i][j] d[j]`, is kept, so every update term
@@ -20,6 +20,11 @@ def ldl(A: ca.SX, floor: ca.SX | None = None) -> tuple[list[list[ca.SX]], list[c
     floor, so that a nearly singular A is solved damped and a sound one exactly, with one
     factorisation. `pivots_below` tells which case it was.
 
+    With an `order` (a permutation of A's rows), the factor is that of A's rows and columns taken
+    in that order, P A P' = L D L'; `ldl_solve` permutes the right-hand side and the solution
+    back, so the solution is A's. An order from `fill_reducing_order` keeps L as sparse as A's
+    structural zeros allow (exact zeros of SX cost nothing), with the same solution.
+
     A reciprocal per pivot (v * (1 / d) instead of v / d, 61 divisions instead of 104 in the
     tracking step) was measured and left out: CasADi's on-the-fly simplification then no longer
     shares work between the step's factors, 46 more operations per solve, and on the emulated
@@ -28,15 +33,16 @@ def ldl(A: ca.SX, floor: ca.SX | None = None) -> tuple[list[list[ca.SX]], list[c
 
     Returns:
         (L, d): unit lower-triangular factor as nested lists (`L[i][j]`, j < i) and the diagonal d
-        (with a floor: the raised pivots; the raw ones are in d.raw).
+        (with a floor: the raised pivots; the raw ones are in d.raw; the order in d.order).
     """
     n = A.shape[0]
+    order = list(range(n)) if order is None else list(order)
     L: list[list[ca.SX]] = [[ca.SX(0)] * n for _ in range(n)]
     U: list[list[ca.SX]] = [[ca.SX(0)] * n for _ in range(n)]
     d: list[ca.SX] = [ca.SX(0)] * n
     raw: list[ca.SX] = [ca.SX(0)] * n
     for j in range(n):
-        dj = A[j, j]
+        dj = A[order[j], order[j]]
         for k in range(j):
             dj = dj - L[j][k] * U[j][k]
         raw[j] = dj
@@ -44,20 +50,39 @@ def ldl(A: ca.SX, floor: ca.SX | None = None) -> tuple[list[list[ca.SX]], list[c
             dj = ca.fmax(dj, floor)
         d[j] = dj
         for i in range(j + 1, n):
-            v = A[i, j]
+            v = A[order[i], order[j]]
             for k in range(j):
                 v = v - L[i][k] * U[j][k]
             U[i][j] = v
             L[i][j] = v / dj
-    return L, _Pivots(d, raw)
+    return L, _Pivots(d, raw, order)
+
+
+def fill_reducing_order(A: ca.SX) -> list[int]:
+    """A minimum-degree elimination order of A's structure (its entries that are not exactly 0):
+    the next row eliminated is the one coupled to the fewest rows still left (the lowest index on a
+    tie), so that eliminating it fills in as few zeros of the factor as a greedy choice can."""
+    n = A.shape[0]
+    coupled = {i: {j for j in range(n) if j != i and not ca.SX(A[i, j]).is_zero()} for i in range(n)}
+    left, order = set(range(n)), []
+    while left:
+        i = min(left, key=lambda k: (len(coupled[k] & left), k))
+        near = coupled[i] & left
+        for k in near:   # eliminating i couples its neighbours with each other
+            coupled[k] |= near - {k}
+        order.append(i)
+        left.remove(i)
+    return order
 
 
 class _Pivots(list):
-    """The pivots an LDL' used, with the raw ones (before a floor raised them) as .raw."""
+    """The pivots an LDL' used, with the raw ones (before a floor raised them) as .raw and the
+    order the rows were taken in as .order."""
 
-    def __init__(self, used: list, raw: list):
+    def __init__(self, used: list, raw: list, order: list[int] | None = None):
         super().__init__(used)
         self.raw = raw
+        self.order = list(range(len(used))) if order is None else order
 
 
 def pivots_below(factor: tuple[list[list[ca.SX]], list[ca.SX]], floor: ca.SX) -> ca.SX:
@@ -67,12 +92,13 @@ def pivots_below(factor: tuple[list[list[ca.SX]], list[ca.SX]], floor: ca.SX) ->
 
 
 def ldl_solve(factor: tuple[list[list[ca.SX]], list[ca.SX]], b: ca.SX) -> ca.SX:
-    """Solve (L D L') x = b for every column of b, given `ldl`'s factor."""
+    """Solve (L D L') x = b for every column of b, given `ldl`'s factor (in its order)."""
     L, d = factor
     n = len(d)
+    order = getattr(d, "order", list(range(n)))
     cols = []
     for c in range(b.shape[1]):
-        y = [b[i, c] for i in range(n)]
+        y = [b[order[i], c] for i in range(n)]
         for i in range(n):
             for k in range(i):
                 y[i] = y[i] - L[i][k] * y[k]
@@ -80,13 +106,16 @@ def ldl_solve(factor: tuple[list[list[ca.SX]], list[ca.SX]], b: ca.SX) -> ca.SX:
         for i in reversed(range(n)):
             for k in range(i + 1, n):
                 z[i] = z[i] - L[k][i] * z[k]
-        cols.append(ca.vertcat(*z))
+        x = [ca.SX(0)] * n
+        for i in range(n):
+            x[order[i]] = z[i]
+        cols.append(ca.vertcat(*x))
     return ca.horzcat(*cols)
 
 
-def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
-    """x = A^-1 b for symmetric positive definite A."""
-    return ldl_solve(ldl(A), b)
+def spd_solve(A: ca.SX, b: ca.SX, order: list[int] | None = None) -> ca.SX:
+    """x = A^-1 b for symmetric positive definite A (factorised in `order`, see `ldl`)."""
+    return ldl_solve(ldl(A, order=order), b)
 
 
 def gram(K: ca.SX) -> ca.SX:

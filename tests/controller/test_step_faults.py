@@ -6,12 +6,14 @@ neither is poisoned here (tests/controller/test_param_check.py checks the checks
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
 from pcvcc.codegen.shared_library import CompiledFunction, load_library
+from pcvcc.controller import linalg
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout, task_parameters
 from pcvcc.controller.faults import FAULT_INPUT, FAULT_SINGULAR, FAULT_STALE
@@ -46,9 +48,10 @@ def step(compiled):
     return lambda **inputs: _by_name(compiled, **inputs)
 
 
-def _floored_pivots(A: np.ndarray, floor: float) -> np.ndarray:
-    """The raw pivots of the step's LDL' of A with each pivot raised to `floor` as it goes
-    (pcvcc.controller.linalg.ldl): below the floor means near singular."""
+def _floored_pivots(A: np.ndarray, floor: float, order: list[int]) -> np.ndarray:
+    """The raw pivots of the step's LDL' of A, its rows taken in `order`, with each pivot raised
+    to `floor` as it goes (pcvcc.controller.linalg.ldl): below the floor means near singular."""
+    A = A[np.ix_(order, order)]
     n = A.shape[0]
     L, U, raw = np.zeros((n, n)), np.zeros((n, n)), np.zeros(n)
     for j in range(n):
@@ -59,6 +62,15 @@ def _floored_pivots(A: np.ndarray, floor: float) -> np.ndarray:
             U[i, j] = A[i, j] - L[i, :j] @ U[j, :j]
             L[i, j] = U[i, j] / dj
     return raw
+
+
+def _pivot_order(robot) -> list[int]:
+    """The order the step factorises KK' in: the minimum-degree order of its structure (the
+    hands' z rows, coupled to their own arm only, first)."""
+    q = ca.SX.sym("q", robot.nq)
+    order = linalg.fill_reducing_order(linalg.gram(robot.K(q)))
+    assert order == [2, 5, 0, 1, 3, 4]
+    return order
 
 
 @pytest.fixture(scope="module")
@@ -127,7 +139,7 @@ def test_outputs_are_finite_bounded_and_the_fault_code_is_exact(data, step, conf
         return
     K = np.asarray(robot.K(inputs["q"]))
     floor = p[layout.field("kkt_floor").offset]
-    pivots = _floored_pivots(K @ K.T, floor)
+    pivots = _floored_pivots(K @ K.T, floor, _pivot_order(robot))
     assume(np.all(np.abs(pivots - floor) > 1e-9 * max(1.0, floor)))   # no verdict to the last bit
     singular = bool(np.any(pivots < floor))
     event("near singular" if singular else "regular")
