@@ -107,13 +107,19 @@ def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_
     e = r_p - r
     hs = H * P["sigma"]
     if solver == "tracking":
-        s_new = linalg.spd_solve(eye + hs * A, s + hs * dr_p, order)
+        # (I + H sigma KK') s+ = s + H sigma r_p' divided through by H sigma: KK' enters unscaled
+        # (its 21 entries are not multiplied by the gain), the same system (sigma > 0: e_end below
+        # divides by it)
+        w = 1 / hs
+        s_new = linalg.spd_solve(A + w * eye, w * s + dr_p, order)
         # r_p' - KK's+ is (s+ - s) / (H sigma) by the line above: the compensation's deficit; the
         # path's curvature over the period is H^2/2 r_p''
         e_end = e + (s_new - s) / P["sigma"] + (H * H / 2) * ddr_p
+        # fb = zeta (I + H zeta KK')^-1 e_end = (KK' + I / (H zeta))^-1 e_end / H, divided through
+        # likewise (zeta = 0: an infinite diagonal, a factor of zeros and infinite pivots, fb = 0)
+        fb = linalg.spd_solve(A + eye / (H * P["zeta"]), e_end / H, order)
         # one K' product for all three terms: fb + K's+ + kappa = K'(...) + alpha L (Eqs. 21, 27)
-        inner = (P["zeta"] * linalg.spd_solve(eye + H * P["zeta"] * A, e_end, order) + s_new
-                 - P["alpha"] * linalg.ldl_solve(factor, K @ L))
+        inner = fb + s_new - P["alpha"] * linalg.ldl_solve(factor, K @ L)
         u = K.T @ inner + P["alpha"] * L
     else:
         s_new = linalg.spd_solve(eye + hs * A, s, order)                            # Eq. 37's s' = -sigma KK's
