@@ -5,18 +5,21 @@ every joint's placement and rotation as full 3x3 products, the hand's orientatio
 Jacobian in the arm's base frame, then rotated into the world. The controller needs less: the
 hand point r (Eq. 10) and dr/dtheta (the joint block of K, Eq. 11) in the world frame. Here the
 same chain model (pcvcc.model.urdf.arm_model: the same placements, snapped, the same axes) is
-walked once from the world:
+walked twice, with (R_j, t_j) joint j's placement and Rot_j its turn about its own axis:
 
-    o_j = o_parent + Q_parent t_j             joint j's origin (t_j its placement's translation)
-    Z_j = Q_parent R_j                        its frame before it turns (R_j: placement rotation)
-    Q_j = Z_j Rot_axis(theta_j)               about its own x, y or z: two columns mixed, 12 products
-    p   = o_m + Z_m (Rot_axis(theta_m) t_f)   the hand point (t_f the frame's placement)
-    J_j = a_j x (p - o_j)                     a_j = Z_j axis: a revolute joint's geometric Jacobian
+    forward   Z_j = Q_parent R_j,  Q_j = Z_j Rot_j       each joint's frame in the world, from
+                                                       Q_0 = B(mu) R_mount; a turn about x, y or
+                                                       z mixes two columns (12 products)
+    backward  v_last = t_f,  u_j = Rot_j v_j,          the hand seen from joint j, in its turned
+              v_parent = t_j + R_j u_j                 frame (p - o_j = Q_j v_j): vectors only
+              J_j = a_j x (p - o_j) = Z_j (axis x u_j)   a rotation keeps cross products, and
+                                                       axis x u has two entries
+    p = o_0 + Q_0 v_0
 
-starting from the mount's orientation and point in the world (Q_0 = B(mu) R_mount, o_0 = s_l).
-Snapped placements are quarter turns: their 0 and +-1 entries are constants, so their products
-cost nothing; the hand's orientation is never formed (the last rotation acts on one vector).
-The values are Pinocchio's up to rounding (tests/model/test_hand_kinematics.py).
+so that no joint origin and no hand orientation is ever formed. A first joint about the vertical
+turns with the heading, Q_1 = Rz(mu +- theta_1) R_mount R_1. Snapped placements are quarter
+turns: their 0 and +-1 entries are constants, whose products cost nothing. The values are
+Pinocchio's up to rounding (tests/model/test_hand_kinematics.py).
 """
 
 from __future__ import annotations
@@ -51,27 +54,10 @@ def _turned(Z: ca.SX, joint, c: ca.SX, s: ca.SX) -> ca.SX:
     return ca.horzcat(*cols)
 
 
-def _turned_vector(v: np.ndarray, joint, c: ca.SX, s: ca.SX) -> ca.SX:
-    """Rot(theta) v for a constant vector v."""
-    k = _ALIGNED.get(joint.shortname())
-    if k is None:
-        return _rodrigues(_unit_axis(joint), c, s) @ _constant(v)
-    a, b = (k + 1) % 3, (k + 2) % 3
-    out = [ca.SX(float(x)) for x in v]
-    out[a], out[b] = c * v[a] - s * v[b], s * v[a] + c * v[b]
-    return ca.vertcat(*out)
-
-
 def _rodrigues(u: np.ndarray, c: ca.SX, s: ca.SX) -> ca.SX:
     """The rotation by theta about the unit axis u: c I + s [u]x + (1 - c) u u'."""
     cross = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
     return c * _constant(np.eye(3)) + s * _constant(cross) + (1 - c) * _constant(np.outer(u, u))
-
-
-def _axis(Z: ca.SX, joint) -> ca.SX:
-    """The joint's axis in the world: a column of Z, or Z u."""
-    k = _ALIGNED.get(joint.shortname())
-    return Z[:, k] if k is not None else Z @ _constant(_unit_axis(joint))
 
 
 def hand_point(chain: ArmModel, theta: ca.SX, mu: ca.SX, mount: np.ndarray, o0: ca.SX) -> tuple[ca.SX, ca.SX]:
@@ -86,34 +72,62 @@ def hand_point(chain: ArmModel, theta: ca.SX, mu: ca.SX, mount: np.ndarray, o0: 
     """
     model = chain.model
     frame = model.frames[chain.frame_id]
-    m = model.njoints - 1
-    Q = {0: rotation_z(ca.cos(mu), ca.sin(mu)) @ _constant(mount)}
-    o = {0: o0}
-    Z, cs = {}, {}
-    for j in range(1, m + 1):
-        parent, M = model.parents[j], model.jointPlacements[j]
-        o[j] = o[parent] + Q[parent] @ _constant(M.translation)
-        Z[j] = Q[parent] @ _constant(M.rotation)
-        cs[j] = (ca.cos(theta[j - 1]), ca.sin(theta[j - 1]))
-        if any(model.parents[k] == j for k in range(j + 1, m + 1)):   # only a joint with a child needs Q_j
-            Q[j] = _turned(Z[j], model.joints[j], *cs[j])
-            vertical = _vertical_sign(mount @ M.rotation, model.joints[j]) if parent == 0 else 0
-            if vertical:
-                # a first joint about the vertical turns with the heading: B(mu) Rot(theta) = Rz(mu +- theta)
-                # exactly, one angle's sine and cosine instead of a 3 x 3 product
-                angle = mu + vertical * theta[j - 1]
-                Q[j] = rotation_z(ca.cos(angle), ca.sin(angle)) @ _constant(mount @ M.rotation)
-    last = frame.parentJoint
-    f = frame.placement
-    p = o[last] + Z[last] @ _turned_vector(f.translation, model.joints[last], *cs[last])
-    # joints off the hand's path (none in a chain model) move nothing: their columns stay 0
-    on_path, k = set(), last
-    while k > 0:
-        on_path.add(k)
+    path, k = [], frame.parentJoint
+    while k > 0:   # the joints from the hand's back to the base (a chain model: all of them)
+        path.insert(0, k)
         k = model.parents[k]
-    cols = [ca.cross(_axis(Z[j], model.joints[j]), p - o[j]) if j in on_path else ca.SX.zeros(3, 1)
-            for j in range(1, m + 1)]
-    return p, ca.horzcat(*cols)
+    Q = {0: rotation_z(ca.cos(mu), ca.sin(mu)) @ _constant(mount)}
+    Z, cs, first = {}, {}, None
+    for j in path:   # forward: each joint's frame in the world
+        parent, R = model.parents[j], model.jointPlacements[j].rotation
+        Z[j] = Q[parent] @ _constant(R)
+        vertical = _vertical_sign(mount @ R, model.joints[j]) if parent == 0 else 0
+        if vertical:
+            # a first joint about the vertical turns with the heading: B(mu) Rot(theta) = Rz(mu +- theta)
+            # exactly, one angle's sine and cosine instead of a 3 x 3 product
+            angle = mu + vertical * theta[j - 1]
+            Q[j], first = rotation_z(ca.cos(angle), ca.sin(angle)) @ _constant(mount @ R), j
+        elif j != path[-1]:
+            cs[j] = (ca.cos(theta[j - 1]), ca.sin(theta[j - 1]))
+            Q[j] = _turned(Z[j], model.joints[j], *cs[j])
+    # backward: v_j, the hand from joint j's origin in its turned frame (p - o_j = Q_j v_j), and
+    # J_j = a_j x (p - o_j) = Z_j (axis x Rot v_j): rotations keep cross products
+    cols = {}
+    v = _constant(frame.placement.translation)
+    for j in reversed(path):
+        joint, M = model.joints[j], model.jointPlacements[j]
+        if j == first:
+            cols[j] = Q[j] @ ca.cross(_constant(_axis_vector(joint)), v)   # Q_j formed: its own v_j
+            break
+        if j not in cs:
+            cs[j] = (ca.cos(theta[j - 1]), ca.sin(theta[j - 1]))
+        u = _turned_vector(v, joint, *cs[j])
+        cols[j] = Z[j] @ ca.cross(_constant(_axis_vector(joint)), u)
+        v = _constant(M.translation) + _constant(M.rotation) @ u
+    if first is not None:
+        p = o0 + Q[0] @ _constant(model.jointPlacements[first].translation) + Q[first] @ v
+    else:
+        p = o0 + Q[0] @ v
+    m = model.njoints - 1
+    # joints off the hand's path (none in a chain model) move nothing: their columns stay 0
+    return p, ca.horzcat(*[cols.get(j, ca.SX.zeros(3, 1)) for j in range(1, m + 1)])
+
+
+def _axis_vector(joint) -> np.ndarray:
+    """The joint's unit axis in its own frame."""
+    k = _ALIGNED.get(joint.shortname())
+    return np.eye(3)[k] if k is not None else _unit_axis(joint)
+
+
+def _turned_vector(v: ca.SX, joint, c: ca.SX, s: ca.SX) -> ca.SX:
+    """Rot(theta) v."""
+    k = _ALIGNED.get(joint.shortname())
+    if k is None:
+        return _rodrigues(_unit_axis(joint), c, s) @ v
+    a, b = (k + 1) % 3, (k + 2) % 3
+    out = [v[0], v[1], v[2]]
+    out[a], out[b] = c * v[a] - s * v[b], s * v[a] + c * v[b]
+    return ca.vertcat(*out)
 
 
 def rotation_z(c: ca.SX, s: ca.SX) -> ca.SX:

@@ -101,7 +101,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
   casadi_real a84, a85, a86, a87, a88, a89, a90, a91, a92, a93, a94, a95;
-  a00=7.7512525106104257e-01;
+  a00=7.7512525106104246e-01;
   a01=1.4142135623730953e-01;
   a02=-1.7661236310000002e-02;
   a03=6.2831853071795862e+00;
@@ -267,7 +267,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a60=(a60+a18);
   if (res[0]!=0) res[0][2]=a60;
   if (res[0]!=0) res[0][3]=a00;
-  a00=-8.3969999999999989e-01;
+  a00=-8.3970000000000000e-01;
   a00=(a00-a17);
   if (res[0]!=0) res[0][4]=a00;
   if (res[0]!=0) res[0][5]=a60;
@@ -620,7 +620,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
   casadi_real a84, a85, a86, a87, a88, a89, a90, a91, a92, a93, a94, a95;
-  a00=7.7512525106104257e-01;
+  a00=7.7512525106104246e-01;
   a01=1.4142135623730953e-01;
   a02=-1.7661236310000002e-02;
   a03=6.2831853071795862e+00;
@@ -786,7 +786,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a60=(a60+a18);
   if (res[0]!=0) res[0][2]=a60;
   if (res[0]!=0) res[0][3]=a00;
-  a00=-8.3969999999999989e-01;
+  a00=-8.3970000000000000e-01;
   a00=(a00-a17);
   if (res[0]!=0) res[0][4]=a00;
   if (res[0]!=0) res[0][5]=a60;
@@ -1132,14 +1132,14 @@ CASADI_SYMBOL_EXPORT int sim_path_ok_spin_work_bytes(casadi_int *sz_arg, casadi_
 /* sim_path_adjust:(t)->(r_p[6],dr_p[6],ddr_p[6]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
-  a0=7.7512525106104257e-01;
+  a0=7.7512525106104246e-01;
   if (res[0]!=0) res[0][0]=a0;
   a1=1.6030000000000000e-01;
   if (res[0]!=0) res[0][1]=a1;
   a1=6.0809297537362172e-01;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
-  a0=-8.3969999999999989e-01;
+  a0=-8.3970000000000000e-01;
   if (res[0]!=0) res[0][4]=a0;
   if (res[0]!=0) res[0][5]=a1;
   a1=0.;
@@ -1236,14 +1236,14 @@ CASADI_SYMBOL_EXPORT int sim_path_adjust_work_bytes(casadi_int *sz_arg, casadi_i
 /* sim_path_adjust_rho0:(t)->(r_p[6],dr_p[6],ddr_p[6]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
-  a0=7.7512525106104257e-01;
+  a0=7.7512525106104246e-01;
   if (res[0]!=0) res[0][0]=a0;
   a1=1.6030000000000000e-01;
   if (res[0]!=0) res[0][1]=a1;
   a1=6.0809297537362172e-01;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
-  a0=-8.3969999999999989e-01;
+  a0=-8.3970000000000000e-01;
   if (res[0]!=0) res[0][4]=a0;
   if (res[0]!=0) res[0][5]=a1;
   a1=0.;
@@ -1343,9 +1343,9 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38;
-  a00=2.0200916001380834e-01;
+  a00=2.0200916001380831e-01;
   a01=-9.6592480153123195e-01;
-  a02=4.0729758020556389e-01;
+  a02=4.0729758020556378e-01;
   a03=1.;
   a04=2.5000000000000001e-02;
   a05=6.;
@@ -1376,22 +1376,22 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a19*a20);
   a22=(a01*a21);
   a22=(a00+a22);
-  a23=1.4566446485332341e-03;
+  a23=1.4566446485334338e-03;
   a06=sin(a06);
   a24=(a19*a06);
   a25=(a23*a24);
   a22=(a22+a25);
   if (res[0]!=0) res[0][0]=a22;
-  a22=-5.0347230165454193e-01;
+  a22=-5.0347230165454204e-01;
   a25=-2.5882212330329618e-01;
   a26=(a25*a21);
   a26=(a22+a26);
-  a27=-3.0349104066077974e-03;
+  a27=-3.0349104066076651e-03;
   a28=(a27*a24);
   a26=(a26+a28);
   if (res[0]!=0) res[0][1]=a26;
-  a26=9.1841831024169429e-01;
-  a28=6.2151075920619816e-04;
+  a26=9.1841831024169418e-01;
+  a28=6.2151075920642519e-04;
   a21=(a28*a21);
   a21=(a26+a21);
   a29=9.9999433373654267e-01;
@@ -1424,7 +1424,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a31=(a29*a31);
   a26=(a26+a31);
   if (res[0]!=0) res[0][5]=a26;
-  a26=1.0182439505139099e-02;
+  a26=1.0182439505139095e-02;
   a17=sin(a17);
   a31=1.8849555921538759e+01;
   a30=(a11<=a03);
@@ -1675,7 +1675,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81, a82, a83;
   casadi_real a84, a85, a86, a87, a88, a89, a90, a91, a92, a93, a94, a95;
-  a00=7.7512525106104257e-01;
+  a00=7.7512525106104246e-01;
   a01=1.4142135623730953e-01;
   a02=-1.7661236310000002e-02;
   a03=6.2831853071795862e+00;
@@ -1843,7 +1843,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a61=(a61+a19);
   if (res[0]!=0) res[0][2]=a61;
   if (res[0]!=0) res[0][3]=a00;
-  a00=-8.3969999999999989e-01;
+  a00=-8.3970000000000000e-01;
   a00=(a00-a18);
   if (res[0]!=0) res[0][4]=a00;
   if (res[0]!=0) res[0][5]=a61;
