@@ -88,7 +88,12 @@ class _Pivots(list):
 def pivots_below(factor: tuple[list[list[ca.SX]], list[ca.SX]], floor: ca.SX) -> ca.SX:
     """1 when a raw pivot of a floored factorisation was below `floor`: the matrix is then nearly
     singular by that measure (a NaN pivot is not counted: the law's finiteness check stops it)."""
-    return any_of([dj < floor for dj in factor[1].raw])
+    # the smallest raw pivot against the floor: one comparison (C's fmin and CasADi's pass a NaN
+    # over for the other operand, so a NaN pivot is not counted, as by a comparison of its own)
+    smallest = factor[1].raw[0]
+    for dj in factor[1].raw[1:]:
+        smallest = ca.fmin(smallest, dj)
+    return smallest < floor
 
 
 def ldl_solve(factor: tuple[list[list[ca.SX]], list[ca.SX]], b: ca.SX) -> ca.SX:
