@@ -68,10 +68,13 @@ def least_squares_L(C2: ca.SX, b: ca.SX, I: ca.SX) -> ca.SX:
     only the 2x2 wheel block needs a solve: (C2'C2 + s s') x = C2' I[0:2] + s I[2], s = [sign b, 1].
     """
     sv = ca.vertcat(ca.sign(b), 1)
-    M = C2.T @ C2 + sv @ sv.T
+    # M is symmetric: its off-diagonal entry once
+    m00 = ca.dot(C2[:, 0], C2[:, 0]) + sv[0] * sv[0]
+    m01 = ca.dot(C2[:, 0], C2[:, 1]) + sv[0]
+    m11 = ca.dot(C2[:, 1], C2[:, 1]) + 1
     rhs = C2.T @ I[0:2] + sv * I[2]
-    det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
-    wheels = ca.vertcat(M[1, 1] * rhs[0] - M[0, 1] * rhs[1], M[0, 0] * rhs[1] - M[1, 0] * rhs[0]) / det
+    det = m00 * m11 - m01 * m01
+    wheels = ca.vertcat(m11 * rhs[0] - m01 * rhs[1], m00 * rhs[1] - m01 * rhs[0]) / det
     return ca.vertcat(wheels, I[3:])
 
 
