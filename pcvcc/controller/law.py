@@ -128,6 +128,9 @@ def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_
     err = ca.norm_2(e)
     # the part of omega that carries no measurement: the auxiliary state's (the path's rate, Eq. 26)
     omega_ff = K.T @ s_new
+    # u's finiteness covers s+'s: every entry of s+ reaches some entry of u = K'(... + s+ ...) + alpha L
+    # through a structural entry of K (inf times 0 is NaN), and NaN and inf survive every sum
+    ok = linalg.finite(ca.sum1(u))
     return LawOut(omega=linalg.clamp(u, lo, hi), omega_ff=omega_ff, lo=lo, hi=hi, s_new=s_new,
                   err=ca.if_else(linalg.finite(err), err, 0), r=r, s_l=s_l, singular=singular,
-                  path_ok=linalg.within(INPUT_LIMIT, r_p, dr_p, ddr_p), ok=linalg.finite(ca.sum1(u) + ca.sum1(s_new)))
+                  path_ok=linalg.within(INPUT_LIMIT, r_p, dr_p, ddr_p), ok=ok)
