@@ -118,9 +118,11 @@ def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_
         # fb = zeta (I + H zeta KK')^-1 e_end = (KK' + I / (H zeta))^-1 e_end / H, divided through
         # likewise (zeta = 0: an infinite diagonal, a factor of zeros and infinite pivots, fb = 0)
         fb = linalg.spd_solve(A + eye / (H * P["zeta"]), e_end / H, order)
-        # one K' product for all three terms: fb + K's+ + kappa = K'(...) + alpha L (Eqs. 21, 27)
-        inner = fb + s_new - P["alpha"] * linalg.ldl_solve(factor, K @ L)
-        u = K.T @ inner + P["alpha"] * L
+        # one K' product for all three terms: fb + K's+ + kappa = K'(...) + alpha L (Eqs. 21, 27),
+        # with alpha L formed once for both of its uses
+        aL = P["alpha"] * L
+        inner = fb + s_new - linalg.ldl_solve(factor, K @ aL)
+        u = K.T @ inner + aL
     else:
         s_new = linalg.spd_solve(eye + hs * A, s, order)                            # Eq. 37's s' = -sigma KK's
         u = K.T @ s_new + P["alpha"] * L
