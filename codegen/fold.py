@@ -13,9 +13,10 @@ Function's instruction list itself:
   C rounds it);
 * one whose result is the maths library's (sin, exp, pow ...) stays an operation, on the
   expressions of the generic graph, so that the target's library computes it as before;
-* an operation with one known operand that makes it an identity or 0 (x*1, x/1, x+0, x-0, 0-x,
-  x*0, a select on a known condition) is the other operand, its negation or 0: what folding
-  buys, with what the first two rules fold;
+* an operation with one known operand that makes it an identity or 0 (x*1, x/1, x+(-0), x-0,
+  x*0, a select on a known condition) is the other operand or 0: what folding buys, with what
+  the first two rules fold (x+(+0) and 0-x stay: they are +0 where x is -0 and +0, which the
+  reduced forms would not be);
 * every other operation stays, on the new operands.
 
 CasADi's own simplifications are off while the new graph is built: besides the identities they
@@ -96,10 +97,15 @@ class _Value:
         self.known, self.sx, self.generic = known, sx, generic
 
 
+def _negative_zero(k) -> bool:
+    """Whether a known value is -0 (the zero that adds to any x, -0 included, exactly)."""
+    return k is not None and k == 0 and math.copysign(1.0, k) < 0
+
+
 def _identity(op: int, a: _Value, b: _Value | None) -> _Value | None:
-    """What an operation with one known operand reduces to, if anything: the other operand, its
-    negation or 0 (the same value, but the sign of a zero where noted: IEEE's -3*0 is -0, its
-    -0 + 0 is +0, and NaN * 0 is NaN). None: the operation stays."""
+    """What an operation with one known operand reduces to, if anything: the other operand or 0
+    (the same value, but the sign of a zero where noted: IEEE's -3*0 is -0 and
+    NaN * 0 is NaN). None: the operation stays."""
     ka, kb = a.known, b.known if b is not None else None
     zero = _Value(0.0, ca.SX(0.0), None)
     if op == ca.OP_MUL:
@@ -109,12 +115,10 @@ def _identity(op: int, a: _Value, b: _Value | None) -> _Value | None:
             return zero
     elif op == ca.OP_DIV and kb == 1:
         return a
-    elif op == ca.OP_ADD and (ka == 0 or kb == 0):
-        return b if ka == 0 else a
-    elif op == ca.OP_SUB and kb == 0:
-        return a
-    elif op == ca.OP_SUB and ka == 0:
-        return _Value(None, ca.SX.unary(ca.OP_NEG, b.sx), None)
+    elif op == ca.OP_ADD and (_negative_zero(ka) or _negative_zero(kb)):
+        return b if _negative_zero(ka) else a   # x + (-0) is x for every x; x + (+0) is +0 for x = -0
+    elif op == ca.OP_SUB and kb == 0 and not _negative_zero(kb):
+        return a   # x - (+0) is x for every x
     elif op == ca.OP_IF_ELSE_ZERO and (ka is not None or kb == 0):
         return b if ka is not None and ka != 0 else zero   # C's (c?y:0)
     return None
