@@ -32,11 +32,18 @@ def criterion_gains(t: ca.SX, P: dict[str, ca.SX], h: float | ca.SX) -> tuple[ca
 
 
 def _hold_factor(x: ca.SX) -> ca.SX:
-    """(1 - exp(-x)) / x, with its series near 0 (alpha = 0 is the min-norm baseline)."""
-    return ca.if_else(x > 1e-6, -ca.expm1(-x) / x, 1 - x / 2)
+    """(1 - exp(-x)) / x = expm1(-x) / (-x) for x >= 0, its limit 1 at x = 0 (alpha = 0 is the
+    min-norm baseline, a zero gain another): x is raised to HOLD_X_MIN first, where expm1(-x) is
+    -x to the last bit in double and in float alike, so the quotient is 1 there without a select
+    (a select costs four operations: two masked branches, a negation and their sum)."""
+    x = ca.fmax(x, HOLD_X_MIN)
+    return ca.expm1(-x) / -x
 
 
 G_EXPONENT_CAP = 50.0
+# far below any hold h alpha k that is not 0 (1 kHz, alpha = 10 and a rate of 1e-20 1/s give 1e-22),
+# and a normal number in float as in double (FLT_MIN = 1.2e-38)
+HOLD_X_MIN = 1e-30
 
 
 def criterion_vector(t: ca.SX, q: ca.SX, s_l: ca.SX, P: dict[str, ca.SX], m: int, h: float = 0.0) -> ca.SX:

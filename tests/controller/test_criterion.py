@@ -80,3 +80,12 @@ def test_sampled_rates_equal_the_continuous_ones_as_h_goes_to_zero(config):
             assert dev < prev / 5
         prev = dev
     assert prev < 1e-3
+
+
+@pytest.mark.parametrize("x", [0.0, 1e-40, 1e-30, 1e-20, 1e-9, 1e-6, 1e-3, 0.5, 1.0, 15.0, 60.0])
+def test_the_hold_factor_is_1_minus_exp_over_x_and_1_at_0(x):
+    """(1 - exp(-x)) / x without a select: exact to rounding everywhere, 1 at 0 (alpha = 0)."""
+    y = ca.SX.sym("x")
+    f = ca.Function("hold", [y], [criterion._hold_factor(y)])
+    want = 1.0 - x / 2 + x * x / 6 if x < 1e-4 else -np.expm1(-x) / x
+    assert float(f(x)) == pytest.approx(want, rel=4e-16, abs=0)
