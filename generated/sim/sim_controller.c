@@ -1424,11 +1424,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a105=(arg[0][0]/a104);
   a105=floor(a105);
   a104=(a104*a105);
-  a104=(arg[0][0]-a104);
-  a104=(a103?a104:0);
-  a103=(!a103);
-  a103=(a103?arg[0][0]:0);
-  a103=(a104+a103);
+  a103=(a103*a104);
+  a103=(arg[0][0]-a103);
   a103=(a103-arg[7][3]);
   a103=casadi_fmin(a103,50.0);
   a103=exp(a103);
@@ -4951,11 +4948,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a83=(arg[0][0]/a82);
   a83=floor(a83);
   a82=(a82*a83);
-  a82=(arg[0][0]-a82);
-  a82=(a81?a82:0);
-  a81=(!a81);
-  a81=(a81?arg[0][0]:0);
-  a81=(a82+a81);
+  a81=(a81*a82);
+  a81=(arg[0][0]-a81);
   a81=(a81-arg[7][3]);
   a81=casadi_fmin(a81,50.0);
   a81=exp(a81);

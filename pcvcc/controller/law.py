@@ -76,7 +76,9 @@ def cycle_time(t: ca.SX, P: dict, h: float) -> ca.SX:
     """The time within the task's cycle: t, or t modulo cycle_s when the task repeats (by floor:
     a tenth of fmod's instructions on a Cortex-M4F)."""
     cycle = ca.fmax(P["cycle_s"], h)
-    return ca.if_else(P["cycle_s"] > 0, t - cycle * ca.floor(t / cycle), t)
+    # the cycles passed times a 0/1 flag rather than a select (a select costs four operations): for a
+    # task that does not repeat they are finite (the cycle is at least h) and t - 0 is t to the bit
+    return t - (P["cycle_s"] > 0) * (cycle * ca.floor(t / cycle))
 
 
 def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_p: ca.SX, P: dict, model,

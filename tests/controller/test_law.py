@@ -43,14 +43,17 @@ def _reference(solver, t, q, s, r_p, dr_p, ddr_p, P, robot, h, H):
     return np.clip(u, lo, hi), K.T @ s_new, s_new, lo, hi
 
 
-@pytest.mark.parametrize("solver, task_name, zeta", [("tracking", "ok-straight", None), ("tracking", "ok-straight", 0.0),
-                                                     ("adjust", "adjust", None)])
-def test_the_law_stage_computes_its_equations(config, robot, solver, task_name, zeta):
+@pytest.mark.parametrize("solver, task_name, zeta, cycle_s", [
+    ("tracking", "ok-straight", None, None), ("tracking", "ok-straight", 0.0, None),
+    ("tracking", "ok-straight", None, 2.5),   # a task that repeats: g(t) restarts every cycle
+    ("adjust", "adjust", None, None)])
+def test_the_law_stage_computes_its_equations(config, robot, solver, task_name, zeta, cycle_s):
     layout = ParamLayout.for_arms(config.m)
     task = solved_task(config, config.task(task_name))
     p = task_parameters(config, task)
-    if zeta is not None:
-        p[layout.field("zeta").offset] = zeta
+    for name, value in (("zeta", zeta), ("cycle_s", cycle_s)):
+        if value is not None:
+            p[layout.field(name).offset] = value
     P = {f.name: (p[f.offset:f.offset + f.size] if f.size > 1 else float(p[f.offset])) for f in layout.fields}
     _, law, _ = stage_functions(robot, layout, config.period, solver, "t", max_delay=config.max_delay_periods)
     q0 = np.asarray(initial_configuration(config, task.initial)).ravel()
