@@ -11,6 +11,7 @@ import pytest
 
 from pcvcc.codegen.generate import generate
 from pcvcc.config import load_config
+from pcvcc.controller.criterion import HOLD_X_MIN
 
 # C floating literals as CasADi writes them ("1.5707963267948966e+00", "4.8966e-12", "1.")
 _FLOAT = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?(?![\w.])")
@@ -37,6 +38,8 @@ def ur5_c(robots, tmp_path_factory):
 def test_no_constant_is_left_within_1e9_of_0_or_1(ur5_c, unit):
     values = np.array([float(v) for v in _FLOAT.findall((ur5_c / f"ur5_{unit}.c").read_text())])
     assert values.size > 100
+    # the criterion's one deliberate tiny constant (the hold factor's floor) is no ghost of a turn
+    values = values[values != HOLD_X_MIN]
     for target in (0.0, 1.0, -1.0):
         gap = np.abs(values - target)
         ghosts = values[(gap > 0) & (gap < 1e-9)]
