@@ -32,11 +32,18 @@ def criterion_gains(t: ca.SX, P: dict[str, ca.SX], h: float | ca.SX) -> tuple[ca
 
 
 def _hold_factor(x: ca.SX) -> ca.SX:
-    """(1 - exp(-x)) / x, with its series near 0 (alpha = 0 is the min-norm baseline)."""
-    return ca.if_else(x > 1e-6, -ca.expm1(-x) / x, 1 - x / 2)
+    """(1 - exp(-x)) / x = expm1(-x) / (-x) for x >= 0, its limit 1 at x = 0 (alpha = 0 is the
+    min-norm baseline, a zero gain another): x is raised to HOLD_X_MIN first, where expm1(-x) is
+    -x to the last bit in double and in float alike, so the quotient is 1 there without a select
+    (a select costs four operations: two masked branches, a negation and their sum)."""
+    x = ca.fmax(x, HOLD_X_MIN)
+    return ca.expm1(-x) / -x
 
 
 G_EXPONENT_CAP = 50.0
+# far below any hold h alpha k that is not 0 (1 kHz, alpha = 10 and a rate of 1e-20 1/s give 1e-22),
+# and a normal number in float as in double (FLT_MIN = 1.2e-38)
+HOLD_X_MIN = 1e-30
 
 
 def criterion_vector(t: ca.SX, q: ca.SX, s_l: ca.SX, P: dict[str, ca.SX], m: int, h: float = 0.0) -> ca.SX:
@@ -68,10 +75,13 @@ def least_squares_L(C2: ca.SX, b: ca.SX, I: ca.SX) -> ca.SX:
     only the 2x2 wheel block needs a solve: (C2'C2 + s s') x = C2' I[0:2] + s I[2], s = [sign b, 1].
     """
     sv = ca.vertcat(ca.sign(b), 1)
-    M = C2.T @ C2 + sv @ sv.T
+    # M is symmetric: its off-diagonal entry once
+    m00 = ca.dot(C2[:, 0], C2[:, 0]) + sv[0] * sv[0]
+    m01 = ca.dot(C2[:, 0], C2[:, 1]) + sv[0]
+    m11 = ca.dot(C2[:, 1], C2[:, 1]) + 1
     rhs = C2.T @ I[0:2] + sv * I[2]
-    det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
-    wheels = ca.vertcat(M[1, 1] * rhs[0] - M[0, 1] * rhs[1], M[0, 0] * rhs[1] - M[1, 0] * rhs[0]) / det
+    det = m00 * m11 - m01 * m01
+    wheels = ca.vertcat(m11 * rhs[0] - m01 * rhs[1], m00 * rhs[1] - m01 * rhs[0]) / det
     return ca.vertcat(wheels, I[3:])
 
 

@@ -77,7 +77,9 @@ def cycle_time(t: ca.SX, P: dict, h: float) -> ca.SX:
     """The time within the task's cycle: t, or t modulo cycle_s when the task repeats (by floor:
     a tenth of fmod's instructions on a Cortex-M4F)."""
     cycle = ca.fmax(P["cycle_s"], h)
-    return ca.if_else(P["cycle_s"] > 0, t - cycle * ca.floor(t / cycle), t)
+    # the cycles passed times a 0/1 flag rather than a select (a select costs four operations): for a
+    # task that does not repeat they are finite (the cycle is at least h) and t - 0 is t to the bit
+    return t - (P["cycle_s"] > 0) * (cycle * ca.floor(t / cycle))
 
 
 def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_p: ca.SX, P: dict, model,
@@ -96,34 +98,50 @@ def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_
     A = linalg.gram(K)
     eye = ca.SX.eye(6)
     # K^+ = K'(KK')^-1 (Eq. 21) from one LDL' of KK' whose pivots are raised to kkt_floor: a sound
-    # K is solved exactly, a nearly singular one damped, and a raised pivot is the singular test
-    factor = linalg.ldl(A, P["kkt_floor"])
+    # K is solved exactly, a nearly singular one damped, and a raised pivot is the singular test.
+    # All three 6x6 systems share KK''s structure: a hand's z row is coupled to its own arm only
+    # (no platform column), so taken first (order [2, 5, 0, 1, 3, 4]) their factors fill in no
+    # zero; the solutions are the same
+    order = linalg.fill_reducing_order(A)
+    factor = linalg.ldl(A, P["kkt_floor"], order)
     singular = linalg.pivots_below(factor, P["kkt_floor"])
     I = criterion.criterion_vector(cycle_time(t, P, h), q, s_l, P, m, H)   # Eq. 18
     L = criterion.least_squares_L(C2, P["b"], I)                             # Eq. 20
     e = r_p - r
     hs = H * P["sigma"]
     if solver == "tracking":
-        s_new = linalg.spd_solve(eye + hs * A, s + hs * dr_p)
+        # (I + H sigma KK') s+ = s + H sigma r_p' divided through by H sigma: KK' enters unscaled
+        # (its 21 entries are not multiplied by the gain), the same system (sigma > 0: e_end below
+        # divides by it)
+        w = 1 / hs
+        s_new = linalg.spd_solve(A + w * eye, w * s + dr_p, order)
         # r_p' - KK's+ is (s+ - s) / (H sigma) by the line above: the compensation's deficit; the
         # path's curvature over the period is H^2/2 r_p''
         e_end = e + (s_new - s) / P["sigma"] + (H * H / 2) * ddr_p
-        # omega = fb + K's+ + kappa (Eqs. 21, 27), kappa = alpha (I - K^+ K) L. The feed-forward
-        # omega_ff (pcvcc.controller.command: the servo model's full lead, never cut) is K's+ (the
-        # path's rate, Eq. 26) and the criterion's null-space motion: a motion the robot must make
-        # (how the platform and the arms share the path, small gains towards the targets), which
-        # the feedback's cut would take away; the feedback is K' zeta (I + H zeta KK')^-1 e_end, on
-        # the estimate's task error (docs/actuators.md, "The command")
-        omega_ff = K.T @ (s_new - P["alpha"] * linalg.ldl_solve(factor, K @ L)) + P["alpha"] * L
-        u = omega_ff + K.T @ (P["zeta"] * linalg.spd_solve(eye + H * P["zeta"] * A, e_end))
+        # fb = zeta (I + H zeta KK')^-1 e_end = (KK' + I / (H zeta))^-1 e_end / H, divided through
+        # likewise (zeta = 0: an infinite diagonal, a factor of zeros and infinite pivots, fb = 0)
+        fb = linalg.spd_solve(A + eye / (H * P["zeta"]), e_end / H, order)
+        # omega = K' fb + K's+ + kappa (Eqs. 21, 27), kappa = alpha (I - K^+ K) L, with alpha L
+        # formed once for both of its uses. The feed-forward omega_ff (pcvcc.controller.command:
+        # the servo model's full lead, never cut) is K's+ (the path's rate, Eq. 26) and the
+        # criterion's null-space motion: a motion the robot must make (how the platform and the
+        # arms share the path, small gains towards the targets), which the feedback's cut would
+        # take away; the feedback is K' fb, on the estimate's task error (docs/actuators.md,
+        # "The command")
+        aL = P["alpha"] * L
+        omega_ff = K.T @ (s_new - linalg.ldl_solve(factor, K @ aL)) + aL
+        u = omega_ff + K.T @ fb
     else:
-        s_new = linalg.spd_solve(eye + hs * A, s)                            # Eq. 37's s' = -sigma KK's
+        s_new = linalg.spd_solve(eye + hs * A, s, order)                            # Eq. 37's s' = -sigma KK's
         u = K.T @ s_new + P["alpha"] * L
         # the auxiliary state's part (Eq. 26); the criterion drives the joints to their targets
         # from the estimate here, a feedback
         omega_ff = K.T @ s_new
     lo, hi = velocity_bounds(q, P, m, H)
     err = ca.norm_2(e)
+    # u's finiteness covers s+'s: every entry of s+ reaches some entry of u = K'(... + s+ ...) + alpha L
+    # through a structural entry of K (inf times 0 is NaN), and NaN and inf survive every sum
+    ok = linalg.finite(ca.sum1(u))
     return LawOut(omega=linalg.clamp(u, lo, hi), omega_ff=omega_ff, lo=lo, hi=hi, s_new=s_new,
                   err=ca.if_else(linalg.finite(err), err, 0), r=r, s_l=s_l, singular=singular,
-                  path_ok=linalg.within(INPUT_LIMIT, r_p, dr_p, ddr_p), ok=linalg.finite(ca.sum1(u) + ca.sum1(s_new)))
+                  path_ok=linalg.within(INPUT_LIMIT, r_p, dr_p, ddr_p), ok=ok)
