@@ -18,7 +18,8 @@ SAMPLES = 60
 
 
 def _reference(solver, t, q, s, r_p, dr_p, ddr_p, P, robot, h, H):
-    """omega, omega_ff and s+ by the equations: backward Euler of Eq. 26, Eq. 27 / 37, Eq. 21."""
+    """omega, omega_ff and s+ by the equations: backward Euler of Eq. 26, Eq. 27 / 37, Eq. 21
+    (omega_ff: K's+ and, tracking, the null-space motion kappa; docs/actuators.md)."""
     r, K, s_l, C2 = (np.asarray(v) for v in robot.kinematics(q))
     r, s_l = r.ravel(), s_l.ravel()
     A, eye = K @ K.T, np.eye(6)
@@ -33,14 +34,16 @@ def _reference(solver, t, q, s, r_p, dr_p, ddr_p, P, robot, h, H):
         fb = P["zeta"] * np.linalg.solve(eye + H * P["zeta"] * A, e_end)
         kappa = P["alpha"] * (L - K.T @ np.linalg.solve(A, K @ L))
         u = K.T @ (fb + s_new) + kappa
+        ff = K.T @ s_new + kappa   # the feed-forward: the path's rate and the null-space motion
     else:
         s_new = np.linalg.solve(eye + hs * A, s)
         u = K.T @ s_new + P["alpha"] * L
+        ff = K.T @ s_new
     theta = q[5:5 + 2 * robot.m]
     lo, hi = P["omega_min"].copy(), P["omega_max"].copy()
     lo[2:] = np.clip((P["theta_min"] - theta) / H, P["omega_min"][2:], P["omega_max"][2:])
     hi[2:] = np.clip((P["theta_max"] - theta) / H, P["omega_min"][2:], P["omega_max"][2:])
-    return np.clip(u, lo, hi), K.T @ s_new, s_new, lo, hi
+    return np.clip(u, lo, hi), ff, s_new, lo, hi
 
 
 @pytest.mark.parametrize("solver, task_name, zeta, cycle_s", [
