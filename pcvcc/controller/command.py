@@ -23,6 +23,10 @@
   v = u_prev + b) cannot be held to the limit within a period by any held command; there the
   bound is its velocity's change per period, |u + b - v| <= accel_limit h (the command's change
   per period without lag). Both: |u + b - v| <= accel_limit lag_span, lag_span = max(tau, h).
+  A servo faster than a period at its limit ramps: it reaches a new command only after |x|/a,
+  x = u + b - v, and falls short of the period's displacement by x|x|/(2a). Told a limit, its
+  command leads the ramp: x - x|x|/(2 a h) = y, y the velocity change the law wants over the
+  period (ramp_lead; p's ramp_gain = 1/(2 a h), 0 for lagging servos and where no limit is told).
   The feed-forward's lag model sees what the limit held back. The box [lo, hi] (velocity bounds,
   joint limits) has the last word.
 * Recovery: after a stop (a stale reading, a non-finite input, the estimate settling) the command
@@ -65,6 +69,17 @@ def accel_reach(P: dict) -> ca.SX:
     return P["accel_limit"] * P["lag_span"]
 
 
+def ramp_lead(y: ca.SX, gain: ca.SX) -> ca.SX:
+    """How far a servo faster than a period must be commanded past the velocity change y the law
+    wants over the period, for its ramp to make y's displacement (module docstring): x - y with
+    x - gain x|x| = y, gain = 1/(2 accel_limit h), to first order: x = y + gain y|y| (its ramp
+    makes y short by (2 + gain |y|)(gain y)^2 of y, 9 % at |y| = 0.4 accel_limit h; the exact
+    root 2y/(1 + sqrt(1 - 4 gain |y|)) costs 6 more operations a servo and tracked worse on
+    ok-straight, 9.4e-7 m against 7.65e-7: docs/actuators.md). 0 to the bit where gain is 0 (no
+    limit told, or a lag)."""
+    return gain * y * ca.fabs(y)
+
+
 def shape(omega: ca.SX, omega_ff: ca.SX, lo: ca.SX, hi: ca.SX, v_now: ca.SX, v_ff: ca.SX, bias: ca.SX,
           u_prev: ca.SX, ramping: ca.SX, P: dict, one_period: ca.SX) -> Command:
     """The command for the law's omega (module docstring).
@@ -85,9 +100,10 @@ def shape(omega: ca.SX, omega_ff: ca.SX, lo: ca.SX, hi: ca.SX, v_now: ca.SX, v_f
               - P["fb_cut"] * omega_fb - bias)
     step = ca.if_else(ramping > 0, P["ramp_step"], RAMP_OFF)
     ramped = linalg.clamp(wanted, u_prev - step, u_prev + step)
-    # the servo heads for u + b from v: its acceleration bounded by accel_limit (module docstring)
+    # the servo heads for u + b from v: its acceleration bounded by accel_limit (module docstring),
+    # a servo faster than a period with the lead over its ramp
     reach, heading = accel_reach(P), v_now - bias
-    shaped = linalg.clamp(ramped, heading - reach, heading + reach)
+    shaped = linalg.clamp(ramped + ramp_lead(ramped - heading, P["ramp_gain"]), heading - reach, heading + reach)
     u = linalg.clamp(shaped, lo, hi)
     # the lag model of the feed-forward's command alone as it was sent (the estimator's model of
     # the whole is v_now): its lead when it had one, less what the acceleration limit held back

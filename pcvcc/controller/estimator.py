@@ -77,12 +77,15 @@ def servo_motion(v_est: ca.SX, u_prev: ca.SX, bias: ca.SX, P: dict, dt: ca.SX,
     """(displacement, u_eff, gap) of the servos over dt, the command u_prev held: over one period
     the servo's velocity is u + (v - u) e^(-t/tau), so its displacement is u dt + (v - u) lag_avg
     dt; a period of another length than h (a long hold) is taken as settled (the lag is a few
-    periods at most). The servo follows the command plus its learned bias (sag), u_eff = u + b."""
+    periods at most). The servo follows the command plus its learned bias (sag), u_eff = u + b.
+    A servo faster than a period told its limit a (ramp_gain = 1/(2 a h), else 0) ramps from v to
+    u_eff in |u_eff - v|/a and moves (u_eff - v)|u_eff - v|/(2a) less (pcvcc.tasks.world's capped
+    servo; pcvcc.controller.command leads the ramp by as much)."""
     # the servo follows the command plus its learned shortfall: that is what its velocity lags
     # towards (and what the command's lead compares the wanted velocity with)
     u_eff = u_prev + bias[3:]
     gap = one_period * (v_est - u_eff)
-    return (u_eff + gap * P["lag_avg"]) * dt, u_eff, gap
+    return (u_eff + gap * P["lag_avg"] + P["ramp_gain"] * gap * ca.fabs(gap)) * dt, u_eff, gap
 
 
 def predicted_motion(q_est: ca.SX, v_est: ca.SX, u_prev: ca.SX, bias: ca.SX, P: dict, platform, dt: ca.SX,

@@ -117,6 +117,8 @@ _FIELDS: tuple[tuple[str, str, str, str, Range], ...] = (
      "(pcvcc.controller.command)", POSITIVE),
     ("accel_limit", "n", "rad/s2", "each servo's acceleration limit: the command keeps |u + b - v| within "
      "accel_limit lag_span (1e9 = NO_ACCEL_LIMIT: none)", POSITIVE),
+    ("ramp_gain", "n", "s/rad", "1/(2 accel_limit h) for a servo faster than a period told a limit, 0 otherwise: the "
+     "command's lead over its ramp, x = y + ramp_gain x|x| (pcvcc.controller.command)", Range(0.0, BIG)),
     # the servo model's monitors (pcvcc.controller.monitor_design)
     ("step_decay_wheels", "1", "1", "exp(-h/(step_lag_factor tau)) of the wheels' slowest told lag: how fast the "
      "innovation monitor's step allowance decays", BELOW_ONE),
@@ -247,6 +249,18 @@ def feedback_design(config: Config, settings: ControllerSettings, design: Estima
     return dict(fb_lead=fb_lead, fb_cut=fb_cut)
 
 
+def _accel_values(accel: tuple[float, ...], lag: np.ndarray, h: float) -> dict[str, list[float]]:
+    """Each servo's acceleration limit as p carries it (NO_ACCEL_LIMIT where none is told), and its
+    ramp's gain: a servo faster than a period (tau < h) at its limit a reaches a new command only
+    after |x|/a, x = u + b - v, and falls short of the period's displacement by x|x|/(2a); the
+    command makes up for it with x = y + x|x|/(2 a h) (y: the velocity change the law wants over
+    the period, pcvcc.controller.command). 0 where no limit is told or the servo lags: its
+    command is then the one without the gain, to the bit."""
+    told = [a > 0 and tau < h for a, tau in zip(accel, lag)]
+    return dict(accel_limit=[a if a > 0 else NO_ACCEL_LIMIT for a in accel],
+                ramp_gain=[1.0 / (2.0 * a * h) if on else 0.0 for a, on in zip(accel, told)])
+
+
 def controller_values(config: Config, settings: ControllerSettings) -> dict[str, float | np.ndarray]:
     """The controller-settings block of p for `settings` at the config's period: the delay, the
     estimator's gains designed from the sensors' specs (pcvcc.controller.kalman), the lag
@@ -258,7 +272,7 @@ def controller_values(config: Config, settings: ControllerSettings) -> dict[str,
     return dict(ctl_delay=float(settings.delay_periods), gain_x=design.gain_x, gain_b=design.gain_b,
                 bias_max=design.bias_max, innov_sigma=design.innov_sigma,
                 settle_readings=float(design.settle_readings), **factors,
-                accel_limit=[a if a > 0 else NO_ACCEL_LIMIT for a in settings.accel_limit or (0.0,) * config.n_omega],
+                **_accel_values(settings.accel_limit or (0.0,) * config.n_omega, lag, h),
                 **feedback_design(config, settings, design, factors), **monitor_values(config, settings, design))
 
 

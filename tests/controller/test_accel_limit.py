@@ -10,7 +10,7 @@ import pytest
 
 from pcvcc.config import load_config
 from pcvcc.controller import command, estimator
-from pcvcc.controller.params import NO_ACCEL_LIMIT, ParamLayout, _lag_factors, task_parameters
+from pcvcc.controller.params import NO_ACCEL_LIMIT, ParamLayout, _accel_values, _lag_factors, task_parameters
 from pcvcc.errors import ConfigError
 
 H = 1e-3
@@ -51,7 +51,7 @@ def _shape_function(lag: np.ndarray, accel: np.ndarray, fb_lead: float = 0.0):
     f = _lag_factors(lag, H)
     P = dict(lag_lead=ca.DM(f["lag_lead"]), lag_decay=ca.DM(f["lag_decay"]), lag_span=ca.DM(f["lag_span"]),
              fb_lead=ca.DM(fb_lead * f["lag_lead"]), fb_cut=ca.DM.zeros(N), ramp_step=1.0,
-             accel_limit=ca.DM(np.where(accel > 0, accel, NO_ACCEL_LIMIT)))
+             **{k: ca.DM(v) for k, v in _accel_values(tuple(accel), lag, H).items()})
     sym = [ca.SX.sym(k, N) for k in ("omega", "omega_ff", "v_now", "v_ff", "bias", "u_prev")]
     one = ca.SX.sym("one")
     cmd = command.shape(sym[0], sym[1], ca.DM([-1.5] * N), ca.DM([1.5] * N), sym[2], sym[3], sym[4], sym[5],
@@ -105,7 +105,7 @@ def test_after_a_longer_hold_the_feed_forwards_model_is_settled_at_the_command_h
         u, v_ff = fn(omega, omega, v, v, np.zeros(N), v, one_period)
         if not one_period:
             assert np.array_equal(u, omega)   # no lead over a longer hold
-        P = dict(lag_avg=ca.DM(f["lag_avg"][:2]), lag_decay=ca.DM(f["lag_decay"][:2]))
+        P = dict(lag_avg=ca.DM(f["lag_avg"][:2]), lag_decay=ca.DM(f["lag_decay"][:2]), ramp_gain=ca.DM.zeros(2))
         # the estimator's model of the wheels' part: from v, the command u held for dt
         _, v_est = estimator.predict(q, ca.DM(v[:2]), ca.DM(u[:2]), b, P, config.platform, dt, one_period)
         assert np.allclose(v_ff[:2], np.asarray(v_est).ravel(), rtol=1e-14, atol=0)
@@ -157,3 +157,45 @@ def test_closed_loop_the_told_limit_shapes_every_command_and_a_lag_keeps_its_fig
                               limited.block(block) if block == "omega" else limited.col(block)), block
     q = slice(1, 1 + cfg.nq)   # the true configuration's columns
     assert np.allclose(lag.data[:, q], limited.data[:, q], rtol=0, atol=1e-15) and lag.col("fault").max() == 0
+
+
+def test_a_servo_faster_than_a_period_is_commanded_past_its_ramp():
+    """A servo without lag at its limit a ramps to a new command for |x|/a (x = u + b - v) and
+    falls short of the period's displacement by x|x|/(2a). Told its limit, its command leads the
+    ramp: x - x|x|/(2 a h) = y, the change the law wants (first order, x = y + g y|y|, g = 1/(2 a h):
+    its ramp makes y short by (2 + g|y|)(g y)^2 of y). A lagging servo and one with no limit get no lead (gain 0)."""
+    accel, lag = np.array([2.0, 2.0, 0.0]), np.array([0.0, 0.01, 0.0])
+    values = _accel_values(tuple(accel), lag, H)
+    assert values["ramp_gain"] == [1.0 / (2 * 2.0 * H), 0.0, 0.0]
+    fn, _ = _shape_function(np.zeros(N), np.array([2.0, 2.0, 0.0]))
+    g = 1.0 / (2 * 2.0 * H)
+    v, y = 0.2, 0.4 * 2.0 * H   # the law wants 0.4 of the period's reach: the ramp takes 0.4 h and more
+    u, _ = fn([v + y] * N, [v + y] * N, [v] * N, [v] * N, np.zeros(N), [v] * N, 1)
+    x = u[0] - v
+    made = x - g * x * abs(x)   # the ramp's displacement over the period, per h, less v's
+    z = g * y
+    assert abs(made / y - 1) <= (2 + z) * z ** 2 * (1 + 1e-9) < 0.1 < z   # (without the lead: short by g y = 0.2)
+    assert u[2] == v + y   # no limit: the command the law wants, to the bit
+
+
+def test_the_predictor_follows_the_ramp_of_a_servo_told_its_limit(config):
+    """The estimator's predictor of a servo without lag told its limit: it ends the period at
+    its command (|x| <= a h) and has moved x|x|/(2a) less than the command held from the start,
+    as the plant's capped servo (pcvcc.tasks.world.servo_step) moves."""
+    from pcvcc.tasks.world import NO_LIMIT, servo_step
+
+    n, nq, a = config.n_omega, config.nq, 2.0
+    v0 = np.linspace(-0.3, 0.3, n)
+    u = v0 + np.linspace(-0.9, 0.9, n) * a * H   # up to 0.9 of the period's reach
+    w = dict(lag_half=np.zeros(n), vel_limit=np.full(n, NO_LIMIT), accel=np.full(n, a), slip=0.0)
+    q_next, v_next = servo_step(np.zeros(nq), v0, u, w, H, config.platform)
+    P = dict(lag_avg=ca.DM.zeros(n), lag_decay=ca.DM.zeros(n),
+             ramp_gain=ca.DM(_accel_values((a,) * n, np.zeros(n), H)["ramp_gain"]))
+    moved, v_est = estimator.servo_motion(ca.DM(v0), ca.DM(u), ca.DM.zeros(nq), P, H, 1)[0], None
+    moved = np.asarray(moved).ravel()
+    held = u * H   # the command held from the start: what the predictor took before
+    plant = q_next[5:]
+    assert np.allclose(v_next, u, rtol=0, atol=1e-15)
+    shortfall = np.abs(held[2:] - plant)
+    assert shortfall.max() > 1e-7   # the ramp's shortfall is there to be modelled
+    assert np.abs(moved[2:] - plant).max() <= 0.05 * shortfall.max()
