@@ -64,6 +64,7 @@ def logging_on_categories(fmi: int) -> tuple[str, ...]:
 SI_UNITS: dict[str, dict[str, int]] = {
     "1": {}, "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2}, "m2": {"m": 2}, "rad": {"rad": 1},
     "rad/s": {"rad": 1, "s": -1}, "rad/s2": {"rad": 1, "s": -2}, "s": {"s": 1}, "1/s": {"s": -1},
+    "s/rad": {"s": 1, "rad": -1},
 }
 # The FMI 3.0 element of each type (Enumerations are accessed as Int64 there, FMI 3.0 2.2.7.2).
 FMI3_TYPE_NAMES = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Enumeration"}
