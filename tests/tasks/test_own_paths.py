@@ -11,6 +11,7 @@ first second.
 from __future__ import annotations
 
 import dataclasses
+import re
 import zipfile
 
 import casadi as ca
@@ -264,7 +265,9 @@ def test_a_segment_faster_than_the_robot_is_refused_before_the_run_naming_it(tmp
     assert main(["run", "carry", "--config", str(cfg), "--no-plots", "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert "task 'carry' refused before the run: the hands cannot follow the path" in err
-    assert "in the left hand's segment from t = 1 s to t = 1.1 s (waypoints 2 and 3: 0.5 m in 0.1 s)" in err
+    # both hands follow the same waypoints: which leaves first by more is decided by rounding
+    assert re.search(r"in the (left|right) hand's segment from t = 1 s to t = 1\.1 s "
+                     r"\(waypoints 2 and 3: 0\.5 m in 0\.1 s\)", err), err
     assert not (tmp_path / "out").exists()
 
 
