@@ -25,8 +25,15 @@
 
 #define MAX_STATES 20001L  /* states in the file, at most (ok-straight at 1 kHz has 10001) */
 #define MAX_CALLS 2000000L
-#define MAX_RECORD 512  /* doubles of all inputs together */
-#define MAX_OUT 512     /* doubles of all outputs together */
+/* doubles of all inputs together, and of all outputs: the generated ports' sizes, so that a
+ * parameter or memory field added to the step needs no edit here */
+#define MAX_RECORD (PCVCC_STEP_IN_T_SIZE + PCVCC_STEP_IN_Q_SIZE + PCVCC_STEP_IN_AGE_SIZE + \
+                    PCVCC_STEP_IN_SEQ_SIZE + PCVCC_STEP_IN_R_P_SIZE + PCVCC_STEP_IN_DR_P_SIZE + \
+                    PCVCC_STEP_IN_DDR_P_SIZE + PCVCC_STEP_IN_P_SIZE + PCVCC_STEP_IN_HOLD_SIZE + \
+                    PCVCC_STEP_IN_S_SIZE + PCVCC_STEP_IN_MEM_SIZE)
+#define MAX_OUT (PCVCC_STEP_OUT_OMEGA_SIZE + PCVCC_STEP_OUT_S_NEXT_SIZE + PCVCC_STEP_OUT_MEM_NEXT_SIZE + \
+                 PCVCC_STEP_OUT_FAULT_SIZE + PCVCC_STEP_OUT_TRACK_ERR_SIZE + PCVCC_STEP_OUT_ACTIVE_SIZE + \
+                 PCVCC_STEP_OUT_R_SIZE + PCVCC_STEP_OUT_S_L_SIZE)
 
 /* Settings: from the command line. */
 typedef struct {
@@ -99,8 +106,8 @@ static int check_layout(const Settings *st) {
   for (i = 0; i < PCVCC_STEP_N_IN; ++i) in += st->in_size[i];
   for (i = 0; i < PCVCC_STEP_N_OUT; ++i) out += st->out_size[i];
   if (!ok || in > MAX_RECORD || out > MAX_OUT) {
-    fprintf(stderr, "error: --inputs/--outputs do not match model '%s''s step (or exceed %d doubles)\n",
-            PCVCC_MODEL_NAME, MAX_RECORD);
+    fprintf(stderr, "error: --inputs/--outputs do not match model '%s''s step (%d input and %d output doubles)\n",
+            PCVCC_MODEL_NAME, MAX_RECORD, MAX_OUT);
     return 1;
   }
   return 0;
