@@ -25,10 +25,16 @@
   per period without lag). Both: |u + b - v| <= accel_limit lag_span, lag_span = max(tau, h).
   A servo faster than a period at its limit ramps: it reaches a new command only after |x|/a,
   x = u + b - v, and falls short of the period's displacement by x|x|/(2a). Told a limit, its
-  command leads the ramp: x - x|x|/(2 a h) = y, y the velocity change the law wants over the
-  period (ramp_lead; p's ramp_gain = 1/(2 a h), 0 for lagging servos and where no limit is told).
-  The feed-forward's lag model sees what the limit held back. The box [lo, hi] (velocity bounds,
-  joint limits) has the last word.
+  command leads the ramp by the shortfall of the feed-forward's own change per period,
+  x = y + x_ff|x_ff|/(2 a h), x_ff = omega_ff - v_ff (ramp_lead; p's ramp_gain = 1/(2 a h), 0 for
+  lagging servos and where no limit is told): where the path accelerates steadily the servo's
+  change per period is x_ff, so the lead is the ramp's exact shortfall there, and it is a known
+  quantity, not a function of y: the velocity's recursion is not amplified (a lead on y is the
+  ramp's inverse, whose slope 1/(1 - |x|/(a h)) multiplies the servo's velocity error by 1 - 8 = -7
+  a period at 0.875 of the reach) and the feedback's noise is not squared into it. The feed-forward's
+  lag model sees what the limit held back, except for such a servo (p's ff_holdback 0): its x_ff
+  is then the path's change alone (a holdback in it would wind the lead up against the limit). The box [lo, hi]
+  (velocity bounds, joint limits) has the last word.
 * Recovery: after a stop (a stale reading, a non-finite input, the estimate settling) the command
   ramps back from where the servos were by at most ramp_step per period, for as many periods as
   the widest command needs to cross its box, instead of jumping to the law's catch-up command: a
@@ -69,15 +75,15 @@ def accel_reach(P: dict) -> ca.SX:
     return P["accel_limit"] * P["lag_span"]
 
 
-def ramp_lead(y: ca.SX, gain: ca.SX) -> ca.SX:
-    """How far a servo faster than a period must be commanded past the velocity change y the law
-    wants over the period, for its ramp to make y's displacement (module docstring): x - y with
-    x - gain x|x| = y, gain = 1/(2 accel_limit h), to first order: x = y + gain y|y| (its ramp
-    makes y short by (2 + gain |y|)(gain y)^2 of y, 9 % at |y| = 0.4 accel_limit h; the exact
-    root 2y/(1 + sqrt(1 - 4 gain |y|)) costs 6 more operations a servo and tracked worse on
-    ok-straight, 9.4e-7 m against 7.65e-7: docs/actuators.md). 0 to the bit where gain is 0 (no
-    limit told, or a lag)."""
-    return gain * y * ca.fabs(y)
+def ramp_lead(x_ff: ca.SX, gain: ca.SX) -> ca.SX:
+    """How far a servo faster than a period is commanded past the velocity change the law wants
+    over the period: the ramp's shortfall gain x_ff|x_ff| of the feed-forward's change x_ff
+    (gain = 1/(2 accel_limit h); module docstring). Its ramp's displacement is x - gain x|x| for a
+    change x; where the path accelerates steadily x = x_ff every period, and x = y + gain x_ff|x_ff|
+    makes y's displacement exactly, with the servo's velocity recursion left as it is (a lead on
+    the law's whole y, gain y|y| or the exact root, amplifies it: ok-straight 7.65e-7 and 9.4e-7 m
+    against 5.59e-7 m: docs/actuators.md). 0 to the bit where gain is 0 (no limit told, or a lag)."""
+    return gain * x_ff * ca.fabs(x_ff)
 
 
 def shape(omega: ca.SX, omega_ff: ca.SX, lo: ca.SX, hi: ca.SX, v_now: ca.SX, v_ff: ca.SX, bias: ca.SX,
@@ -103,11 +109,13 @@ def shape(omega: ca.SX, omega_ff: ca.SX, lo: ca.SX, hi: ca.SX, v_now: ca.SX, v_f
     # the servo heads for u + b from v: its acceleration bounded by accel_limit (module docstring),
     # a servo faster than a period with the lead over its ramp
     reach, heading = accel_reach(P), v_now - bias
-    shaped = linalg.clamp(ramped + ramp_lead(ramped - heading, P["ramp_gain"]), heading - reach, heading + reach)
+    shaped = linalg.clamp(ramped + ramp_lead(omega_ff - v_ff, P["ramp_gain"]), heading - reach, heading + reach)
     u = linalg.clamp(shaped, lo, hi)
     # the lag model of the feed-forward's command alone as it was sent (the estimator's model of
     # the whole is v_now): its lead when it had one, less what the acceleration limit held back
     # (the path's own acceleration is what exceeds it), over the hold as the estimator's predictor
-    # takes it (one period: the lag's decay; a longer hold: settled at the command)
-    u_ff = omega_ff + one_period * lead_ff + (shaped - ramped)
+    # takes it (one period: the lag's decay; a longer hold: settled at the command). A servo led
+    # over its ramp keeps the path's change alone: the limit also holds back the feedback's noise
+    # (16-bit encoders: 5e-3 rad/s against a reach of 2e-3), which would wind its lead up
+    u_ff = omega_ff + one_period * lead_ff + (shaped - ramped) * P["ff_holdback"]
     return Command(u=u, active=(u >= hi) - (u <= lo), v_ff=u_ff + one_period * (v_ff - u_ff) * P["lag_decay"])

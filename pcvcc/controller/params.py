@@ -118,7 +118,10 @@ _FIELDS: tuple[tuple[str, str, str, str, Range], ...] = (
     ("accel_limit", "n", "rad/s2", "each servo's acceleration limit: the command keeps |u + b - v| within "
      "accel_limit lag_span (1e9 = NO_ACCEL_LIMIT: none)", POSITIVE),
     ("ramp_gain", "n", "s/rad", "1/(2 accel_limit h) for a servo faster than a period told a limit, 0 otherwise: the "
-     "command's lead over its ramp, x = y + ramp_gain x|x| (pcvcc.controller.command)", Range(0.0, BIG)),
+     "command's lead over its ramp, x = y + ramp_gain x_ff|x_ff| (pcvcc.controller.command)", Range(0.0, BIG)),
+    ("ff_holdback", "n", "1", "1 where the feed-forward's lag model takes what the acceleration limit held back, 0 for "
+     "a servo led over its ramp (ramp_gain > 0: its lead is the path's change alone; pcvcc.controller.command)",
+     Range(0.0, 1.0)),
     # the servo model's monitors (pcvcc.controller.monitor_design)
     ("step_decay_wheels", "1", "1", "exp(-h/(step_lag_factor tau)) of the wheels' slowest told lag: how fast the "
      "innovation monitor's step allowance decays", BELOW_ONE),
@@ -253,12 +256,14 @@ def _accel_values(accel: tuple[float, ...], lag: np.ndarray, h: float) -> dict[s
     """Each servo's acceleration limit as p carries it (NO_ACCEL_LIMIT where none is told), and its
     ramp's gain: a servo faster than a period (tau < h) at its limit a reaches a new command only
     after |x|/a, x = u + b - v, and falls short of the period's displacement by x|x|/(2a); the
-    command makes up for it with x = y + x|x|/(2 a h) (y: the velocity change the law wants over
-    the period, pcvcc.controller.command). 0 where no limit is told or the servo lags: its
-    command is then the one without the gain, to the bit."""
+    command makes up for it with x = y + x_ff|x_ff|/(2 a h) (y: the velocity change the law wants
+    over the period, x_ff the feed-forward's, pcvcc.controller.command). 0 where no limit is told
+    or the servo lags: its command is then the one without the gain, to the bit; ff_holdback is 1
+    there (the feed-forward's lag model takes what the limit held back) and 0 where the gain is on."""
     told = [a > 0 and tau < h for a, tau in zip(accel, lag)]
     return dict(accel_limit=[a if a > 0 else NO_ACCEL_LIMIT for a in accel],
-                ramp_gain=[1.0 / (2.0 * a * h) if on else 0.0 for a, on in zip(accel, told)])
+                ramp_gain=[1.0 / (2.0 * a * h) if on else 0.0 for a, on in zip(accel, told)],
+                ff_holdback=[0.0 if on else 1.0 for on in told])
 
 
 def controller_values(config: Config, settings: ControllerSettings) -> dict[str, float | np.ndarray]:

@@ -178,6 +178,37 @@ def test_a_servo_faster_than_a_period_is_commanded_past_its_ramp():
     assert u[2] == v + y   # no limit: the command the law wants, to the bit
 
 
+def test_a_steady_path_acceleration_near_the_limit_is_tracked_with_no_steady_error():
+    """A path accelerating steadily at A = 0.875 a (ok-straight's j3 at 2 rad/s^2) commanded to a
+    servo without lag that ramps at its limit a, the law's implicit feedback closing half the error
+    a period. Told its limit, the command leads the ramp by the shortfall of the feed-forward's own
+    change per period, which is the servo's change once it follows: the error goes to 0 and the
+    servo's velocity settles (a lead on the law's whole y, the ramp's inverse, would multiply the
+    velocity's error by -7 a period there). Told nothing, the shortfall stays an error."""
+    a, A, c = 2.0, 0.875 * 2.0, 0.5
+    fn, _ = _shape_function(np.zeros(N), np.array([a, 0.0, 0.0]))
+    v = np.zeros(N)
+    x_true = np.zeros(N)
+    v_ff = np.zeros(N)
+    changes = []
+    for k in range(300):
+        path_now, path_next = (A * (t * H) ** 2 / 2 for t in (k, k + 1))
+        omega_ff = np.full(N, (path_next - path_now) / H)
+        omega = omega_ff + c * (path_now - x_true) / H
+        u, v_ff = fn(omega, omega_ff, v, v_ff, np.zeros(N), v, 1)
+        x = np.clip(u - v, -a * H, a * H)
+        x[2] = u[2] - v[2]   # the third servo has no limit: the ideal one
+        shortfall = np.where([True, True, False], x * np.abs(x) / (2 * a), 0.0)
+        x_true = x_true + (v + x) * H - shortfall
+        changes.append(x[0])
+        v = v + x
+    err = np.abs(A * (300 * H) ** 2 / 2 - x_true)
+    per_period = (A * H) ** 2 / (2 * a)   # the ramp's shortfall a period at the path's change
+    assert err[0] <= 1e-6 * per_period and err[2] <= 1e-6 * per_period
+    assert err[1] >= 0.5 * per_period / c   # told nothing: about the shortfall over the feedback's share
+    assert abs(changes[-1] - A * H) <= 1e-9 * A * H and abs(changes[-2] - A * H) <= 1e-9 * A * H
+
+
 def test_the_predictor_follows_the_ramp_of_a_servo_told_its_limit(config):
     """The estimator's predictor of a servo without lag told its limit: it ends the period at
     its command (|x| <= a h) and has moved x|x|/(2a) less than the command held from the start,
