@@ -31,6 +31,18 @@ def criterion_gains(t: ca.SX, P: dict[str, ca.SX], h: float | ca.SX) -> tuple[ca
     return tuple(k * _hold_factor(h * P["alpha"] * k) for k in rates)
 
 
+def weighted_gains(t: ca.SX, P: dict[str, ca.SX], h: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """alpha times each sampled rate of criterion_gains (h > 0): what the law needs, alpha L (Eq. 27).
+
+    alpha k (1 - exp(-x)) / x with x = h alpha k is (1 - exp(-x)) / h = expm1(-x) / (-h): the same
+    number up to rounding, with no division by x (so no floor for x = 0, where it is 0: alpha = 0,
+    the min-norm baseline, or a zero gain) and no multiplication by alpha or k afterwards: 2
+    operations a rate and alpha's 14 products with L fewer (h >= the period > 0)."""
+    g = ca.exp(ca.fmin(t - P["rho"], G_EXPONENT_CAP))
+    h_alpha, minus_h = h * P["alpha"], -h
+    return tuple(ca.expm1(-(h_alpha * k)) / minus_h for k in (P["lambda1"] * g, P["lambda2"], P["lambda3"] * g))
+
+
 def _hold_factor(x: ca.SX) -> ca.SX:
     """(1 - exp(-x)) / x = expm1(-x) / (-x) for x >= 0, its limit 1 at x = 0 (alpha = 0 is the
     min-norm baseline, a zero gain another): x is raised to HOLD_X_MIN first, where expm1(-x) is
@@ -48,7 +60,18 @@ HOLD_X_MIN = 1e-30
 
 def criterion_vector(t: ca.SX, q: ca.SX, s_l: ca.SX, P: dict[str, ca.SX], m: int, h: float = 0.0) -> ca.SX:
     """I of Eq. 18 (3 + 2m): desired s_l plane velocity, wheel-mode rate and joint velocities."""
-    k1, k2, k3 = criterion_gains(t, P, h)
+    return _rows(criterion_gains(t, P, h), q, s_l, P, m)
+
+
+def weighted_vector(t: ca.SX, q: ca.SX, s_l: ca.SX, P: dict[str, ca.SX], m: int, h: ca.SX) -> ca.SX:
+    """alpha I of Eq. 18 sampled at the period h > 0 (weighted_gains): L is linear in I, so
+    least_squares_L of it is alpha L."""
+    return _rows(weighted_gains(t, P, h), q, s_l, P, m)
+
+
+def _rows(rates: tuple, q: ca.SX, s_l: ca.SX, P: dict[str, ca.SX], m: int) -> ca.SX:
+    """Eq. 18's rows for the rates (k1, k2, k3)."""
+    k1, k2, k3 = rates
     sb = ca.sign(P["b"])
     phi_l, phi_r = q[3], q[4]
     theta_l, theta_r = q[5:5 + m], q[5 + m:5 + 2 * m]

@@ -12,8 +12,9 @@ with e_end the error predicted for the end of the period given the compensation'
 the path's point there, r_p + H r_p' + H^2/2 r_p'' (the step aims at where the path will be, not
 at its first-order extrapolation), less r + H KK' s+. At the equilibrium of Eq. 27 (r = r_p,
 KK's = r_p', r_p'' = 0) fb = 0 and s+ = s exactly; as H -> 0 every term tends to Eq. 27's. The
-criterion's rates get the same treatment (pcvcc.controller.criterion.criterion_gains), and g(t)
-restarts every cycle_s seconds for a task that repeats (soak: every cycle is shaped as the first).
+criterion's rates get the same treatment (pcvcc.controller.criterion.criterion_gains; the law
+takes alpha times them, weighted_gains), and g(t) restarts every cycle_s seconds for a task that
+repeats (soak: every cycle is shaped as the first).
 H is the period times the input `hold`: a command that will be held for k periods (an FMU's long
 communication step) is designed for k h.
 
@@ -105,8 +106,10 @@ def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_
     order = linalg.fill_reducing_order(A)
     factor = linalg.ldl(A, P["kkt_floor"], order)
     singular = linalg.pivots_below(factor, P["kkt_floor"])
-    I = criterion.criterion_vector(cycle_time(t, P, h), q, s_l, P, m, H)   # Eq. 18
-    L = criterion.least_squares_L(C2, P["b"], I)                             # Eq. 20
+    # alpha L (Eqs. 18, 20) with alpha in the criterion's rates: L is linear in I, and alpha k's
+    # hold factor is (1 - exp(-H alpha k)) / H (pcvcc.controller.criterion.weighted_gains)
+    aI = criterion.weighted_vector(cycle_time(t, P, h), q, s_l, P, m, H)     # alpha times Eq. 18
+    aL = criterion.least_squares_L(C2, P["b"], aI)                            # alpha times Eq. 20
     e = r_p - r
     hs = H * P["sigma"]
     if solver == "tracking":
@@ -121,19 +124,17 @@ def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_
         # fb = zeta (I + H zeta KK')^-1 e_end = (KK' + I / (H zeta))^-1 e_end / H, divided through
         # likewise (zeta = 0: an infinite diagonal, a factor of zeros and infinite pivots, fb = 0)
         fb = linalg.spd_solve(A + eye / (H * P["zeta"]), e_end / H, order)
-        # omega = K' fb + K's+ + kappa (Eqs. 21, 27), kappa = alpha (I - K^+ K) L, with alpha L
-        # formed once for both of its uses. The feed-forward omega_ff (pcvcc.controller.command:
+        # omega = K' fb + K's+ + kappa (Eqs. 21, 27), kappa = alpha (I - K^+ K) L. The feed-forward omega_ff (pcvcc.controller.command:
         # the servo model's full lead, never cut) is K's+ (the path's rate, Eq. 26) and the
         # criterion's null-space motion: a motion the robot must make (how the platform and the
         # arms share the path, small gains towards the targets), which the feedback's cut would
         # take away; the feedback is K' fb, on the estimate's task error (docs/actuators.md,
         # "The command")
-        aL = P["alpha"] * L
         omega_ff = K.T @ (s_new - linalg.ldl_solve(factor, K @ aL)) + aL
         u = omega_ff + K.T @ fb
     else:
         s_new = linalg.spd_solve(eye + hs * A, s, order)                            # Eq. 37's s' = -sigma KK's
-        u = K.T @ s_new + P["alpha"] * L
+        u = K.T @ s_new + aL
         # the auxiliary state's part (Eq. 26); the criterion drives the joints to their targets
         # from the estimate here, a feedback
         omega_ff = K.T @ s_new

@@ -89,3 +89,21 @@ def test_the_hold_factor_is_1_minus_exp_over_x_and_1_at_0(x):
     f = ca.Function("hold", [y], [criterion._hold_factor(y)])
     want = 1.0 - x / 2 + x * x / 6 if x < 1e-4 else -np.expm1(-x) / x
     assert float(f(x)) == pytest.approx(want, rel=4e-16, abs=0)
+
+
+@pytest.mark.parametrize("alpha, lambda2", [(None, None), (0.0, None), (None, 0.0), (3.0, 1e-25)])
+def test_the_weighted_rates_are_alpha_times_the_sampled_rates(config, alpha, lambda2):
+    """alpha k (1 - exp(-x))/x = (1 - exp(-x))/h, x = h alpha k: the law's alpha L without a floor
+    or a division by x; exactly 0 for alpha = 0 or a zero gain."""
+    layout = ParamLayout.for_arms(config.m)
+    p = task_parameters(config, config.task("adjust"))
+    for name, value in (("alpha", alpha), ("lambda2", lambda2)):
+        if value is not None:
+            p[layout.field(name).offset] = value
+    P = layout.unpack(ca.DM(p))
+    for t, h in ((10.0, 1e-3), (0.5, 2e-3), (30.0, 1e-3), (10.0, 1e-8)):
+        want = [float(P["alpha"]) * float(k) for k in criterion.criterion_gains(ca.DM(t), P, h)]
+        got = [float(k) for k in criterion.weighted_gains(ca.DM(t), P, ca.DM(h))]
+        for a, b in zip(got, want):
+            assert a == pytest.approx(b, rel=1e-14, abs=0)
+            assert (a == 0) == (b == 0)
