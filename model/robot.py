@@ -82,16 +82,30 @@ def symbolic_kinematics(q: ca.SX, pf: Platform, chain_l: ArmModel, chain_r: ArmM
     # Eq. 11, exactly: r moves with (x_sp, y_sp) one for one and turns with mu about the vertical
     # through the axle midpoint (the arms' points do not depend on them), dr/dmu = e_z x (r - base);
     # the joint block is the arms' geometric Jacobians in the world
-    K_platform = ca.vertcat(_platform_rows(p_l - base), _platform_rows(p_r - base)) @ N[0:3, 0:2]
+    ahead = (ca.cos(mu), ca.sin(mu))
+    no_z = ca.SX(1, 2)   # a hand's height does not move with the wheels
+    K_platform = ca.vertcat(_platform_columns(ahead, p_l - base, D2), no_z,
+                            _platform_columns(ahead, p_r - base, D2), no_z)
     zeros = ca.SX(3, m)   # structural zeros: a hand does not move with the other arm's joints
     K = ca.horzcat(K_platform, ca.vertcat(ca.horzcat(J_l, zeros), ca.horzcat(zeros, J_r)))
-    C = (ca.jacobian(s_l, q[0:3]) @ N[0:3, 0:2])[0:2, :]   # Eq. 8, rows x and y of s_l
+    # Eq. 8, rows x and y of s_l, whose offset from the axle midpoint is B off_l
+    C = _platform_columns(ahead, B[0:2, :] @ off_l, D2)
     return r, K, s_l, C, N
 
 
-def _platform_rows(d: ca.SX) -> ca.SX:
-    """dr/d(x_sp, y_sp, mu) of a point at d from the axle midpoint (3 x 3): e_x, e_y, e_z x d."""
-    return ca.horzcat(ca.DM([1, 0, 0]), ca.DM([0, 1, 0]), ca.vertcat(-d[1], d[0], ca.SX(1, 1)))
+def _platform_columns(ahead: tuple, d: ca.SX, D2: ca.DM) -> ca.SX:
+    """The x, y rows of a point's world velocity per wheel rate (2 x 2), the point at d from the
+    axle midpoint: dr/d(x_sp, y_sp, mu) N, column k = v_k (cos mu, sin mu) + mu'_k e_z x d, with
+    D2 = [v; mu'] per wheel rate. The wheels turn the platform at opposite rates (mu'_0 = -mu'_1,
+    pcvcc.model.platform.base_rates), so the products of d with mu'_1 serve both columns (x (-c)
+    is -(x c) exactly): the same numbers as the product with N, half the products."""
+    c, s = ahead
+    v, turn = [float(x) for x in D2[0, :].full().ravel()], [float(x) for x in D2[1, :].full().ravel()]
+    if turn[0] == -turn[1]:
+        a, b = d[1] * turn[1], d[0] * turn[1]
+        return ca.vertcat(ca.horzcat(v[0] * c + a, v[1] * c - a), ca.horzcat(v[0] * s - b, v[1] * s + b))
+    cols = [ca.vertcat(v[k] * c - d[1] * turn[k], v[k] * s + d[0] * turn[k]) for k in range(2)]
+    return ca.horzcat(*cols)
 
 
 def build_robot(name: str, platform: Platform, left: Arm, right: Arm) -> RobotModel:
