@@ -85,7 +85,7 @@ def decide(solver: str, *, inputs_ok: ca.SX, law_ok: ca.SX, settled: ca.SX, stal
     # every flag below is 0 or 1: products and sums are exact, and a compiled comparison costs a
     # Cortex-M4F four instructions where a product costs one
     is_stale = inputs_ok * (stale >= P["stale_periods"])
-    healthy = inputs_ok * (1 - is_stale) * law_ok * settled
+    healthy = (inputs_ok - is_stale) * law_ok * settled   # inputs_ok (1 - is_stale): is_stale <= inputs_ok
     if solver == "tracking":
         # periods above the threshold while the law runs, back to 0 below it (held while stopped)
         above = err > P["track_lost_m"]
@@ -110,15 +110,14 @@ def decide(solver: str, *, inputs_ok: ca.SX, law_ok: ca.SX, settled: ca.SX, stal
     innov_latched = linalg.any_of([M["innov_latched"], healthy * (score > P["innov_threshold"])])
     wrong, mis_memory = mismatch(healthy, est["scored"], est["servo_innov"], est["phi"], est["motion"], P, M)
     mis_latched = linalg.any_of([M["mis_latched"], healthy * wrong])
-    run = healthy * (lost_latched + osc_latched + innov_latched + mis_latched == 0)
+    # the latches' bits, summed once: the fault code's part and (0 when none is set) the run test
+    latched = (faults.FAULT_TRACKING * lost_latched + faults.FAULT_OSCILLATION * osc_latched
+               + faults.FAULT_INNOVATION * innov_latched + faults.FAULT_MISMATCH * mis_latched)
+    run = healthy * (latched == 0)
     fault = (faults.FAULT_INPUT * (1 - inputs_ok)
-             + faults.FAULT_SINGULAR * inputs_ok * singular
+             + inputs_ok * (faults.FAULT_SINGULAR * singular + faults.FAULT_OVERFLOW * (1 - law_ok))
              + faults.FAULT_STALE * is_stale
-             + faults.FAULT_OVERFLOW * inputs_ok * (1 - law_ok)
-             + faults.FAULT_TRACKING * lost_latched
-             + faults.FAULT_OSCILLATION * osc_latched
-             + faults.FAULT_INNOVATION * innov_latched
-             + faults.FAULT_MISMATCH * mis_latched)
+             + latched)
     memory = dict(lost=lost, osc=osc, osc_dir=osc_dir, innov=score, lost_latched=lost_latched,
                   osc_latched=osc_latched, innov_latched=innov_latched, mis_latched=mis_latched, **mis_memory)
     return Decision(run=run, fault=fault, memory=memory)
