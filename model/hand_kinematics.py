@@ -92,25 +92,49 @@ def hand_point(chain: ArmModel, theta: ca.SX, mu: ca.SX, mount: np.ndarray, o0: 
             Q[j] = _turned(Z[j], model.joints[j], *cs[j])
     # backward: v_j, the hand from joint j's origin in its turned frame (p - o_j = Q_j v_j), and
     # J_j = a_j x (p - o_j) = Z_j (axis x Rot v_j): rotations keep cross products
+    # v = v_e + v_k: the placements' constants v_k are kept apart until a turn mixes their entry,
+    # so that an entry carried along joints' axes adds them up as one constant (one operation
+    # less per placement it passes); along the axis a turn and the cross products leave it be
     cols = {}
-    v = _constant(frame.placement.translation)
+    v_e, v_k = ca.SX(3, 1), np.asarray(frame.placement.translation, dtype=float)
     for j in reversed(path):
         joint, M = model.joints[j], model.jointPlacements[j]
+        v_e, v_k = _settled(v_e, v_k, joint)
         if j == first:
-            cols[j] = Q[j] @ ca.cross(_constant(_axis_vector(joint)), v)   # Q_j formed: its own v_j
+            cols[j] = Q[j] @ ca.cross(_constant(_axis_vector(joint)), v_e)   # Q_j formed: its own v_j
             break
         if j not in cs:
             cs[j] = (ca.cos(theta[j - 1]), ca.sin(theta[j - 1]))
-        u = _turned_vector(v, joint, *cs[j])
-        cols[j] = Z[j] @ ca.cross(_constant(_axis_vector(joint)), u)
-        v = _constant(M.translation) + _constant(M.rotation) @ u
+        u_e = _turned_vector(v_e, joint, *cs[j])
+        cols[j] = Z[j] @ ca.cross(_constant(_axis_vector(joint)), u_e)
+        v_e, v_k = _constant(M.rotation) @ u_e, np.asarray(M.translation, dtype=float) + M.rotation @ v_k
     if first is not None:
-        p = o0 + Q[0] @ _constant(model.jointPlacements[first].translation) + Q[first] @ v
+        p = _placed(o0 + Q[0] @ _constant(model.jointPlacements[first].translation), Q[first], v_e, v_k)
     else:
-        p = o0 + Q[0] @ v
+        p = _placed(o0, Q[0], v_e, v_k)
     m = model.njoints - 1
     # joints off the hand's path (none in a chain model) move nothing: their columns stay 0
     return p, ca.horzcat(*[cols.get(j, ca.SX.zeros(3, 1)) for j in range(1, m + 1)])
+
+
+def _settled(v_e: ca.SX, v_k: np.ndarray, joint) -> tuple[ca.SX, np.ndarray]:
+    """(v_e, v_k) with the constants of the entries the joint's turn mixes added in (all of them
+    for an axis off x, y, z): what is left in v_k lies along the joint's axis."""
+    k = _ALIGNED.get(joint.shortname())
+    mixed = [i for i in range(3) if i != k and v_k[i] != 0]
+    if not mixed:
+        return v_e, v_k
+    out = [v_e[i] + v_k[i] if i in mixed else v_e[i] for i in range(3)]
+    return ca.vertcat(*out), np.where(np.isin(np.arange(3), mixed), 0.0, v_k)
+
+
+def _placed(origin: ca.SX, Q: ca.SX, v_e: ca.SX, v_k: np.ndarray) -> ca.SX:
+    """origin + Q (v_e + v_k), the constant part Q v_k added to the origin's first when it is
+    constant (a vertical entry of v_k: it joins the origin's height as one constant)."""
+    shift = Q @ _constant(v_k)
+    if ca.SX(shift).is_constant():
+        return (origin + shift) + Q @ v_e
+    return origin + Q @ (v_e + _constant(v_k))
 
 
 def _axis_vector(joint) -> np.ndarray:

@@ -536,8 +536,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a67=(a67-a69);
   a69=(a53*a67);
   a70=sin(a49);
-  a71=(0.275-a65);
-  a71=((-0.125)-a71);
+  a71=(a65+(-0.4));
   a72=(a70*a71);
   a69=(a69-a72);
   a71=(a53*a71);
@@ -546,8 +545,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a74=(a68*a66);
   a75=(0.1363*a59);
   a74=(a74+a75);
-  a75=((-0.1265)+a74);
-  a75=((-0.042)+a75);
+  a75=(a74+(-0.1685));
   a76=(a73*a75);
   a72=(a72-a76);
   a75=(a47*a75);
@@ -555,8 +553,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a77=cos(a37);
   a78=(a70*a67);
   a71=(a78+a71);
-  a78=(0.26-a71);
-  a78=((-0.14)-a78);
+  a78=(a71+(-0.4));
   a79=(a77*a78);
   a76=(a76+a79);
   a78=(a41*a78);
@@ -565,8 +562,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a79=(a34*a79);
   a81=(a73*a69);
   a75=(a81+a75);
-  a81=(0.1425+a75);
-  a81=(0.05+a81);
+  a81=(a75+0.1925);
   a82=(a34*a81);
   a81=(a35*a81);
   a79=(a79-a81);
@@ -650,8 +646,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a35=(a35*a78);
   a75=(a41*a75);
   a72=(a75+a72);
-  a75=(0.237-a78);
-  a75=(0.48000000000000004+a75);
+  a75=(0.7170000000000001-a78);
   res[6][2]=a75;
   a75=(arg[4][2]-a75);
   a78=(a91*a87);
@@ -989,8 +984,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a140=(a140-a142);
   a142=(a127*a140);
   a143=sin(a123);
-  a144=(0.275-a138);
-  a144=((-0.125)-a144);
+  a144=(a138+(-0.4));
   a145=(a143*a144);
   a142=(a142-a145);
   a144=(a127*a144);
@@ -999,8 +993,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a147=(a141*a139);
   a148=(0.1363*a133);
   a147=(a147+a148);
-  a148=((-0.1265)+a147);
-  a148=((-0.042)+a148);
+  a148=(a147+(-0.1685));
   a149=(a146*a148);
   a145=(a145-a149);
   a148=(a121*a148);
@@ -1008,8 +1001,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a150=cos(a111);
   a151=(a143*a140);
   a144=(a151+a144);
-  a151=(0.26-a144);
-  a151=((-0.14)-a151);
+  a151=(a144+(-0.4));
   a152=(a150*a151);
   a149=(a149+a152);
   a151=(a115*a151);
@@ -1018,8 +1010,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a152=(a17*a152);
   a154=(a146*a142);
   a148=(a154+a148);
-  a154=(0.1425+a148);
-  a154=(0.05+a154);
+  a154=(a148+0.1925);
   a155=(a17*a154);
   a154=(a109*a154);
   a152=(a152-a154);
@@ -1116,8 +1107,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a109=(a109*a151);
   a148=(a115*a148);
   a145=(a148+a145);
-  a148=(0.237-a151);
-  a148=(0.48000000000000004+a148);
+  a148=(0.7170000000000001-a151);
   res[6][5]=a148;
   a148=(arg[4][5]-a148);
   a151=(a166*a162);
@@ -4122,8 +4112,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a67=(a67-a69);
   a69=(a53*a67);
   a70=sin(a49);
-  a71=(0.275-a65);
-  a71=((-0.125)-a71);
+  a71=(a65+(-0.4));
   a72=(a70*a71);
   a69=(a69-a72);
   a71=(a53*a71);
@@ -4132,8 +4121,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a74=(a68*a66);
   a75=(0.1363*a59);
   a74=(a74+a75);
-  a75=((-0.1265)+a74);
-  a75=((-0.042)+a75);
+  a75=(a74+(-0.1685));
   a76=(a73*a75);
   a72=(a72-a76);
   a75=(a47*a75);
@@ -4141,8 +4129,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a77=cos(a37);
   a78=(a70*a67);
   a71=(a78+a71);
-  a78=(0.26-a71);
-  a78=((-0.14)-a78);
+  a78=(a71+(-0.4));
   a79=(a77*a78);
   a76=(a76+a79);
   a78=(a41*a78);
@@ -4151,8 +4138,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a79=(a34*a79);
   a81=(a73*a69);
   a75=(a81+a75);
-  a81=(0.1425+a75);
-  a81=(0.05+a81);
+  a81=(a75+0.1925);
   a82=(a34*a81);
   a81=(a35*a81);
   a79=(a79-a81);
@@ -4235,8 +4221,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a35=(a35*a78);
   a75=(a41*a75);
   a72=(a75+a72);
-  a75=(0.237-a78);
-  a75=(0.48000000000000004+a75);
+  a75=(0.7170000000000001-a78);
   res[6][2]=a75;
   a75=(arg[4][2]-a75);
   a75=casadi_sq(a75);
@@ -4579,8 +4564,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a137=(a137-a139);
   a139=(a124*a137);
   a140=sin(a120);
-  a141=(0.275-a135);
-  a141=((-0.125)-a141);
+  a141=(a135+(-0.4));
   a142=(a140*a141);
   a139=(a139-a142);
   a141=(a124*a141);
@@ -4589,8 +4573,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a144=(a138*a136);
   a145=(0.1363*a130);
   a144=(a144+a145);
-  a145=((-0.1265)+a144);
-  a145=((-0.042)+a145);
+  a145=(a144+(-0.1685));
   a146=(a143*a145);
   a142=(a142-a146);
   a145=(a118*a145);
@@ -4598,8 +4581,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a147=cos(a108);
   a148=(a140*a137);
   a141=(a148+a141);
-  a148=(0.26-a141);
-  a148=((-0.14)-a148);
+  a148=(a141+(-0.4));
   a149=(a147*a148);
   a146=(a146+a149);
   a148=(a112*a148);
@@ -4608,8 +4590,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a149=(a17*a149);
   a151=(a143*a139);
   a145=(a151+a145);
-  a151=(0.1425+a145);
-  a151=(0.05+a151);
+  a151=(a145+0.1925);
   a152=(a17*a151);
   a151=(a106*a151);
   a149=(a149-a151);
@@ -4710,8 +4691,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a106=(a106*a148);
   a145=(a112*a145);
   a142=(a145+a142);
-  a145=(0.237-a148);
-  a145=(0.48000000000000004+a145);
+  a145=(0.7170000000000001-a148);
   res[6][5]=a145;
   a145=(arg[4][5]-a145);
   a145=casadi_sq(a145);

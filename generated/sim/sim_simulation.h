@@ -101,7 +101,7 @@
 #define PCVCC_SIM_SENSE_SZ_RES 2
 #define PCVCC_SIM_SENSE_SZ_IW 0
 #define PCVCC_SIM_SENSE_SZ_W 0
-/* sim_measure: 152 operations */
+/* sim_measure: 142 operations */
 #define PCVCC_SIM_MEASURE_SZ_ARG 1
 #define PCVCC_SIM_MEASURE_SZ_RES 2
 #define PCVCC_SIM_MEASURE_SZ_IW 0
@@ -466,8 +466,8 @@ static const pcvcc_task pcvcc_tasks[PCVCC_N_TASKS] = {
       -0.13, 0.65,
     },
     { /* r0 */
-      0.20261728005038954, -0.5047393161109128, 1.3358959644006172, 0.20140103997722708,
-      -0.5022052871981713, 0.5009406560827712,
+      0.20261728005038948, -0.5047393161109128, 1.3358959644006174, 0.20140103997722722,
+      -0.5022052871981711, 0.500940656082771,
     },
     {
       { /* p, pcvcc */
