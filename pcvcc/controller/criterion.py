@@ -8,6 +8,7 @@ DNN adds +alpha (I - K^+ K) L to omega (Eq. 27), which is what drives the errors
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 from pcvcc.controller import linalg
 
@@ -105,6 +106,24 @@ def least_squares_L(C2: ca.SX, b: ca.SX, I: ca.SX) -> ca.SX:
     rhs = C2.T @ I[0:2] + sv * I[2]
     det = m00 * m11 - m01 * m01
     wheels = ca.vertcat(m11 * rhs[0] - m01 * rhs[1], m00 * rhs[1] - m01 * rhs[0]) / det
+    return ca.vertcat(wheels, I[3:])
+
+
+def least_squares_L_turned(c: ca.SX, s: ca.SX, C0: np.ndarray, b: ca.SX, I: ca.SX) -> ca.SX:
+    """least_squares_L for C2 = R(mu) C0, R(mu) the heading's rotation (cosine c, sine s) and C0
+    the constant C2 at mu = 0: the mount point's velocity per wheel rate turns with the platform
+    (pcvcc.model.robot), so C2'C2 = C0'C0 is a constant and W'W's wheel block depends on sign(b)
+    alone, and C2' I[0:2] = C0' (R(mu)' I[0:2]). The same solution as least_squares_L, up to
+    rounding (its C2'C2 equals C0'C0 only so), in fewer operations."""
+    sb = ca.sign(b)
+    G = C0.T @ C0
+    m00, m01, m11 = G[0, 0] + sb * sb, G[0, 1] + sb, G[1, 1] + 1.0
+    x0, x1 = c * I[0] + s * I[1], c * I[1] - s * I[0]   # R(mu)' I[0:2]
+    # C0's entries as constants: an exact 0 drops out of its product
+    rhs0 = float(C0[0, 0]) * x0 + float(C0[1, 0]) * x1 + sb * I[2]
+    rhs1 = float(C0[0, 1]) * x0 + float(C0[1, 1]) * x1 + I[2]
+    det = m00 * m11 - m01 * m01
+    wheels = ca.vertcat(m11 * rhs0 - m01 * rhs1, m00 * rhs1 - m01 * rhs0) / det
     return ca.vertcat(wheels, I[3:])
 
 

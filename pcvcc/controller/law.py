@@ -27,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from pcvcc.controller import criterion, linalg
 from pcvcc.controller.faults import INPUT_LIMIT
@@ -95,7 +96,7 @@ def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_
         h: the control period [s]; H: the period this command is designed for [s].
     """
     m = model.m
-    r, K, s_l, C2 = model.kinematics(q)
+    r, K, s_l, _ = model.kinematics(q)   # C: least_squares_L_turned below
     A = linalg.gram(K)
     eye = ca.SX.eye(6)
     # K^+ = K'(KK')^-1 (Eq. 21) from one LDL' of KK' whose pivots are raised to kkt_floor: a sound
@@ -109,7 +110,9 @@ def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_
     # alpha L (Eqs. 18, 20) with alpha in the criterion's rates: L is linear in I, and alpha k's
     # hold factor is (1 - exp(-H alpha k)) / H (pcvcc.controller.criterion.weighted_gains)
     aI = criterion.weighted_vector(cycle_time(t, P, h), q, s_l, P, m, H)     # alpha times Eq. 18
-    aL = criterion.least_squares_L(C2, P["b"], aI)                            # alpha times Eq. 20
+    # C2 turns with the heading (C2 = R(mu) C0): W'W's wheel block is a constant of sign(b)
+    C0 = np.asarray(model.C(np.zeros(model.nq)))
+    aL = criterion.least_squares_L_turned(ca.cos(q[2]), ca.sin(q[2]), C0, P["b"], aI)   # alpha times Eq. 20
     e = r_p - r
     hs = H * P["sigma"]
     if solver == "tracking":

@@ -107,3 +107,18 @@ def test_the_weighted_rates_are_alpha_times_the_sampled_rates(config, alpha, lam
         for a, b in zip(got, want):
             assert a == pytest.approx(b, rel=1e-14, abs=0)
             assert (a == 0) == (b == 0)
+
+
+@pytest.mark.parametrize("b", [-1.5, 2.0])
+def test_L_turned_with_the_heading_equals_L(config, robot, b):
+    """least_squares_L_turned (C2 = R(mu) C0, W'W's wheel block constant) solves Eq. 20 as
+    least_squares_L does, to rounding."""
+    rng = np.random.default_rng(22)
+    C0 = np.asarray(robot.C(np.zeros(robot.nq)))
+    for _ in range(30):
+        q = random_state(config, rng)
+        I = ca.DM(rng.normal(0, 1, 3 + 2 * config.m))
+        C2 = robot.C(q)
+        want = np.asarray(criterion.least_squares_L(C2, ca.DM(b), I)).ravel()
+        got = np.asarray(criterion.least_squares_L_turned(ca.DM(np.cos(q[2])), ca.DM(np.sin(q[2])), C0, ca.DM(b), I))
+        np.testing.assert_allclose(got.ravel(), want, rtol=1e-13, atol=1e-13)

@@ -153,3 +153,13 @@ def test_mount_rpy_turns_each_arm_on_the_platform(config, tmp_path):
         np.testing.assert_allclose(np.asarray(robot.r(q)).ravel(), plant.measure(q), rtol=0, atol=1e-14)
         omega = rng.uniform(-1, 1, mounted.n_omega)
         assert k_fd_error(mounted, q, omega, Plant(mounted, substeps=8)) < 1e-7
+
+
+def test_C_turns_with_the_heading(config, robot):
+    """C = R(mu) C(mu = 0): what the law's closed-form L (criterion.least_squares_L_turned) assumes."""
+    rng = np.random.default_rng(21)
+    C0 = np.asarray(robot.C(np.zeros(robot.nq)))
+    for _ in range(N_STATES):
+        q = random_state(config, rng)
+        c, s = np.cos(q[2]), np.sin(q[2])
+        np.testing.assert_allclose(np.asarray(robot.C(q)), np.array([[c, -s], [s, c]]) @ C0, rtol=0, atol=1e-15)
