@@ -127,12 +127,12 @@ def law(solver: str, t: ca.SX, q: ca.SX, s: ca.SX, r_p: ca.SX, dr_p: ca.SX, ddr_
         # fb = zeta (I + H zeta KK')^-1 e_end = (KK' + I / (H zeta))^-1 e_end / H, divided through
         # likewise (zeta = 0: an infinite diagonal, a factor of zeros and infinite pivots, fb = 0)
         fb = linalg.spd_solve(A + eye / (H * P["zeta"]), e_end / H, order)
-        # omega = K' fb + K's+ + kappa (Eqs. 21, 27), kappa = alpha (I - K^+ K) L. The feed-forward omega_ff (pcvcc.controller.command:
-        # the servo model's full lead, never cut) is K's+ (the path's rate, Eq. 26) and the
-        # criterion's null-space motion: a motion the robot must make (how the platform and the
-        # arms share the path, small gains towards the targets), which the feedback's cut would
-        # take away; the feedback is K' fb, on the estimate's task error (docs/actuators.md,
-        # "The command")
+        # omega = K' fb + K's+ + kappa (Eqs. 21, 27), kappa = alpha (I - K^+ K) L. The
+        # feed-forward omega_ff (pcvcc.controller.command: the servo model's full lead, never
+        # cut) is K's+ (the path's rate, Eq. 26) and the criterion's null-space motion: a motion
+        # the robot must make (how the platform and the arms share the path, small gains towards
+        # the targets), which the feedback's cut would take away; the feedback is K' fb, on the
+        # estimate's task error (docs/actuators.md, "The command")
         omega_ff = K.T @ (s_new - linalg.ldl_solve(factor, K @ aL)) + aL
         u = omega_ff + K.T @ fb
     else:
