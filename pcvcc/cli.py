@@ -12,7 +12,7 @@ from pcvcc.errors import EXIT_OFF_PATH, EXIT_STOPPED, PcvccError
 from pcvcc.locations import results_root
 
 BACKENDS = ("python", "c", "fmu", "ssp")
-EXIT_CODES = ("exit status: 0 done; 1 a check failed (check-model, generate --check); 2 bad input (config, "
+EXIT_CODES = ("exit status: 0 done; 1 a check failed (check-model: its kinematics; generate --check); 2 bad input (config, "
               "arguments, a build, a path the pre-run refused); 3 a run ended with the robot stopped by a fault "
               "(tracking lost, oscillation, stale sensor, ...); 4 a run that did not follow its path to the config's "
               "accuracy (max |r_p - r| on the true state above run.max_err, default prerun.max_err = 1 mm), whatever "
@@ -129,7 +129,15 @@ def _exit_status(summary: dict) -> int:
 
 def _declare_check_model(sub: argparse._SubParsersAction) -> None:
     """`pcvcc check-model`'s arguments."""
-    p = sub.add_parser("check-model", help="compare the symbolic model with Pinocchio's numeric one")
+    p = sub.add_parser(
+        "check-model", help="compare the symbolic model with Pinocchio's numeric one",
+        description="Print the arms (m, joints, limits), each task's start pose and the kinematic pre-run of "
+                    "each task's path, then compare the symbolic kinematics with Pinocchio's numeric FK and "
+                    "with finite differences.",
+        epilog="exit status: 0 when the kinematics agree (FK and K within their tolerances), 1 when they do "
+               "not; 2 bad input. Only the kinematics decide it: the arms, start poses and pre-runs are printed "
+               "for reading, and a pre-run that refuses a path does not change the exit status (`pcvcc run` "
+               "refuses that path itself, exit 2).")
     p.add_argument("--samples", type=int, default=50,
                    help="random joint configurations at which the two models are compared (default: %(default)s)")
     _add_config(p)

@@ -100,6 +100,15 @@ def test_check_model_reports_the_route_and_passes():
     assert "symbolic kinematics via" in done.stdout and "FAIL" not in done.stdout
 
 
+def test_check_model_help_says_only_the_kinematics_decide_its_exit_status():
+    from pcvcc.cli import _parser
+
+    sub = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
+    text = " ".join(sub.choices["check-model"].format_help().split())
+    assert "exit status: 0 when the kinematics agree" in text and "Only the kinematics decide it" in text
+    assert "a pre-run that refuses a path does not change the exit status" in text
+
+
 def test_a_run_off_its_path_by_more_than_the_configured_accuracy_exits_4_in_one_line(tmp_path):
     """At 100 Hz the "OK" is tracked to about 1.2e-4 m, with no fault: exit 0 under the default
     1 mm, exit 4 when the config asks for 1e-5 m (the monitors, which want 1 cm, see nothing)."""
