@@ -399,6 +399,58 @@ class Task(Record):
     ident: str
 
 
+# A joint's limit: a number, or "inf" / "-inf" for a continuous joint (JSON has no number for them)
+Limit = float | str
+
+
+@dataclass(frozen=True)
+class ConfigArm(Record):
+    """One arm of the config, as generation resolved it: the URDF portable ("pcvcc:NAME" for a
+    shipped one) with the SHA-256 of its content, which is what the model is built from."""
+
+    urdf: str
+    urdf_sha256: str
+    frame: str
+    frame_type: str
+    base: str
+    lock: tuple[Any, ...]
+    mount_rpy: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class ResolvedConfig(Record):
+    """The config the files were generated from (`generate.portable_config`): its keys as the
+    JSON has them. The tables the config's own schema checks (pcvcc/config/schema.py) and the
+    generated files read through the other records (Plant, Task) stay plain data here."""
+
+    name: str
+    precision: str
+    m: int
+    rate_hz: float
+    kkt_floor: float
+    stale_periods: int
+    max_delay_periods: int
+    omega_min: tuple[Limit, ...]
+    omega_max: tuple[Limit, ...]
+    theta_min: tuple[Limit, ...]
+    theta_max: tuple[Limit, ...]
+    left: ConfigArm
+    right: ConfigArm
+    platform: dict[str, float]
+    controller: dict[str, Any]
+    monitors: dict[str, float]
+    prerun_rate_hz: float
+    prerun_max_err: float
+    run_max_err: float
+    log_full_s: float
+    log_rate_hz: float
+    plants: dict[str, dict[str, Any]]
+    tasks: dict[str, dict[str, Any]]
+    # only in an FMU exported for one task (codegen/fmu_layout.py, with_task_start): that task's
+    # 1-based index, the start value of the FMU's parameter `task`
+    fmu_task_start: int | None = _omit_none()
+
+
 @dataclass(frozen=True)
 class Resolved(Record):
     """The fully resolved model: what <name>_resolved.json holds and every generated file is
@@ -406,7 +458,7 @@ class Resolved(Record):
 
     generated: str = field(metadata={"key": "_generated"})
     generator: Generator
-    config: dict[str, Any]
+    config: ResolvedConfig
     model: Model
     parameters: tuple[Parameter, ...]
     step_ports: StepPorts

@@ -137,15 +137,11 @@ def model_identifier(resolved: Resolved) -> str:
     return f"pcvcc_{resolved.model.name}"
 
 
-# The key of Resolved.config that makes a task the start value of the parameter `task`
-# (export_fmu's `task`): for an engine that cannot set an FMI 2.0 Enumeration (libcosim), the FMU
-# then runs that task's path from its defaults. Absent: 0, the path from the inputs.
-TASK_START = "fmu_task_start"
-
-
 def task_start(resolved: Resolved) -> int:
-    """The start value of the parameter `task`: 0 (inputs), or the 1-based task export_fmu was given."""
-    return int(resolved.config.get(TASK_START, 0))
+    """The start value of the parameter `task`: 0 (inputs), or the 1-based task export_fmu was given
+    (Resolved.config.fmu_task_start: for an engine that cannot set an FMI 2.0 Enumeration
+    (libcosim), the FMU then runs that task's path from its defaults)."""
+    return resolved.config.fmu_task_start or 0
 
 
 def with_task_start(resolved: Resolved, task: str) -> Resolved:
@@ -159,7 +155,8 @@ def with_task_start(resolved: Resolved, task: str) -> Resolved:
     names = [t.name for t in resolved.tasks]
     if task not in names:
         raise ConfigError(f"unknown task {task!r}", value=task, allowed=names)
-    return dataclasses.replace(resolved, config={**resolved.config, TASK_START: 1 + names.index(task)})
+    return dataclasses.replace(resolved, config=dataclasses.replace(resolved.config,
+                                                                    fmu_task_start=1 + names.index(task)))
 
 
 def default_task(resolved: Resolved) -> tuple[int, Task]:

@@ -67,6 +67,32 @@ def test_a_missing_record_field_fails_reading_naming_it():
         Resolved.from_dict(data, "resolved")
 
 
+def test_the_config_reads_back_typed_and_a_missing_or_extra_key_fails_in_one_line_naming_it(committed):
+    assert isinstance(committed.config, contract.ResolvedConfig) and committed.config.left.urdf == "pcvcc:sawyer6.urdf"
+    assert committed.config.m == committed.model.m and committed.config.fmu_task_start is None
+    data = json.loads(JSON.read_text())
+    data["config"]["rate"] = data["config"].pop("rate_hz")
+    with pytest.raises(ContractError) as err:
+        Resolved.from_dict(data, "sim_resolved.json")
+    text = str(err.value)
+    assert "\n" not in text and "sim_resolved.json.config (ResolvedConfig): no field 'rate_hz'; unknown field 'rate'" in text
+    data["config"]["rate_hz"] = data["config"].pop("rate")
+    del data["config"]["left"]["urdf_sha256"]
+    with pytest.raises(ContractError, match=r"config\.left \(ConfigArm\): no field 'urdf_sha256'"):
+        Resolved.from_dict(data, "sim_resolved.json")
+
+
+def test_the_resolved_config_holds_every_field_of_the_config_but_its_source():
+    # a field added to the config's schema must be added to ResolvedConfig (generation fails naming it)
+    from pcvcc.config.schema import Config
+    from pcvcc.model.urdf import Arm
+
+    resolved = {f.name for f in dataclasses.fields(contract.ResolvedConfig)}
+    assert resolved == {f.name for f in dataclasses.fields(Config)} - {"source"} | {"fmu_task_start"}
+    assert {f.name for f in dataclasses.fields(contract.ConfigArm)} == {f.name for f in dataclasses.fields(Arm)} | {
+        "urdf_sha256"}
+
+
 def test_a_record_made_without_a_field_or_with_an_unknown_one_names_it(committed):
     fields = {f.name: getattr(committed.model, f.name) for f in dataclasses.fields(contract.Model)}
     with pytest.raises(ContractError, match=r"^Model: no field 'period_s'"):
