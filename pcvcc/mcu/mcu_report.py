@@ -43,42 +43,73 @@ def _bits_equal(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         b.view(np.uint8).reshape(b.shape[0], -1, b.dtype.itemsize)).all(axis=2)
 
 
-def run_target(config: Config, target: str, states: records.StepStates, root: Path,
-               say: Callable[[str], None]) -> TargetResult:
-    """Build, run and compare one target (see the module docstring)."""
-    say(f"{target}: building")
-    b = cross_build(config, target, root)
+@dataclass(frozen=True)
+class _Counted:
+    """A target's build, its run folder and the counted `steps` program's outputs on the states."""
+
+    build: CrossBuild
+    work: Path
+    states_file: Path
+    out: records.StepOutputs
+    instructions: np.ndarray
+
+
+def _build_and_count(config: Config, target: str, states: records.StepStates, root: Path,
+                     say: Callable[[str], None], *, fixed_geometry: bool = False) -> _Counted:
+    """Build `target` (the fixed-geometry step with `fixed_geometry`), write `states` into its
+    run folder and run the counted `steps` program on them in QEMU."""
+    say(f"{target}: building" + (" the fixed-geometry step" if fixed_geometry else ""))
+    b = cross_build(config, target, root, fixed_geometry=fixed_geometry)
     tgt, prec = b.target, b.target.precision
     work = b.build_dir / "run"
     work.mkdir(parents=True, exist_ok=True)
     states_file = records.write_states(states, work / "states.bin", prec)
-    step = states.setup.step
-    say(f"{target}: {states.n} states in QEMU ({tgt.machine}), counted and traced")
+    say(f"{target}: the fixed-geometry step on {states.n} states in QEMU ({tgt.machine})" if fixed_geometry
+        else f"{target}: {states.n} states in QEMU ({tgt.machine}), counted and traced")
     qemu.run_program(tgt, b.programs["steps"], [str(states_file), str(work / "out.bin"), "-"])
+    out = records.read_outputs(work / "out.bin", states.setup.step, prec)
+    return _Counted(build=b, work=work, states_file=states_file, out=out,
+                    instructions=qemu.instructions(out.ticks, out.overhead_ticks))
+
+
+def _instruction_figures(ins: np.ndarray) -> dict:
+    return dict(instructions_median=float(np.median(ins)), instructions_min=int(ins.min()),
+                instructions_max=int(ins.max()))
+
+
+def _compared(out: records.StepOutputs, host: records.StepOutputs) -> dict:
+    """`out` against the host twin's `host`: how many outputs are bit for bit the same."""
+    same = _bits_equal(out.raw, host.raw)
+    return dict(outputs_compared=int(same.size), outputs_identical=int(same.sum()),
+                max_abs_diff=float(np.abs(out.raw.astype(float) - host.raw.astype(float)).max()))
+
+
+def run_target(config: Config, target: str, states: records.StepStates, root: Path,
+               say: Callable[[str], None]) -> TargetResult:
+    """Build, run and compare one target (see the module docstring)."""
+    run = _build_and_count(config, target, states, root, say)
+    b, work, states_file, out = run.build, run.work, run.states_file, run.out
+    tgt, prec = b.target, b.target.precision
+    step = states.setup.step
     qemu.run_program(tgt, b.programs["steps_trace"], [str(states_file), str(work / "out_trace.bin"),
                                                         str(work / "libm.bin")])
     rc = qemu.run_host(b.programs["host_steps"], [str(states_file), str(work / "host.bin"), str(work / "libm.bin")])
-    out = records.read_outputs(work / "out.bin", step, prec)
     traced = records.read_outputs(work / "out_trace.bin", step, prec)
     host = records.read_outputs(work / "host.bin", step, prec)
-    same = _bits_equal(out.raw, host.raw)
-    ins = qemu.instructions(out.ticks, out.overhead_ticks)
     say(f"{target}: ok-straight closed loop in QEMU")
     qemu.run_program(tgt, b.programs["loop"], ["ok-straight", str(work / "loop.bin")], timeout=900)
     loop = records.read_loop_log(work / "loop.bin")
     fn = Resolved.load(b.gen_dir / f"{b.name}_resolved.json").functions[b.step]
-    work = work_bytes(fn.to_dict(), dict(pointer=POINTER_BYTES, casadi_int=POINTER_BYTES,
-                               casadi_real=records.DTYPES[prec].itemsize))
-    median = float(np.median(ins))
-    lo_us, hi_us = (median * c / tgt.clock_hz * 1e6 for c in tgt.cpi)
+    work_size = work_bytes(fn.to_dict(), dict(pointer=POINTER_BYTES, casadi_int=POINTER_BYTES,
+                                              casadi_real=records.DTYPES[prec].itemsize))
+    counts = _instruction_figures(run.instructions)
+    lo_us, hi_us = (counts["instructions_median"] * c / tgt.clock_hz * 1e6 for c in tgt.cpi)
     diff_vs_double = {k: float(np.abs(out.values[k] - states.outputs[k]).max()) for k in ("omega", "r", "track_err")}
     figures = dict(
-        precision=prec, machine=tgt.machine, fpu=tgt.fpu, model=b.name, step=b.step,
-        instructions_median=median, instructions_min=int(ins.min()), instructions_max=int(ins.max()),
+        precision=prec, machine=tgt.machine, fpu=tgt.fpu, model=b.name, step=b.step, **counts,
         text_bytes=b.step_text_bytes, functions={k: v for k, v in b.functions.items()},
-        stack_bytes=int(out.stack.max()), stack_bytes_static=b.step_stack_bytes, work_bytes=int(work),
-        outputs_compared=int(same.size), outputs_identical=int(same.sum()),
-        max_abs_diff=float(np.abs(out.raw.astype(float) - host.raw.astype(float)).max()),
+        stack_bytes=int(out.stack.max()), stack_bytes_static=b.step_stack_bytes, work_bytes=int(work_size),
+        **_compared(out, host),
         trace_equals_counted=bool(np.array_equal(out.raw, traced.raw)), libm_misses=bool(rc == 4),
         step_status_nonzero=int(np.count_nonzero(out.status)),
         max_abs_diff_vs_casadi_double=diff_vs_double,
@@ -95,31 +126,18 @@ def run_fixed(config: Config, generic: TargetResult, states: records.StepStates,
     """The fixed-geometry step (`pcvcc generate --fixed-geometry`) on `generic`'s target: built,
     counted in QEMU on the same states, its outputs compared bit for bit with the generic
     build's host twin (which equals the generic build on the target: `outputs_identical`)."""
-    target = generic.build.target.name
-    say(f"{target}: building the fixed-geometry step")
-    b = cross_build(config, target, root, fixed_geometry=True)
-    tgt, prec = b.target, b.target.precision
-    work = b.build_dir / "run"
-    work.mkdir(parents=True, exist_ok=True)
-    states_file = records.write_states(states, work / "states.bin", prec)
-    step = states.setup.step
-    say(f"{target}: the fixed-geometry step on {states.n} states in QEMU ({tgt.machine})")
-    qemu.run_program(tgt, b.programs["steps"], [str(states_file), str(work / "out.bin"), "-"])
-    out = records.read_outputs(work / "out.bin", step, prec)
-    host = records.read_outputs(generic.build.build_dir / "run" / "host.bin", step, prec)
-    same = _bits_equal(out.raw, host.raw)
-    ins = qemu.instructions(out.ticks, out.overhead_ticks)
+    run = _build_and_count(config, generic.build.target.name, states, root, say, fixed_geometry=True)
+    b, out = run.build, run.out
+    host = records.read_outputs(generic.build.build_dir / "run" / "host.bin", states.setup.step, b.target.precision)
     ops = {name: Resolved.load(d / f"{name}_resolved.json").functions[f].n_operations
            for name, d, f in ((b.name, b.gen_dir, b.step),
                               (generic.build.name, generic.build.gen_dir, generic.build.step))}
-    median = float(np.median(ins))
+    counts = _instruction_figures(run.instructions)
     return dict(model=b.name, step=b.step, step_ops=ops[b.name], generic_step_ops=ops[generic.build.name],
-                instructions_median=median, instructions_min=int(ins.min()), instructions_max=int(ins.max()),
-                generic_instructions_median=generic.figures["instructions_median"],
-                instructions_saved=generic.figures["instructions_median"] - median,
+                **counts, generic_instructions_median=generic.figures["instructions_median"],
+                instructions_saved=generic.figures["instructions_median"] - counts["instructions_median"],
                 text_bytes=b.step_text_bytes, stack_bytes=int(out.stack.max()), stack_bytes_static=b.step_stack_bytes,
-                outputs_compared=int(same.size), outputs_identical=int(same.sum()),
-                max_abs_diff=float(np.abs(out.raw.astype(float) - host.raw.astype(float)).max()),
+                **_compared(out, host),
                 step_status_nonzero=int(np.count_nonzero(out.status)), checks=list(b.checks))
 
 
