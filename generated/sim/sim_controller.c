@@ -230,10 +230,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a3=(a4+a3);
   a4=(a3==0.0);
   a5=(a3==1.0);
-  a5=(a4+a5);
+  a5=casadi_fmax(a4,a5);
   a3=(a3==2.0);
-  a5=(a5+a3);
-  a5=(0.0<a5);
+  a5=casadi_fmax(a5,a3);
   a2=(a2*a5);
   a5=(1.0-a2);
   a6=(1.0<=arg[8][0]);
@@ -1929,8 +1928,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[2][112]=a7;
   a7=(arg[7][309]<=a7);
   a7=(a5*a7);
-  a7=(arg[10][142]+a7);
-  a7=(0.0<a7);
+  a7=casadi_fmax(arg[10][142],a7);
   res[2][142]=a7;
   a7=(32.0*a7);
   a18=(a5*arg[7][311]);
@@ -2931,8 +2929,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[2][126]=a18;
   a18=(arg[7][312]<a80);
   a18=(a5*a18);
-  a18=(arg[10][143]+a18);
-  a18=(0.0<a18);
+  a18=casadi_fmax(arg[10][143],a18);
   res[2][143]=a18;
   a18=(64.0*a18);
   a7=(a7+a18);
@@ -3041,8 +3038,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[2][141]=a2;
   a2=(arg[7][314]<a2);
   a2=(a5*a2);
-  a2=(arg[10][144]+a2);
-  a2=(0.0<a2);
+  a2=casadi_fmax(arg[10][144],a2);
   res[2][144]=a2;
   a2=(128.0*a2);
   a2=(a7+a2);
@@ -3231,8 +3227,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a3=casadi_fmax(a3,a7);
   a3=(0.0<a3);
   a3=(a5*a3);
-  a3=(arg[10][175]+a3);
-  a3=(0.0<a3);
+  a3=casadi_fmax(arg[10][175],a3);
   res[2][175]=a3;
   a3=(256.0*a3);
   a2=(a2+a3);
@@ -3793,10 +3788,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a3=(a4+a3);
   a4=(a3==0.0);
   a5=(a3==1.0);
-  a5=(a4+a5);
+  a5=casadi_fmax(a4,a5);
   a3=(a3==2.0);
-  a5=(a5+a3);
-  a5=(0.0<a5);
+  a5=casadi_fmax(a5,a3);
   a2=(a2*a5);
   a5=(1.0-a2);
   a6=(1.0<=arg[8][0]);
@@ -5076,8 +5070,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[2][0]=a18;
   a18=(arg[7][309]<=0.0);
   a18=(a7*a18);
-  a18=(arg[10][142]+a18);
-  a18=(0.0<a18);
+  a18=casadi_fmax(arg[10][142],a18);
   res[2][142]=a18;
   a18=(32.0*a18);
   a99=(a7*arg[7][311]);
@@ -6078,8 +6071,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[2][126]=a99;
   a99=(arg[7][312]<a103);
   a99=(a7*a99);
-  a99=(arg[10][143]+a99);
-  a99=(0.0<a99);
+  a99=casadi_fmax(arg[10][143],a99);
   res[2][143]=a99;
   a99=(64.0*a99);
   a18=(a18+a99);
@@ -6188,8 +6180,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res[2][141]=a2;
   a2=(arg[7][314]<a2);
   a2=(a7*a2);
-  a2=(arg[10][144]+a2);
-  a2=(0.0<a2);
+  a2=casadi_fmax(arg[10][144],a2);
   res[2][144]=a2;
   a2=(128.0*a2);
   a2=(a18+a2);
@@ -6378,8 +6369,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a3=casadi_fmax(a3,a8);
   a3=(0.0<a3);
   a3=(a7*a3);
-  a3=(arg[10][175]+a3);
-  a3=(0.0<a3);
+  a3=casadi_fmax(arg[10][175],a3);
   res[2][175]=a3;
   a3=(256.0*a3);
   a2=(a2+a3);

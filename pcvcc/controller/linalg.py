@@ -150,8 +150,12 @@ def all_of(conditions: list) -> ca.SX:
 
 
 def any_of(conditions: list) -> ca.SX:
-    """The logical or of 0/1 flags: their sum above 0 (one comparison for all of them)."""
-    return sum(conditions[1:], conditions[0]) > 0 if len(conditions) > 1 else conditions[0]
+    """The logical or of 0/1 flags: their largest, exactly 0 or 1 (one operation fewer than their
+    sum above 0; a latch read from the memory is 0 or 1 by the memory check)."""
+    out = conditions[0]
+    for c in conditions[1:]:
+        out = ca.fmax(out, c)
+    return out
 
 
 def flag_not(c: ca.SX) -> ca.SX:
