@@ -391,7 +391,7 @@ static const pcvcc_fault_name pcvcc_fault_names[PCVCC_N_FAULTS] = {
 };
 
 /* Work per call (CasADi sz_arg, sz_res, sz_iw, sz_w): callers pass arrays this large */
-/* sim_step_tracking: 3209 operations */
+/* sim_step_tracking: 3207 operations */
 #define PCVCC_SIM_STEP_TRACKING_SZ_ARG 11
 #define PCVCC_SIM_STEP_TRACKING_SZ_RES 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0

@@ -89,7 +89,9 @@ def decide(solver: str, *, inputs_ok: ca.SX, law_ok: ca.SX, settled: ca.SX, stal
     if solver == "tracking":
         # periods above the threshold while the law runs, back to 0 below it (held while stopped)
         above = err > P["track_lost_m"]
-        lost = linalg.blend(healthy, above * (M["lost"] + periods), M["lost"])
+        # (lost + healthy periods) (above >= healthy): lost + periods or 0 while the law runs, lost
+        # itself otherwise (the flags 0 or 1: the same numbers as the blend of the two, to the bit)
+        lost = (M["lost"] + healthy * periods) * (above >= healthy)
     else:
         lost = M["lost"] * 0   # no end-effector task, no tracking to lose
     du = u - M["u_prev"]
