@@ -116,10 +116,11 @@ def decide(solver: str, *, inputs_ok: ca.SX, law_ok: ca.SX, settled: ca.SX, stal
     latched = (faults.FAULT_TRACKING * lost_latched + faults.FAULT_OSCILLATION * osc_latched
                + faults.FAULT_INNOVATION * innov_latched + faults.FAULT_MISMATCH * mis_latched)
     run = healthy * (latched == 0)
-    fault = (faults.FAULT_INPUT * (1 - inputs_ok)
-             + inputs_ok * (faults.FAULT_SINGULAR * singular + faults.FAULT_OVERFLOW * (1 - law_ok))
-             + faults.FAULT_STALE * is_stale
-             + latched)
+    # FAULT_INPUT (1 - inputs_ok) + inputs_ok (FAULT_SINGULAR singular + FAULT_OVERFLOW (1 - law_ok)),
+    # gathered on inputs_ok (small whole numbers: exact)
+    sound = (faults.FAULT_SINGULAR * singular + (faults.FAULT_OVERFLOW - faults.FAULT_INPUT)
+             - faults.FAULT_OVERFLOW * law_ok)
+    fault = faults.FAULT_INPUT + inputs_ok * sound + faults.FAULT_STALE * is_stale + latched
     memory = dict(lost=lost, osc=osc, osc_dir=osc_dir, innov=score, lost_latched=lost_latched,
                   osc_latched=osc_latched, innov_latched=innov_latched, mis_latched=mis_latched, **mis_memory)
     return Decision(run=run, fault=fault, memory=memory)
