@@ -101,7 +101,9 @@ def hand_point(chain: ArmModel, theta: ca.SX, mu: ca.SX, mount: np.ndarray, o0: 
         joint, M = model.joints[j], model.jointPlacements[j]
         v_e, v_k = _settled(v_e, v_k, joint)
         if j == first:
-            cols[j] = Q[j] @ ca.cross(_constant(_axis_vector(joint)), v_e)   # Q_j formed: its own v_j
+            # Q_j formed: J_j = Q_j (axis x v_j) = (Q_j axis) x (Q_j v_j), the hand's offset from
+            # the joint in the world (turned once, for the hand point too) crossed with the vertical
+            cols[j] = ca.cross(Q[j] @ _constant(_axis_vector(joint)), Q[j] @ v_e)
             break
         if j not in cs:
             cs[j] = (ca.cos(theta[j - 1]), ca.sin(theta[j - 1]))
