@@ -18,7 +18,7 @@
 #define PCVCC_M 6                                        /* joints per arm */
 #define PCVCC_NQ 17                                      /* configuration q = (x_sp, y_sp, mu, phi_l, phi_r, theta_l, theta_r) */
 #define PCVCC_N_OMEGA 14                                 /* controlled velocities (phi_l', phi_r', theta_l', theta_r') */
-#define PCVCC_NP 318                                     /* controller parameter vector p */
+#define PCVCC_NP 332                                     /* controller parameter vector p */
 #define PCVCC_MEM_SIZE 176                               /* the step's memory besides s (pcvcc/controller/memory.py) */
 #define PCVCC_WHEEL_RADIUS 0.25                          /* drive-wheel radius r_w [m] */
 #define PCVCC_HALF_AXLE 0.5                              /* half axle length a [m] */
@@ -88,52 +88,54 @@
 #define PCVCC_P_FB_LEAD_SIZE 14
 #define PCVCC_P_FB_CUT 203                               /* [1] [0, 1): the share of the feedback the command leaves out (designed with fb_lead; 0: all of it) */
 #define PCVCC_P_FB_CUT_SIZE 14
-#define PCVCC_P_LAG_SPAN 217                             /* [s] (0, 1e+09]: max(tau, h): how long a servo's command may pull at it at its acceleration limit (pcvcc.controller.command) */
+#define PCVCC_P_FIRST_LEAD 217                           /* [1] [0, 1e+09]: what the feedback's lead adds to fb_lead while the recovery ramp is on (the first move after the settling readings, a restart after a stop: pcvcc.controller.servo_design.first_move_lead) */
+#define PCVCC_P_FIRST_LEAD_SIZE 14
+#define PCVCC_P_LAG_SPAN 231                             /* [s] (0, 1e+09]: max(tau, h): how long a servo's command may pull at it at its acceleration limit (pcvcc.controller.command) */
 #define PCVCC_P_LAG_SPAN_SIZE 14
-#define PCVCC_P_ACCEL_LIMIT 231                          /* [rad/s2] (0, 1e+09]: each servo's acceleration limit: the command keeps |u + b - v| within accel_limit lag_span (1e9 = NO_ACCEL_LIMIT: none) */
+#define PCVCC_P_ACCEL_LIMIT 245                          /* [rad/s2] (0, 1e+09]: each servo's acceleration limit: the command keeps |u + b - v| within accel_limit lag_span (1e9 = NO_ACCEL_LIMIT: none) */
 #define PCVCC_P_ACCEL_LIMIT_SIZE 14
-#define PCVCC_P_RAMP_GAIN 245                            /* [s/rad] [0, 1e+09]: 1/(2 accel_limit h) for a servo faster than a period told a limit, 0 otherwise: the command's lead over its ramp, x = y + ramp_gain x_ff|x_ff| (pcvcc.controller.command) */
+#define PCVCC_P_RAMP_GAIN 259                            /* [s/rad] [0, 1e+09]: 1/(2 accel_limit h) for a servo faster than a period told a limit, 0 otherwise: the command's lead over its ramp, x = y + ramp_gain x_ff|x_ff| (pcvcc.controller.command) */
 #define PCVCC_P_RAMP_GAIN_SIZE 14
-#define PCVCC_P_FF_HOLDBACK 259                          /* [1] [0, 1]: 1 where the feed-forward's lag model takes what the acceleration limit held back, 0 for a servo led over its ramp (ramp_gain > 0: its lead is the path's change alone; pcvcc.controller.command) */
+#define PCVCC_P_FF_HOLDBACK 273                          /* [1] [0, 1]: 1 where the feed-forward's lag model takes what the acceleration limit held back, 0 for a servo led over its ramp (ramp_gain > 0: its lead is the path's change alone; pcvcc.controller.command) */
 #define PCVCC_P_FF_HOLDBACK_SIZE 14
-#define PCVCC_P_STEP_DECAY_WHEELS 273                    /* [1] [0, 1): exp(-h/(step_lag_factor tau)) of the wheels' slowest told lag: how fast the innovation monitor's step allowance decays */
+#define PCVCC_P_STEP_DECAY_WHEELS 287                    /* [1] [0, 1): exp(-h/(step_lag_factor tau)) of the wheels' slowest told lag: how fast the innovation monitor's step allowance decays */
 #define PCVCC_P_STEP_DECAY_WHEELS_SIZE 1
-#define PCVCC_P_STEP_DECAY_JOINTS 274                    /* [1] [0, 1): ... of the joints' */
+#define PCVCC_P_STEP_DECAY_JOINTS 288                    /* [1] [0, 1): ... of the joints' */
 #define PCVCC_P_STEP_DECAY_JOINTS_SIZE 1
-#define PCVCC_P_STEP_SCALE 275                           /* [] [0, 1e+09]: each entry's innovation allowance per rad/s of a commanded change a slower servo may still be making: its displacement over a period [m or rad per rad/s] */
+#define PCVCC_P_STEP_SCALE 289                           /* [] [0, 1e+09]: each entry's innovation allowance per rad/s of a commanded change a slower servo may still be making: its displacement over a period [m or rad per rad/s] */
 #define PCVCC_P_STEP_SCALE_SIZE 17
-#define PCVCC_P_MIS_BOUND 292                            /* [rad] (0, 1e+09]: the mismatch monitor's bound on each servo's smoothed innovation beyond the guard: mismatch_sigmas filter spreads over 1 - gain_x */
+#define PCVCC_P_MIS_BOUND 306                            /* [rad] (0, 1e+09]: the mismatch monitor's bound on each servo's smoothed innovation beyond the guard: mismatch_sigmas filter spreads over 1 - gain_x */
 #define PCVCC_P_MIS_BOUND_SIZE 14
-#define PCVCC_P_MIS_GUARD 306                            /* [s] [0, 1e+09]: the lag the mismatch monitor lets pass: latency_margin_periods periods */
+#define PCVCC_P_MIS_GUARD 320                            /* [s] [0, 1e+09]: the lag the mismatch monitor lets pass: latency_margin_periods periods */
 #define PCVCC_P_MIS_GUARD_SIZE 1
-#define PCVCC_P_MIS_JITTER 307                           /* [1] [0, 1e+09]: ... and its allowance for a latency that varies within that guard, per unit of a period's motion */
+#define PCVCC_P_MIS_JITTER 321                           /* [1] [0, 1e+09]: ... and its allowance for a latency that varies within that guard, per unit of a period's motion */
 #define PCVCC_P_MIS_JITTER_SIZE 1
-#define PCVCC_P_TRACK_LOST_M 308                         /* [m] (0, 1e+09]: tracking error above which tracking counts as lost ... */
+#define PCVCC_P_TRACK_LOST_M 322                         /* [m] (0, 1e+09]: tracking error above which tracking counts as lost ... */
 #define PCVCC_P_TRACK_LOST_M_SIZE 1
-#define PCVCC_P_TRACK_LOST_PERIODS 309                   /* [1] 1 .. 1e+09 (a whole number): ... for this many periods: the robot stops */
+#define PCVCC_P_TRACK_LOST_PERIODS 323                   /* [1] 1 .. 1e+09 (a whole number): ... for this many periods: the robot stops */
 #define PCVCC_P_TRACK_LOST_PERIODS_SIZE 1
-#define PCVCC_P_OSC_STEP 310                             /* [rad/s] (0, 1e+09]: a command change this large counts for the oscillation monitor */
+#define PCVCC_P_OSC_STEP 324                             /* [rad/s] (0, 1e+09]: a command change this large counts for the oscillation monitor */
 #define PCVCC_P_OSC_STEP_SIZE 1
-#define PCVCC_P_OSC_RATE 311                             /* [1] (0, 1]: smoothing of the oscillation score: h / window */
+#define PCVCC_P_OSC_RATE 325                             /* [1] (0, 1]: smoothing of the oscillation score: h / window */
 #define PCVCC_P_OSC_RATE_SIZE 1
-#define PCVCC_P_OSC_THRESHOLD 312                        /* [1] (0, 1e+09]: oscillation score (reversals per period) above which the robot stops */
+#define PCVCC_P_OSC_THRESHOLD 326                        /* [1] (0, 1e+09]: oscillation score (reversals per period) above which the robot stops */
 #define PCVCC_P_OSC_THRESHOLD_SIZE 1
-#define PCVCC_P_INNOV_RATE 313                           /* [1] (0, 1]: smoothing of the innovation score: h / window */
+#define PCVCC_P_INNOV_RATE 327                           /* [1] (0, 1]: smoothing of the innovation score: h / window */
 #define PCVCC_P_INNOV_RATE_SIZE 1
-#define PCVCC_P_INNOV_THRESHOLD 314                      /* [1] (0, 1e+09]: innovation score (squared innovation over its spread) above which the robot stops */
+#define PCVCC_P_INNOV_THRESHOLD 328                      /* [1] (0, 1e+09]: innovation score (squared innovation over its spread) above which the robot stops */
 #define PCVCC_P_INNOV_THRESHOLD_SIZE 1
-#define PCVCC_P_MIS_RATE 315                             /* [1] (0, 1]: smoothing of the mismatch monitor's innovations and regressors: h / window */
+#define PCVCC_P_MIS_RATE 329                             /* [1] (0, 1]: smoothing of the mismatch monitor's innovations and regressors: h / window */
 #define PCVCC_P_MIS_RATE_SIZE 1
-#define PCVCC_P_RAMP_STEP 316                            /* [rad/s] (0, 1e+09]: after a stop, each command changes by at most this per period ... */
+#define PCVCC_P_RAMP_STEP 330                            /* [rad/s] (0, 1e+09]: after a stop, each command changes by at most this per period ... */
 #define PCVCC_P_RAMP_STEP_SIZE 1
-#define PCVCC_P_RAMP_PERIODS 317                         /* [1] 1 .. 1e+09 (a whole number): ... for this many periods */
+#define PCVCC_P_RAMP_PERIODS 331                         /* [1] 1 .. 1e+09 (a whole number): ... for this many periods */
 #define PCVCC_P_RAMP_PERIODS_SIZE 1
 #define PCVCC_P_CTL 77                                   /* what the law is told: the block a plant scenario replaces */
-#define PCVCC_P_CTL_SIZE 231
+#define PCVCC_P_CTL_SIZE 245
 
 typedef struct { const char *name; int offset, size; const char *unit, *range; } pcvcc_field;
 /* The param vector's fields, for messages: name, offset, size, unit, the allowed range in words */
-#define PCVCC_N_PARAM_FIELDS 50
+#define PCVCC_N_PARAM_FIELDS 51
 static const pcvcc_field pcvcc_param_fields[PCVCC_N_PARAM_FIELDS] = {
   {"zeta", 0, 1, "1/s", "[0, 1e+09]"},
   {"sigma", 1, 1, "1/s", "[0, 1e+09]"},
@@ -165,26 +167,27 @@ static const pcvcc_field pcvcc_param_fields[PCVCC_N_PARAM_FIELDS] = {
   {"lag_lead", 175, 14, "1", "[0, 1e+09]"},
   {"fb_lead", 189, 14, "1", "[0, 1e+09]"},
   {"fb_cut", 203, 14, "1", "[0, 1)"},
-  {"lag_span", 217, 14, "s", "(0, 1e+09]"},
-  {"accel_limit", 231, 14, "rad/s2", "(0, 1e+09]"},
-  {"ramp_gain", 245, 14, "s/rad", "[0, 1e+09]"},
-  {"ff_holdback", 259, 14, "1", "[0, 1]"},
-  {"step_decay_wheels", 273, 1, "1", "[0, 1)"},
-  {"step_decay_joints", 274, 1, "1", "[0, 1)"},
-  {"step_scale", 275, 17, "", "[0, 1e+09]"},
-  {"mis_bound", 292, 14, "rad", "(0, 1e+09]"},
-  {"mis_guard", 306, 1, "s", "[0, 1e+09]"},
-  {"mis_jitter", 307, 1, "1", "[0, 1e+09]"},
-  {"track_lost_m", 308, 1, "m", "(0, 1e+09]"},
-  {"track_lost_periods", 309, 1, "1", "1 .. 1e+09 (a whole number)"},
-  {"osc_step", 310, 1, "rad/s", "(0, 1e+09]"},
-  {"osc_rate", 311, 1, "1", "(0, 1]"},
-  {"osc_threshold", 312, 1, "1", "(0, 1e+09]"},
-  {"innov_rate", 313, 1, "1", "(0, 1]"},
-  {"innov_threshold", 314, 1, "1", "(0, 1e+09]"},
-  {"mis_rate", 315, 1, "1", "(0, 1]"},
-  {"ramp_step", 316, 1, "rad/s", "(0, 1e+09]"},
-  {"ramp_periods", 317, 1, "1", "1 .. 1e+09 (a whole number)"},
+  {"first_lead", 217, 14, "1", "[0, 1e+09]"},
+  {"lag_span", 231, 14, "s", "(0, 1e+09]"},
+  {"accel_limit", 245, 14, "rad/s2", "(0, 1e+09]"},
+  {"ramp_gain", 259, 14, "s/rad", "[0, 1e+09]"},
+  {"ff_holdback", 273, 14, "1", "[0, 1]"},
+  {"step_decay_wheels", 287, 1, "1", "[0, 1)"},
+  {"step_decay_joints", 288, 1, "1", "[0, 1)"},
+  {"step_scale", 289, 17, "", "[0, 1e+09]"},
+  {"mis_bound", 306, 14, "rad", "(0, 1e+09]"},
+  {"mis_guard", 320, 1, "s", "[0, 1e+09]"},
+  {"mis_jitter", 321, 1, "1", "[0, 1e+09]"},
+  {"track_lost_m", 322, 1, "m", "(0, 1e+09]"},
+  {"track_lost_periods", 323, 1, "1", "1 .. 1e+09 (a whole number)"},
+  {"osc_step", 324, 1, "rad/s", "(0, 1e+09]"},
+  {"osc_rate", 325, 1, "1", "(0, 1]"},
+  {"osc_threshold", 326, 1, "1", "(0, 1e+09]"},
+  {"innov_rate", 327, 1, "1", "(0, 1]"},
+  {"innov_threshold", 328, 1, "1", "(0, 1e+09]"},
+  {"mis_rate", 329, 1, "1", "(0, 1]"},
+  {"ramp_step", 330, 1, "rad/s", "(0, 1e+09]"},
+  {"ramp_periods", 331, 1, "1", "1 .. 1e+09 (a whole number)"},
 };
 
 /* The memory vector's fields, for messages: name, offset, size, unit */
@@ -233,15 +236,16 @@ static const casadi_real pcvcc_default_params[PCVCC_NP] = {
   0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
   0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
   0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-  0.0, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001,
-  0.001, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0,
+  0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001, 0.001, 0.001,
+  0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 1000000000.0,
   1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0,
-  1000000000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0,
-  1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-  0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1000000000.0, 1000000000.0, 1000000000.0,
+  1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 0.0, 0.0, 0.0,
+  0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0,
+  1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+  0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0,
   1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0,
-  1000000000.0, 1000000000.0, 1000000000.0, 1000000000.0, 0.001, 0.4253287230050016, 0.01, 200.0,
-  0.3, 0.02, 0.04, 0.02, 36.0, 0.01, 0.1, 31.0,
+  1000000000.0, 1000000000.0, 1000000000.0, 0.001, 0.4253287230050016, 0.01, 200.0, 0.3, 0.02, 0.04,
+  0.02, 36.0, 0.01, 0.1, 31.0,
 };
 static const casadi_real pcvcc_default_q[PCVCC_NQ] = {
   -0.5, -0.5, 0.0, 0.0, 0.0, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5, 0.0, -0.67, 0.0, 1.3, 0.0, 0.5,
@@ -267,7 +271,7 @@ static const casadi_real pcvcc_default_q[PCVCC_NQ] = {
 #define PCVCC_STEP_IN_DDR_P 6
 #define PCVCC_STEP_IN_DDR_P_SIZE 6
 #define PCVCC_STEP_IN_P 7
-#define PCVCC_STEP_IN_P_SIZE 318
+#define PCVCC_STEP_IN_P_SIZE 332
 #define PCVCC_STEP_IN_HOLD 8
 #define PCVCC_STEP_IN_HOLD_SIZE 1
 #define PCVCC_STEP_IN_S 9
@@ -294,9 +298,9 @@ static const casadi_real pcvcc_default_q[PCVCC_NQ] = {
 #define PCVCC_CHECK_PARAMS_N_IN 1
 #define PCVCC_CHECK_PARAMS_N_OUT 1
 #define PCVCC_CHECK_PARAMS_IN_P 0
-#define PCVCC_CHECK_PARAMS_IN_P_SIZE 318
+#define PCVCC_CHECK_PARAMS_IN_P_SIZE 332
 #define PCVCC_CHECK_PARAMS_OUT_BAD 0
-#define PCVCC_CHECK_PARAMS_OUT_BAD_SIZE 318
+#define PCVCC_CHECK_PARAMS_OUT_BAD_SIZE 332
 /* check_memory: sim_check_memory */
 #define PCVCC_CHECK_MEMORY_N_IN 2
 #define PCVCC_CHECK_MEMORY_N_OUT 2
@@ -391,17 +395,17 @@ static const pcvcc_fault_name pcvcc_fault_names[PCVCC_N_FAULTS] = {
 };
 
 /* Work per call (CasADi sz_arg, sz_res, sz_iw, sz_w): callers pass arrays this large */
-/* sim_step_tracking: 3267 operations */
+/* sim_step_tracking: 3324 operations */
 #define PCVCC_SIM_STEP_TRACKING_SZ_ARG 11
 #define PCVCC_SIM_STEP_TRACKING_SZ_RES 8
 #define PCVCC_SIM_STEP_TRACKING_SZ_IW 0
 #define PCVCC_SIM_STEP_TRACKING_SZ_W 0
-/* sim_step_adjust: 2914 operations */
+/* sim_step_adjust: 2971 operations */
 #define PCVCC_SIM_STEP_ADJUST_SZ_ARG 11
 #define PCVCC_SIM_STEP_ADJUST_SZ_RES 8
 #define PCVCC_SIM_STEP_ADJUST_SZ_IW 0
 #define PCVCC_SIM_STEP_ADJUST_SZ_W 0
-/* sim_check_params: 1313 operations */
+/* sim_check_params: 1369 operations */
 #define PCVCC_SIM_CHECK_PARAMS_SZ_ARG 1
 #define PCVCC_SIM_CHECK_PARAMS_SZ_RES 1
 #define PCVCC_SIM_CHECK_PARAMS_SZ_IW 0

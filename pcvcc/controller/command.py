@@ -35,10 +35,14 @@
   lag model sees what the limit held back, except for such a servo (p's ff_holdback 0): its x_ff
   is then the path's change alone (a holdback in it would wind the lead up against the limit). The box [lo, hi]
   (velocity bounds, joint limits) has the last word.
-* Recovery: after a stop (a stale reading, a non-finite input, the estimate settling) the command
-  ramps back from where the servos were by at most ramp_step per period, for as many periods as
-  the widest command needs to cross its box, instead of jumping to the law's catch-up command: a
-  stop alone never looks like an oscillation.
+* Recovery: after a stop (a stale reading, a non-finite input, the estimate settling) the velocity
+  the servos should reach ramps back from where their lag model has them by at most ramp_step per
+  period, for as many periods as the widest command needs to cross its box, instead of jumping to
+  the law's catch-up command: a stop alone never looks like an oscillation. The lead inverts the
+  lag after the ramp (anti-windup: the servo's velocity ramps, the command of a lagging servo may
+  step by more), and while it ramps the feedback's lead grows by first_lead to its first move's
+  (pcvcc.controller.servo_design.first_move_lead; docs/actuators.md, "The first move"). Without
+  lag (v = u_prev + b) this is the ramp on the command from the previous one.
 Every command stays inside the period's box [lo, hi].
 """
 
@@ -87,25 +91,31 @@ def ramp_lead(x_ff: ca.SX, gain: ca.SX) -> ca.SX:
 
 
 def shape(omega: ca.SX, omega_ff: ca.SX, lo: ca.SX, hi: ca.SX, v_now: ca.SX, v_ff: ca.SX, bias: ca.SX,
-          u_prev: ca.SX, ramping: ca.SX, P: dict, one_period: ca.SX) -> Command:
+          ramping: ca.SX, P: dict, one_period: ca.SX) -> Command:
     """The command for the law's omega (module docstring).
 
     Args:
         omega, lo, hi: the law's velocity and its box (n) [rad/s]; omega_ff: its feed-forward part (n).
         v_now: the servos' velocities now by the lag model (n); v_ff: the feed-forward's share of
             them (n); bias: their learned shortfall (n).
-        u_prev: the previous command (n); ramping: > 0 while recovering from a stop.
+        ramping: > 0 while recovering from a stop (the first move after the settling readings too).
         P: the parameters, unpacked; one_period: 1 when the command is held for one period.
     """
     # (omega - w v)/(1 - w) = omega + lead (omega - v), lead = w/(1 - w), on the feed-forward and
     # its own model state; the feedback with its designed lead and share; a longer hold: the servo
     # has settled by its end, no lead
+    # the recovery ramp (anti-windup): the velocity the servos should reach moves by at most
+    # ramp_step a period from where their lag model has them, and the lead inverts the lag after
+    # the ramp, so that it never pulls against it (the command may step by more, the servo does
+    # not); while it ramps the feedback takes its first move's lead (servo_design.first_move_lead)
+    ramp = ramping > 0
+    step = ca.if_else(ramp, P["ramp_step"], RAMP_OFF)
+    omega = linalg.clamp(omega, v_now - step, v_now + step)
     lead_ff = P["lag_lead"] * (omega_ff - v_ff)
     omega_fb = omega - omega_ff
-    wanted = (omega + one_period * (lead_ff + P["fb_lead"] * (omega_fb - v_now + v_ff))
-              - P["fb_cut"] * omega_fb - bias)
-    step = ca.if_else(ramping > 0, P["ramp_step"], RAMP_OFF)
-    ramped = linalg.clamp(wanted, u_prev - step, u_prev + step)
+    fb_lead = P["fb_lead"] + ramp * P["first_lead"]   # (0/1 times: exact; cheaper than a select)
+    lead_fb = linalg.clamp(fb_lead * (omega_fb - v_now + v_ff), -step, step)
+    ramped = omega + one_period * (lead_ff + lead_fb) - P["fb_cut"] * omega_fb - bias
     # the servo heads for u + b from v: its acceleration bounded by accel_limit (module docstring),
     # a servo faster than a period with the lead over its ramp
     reach, heading = accel_reach(P), v_now - bias

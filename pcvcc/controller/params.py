@@ -19,7 +19,7 @@ from pcvcc.config.schema import Config, ControllerSettings, Task
 from pcvcc.controller.faults import INPUT_LIMIT
 from pcvcc.controller.kalman import EstimatorDesign, estimator_design
 from pcvcc.controller.monitor_design import mismatch_rate, monitor_values
-from pcvcc.controller.servo_design import SETTLE_S, ServoRefused, design_group, radius_limit
+from pcvcc.controller.servo_design import SETTLE_S, ServoRefused, design_group, first_move_lead, radius_limit
 from pcvcc.layout import Layout
 from pcvcc.tasks.schemes import SCHEMES
 
@@ -113,6 +113,9 @@ _FIELDS: tuple[tuple[str, str, str, str, Range], ...] = (
      "pcvcc.controller.servo_design)", Range(0.0, BIG)),
     ("fb_cut", "n", "1", "the share of the feedback the command leaves out (designed with fb_lead; 0: all of it)",
      BELOW_ONE),
+    ("first_lead", "n", "1", "what the feedback's lead adds to fb_lead while the recovery ramp is on (the first move "
+     "after the settling readings, a restart after a stop: pcvcc.controller.servo_design.first_move_lead)",
+     Range(0.0, BIG)),
     ("lag_span", "n", "s", "max(tau, h): how long a servo's command may pull at it at its acceleration limit "
      "(pcvcc.controller.command)", POSITIVE),
     ("accel_limit", "n", "rad/s2", "each servo's acceleration limit: the command keeps |u + b - v| within "
@@ -226,6 +229,10 @@ def feedback_design(config: Config, settings: ControllerSettings, design: Estima
     # the estimate's steady-state noise, reading noise sqrt(g / (2 - g)) (a scalar Kalman filter of
     # gain g on a still state), of the robot's noisiest: what a feedback's lead multiplies
     sigma_x = float(np.max(design.noise * np.sqrt(design.gain_x / (2 - design.gain_x)), initial=0.0))
+    # the estimate's per-period correction in the first move: the running mean's gain at the
+    # settling readings' end (pcvcc.controller.estimator), of the robot's noisiest reading
+    sigma_first = float(np.max(design.noise * np.maximum(design.gain_x, 1.0 / design.settle_readings), initial=0.0))
+    first_lead = np.zeros(n)
     for name, (servos, entries) in _servo_groups(config).items():
         if servos.start >= servos.stop or not lag[servos].max(initial=0.0) > 0:
             continue
@@ -249,7 +256,11 @@ def feedback_design(config: Config, settings: ControllerSettings, design: Estima
                 f"{settings.lag_margin:g} times as slow or fast) with a spectral radius above "
                 f"{radius_limit(gain, h):.6g} (it would not settle within {SETTLE_S:g} s)", value=name)
         fb_lead[servos], fb_cut[servos] = got.fb_lead, got.fb_cut
-    return dict(fb_lead=fb_lead, fb_cut=fb_cut)
+        if name == "joints":
+            first_lead[servos] = first_move_lead(float(factors["lag_lead"][k]), got.fb_lead, sigma_first, h) - got.fb_lead
+        # (the wheels keep fb_lead: measured, their full lead in the first move too tracks worse,
+        # docs/actuators.md)
+    return dict(fb_lead=fb_lead, fb_cut=fb_cut, first_lead=first_lead)
 
 
 def _accel_values(accel: tuple[float, ...], lag: np.ndarray, h: float) -> dict[str, list[float]]:

@@ -61,6 +61,13 @@ SETTLE_S = 1.0           # [s]: a guarded loop must settle (by 1/e) within this 
 # the lead, 0.011 predicted, stopped by the oscillation monitor)
 FB_NOISE_MAX = 0.005
 _DOUBLINGS = 60        # Smith's doubling: the series sum A^k Q A'^k to A^(2^60)
+# [rad/s]: the most noise the joints' full lead may put on the command while the robot makes its
+# first move after the settling readings (the recovery ramp), (1 + lag_lead) sigma_first / h with
+# sigma_first the estimate's per-period correction then (first_move_lead). Measured (ok-straight,
+# one seed): admitted up to 0.016 (14-bit encoders at lag 5 ms: unchanged, no fault), and the
+# first lead measured to stop the robot is at 0.064 (12-bit at 5 ms, fault 64 two periods into the
+# move); a 1e-4 localiser at 20 ms (0.055) ran, but with twice the command's second difference
+FIRST_MOVE_NOISE_MAX = 0.02
 
 
 def radius_limit(gain: float, h: float) -> float:
@@ -162,3 +169,20 @@ def _first_within_margin(candidates: tuple, lag_lead: float, tau: float, gain: f
         if radius <= radius_limit(gain, h):
             return GroupDesign(lead, cut, radius, _variance(gain, delay, tau, lead, cut, r, q))
     return None
+
+
+def first_move_lead(lag_lead: float, fb_lead: float, sigma_first: float, h: float) -> float:
+    """The joints' feedback lead while the robot makes its first move after the settling readings
+    (and recovers after a stop), the recovery ramp on (docs/actuators.md, "The first move").
+
+    The first move corrects the start error (the settling readings' average against the path), a
+    step much larger than the estimate's noise: the full lead makes the lagging servos deliver it
+    within the ramp. The command ramps the velocity the servos should reach and inverts the lag
+    after the ramp (pcvcc.controller.command), so the lead never pulls against the ramp. The lead
+    multiplies the estimate's corrections of that time, sigma_first per period (the running mean's
+    gain 1/settle_readings times the noisiest reading), so it is given only while
+    (1 + lag_lead) sigma_first / h <= FIRST_MOVE_NOISE_MAX; otherwise the feedback keeps fb_lead.
+    Exact readings (sigma_first = 0) keep their lead, which the design already gives in full."""
+    if lag_lead <= 0 or (1 + lag_lead) * sigma_first / h > FIRST_MOVE_NOISE_MAX:
+        return fb_lead
+    return max(lag_lead, fb_lead)

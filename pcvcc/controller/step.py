@@ -91,7 +91,7 @@ def _finish_function(solver: str, model, layout: ParamLayout, memory: Layout, na
            "motion": sym("motion", n)}
     s, p, mem = sym("s", 6), sym("p", layout.size), sym("mem", memory.size)
     P, M = layout.unpack(p), memory.unpack(mem)
-    cmd = command.shape(omega, omega_ff, lo, hi, v_now, M["v_ff"], bias[3:], M["u_prev"], M["ramping"], P,
+    cmd = command.shape(omega, omega_ff, lo, hi, v_now, M["v_ff"], bias[3:], M["ramping"], P,
                         periods == 1)
     E = dict(zip(_ESTIMATOR_FIELDS, ca.vertsplit(est_mem, _offsets(memory))))
     inputs_ok = ok * path_ok   # the reading's and the path's

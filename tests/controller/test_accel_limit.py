@@ -50,12 +50,12 @@ def _shape_function(lag: np.ndarray, accel: np.ndarray, fb_lead: float = 0.0):
     as a Function of (omega, omega_ff, v_now, v_ff, bias, u_prev, one_period) -> (u, v_ff)."""
     f = _lag_factors(lag, H)
     P = dict(lag_lead=ca.DM(f["lag_lead"]), lag_decay=ca.DM(f["lag_decay"]), lag_span=ca.DM(f["lag_span"]),
-             fb_lead=ca.DM(fb_lead * f["lag_lead"]), fb_cut=ca.DM.zeros(N), ramp_step=1.0,
+             fb_lead=ca.DM(fb_lead * f["lag_lead"]), fb_cut=ca.DM.zeros(N), first_lead=ca.DM.zeros(N), ramp_step=1.0,
              **{k: ca.DM(v) for k, v in _accel_values(tuple(accel), lag, H).items()})
     sym = [ca.SX.sym(k, N) for k in ("omega", "omega_ff", "v_now", "v_ff", "bias", "u_prev")]
     one = ca.SX.sym("one")
-    cmd = command.shape(sym[0], sym[1], ca.DM([-1.5] * N), ca.DM([1.5] * N), sym[2], sym[3], sym[4], sym[5],
-                        ca.DM(0), P, one)
+    cmd = command.shape(sym[0], sym[1], ca.DM([-1.5] * N), ca.DM([1.5] * N), sym[2], sym[3], sym[4], ca.DM(0), P,
+                        one)   # (u_prev: the no-lag model's v = u_prev + b, which the callers pass as v_now)
     fn = ca.Function("shape", sym + [one], [cmd.u, cmd.v_ff])
     return lambda *args: tuple(np.asarray(x).ravel() for x in fn(*args)), f
 

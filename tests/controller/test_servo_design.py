@@ -106,10 +106,10 @@ def test_the_command_inverts_the_lag_model_for_the_feed_forward_alone():
     sym = ca.SX.sym
     omega, omega_ff, v_now, v_ff = sym("o", n), sym("of", n), sym("v", n), sym("vf", n)
     P = dict(lag_lead=ca.DM(f["lag_lead"]), lag_decay=ca.DM(f["lag_decay"]), fb_lead=sym("fl", n),
-             fb_cut=ca.DM.zeros(n), ramp_step=1.0, lag_span=ca.DM(f["lag_span"]), accel_limit=ca.DM([NO_ACCEL_LIMIT] * n),
+             fb_cut=ca.DM.zeros(n), first_lead=ca.DM.zeros(n), ramp_step=1.0, lag_span=ca.DM(f["lag_span"]), accel_limit=ca.DM([NO_ACCEL_LIMIT] * n),
              ramp_gain=ca.DM.zeros(n), ff_holdback=ca.DM.ones(n))
     cmd = command.shape(omega, omega_ff, ca.DM([-1e3] * n), ca.DM([1e3] * n), v_now, v_ff, ca.DM.zeros(n),
-                        ca.DM.zeros(n), ca.DM(0), P, ca.DM(1))
+                        ca.DM(0), P, ca.DM(1))
     fn = ca.Function("c", [omega, omega_ff, v_now, v_ff, P["fb_lead"]], [cmd.u, cmd.v_ff])
     lead = f["lag_lead"]
     u, _ = fn([0.3, -0.2], [0.1, 0.05], [0.2, 0.1], [0.02, -0.01], lead)
