@@ -63,10 +63,12 @@ FB_NOISE_MAX = 0.005
 _DOUBLINGS = 60        # Smith's doubling: the series sum A^k Q A'^k to A^(2^60)
 # [rad/s]: the most noise the joints' full lead may put on the command while the robot makes its
 # first move after the settling readings (the recovery ramp), (1 + lag_lead) sigma_first / h with
-# sigma_first the estimate's per-period correction then (first_move_lead). Measured (ok-straight,
-# one seed): admitted up to 0.016 (14-bit encoders at lag 5 ms: unchanged, no fault), and the
-# first lead measured to stop the robot is at 0.064 (12-bit at 5 ms, fault 64 two periods into the
-# move); a 1e-4 localiser at 20 ms (0.055) ran, but with twice the command's second difference
+# sigma_first the estimate's per-period correction then (first_move_lead). Measured, not derived
+# (docs/actuators.md, "The first move"): every campaign row up to it gains or stays within 12 %
+# (14-bit encoders at lag 5 ms, 0.016, 1.71e-4 -> 1.72e-4 m); past it the lead helps some rows and
+# hurts others (12-bit encoders at 5 ms, 0.064: 9.6e-4 -> 1.03e-3 m; a 1e-4 localiser at 20 ms, 0.054:
+# 1.14e-4 -> 8.4e-5 m); without the bound on the lead's part (pcvcc.controller.command) 12-bit at
+# 5 ms stopped with the oscillation fault two periods into the move
 FIRST_MOVE_NOISE_MAX = 0.02
 
 
