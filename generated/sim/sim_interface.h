@@ -126,7 +126,7 @@
 #define PCVCC_P_INNOV_THRESHOLD_SIZE 1
 #define PCVCC_P_MIS_RATE 329                             /* [1] (0, 1]: smoothing of the mismatch monitor's innovations and regressors: h / window */
 #define PCVCC_P_MIS_RATE_SIZE 1
-#define PCVCC_P_RAMP_STEP 330                            /* [rad/s] (0, 1e+09]: after a stop, each command changes by at most this per period ... */
+#define PCVCC_P_RAMP_STEP 330                            /* [rad/s] (0, 1e+09]: after a stop, the velocity each servo should reach changes by at most this per period (its lead may step the command by more) ... */
 #define PCVCC_P_RAMP_STEP_SIZE 1
 #define PCVCC_P_RAMP_PERIODS 331                         /* [1] 1 .. 1e+09 (a whole number): ... for this many periods */
 #define PCVCC_P_RAMP_PERIODS_SIZE 1

@@ -146,7 +146,8 @@ _FIELDS: tuple[tuple[str, str, str, str, Range], ...] = (
     ("innov_threshold", "1", "1", "innovation score (squared innovation over its spread) above which the robot stops",
      POSITIVE),
     ("mis_rate", "1", "1", "smoothing of the mismatch monitor's innovations and regressors: h / window", FRACTION),
-    ("ramp_step", "1", "rad/s", "after a stop, each command changes by at most this per period ...", POSITIVE),
+    ("ramp_step", "1", "rad/s", "after a stop, the velocity each servo should reach changes by at most this per period "
+     "(its lead may step the command by more) ...", POSITIVE),
     ("ramp_periods", "1", "1", "... for this many periods", Range(1, BIG, count=True)),
 )
 CONTROLLER_SETTINGS = ("ctl_delay", "mis_jitter")  # the first and last field of that block
