@@ -163,12 +163,6 @@ def flag_not(c: ca.SX) -> ca.SX:
     return 1 - c
 
 
-def blend(c: ca.SX, a: ca.SX, b: ca.SX) -> ca.SX:
-    """a where the 0/1 flag c is 1, else b, exactly: c a + (1 - c) b, for finite a and b only (a
-    NaN in the branch not taken would still reach the result; use ca.if_else there)."""
-    return c * a + (1 - c) * b
-
-
 _DBL_MAX = 1.7976931348623157e308
 
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from pcvcc.controller import command, estimator, law, linalg, monitors
+from pcvcc.controller import command, estimator, law, monitors
 
 from pcvcc.controller.memory import memory_layout
 from pcvcc.controller.params import ParamLayout
@@ -103,7 +103,9 @@ def _finish_function(solver: str, model, layout: ParamLayout, memory: Layout, na
     # the command where it runs, else 0: nothing of a NaN may reach the servos or the memory (a
     # select, not a product; running implies the inputs and the law sound)
     u_out = ca.if_else(dec.run, cmd.u, 0)
-    ramping = linalg.blend(dec.run, ca.fmax(M["ramping"] - 1, 0), P["ramp_periods"])
+    # a select (its "not run" shared with s's below): one operation fewer than c a + (1 - c) b,
+    # the same numbers
+    ramping = ca.if_else(dec.run, ca.fmax(M["ramping"] - 1, 0), P["ramp_periods"])
     # stopped, the feed-forward's share of the servos decays with them: it restarts from nothing (a
     # select: a bad input leaves the feed-forward NaN)
     mem_next = memory.packed(dict(E, u_prev=u_out, ramping=ramping, v_ff=ca.if_else(dec.run, cmd.v_ff, 0),
