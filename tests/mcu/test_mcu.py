@@ -91,8 +91,8 @@ def test_the_step_takes_under_a_quarter_of_a_1khz_period(mcu_results, config, ta
     assert worst_s <= config.period / 4, f"{target}: {worst_s * 1e6:.1f} us per call"
 
 
-@pytest.mark.xfail(strict=True, reason="the instruction budgets are not met (M7 8623, M4F 8231 instructions; the M4F's "
-                   "stack, 796 B, is): see docs/performance.md and `pcvcc mcu`")
+@pytest.mark.xfail(strict=True, reason="the instruction budgets are not met (M7 8755, M4F 8327 instructions; the M4F's "
+                   "stack, 844 B, is): see docs/performance.md and `pcvcc mcu`")
 def test_the_step_meets_issue_19s_instruction_and_stack_budgets(mcu_results):
     m7, m4f = mcu_results["cortex-m7"].figures, mcu_results["cortex-m4f"].figures
     assert m7["instructions_median"] <= 6000
