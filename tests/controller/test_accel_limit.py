@@ -130,6 +130,13 @@ controller = { lag_s = 0.01 }
 lag_s = 0.01
 accel_limit = 2.0
 controller = { lag_s = 0.01, accel_limit = 2.0 }
+
+[plants.accel2]
+accel_limit = 2.0
+controller = { accel_limit = 2.0 }
+
+[plants.accel2-untold]
+accel_limit = 2.0
 """
 
 
@@ -157,6 +164,19 @@ def test_closed_loop_the_told_limit_shapes_every_command_and_a_lag_keeps_its_fig
                               limited.block(block) if block == "omega" else limited.col(block)), block
     q = slice(1, 1 + cfg.nq)   # the true configuration's columns
     assert np.allclose(lag.data[:, q], limited.data[:, q], rtol=0, atol=1e-15) and lag.col("fault").max() == 0
+
+
+def test_closed_loop_a_told_limit_the_path_nearly_needs_tracks_to_the_ideal_figure(tmp_path):
+    """ok-straight's joint 3 needs 1.75 rad/s^2 at t = 4.63 s, near its servos' 2 rad/s^2: told the
+    limit, the command's lead over the ramp (the feed-forward's change, exact where the path
+    accelerates steadily) tracks within 1 % of the plant without a limit over the stretch where the
+    error peaks (5.59e-7 against 5.56e-7 m measured); told nothing, the ramp's shortfall costs more
+    than half again (docs/actuators.md)."""
+    cfg = _config(tmp_path, _PLANTS)
+    steps = 4700   # past the error's peak, t = 4.60-4.62 s
+    peak = {p: _run(cfg, p, steps).col("track_err").max() for p in ("ideal", "accel2", "accel2-untold")}
+    assert peak["accel2"] <= 1.01 * peak["ideal"]
+    assert peak["accel2-untold"] >= 1.5 * peak["ideal"]
 
 
 def test_a_servo_faster_than_a_period_is_commanded_past_its_ramp():
