@@ -22,11 +22,7 @@ def criterion_gains(t: ca.SX, P: dict[str, ca.SX], h: float | ca.SX) -> tuple[ca
     h -> 0 and keeps the sampled loop stable for any gain (state adjustment asks for
     alpha lambda1 g(10) ~ 1.5e4 1/s, fifteen times what forward Euler tolerates at 1 kHz).
     """
-    # exp(50) = 5e21 is far past where the hold factor saturates every rate at 1/(h alpha); the
-    # cap keeps g finite on long runs (a one-hour soak would reach exp(3592) = inf, and inf * 0
-    # errors make NaN)
-    g = ca.exp(ca.fmin(t - P["rho"], G_EXPONENT_CAP))
-    rates = (P["lambda1"] * g, P["lambda2"], P["lambda3"] * g)
+    rates = _rates(t, P)
     if isinstance(h, (int, float)) and h <= 0:   # the continuous law (a symbolic h is a sampled one)
         return rates
     return tuple(k * _hold_factor(h * P["alpha"] * k) for k in rates)
@@ -39,9 +35,17 @@ def weighted_gains(t: ca.SX, P: dict[str, ca.SX], h: ca.SX) -> tuple[ca.SX, ca.S
     number up to rounding, with no division by x (so no floor for x = 0, where it is 0: alpha = 0,
     the min-norm baseline, or a zero gain) and no multiplication by alpha or k afterwards: 2
     operations a rate and alpha's 14 products with L fewer (h >= the period > 0)."""
-    g = ca.exp(ca.fmin(t - P["rho"], G_EXPONENT_CAP))
     h_alpha, minus_h = h * P["alpha"], -h
-    return tuple(ca.expm1(-(h_alpha * k)) / minus_h for k in (P["lambda1"] * g, P["lambda2"], P["lambda3"] * g))
+    return tuple(ca.expm1(-(h_alpha * k)) / minus_h for k in _rates(t, P))
+
+
+def _rates(t: ca.SX, P: dict[str, ca.SX]) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """The continuous rates lambda1 g(t), lambda2, lambda3 g(t), g = exp(t - rho)."""
+    # exp(50) = 5e21 is far past where the hold factor saturates every rate at 1/(h alpha); the
+    # cap keeps g finite on long runs (a one-hour soak would reach exp(3592) = inf, and inf * 0
+    # errors make NaN)
+    g = ca.exp(ca.fmin(t - P["rho"], G_EXPONENT_CAP))
+    return (P["lambda1"] * g, P["lambda2"], P["lambda3"] * g)
 
 
 def _hold_factor(x: ca.SX) -> ca.SX:
@@ -104,9 +108,7 @@ def least_squares_L(C2: ca.SX, b: ca.SX, I: ca.SX) -> ca.SX:
     m01 = ca.dot(C2[:, 0], C2[:, 1]) + sv[0]
     m11 = ca.dot(C2[:, 1], C2[:, 1]) + 1
     rhs = C2.T @ I[0:2] + sv * I[2]
-    det = m00 * m11 - m01 * m01
-    wheels = ca.vertcat(m11 * rhs[0] - m01 * rhs[1], m00 * rhs[1] - m01 * rhs[0]) / det
-    return ca.vertcat(wheels, I[3:])
+    return _with_wheels(m00, m01, m11, rhs[0], rhs[1], I)
 
 
 def least_squares_L_turned(c: ca.SX, s: ca.SX, C0: np.ndarray, b: ca.SX, I: ca.SX) -> ca.SX:
@@ -122,6 +124,12 @@ def least_squares_L_turned(c: ca.SX, s: ca.SX, C0: np.ndarray, b: ca.SX, I: ca.S
     # C0's entries as constants: an exact 0 drops out of its product
     rhs0 = float(C0[0, 0]) * x0 + float(C0[1, 0]) * x1 + sb * I[2]
     rhs1 = float(C0[0, 1]) * x0 + float(C0[1, 1]) * x1 + I[2]
+    return _with_wheels(m00, m01, m11, rhs0, rhs1, I)
+
+
+def _with_wheels(m00, m01, m11, rhs0, rhs1, I: ca.SX) -> ca.SX:
+    """L: the wheel block's 2x2 symmetric solve [m00 m01; m01 m11] x = rhs by Cramer's rule, then
+    I's joint rows (W'W's identity block)."""
     det = m00 * m11 - m01 * m01
     wheels = ca.vertcat(m11 * rhs0 - m01 * rhs1, m00 * rhs1 - m01 * rhs0) / det
     return ca.vertcat(wheels, I[3:])
